@@ -1,0 +1,26 @@
+"""ament_python package hexapod_vmc: VMC core library and the controller / planner nodes."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = "hexapod_vmc"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="hexapod VMC developers",
+    maintainer_email="dev@hexapod-vmc.org",
+    description="Virtual Model Control of a hexapod: core library and ROS 2 nodes.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "stand_controller = hexapod_vmc.nodes.stand_controller_node:main",
+        ],
+    },
+)

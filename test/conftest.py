@@ -1,0 +1,33 @@
+"""Shared test set-up.
+
+DDS isolation: every pytest run gets its own ROS_DOMAIN_ID (derived from the process id)
+and discovery limited to localhost, so parallel runs on one machine never cross-talk.
+The variables are set before any rclpy import, and child processes inherit them.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+# Domain ids 1..100 are valid for every DDS port mapping; 0 (the default) is left to users.
+os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+sys.path.insert(0, str(REPO_ROOT / "test"))
+
+
+@pytest.fixture(scope="session")
+def repo_root() -> Path:
+    return REPO_ROOT
+
+
+@pytest.fixture(scope="session")
+def venv_prefix() -> Path:
+    """Prefix of the project environment that runs the tests (``.venv``)."""
+    return Path(sys.prefix)

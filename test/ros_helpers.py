@@ -1,0 +1,56 @@
+"""Helpers for tests that run ROS 2 nodes as separate processes."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def ros_env(**extra: str) -> dict:
+    """The test's environment (domain id and localhost discovery come from conftest)."""
+    env = dict(os.environ)
+    env.update(extra)
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def start(args: list[str], log_path: Path, **extra_env: str) -> subprocess.Popen:
+    """Start a process with stdout and stderr into ``log_path``."""
+    log = open(log_path, "w")
+    return subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, env=ros_env(**extra_env),
+                            start_new_session=True)
+
+
+def python_script(code: str) -> list[str]:
+    return [sys.executable, "-c", code]
+
+
+def stop(proc: subprocess.Popen, timeout: float = 10.0) -> int:
+    """SIGINT, then wait; SIGKILL the process group if it does not end."""
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGINT)
+        except ProcessLookupError:
+            pass
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return proc.returncode
+
+
+def wait_for_file(path: Path, timeout: float, proc: subprocess.Popen | None = None) -> bool:
+    """Wait until ``path`` exists (or ``proc`` has ended); a bound, not a timing assertion."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists():
+            return True
+        if proc is not None and proc.poll() is not None:
+            return path.exists()
+        time.sleep(0.05)
+    return False

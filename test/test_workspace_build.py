@@ -1,0 +1,101 @@
+"""The ROS-install workflow and the set-up's change detection.
+
+- ``colcon build`` at the repository root builds all three packages, and the install tree
+  holds what ``ros2 run`` needs: ament index markers, package.xml, executables in lib/<pkg>.
+- An edited message is rebuilt: a temporary copy of hexapod_msgs (renamed, one field
+  added) builds with the same function the set-up uses, and the new field imports.
+- The set-up's stamp for hexapod_msgs changes when a .msg file changes.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import re
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.build
+
+REPO = Path(__file__).resolve().parent.parent
+EXECUTABLES = {
+    "hexapod_sim": ["simulator"],
+    "hexapod_vmc": ["stand_controller"],
+}
+
+
+def load_setup_module():
+    spec = importlib.util.spec_from_file_location("setup_env", REPO / "tools" / "setup_env.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_colcon_build_install_tree(tmp_path, venv_prefix):
+    setup_env = load_setup_module()
+    env = setup_env.build_env(venv_prefix)
+    cmd = [str(venv_prefix / "bin" / "colcon"), "--log-base", str(tmp_path / "log"), "build",
+           "--base-paths", str(REPO), "--build-base", str(tmp_path / "build"),
+           "--install-base", str(tmp_path / "install")]
+    proc = subprocess.run(cmd, env=env, cwd=tmp_path, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
+    output = proc.stdout + proc.stderr
+    for pkg in ("hexapod_msgs", "hexapod_sim", "hexapod_vmc"):
+        assert f"Finished <<< {pkg}" in output, output[-2000:]
+    install = tmp_path / "install"
+    for pkg in ("hexapod_msgs", "hexapod_sim", "hexapod_vmc"):
+        share = install / pkg / "share"
+        assert (share / "ament_index" / "resource_index" / "packages" / pkg).is_file()
+        assert (share / pkg / "package.xml").is_file()
+    for pkg, exes in EXECUTABLES.items():
+        for exe in exes:
+            path = install / pkg / "lib" / pkg / exe
+            assert path.is_file() and os.access(path, os.X_OK), path
+    # The interface package carries its Python bindings and message definitions.
+    assert list((install / "hexapod_msgs").rglob("_walk_command.py"))
+    assert (install / "hexapod_msgs" / "share" / "hexapod_msgs" / "msg" / "WalkCommand.msg").is_file()
+    assert (install / "setup.bash").is_file()
+
+
+def renamed_copy(dst: Path, new_name: str) -> Path:
+    shutil.copytree(REPO / "hexapod_msgs", dst)
+    for path in [dst / "CMakeLists.txt", dst / "package.xml"]:
+        path.write_text(re.sub(r"\bhexapod_msgs\b", new_name, path.read_text())
+                        .replace("project(hexapod_msgs)", f"project({new_name})"))
+    return dst
+
+
+def test_edited_message_rebuilds_and_imports(tmp_path, venv_prefix):
+    setup_env = load_setup_module()
+    name = "hexapod_msgs_rebuild_check"
+    src = renamed_copy(tmp_path / name, name)
+    msg = src / "msg" / "WalkCommand.msg"
+    msg.write_text(msg.read_text() + "\n# Added by the test.\nfloat64 step_height\n")
+    prefix = tmp_path / "prefix"
+    setup_env.build_interface_package(src, tmp_path / "build", prefix, venv_prefix)
+    site = next(prefix.rglob(f"site-packages/{name}")).parent
+    code = textwrap.dedent(f"""
+        from {name}.msg import WalkCommand
+        m = WalkCommand(speed=0.25, step_height=0.04)
+        print(m.speed + m.step_height)
+    """)
+    env = dict(os.environ, PYTHONPATH=str(site),
+               LD_LIBRARY_PATH=f"{prefix / 'lib'}:{os.environ.get('LD_LIBRARY_PATH', '')}")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert float(out.stdout.strip()) == pytest.approx(0.29, abs=1e-12)
+
+
+def test_setup_stamp_notices_message_edit(tmp_path, monkeypatch):
+    setup_env = load_setup_module()
+    copy = renamed_copy(tmp_path / "hexapod_msgs", "hexapod_msgs")
+    before = setup_env.tree_hash([copy])
+    assert setup_env.tree_hash([copy]) == before  # stable when nothing changed
+    msg = copy / "msg" / "WalkCommand.msg"
+    msg.write_text(msg.read_text() + "float64 extra\n")
+    assert setup_env.tree_hash([copy]) != before
