@@ -1,0 +1,221 @@
+"""Leg kinematics of the thesis hexapod (Fig. 4-1, eq. 4.1-4.6), vectorised over legs.
+
+Per leg ``i`` with side ``s`` (+1 left, -1 right), hip at ``p_BH = (Px, Py, 0)`` and joint
+angles ``q = (a, b, k)`` = (hip_z, hip_x, knee), link lengths L1 (thigh) and L2 (shank):
+
+    rho = L1 cos(b) + L2 cos(b + k)        horizontal reach of the foot from the hip
+    h   = L1 sin(b) + L2 sin(b + k)        height of the foot relative to the hip
+    p_BF = (Px - rho sin(a),  Py + s rho cos(a),  h)
+
+Joint axes in {B}: hip_z ``(0, 0, s)``; hip_x and knee ``(s cos a, sin a, 0)``.
+
+Jacobians (all in the body frame {B}):
+- swing Jacobian ``J_v = d p_BF / d q`` (3x3): the foot relative to the body; a foot force
+  ``f_B`` (force the leg applies at the foot) needs joint torques ``tau = J_v^T f_B``
+  (eq. 4.1);
+- stance Jacobian ``J_st`` (6x3): the twist of the body (velocity of the body origin and
+  angular velocity, both in {B}) caused by joint rates while the foot is fixed:
+  ``J_st = [-J_v - [p_BF]x J_w ; -J_w]`` with ``J_w`` the joint axes. A wrench ``F`` on the
+  body (force and moment about the body origin, in {B}) from this leg needs
+  ``tau = J_st^T F`` (eq. 4.5).
+
+The thesis' printed matrices (eq. 4.2, 4.6) contain sign and index slips; these are the
+matrices of the text's intent, checked in the tests against finite differences of the
+forward kinematics and of rotation-matrix composition, and against MuJoCo.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .robot_config import RobotConfig
+
+
+class UnreachableError(ValueError):
+    """A requested foot position lies outside a leg's workspace."""
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrices [v]x for v of shape (..., 3); result (..., 3, 3)."""
+    v = np.asarray(v, dtype=float)
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def _as_joint_array(q: np.ndarray, m: int, name: str = "q") -> np.ndarray:
+    q = np.asarray(q, dtype=float)
+    if q.shape != (m, 3):
+        raise ValueError(f"{name} must have shape ({m}, 3) (legs x [hip_z, hip_x, knee]), "
+                         f"got {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"{name} holds non-finite values: {q.tolist()}")
+    return q
+
+
+class LegKinematics:
+    """Kinematics of ``m`` legs of the thesis' structure (arrays of shape (m, ...)).
+
+    Args:
+        hip_positions: (m, 3) hip positions p_BH in the body frame [m].
+        sides: (m,) +1 for a left leg, -1 for a right leg.
+        thigh_length: L1 [m].
+        shank_length: L2 [m].
+    """
+
+    def __init__(self, hip_positions: np.ndarray, sides: np.ndarray, thigh_length: float,
+                 shank_length: float) -> None:
+        self.p_BH = np.asarray(hip_positions, dtype=float).reshape(-1, 3)
+        self.sides = np.asarray(sides, dtype=float).reshape(-1)
+        if self.sides.shape[0] != self.p_BH.shape[0]:
+            raise ValueError(f"sides has {self.sides.shape[0]} entries, hip_positions "
+                             f"{self.p_BH.shape[0]}")
+        if not np.all(np.isin(self.sides, (-1.0, 1.0))):
+            raise ValueError(f"sides must be +1 or -1, got {self.sides.tolist()}")
+        for name, value in (("thigh_length", thigh_length), ("shank_length", shank_length)):
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be positive and finite, got {value!r}")
+        self.L1 = float(thigh_length)
+        self.L2 = float(shank_length)
+        self.m = self.p_BH.shape[0]
+
+    @classmethod
+    def from_config(cls, config: RobotConfig, legs: tuple[int, ...] | None = None
+                    ) -> "LegKinematics":
+        idx = list(range(config.num_legs)) if legs is None else list(legs)
+        return cls(np.asarray(config.hip_positions)[idx], np.asarray(config.sides)[idx],
+                   config.thigh_length, config.shank_length)
+
+    def subset(self, legs: tuple[int, ...] | list[int]) -> "LegKinematics":
+        idx = list(legs)
+        return LegKinematics(self.p_BH[idx], self.sides[idx], self.L1, self.L2)
+
+    # Forward kinematics --------------------------------------------------------------
+    def _planar(self, q: np.ndarray):
+        a, b, k = q[:, 0], q[:, 1], q[:, 2]
+        sa, ca = np.sin(a), np.cos(a)
+        sb, cb = np.sin(b), np.cos(b)
+        sbk, cbk = np.sin(b + k), np.cos(b + k)
+        rho = self.L1 * cb + self.L2 * cbk
+        h = self.L1 * sb + self.L2 * sbk
+        return sa, ca, sb, cb, sbk, cbk, rho, h
+
+    def foot_positions(self, q: np.ndarray) -> np.ndarray:
+        """Foot positions p_BF [m] in the body frame, (m, 3), for joint angles q (m, 3)."""
+        return self.foot_positions_and_swing_jacobians(q)[0]
+
+    def knee_positions(self, q: np.ndarray) -> np.ndarray:
+        """Knee positions [m] in the body frame, (m, 3)."""
+        q = _as_joint_array(q, self.m)
+        a, b = q[:, 0], q[:, 1]
+        rho, h = self.L1 * np.cos(b), self.L1 * np.sin(b)
+        return np.stack([self.p_BH[:, 0] - rho * np.sin(a),
+                         self.p_BH[:, 1] + self.sides * rho * np.cos(a),
+                         self.p_BH[:, 2] + h], axis=1)
+
+    def joint_axes(self, q: np.ndarray) -> np.ndarray:
+        """Unit joint axes in {B}, (m, 3, 3): column j is the axis of joint j."""
+        q = _as_joint_array(q, self.m)
+        a = q[:, 0]
+        axes = np.zeros((self.m, 3, 3))
+        axes[:, 2, 0] = self.sides
+        axes[:, 0, 1] = self.sides * np.cos(a)
+        axes[:, 1, 1] = np.sin(a)
+        axes[:, :, 2] = axes[:, :, 1]
+        return axes
+
+    def foot_rotations(self, q: np.ndarray) -> np.ndarray:
+        """R_BA: orientation of the shank (foot frame {A}) in {B}, (m, 3, 3)."""
+        q = _as_joint_array(q, self.m)
+        yaw = self.sides * q[:, 0]
+        roll = self.sides * (q[:, 1] + q[:, 2])
+        cy, sy, cr, sr = np.cos(yaw), np.sin(yaw), np.cos(roll), np.sin(roll)
+        rz = np.zeros((self.m, 3, 3))
+        rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1], rz[:, 2, 2] = cy, -sy, sy, cy, 1.0
+        rx = np.zeros((self.m, 3, 3))
+        rx[:, 0, 0], rx[:, 1, 1], rx[:, 1, 2], rx[:, 2, 1], rx[:, 2, 2] = 1.0, cr, -sr, sr, cr
+        return rz @ rx
+
+    # Jacobians -----------------------------------------------------------------------
+    def swing_jacobians(self, q: np.ndarray) -> np.ndarray:
+        """J_v = d p_BF / d q [m/rad], (m, 3, 3); columns hip_z, hip_x, knee (eq. 4.1)."""
+        return self.foot_positions_and_swing_jacobians(q)[1]
+
+    def foot_positions_and_swing_jacobians(self, q: np.ndarray
+                                           ) -> tuple[np.ndarray, np.ndarray]:
+        """p_BF (m, 3) and J_v (m, 3, 3) from one evaluation of the trigonometry."""
+        q = _as_joint_array(q, self.m)
+        sa, ca, sb, cb, sbk, cbk, rho, h = self._planar(q)
+        s = self.sides
+        drho_db, drho_dk = -h, -self.L2 * sbk
+        dh_db, dh_dk = rho, self.L2 * cbk
+        jac = np.empty((self.m, 3, 3))
+        jac[:, 0, 0], jac[:, 1, 0], jac[:, 2, 0] = -rho * ca, -s * rho * sa, 0.0
+        jac[:, 0, 1], jac[:, 1, 1], jac[:, 2, 1] = -sa * drho_db, s * ca * drho_db, dh_db
+        jac[:, 0, 2], jac[:, 1, 2], jac[:, 2, 2] = -sa * drho_dk, s * ca * drho_dk, dh_dk
+        p = np.empty((self.m, 3))
+        p[:, 0] = self.p_BH[:, 0] - rho * sa
+        p[:, 1] = self.p_BH[:, 1] + s * rho * ca
+        p[:, 2] = self.p_BH[:, 2] + h
+        return p, jac
+
+    def stance_jacobians(self, q: np.ndarray) -> np.ndarray:
+        """J_st, (m, 6, 3): body twist [v_B; w_B] in {B} per joint rate, foot fixed (eq. 4.6)."""
+        q = _as_joint_array(q, self.m)
+        jv = self.swing_jacobians(q)
+        jw = self.joint_axes(q)
+        p = self.foot_positions(q)
+        out = np.empty((self.m, 6, 3))
+        out[:, :3, :] = -jv - skew(p) @ jw
+        out[:, 3:, :] = -jw
+        return out
+
+    # Torque maps ---------------------------------------------------------------------
+    def swing_torques(self, q: np.ndarray, f_foot_B: np.ndarray) -> np.ndarray:
+        """tau = J_v^T f (eq. 4.1): f_foot_B (m, 3) [N] force the leg applies at its foot."""
+        jv = self.swing_jacobians(q)
+        f = np.asarray(f_foot_B, dtype=float)
+        if f.shape != (self.m, 3):
+            raise ValueError(f"f_foot_B must have shape ({self.m}, 3), got {f.shape}")
+        return np.einsum("mij,mi->mj", jv, f)
+
+    def stance_torques(self, q: np.ndarray, wrench_B: np.ndarray) -> np.ndarray:
+        """tau = J_st^T F (eq. 4.5): wrench_B (m, 6) [N, N*m] each leg applies to the body."""
+        js = self.stance_jacobians(q)
+        w = np.asarray(wrench_B, dtype=float)
+        if w.shape != (self.m, 6):
+            raise ValueError(f"wrench_B must have shape ({self.m}, 6), got {w.shape}")
+        return np.einsum("mij,mi->mj", js, w)
+
+    # Inverse kinematics --------------------------------------------------------------
+    def inverse(self, p_BF: np.ndarray) -> np.ndarray:
+        """Joint angles (m, 3) that put each foot at p_BF (m, 3) [m], knee-down branch.
+
+        The branch has knee <= 0 (the shank folds down from the thigh), the stance
+        posture of config/robot.yaml. Raises UnreachableError naming the leg and target
+        when a target is farther than L1 + L2 or nearer than |L1 - L2| from the hip, or
+        lies on the hip_z axis.
+        """
+        p = np.asarray(p_BF, dtype=float)
+        if p.shape != (self.m, 3):
+            raise ValueError(f"p_BF must have shape ({self.m}, 3), got {p.shape}")
+        if not np.all(np.isfinite(p)):
+            raise ValueError(f"p_BF holds non-finite values: {p.tolist()}")
+        d = p - self.p_BH
+        rho = np.hypot(d[:, 0], d[:, 1])
+        h = d[:, 2]
+        dist2 = rho**2 + h**2
+        cos_k = (dist2 - self.L1**2 - self.L2**2) / (2 * self.L1 * self.L2)
+        bad = (np.abs(cos_k) > 1.0 + 1e-12) | (rho < 1e-9)
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise UnreachableError(
+                f"foot target {p[i].tolist()} of leg {i} is outside the workspace "
+                f"(distance {np.sqrt(dist2[i]):.4f} m from the hip, reach "
+                f"[{abs(self.L1 - self.L2):.4f}, {self.L1 + self.L2:.4f}] m)")
+        k = -np.arccos(np.clip(cos_k, -1.0, 1.0))
+        b = np.arctan2(h, rho) - np.arctan2(self.L2 * np.sin(k), self.L1 + self.L2 * np.cos(k))
+        a = np.arctan2(-d[:, 0], self.sides * d[:, 1])
+        return np.stack([a, b, k], axis=1)

@@ -1,0 +1,79 @@
+"""Parameters declared once: default, unit, range and description in one place.
+
+A config dataclass declares each field with :func:`param`; :func:`validate` checks every
+field against its range and raises ``ValueError`` naming the parameter, the bad value and
+the allowed range; :func:`from_mapping` builds a dataclass from YAML data and rejects
+unknown keys by name. The ROS nodes declare their parameters from the same metadata.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Mapping, TypeVar
+
+T = TypeVar("T")
+
+
+def param(default: Any, unit: str, lo: float | None = None, hi: float | None = None,
+          doc: str = "") -> Any:
+    """A dataclass field with unit, inclusive range [lo, hi] and description."""
+    return dataclasses.field(default=default,
+                             metadata={"unit": unit, "lo": lo, "hi": hi, "doc": doc})
+
+
+def describe(cls_or_obj: Any) -> dict[str, dict[str, Any]]:
+    """Name -> {default, unit, lo, hi, doc} for every declared parameter."""
+    out = {}
+    for f in dataclasses.fields(cls_or_obj):
+        if "unit" in f.metadata:
+            out[f.name] = {"default": f.default, **f.metadata}
+    return out
+
+
+def check_value(name: str, value: Any, lo: float | None, hi: float | None) -> None:
+    """Raise ValueError naming ``name`` unless ``value`` is finite and inside [lo, hi]."""
+    values = value if isinstance(value, (tuple, list)) else (value,)
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            continue
+        if not math.isfinite(v):
+            raise ValueError(f"parameter '{name}' = {value!r} is not finite")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise ValueError(f"parameter '{name}' = {value!r} is outside its range "
+                             f"[{lo}, {hi}]")
+
+
+def validate(obj: Any, prefix: str = "") -> None:
+    """Check every declared field of the dataclass ``obj`` (and nested dataclasses)."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        name = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(value):
+            validate(value, prefix=f"{name}.")
+        elif "unit" in f.metadata:
+            check_value(name, value, f.metadata["lo"], f.metadata["hi"])
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any] | None, where: str = "") -> T:
+    """Build dataclass ``cls`` from a mapping; unknown keys raise ValueError by name."""
+    data = dict(data or {})
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ValueError(f"{where or cls.__name__}: unknown key(s) {unknown}; "
+                         f"known: {sorted(fields)}")
+    kwargs = {}
+    for name, value in data.items():
+        f = fields[name]
+        default = f.default if f.default is not dataclasses.MISSING else None
+        if dataclasses.is_dataclass(default):
+            value = from_mapping(type(default), value, where=f"{where}{name}.")
+        elif isinstance(default, tuple) and isinstance(value, list):
+            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+        elif isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        kwargs[name] = value
+    obj = cls(**kwargs)
+    validate(obj, prefix=where)
+    return obj

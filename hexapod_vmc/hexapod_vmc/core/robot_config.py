@@ -1,0 +1,149 @@
+"""The robot description shared by the controller, the planner and the simulator check.
+
+Thesis §5.1 / Fig. 4-1 give: total mass about 3.8 kg, body a teardrop ellipsoid 45.0 cm
+long and 8.0 cm wide, six legs of two 10.0 cm links and 0.07 kg each, a gimbal hip (one
+joint about z, one about x) and a knee pin about x, nominal body height 15.0 cm.
+The thesis gives no hip positions, joint limits or torque limits: the values chosen here
+are documented in config/robot.yaml and the README.
+
+Joint structure (the structure of thesis eq. 4.6): per leg the chain is
+``hip_z`` (proximal; axis = body z) -> ``hip_x`` (axis = body x yawed by hip_z) ->
+``knee`` (parallel to hip_x). Right legs are the mirror image of left legs, with mirrored
+axes, so a positive angle means the same motion on both sides: +hip_z swings the foot
+backward, +hip_x lifts the thigh, +knee lifts the shank relative to the thigh.
+
+Frames: body frame {B} at the body centre, x forward, y left, z up (REP 103).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .params import check_value, from_mapping, param
+
+JOINT_TYPES = ("hip_z", "hip_x", "knee")
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Geometry, masses and limits of the hexapod. Lengths [m], masses [kg], angles [rad]."""
+
+    leg_names: tuple = param(("LF", "LM", "LR", "RF", "RM", "RR"), "-",
+                             doc="leg names; joint order is leg by leg in this order")
+    hip_positions: tuple = param(
+        ((0.16, 0.04, 0.0), (0.0, 0.04, 0.0), (-0.16, 0.04, 0.0),
+         (0.16, -0.04, 0.0), (0.0, -0.04, 0.0), (-0.16, -0.04, 0.0)), "m", -1.0, 1.0,
+        doc="hip positions p_BH (Px, Py, 0) in the body frame, one per leg")
+    sides: tuple = param((1, 1, 1, -1, -1, -1), "-", -1, 1,
+                         doc="+1 for a left leg, -1 for a right (mirrored) leg")
+    thigh_length: float = param(0.10, "m", 0.01, 1.0, doc="hip-to-knee link length L")
+    shank_length: float = param(0.10, "m", 0.01, 1.0, doc="knee-to-foot link length L")
+    nominal_height: float = param(0.15, "m", 0.02, 1.0,
+                                  doc="nominal body height above the ground (thesis: 15.0 cm)")
+    nominal_foot_positions: tuple = param(
+        ((0.19, 0.125, -0.15), (0.0, 0.125, -0.15), (-0.19, 0.125, -0.15),
+         (0.19, -0.125, -0.15), (0.0, -0.125, -0.15), (-0.19, -0.125, -0.15)), "m", -1.0, 1.0,
+        doc="nominal stance foot positions p_BF in the body frame")
+    body_mass: float = param(3.38, "kg", 0.01, 100.0,
+                             doc="body mass (total 3.8 kg minus six 0.07 kg legs)")
+    leg_mass: float = param(0.07, "kg", 0.0, 10.0, doc="mass of one leg (two links)")
+    body_length: float = param(0.45, "m", 0.01, 2.0, doc="body ellipsoid length (45.0 cm)")
+    body_width: float = param(0.08, "m", 0.01, 1.0, doc="body ellipsoid width (8.0 cm)")
+    body_height: float = param(0.06, "m", 0.01, 1.0, doc="body ellipsoid height (chosen)")
+    hip_z_limits: tuple = param((-1.0, 1.0), "rad", -3.2, 3.2, doc="hip_z joint range")
+    hip_x_limits: tuple = param((-1.5, 1.2), "rad", -3.2, 3.2, doc="hip_x joint range")
+    knee_limits: tuple = param((-2.7, 0.0), "rad", -3.2, 3.2, doc="knee joint range")
+    torque_limit: float = param(6.0, "N*m", 0.0, 100.0, doc="actuator torque limit per joint")
+    tripod_a: tuple = param(("LF", "RM", "LR"), "-",
+                            doc="tripod A: front-left, middle-right, rear-left")
+    tripod_b: tuple = param(("RF", "LM", "RR"), "-", doc="tripod B: the other three legs")
+
+    def __post_init__(self) -> None:
+        m = len(self.leg_names)
+        for name in ("hip_positions", "sides", "nominal_foot_positions"):
+            value = getattr(self, name)
+            if len(value) != m:
+                raise ValueError(f"parameter '{name}' has {len(value)} entries, "
+                                 f"expected one per leg ({m})")
+        for name in ("hip_positions", "nominal_foot_positions"):
+            for i, v in enumerate(getattr(self, name)):
+                if len(v) != 3:
+                    raise ValueError(f"parameter '{name}[{i}]' = {v!r} must have 3 entries")
+        for i, s in enumerate(self.sides):
+            if s not in (1, -1):
+                raise ValueError(f"parameter 'sides[{i}]' = {s!r} must be +1 or -1")
+        for name in ("hip_z_limits", "hip_x_limits", "knee_limits"):
+            lo, hi = getattr(self, name)
+            if not lo < hi:
+                raise ValueError(f"parameter '{name}' = {(lo, hi)!r} needs lower < upper")
+        for name in ("tripod_a", "tripod_b"):
+            unknown = [leg for leg in getattr(self, name) if leg not in self.leg_names]
+            if unknown:
+                raise ValueError(f"parameter '{name}' names unknown legs {unknown}")
+        if m == 6 and sorted(self.tripod_a + self.tripod_b) != sorted(self.leg_names):
+            raise ValueError("parameters 'tripod_a' and 'tripod_b' must split the six legs")
+        check_value("torque_limit", self.torque_limit, 0.0, None)
+
+    # Derived quantities -------------------------------------------------------------
+    @property
+    def num_legs(self) -> int:
+        return len(self.leg_names)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Fixed joint order: leg by leg (leg_names order), each hip_z, hip_x, knee."""
+        return tuple(f"{leg}_{j}" for leg in self.leg_names for j in JOINT_TYPES)
+
+    @property
+    def total_mass(self) -> float:
+        return self.body_mass + self.num_legs * self.leg_mass
+
+    def leg_index(self, name: str) -> int:
+        try:
+            return self.leg_names.index(name)
+        except ValueError:
+            raise ValueError(f"unknown leg {name!r}; legs are {self.leg_names}") from None
+
+    def tripod_indices(self, which: str) -> tuple[int, ...]:
+        legs = {"A": self.tripod_a, "B": self.tripod_b}[which]
+        return tuple(self.leg_index(leg) for leg in legs)
+
+    def joint_limits(self) -> np.ndarray:
+        """(num_legs * 3, 2) lower / upper joint limits [rad] in joint order."""
+        per_leg = np.array([self.hip_z_limits, self.hip_x_limits, self.knee_limits])
+        return np.tile(per_leg, (self.num_legs, 1))
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    import yaml
+
+    with open(path) as f:
+        data = yaml.safe_load(f) or {}
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: top level must be a mapping, got {type(data).__name__}")
+    return data
+
+
+def load_robot_config(path: str | Path | None = None) -> RobotConfig:
+    """RobotConfig from ``path`` (key ``robot``), or the defaults when path is None."""
+    if path is None:
+        return RobotConfig()
+    data = load_yaml(path)
+    try:
+        return from_mapping(RobotConfig, data.get("robot", {}))
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{path}: robot: {err}") from None
+
+
+def to_mapping(obj: Any) -> dict[str, Any]:
+    """Plain YAML-ready mapping of a config dataclass (tuples become lists)."""
+    def plain(v: Any) -> Any:
+        if isinstance(v, tuple):
+            return [plain(x) for x in v]
+        return v
+    return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}

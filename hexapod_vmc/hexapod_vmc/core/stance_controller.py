@@ -1,0 +1,143 @@
+"""Stance controller (thesis §3.2, eq. 5.1, §4.2): body virtual components -> wrench ->
+force distribution over the stance legs -> joint torques tau = J_st^T F (eq. 4.5).
+
+Frames: the body components act in the heading frame {H} (origin at the body, z up along
+gravity, x along the body's heading), so the weight force and the height spring push
+against gravity whatever the body's roll and pitch; the resulting wrench is rotated into
+the body frame {B} for the distribution. For a level body {H} and {B} coincide, which is
+the thesis' setting.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .kinematics import LegKinematics
+from .params import param, validate
+from .stance_distribution import HexapodForceDistribution, StanceForces
+from .virtual_components import body_components
+
+
+@dataclass(frozen=True)
+class StanceGains:
+    """Body virtual components of eq. 5.1 (chosen by design insight and trial, §5.2)."""
+
+    b_x: float = param(60.0, "N*s/m", 0.0, 1e4, doc="x velocity damper b_x")
+    b_y: float = param(60.0, "N*s/m", 0.0, 1e4, doc="y velocity damper b_y")
+    k_z: float = param(1500.0, "N/m", 0.0, 1e5, doc="height spring k_z")
+    b_z: float = param(60.0, "N*s/m", 0.0, 1e4, doc="height damper b_z")
+    f_weight: float = param(32.0, "N", 0.0, 1e3,
+                            doc="weight compensation force f_weight (thesis: 32.0 N)")
+    k_roll: float = param(40.0, "N*m/rad", 0.0, 1e4, doc="roll spring k_roll")
+    b_roll: float = param(1.5, "N*m*s/rad", 0.0, 1e3, doc="roll damper b_roll")
+    k_pitch: float = param(60.0, "N*m/rad", 0.0, 1e4, doc="pitch spring k_pitch")
+    b_pitch: float = param(2.0, "N*m*s/rad", 0.0, 1e3, doc="pitch damper b_pitch")
+    b_yaw: float = param(3.0, "N*m*s/rad", 0.0, 1e3, doc="yaw rate damper b_yaw")
+
+
+@dataclass(frozen=True)
+class BodyState:
+    """Measured body state.
+
+    Attributes:
+        height: body height above the ground z [m].
+        R_WB: (3, 3) body orientation in the world frame.
+        v_B: (3,) body linear velocity in {B} [m/s] (REP 105 odometry twist).
+        w_B: (3,) body angular velocity in {B} [rad/s].
+    """
+
+    height: float
+    R_WB: np.ndarray
+    v_B: np.ndarray
+    w_B: np.ndarray
+
+
+@dataclass(frozen=True)
+class BodyTarget:
+    """Desired body motion from the gait planner, in the heading frame {H}.
+
+    Attributes:
+        v_xy: (2,) desired x, y velocity [m/s].
+        yaw_rate: desired yaw rate [rad/s].
+        height: desired body height z_d [m].
+        roll, pitch: desired roll and pitch [rad].
+    """
+
+    v_xy: tuple = (0.0, 0.0)
+    yaw_rate: float = 0.0
+    height: float = 0.15
+    roll: float = 0.0
+    pitch: float = 0.0
+
+
+@dataclass(frozen=True)
+class StanceOutput:
+    """One stance tick: body wrench, distributed forces and joint torques."""
+
+    wrench_B: np.ndarray      # (6,) commanded body wrench in {B} [N, N*m]
+    stance: StanceForces      # distributed per-leg forces and flags
+    torques: np.ndarray       # (m, 3) joint torques [N*m]; zero for swing legs
+
+
+def roll_pitch_yaw(R: np.ndarray) -> tuple[float, float, float]:
+    """Z-Y-X Euler angles (roll about x, pitch about y, yaw about z) [rad] of R_WB."""
+    r20 = max(-1.0, min(1.0, float(R[2, 0])))
+    return (math.atan2(float(R[2, 1]), float(R[2, 2])), -math.asin(r20),
+            math.atan2(float(R[1, 0]), float(R[0, 0])))
+
+
+class StanceController:
+    """The stance tripod controller (eq. 5.1 + distribution + eq. 4.5) for all legs.
+
+    Args:
+        kinematics: kinematics of all legs (joint order).
+        distribution: the hexapod force distribution (tripods, double support).
+        gains: body virtual component gains.
+    """
+
+    def __init__(self, kinematics: LegKinematics, distribution: HexapodForceDistribution,
+                 gains: StanceGains | None = None) -> None:
+        self.kin = kinematics
+        self.distribution = distribution
+        self.set_gains(gains or StanceGains())
+
+    def set_gains(self, gains: StanceGains) -> None:
+        validate(gains)
+        self.gains = gains
+        self.components = body_components(gains.b_x, gains.b_y, gains.k_z, gains.b_z,
+                                          gains.f_weight, gains.k_roll, gains.b_roll,
+                                          gains.k_pitch, gains.b_pitch, gains.b_yaw)
+
+    def body_wrench(self, state: BodyState, target: BodyTarget) -> np.ndarray:
+        """Eq. 5.1 in {H}, returned in {B}: (6,) [f_x, f_y, f_z, n_x, n_y, n_z]."""
+        roll, pitch, yaw = roll_pitch_yaw(state.R_WB)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        R_WH = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+        R_HB = R_WH.T @ state.R_WB
+        # Body twist in {H}: rows are (v_H, w_H).
+        twist_H = np.array((state.v_B, state.w_B), dtype=float) @ R_HB.T
+        x = np.array([0.0, 0.0, state.height, roll, pitch, 0.0])
+        x_des = np.array([0.0, 0.0, target.height, target.roll, target.pitch, 0.0])
+        xdot_des = np.array([target.v_xy[0], target.v_xy[1], 0.0, 0.0, 0.0, target.yaw_rate])
+        wrench_H = self.components.force(x, twist_H.reshape(6), x_des, xdot_des)
+        # Back to {B}: force and moment rows times R_HB (= R_HB^T applied to each).
+        return (wrench_H.reshape(2, 3) @ R_HB).reshape(6)
+
+    def update(self, q: np.ndarray, state: BodyState, target: BodyTarget,
+               share_a: float) -> StanceOutput:
+        """One control tick for the stance legs (share_a: tripod A's load share)."""
+        wrench_B = self.body_wrench(state, target)
+        return self.distribute(q, wrench_B, share_a)
+
+    def distribute(self, q: np.ndarray, wrench_B: np.ndarray, share_a: float) -> StanceOutput:
+        """Distribute a body wrench over the stance legs and map it to joint torques.
+
+        For a point foot F_i = (f_i, p_i x f_i), and J_st^T F_i reduces to -J_v^T f_i.
+        """
+        p_BF, j_v = self.kin.foot_positions_and_swing_jacobians(q)
+        stance = self.distribution.distribute(p_BF, wrench_B, share_a)
+        torques = -np.einsum("mij,mi->mj", j_v, stance.forces[:, :3])
+        return StanceOutput(wrench_B, stance, torques)

@@ -1,0 +1,48 @@
+"""config/*.yaml mirror the parameters declared in the core, and load through the checks."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+import yaml
+
+from hexapod_vmc.core.params import from_mapping
+from hexapod_vmc.core.robot_config import RobotConfig, load_robot_config
+from hexapod_vmc.core.stance_controller import StanceGains
+from hexapod_vmc.core.swing_controller import SwingGains
+
+CONFIG = Path(__file__).resolve().parent.parent / "config"
+
+
+@pytest.mark.parametrize("file, key, cls", [
+    ("robot.yaml", "robot", RobotConfig),
+    ("controller.yaml", "stance", StanceGains),
+    ("controller.yaml", "swing", SwingGains),
+])
+def test_yaml_mirrors_declared_defaults(file, key, cls):
+    data = yaml.safe_load((CONFIG / file).read_text())[key]
+    declared = {f.name for f in dataclasses.fields(cls)}
+    assert set(data) == declared
+    assert from_mapping(cls, data) == cls()
+
+
+def test_robot_config_matches_thesis_numbers():
+    cfg = load_robot_config(CONFIG / "robot.yaml")
+    assert cfg.total_mass == pytest.approx(3.8, rel=0.02)     # "approximately 3.8 kg"
+    assert cfg.thigh_length == cfg.shank_length == 0.10      # "Each leg link is 10.0 cm"
+    assert cfg.body_length == 0.45 and cfg.body_width == 0.08
+    assert cfg.nominal_height == 0.15
+    assert cfg.tripod_a == ("LF", "RM", "LR")
+    assert len(cfg.joint_names) == 18
+
+
+def test_bad_robot_file_names_the_key(tmp_path):
+    bad = tmp_path / "robot.yaml"
+    bad.write_text("robot:\n  thigh_length: -0.1\n")
+    with pytest.raises(ValueError, match="parameter 'thigh_length' = -0.1 is outside"):
+        load_robot_config(bad)
+    bad.write_text("robot:\n  tripod_a: [LF, RM, XX]\n")
+    with pytest.raises(ValueError, match=r"'tripod_a' names unknown legs \['XX'\]"):
+        load_robot_config(bad)
