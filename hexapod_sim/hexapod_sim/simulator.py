@@ -1,0 +1,281 @@
+"""ROS-free MuJoCo simulator of the hexapod: load, check, reset, step, read state.
+
+One control tick is ``control_period / timestep`` physics steps with the joint torques held
+constant (zero-order hold). Frames: world frame "odom" {W} (z up), body frame {B}
+("base_link", x forward, y left, z up). MuJoCo quaternions are w-first; this class gives
+both the quaternion (w, x, y, z) and the rotation matrix R_WB, and the ROS nodes convert
+to ROS order in one place (hexapod_vmc.ros_conversions).
+
+Initial pose (:meth:`HexapodSim.reset`): body level at the nominal height plus the foot
+radius, heading +x at the origin, joints at the inverse kinematics of the nominal stance
+(config/robot.yaml), all feet touching the ground, zero velocity; ``initial_drop`` lifts
+the whole robot by that much.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hexapod_vmc.core.kinematics import LegKinematics
+from hexapod_vmc.core.params import param, validate
+from hexapod_vmc.core.robot_config import RobotConfig
+
+from .model import BASE_BODY, build_model, check_model
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Simulator parameters (mirrored in config/simulator.yaml)."""
+
+    timestep: float = param(0.001, "s", 1e-5, 0.01, doc="physics timestep")
+    control_period: float = param(0.002, "s", 1e-4, 0.1,
+                                  doc="control tick (500 Hz); a whole multiple of timestep")
+    friction: float = param(1.0, "-", 0.0, 5.0, doc="ground sliding friction coefficient")
+    foot_radius: float = param(0.005, "m", 0.0, 0.05,
+                               doc="radius of the foot spheres (as in the model)")
+    contact_threshold: float = param(0.2, "N", 0.0, 100.0,
+                                     doc="normal force above which a foot switch reads contact")
+    initial_drop: float = param(0.0, "m", 0.0, 1.0, doc="lift of the initial pose")
+    pendulum: bool = param(False, "-", doc="add the §6.1 pendulum on the back")
+    pendulum_length: float = param(0.30, "m", 0.01, 2.0, doc="pendulum length (thesis: 30 cm)")
+    pendulum_mass: float = param(0.18, "kg", 0.001, 5.0, doc="pendulum mass (thesis: 0.18 kg)")
+    pendulum_initial_angle: float = param(0.0, "rad", -1.0, 1.0,
+                                          doc="initial pendulum angle about body y")
+    target_path: str = param("none", "-", doc="target object path: none, static, circle, line")
+    target_center: tuple = param((1.0, 0.0), "m", -100.0, 100.0,
+                                 doc="circle centre or start point (x, y) in the world")
+    target_radius: float = param(0.5, "m", 0.0, 100.0, doc="circle radius")
+    target_speed: float = param(0.1, "m/s", -10.0, 10.0, doc="speed along the path")
+    target_heading: float = param(0.0, "rad", -7.0, 7.0, doc="direction of a line path")
+    target_height: float = param(0.15, "m", 0.0, 10.0, doc="target height")
+    terrain_boxes: tuple = param((), "m", -100.0, 100.0,
+                                 doc="static boxes (x, y, z, half_x, half_y, half_z); "
+                                     "flat ground when empty")
+
+    def __post_init__(self) -> None:
+        ratio = self.control_period / self.timestep
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(f"parameter 'control_period' = {self.control_period} must be a "
+                             f"whole multiple of 'timestep' = {self.timestep}")
+        if self.target_path not in ("none", "static", "circle", "line"):
+            raise ValueError(f"parameter 'target_path' = {self.target_path!r} must be one of "
+                             f"none, static, circle, line")
+        for i, box in enumerate(self.terrain_boxes):
+            if len(box) != 6:
+                raise ValueError(f"parameter 'terrain_boxes[{i}]' = {box!r} needs 6 values")
+
+    @property
+    def substeps(self) -> int:
+        return int(round(self.control_period / self.timestep))
+
+
+@dataclass(frozen=True)
+class SimState:
+    """Everything the simulator measures at one instant (arrays are copies).
+
+    Attributes:
+        time: simulation time [s].
+        tick: control ticks since reset.
+        q, qd, tau: (18,) joint angles [rad], rates [rad/s], applied torques [N*m],
+            in config joint order.
+        p_WB: (3,) body position in {W} [m].
+        quat_WB: (4,) body orientation, MuJoCo order (w, x, y, z).
+        R_WB: (3, 3) body orientation.
+        v_W, w_W: (3,) body linear [m/s] and angular [rad/s] velocity in {W}.
+        v_B, w_B: (3,) the same in {B} (REP 105 odometry twist).
+        p_WF: (6, 3) foot positions in {W} [m].
+        contact: (6,) foot switch readings.
+        f_contact_W: (6, 3) ground reaction force on each foot in {W} [N].
+        pendulum_angle, pendulum_rate: about body y [rad], [rad/s] (NaN without pendulum).
+        p_W_target: (3,) target position [m] (NaN without target).
+    """
+
+    time: float
+    tick: int
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    p_WB: np.ndarray
+    quat_WB: np.ndarray
+    R_WB: np.ndarray
+    v_W: np.ndarray
+    w_W: np.ndarray
+    v_B: np.ndarray
+    w_B: np.ndarray
+    p_WF: np.ndarray
+    contact: np.ndarray
+    f_contact_W: np.ndarray
+    pendulum_angle: float
+    pendulum_rate: float
+    p_W_target: np.ndarray
+
+
+class HexapodSim:
+    """MuJoCo hexapod. ``step(tau)`` advances one control tick; ``state()`` reads it out.
+
+    Args:
+        robot: robot description; the model is checked against it at construction.
+        config: simulator parameters.
+        model_path: MJCF file; the packaged ``models/hexapod.xml`` by default.
+    """
+
+    def __init__(self, robot: RobotConfig | None = None, config: SimConfig | None = None,
+                 model_path: str | None = None) -> None:
+        self.robot = robot or RobotConfig()
+        self.config = config or SimConfig()
+        validate(self.config)
+        self.model = build_model(self.config, model_path)
+        check_model(self.model, self.robot)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        names = self.robot.joint_names
+        self.qpos_adr = np.array([m.jnt_qposadr[m.joint(n).id] for n in names])
+        self.qvel_adr = np.array([m.jnt_dofadr[m.joint(n).id] for n in names])
+        self.actuator_ids = np.array([m.actuator(n).id for n in names])
+        self.base_id = m.body(BASE_BODY).id
+        root = m.body(BASE_BODY).jntadr[0]
+        self.root_qpos = m.jnt_qposadr[root]
+        self.root_qvel = m.jnt_dofadr[root]
+        legs = self.robot.leg_names
+        self.foot_geoms = np.array([m.geom(f"{leg}_foot").id for leg in legs])
+        self.foot_sites = np.array([m.site(f"{leg}_foot").id for leg in legs])
+        self._foot_index = {int(g): i for i, g in enumerate(self.foot_geoms)}
+        self.pendulum_joint = m.joint("pendulum").id if self.config.pendulum else None
+        self.target_mocap = (m.body_mocapid[m.body("target").id]
+                             if self.config.target_path != "none" else None)
+        self.torque_limit = self.robot.torque_limit
+        self.kinematics = LegKinematics.from_config(self.robot)
+        self._push_until = -1.0
+        self._push_wrench = np.zeros(6)
+        self._force6 = np.zeros(6)
+        self.reset()
+
+    # Set-up ----------------------------------------------------------------------------
+    def nominal_joint_angles(self) -> np.ndarray:
+        """(18,) joint angles of the nominal stance (inverse kinematics)."""
+        return self.kinematics.inverse(np.array(self.robot.nominal_foot_positions)).reshape(-1)
+
+    def reset(self, q: np.ndarray | None = None) -> SimState:
+        """Back to the documented initial pose (or joint angles ``q``, (18,))."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        q0 = self.nominal_joint_angles() if q is None else np.asarray(q, dtype=float)
+        if q0.shape != (len(self.qpos_adr),) or not np.all(np.isfinite(q0)):
+            raise ValueError(f"q must be {len(self.qpos_adr)} finite joint angles, got {q0!r}")
+        feet = self.kinematics.foot_positions(q0.reshape(-1, 3))
+        height = -feet[:, 2].min() + self.config.foot_radius + self.config.initial_drop
+        d.qpos[self.root_qpos:self.root_qpos + 7] = [0, 0, height, 1, 0, 0, 0]
+        d.qpos[self.qpos_adr] = q0
+        if self.pendulum_joint is not None:
+            d.qpos[m.jnt_qposadr[self.pendulum_joint]] = self.config.pendulum_initial_angle
+        self.tick = 0
+        self._push_until = -1.0
+        self._update_target()
+        mujoco.mj_forward(m, d)
+        return self.state()
+
+    # Stepping --------------------------------------------------------------------------
+    def step(self, tau: np.ndarray) -> None:
+        """Hold joint torques ``tau`` (18,) [N*m] for one control tick.
+
+        Torques beyond the actuator limit are saturated by the actuators (ctrlrange).
+        Raises ValueError for a wrong length or non-finite values (the node rejects such
+        commands before they get here).
+        """
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (len(self.actuator_ids),):
+            raise ValueError(f"tau must have {len(self.actuator_ids)} values, got {tau.shape}")
+        if not np.all(np.isfinite(tau)):
+            raise ValueError(f"tau holds non-finite values: {tau.tolist()}")
+        m, d = self.model, self.data
+        d.ctrl[self.actuator_ids] = tau
+        for _ in range(self.config.substeps):
+            if d.time < self._push_until:
+                d.xfrc_applied[self.base_id] = self._push_wrench
+            else:
+                d.xfrc_applied[self.base_id] = 0.0
+            self._update_target()
+            mujoco.mj_step(m, d)
+        self.tick += 1
+
+    def push(self, force_W: np.ndarray, torque_W: np.ndarray, duration: float) -> None:
+        """Apply a constant force [N] and torque [N*m] (world frame) at the body's centre
+        of mass for ``duration`` [s] from now."""
+        f = np.asarray(force_W, dtype=float).reshape(3)
+        t = np.asarray(torque_W, dtype=float).reshape(3)
+        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(t))):
+            raise ValueError(f"push force {f.tolist()} / torque {t.tolist()} must be finite")
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"push duration must be > 0 s, got {duration!r}")
+        self._push_wrench = np.concatenate([f, t])
+        self._push_until = self.data.time + duration
+
+    def _update_target(self) -> None:
+        if self.target_mocap is None:
+            return
+        c = self.config
+        t = self.data.time
+        cx, cy = c.target_center
+        if c.target_path == "circle" and c.target_radius > 0:
+            phase = c.target_speed * t / c.target_radius
+            pos = [cx + c.target_radius * math.cos(phase), cy + c.target_radius * math.sin(phase)]
+        elif c.target_path == "line":
+            pos = [cx + c.target_speed * t * math.cos(c.target_heading),
+                   cy + c.target_speed * t * math.sin(c.target_heading)]
+        else:
+            pos = [cx, cy]
+        self.data.mocap_pos[self.target_mocap] = [*pos, c.target_height]
+
+    # Reading ---------------------------------------------------------------------------
+    def foot_contacts(self) -> tuple[np.ndarray, np.ndarray]:
+        """(6,) contact flags and (6, 3) ground reaction forces on the feet in {W} [N]."""
+        m, d = self.model, self.data
+        forces = np.zeros((len(self.foot_geoms), 3))
+        for i in range(d.ncon):
+            con = d.contact[i]
+            leg = self._foot_index.get(int(con.geom1))
+            sign = -1.0          # the normal points from geom1 to geom2
+            if leg is None:
+                leg = self._foot_index.get(int(con.geom2))
+                sign = 1.0
+            if leg is None:
+                continue
+            mujoco.mj_contactForce(m, d, i, self._force6)
+            frame = con.frame.reshape(3, 3)
+            forces[leg] += sign * (frame.T @ self._force6[:3])
+        normal = forces[:, 2]
+        return normal > self.config.contact_threshold, forces
+
+    def state(self) -> SimState:
+        m, d = self.model, self.data
+        r = self.root_qpos
+        quat = d.qpos[r + 3:r + 7].copy()
+        R_WB = d.xmat[self.base_id].reshape(3, 3).copy()
+        v_W = d.qvel[self.root_qvel:self.root_qvel + 3].copy()     # free joint: world frame
+        w_B = d.qvel[self.root_qvel + 3:self.root_qvel + 6].copy()  # free joint: body frame
+        contact, forces = self.foot_contacts()
+        if self.pendulum_joint is not None:
+            pa = float(d.qpos[m.jnt_qposadr[self.pendulum_joint]])
+            pr = float(d.qvel[m.jnt_dofadr[self.pendulum_joint]])
+        else:
+            pa = pr = float("nan")
+        target = (d.mocap_pos[self.target_mocap].copy() if self.target_mocap is not None
+                  else np.full(3, np.nan))
+        return SimState(
+            time=float(d.time), tick=self.tick,
+            q=d.qpos[self.qpos_adr].copy(), qd=d.qvel[self.qvel_adr].copy(),
+            tau=d.actuator_force[self.actuator_ids].copy(),
+            p_WB=d.qpos[r:r + 3].copy(), quat_WB=quat, R_WB=R_WB,
+            v_W=v_W, w_W=R_WB @ w_B, v_B=R_WB.T @ v_W, w_B=w_B,
+            p_WF=d.site_xpos[self.foot_sites].copy(), contact=contact, f_contact_W=forces,
+            pendulum_angle=pa, pendulum_rate=pr, p_W_target=target)
+
+    def energy(self) -> float:
+        """Kinetic plus potential energy [J] (for dissipation checks)."""
+        mujoco.mj_energyPos(self.model, self.data)
+        mujoco.mj_energyVel(self.model, self.data)
+        return float(self.data.energy[0] + self.data.energy[1])
