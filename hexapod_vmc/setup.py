@@ -20,7 +20,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "stand_controller = hexapod_vmc.nodes.stand_controller_node:main",
+            "controller = hexapod_vmc.nodes.controller_node:main",
+            "gait_planner = hexapod_vmc.nodes.gait_planner_node:main",
         ],
     },
 )

@@ -54,3 +54,27 @@ def wait_for_file(path: Path, timeout: float, proc: subprocess.Popen | None = No
             return path.exists()
         time.sleep(0.05)
     return False
+
+
+def executable(name: str) -> str:
+    """Path of a project executable in the environment running the tests."""
+    return str(Path(sys.prefix) / "bin" / name)
+
+
+def ros_args(params: dict) -> list[str]:
+    out = ["--ros-args"]
+    for key, value in params.items():
+        out += ["-p", f"{key}:={value}"]
+    return out
+
+
+def spin_until(node, predicate, timeout: float) -> bool:
+    """Spin ``node`` until ``predicate()`` holds; ``timeout`` is a bound against hangs."""
+    import rclpy
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        rclpy.spin_once(node, timeout_sec=0.02)
+    return predicate()

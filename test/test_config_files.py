@@ -46,3 +46,17 @@ def test_bad_robot_file_names_the_key(tmp_path):
     bad.write_text("robot:\n  tripod_a: [LF, RM, XX]\n")
     with pytest.raises(ValueError, match=r"'tripod_a' names unknown legs \['XX'\]"):
         load_robot_config(bad)
+
+
+def test_simulator_yaml_mirrors_declared_defaults():
+    from hexapod_sim.simulator import SimConfig
+    from hexapod_sim.simulator_node import SimNodeConfig
+
+    params = yaml.safe_load((CONFIG / "simulator.yaml").read_text())["simulator"]["ros__parameters"]
+    declared = {}
+    for cls in (SimConfig, SimNodeConfig):
+        for f in dataclasses.fields(cls):
+            value = f.default
+            declared[f.name] = list(value) if isinstance(value, tuple) else value
+    extra = {"robot_config": "", "model_path": ""}
+    assert params == {**declared, **extra}

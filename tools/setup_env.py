@@ -171,6 +171,21 @@ def ensure_python_packages(venv: Path, stamps: Stamps) -> None:
         run([py, "-m", "pip", "install", "--disable-pip-version-check", "-q", "--no-deps",
              "--no-build-isolation", "-e", str(pkg)], logfile=venv / "logs" / f"{name}.log")
         stamps.write(name, key)
+    link_executables(venv)
+
+
+def link_executables(venv: Path) -> None:
+    """Put the ROS executables (lib/<pkg>/<exe>, the ament layout) on the venv's PATH."""
+    for name in PYTHON_PACKAGES:
+        for exe in sorted((venv / "lib" / name).glob("*")):
+            if not (exe.is_file() and os.access(exe, os.X_OK)):
+                continue
+            link = venv / "bin" / exe.name
+            if link.is_symlink() and link.resolve() == exe.resolve():
+                continue
+            if link.exists() or link.is_symlink():
+                link.unlink()
+            link.symlink_to(exe)
 
 
 def check_python() -> None:

@@ -54,7 +54,7 @@ class SimConfig:
     target_height: float = param(0.15, "m", 0.0, 10.0, doc="target height")
     terrain_boxes: tuple = param((), "m", -100.0, 100.0,
                                  doc="static boxes (x, y, z, half_x, half_y, half_z); "
-                                     "flat ground when empty")
+                                     "flat ground when empty", inner=6)
 
     def __post_init__(self) -> None:
         ratio = self.control_period / self.timestep

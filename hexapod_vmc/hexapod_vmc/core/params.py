@@ -16,10 +16,14 @@ T = TypeVar("T")
 
 
 def param(default: Any, unit: str, lo: float | None = None, hi: float | None = None,
-          doc: str = "") -> Any:
-    """A dataclass field with unit, inclusive range [lo, hi] and description."""
-    return dataclasses.field(default=default,
-                             metadata={"unit": unit, "lo": lo, "hi": hi, "doc": doc})
+          doc: str = "", inner: int = 0) -> Any:
+    """A dataclass field with unit, inclusive range [lo, hi] and description.
+
+    ``inner`` is the length of each row of a tuple-of-tuples field whose default is empty
+    (so a flat list of values can be split into rows).
+    """
+    return dataclasses.field(default=default, metadata={"unit": unit, "lo": lo, "hi": hi,
+                                                        "doc": doc, "inner": inner})
 
 
 def describe(cls_or_obj: Any) -> dict[str, dict[str, Any]]:

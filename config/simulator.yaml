@@ -1,0 +1,33 @@
+# Simulator node parameters (ros2 run hexapod_sim simulator --ros-args --params-file config/simulator.yaml).
+# Physics ones mirror hexapod_sim.simulator.SimConfig, node ones SimulatorNode's SimNodeConfig;
+# test/test_config_files.py checks that this file matches the declared defaults.
+simulator:
+  ros__parameters:
+    # --- physics (SimConfig) ---
+    timestep: 0.001            # physics timestep [s, range [1e-05, 0.01]]
+    control_period: 0.002      # control tick [s, range [0.0001, 0.1]]; a whole multiple of timestep
+    friction: 1.0              # ground sliding friction coefficient [-, range [0, 5]]
+    foot_radius: 0.005         # radius of the foot spheres, as in the model [m]
+    contact_threshold: 0.2     # normal force above which a foot switch reads contact [N]
+    initial_drop: 0.0          # lift of the initial pose [m]
+    pendulum: false            # add the thesis §6.1 pendulum on the back
+    pendulum_length: 0.3       # [m] (thesis: 30 cm)
+    pendulum_mass: 0.18        # [kg] (thesis: 0.18 kg)
+    pendulum_initial_angle: 0.0  # [rad] about body y
+    target_path: none          # none, static, circle or line
+    target_center: [1.0, 0.0]  # circle centre or line start (x, y) in the world [m]
+    target_radius: 0.5         # [m]
+    target_speed: 0.1          # [m/s] along the path
+    target_heading: 0.0        # direction of a line path [rad]
+    target_height: 0.15        # [m]
+    terrain_boxes: []          # boxes (x, y, z, half_x, half_y, half_z) [m], flat list; empty = flat
+    # --- node (SimNodeConfig) ---
+    pacing: lockstep           # lockstep or realtime
+    watchdog_timeout: 0.5      # no valid command this long engages the watchdog [s]
+    watchdog_damping: 0.05     # joint damping while the watchdog is engaged [N*m*s/rad]
+    republish_period: 0.05     # lockstep: re-send the waiting state this often [s]
+    odom_rate_hz: 500.0        # /odom rate [Hz]; divides the control rate
+    contacts_rate_hz: 500.0    # /hexapod/foot_contacts rate [Hz]; divides the control rate
+    max_sim_time: 0.0          # stop after this much simulated time [s]; 0 = never
+    robot_config: ""           # robot description YAML; empty = built-in (= config/robot.yaml)
+    model_path: ""             # MJCF file; empty = packaged hexapod_sim/models/hexapod.xml

@@ -1,0 +1,327 @@
+"""ROS 2 simulator node: ``ros2 run hexapod_sim simulator``.
+
+Publishes (stamps are simulation time):
+  /joint_states            sensor_msgs/JointState       every control tick
+  /odom                    nav_msgs/Odometry            pose in "odom", twist in "base_link"
+  /hexapod/foot_contacts   hexapod_msgs/FootContacts    foot switches, positions, forces
+  /clock                   rosgraph_msgs/Clock          every control tick
+  /hexapod/pendulum        sensor_msgs/JointState       with the pendulum option
+  /hexapod/target          geometry_msgs/PointStamped   with a target path
+  /diagnostics             diagnostic_msgs/DiagnosticArray  counters, once a second
+Subscribes:
+  /hexapod/joint_torques   hexapod_msgs/JointTorques    18 torques, joint order of config
+  /hexapod/push            hexapod_msgs/BodyPush        external push on the body
+Services:
+  /hexapod/reset           std_srvs/Trigger             back to the initial pose
+
+Pacing (parameter ``pacing``):
+  lockstep  one control tick per torque command whose header.stamp equals the stamp of
+            the latest published state: deterministic, as fast as the graph allows;
+  realtime  a wall-clock timer steps every control period with the latest command,
+            counting late commands (computed from an older state) and missing ones.
+Watchdog: with no valid command for ``watchdog_timeout`` the joints get zero torque plus
+damping (``-watchdog_damping * qdot``) and a warning is logged; in lockstep mode the
+simulation then advances at the timer rate so it never freezes. A command of the wrong
+length or with NaN / inf is rejected with a throttled error and never applied.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point, PointStamped, Vector3
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
+from hexapod_vmc.core.params import param
+from hexapod_vmc.core.robot_config import load_robot_config
+from hexapod_vmc.node_main import log_final, run_node
+from hexapod_vmc.ros_conversions import ns_to_stamp, quat_wxyz_to_xyzw, stamp_to_ns
+from hexapod_vmc.ros_params import declare_config
+
+from .simulator import HexapodSim, SimConfig
+
+
+@dataclass(frozen=True)
+class SimNodeConfig:
+    """Node-level parameters of the simulator (the physics ones are SimConfig)."""
+
+    pacing: str = param("lockstep", "-", doc="lockstep or realtime")
+    watchdog_timeout: float = param(0.5, "s", 0.01, 60.0,
+                                    doc="no valid command for this long engages the watchdog "
+                                        "(wall time in lockstep, sim time in realtime)")
+    watchdog_damping: float = param(0.05, "N*m*s/rad", 0.0, 10.0,
+                                    doc="joint damping applied while the watchdog is engaged")
+    republish_period: float = param(0.05, "s", 0.001, 10.0,
+                                    doc="lockstep: re-send the waiting state this often")
+    odom_rate_hz: float = param(500.0, "Hz", 1.0, 10000.0,
+                                doc="/odom rate; a divisor of the control rate")
+    contacts_rate_hz: float = param(500.0, "Hz", 1.0, 10000.0,
+                                    doc="/hexapod/foot_contacts rate; a divisor of the "
+                                        "control rate")
+    max_sim_time: float = param(0.0, "s", 0.0, 1e7,
+                                doc="stop the node after this much simulated time (0: never)")
+
+
+def _divider(name: str, rate: float, control_rate: float) -> int:
+    div = control_rate / rate
+    if abs(div - round(div)) > 1e-6 or round(div) < 1:
+        raise ValueError(f"parameter '{name}' = {rate} Hz must divide the control rate "
+                         f"{control_rate:g} Hz")
+    return int(round(div))
+
+
+class SimulatorNode(Node):
+    def __init__(self) -> None:
+        super().__init__("simulator")
+        self.declare_parameter("robot_config", "", _desc("robot description YAML "
+                                                         "(empty: built-in defaults)"))
+        robot = load_robot_config(self.get_parameter("robot_config").value or None)
+        sim_cfg = declare_config(self, SimConfig)
+        self.cfg = declare_config(self, SimNodeConfig)
+        if self.cfg.pacing not in ("lockstep", "realtime"):
+            raise ValueError(f"parameter 'pacing' = {self.cfg.pacing!r} must be lockstep "
+                             f"or realtime")
+        self.declare_parameter("model_path", "", _desc("MJCF file (empty: packaged model)"))
+        self.sim = HexapodSim(robot, sim_cfg, self.get_parameter("model_path").value or None)
+        control_rate = 1.0 / sim_cfg.control_period
+        self.odom_div = _divider("odom_rate_hz", self.cfg.odom_rate_hz, control_rate)
+        self.contacts_div = _divider("contacts_rate_hz", self.cfg.contacts_rate_hz, control_rate)
+        self.joint_names = list(robot.joint_names)
+        self.leg_names = list(robot.leg_names)
+        self.n = len(self.joint_names)
+
+        self.pub_joints = self.create_publisher(JointState, "/joint_states", 10)
+        self.pub_odom = self.create_publisher(Odometry, "/odom", 10)
+        self.pub_contacts = self.create_publisher(FootContacts, "/hexapod/foot_contacts", 10)
+        self.pub_clock = self.create_publisher(Clock, "/clock", 10)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.pub_pend = (self.create_publisher(JointState, "/hexapod/pendulum", 10)
+                         if sim_cfg.pendulum else None)
+        self.pub_target = (self.create_publisher(PointStamped, "/hexapod/target", 10)
+                           if sim_cfg.target_path != "none" else None)
+        self.create_subscription(JointTorques, "/hexapod/joint_torques", self.torques_callback, 10)
+        self.create_subscription(BodyPush, "/hexapod/push", self.push_callback, 10)
+        self.create_service(Trigger, "/hexapod/reset", self.reset_callback)
+
+        self.counts = dict(ticks=0, commands=0, rejected=0, late=0, missing=0, stale=0,
+                           watchdog_ticks=0)
+        self.watchdog_engaged = False
+        self.latest_cmd: np.ndarray | None = None
+        self.latest_cmd_stamp = -1
+        self.latest_cmd_sim_time = -math.inf
+        self.cmd_since_tick = False
+        self.last_valid_wall = time.monotonic()
+        self.last_publish_wall = time.monotonic()
+        self.state_stamp_ns = 0
+        self.done = False
+
+        self.publish_state()
+        if self.cfg.pacing == "lockstep":
+            self.create_timer(min(self.cfg.republish_period, self.cfg.watchdog_timeout / 2),
+                              self.lockstep_timer_callback)
+        else:
+            self.create_timer(sim_cfg.control_period, self.realtime_tick_callback)
+        self.create_timer(1.0, self.publish_diagnostics)
+        self.get_logger().info(
+            f"simulator ready: {self.cfg.pacing}, control {control_rate:g} Hz, physics "
+            f"{1.0 / sim_cfg.timestep:g} Hz, pendulum={sim_cfg.pendulum}, "
+            f"target={sim_cfg.target_path}")
+
+    # Commands ----------------------------------------------------------------------------
+    def torques_callback(self, msg: JointTorques) -> None:
+        tau = np.asarray(msg.effort, dtype=float)
+        # One throttled log call per reason, so each kind of bad command is reported.
+        if tau.shape != (self.n,):
+            self.counts["rejected"] += 1
+            self.get_logger().error(f"rejected joint torque command: {tau.size} values, "
+                                    f"expected {self.n}", throttle_duration_sec=1.0)
+            return
+        if not np.all(np.isfinite(tau)):
+            self.counts["rejected"] += 1
+            self.get_logger().error("rejected joint torque command: non-finite values "
+                                    f"{tau.tolist()}", throttle_duration_sec=1.0)
+            return
+        if msg.name and list(msg.name) != self.joint_names:
+            self.counts["rejected"] += 1
+            self.get_logger().error("rejected joint torque command: joint names differ from "
+                                    f"the configured order {self.joint_names}",
+                                    throttle_duration_sec=1.0)
+            return
+        stamp = stamp_to_ns(msg.header.stamp)
+        self.counts["commands"] += 1
+        self.last_valid_wall = time.monotonic()
+        if self.watchdog_engaged:
+            self.watchdog_engaged = False
+            self.get_logger().info("watchdog released: valid torque commands again")
+        if self.cfg.pacing == "lockstep":
+            if stamp != self.state_stamp_ns:
+                self.counts["stale"] += 1
+                return
+            self.advance(tau)
+        else:
+            self.latest_cmd = tau
+            self.latest_cmd_stamp = stamp
+            self.latest_cmd_sim_time = self.sim.data.time
+            self.cmd_since_tick = True
+
+    def safe_torques(self) -> np.ndarray:
+        return -self.cfg.watchdog_damping * self.sim.data.qvel[self.sim.qvel_adr]
+
+    def engage_watchdog(self) -> None:
+        if not self.watchdog_engaged:
+            self.watchdog_engaged = True
+            self.get_logger().warning(
+                f"watchdog engaged: no valid torque command for {self.cfg.watchdog_timeout} s;"
+                f" applying zero torque plus damping")
+
+    def advance(self, tau: np.ndarray) -> None:
+        self.sim.step(tau)
+        self.counts["ticks"] += 1
+        if self.watchdog_engaged:
+            self.counts["watchdog_ticks"] += 1
+        self.publish_state()
+        if self.cfg.max_sim_time and self.sim.data.time >= self.cfg.max_sim_time - 1e-9:
+            self.done = True
+
+    def lockstep_timer_callback(self) -> None:
+        now = time.monotonic()
+        if now - self.last_valid_wall > self.cfg.watchdog_timeout:
+            self.engage_watchdog()
+            self.advance(self.safe_torques())
+        elif now - self.last_publish_wall > self.cfg.republish_period:
+            self.publish_state(republish=True)
+
+    def realtime_tick_callback(self) -> None:
+        sim_time = self.sim.data.time
+        if (self.latest_cmd is None
+                or sim_time - self.latest_cmd_sim_time > self.cfg.watchdog_timeout):
+            if self.latest_cmd is not None or sim_time > self.cfg.watchdog_timeout:
+                self.engage_watchdog()
+            tau = self.safe_torques()
+        else:
+            tau = self.latest_cmd
+        if self.latest_cmd is not None:
+            if not self.cmd_since_tick:
+                self.counts["missing"] += 1
+            elif self.latest_cmd_stamp != self.state_stamp_ns:
+                self.counts["late"] += 1
+        self.cmd_since_tick = False
+        self.advance(tau)
+
+    def push_callback(self, msg: BodyPush) -> None:
+        force = [msg.force.x, msg.force.y, msg.force.z]
+        torque = [msg.torque.x, msg.torque.y, msg.torque.z]
+        try:
+            self.sim.push(force, torque, msg.duration)
+        except ValueError as err:
+            self.get_logger().error(f"rejected push: {err}", throttle_duration_sec=1.0)
+            return
+        self.get_logger().info(f"push: force {force} N, torque {torque} N*m for "
+                               f"{msg.duration} s")
+
+    def reset_callback(self, request, response):
+        self.sim.reset()
+        self.latest_cmd = None
+        self.publish_state()
+        response.success = True
+        response.message = "reset to the initial pose"
+        return response
+
+    # Publishing --------------------------------------------------------------------------
+    def publish_state(self, republish: bool = False) -> None:
+        """Publish the current state. /joint_states goes last: it is the controller's
+        trigger, and the other topics of the same stamp are then already sent."""
+        s = self.sim.state()
+        self.last_publish_wall = time.monotonic()
+        ns = int(round(s.time * 1e9))
+        self.state_stamp_ns = ns
+        js = JointState()
+        ns_to_stamp(ns, js.header.stamp)
+        js.name = self.joint_names
+        js.position = s.q.tolist()
+        js.velocity = s.qd.tolist()
+        js.effort = s.tau.tolist()
+        if not republish:
+            self.publish_others(s, js.header.stamp)
+        self.pub_joints.publish(js)
+
+    def publish_others(self, s, stamp) -> None:
+        clock = Clock()
+        clock.clock = stamp
+        self.pub_clock.publish(clock)
+        tick = s.tick
+        if tick % self.odom_div == 0:
+            od = Odometry()
+            od.header.stamp = stamp
+            od.header.frame_id = "odom"
+            od.child_frame_id = "base_link"
+            p = od.pose.pose.position
+            p.x, p.y, p.z = s.p_WB.tolist()
+            o = od.pose.pose.orientation
+            o.x, o.y, o.z, o.w = quat_wxyz_to_xyzw(s.quat_WB)
+            lin, ang = od.twist.twist.linear, od.twist.twist.angular
+            lin.x, lin.y, lin.z = s.v_B.tolist()
+            ang.x, ang.y, ang.z = s.w_B.tolist()
+            self.pub_odom.publish(od)
+        if tick % self.contacts_div == 0:
+            fc = FootContacts()
+            fc.header.stamp = stamp
+            fc.header.frame_id = "odom"
+            fc.leg_names = self.leg_names
+            fc.in_contact = [bool(c) for c in s.contact]
+            fc.position = [Point(x=x, y=y, z=z) for x, y, z in s.p_WF.tolist()]
+            fc.force = [Vector3(x=x, y=y, z=z) for x, y, z in s.f_contact_W.tolist()]
+            self.pub_contacts.publish(fc)
+        if self.pub_pend is not None:
+            pj = JointState()
+            pj.header.stamp = stamp
+            pj.name = ["pendulum"]
+            pj.position = [s.pendulum_angle]
+            pj.velocity = [s.pendulum_rate]
+            self.pub_pend.publish(pj)
+        if self.pub_target is not None:
+            pt = PointStamped()
+            pt.header.stamp = stamp
+            pt.header.frame_id = "odom"
+            pt.point.x, pt.point.y, pt.point.z = s.p_W_target.tolist()
+            self.pub_target.publish(pt)
+
+    def publish_diagnostics(self) -> None:
+        status = DiagnosticStatus()
+        status.name = "hexapod_sim: simulator"
+        status.hardware_id = "mujoco"
+        status.level = DiagnosticStatus.WARN if self.watchdog_engaged else DiagnosticStatus.OK
+        status.message = "watchdog engaged" if self.watchdog_engaged else "ok"
+        values = dict(self.counts, sim_time=f"{self.sim.data.time:.3f}",
+                      pacing=self.cfg.pacing, watchdog="engaged" if self.watchdog_engaged else "ok")
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        arr = DiagnosticArray()
+        ns_to_stamp(self.state_stamp_ns, arr.header.stamp)
+        arr.status = [status]
+        self.pub_diag.publish(arr)
+
+    def on_shutdown(self) -> None:
+        counts = ", ".join(f"{k}={v}" for k, v in self.counts.items())
+        log_final(self, f"simulator stopped at t = {self.sim.data.time:.3f} s: {counts}")
+
+
+def _desc(text: str):
+    from rcl_interfaces.msg import ParameterDescriptor
+    return ParameterDescriptor(description=text)
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(SimulatorNode, "simulator", args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,50 @@
+"""The shared ``main()`` of the project's nodes (ROS 2 demo pattern).
+
+init / spin / except (KeyboardInterrupt, ExternalShutdownException) / finally destroy +
+try_shutdown. A ValueError raised while the node starts (a bad parameter, a model that
+does not match the config) is printed with the node's name and exits with status 2.
+A node may define ``done`` (stop spinning when true) and ``on_shutdown()`` (called once
+at the end, also after Ctrl-C; the ROS context may already be shut down then, so it
+should only log or write files).
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+
+def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        while rclpy.ok() and not getattr(node, "done", False):
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as err:
+        print(f"{name}: {err}", file=sys.stderr, flush=True)
+        code = 2
+    finally:
+        if node is not None:
+            shutdown = getattr(node, "on_shutdown", None)
+            if shutdown is not None:
+                shutdown()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if code:
+        raise SystemExit(code)
+
+
+def log_final(node: Node, text: str) -> None:
+    """Log a closing line; after Ctrl-C the context is gone, so print it instead."""
+    if rclpy.ok():
+        node.get_logger().info(text)
+    else:
+        print(f"[INFO] [{node.get_name()}]: {text}", file=sys.stderr, flush=True)

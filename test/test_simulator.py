@@ -1,0 +1,188 @@
+"""The MuJoCo hexapod and the ROS-free simulator class (thesis §5.1 numbers)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from hexapod_sim.model import ModelMismatchError
+from hexapod_sim.simulator import HexapodSim, SimConfig
+from hexapod_vmc.core.kinematics import LegKinematics
+from hexapod_vmc.core.robot_config import RobotConfig
+
+CFG = RobotConfig()
+
+
+@pytest.fixture(scope="module")
+def sim() -> HexapodSim:
+    return HexapodSim(CFG, SimConfig())
+
+
+def subtree_mass(model: mujoco.MjModel, body: str) -> float:
+    root = model.body(body).id
+    ids = [b for b in range(model.nbody) if _is_descendant(model, b, root)]
+    return float(sum(model.body_mass[b] for b in ids))
+
+
+def _is_descendant(model, b, root) -> bool:
+    while b != 0:
+        if b == root:
+            return True
+        b = model.body_parentid[b]
+    return False
+
+
+def test_mass_and_dimensions_match_the_thesis(sim):
+    m = sim.model
+    assert sum(m.body_mass) == pytest.approx(3.8, rel=0.02)            # "about 3.8 kg"
+    for leg in CFG.leg_names:
+        assert subtree_mass(m, f"{leg}_hip") == pytest.approx(0.07, rel=0.02)  # per leg
+        thigh = np.linalg.norm(m.body(f"{leg}_shank").pos)
+        shank = np.linalg.norm(m.site(f"{leg}_foot").pos)
+        assert thigh == pytest.approx(0.10, rel=0.02) and shank == pytest.approx(0.10, rel=0.02)
+    size = m.geom("body").size
+    assert 2 * size[0] == pytest.approx(0.45, rel=0.02)                # 45.0 cm long
+    assert 2 * size[1] == pytest.approx(0.08, rel=0.02)                # 8.0 cm wide
+    assert m.nu == 18 and m.opt.timestep == 0.001
+
+
+def test_swing_jacobian_matches_mujoco(sim):
+    """The core's J_v (foot relative to body, in {B}) equals MuJoCo's site Jacobian
+    restricted to the leg joints and rotated into the body frame."""
+    rng = np.random.default_rng(0)
+    kin = LegKinematics.from_config(CFG)
+    m, d = sim.model, sim.data
+    for _ in range(3):
+        q = rng.uniform(-0.6, 0.3, size=18)
+        sim.reset(q)
+        R_WB = d.xmat[sim.base_id].reshape(3, 3)
+        jv = kin.swing_jacobians(q.reshape(6, 3))
+        p_B = kin.foot_positions(q.reshape(6, 3))
+        for leg in range(6):
+            jacp = np.zeros((3, m.nv))
+            mujoco.mj_jacSite(m, d, jacp, None, sim.foot_sites[leg])
+            cols = sim.qvel_adr[3 * leg:3 * leg + 3]
+            np.testing.assert_allclose(R_WB.T @ jacp[:, cols], jv[leg], atol=1e-10)
+            p_W = d.site_xpos[sim.foot_sites[leg]]
+            np.testing.assert_allclose(R_WB.T @ (p_W - d.xpos[sim.base_id]), p_B[leg],
+                                       atol=1e-10)
+    sim.reset()
+
+
+def test_zero_torque_settles_without_nan_and_dissipates():
+    sim = HexapodSim(CFG, SimConfig(initial_drop=0.02))
+    e0 = sim.energy()
+    for _ in range(1500):                                   # 3 s
+        sim.step(np.zeros(18))
+    s = sim.state()
+    assert np.all(np.isfinite(s.q)) and np.all(np.isfinite(s.p_WB))
+    assert sim.energy() < e0 - 0.5                          # it fell and lost energy
+    assert np.abs(s.v_W).max() < 0.05                       # and came to rest
+    assert s.p_WB[2] > 0.0                                  # on, not through, the floor
+
+
+def test_joint_pd_stand_settles_at_the_kinematic_height():
+    """A joint PD to the nominal stance holds the body at the height the kinematics
+    predict: nominal foot depth 0.15 m below the body plus the 5 mm foot radius."""
+    sim = HexapodSim(CFG, SimConfig(initial_drop=0.01))
+    q0 = sim.nominal_joint_angles()
+    for _ in range(1500):
+        s = sim.state()
+        sim.step(60.0 * (q0 - s.q) - 0.5 * s.qd)       # kd < 2 I / dt (see model notes)
+    s = sim.state()
+    predicted = -np.array(CFG.nominal_foot_positions)[:, 2].mean() + 0.005
+    assert s.p_WB[2] == pytest.approx(predicted, abs=0.005)
+    assert s.contact.all()
+    # Ground reaction forces carry the weight (3.8 kg * g).
+    assert s.f_contact_W[:, 2].sum() == pytest.approx(sum(sim.model.body_mass) * 9.81, rel=1e-3)
+
+
+def test_contact_flags_agree_with_foot_heights():
+    sim = HexapodSim(CFG, SimConfig())
+    q0 = sim.nominal_joint_angles()
+    lifted = CFG.leg_index("LM")
+    q_lift = q0.copy()
+    q_lift[3 * lifted + 1] += 0.5                             # raise the LM thigh
+    for i in range(1500):
+        s = sim.state()
+        target = q0 if i < 500 else q_lift
+        sim.step(60.0 * (target - s.q) - 0.5 * s.qd)
+    s = sim.state()
+    foot_z = s.p_WF[:, 2]
+    for leg in range(6):
+        if leg == lifted:
+            assert foot_z[leg] > 0.02 and not s.contact[leg]
+        else:
+            assert foot_z[leg] < 0.0065 and s.contact[leg]   # sphere centre at ~5 mm
+
+
+def test_model_config_mismatch_names_the_mismatch():
+    with pytest.raises(ModelMismatchError, match=r"thigh length of LF: model 0.100000 m, "
+                                                 r"config 0.12 m"):
+        HexapodSim(dataclasses.replace(CFG, thigh_length=0.12), SimConfig())
+    hips = list(CFG.hip_positions)
+    hips[5] = (-0.2, -0.04, 0.0)
+    with pytest.raises(ModelMismatchError, match="hip position of RR"):
+        HexapodSim(dataclasses.replace(CFG, hip_positions=tuple(hips)), SimConfig())
+    reordered = dataclasses.replace(CFG, leg_names=("LM", "LF", "LR", "RF", "RM", "RR"))
+    with pytest.raises(ModelMismatchError, match="actuator joint order"):
+        HexapodSim(reordered, SimConfig())
+
+
+def test_bad_sim_config_and_inputs_raise():
+    with pytest.raises(ValueError, match="whole multiple of 'timestep'"):
+        SimConfig(timestep=0.001, control_period=0.0025)
+    with pytest.raises(ValueError, match="target_path"):
+        SimConfig(target_path="spiral")
+    sim = HexapodSim(CFG, SimConfig())
+    with pytest.raises(ValueError, match="tau must have 18 values"):
+        sim.step(np.zeros(17))
+    with pytest.raises(ValueError, match="tau holds non-finite"):
+        sim.step(np.full(18, np.nan))
+
+
+def test_pendulum_and_target_options():
+    """Pendulum (§6.1: 30 cm, 0.18 kg, pin about y): released at 0.05 rad on a robot
+    held still, it falls the way it leans. The target moves on its circle at its speed."""
+    cfg = SimConfig(pendulum=True, pendulum_initial_angle=0.05, target_path="circle",
+                    target_center=(1.0, 0.0), target_radius=0.5, target_speed=0.1)
+    sim = HexapodSim(CFG, cfg)
+    assert sim.model.body("pendulum").mass[0] == pytest.approx(0.18, rel=0.02)  # bob + 2 g rod
+    assert np.allclose(sim.model.geom("pendulum_rod").size[1], 0.15)   # half-length 15 cm
+    q0 = sim.nominal_joint_angles()
+    for _ in range(150):                                      # 0.3 s
+        s = sim.state()
+        sim.step(60.0 * (q0 - s.q) - 0.5 * s.qd)
+    s = sim.state()
+    assert s.pendulum_angle > 0.1                             # falling toward +angle
+    # Target: arc length = speed * t on a 0.5 m circle about (1, 0).
+    angle = 0.1 * s.time / 0.5
+    np.testing.assert_allclose(s.p_W_target[:2], [1 + 0.5 * np.cos(angle), 0.5 * np.sin(angle)],
+                               atol=1e-3)
+
+
+def test_push_moves_the_body():
+    sim = HexapodSim(CFG, SimConfig())
+    q0 = sim.nominal_joint_angles()
+    sim.push([0.0, 40.0, 0.0], [0, 0, 0], duration=0.05)     # 2 N*s sideways
+    for _ in range(50):
+        s = sim.state()
+        sim.step(60.0 * (q0 - s.q) - 0.5 * s.qd)
+    assert sim.state().p_WB[1] > 0.005
+    with pytest.raises(ValueError, match="push duration must be > 0"):
+        sim.push([1, 0, 0], [0, 0, 0], 0.0)
+
+
+def test_same_inputs_give_the_same_numbers_twice():
+    def run():
+        sim = HexapodSim(CFG, SimConfig(initial_drop=0.01))
+        q0 = sim.nominal_joint_angles()
+        for _ in range(300):
+            s = sim.state()
+            sim.step(60.0 * (q0 - s.q) - 0.5 * s.qd)
+        return sim.state()
+    a, b = run(), run()
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.p_WB, b.p_WB)

@@ -1,0 +1,195 @@
+"""The simulator node as a separate process over DDS: lockstep stepping, rejected commands,
+the watchdog, real-time publishing rates and start-up parameter checks."""
+
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+
+from ros_helpers import executable, ros_args, spin_until, start, stop
+
+rclpy = pytest.importorskip("rclpy")
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from hexapod_msgs.msg import FootContacts, JointTorques  # noqa: E402
+
+pytestmark = pytest.mark.ros
+CONTROL_PERIOD_NS = 2_000_000
+
+
+def ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+class Probe:
+    """The test's own node: records what the simulator publishes, sends torques."""
+
+    def __init__(self, node):
+        self.node = node
+        self.joint_stamps: list[int] = []
+        self.odom_stamps: list[int] = []
+        self.contact_stamps: list[int] = []
+        self.diag: dict[str, str] = {}
+        self.pub = node.create_publisher(JointTorques, "/hexapod/joint_torques", 100)
+        self.subs = [
+            node.create_subscription(JointState, "/joint_states", self.on_joints, 100),
+            node.create_subscription(Odometry, "/odom", self.on_odom, 100),
+            node.create_subscription(FootContacts, "/hexapod/foot_contacts", self.on_contacts, 100),
+            node.create_subscription(DiagnosticArray, "/diagnostics", self.on_diag, 10),
+        ]
+        self.answer = 0          # answer this many more new states with zero torque
+        self.answered: set[int] = set()
+
+    def close(self):
+        for sub in self.subs:
+            self.node.destroy_subscription(sub)
+        self.node.destroy_publisher(self.pub)
+
+    def unique_stamps(self) -> list[int]:
+        return sorted(set(self.joint_stamps))
+
+    def on_joints(self, msg):
+        """Answer like a controller: every state, including a re-sent one (our earlier
+        answer may have been lost while discovery was still going on)."""
+        stamp = ns(msg.header.stamp)
+        self.joint_stamps.append(stamp)
+        if stamp in self.answered:
+            self.send(msg.header.stamp, [0.0] * 18)
+        elif self.answer > 0:
+            self.answer -= 1
+            self.answered.add(stamp)
+            self.send(msg.header.stamp, [0.0] * 18)
+
+    def send(self, stamp, effort):
+        cmd = JointTorques()
+        cmd.header.stamp = stamp
+        cmd.effort = effort
+        self.pub.publish(cmd)
+
+    def on_odom(self, msg):
+        self.odom_stamps.append(ns(msg.header.stamp))
+
+    def on_contacts(self, msg):
+        self.contact_stamps.append(ns(msg.header.stamp))
+
+    def on_diag(self, msg):
+        for status in msg.status:
+            if status.name.startswith("hexapod_sim"):
+                self.diag = {kv.key: kv.value for kv in status.values}
+
+
+@pytest.fixture(scope="module")
+def ros_node():
+    rclpy.init()
+    node = rclpy.create_node("simulator_test_probe")
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+@pytest.fixture
+def probe(ros_node):
+    p = Probe(ros_node)
+    yield p
+    p.close()
+
+
+def start_sim(tmp_path, **params):
+    log = tmp_path / "simulator.log"
+    proc = start([executable("simulator"), *ros_args(params)], log)
+    return proc, log
+
+
+def test_lockstep_steps_exactly_once_per_command(tmp_path, probe, ros_node):
+    proc, log = start_sim(tmp_path, watchdog_timeout=60.0)
+    try:
+        assert spin_until(ros_node, lambda: probe.joint_stamps, 60), log.read_text()
+        probe.answer = 300
+        assert spin_until(ros_node, lambda: len(probe.unique_stamps()) == 301, 120), \
+            (len(probe.unique_stamps()), log.read_text())
+        # Nothing more may happen without commands (republishing keeps the same stamp).
+        spin_until(ros_node, lambda: False, 1.0)
+        stamps = probe.unique_stamps()
+        assert len(stamps) == 301
+        assert stamps == [k * CONTROL_PERIOD_NS for k in range(301)]
+        assert spin_until(ros_node, lambda: probe.diag.get("ticks") == "300", 5), probe.diag
+        assert probe.diag["commands"] == "300" and probe.diag["rejected"] == "0"
+    finally:
+        assert stop(proc) == 0, log.read_text()
+
+
+def test_rejected_commands_are_not_applied(tmp_path, probe, ros_node):
+    proc, log = start_sim(tmp_path, watchdog_timeout=60.0)
+    try:
+        assert spin_until(ros_node, lambda: probe.joint_stamps, 60), log.read_text()
+        from builtin_interfaces.msg import Time
+        t0 = Time(sec=0, nanosec=0)
+        probe.send(t0, [0.0] * 17)                       # wrong length
+        probe.send(t0, [0.0] * 17 + [float("nan")])      # NaN
+        probe.send(t0, [float("inf")] + [0.0] * 17)      # inf
+        spin_until(ros_node, lambda: False, 1.0)
+        assert probe.unique_stamps() == [0]              # none of them stepped the sim
+        probe.send(t0, [0.0] * 18)                       # a valid one does
+        assert spin_until(ros_node, lambda: probe.unique_stamps() == [0, CONTROL_PERIOD_NS], 10)
+        assert spin_until(ros_node, lambda: probe.diag.get("rejected") == "3"
+                          and probe.diag.get("ticks") == "1", 5), probe.diag
+    finally:
+        stop(proc)
+    text = log.read_text()
+    assert "rejected joint torque command: 17 values, expected 18" in text
+    assert "rejected joint torque command: non-finite values" in text
+
+
+def test_watchdog_engages_and_releases(tmp_path, probe, ros_node):
+    proc, log = start_sim(tmp_path, watchdog_timeout=0.3)
+    try:
+        assert spin_until(ros_node, lambda: probe.diag.get("watchdog") == "engaged", 30), \
+            log.read_text()
+        engaged_ticks = int(probe.diag["ticks"])
+        assert len(probe.unique_stamps()) >= 2           # it kept stepping, safely
+        probe.answer = 10 ** 6
+        assert spin_until(ros_node, lambda: probe.diag.get("watchdog") == "ok"
+                          and int(probe.diag.get("commands", 0)) > 50, 30), probe.diag
+        assert int(probe.diag["ticks"]) > engaged_ticks
+    finally:
+        probe.answer = 0
+        stop(proc)
+    text = log.read_text()
+    assert "watchdog engaged" in text and "watchdog released" in text
+
+
+def test_realtime_publishes_at_the_configured_rates(tmp_path, probe, ros_node):
+    proc, log = start_sim(tmp_path, pacing="realtime", odom_rate_hz=100.0,
+                          contacts_rate_hz=250.0, watchdog_timeout=60.0)
+    try:
+        probe.answer = 10 ** 6
+        assert spin_until(ros_node, lambda: len(probe.odom_stamps) >= 60, 60), log.read_text()
+        assert spin_until(ros_node, lambda: "late" in probe.diag, 5)
+    finally:
+        probe.answer = 0
+        stop(proc)
+    # Rates in simulation time: every state is one 2 ms tick; odom every 10 ms; contacts
+    # every 4 ms. (No wall-clock assertion: late and missing counts are reported instead.)
+    js = probe.unique_stamps()
+    assert all(b - a == CONTROL_PERIOD_NS for a, b in zip(js, js[1:]))
+    od = sorted(set(probe.odom_stamps))
+    assert all(b - a == 10_000_000 for a, b in zip(od, od[1:]))
+    fc = sorted(set(probe.contact_stamps))
+    assert all(b - a == 4_000_000 for a, b in zip(fc, fc[1:]))
+    assert {"late", "missing"} <= set(probe.diag)
+
+
+@pytest.mark.parametrize("params, message", [
+    ({"timestep": -0.5}, "parameter 'timestep' is refused (physics timestep [s, range "
+                         "[1e-05, 0.01]]): Invalid parameter value (-0.5)"),
+    ({"odom_rate_hz": 300.0}, "parameter 'odom_rate_hz' = 300.0 Hz must divide"),
+    ({"pacing": "fast"}, "parameter 'pacing' = 'fast' must be lockstep or realtime"),
+])
+def test_bad_parameter_stops_start_up_with_its_name(params, message):
+    out = subprocess.run([executable("simulator"), *ros_args(params)], capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode != 0
+    assert message in out.stdout + out.stderr
