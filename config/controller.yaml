@@ -2,9 +2,9 @@
 # Mirrors StanceGains / SwingGains in hexapod_vmc.core; test/test_config_files.py checks them.
 stance:
   # x velocity damper b_x [N*s/m, range [0.0, 10000.0]]
-  b_x: 60.0
+  b_x: 150.0
   # y velocity damper b_y [N*s/m, range [0.0, 10000.0]]
-  b_y: 60.0
+  b_y: 150.0
   # height spring k_z [N/m, range [0.0, 100000.0]]
   k_z: 1500.0
   # height damper b_z [N*s/m, range [0.0, 10000.0]]
@@ -20,7 +20,9 @@ stance:
   # pitch damper b_pitch [N*m*s/rad, range [0.0, 1000.0]]
   b_pitch: 2.0
   # yaw rate damper b_yaw [N*m*s/rad, range [0.0, 1000.0]]
-  b_yaw: 3.0
+  b_yaw: 6.0
+  # least normal force a stance foot may be asked for; the wrench beyond weight support is scaled down to respect it (feet cannot pull, App. A.4) [N, range [-1000.0, 1000.0]]
+  min_foot_force: 1.0
 swing:
   # swing foot spring k_leg [N/m, range [0.0, 100000.0]]
   k_leg: 300.0

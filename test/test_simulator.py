@@ -91,7 +91,7 @@ def test_joint_pd_stand_settles_at_the_kinematic_height():
     q0 = sim.nominal_joint_angles()
     for _ in range(1500):
         s = sim.state()
-        sim.step(60.0 * (q0 - s.q) - 0.5 * s.qd)       # kd < 2 I / dt (see model notes)
+        sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)      # kd < 2 I / dt (see model notes)
     s = sim.state()
     predicted = -np.array(CFG.nominal_foot_positions)[:, 2].mean() + 0.005
     assert s.p_WB[2] == pytest.approx(predicted, abs=0.005)
@@ -109,7 +109,7 @@ def test_contact_flags_agree_with_foot_heights():
     for i in range(1500):
         s = sim.state()
         target = q0 if i < 500 else q_lift
-        sim.step(60.0 * (target - s.q) - 0.5 * s.qd)
+        sim.step(60.0 * (target - s.q) - 0.15 * s.qd)
     s = sim.state()
     foot_z = s.p_WF[:, 2]
     for leg in range(6):
@@ -155,7 +155,7 @@ def test_pendulum_and_target_options():
     q0 = sim.nominal_joint_angles()
     for _ in range(150):                                      # 0.3 s
         s = sim.state()
-        sim.step(60.0 * (q0 - s.q) - 0.5 * s.qd)
+        sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)
     s = sim.state()
     assert s.pendulum_angle > 0.1                             # falling toward +angle
     # Target: arc length = speed * t on a 0.5 m circle about (1, 0).
@@ -170,7 +170,7 @@ def test_push_moves_the_body():
     sim.push([0.0, 40.0, 0.0], [0, 0, 0], duration=0.05)     # 2 N*s sideways
     for _ in range(50):
         s = sim.state()
-        sim.step(60.0 * (q0 - s.q) - 0.5 * s.qd)
+        sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)
     assert sim.state().p_WB[1] > 0.005
     with pytest.raises(ValueError, match="push duration must be > 0"):
         sim.push([1, 0, 0], [0, 0, 0], 0.0)
@@ -182,7 +182,7 @@ def test_same_inputs_give_the_same_numbers_twice():
         q0 = sim.nominal_joint_angles()
         for _ in range(300):
             s = sim.state()
-            sim.step(60.0 * (q0 - s.q) - 0.5 * s.qd)
+            sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)
         return sim.state()
     a, b = run(), run()
     assert np.array_equal(a.q, b.q) and np.array_equal(a.p_WB, b.p_WB)

@@ -6,8 +6,9 @@
   Project choices (not in the thesis; mirrored in config/robot.yaml and checked at start-up):
   hips at x = +0.16 / 0 / -0.16 m, y = +-0.04 m; body height 6 cm; joint ranges; torque limit
   6 N*m; point feet as 5 mm spheres; ground friction 1.0; motor rotor inertia (armature)
-  1e-3 kg*m^2 (reflected gear-motor inertia; it bounds the joint damping a 500 Hz
-  controller can apply stably, kd < 2 I / dt) and joint damping 0.005 N*m*s/rad.
+  3e-4 kg*m^2 (reflected gear-motor inertia; it bounds the joint damping a 500 Hz
+  controller can apply stably, kd < 2 I / dt = 0.3 N*m*s/rad; larger values slow the swing
+  legs and their reaction on the body limits the top speed) and joint damping 0.005 N*m*s/rad.
   Joint order (actuators, config/robot.yaml): LF, LM, LR, RF, RM, RR, each hip_z, hip_x, knee.
   Right legs are mirrored: their axes are -z, -x, -x, so a positive angle means the same
   motion on both sides (+hip_z swings the foot backward, +hip_x lifts the thigh).
@@ -31,7 +32,7 @@
     <material name="foot" rgba="0.1 0.1 0.1 1"/>
   </asset>
   <default>
-    <joint damping="0.005" armature="0.001" limited="true"/>
+    <joint damping="0.005" armature="0.0003" limited="true"/>
     <geom contype="0" conaffinity="0" condim="3" friction="1.0 0.005 0.0001"/>
     <motor ctrllimited="true" ctrlrange="-6 6" gear="1"/>
     <default class="link">

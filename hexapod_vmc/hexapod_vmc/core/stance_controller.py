@@ -25,8 +25,8 @@ from .virtual_components import body_components
 class StanceGains:
     """Body virtual components of eq. 5.1 (chosen by design insight and trial, §5.2)."""
 
-    b_x: float = param(60.0, "N*s/m", 0.0, 1e4, doc="x velocity damper b_x")
-    b_y: float = param(60.0, "N*s/m", 0.0, 1e4, doc="y velocity damper b_y")
+    b_x: float = param(150.0, "N*s/m", 0.0, 1e4, doc="x velocity damper b_x")
+    b_y: float = param(150.0, "N*s/m", 0.0, 1e4, doc="y velocity damper b_y")
     k_z: float = param(1500.0, "N/m", 0.0, 1e5, doc="height spring k_z")
     b_z: float = param(60.0, "N*s/m", 0.0, 1e4, doc="height damper b_z")
     f_weight: float = param(32.0, "N", 0.0, 1e3,
@@ -35,7 +35,11 @@ class StanceGains:
     b_roll: float = param(1.5, "N*m*s/rad", 0.0, 1e3, doc="roll damper b_roll")
     k_pitch: float = param(60.0, "N*m/rad", 0.0, 1e4, doc="pitch spring k_pitch")
     b_pitch: float = param(2.0, "N*m*s/rad", 0.0, 1e3, doc="pitch damper b_pitch")
-    b_yaw: float = param(3.0, "N*m*s/rad", 0.0, 1e3, doc="yaw rate damper b_yaw")
+    b_yaw: float = param(6.0, "N*m*s/rad", 0.0, 1e3, doc="yaw rate damper b_yaw")
+    min_foot_force: float = param(1.0, "N", -1e3, 1e3,
+                                  doc="least normal force a stance foot may be asked for; "
+                                      "the wrench beyond weight support is scaled down to "
+                                      "respect it (feet cannot pull, App. A.4)")
 
 
 @dataclass(frozen=True)
@@ -77,9 +81,10 @@ class BodyTarget:
 class StanceOutput:
     """One stance tick: body wrench, distributed forces and joint torques."""
 
-    wrench_B: np.ndarray      # (6,) commanded body wrench in {B} [N, N*m]
+    wrench_B: np.ndarray      # (6,) body wrench applied, in {B} [N, N*m]
     stance: StanceForces      # distributed per-leg forces and flags
     torques: np.ndarray       # (m, 3) joint torques [N*m]; zero for swing legs
+    wrench_scale: float = 1.0  # fraction of the wrench beyond weight support applied
 
 
 def roll_pitch_yaw(R: np.ndarray) -> tuple[float, float, float]:
@@ -139,5 +144,36 @@ class StanceController:
         """
         p_BF, j_v = self.kin.foot_positions_and_swing_jacobians(q)
         stance = self.distribution.distribute(p_BF, wrench_B, share_a)
+        scale = 1.0
+        f_min = self.gains.min_foot_force
+        legs = self.distribution.stance_legs(share_a)
+        if np.any(stance.forces[legs, 2] < f_min):
+            stance, wrench_B, scale = self._respect_unilateral(p_BF, wrench_B, share_a,
+                                                               stance, legs, f_min)
         torques = -np.einsum("mij,mi->mj", j_v, stance.forces[:, :3])
-        return StanceOutput(wrench_B, stance, torques)
+        return StanceOutput(wrench_B, stance, torques, scale)
+
+    def _respect_unilateral(self, p_BF, wrench_B, share_a, stance, legs, f_min):
+        """Scale the part of the wrench beyond weight support so no stance foot pulls.
+
+        Forces are linear in the wrench: with w = w0 + a (w - w0), w0 = (0, 0, f_z, 0, 0, 0),
+        every stance foot's normal force is f0 + a f1; a is the largest value in [0, 1]
+        keeping all of them >= f_min (0 when even w0 needs pulling: the body is outside
+        the support polygon, and only w0 is applied).
+        """
+        base = np.zeros(6)
+        base[2] = wrench_B[2]
+        s0 = self.distribution.distribute(p_BF, base, share_a)
+        f0 = s0.forces[legs, 2]
+        f1 = stance.forces[legs, 2] - f0
+        alpha = 1.0
+        for a, b in zip(f0.tolist(), f1.tolist()):
+            if b < 0.0 and a + alpha * b < f_min:
+                alpha = min(alpha, max(0.0, (f_min - a) / b))
+        forces = s0.forces + alpha * (stance.forces - s0.forces)
+        wrench = base + alpha * (wrench_B - base)
+        residual = s0.residual + alpha * (stance.residual - s0.residual)
+        scaled = StanceForces(forces, stance.admissible and s0.admissible,
+                              stance.fallback or s0.fallback, residual,
+                              max(stance.condition, s0.condition), forces[:, 2] < 0.0)
+        return scaled, wrench, alpha

@@ -181,6 +181,14 @@ class HexapodForceDistribution:
         self.distributors = {k: TripodDistributor(sides[v], max_condition)
                              for k, v in self.tripods.items()}
 
+    def stance_legs(self, share_a: float) -> np.ndarray:
+        """Indices of the legs that carry load for tripod A's share ``share_a``."""
+        if share_a >= 1.0:
+            return self.tripods["A"]
+        if share_a <= 0.0:
+            return self.tripods["B"]
+        return np.concatenate([self.tripods["A"], self.tripods["B"]])
+
     def distribute(self, p_BF: np.ndarray, wrench: np.ndarray, share_a: float) -> StanceForces:
         """Forces (6, 6) for feet p_BF (6, 3) [m], body wrench (6,), tripod A's share.
 

@@ -1,0 +1,277 @@
+"""The walking control algorithm (thesis §5.3): user inputs -> desired body motion, walk
+state, leg roles, load share and swing-foot targets, through virtual pod legs.
+
+Inputs: speed V_mag [m/s], heading V_ang [rad, body frame, CCW+] and turn rate Omega
+[rad/s] (WalkCommand), limited to documented ranges and rate-limited by an acceleration
+bound; the measured joint angles, body attitude and foot switches.
+
+Virtual pod leg (Fig. 5-2): the centroid of a tripod's feet; each foot keeps a fixed
+offset from it (its nominal stance position, config/robot.yaml). Everything is planned
+in the body frame {B} (foot positions relative to the body, as the swing controller of
+eq. 5.2 takes them).
+
+Lag: under the commanded body motion (v_d, Omega) a stance foot at p moves backward
+relative to the body with velocity ``-(v_d + Omega x p)``. The lag of a tripod is the
+mean displacement of its feet from their nominal positions along that direction,
+normalised by the tripod's mean foot speed, in metres. For straight walking it is the
+thesis' distance between the body's centre and the pod projected on the trajectory;
+the same rule also triggers steps when turning on the spot.
+
+Thresholds: the half stride is ``D = clip(stance_time * |foot speed| / 2, min_step,
+max_step)``. The swing tripod is put down when the supporting tripod's lag reaches
+``D - lead`` with ``lead = min(D / 2, |foot speed| * touchdown_lead)`` (the Down state and
+the load transfer take time, during which the support keeps lagging), and its feet are
+aimed as far ahead as the support will be behind then (mirroring it). In the Down state
+the foot targets move with the ground, so the feet land without speed relative to it.
+The lift threshold is ``lift_fraction * D``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
+from .kinematics import LegKinematics
+from .params import param, validate
+from .robot_config import RobotConfig
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """Gait planner parameters (mirrored in config/gait_planner.yaml)."""
+
+    max_speed: float = param(1.0, "m/s", 0.0, 3.0, doc="speed command limit")
+    max_turn_rate: float = param(1.5, "rad/s", 0.0, 6.0, doc="turn rate command limit")
+    accel_limit: float = param(1.0, "m/s^2", 0.01, 50.0,
+                               doc="rate limit of the desired body velocity")
+    yaw_accel_limit: float = param(3.0, "rad/s^2", 0.01, 100.0,
+                                   doc="rate limit of the desired yaw rate")
+    body_height: float = param(0.15, "m", 0.05, 0.19, doc="desired body height z_d")
+    step_height: float = param(0.03, "m", 0.0, 0.1, doc="swing pod height above the stance")
+    down_depth: float = param(0.02, "m", 0.0, 0.1,
+                              doc="Down state: pod target below the stance height")
+    stance_time: float = param(0.3, "s", 0.05, 5.0,
+                               doc="desired stance duration, sets the stride")
+    min_step: float = param(0.012, "m", 0.0, 0.1, doc="least half stride (down threshold)")
+    max_step: float = param(0.065, "m", 0.005, 0.15, doc="largest half stride")
+    touchdown_lead: float = param(0.07, "s", 0.0, 1.0,
+                                  doc="put the swing tripod down this early, so the "
+                                      "Down state and the load transfer fit in the stride")
+    lift_fraction: float = param(0.5, "-", 0.0, 1.0,
+                                 doc="lift threshold as a fraction of the down threshold")
+    max_foot_offset: float = param(0.07, "m", 0.0, 0.2,
+                                   doc="swing targets stay this close to the nominal foot")
+    transfer_time: float = param(0.04, "s", 0.0, 2.0,
+                                 doc="load transfer to an equal share in double support")
+    lift_timeout: float = param(0.15, "s", 0.01, 5.0, doc="longest Lift state")
+    swing_timeout: float = param(0.6, "s", 0.01, 10.0, doc="longest Swing state")
+    down_timeout: float = param(0.2, "s", 0.01, 5.0, doc="longest Down state")
+    command_timeout: float = param(0.5, "s", 0.01, 60.0,
+                                   doc="with no command for this long the robot stands")
+    min_motion: float = param(0.005, "m/s", 0.0, 1.0,
+                              doc="foot speeds below this count as standing still")
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the planner and the controller see in one control tick (from the simulator or
+    from the ROS messages, through the same conversion).
+
+    Attributes:
+        time: [s]. q, qd: (6, 3) joint angles [rad] and rates [rad/s].
+        height: body height above the ground [m]. R_WB: (3, 3) body orientation.
+        v_B, w_B: (3,) body linear [m/s] and angular [rad/s] velocity in {B}.
+        contact: (6,) foot switches.
+    """
+
+    time: float
+    q: np.ndarray
+    qd: np.ndarray
+    height: float
+    R_WB: np.ndarray
+    v_B: np.ndarray
+    w_B: np.ndarray
+    contact: np.ndarray
+
+
+@dataclass(frozen=True)
+class GaitPlan:
+    """The planner's output for one tick (published as GaitCommand).
+
+    Attributes:
+        time: [s]. walk_state: Fig. 5-3 state. stance: (6,) leg is under the stance
+        controller. share_a: tripod A's share of the body wrench.
+        v_xy: (2,) desired body velocity in the heading frame [m/s]. yaw_rate: [rad/s].
+        height, roll, pitch: desired body height [m] and attitude [rad].
+        p_des_B: (6, 3) desired foot positions in {B} [m] (used for swing legs).
+        pods_B: (2, 3) current virtual pod positions of tripods A and B in {B} [m].
+        lag: (2,) lags of tripods A and B [m]. thresholds: (lift, down) [m].
+        cycles: completed steps. timeouts: state timeouts so far.
+    """
+
+    time: float
+    walk_state: WalkState
+    stance: np.ndarray
+    share_a: float
+    v_xy: tuple
+    yaw_rate: float
+    height: float
+    roll: float
+    pitch: float
+    p_des_B: np.ndarray
+    pods_B: np.ndarray
+    lag: tuple
+    thresholds: tuple
+    cycles: int
+    timeouts: int
+
+
+class GaitPlanner:
+    """Turns (speed, heading, turn rate) into GaitPlans, tick by tick."""
+
+    def __init__(self, robot: RobotConfig, params: GaitParams | None = None) -> None:
+        self.robot = robot
+        self.params = params or GaitParams()
+        validate(self.params)
+        self.kin = LegKinematics.from_config(robot)
+        self.p_nom = np.array(robot.nominal_foot_positions, dtype=float)
+        self.tripods = {"A": np.array(robot.tripod_indices("A")),
+                        "B": np.array(robot.tripod_indices("B"))}
+        self.machine = GaitStateMachine(self.params.transfer_time, self.params.lift_timeout,
+                                        self.params.swing_timeout, self.params.down_timeout)
+        self.reset(0.0)
+
+    def reset(self, time: float) -> None:
+        self.machine.reset(time)
+        self.command = (0.0, 0.0, 0.0)
+        self.command_time = -math.inf
+        self.v_xy = np.zeros(2)
+        self.yaw_rate = 0.0
+        self.last_time: float | None = None
+        self.liftoff_B = self.p_nom.copy()
+        self.down_B = self.p_nom.copy()
+        self.plan_time: float | None = None
+
+    def set_params(self, params: GaitParams) -> None:
+        validate(params)
+        self.params = params
+        m = self.machine
+        m.transfer_time, m.lift_timeout = params.transfer_time, params.lift_timeout
+        m.swing_timeout, m.down_timeout = params.swing_timeout, params.down_timeout
+
+    def limit_command(self, speed: float, heading: float, turn_rate: float
+                      ) -> tuple[float, float, float]:
+        """Validate and limit a user command; raises ValueError for non-finite values."""
+        for name, v in (("speed", speed), ("heading", heading), ("turn_rate", turn_rate)):
+            if not math.isfinite(v):
+                raise ValueError(f"walk command {name} = {v!r} is not finite")
+        p = self.params
+        if speed < 0:              # a negative speed walks the opposite way
+            speed, heading = -speed, heading + math.pi
+        speed = min(speed, p.max_speed)
+        heading = math.atan2(math.sin(heading), math.cos(heading))
+        turn_rate = max(-p.max_turn_rate, min(p.max_turn_rate, turn_rate))
+        return speed, heading, turn_rate
+
+    def set_command(self, speed: float, heading: float, turn_rate: float, time: float
+                    ) -> tuple[float, float, float]:
+        """Accept a user command at ``time``; returns the limited command."""
+        self.command = self.limit_command(speed, heading, turn_rate)
+        self.command_time = time
+        return self.command
+
+    def _ramp(self, time: float) -> None:
+        p = self.params
+        dt = 0.0 if self.last_time is None else max(0.0, time - self.last_time)
+        self.last_time = time
+        speed, heading, turn = self.command
+        if time - self.command_time > p.command_timeout:
+            speed, turn = 0.0, 0.0      # stale command: stop and stand
+        target = np.array([speed * math.cos(heading), speed * math.sin(heading)])
+        dv = target - self.v_xy
+        n = float(np.hypot(*dv))
+        if n > p.accel_limit * dt:
+            dv *= p.accel_limit * dt / n
+        self.v_xy = self.v_xy + dv
+        dw = turn - self.yaw_rate
+        self.yaw_rate += max(-p.yaw_accel_limit * dt, min(p.yaw_accel_limit * dt, dw))
+
+    def update(self, meas: Measurement) -> GaitPlan:
+        """One planning tick."""
+        p = self.params
+        t = meas.time
+        self._ramp(t)
+        feet_B = self.kin.foot_positions(meas.q)
+        # Expected backward motion of each stance foot relative to the body.
+        vx, vy, w = self.v_xy[0], self.v_xy[1], self.yaw_rate
+        foot_vel = -np.stack([vx - w * self.p_nom[:, 1], vy + w * self.p_nom[:, 0]], axis=1)
+        speeds = np.hypot(foot_vel[:, 0], foot_vel[:, 1])
+        lags, dirs, mean_speed = {}, np.zeros((6, 2)), 0.0
+        for name, idx in self.tripods.items():
+            s = float(speeds[idx].mean())
+            mean_speed = max(mean_speed, s)
+            if s > 1e-9:
+                dirs[idx] = foot_vel[idx] / s
+            drift = feet_B[idx, :2] - self.p_nom[idx, :2]
+            lags[name] = float(np.mean(np.sum(drift * dirs[idx], axis=1)))
+        moving = mean_speed > p.min_motion
+        stride = min(p.max_step, max(p.min_step, 0.5 * p.stance_time * mean_speed))
+        lead = min(0.5 * stride, mean_speed * p.touchdown_lead)
+        down = stride - lead
+        lift = p.lift_fraction * stride
+        state = self.machine.state
+        swing = state.swing_tripod
+        if swing is not None:
+            idx = self.tripods[swing]
+            feet_down = bool(np.all(meas.contact[idx]))
+            feet_up = not bool(np.any(meas.contact[idx]))
+        else:
+            feet_down, feet_up = True, False
+        inputs = TransitionInputs(t, lags["A"], lags["B"], lift,
+                                  down if moving else -math.inf, feet_down, feet_up, moving)
+        previous = state
+        state = self.machine.update(inputs)
+        if state != previous and state.phase == "lift":
+            self.liftoff_B = feet_B.copy()
+        dt = 0.0 if self.plan_time is None else t - self.plan_time
+        self.plan_time = t
+        # Desired foot positions: nominal for stance legs, pod-driven for swing legs.
+        p_des = self.p_nom.copy()
+        stance = np.ones(6, dtype=bool)
+        swing = state.swing_tripod
+        if swing is not None:
+            idx = self.tripods[swing]
+            support = "A" if swing == "B" else "B"
+            stance[idx] = False
+            if state.phase == "lift":
+                p_des[idx, :2] = self.liftoff_B[idx, :2]
+                p_des[idx, 2] = self.p_nom[idx, 2] + p.step_height
+            elif state.phase == "swing":
+                # Mirror the supporting tripod: as far ahead as it will be behind at
+                # touchdown (its lag now plus the lead).
+                offset = -dirs[idx] * (lags[support] + lead)
+                norm = np.hypot(offset[:, 0], offset[:, 1])
+                scale = np.minimum(1.0, p.max_foot_offset / np.maximum(norm, 1e-12))
+                p_des[idx, :2] = self.p_nom[idx, :2] + offset * scale[:, None]
+                p_des[idx, 2] = self.p_nom[idx, 2] + p.step_height
+                self.down_B = p_des.copy()
+            else:
+                # Down: the target moves with the ground (backward relative to the body),
+                # so the feet land with no speed relative to the ground.
+                if state != previous:
+                    self.down_B = self.down_B.copy()
+                else:
+                    self.down_B[idx, :2] += foot_vel[idx] * dt
+                p_des[idx, :2] = self.down_B[idx, :2]
+                p_des[idx, 2] = self.p_nom[idx, 2] - p.down_depth
+        pods = np.stack([feet_B[self.tripods["A"]].mean(axis=0),
+                         feet_B[self.tripods["B"]].mean(axis=0)])
+        return GaitPlan(
+            time=t, walk_state=state, stance=stance, share_a=self.machine.share_a(t),
+            v_xy=(float(self.v_xy[0]), float(self.v_xy[1])), yaw_rate=float(self.yaw_rate),
+            height=p.body_height, roll=0.0, pitch=0.0, p_des_B=p_des, pods_B=pods,
+            lag=(lags["A"], lags["B"]), thresholds=(lift, down),
+            cycles=self.machine.cycles, timeouts=self.machine.timeouts)

@@ -1,0 +1,79 @@
+"""The overall control scheme (thesis §3.3, Fig. 3-4) for one tick: the stance controller
+on the legs the plan puts in stance, the swing controller on the others, torque limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .gait_planner import GaitPlan, Measurement
+from .kinematics import LegKinematics
+from .robot_config import RobotConfig
+from .stance_controller import BodyState, BodyTarget, StanceController, StanceGains
+from .stance_distribution import HexapodForceDistribution
+from .swing_controller import SwingController, SwingGains
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """One control tick.
+
+    Attributes:
+        torques: (18,) commanded joint torques after the limit [N*m], joint order.
+        wrench_B: (6,) commanded body wrench in {B} [N, N*m].
+        leg_forces_B: (6, 3) distributed force of each stance leg on the body, or the
+            swing controller's foot force for a swing leg, in {B} [N].
+        saturated: (18,) the joint's torque was clipped to the limit.
+        admissible: the body wrench was produced by the stance legs.
+        fallback: the distribution used its least-squares fallback.
+        pulling: (6,) a stance foot would have to pull on the ground.
+        wrench_scale: fraction of the wrench beyond weight support that was applied
+            (below 1 when the full wrench would have needed a foot to pull).
+    """
+
+    torques: np.ndarray
+    wrench_B: np.ndarray
+    leg_forces_B: np.ndarray
+    saturated: np.ndarray
+    admissible: bool
+    fallback: bool
+    pulling: np.ndarray
+    wrench_scale: float
+
+
+class WalkingController:
+    def __init__(self, robot: RobotConfig, stance_gains: StanceGains | None = None,
+                 swing_gains: SwingGains | None = None) -> None:
+        self.robot = robot
+        self.kin = LegKinematics.from_config(robot)
+        dist = HexapodForceDistribution(robot.sides, robot.tripod_indices("A"),
+                                        robot.tripod_indices("B"))
+        self.stance = StanceController(self.kin, dist, stance_gains)
+        self.swing = SwingController(self.kin, swing_gains)
+        self.limit = robot.torque_limit
+
+    def set_gains(self, stance_gains: StanceGains, swing_gains: SwingGains) -> None:
+        self.stance.set_gains(stance_gains)
+        self.swing.set_gains(swing_gains)
+
+    def update(self, meas: Measurement, plan: GaitPlan) -> ControlOutput:
+        body = BodyState(meas.height, meas.R_WB, meas.v_B, meas.w_B)
+        target = BodyTarget(plan.v_xy, plan.yaw_rate, plan.height, plan.roll, plan.pitch)
+        share = plan.share_a
+        stance_out = self.stance.update(meas.q, body, target, share)
+        tau = np.where(plan.stance[:, None], stance_out.torques, 0.0)
+        forces = stance_out.stance.forces[:, :3].copy()
+        swing = ~plan.stance
+        if swing.any():
+            f_swing = self.swing.foot_forces(meas.q, meas.qd, plan.p_des_B)
+            tau_swing = self.swing.kin.swing_torques(meas.q, f_swing)
+            tau = np.where(swing[:, None], tau_swing, tau)
+            forces[swing] = f_swing[swing]
+        tau = tau.reshape(-1)
+        saturated = np.abs(tau) > self.limit
+        tau = np.clip(tau, -self.limit, self.limit)
+        return ControlOutput(tau, stance_out.wrench_B, forces, saturated,
+                             stance_out.stance.admissible, stance_out.stance.fallback,
+                             stance_out.stance.pulling & plan.stance, stance_out.wrench_scale)
