@@ -29,5 +29,6 @@ simulator:
     odom_rate_hz: 500.0        # /odom rate [Hz]; divides the control rate
     contacts_rate_hz: 500.0    # /hexapod/foot_contacts rate [Hz]; divides the control rate
     max_sim_time: 0.0          # stop after this much simulated time [s]; 0 = never
+    start_subscribers: []      # hold the first state until e.g. ["/odom:2"] are matched
     robot_config: ""           # robot description YAML; empty = built-in (= config/robot.yaml)
     model_path: ""             # MJCF file; empty = packaged hexapod_sim/models/hexapod.xml

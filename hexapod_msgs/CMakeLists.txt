@@ -12,6 +12,8 @@ set(msg_files
   "msg/JointTorques.msg"
   "msg/FootContacts.msg"
   "msg/BodyPush.msg"
+  "msg/GaitCommand.msg"
+  "msg/VmcState.msg"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}

@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "simulator = hexapod_sim.simulator_node:main",
+            "hexapod_scenario = hexapod_sim.scenario.cli:main",
         ],
     },
 )

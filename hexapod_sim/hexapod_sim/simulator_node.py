@@ -69,6 +69,9 @@ class SimNodeConfig:
                                         "control rate")
     max_sim_time: float = param(0.0, "s", 0.0, 1e7,
                                 doc="stop the node after this much simulated time (0: never)")
+    start_subscribers: tuple = param((), "-",
+                                     doc="hold the first state until these topics have "
+                                         "subscribers, as 'topic:count' (e.g. '/odom:2')")
 
 
 def _divider(name: str, rate: float, control_rate: float) -> int:
@@ -122,9 +125,23 @@ class SimulatorNode(Node):
         self.last_valid_wall = time.monotonic()
         self.last_publish_wall = time.monotonic()
         self.state_stamp_ns = 0
+        self.pushes: list[tuple] = []
         self.done = False
 
-        self.publish_state()
+        self.waits = []
+        topics = {"/joint_states": self.pub_joints, "/odom": self.pub_odom,
+                  "/hexapod/foot_contacts": self.pub_contacts, "/clock": self.pub_clock}
+        for item in self.cfg.start_subscribers:
+            topic, _, count = item.rpartition(":")
+            if topic not in topics or not count.isdigit():
+                raise ValueError(f"parameter 'start_subscribers' entry {item!r} must be "
+                                 f"'topic:count' with topic one of {sorted(topics)}")
+            self.waits.append((topics[topic], topic, int(count)))
+        self.started = not self.waits
+        if self.started:
+            self.publish_state()
+        else:
+            self.create_timer(0.02, self.start_timer_callback)
         if self.cfg.pacing == "lockstep":
             self.create_timer(min(self.cfg.republish_period, self.cfg.watchdog_timeout / 2),
                               self.lockstep_timer_callback)
@@ -184,6 +201,7 @@ class SimulatorNode(Node):
                 f" applying zero torque plus damping")
 
     def advance(self, tau: np.ndarray) -> None:
+        self.start_due_pushes()
         self.sim.step(tau)
         self.counts["ticks"] += 1
         if self.watchdog_engaged:
@@ -192,7 +210,18 @@ class SimulatorNode(Node):
         if self.cfg.max_sim_time and self.sim.data.time >= self.cfg.max_sim_time - 1e-9:
             self.done = True
 
+    def start_timer_callback(self) -> None:
+        if self.started:
+            return
+        if all(pub.get_subscription_count() >= n for pub, _, n in self.waits):
+            self.started = True
+            self.last_valid_wall = time.monotonic()
+            self.get_logger().info("subscribers matched: starting")
+            self.publish_state()
+
     def lockstep_timer_callback(self) -> None:
+        if not self.started:
+            return
         now = time.monotonic()
         if now - self.last_valid_wall > self.cfg.watchdog_timeout:
             self.engage_watchdog()
@@ -201,6 +230,8 @@ class SimulatorNode(Node):
             self.publish_state(republish=True)
 
     def realtime_tick_callback(self) -> None:
+        if not self.started:
+            return
         sim_time = self.sim.data.time
         if (self.latest_cmd is None
                 or sim_time - self.latest_cmd_sim_time > self.cfg.watchdog_timeout):
@@ -218,15 +249,24 @@ class SimulatorNode(Node):
         self.advance(tau)
 
     def push_callback(self, msg: BodyPush) -> None:
+        """Queue a push; it starts at header.stamp (simulation time), or now if zero."""
         force = [msg.force.x, msg.force.y, msg.force.z]
         torque = [msg.torque.x, msg.torque.y, msg.torque.z]
-        try:
-            self.sim.push(force, torque, msg.duration)
-        except ValueError as err:
-            self.get_logger().error(f"rejected push: {err}", throttle_duration_sec=1.0)
+        values = force + torque + [msg.duration]
+        if not all(math.isfinite(v) for v in values) or msg.duration <= 0:
+            self.get_logger().error(f"rejected push: force {force}, torque {torque}, duration "
+                                    f"{msg.duration} (finite values and duration > 0 needed)",
+                                    throttle_duration_sec=1.0)
             return
-        self.get_logger().info(f"push: force {force} N, torque {torque} N*m for "
-                               f"{msg.duration} s")
+        self.pushes.append((stamp_to_ns(msg.header.stamp), force, torque, msg.duration))
+        self.pushes.sort(key=lambda p: p[0])
+
+    def start_due_pushes(self) -> None:
+        while self.pushes and self.pushes[0][0] <= self.state_stamp_ns:
+            _, force, torque, duration = self.pushes.pop(0)
+            self.sim.push(force, torque, duration)
+            self.get_logger().info(f"push at t = {self.sim.data.time:.3f} s: force {force} N, "
+                                   f"torque {torque} N*m for {duration} s")
 
     def reset_callback(self, request, response):
         self.sim.reset()
@@ -238,8 +278,9 @@ class SimulatorNode(Node):
 
     # Publishing --------------------------------------------------------------------------
     def publish_state(self, republish: bool = False) -> None:
-        """Publish the current state. /joint_states goes last: it is the controller's
-        trigger, and the other topics of the same stamp are then already sent."""
+        """Publish the current state (all topics; a republish sends them all again, for
+        late subscribers). /joint_states goes last: it is the controller's trigger, and
+        the other topics of the same stamp are then already sent."""
         s = self.sim.state()
         self.last_publish_wall = time.monotonic()
         ns = int(round(s.time * 1e9))
@@ -250,8 +291,7 @@ class SimulatorNode(Node):
         js.position = s.q.tolist()
         js.velocity = s.qd.tolist()
         js.effort = s.tau.tolist()
-        if not republish:
-            self.publish_others(s, js.header.stamp)
+        self.publish_others(s, js.header.stamp)
         self.pub_joints.publish(js)
 
     def publish_others(self, s, stamp) -> None:

@@ -37,3 +37,23 @@ def stamp_to_ns(stamp) -> int:
 def ns_to_stamp(ns: int, stamp) -> None:
     """Write integer nanoseconds into a builtin_interfaces/Time."""
     stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
+
+
+def measurement_from_state(time: float, q, qd, height: float, quat_xyzw, v_B, w_B, contact):
+    """The planner's and controller's Measurement from plain state values.
+
+    Both harnesses (the ROS nodes from messages, the in-process loop from the simulator)
+    build their inputs here, through the same quaternion conversion, so they compute on
+    identical numbers.
+    """
+    from .core.gait_planner import Measurement
+
+    return Measurement(
+        time=float(time),
+        q=np.asarray(q, dtype=float).reshape(-1, 3),
+        qd=np.asarray(qd, dtype=float).reshape(-1, 3),
+        height=float(height),
+        R_WB=rotation_from_quat_xyzw(*quat_xyzw),
+        v_B=np.asarray(v_B, dtype=float),
+        w_B=np.asarray(w_B, dtype=float),
+        contact=np.asarray(contact, dtype=bool))

@@ -87,8 +87,34 @@ def _unflatten(name: str, value: Any, default: Any, inner: int) -> Any:
                              f"got {len(items)}")
         return tuple(tuple(float(v) for v in items[i:i + inner])
                      for i in range(0, len(items), inner))
-    if default and isinstance(default[0], str):
+    if (default and isinstance(default[0], str)) or (items and all(isinstance(v, str)
+                                                                   for v in items)):
         return tuple(str(v) for v in items)
     if default and all(isinstance(v, int) for v in default):
         return tuple(int(v) for v in items)
     return tuple(float(v) for v in items)
+
+
+def update_config(current: T, params, prefix: str = "") -> T | None:
+    """A copy of ``current`` with the changed ROS parameters applied, validated.
+
+    For ``add_on_set_parameters_callback``: returns None when no parameter belongs to
+    this config; raises ValueError naming the parameter when a value is refused.
+    """
+    names = {prefix + f.name: f for f in dataclasses.fields(current) if "unit" in f.metadata}
+    changes = {}
+    for p in params:
+        f = names.get(p.name)
+        if f is None:
+            continue
+        ros_value, inner = _flatten(getattr(current, f.name))
+        inner = inner or f.metadata.get("inner", 0)
+        changes[f.name] = _unflatten(p.name, p.value, getattr(current, f.name), inner)
+    if not changes:
+        return None
+    try:
+        new = dataclasses.replace(current, **changes)
+        validate(new, prefix=prefix)
+    except (TypeError, ValueError) as err:
+        raise ValueError(str(err)) from None
+    return new

@@ -1,0 +1,50 @@
+# Gait planner -> controller, one per control tick: the walking state machine's output
+# (thesis §5.3, Fig. 5-3). Units SI. Desired body motion is in the heading frame (body
+# yaw only, z along gravity); foot targets and pods are in the body frame "base_link".
+# header.stamp: the stamp of the /joint_states message it was planned from.
+
+std_msgs/Header header
+
+# Walk state of Fig. 5-3.
+uint8 DOUBLE_SUPPORT=0
+uint8 B_LIFT=1
+uint8 B_SWING=2
+uint8 B_DOWN=3
+uint8 A_LIFT=4
+uint8 A_SWING=5
+uint8 A_DOWN=6
+uint8 walk_state
+
+# Per leg (order of leg_names): true = stance controller, false = swing controller.
+string[] leg_names
+bool[] stance
+
+# Share of the body wrench carried by tripod A (1: A alone, 0: B alone, 0.5: equal).
+float64 load_share_a
+
+# Desired body motion: x, y velocity [m/s] (z unused), yaw rate [rad/s],
+# height [m], roll and pitch [rad].
+geometry_msgs/Vector3 body_velocity
+float64 yaw_rate
+float64 body_height
+float64 body_roll
+float64 body_pitch
+
+# Desired foot positions in base_link [m], one per leg (used for swing legs).
+geometry_msgs/Point[] foot_targets
+
+# Virtual pod legs (centroids of tripods A and B) in base_link [m].
+geometry_msgs/Point[] pods
+
+# Lag of tripods A and B along the commanded motion [m]; current lift and down
+# thresholds [m].
+float64[] lag
+float64 lift_threshold
+float64 down_threshold
+
+# Completed steps and state timeouts since start.
+uint32 cycles
+uint32 timeouts
+
+# The user command in force, after limiting (speed [m/s], heading [rad], turn rate [rad/s]).
+hexapod_msgs/WalkCommand command

@@ -1,0 +1,75 @@
+"""The in-process backend: simulator, gait planner and controller in one loop, no ROS.
+
+Each tick does what the three nodes do, in the same order and on the same numbers (the
+stamp is rounded to nanoseconds and the orientation goes through the ROS quaternion, as
+in the messages), so the ``ros`` backend in lockstep gives the same behaviour.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from hexapod_vmc.core.gait_planner import GaitPlanner, GaitParams
+from hexapod_vmc.core.robot_config import RobotConfig
+from hexapod_vmc.core.stance_controller import StanceGains
+from hexapod_vmc.core.swing_controller import SwingGains
+from hexapod_vmc.core.walking_controller import WalkingController
+from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
+
+from ..simulator import HexapodSim, SimConfig
+from .metrics import Recorder, compute_metrics
+from .spec import Scenario
+
+
+def sim_config_for(scenario: Scenario, base: SimConfig | None = None) -> SimConfig:
+    import dataclasses
+
+    base = base or SimConfig()
+    return dataclasses.replace(
+        base, pendulum=scenario.pendulum, target_path=scenario.target,
+        target_center=scenario.target_center, target_radius=scenario.target_radius,
+        target_speed=scenario.target_speed, terrain_boxes=scenario.terrain_boxes)
+
+
+def stamp_seconds(t: float) -> tuple[int, float]:
+    """(nanoseconds, seconds) of a simulation time, as the messages carry it."""
+    ns = int(round(t * 1e9))
+    return ns, ns * 1e-9
+
+
+def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
+                  gait: GaitParams | None = None, stance: StanceGains | None = None,
+                  swing: SwingGains | None = None, sim_config: SimConfig | None = None,
+                  progress=None) -> tuple[dict, dict]:
+    """Run a scenario; returns (metrics, recorded arrays)."""
+    robot = robot or RobotConfig()
+    sim = HexapodSim(robot, sim_config_for(scenario, sim_config))
+    planner = GaitPlanner(robot, gait)
+    controller = WalkingController(robot, stance, swing)
+    timeline = scenario.timeline()
+    pushes = sorted(scenario.pushes, key=lambda p: p.t)
+    period = sim.config.control_period
+    ticks = int(round(scenario.duration / period))
+    rec = Recorder()
+    wall0 = time.perf_counter()
+    for k in range(ticks):
+        s = sim.state()
+        _, t = stamp_seconds(s.time)
+        while pushes and pushes[0].t <= t + 1e-12:
+            push = pushes.pop(0)
+            sim.push(push.force, push.torque, push.duration)
+        quat = quat_wxyz_to_xyzw(s.quat_WB)
+        meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat, s.v_B, s.w_B, s.contact)
+        planner.set_command(*timeline.command(t), t)
+        plan = planner.update(meas)
+        out = controller.update(meas, plan)
+        rec.add(t, s.p_WB, quat, s.v_B, s.w_B, planner.command, int(plan.walk_state),
+                plan.cycles, s.pendulum_angle)
+        sim.step(out.torques)
+        if progress is not None and k % 250 == 0:
+            progress(k / ticks)
+    wall = time.perf_counter() - wall0
+    arrays = rec.arrays()
+    return compute_metrics(arrays, scenario, wall, planner.params.body_height), arrays

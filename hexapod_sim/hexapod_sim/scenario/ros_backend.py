@@ -1,0 +1,207 @@
+"""The ``ros`` backend: the three nodes as separate processes (lockstep) over DDS.
+
+This process is the scenario driver: it publishes the timeline as WalkCommands stamped
+with the simulation time they apply at, ``LEAD_TICKS`` ticks ahead (so they are in the
+planner before it needs them: the run is deterministic), schedules pushes the same way,
+and records /odom, /hexapod/gait_command and /hexapod/pendulum by stamp. Node logs go to
+``<out>/logs/``.
+
+Start order: planner and controller first; once the planner's subscription to
+/hexapod/walk_command is matched, the first commands are sent and the simulator starts.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from .metrics import Recorder, compute_metrics
+from .spec import Scenario
+
+LEAD_TICKS = 25
+START_TIMEOUT = 120.0       # bound on start-up (discovery), not a timing assertion
+STALL_TIMEOUT = 60.0        # no progress for this long means a node died
+
+
+def _exe(name: str) -> str:
+    return str(Path(sys.prefix) / "bin" / name)
+
+
+def _start(args: list[str], log: Path) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    return subprocess.Popen(args, stdout=open(log, "w"), stderr=subprocess.STDOUT, env=env,
+                            start_new_session=True)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGINT)
+            proc.wait(timeout=10)
+        except (ProcessLookupError, subprocess.TimeoutExpired):
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            proc.wait()
+
+
+def _check_alive(procs: list, logs: Path) -> None:
+    for proc, name in procs:
+        if proc.poll() is not None:
+            tail = (logs / f"{name}.log").read_text(errors="replace").strip().splitlines()[-5:]
+            raise RuntimeError(f"{name} exited with status {proc.returncode}: "
+                               + " | ".join(tail))
+
+
+def simulator_params(scenario: Scenario, path: Path) -> Path:
+    params = {
+        "pacing": "lockstep",
+        "max_sim_time": float(scenario.duration),
+        "watchdog_timeout": 30.0,
+        "pendulum": bool(scenario.pendulum),
+        "target_path": scenario.target,
+        "target_center": [float(v) for v in scenario.target_center],
+        "target_radius": float(scenario.target_radius),
+        "target_speed": float(scenario.target_speed),
+        # controller + planner + this driver must hear the first state.
+        "start_subscribers": ["/joint_states:2", "/odom:2", "/hexapod/foot_contacts:1",
+                              "/clock:1"],
+    }
+    if scenario.terrain_boxes:
+        params["terrain_boxes"] = [float(v) for box in scenario.terrain_boxes for v in box]
+    path.write_text(yaml.safe_dump({"simulator": {"ros__parameters": params}}))
+    return path
+
+
+def run_ros(scenario: Scenario, out: Path, progress=None,
+            extra_args: dict[str, list[str]] | None = None) -> tuple[dict, dict]:
+    """Run ``scenario`` through the three nodes; returns (metrics, recorded arrays)."""
+    import rclpy
+    from builtin_interfaces.msg import Time
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+
+    from hexapod_msgs.msg import BodyPush, GaitCommand, WalkCommand
+
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    extra_args = extra_args or {}
+    logs = Path(out) / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    period_ns = 2_000_000
+    ticks = int(round(scenario.duration / 0.002))
+    timeline = scenario.timeline()
+
+    rclpy.init()
+    node = rclpy.create_node("scenario_driver")
+    pub_cmd = node.create_publisher(WalkCommand, "/hexapod/walk_command", 1000)
+    pub_push = node.create_publisher(BodyPush, "/hexapod/push", 10)
+    odoms: dict[int, Odometry] = {}
+    gaits: dict[int, GaitCommand] = {}
+    pends: dict[int, float] = {}
+    sent = [-1]
+    state = {"clock": -1, "first_wall": None, "last_wall": None}
+
+    def stamp(ns: int) -> Time:
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    def send_until(tick: int) -> None:
+        while sent[0] < min(tick, ticks - 1):
+            sent[0] += 1
+            ns = sent[0] * period_ns
+            speed, heading, turn = timeline.command(ns * 1e-9)
+            msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn)
+            msg.header.stamp = stamp(ns)
+            pub_cmd.publish(msg)
+
+    def on_clock(msg: Clock) -> None:
+        ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        state["clock"] = ns
+        now = time.perf_counter()
+        if state["first_wall"] is None:
+            state["first_wall"] = now
+        state["last_wall"] = now
+        send_until(ns // period_ns + LEAD_TICKS)
+        if progress is not None and (ns // period_ns) % 250 == 0:
+            progress(min(1.0, ns * 1e-9 / scenario.duration))
+
+    def on_odom(msg: Odometry) -> None:
+        odoms[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg
+
+    def on_gait(msg: GaitCommand) -> None:
+        gaits[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg
+
+    def on_pend(msg: JointState) -> None:
+        pends[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg.position[0]
+
+    node.create_subscription(Clock, "/clock", on_clock, 100)
+    node.create_subscription(Odometry, "/odom", on_odom, 100)
+    node.create_subscription(GaitCommand, "/hexapod/gait_command", on_gait, 100)
+    node.create_subscription(JointState, "/hexapod/pendulum", on_pend, 100)
+
+    procs = []
+    try:
+        for name in ("gait_planner", "controller"):
+            procs.append((_start([_exe(name), "--ros-args", *extra_args.get(name, [])],
+                                 logs / f"{name}.log"), name))
+        deadline = time.monotonic() + START_TIMEOUT
+        while pub_cmd.get_subscription_count() < 1:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            _check_alive(procs, logs)
+            if time.monotonic() > deadline:
+                raise RuntimeError("gait_planner did not subscribe to /hexapod/walk_command; "
+                                   f"see {logs}")
+        send_until(LEAD_TICKS)
+        params = simulator_params(scenario, logs / "simulator_params.yaml")
+        procs.append((_start([_exe("simulator"), "--ros-args", "--params-file", str(params),
+                              *extra_args.get("simulator", [])], logs / "simulator.log"),
+                      "simulator"))
+        deadline = time.monotonic() + START_TIMEOUT
+        while pub_push.get_subscription_count() < 1:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            _check_alive(procs, logs)
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"simulator did not start; see {logs}")
+        for push in scenario.pushes:
+            msg = BodyPush()
+            msg.header.stamp = stamp(int(round(push.t / 0.002)) * period_ns)
+            msg.force.x, msg.force.y, msg.force.z = push.force
+            msg.torque.x, msg.torque.y, msg.torque.z = push.torque
+            msg.duration = push.duration
+            pub_push.publish(msg)
+        last_ns = (ticks - 1) * period_ns
+        last_progress = (time.monotonic(), -1)
+        while not (last_ns in odoms and last_ns in gaits):
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if state["clock"] < last_ns:
+                _check_alive(procs, logs)
+            if state["clock"] != last_progress[1]:
+                last_progress = (time.monotonic(), state["clock"])
+            elif time.monotonic() - last_progress[0] > STALL_TIMEOUT:
+                raise RuntimeError(f"the run stalled at t = {state['clock'] * 1e-9:.3f} s; "
+                                   f"see {logs}")
+    finally:
+        for proc, _ in reversed(procs):
+            _stop(proc)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    wall = (state["last_wall"] or 0) - (state["first_wall"] or 0)
+    rec = Recorder()
+    for k in range(ticks):
+        ns = k * period_ns
+        od, gc = odoms[ns], gaits[ns]
+        p, o = od.pose.pose.position, od.pose.pose.orientation
+        lin, ang = od.twist.twist.linear, od.twist.twist.angular
+        rec.add(ns * 1e-9, (p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (lin.x, lin.y, lin.z),
+                (ang.x, ang.y, ang.z), (gc.command.speed, gc.command.heading,
+                                        gc.command.turn_rate),
+                gc.walk_state, gc.cycles, pends.get(ns, float("nan")))
+    arrays = rec.arrays()
+    return compute_metrics(arrays, scenario, wall), arrays

@@ -1,0 +1,319 @@
+"""Scenario files (config/scenarios/*.yaml): format, validation and the command timeline.
+
+Format (every key documented; unknown keys are errors)::
+
+    name: fig6_2_straight_steps        # identifier (default: the file name)
+    description: Thesis Fig. 6-2 ...   # free text
+    duration: 12.0                     # [s] > 0, simulated time
+    settle_time: 1.5                   # [s] >= 0: errors are measured from this long
+                                       #   after the start of each segment
+    seed: 0                            # integer; fixes everything random
+    expect: {...}                      # optional: the thesis' reported values (report)
+    timeline:                          # segments, in time order; each holds from t
+      - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
+      - {t: 4.0, speed: 0.4}           # unspecified inputs keep their value
+      - {t: 8.0, speed: {ramp_to: 0.5, over: 1.0}}      # linear ramp, then hold
+      - {t: 9.0, turn_rate: {sine: {amplitude: 0.4, frequency: 0.25}}}
+    options:
+      pendulum: false                  # the §6.1 pendulum
+      balance: false                   # (pendulum balancing, issue 7)
+      target: none                     # none, static, circle or line (simulator target)
+      target_center: [1.0, 0.0]
+      target_radius: 0.5
+      target_speed: 0.1
+      terrain_boxes: []                # [[x, y, z, half_x, half_y, half_z], ...]
+      pushes: []                       # [{t: 3.0, force: [0, 20, 0], duration: 0.1}]
+
+Inputs: speed [m/s], heading [rad, body frame, CCW+], turn_rate [rad/s]. A value is a
+number (a step), ``{ramp_to: v, over: T}`` (from the value at the segment start to v in
+T seconds) or ``{sine: {amplitude, frequency, offset, phase}}`` (offset + amplitude *
+sin(2 pi frequency (t - t_segment) + phase); offset defaults to the previous value).
+Errors name the file, the line and the key.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+INPUTS = ("speed", "heading", "turn_rate")
+TOP_KEYS = {"name", "description", "duration", "settle_time", "seed", "timeline", "options",
+            "expect"}
+OPTION_KEYS = {"pendulum", "balance", "target", "target_center", "target_radius",
+               "target_speed", "terrain_boxes", "pushes"}
+
+
+class ScenarioError(ValueError):
+    """A scenario file is malformed; the message names the file, line and key."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    t: float
+    values: dict          # input -> float | ("ramp", to, over) | ("sine", amp, f, off, ph)
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class Push:
+    t: float
+    force: tuple
+    torque: tuple
+    duration: float
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    duration: float
+    settle_time: float
+    seed: int
+    segments: tuple
+    pendulum: bool = False
+    balance: bool = False
+    target: str = "none"
+    target_center: tuple = (1.0, 0.0)
+    target_radius: float = 0.5
+    target_speed: float = 0.1
+    terrain_boxes: tuple = ()
+    pushes: tuple = ()
+    expect: dict = field(default_factory=dict)
+    path: str = ""
+
+    def timeline(self) -> "Timeline":
+        return Timeline(self.segments)
+
+
+class Timeline:
+    """The three user inputs as functions of time, from the segments."""
+
+    def __init__(self, segments: tuple) -> None:
+        self.segments = segments
+        # Value of each input at each segment's start: what ramps start from and what
+        # inputs a segment does not set carry over.
+        self._start_values: list[dict] = []
+        current = {k: 0.0 for k in INPUTS}
+        for i, seg in enumerate(segments):
+            start = dict(current)
+            self._start_values.append(start)
+            if i + 1 < len(segments):
+                end_t = segments[i + 1].t
+                for k in seg.values:
+                    current[k] = self._value(seg, k, start[k], end_t)
+
+    @staticmethod
+    def _value(seg: Segment, key: str, start: float, t: float) -> float:
+        v = seg.values[key]
+        if isinstance(v, float):
+            return v
+        if v[0] == "ramp":
+            _, to, over = v
+            frac = 1.0 if over <= 0 else min(1.0, max(0.0, (t - seg.t) / over))
+            return start + (to - start) * frac
+        _, amp, freq, offset, phase = v
+        off = start if offset is None else offset
+        return off + amp * math.sin(2 * math.pi * freq * (t - seg.t) + phase)
+
+    def segment_index(self, t: float) -> int:
+        i = 0
+        for j, seg in enumerate(self.segments):
+            if seg.t <= t + 1e-12:
+                i = j
+        return i
+
+    def command(self, t: float) -> tuple[float, float, float]:
+        """(speed, heading, turn_rate) in force at time t [s]."""
+        i = self.segment_index(t)
+        seg = self.segments[i]
+        start = self._start_values[i]
+        return tuple(self._value(seg, k, start[k], t) if k in seg.values else start[k]
+                     for k in INPUTS)
+
+    def is_constant(self, i: int) -> bool:
+        return all(isinstance(v, float) for v in self.segments[i].values.values())
+
+
+# Parsing with line numbers ---------------------------------------------------------------
+def _err(path: str, node, key: str, msg: str) -> ScenarioError:
+    line = node.start_mark.line + 1 if node is not None else 0
+    return ScenarioError(f"{path}:{line}: '{key}': {msg}")
+
+
+def _mapping(path: str, node, key: str) -> dict:
+    if not isinstance(node, yaml.MappingNode):
+        raise _err(path, node, key, "must be a mapping")
+    out = {}
+    for k, v in node.value:
+        if not isinstance(k, yaml.ScalarNode):
+            raise _err(path, k, key, "keys must be plain names")
+        out[k.value] = (k, v)
+    return out
+
+
+def _scalar(path: str, node, key: str):
+    if not isinstance(node, yaml.ScalarNode):
+        raise _err(path, node, key, "must be a single value")
+    return yaml.safe_load(yaml.serialize(node))
+
+
+def _number(path: str, node, key: str, lo: float | None = None, hi: float | None = None,
+            strict_lo: bool = False) -> float:
+    value = _scalar(path, node, key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _err(path, node, key, f"must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise _err(path, node, key, f"must be finite, got {value!r}")
+    if lo is not None and (value < lo or (strict_lo and value <= lo)):
+        op = ">" if strict_lo else ">="
+        raise _err(path, node, key, f"must be {op} {lo}, got {value!r}")
+    if hi is not None and value > hi:
+        raise _err(path, node, key, f"must be <= {hi}, got {value!r}")
+    return value
+
+
+def _bool(path, node, key) -> bool:
+    value = _scalar(path, node, key)
+    if not isinstance(value, bool):
+        raise _err(path, node, key, f"must be true or false, got {value!r}")
+    return value
+
+
+def _vector(path, node, key, n: int) -> tuple:
+    if not isinstance(node, yaml.SequenceNode) or len(node.value) != n:
+        raise _err(path, node, key, f"must be a list of {n} numbers")
+    return tuple(_number(path, v, key) for v in node.value)
+
+
+def _input_value(path: str, node, key: str):
+    if isinstance(node, yaml.ScalarNode):
+        return _number(path, node, key)
+    m = _mapping(path, node, key)
+    if set(m) == {"ramp_to", "over"}:
+        return ("ramp", _number(path, m["ramp_to"][1], f"{key}.ramp_to"),
+                _number(path, m["over"][1], f"{key}.over", lo=0.0))
+    if set(m) == {"sine"}:
+        s = _mapping(path, m["sine"][1], f"{key}.sine")
+        unknown = set(s) - {"amplitude", "frequency", "offset", "phase"}
+        if unknown:
+            k = sorted(unknown)[0]
+            raise _err(path, s[k][0], f"{key}.sine.{k}", "unknown key; known: amplitude, "
+                       "frequency, offset, phase")
+        for req in ("amplitude", "frequency"):
+            if req not in s:
+                raise _err(path, m["sine"][1], f"{key}.sine", f"needs '{req}'")
+        return ("sine", _number(path, s["amplitude"][1], f"{key}.sine.amplitude"),
+                _number(path, s["frequency"][1], f"{key}.sine.frequency", lo=0.0),
+                _number(path, s["offset"][1], f"{key}.sine.offset") if "offset" in s else None,
+                _number(path, s["phase"][1], f"{key}.sine.phase") if "phase" in s else 0.0)
+    k = sorted(m)[0] if m else key
+    raise _err(path, node, key, f"must be a number, {{ramp_to, over}} or {{sine: ...}}; "
+               f"got keys {sorted(m)}" if m else "is empty")
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Parse and validate a scenario file; raises ScenarioError naming file, line and key."""
+    path = str(path)
+    try:
+        with open(path) as f:
+            root = yaml.compose(f)
+    except yaml.YAMLError as err:
+        raise ScenarioError(f"{path}: not valid YAML: {err}") from None
+    if root is None:
+        raise ScenarioError(f"{path}:1: the file is empty")
+    top = _mapping(path, root, "<top>")
+    for k, (knode, _) in top.items():
+        if k not in TOP_KEYS:
+            raise _err(path, knode, k, f"unknown key; known: {sorted(TOP_KEYS)}")
+    for req in ("duration", "timeline"):
+        if req not in top:
+            raise _err(path, root, req, "is required")
+    duration = _number(path, top["duration"][1], "duration", lo=0.0, strict_lo=True)
+    settle = (_number(path, top["settle_time"][1], "settle_time", lo=0.0)
+              if "settle_time" in top else 1.0)
+    seed = _scalar(path, top["seed"][1], "seed") if "seed" in top else 0
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise _err(path, top["seed"][1], "seed", f"must be an integer, got {seed!r}")
+    name = str(_scalar(path, top["name"][1], "name")) if "name" in top else Path(path).stem
+    desc = str(_scalar(path, top["description"][1], "description")) if "description" in top else ""
+    tl_node = top["timeline"][1]
+    if not isinstance(tl_node, yaml.SequenceNode) or not tl_node.value:
+        raise _err(path, tl_node, "timeline", "must be a non-empty list of segments")
+    segments = []
+    last_t = -math.inf
+    for i, seg_node in enumerate(tl_node.value):
+        key = f"timeline[{i}]"
+        m = _mapping(path, seg_node, key)
+        for k, (knode, _) in m.items():
+            if k != "t" and k not in INPUTS:
+                raise _err(path, knode, f"{key}.{k}", f"unknown key; known: t, {', '.join(INPUTS)}")
+        if "t" not in m:
+            raise _err(path, seg_node, f"{key}.t", "is required")
+        t = _number(path, m["t"][1], f"{key}.t", lo=0.0)
+        if t <= last_t:
+            raise _err(path, m["t"][1], f"{key}.t", f"must be later than the previous segment "
+                       f"({last_t})")
+        if i == 0 and t != 0.0:
+            raise _err(path, m["t"][1], f"{key}.t", "the first segment must start at 0")
+        last_t = t
+        values = {k: _input_value(path, m[k][1], f"{key}.{k}") for k in INPUTS if k in m}
+        if "speed" in values and isinstance(values["speed"], float) and values["speed"] < 0:
+            raise _err(path, m["speed"][1], f"{key}.speed", "must be >= 0 (use heading)")
+        segments.append(Segment(t, values, seg_node.start_mark.line + 1))
+    opts: dict[str, Any] = {}
+    if "options" in top:
+        om = _mapping(path, top["options"][1], "options")
+        for k, (knode, vnode) in om.items():
+            key = f"options.{k}"
+            if k not in OPTION_KEYS:
+                raise _err(path, knode, key, f"unknown key; known: {sorted(OPTION_KEYS)}")
+            if k in ("pendulum", "balance"):
+                opts[k] = _bool(path, vnode, key)
+            elif k == "target":
+                v = _scalar(path, vnode, key)
+                if v not in ("none", "static", "circle", "line"):
+                    raise _err(path, vnode, key, f"must be none, static, circle or line, got {v!r}")
+                opts[k] = v
+            elif k == "target_center":
+                opts[k] = _vector(path, vnode, key, 2)
+            elif k in ("target_radius",):
+                opts[k] = _number(path, vnode, key, lo=0.0)
+            elif k == "target_speed":
+                opts[k] = _number(path, vnode, key)
+            elif k == "terrain_boxes":
+                if not isinstance(vnode, yaml.SequenceNode):
+                    raise _err(path, vnode, key, "must be a list of [x, y, z, hx, hy, hz]")
+                opts[k] = tuple(_vector(path, b, f"{key}[{j}]", 6) for j, b in enumerate(vnode.value))
+            elif k == "pushes":
+                if not isinstance(vnode, yaml.SequenceNode):
+                    raise _err(path, vnode, key, "must be a list of pushes")
+                pushes = []
+                for j, pn in enumerate(vnode.value):
+                    pk = f"{key}[{j}]"
+                    pm = _mapping(path, pn, pk)
+                    unknown = set(pm) - {"t", "force", "torque", "duration"}
+                    if unknown:
+                        u = sorted(unknown)[0]
+                        raise _err(path, pm[u][0], f"{pk}.{u}", "unknown key; known: t, force, "
+                                   "torque, duration")
+                    for req in ("t", "force", "duration"):
+                        if req not in pm:
+                            raise _err(path, pn, f"{pk}.{req}", "is required")
+                    pushes.append(Push(
+                        _number(path, pm["t"][1], f"{pk}.t", lo=0.0),
+                        _vector(path, pm["force"][1], f"{pk}.force", 3),
+                        _vector(path, pm["torque"][1], f"{pk}.torque", 3) if "torque" in pm
+                        else (0.0, 0.0, 0.0),
+                        _number(path, pm["duration"][1], f"{pk}.duration", lo=0.0, strict_lo=True)))
+                opts[k] = tuple(pushes)
+    expect = {}
+    if "expect" in top:
+        em = _mapping(path, top["expect"][1], "expect")
+        expect = {k: _scalar(path, v, f"expect.{k}") for k, (_, v) in em.items()}
+    return Scenario(name=name, description=desc, duration=duration, settle_time=settle,
+                    seed=seed, segments=tuple(segments), expect=expect, path=path, **opts)

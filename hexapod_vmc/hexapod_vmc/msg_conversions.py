@@ -1,0 +1,81 @@
+"""Core objects <-> hexapod_msgs / common_interfaces messages (the nodes' adapters)."""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import Point, Vector3
+
+from hexapod_msgs.msg import GaitCommand, VmcState, WalkCommand
+
+from .core.gait_planner import GaitPlan
+from .core.gait_state_machine import WalkState
+from .core.walking_controller import ControlOutput
+from .ros_conversions import measurement_from_state, stamp_to_ns
+
+
+def measurement_from_msgs(joint_state, odom, in_contact):
+    """Measurement from /joint_states, /odom and the foot switches of FootContacts."""
+    p = odom.pose.pose.position
+    o = odom.pose.pose.orientation
+    lin, ang = odom.twist.twist.linear, odom.twist.twist.angular
+    return measurement_from_state(
+        stamp_to_ns(joint_state.header.stamp) * 1e-9, joint_state.position,
+        joint_state.velocity, p.z, (o.x, o.y, o.z, o.w), (lin.x, lin.y, lin.z),
+        (ang.x, ang.y, ang.z), in_contact)
+
+
+def plan_to_msg(plan: GaitPlan, stamp, leg_names, command) -> GaitCommand:
+    msg = GaitCommand()
+    msg.header.stamp = stamp
+    msg.header.frame_id = "base_link"
+    msg.walk_state = int(plan.walk_state)
+    msg.leg_names = list(leg_names)
+    msg.stance = [bool(s) for s in plan.stance]
+    msg.load_share_a = float(plan.share_a)
+    msg.body_velocity = Vector3(x=float(plan.v_xy[0]), y=float(plan.v_xy[1]), z=0.0)
+    msg.yaw_rate = float(plan.yaw_rate)
+    msg.body_height = float(plan.height)
+    msg.body_roll = float(plan.roll)
+    msg.body_pitch = float(plan.pitch)
+    msg.foot_targets = [Point(x=x, y=y, z=z) for x, y, z in plan.p_des_B.tolist()]
+    msg.pods = [Point(x=x, y=y, z=z) for x, y, z in plan.pods_B.tolist()]
+    msg.lag = [float(v) for v in plan.lag]
+    msg.lift_threshold, msg.down_threshold = (float(v) for v in plan.thresholds)
+    msg.cycles = int(plan.cycles)
+    msg.timeouts = int(plan.timeouts)
+    msg.command = WalkCommand(speed=float(command[0]), heading=float(command[1]),
+                              turn_rate=float(command[2]))
+    msg.command.header.stamp = stamp
+    return msg
+
+
+def msg_to_plan(msg: GaitCommand) -> GaitPlan:
+    return GaitPlan(
+        time=stamp_to_ns(msg.header.stamp) * 1e-9, walk_state=WalkState(msg.walk_state),
+        stance=np.array(msg.stance, dtype=bool), share_a=msg.load_share_a,
+        v_xy=(msg.body_velocity.x, msg.body_velocity.y), yaw_rate=msg.yaw_rate,
+        height=msg.body_height, roll=msg.body_roll, pitch=msg.body_pitch,
+        p_des_B=np.array([[p.x, p.y, p.z] for p in msg.foot_targets]),
+        pods_B=np.array([[p.x, p.y, p.z] for p in msg.pods]),
+        lag=tuple(msg.lag), thresholds=(msg.lift_threshold, msg.down_threshold),
+        cycles=msg.cycles, timeouts=msg.timeouts)
+
+
+def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) -> VmcState:
+    msg = VmcState()
+    msg.header.stamp = stamp
+    msg.header.frame_id = "base_link"
+    w = out.wrench_B.tolist()
+    msg.body_wrench.force = Vector3(x=w[0], y=w[1], z=w[2])
+    msg.body_wrench.torque = Vector3(x=w[3], y=w[4], z=w[5])
+    msg.wrench_scale = float(out.wrench_scale)
+    msg.leg_names = list(leg_names)
+    msg.stance = [bool(s) for s in plan.stance]
+    msg.leg_forces = [Vector3(x=x, y=y, z=z) for x, y, z in out.leg_forces_B.tolist()]
+    msg.pulling = [bool(p) for p in out.pulling]
+    msg.torques = out.torques.tolist()
+    msg.saturated = [bool(s) for s in out.saturated]
+    msg.admissible = bool(out.admissible)
+    msg.fallback = bool(out.fallback)
+    msg.walk_state = int(plan.walk_state)
+    return msg

@@ -1,0 +1,164 @@
+"""VMC controller node: ``ros2 run hexapod_vmc controller``.
+
+Subscribes /joint_states, /odom and /hexapod/gait_command and, for every state whose
+three messages (same header.stamp) are in, runs one control tick (thesis ch. 3-5): the
+stance controller (eq. 5.1, force distribution, eq. 4.5) on the stance legs and the swing
+controller (eq. 5.2, eq. 4.1) on the swing legs, with torque limits.
+Publishes /hexapod/joint_torques (hexapod_msgs/JointTorques, stamp = the state's) and
+/hexapod/vmc_state (hexapod_msgs/VmcState: body wrench, per-leg forces, torques,
+saturation and admissibility flags).
+
+Parameters: every stance gain as ``stance.<name>`` and swing gain as ``swing.<name>``
+(units and ranges in the descriptions and config/controller.yaml); they can be changed
+while running (``ros2 param set /controller stance.k_z 1200.0``); out-of-range values are
+refused with the reason. ``sync_tolerance`` [s]: 0 matches stamps exactly (lockstep); in
+real-time mode a larger value lets the controller use slightly older odometry.
+Non-finite state messages are logged and skipped (no torque is sent; the simulator's
+watchdog then holds the joints safely).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from hexapod_msgs.msg import GaitCommand, JointTorques, VmcState
+
+from ..core.robot_config import load_robot_config
+from ..core.stance_controller import StanceGains
+from ..core.swing_controller import SwingGains
+from ..core.walking_controller import WalkingController
+from ..msg_conversions import measurement_from_msgs, msg_to_plan, output_to_vmc_state
+from ..node_main import run_node
+from ..ros_conversions import stamp_to_ns
+from ..ros_params import declare_config, update_config
+
+
+def _finite_state(js: JointState, od: Odometry) -> bool:
+    p, o = od.pose.pose.position, od.pose.pose.orientation
+    t = od.twist.twist
+    values = [*js.position, *js.velocity, p.z, o.x, o.y, o.z, o.w, t.linear.x, t.linear.y,
+              t.linear.z, t.angular.x, t.angular.y, t.angular.z]
+    return all(math.isfinite(v) for v in values)
+
+
+class ControllerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("controller")
+        self.declare_parameter("robot_config", "", ParameterDescriptor(
+            description="robot description YAML (empty: built-in defaults)"))
+        robot = load_robot_config(self.get_parameter("robot_config").value or None)
+        self.stance_gains = declare_config(self, StanceGains, prefix="stance.")
+        self.swing_gains = declare_config(self, SwingGains, prefix="swing.")
+        self.declare_parameter("sync_tolerance", 0.0, ParameterDescriptor(
+            description="largest age difference of odometry accepted for a state [s, range "
+                        "[0, 1]]; 0 = exact stamps (lockstep)",
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)]))
+        self.tolerance_ns = int(self.get_parameter("sync_tolerance").value * 1e9)
+        self.controller = WalkingController(robot, self.stance_gains, self.swing_gains)
+        self.robot = robot
+        self.leg_names = list(robot.leg_names)
+        self.joint_names = list(robot.joint_names)
+        self.pub_tau = self.create_publisher(JointTorques, "/hexapod/joint_torques", 10)
+        self.pub_state = self.create_publisher(VmcState, "/hexapod/vmc_state", 10)
+        self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
+        self.create_subscription(Odometry, "/odom", self.odom_callback, 10)
+        self.create_subscription(GaitCommand, "/hexapod/gait_command", self.gait_callback, 10)
+        self.add_on_set_parameters_callback(self.on_parameters)
+        self.joints: dict[int, JointState] = {}
+        self.odoms: dict[int, Odometry] = {}
+        self.gaits: dict[int, GaitCommand] = {}
+        self.ticks = 0
+        self.get_logger().info("controller ready")
+
+    def _store(self, table: dict, msg) -> int:
+        ns = stamp_to_ns(msg.header.stamp)
+        table[ns] = msg
+        if len(table) > 50:
+            for old in sorted(table)[:-25]:
+                del table[old]
+        return ns
+
+    def joint_callback(self, msg: JointState) -> None:
+        self.try_tick(self._store(self.joints, msg))
+
+    def odom_callback(self, msg: Odometry) -> None:
+        self.try_tick(self._store(self.odoms, msg))
+
+    def gait_callback(self, msg: GaitCommand) -> None:
+        self.try_tick(self._store(self.gaits, msg))
+
+    def _odom_for(self, ns: int) -> Odometry | None:
+        if ns in self.odoms:
+            return self.odoms[ns]
+        if self.tolerance_ns and self.odoms:
+            newest = max(k for k in self.odoms if k <= ns) if any(k <= ns for k in self.odoms) else None
+            if newest is not None and ns - newest <= self.tolerance_ns:
+                return self.odoms[newest]
+        return None
+
+    def try_tick(self, ns: int) -> None:
+        """Compute once all three messages of a stamp are in. A re-sent state (lockstep
+        republish) is answered again: the earlier reply may have been lost."""
+        js, gait = self.joints.get(ns), self.gaits.get(ns)
+        od = self._odom_for(ns)
+        if js is None or gait is None or od is None:
+            return
+        if len(js.position) != len(self.joint_names) or len(js.velocity) != len(self.joint_names):
+            self.get_logger().error(f"joint state with {len(js.position)} positions, expected "
+                                    f"{len(self.joint_names)}; skipped", throttle_duration_sec=1.0)
+            return
+        if not _finite_state(js, od):
+            self.get_logger().error("non-finite joint state or odometry; no torques sent",
+                                    throttle_duration_sec=1.0)
+            return
+        if len(gait.stance) != len(self.leg_names) or len(gait.foot_targets) != len(self.leg_names):
+            self.get_logger().error("gait command does not match the robot's legs; skipped",
+                                    throttle_duration_sec=1.0)
+            return
+        meas = measurement_from_msgs(js, od, [False] * len(self.leg_names))
+        plan = msg_to_plan(gait)
+        out = self.controller.update(meas, plan)
+        if not np.all(np.isfinite(out.torques)):
+            self.get_logger().error("non-finite torques computed; not sent",
+                                    throttle_duration_sec=1.0)
+            return
+        cmd = JointTorques()
+        cmd.header.stamp = js.header.stamp
+        cmd.name = self.joint_names
+        cmd.effort = out.torques.tolist()
+        self.pub_tau.publish(cmd)
+        self.pub_state.publish(output_to_vmc_state(out, plan, js.header.stamp, self.leg_names))
+        self.ticks += 1
+        if out.saturated.any():
+            self.get_logger().warning(f"torque limit reached on {int(out.saturated.sum())} "
+                                      "joints", throttle_duration_sec=2.0)
+        if not out.admissible:
+            self.get_logger().warning("body wrench not admissible for the stance legs "
+                                      f"(fallback={out.fallback})", throttle_duration_sec=2.0)
+
+    def on_parameters(self, params) -> SetParametersResult:
+        try:
+            stance = update_config(self.stance_gains, params, prefix="stance.")
+            swing = update_config(self.swing_gains, params, prefix="swing.")
+        except ValueError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        if stance is not None or swing is not None:
+            self.stance_gains = stance or self.stance_gains
+            self.swing_gains = swing or self.swing_gains
+            self.controller.set_gains(self.stance_gains, self.swing_gains)
+            self.get_logger().info("gains updated")
+        return SetParametersResult(successful=True)
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(ControllerNode, "controller", args)
+
+
+if __name__ == "__main__":
+    main()

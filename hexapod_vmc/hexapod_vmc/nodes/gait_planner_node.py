@@ -1,0 +1,155 @@
+"""Gait planner node: ``ros2 run hexapod_vmc gait_planner``.
+
+Subscribes:
+  /hexapod/walk_command   hexapod_msgs/WalkCommand   speed, heading, turn rate
+  /cmd_vel                geometry_msgs/Twist        mapped to the same three inputs:
+                          speed = |(linear.x, linear.y)|, heading = atan2(linear.y,
+                          linear.x), turn_rate = angular.z (teleop tools work)
+  /joint_states, /hexapod/foot_contacts (same stamp)   the robot state
+Publishes:
+  /hexapod/gait_command   hexapod_msgs/GaitCommand   one per state, same stamp
+
+Command timing: a WalkCommand with a non-zero header.stamp takes effect at that
+simulation time (commands may be sent ahead; scenario playback uses this to be
+deterministic); a zero stamp, and every /cmd_vel, takes effect at the next state.
+Commands are limited to the documented ranges (a warning says so); a non-finite command
+is rejected with a warning; with no command for ``command_timeout`` the robot stops and
+stands. Every GaitParams field is a parameter (``ros2 param set`` works; out-of-range
+values are refused with the reason).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+
+from geometry_msgs.msg import Twist
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from hexapod_msgs.msg import FootContacts, GaitCommand, WalkCommand
+
+from ..core.gait_planner import GaitParams, GaitPlanner
+from ..core.robot_config import load_robot_config
+from ..msg_conversions import plan_to_msg
+from ..node_main import run_node
+from ..ros_conversions import measurement_from_state, stamp_to_ns
+from ..ros_params import declare_config, update_config
+
+
+class GaitPlannerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("gait_planner")
+        self.declare_parameter("robot_config", "", ParameterDescriptor(
+            description="robot description YAML (empty: built-in defaults)"))
+        robot = load_robot_config(self.get_parameter("robot_config").value or None)
+        params = declare_config(self, GaitParams)
+        self.planner = GaitPlanner(robot, params)
+        self.leg_names = list(robot.leg_names)
+        self.pub = self.create_publisher(GaitCommand, "/hexapod/gait_command", 10)
+        self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
+        self.create_subscription(FootContacts, "/hexapod/foot_contacts", self.contacts_callback, 10)
+        self.create_subscription(WalkCommand, "/hexapod/walk_command", self.walk_callback, 100)
+        self.create_subscription(Twist, "/cmd_vel", self.twist_callback, 10)
+        self.add_on_set_parameters_callback(self.on_parameters)
+        self.contacts: dict[int, list[bool]] = {}
+        self.pending: JointState | None = None
+        self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
+        self.seq = 0
+        self.last_ns = -1
+        self.last_msg: GaitCommand | None = None
+        self.get_logger().info("gait planner ready")
+
+    # Commands ---------------------------------------------------------------------------
+    def enqueue(self, stamp_ns: int, speed: float, heading: float, turn: float, src: str):
+        try:
+            limited = self.planner.limit_command(speed, heading, turn)
+        except ValueError as err:
+            self.get_logger().warning(f"rejected {src}: {err}", throttle_duration_sec=1.0)
+            return
+        if (abs(limited[0] - abs(speed)) > 1e-12
+                or abs(limited[2] - turn) > 1e-12):
+            self.get_logger().warning(
+                f"{src} limited to speed {limited[0]:.3f} m/s, turn rate {limited[2]:.3f} "
+                f"rad/s (max_speed {self.planner.params.max_speed}, max_turn_rate "
+                f"{self.planner.params.max_turn_rate})", throttle_duration_sec=2.0)
+        self.seq += 1
+        bisect.insort(self.queue, (stamp_ns, self.seq, (speed, heading, turn)))
+
+    def walk_callback(self, msg: WalkCommand) -> None:
+        self.enqueue(stamp_to_ns(msg.header.stamp), msg.speed, msg.heading, msg.turn_rate,
+                     "walk command")
+
+    def twist_callback(self, msg: Twist) -> None:
+        vx, vy = msg.linear.x, msg.linear.y
+        self.enqueue(0, math.hypot(vx, vy), math.atan2(vy, vx), msg.angular.z, "/cmd_vel")
+
+    def apply_commands(self, now_ns: int) -> None:
+        while self.queue and self.queue[0][0] <= now_ns:
+            stamp, _, cmd = self.queue.pop(0)
+            when = (stamp if stamp > 0 else now_ns) * 1e-9
+            self.planner.set_command(*cmd, when)
+
+    # State ------------------------------------------------------------------------------
+    def contacts_callback(self, msg: FootContacts) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        self.contacts[ns] = list(msg.in_contact)
+        for old in [k for k in self.contacts if k < ns - 50_000_000]:
+            del self.contacts[old]
+        if self.pending is not None and stamp_to_ns(self.pending.header.stamp) == ns:
+            self.plan(self.pending, self.contacts[ns])
+
+    def joint_callback(self, msg: JointState) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        if ns in self.contacts:
+            self.plan(msg, self.contacts[ns])
+        else:
+            if self.pending is not None and self.contacts:
+                # The previous state's contacts never came (decimated topic): use the latest.
+                self.plan(self.pending, self.contacts[max(self.contacts)])
+            self.pending = msg
+
+    def plan(self, js: JointState, contact: list[bool]) -> None:
+        self.pending = None
+        ns = stamp_to_ns(js.header.stamp)
+        if ns == self.last_ns and self.last_msg is not None:
+            # A re-sent state: the planner is stateful, so send the same plan again.
+            self.pub.publish(self.last_msg)
+            return
+        if ns < self.last_ns:
+            self.planner.reset(ns * 1e-9)       # the simulation was reset
+        self.last_ns = ns
+        if len(js.position) != 3 * len(self.leg_names) or len(contact) != len(self.leg_names):
+            self.get_logger().error(f"state with {len(js.position)} joints / {len(contact)} "
+                                    "contacts does not match the robot; skipped",
+                                    throttle_duration_sec=1.0)
+            return
+        if not all(math.isfinite(v) for v in js.position):
+            self.get_logger().error("non-finite joint state; skipped", throttle_duration_sec=1.0)
+            return
+        # The planner uses joint angles, foot switches and time (no odometry).
+        meas = measurement_from_state(ns * 1e-9, js.position, js.position, 0.0,
+                                      (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                                      contact)
+        self.apply_commands(ns)
+        plan = self.planner.update(meas)
+        self.last_msg = plan_to_msg(plan, js.header.stamp, self.leg_names, self.planner.command)
+        self.pub.publish(self.last_msg)
+
+    def on_parameters(self, params) -> SetParametersResult:
+        try:
+            new = update_config(self.planner.params, params)
+        except ValueError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        if new is not None:
+            self.planner.set_params(new)
+        return SetParametersResult(successful=True)
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(GaitPlannerNode, "gait_planner", args)
+
+
+if __name__ == "__main__":
+    main()
