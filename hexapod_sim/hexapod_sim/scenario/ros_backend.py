@@ -84,6 +84,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
             extra_args: dict[str, list[str]] | None = None) -> tuple[dict, dict]:
     """Run ``scenario`` through the three nodes; returns (metrics, recorded arrays)."""
     import rclpy
+    import rclpy.executors
     from builtin_interfaces.msg import Time
     from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
@@ -99,8 +100,15 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     ticks = int(round(scenario.duration / 0.002))
     timeline = scenario.timeline()
 
-    rclpy.init()
-    node = rclpy.create_node("scenario_driver")
+    # A context of its own, so the driver works inside programs that already use rclpy.
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("scenario_driver", context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+
+    def spin() -> None:
+        executor.spin_once(timeout_sec=0.05)
     pub_cmd = node.create_publisher(WalkCommand, "/hexapod/walk_command", 1000)
     pub_push = node.create_publisher(BodyPush, "/hexapod/push", 10)
     odoms: dict[int, Odometry] = {}
@@ -153,7 +161,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                                  logs / f"{name}.log"), name))
         deadline = time.monotonic() + START_TIMEOUT
         while pub_cmd.get_subscription_count() < 1:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin()
             _check_alive(procs, logs)
             if time.monotonic() > deadline:
                 raise RuntimeError("gait_planner did not subscribe to /hexapod/walk_command; "
@@ -165,7 +173,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                       "simulator"))
         deadline = time.monotonic() + START_TIMEOUT
         while pub_push.get_subscription_count() < 1:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin()
             _check_alive(procs, logs)
             if time.monotonic() > deadline:
                 raise RuntimeError(f"simulator did not start; see {logs}")
@@ -179,7 +187,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         last_ns = (ticks - 1) * period_ns
         last_progress = (time.monotonic(), -1)
         while not (last_ns in odoms and last_ns in gaits):
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin()
             if state["clock"] < last_ns:
                 _check_alive(procs, logs)
             if state["clock"] != last_progress[1]:
@@ -190,8 +198,9 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     finally:
         for proc, _ in reversed(procs):
             _stop(proc)
+        executor.remove_node(node)
         node.destroy_node()
-        rclpy.try_shutdown()
+        rclpy.try_shutdown(context=context)
     wall = (state["last_wall"] or 0) - (state["first_wall"] or 0)
     rec = Recorder()
     for k in range(ticks):

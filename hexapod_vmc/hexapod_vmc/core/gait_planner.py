@@ -43,7 +43,8 @@ from .robot_config import RobotConfig
 class GaitParams:
     """Gait planner parameters (mirrored in config/gait_planner.yaml)."""
 
-    max_speed: float = param(1.0, "m/s", 0.0, 3.0, doc="speed command limit")
+    max_speed: float = param(0.8, "m/s", 0.0, 3.0,
+                             doc="speed command limit (the tested top speed)")
     max_turn_rate: float = param(1.5, "rad/s", 0.0, 6.0, doc="turn rate command limit")
     accel_limit: float = param(1.0, "m/s^2", 0.01, 50.0,
                                doc="rate limit of the desired body velocity")

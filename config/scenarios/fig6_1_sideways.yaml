@@ -1,0 +1,8 @@
+name: fig6_1_sideways
+description: >
+  Thesis Fig. 6-1, walk paths from the three user inputs: walk to the left (V_ang = pi/2).
+duration: 8.0
+settle_time: 2.0
+seed: 0
+timeline:
+  - {t: 0.0, speed: 0.2, heading: 1.5707963267948966, turn_rate: 0.0}

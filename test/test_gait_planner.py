@@ -1,0 +1,97 @@
+"""The walking state machine (Fig. 5-3) and the planner's command handling, unit level."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner, Measurement
+from hexapod_vmc.core.gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
+from hexapod_vmc.core.kinematics import LegKinematics
+from hexapod_vmc.core.robot_config import RobotConfig
+
+CFG = RobotConfig()
+
+
+def inputs(t, lag_a=0.0, lag_b=0.0, down=True, up=False, moving=True):
+    return TransitionInputs(t, lag_a, lag_b, 0.02, 0.04, down, up, moving)
+
+
+def test_state_machine_walks_the_right_lobe_then_the_left():
+    m = GaitStateMachine(transfer_time=0.04, lift_timeout=0.15, swing_timeout=0.6,
+                         down_timeout=0.2)
+    assert m.state == WalkState.DOUBLE_SUPPORT and m.share_a(0.0) == 0.5
+    # B is further behind than A and past the lift threshold: B is lifted (right lobe).
+    assert m.update(inputs(0.10, lag_a=0.01, lag_b=0.03)) == WalkState.B_LIFT
+    assert m.share_a(0.10) == 1.0                      # A alone carries the body
+    assert m.update(inputs(0.11, up=False, down=False)) == WalkState.B_LIFT
+    assert m.update(inputs(0.12, up=True, down=False)) == WalkState.B_SWING
+    assert m.update(inputs(0.13, lag_a=0.03, up=True, down=False)) == WalkState.B_SWING
+    assert m.update(inputs(0.20, lag_a=0.041, up=True, down=False)) == WalkState.B_DOWN
+    assert m.update(inputs(0.21, down=False)) == WalkState.B_DOWN
+    assert m.update(inputs(0.22, down=True)) == WalkState.DOUBLE_SUPPORT
+    # Load transfer: from A alone (1.0) to an equal share over transfer_time.
+    assert m.share_a(0.22) == pytest.approx(1.0)
+    assert m.share_a(0.24) == pytest.approx(0.75)
+    assert m.share_a(0.30) == pytest.approx(0.5)
+    # Before the transfer is done nothing is lifted, however far A lags.
+    assert m.update(inputs(0.23, lag_a=0.05)) == WalkState.DOUBLE_SUPPORT
+    assert m.update(inputs(0.27, lag_a=0.05)) == WalkState.A_LIFT     # left lobe
+    assert m.cycles == 1 and m.timeouts == 0
+
+
+def test_state_machine_timeouts_keep_it_cycling():
+    m = GaitStateMachine(0.0, lift_timeout=0.1, swing_timeout=0.2, down_timeout=0.1)
+    m.update(inputs(0.0, lag_a=0.05))
+    assert m.state == WalkState.A_LIFT
+    assert m.update(inputs(0.11, down=True, up=False)) == WalkState.A_SWING   # timed out
+    assert m.update(inputs(0.32)) == WalkState.A_DOWN
+    assert m.update(inputs(0.43, down=False)) == WalkState.DOUBLE_SUPPORT
+    assert m.timeouts == 3
+
+
+def test_standing_still_never_steps():
+    m = GaitStateMachine(0.0, 0.1, 0.2, 0.1)
+    for i in range(100):
+        assert m.update(inputs(0.01 * i, lag_a=0.1, moving=False)) == WalkState.DOUBLE_SUPPORT
+
+
+def standing_measurement(t: float) -> Measurement:
+    q = LegKinematics.from_config(CFG).inverse(np.array(CFG.nominal_foot_positions))
+    return Measurement(t, q, np.zeros((6, 3)), 0.15, np.eye(3), np.zeros(3), np.zeros(3),
+                       np.ones(6, dtype=bool))
+
+
+def test_commands_are_limited_and_non_finite_rejected():
+    planner = GaitPlanner(CFG, GaitParams(max_speed=1.0, max_turn_rate=1.5))
+    assert planner.set_command(5.0, 0.0, 9.0, 0.0) == (1.0, 0.0, 1.5)
+    speed, heading, turn = planner.set_command(0.3, 3 * math.pi, -0.2, 0.0)
+    assert (speed, turn) == (0.3, -0.2) and heading == pytest.approx(math.pi)
+    speed, heading, _ = planner.set_command(-0.2, 0.0, 0.0, 0.0)   # negative: opposite way
+    assert speed == 0.2 and abs(heading) == pytest.approx(math.pi)
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="speed = .* is not finite"):
+            planner.set_command(bad, 0.0, 0.0, 0.0)
+        with pytest.raises(ValueError, match="turn_rate = .* is not finite"):
+            planner.set_command(0.1, 0.0, bad, 0.0)
+    assert planner.command == (0.2, planner.command[1], 0.0)       # the last good one stays
+
+
+def test_silence_stops_the_robot():
+    """With no command for command_timeout the desired motion ramps to zero."""
+    params = GaitParams(command_timeout=0.5, accel_limit=1.0)
+    planner = GaitPlanner(CFG, params)
+    planner.set_command(0.3, 0.0, 0.2, 0.0)
+    plan = None
+    for k in range(0, 500):                               # 1 s at 500 Hz
+        plan = planner.update(standing_measurement(k * 0.002))
+        if k == 240:                                      # t = 0.48 s, still commanded
+            assert plan.v_xy[0] == pytest.approx(0.3, abs=1e-9)
+    assert plan.v_xy == (0.0, 0.0) and plan.yaw_rate == 0.0
+
+
+def test_bad_gait_params_are_refused_by_name():
+    with pytest.raises(ValueError, match="parameter 'step_height' = -0.01 is outside"):
+        GaitPlanner(CFG, GaitParams(step_height=-0.01))

@@ -1,0 +1,177 @@
+"""The three nodes as separate processes over DDS (lockstep): walking from a WalkCommand
+published by the test, bad commands, parameters changed while running, and the ros
+backend against the in-process one."""
+
+from __future__ import annotations
+
+import math
+import textwrap
+
+import pytest
+
+from ros_helpers import executable, ros_args, spin_until, start, stop
+
+rclpy = pytest.importorskip("rclpy")
+from nav_msgs.msg import Odometry  # noqa: E402
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+
+from hexapod_msgs.msg import GaitCommand, WalkCommand  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def ros_node():
+    rclpy.init()
+    node = rclpy.create_node("walking_test_probe")
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+@pytest.fixture
+def graph(tmp_path):
+    """Planner, controller and simulator (lockstep) as three processes."""
+    procs = {
+        "gait_planner": start([executable("gait_planner")], tmp_path / "gait_planner.log"),
+        "controller": start([executable("controller")], tmp_path / "controller.log"),
+        "simulator": start([executable("simulator"), *ros_args(
+            {"watchdog_timeout": 60.0, "start_subscribers":
+             '["/joint_states:2", "/odom:1", "/hexapod/foot_contacts:1"]'})],
+            tmp_path / "simulator.log"),
+    }
+    yield procs, tmp_path
+    for p in procs.values():
+        stop(p)
+
+
+class Watcher:
+    def __init__(self, node):
+        self.odom: Odometry | None = None
+        self.gait: GaitCommand | None = None
+        self.subs = [node.create_subscription(Odometry, "/odom", self.on_odom, 10),
+                     node.create_subscription(GaitCommand, "/hexapod/gait_command",
+                                              self.on_gait, 10)]
+        self.pub = node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
+        self.node = node
+
+    def on_odom(self, msg):
+        self.odom = msg
+
+    def on_gait(self, msg):
+        self.gait = msg
+
+    def t(self) -> float:
+        return (self.odom.header.stamp.sec + self.odom.header.stamp.nanosec * 1e-9
+                if self.odom else -1.0)
+
+    def walk(self, speed, heading, turn, until_t: float, timeout: float = 600.0) -> bool:
+        """Publish the command (zero stamp: at once) while the sim runs to ``until_t``."""
+        msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn)
+        last = [-1.0]
+
+        def publish_and_check():
+            if self.t() - last[0] >= 0.1 or last[0] < 0:
+                self.pub.publish(msg)
+                last[0] = max(self.t(), 0.0)
+            return self.t() >= until_t
+        return spin_until(self.node, publish_and_check, timeout)
+
+    def close(self):
+        for s in self.subs:
+            self.node.destroy_subscription(s)
+        self.node.destroy_publisher(self.pub)
+
+
+def set_param(node, target: str, name: str, value: float):
+    client = node.create_client(SetParameters, f"/{target}/set_parameters")
+    assert client.wait_for_service(timeout_sec=60)
+    req = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
+        type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
+    future = client.call_async(req)
+    spin_until(node, future.done, 60)
+    node.destroy_client(client)
+    return future.result().results[0]
+
+
+def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
+    procs, logs = graph
+    w = Watcher(ros_node)
+    try:
+        assert w.walk(0.3, 0.0, 0.0, until_t=4.0), (logs / "simulator.log").read_text()[-2000:]
+        p = w.odom.pose.pose.position
+        assert p.x >= 0.5 and abs(p.y) <= 0.2 * p.x          # walked forward, >= 0.5 m
+        assert 0.12 <= p.z <= 0.18                          # standing tall, not fallen
+        assert w.gait.command.speed == pytest.approx(0.3)
+
+        # Gains can be changed while running; out-of-range values are refused.
+        ok = set_param(ros_node, "controller", "stance.k_z", 1200.0)
+        assert ok.successful
+        bad = set_param(ros_node, "controller", "stance.k_z", -5.0)
+        assert not bad.successful and "stance.k_z" in bad.reason and "out of range" in bad.reason
+        bad = set_param(ros_node, "gait_planner", "step_height", 0.5)
+        assert not bad.successful and "step_height" in bad.reason
+
+        # A NaN command is rejected (the last good one stays); an out-of-range speed is
+        # limited to max_speed.
+        w.pub.publish(WalkCommand(speed=float("nan"), heading=0.0, turn_rate=0.0))
+        assert w.walk(5.0, 0.0, 0.0, until_t=w.t() + 0.5)
+        assert w.gait.command.speed == pytest.approx(0.8)     # GaitParams.max_speed
+
+        # Silence: after command_timeout (0.5 s) the robot stops and stands.
+        t_stop = w.t()
+        assert spin_until(ros_node, lambda: w.t() >= t_stop + 2.5, 600)
+        assert w.gait.body_velocity.x == 0.0 and w.gait.yaw_rate == 0.0
+        v = w.odom.twist.twist.linear
+        assert math.hypot(v.x, v.y) < 0.05
+        assert w.odom.pose.pose.position.z >= 0.12
+    finally:
+        w.close()
+    for p in procs.values():
+        stop(p)
+    planner_log = (logs / "gait_planner.log").read_text()
+    assert "rejected walk command: walk command speed = nan is not finite" in planner_log
+    assert "limited to speed 0.800 m/s" in planner_log
+
+
+SHORT = textwrap.dedent("""
+    name: backend_check
+    duration: 3.0
+    settle_time: 1.0
+    timeline:
+      - {t: 0.0, speed: 0.3, heading: 0.2, turn_rate: 0.0}
+      - {t: 1.5, turn_rate: {sine: {amplitude: 0.3, frequency: 0.5}}}
+    options:
+      pushes: [{t: 2.0, force: [0.0, 15.0, 0.0], duration: 0.1}]
+""")
+
+
+def test_ros_backend_matches_inprocess(tmp_path):
+    """Lockstep makes the three-process run compute on the same numbers as the
+    in-process loop: the metrics agree to 1e-9 (in practice they are identical)."""
+    from hexapod_sim.scenario.inprocess import run_inprocess
+    from hexapod_sim.scenario.ros_backend import run_ros
+    from hexapod_sim.scenario.spec import load_scenario
+
+    path = tmp_path / "backend_check.yaml"
+    path.write_text(SHORT)
+    sc = load_scenario(path)
+    ros_m, _ = run_ros(sc, tmp_path / "ros")
+    inp_m, _ = run_inprocess(sc)
+    assert not inp_m["fell"] and inp_m["gait_cycles"] >= 8
+
+    def compare(a, b, where="metrics"):
+        if isinstance(a, dict):
+            for k in a:
+                if k not in ("wall_time", "real_time_factor"):
+                    compare(a[k], b[k], f"{where}.{k}")
+        elif isinstance(a, list):
+            assert len(a) == len(b), where
+            for i, (x, y) in enumerate(zip(a, b)):
+                compare(x, y, f"{where}[{i}]")
+        elif isinstance(a, float):
+            assert b == pytest.approx(a, abs=1e-9), where
+        else:
+            assert a == b, where
+    compare(inp_m, ros_m)

@@ -1,0 +1,95 @@
+"""Closed-loop walking (thesis ch. 6), in-process: MuJoCo + gait planner + VMC controller.
+
+Every scenario asserts no fall (z in [0.08, 0.25] m and |roll|, |pitch| < 0.6 rad for
+the whole run) and that the walk state cycles through both lobes of Fig. 5-3. Errors are
+measured after each segment's settle_time (scenario files, config/scenarios/).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from pathlib import Path
+
+import pytest
+
+from hexapod_sim.scenario.inprocess import run_inprocess
+from hexapod_sim.scenario.spec import load_scenario
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
+
+
+@lru_cache(maxsize=None)
+def metrics_of(name: str) -> dict:
+    metrics, _ = run_inprocess(load_scenario(SCENARIOS / f"{name}.yaml"))
+    return metrics
+
+
+def assert_walked(m: dict) -> None:
+    assert not m["fell"], f"fell at t = {m['fell_at']}"
+    assert m["both_lobes"], m["walk_states_visited"]
+    assert m["walk_states_visited"] == [0, 1, 2, 3, 4, 5, 6]
+
+
+def test_fig6_2_speed_steps():
+    m = metrics_of("fig6_2_straight_steps")
+    assert_walked(m)
+    for seg, commanded in zip(m["segments"], (0.2, 0.4, 0.5)):
+        assert seg["command"][0] == commanded
+        assert seg["speed_mean"] == pytest.approx(commanded, rel=0.10)
+        # Body height within 1 cm of the 15 cm set point; roll and pitch steady.
+        assert 0.14 <= seg["z_min"] and seg["z_max"] <= 0.16
+        assert seg["roll_rms"] <= 0.05 and seg["pitch_rms"] <= 0.05
+    assert m["heading_rmse"] <= 0.1 and abs(m["turn_rate_mean"]) <= 0.02
+
+
+def test_top_speed_0_8_m_s():
+    m = metrics_of("top_speed")
+    assert_walked(m)
+    assert m["segments"][0]["t_end"] - m["segments"][0]["t_start"] - 2.0 >= 5.0  # 5 s measured
+    assert m["speed_mean"] == pytest.approx(0.8, rel=0.10)
+
+
+def test_fig6_3_circle_facing_the_centre():
+    m = metrics_of("fig6_3_circle_facing_centre")
+    assert_walked(m)
+    assert m["turn_rate_mean"] == pytest.approx(0.3, rel=0.10)
+    assert m["path_radius"] == pytest.approx(0.2 / 0.3, rel=0.15)
+    assert m["facing_error_rms"] <= 0.15         # the body x axis points at the centre
+
+
+@pytest.mark.parametrize("name, heading", [
+    ("fig6_1_sideways", math.pi / 2), ("fig6_1_backward", math.pi),
+    ("fig6_1_diagonal", math.pi / 4),
+])
+def test_fig6_1_straight_paths(name, heading):
+    m = metrics_of(name)
+    assert_walked(m)
+    assert m["speed_mean"] == pytest.approx(0.2, rel=0.15)
+    x, y = m["final_position"]                    # started at the origin facing +x
+    direction = math.atan2(y, x)
+    assert abs(math.remainder(direction - heading, 2 * math.pi)) <= 0.15 * math.pi / 2
+    assert abs(m["final_yaw"]) <= 0.1
+
+
+def test_fig6_1_turn_on_the_spot():
+    m = metrics_of("fig6_1_turn_on_spot")
+    assert_walked(m)
+    assert m["turn_rate_mean"] == pytest.approx(0.5, rel=0.15)
+    assert m["displacement"] <= 0.1
+
+
+def test_fig6_1_arc():
+    m = metrics_of("fig6_1_arc")
+    assert_walked(m)
+    assert m["turn_rate_mean"] == pytest.approx(0.3, rel=0.15)
+    assert m["path_radius"] == pytest.approx(0.2 / 0.3, rel=0.15)
+
+
+def test_same_scenario_gives_the_same_numbers_twice():
+    sc = load_scenario(SCENARIOS / "fig6_1_diagonal.yaml")
+    a, _ = run_inprocess(sc)
+    b, _ = run_inprocess(sc)
+    for m in (a, b):
+        m.pop("wall_time"), m.pop("real_time_factor")
+    assert a == b
