@@ -64,7 +64,7 @@ def test_colcon_build_install_tree(tmp_path, venv_prefix):
 
 def renamed_copy(dst: Path, new_name: str) -> Path:
     shutil.copytree(REPO / "hexapod_msgs", dst)
-    for path in [dst / "CMakeLists.txt", dst / "package.xml"]:
+    for path in [dst / "CMakeLists.txt", dst / "package.xml", *dst.glob("msg/*.msg")]:
         path.write_text(re.sub(r"\bhexapod_msgs\b", new_name, path.read_text())
                         .replace("project(hexapod_msgs)", f"project({new_name})"))
     return dst
