@@ -22,6 +22,7 @@ setup(
         "console_scripts": [
             "controller = hexapod_vmc.nodes.controller_node:main",
             "gait_planner = hexapod_vmc.nodes.gait_planner_node:main",
+            "recorder = hexapod_vmc.nodes.recorder_node:main",
         ],
     },
 )

@@ -1,10 +1,11 @@
-"""``hexapod_scenario``: run scenario files and write results.
+"""``hexapod_scenario``: run scenario files and write results; plot bags.
 
-    hexapod_scenario run FILE [FILE ...] --out DIR [--backend inprocess|ros]
+    hexapod_scenario run FILE [FILE ...] --out DIR [--backend inprocess|ros] [--bag]
+    hexapod_scenario plot BAG [--out PNG]
 
 For each scenario, DIR/<name>/ gets ``metrics.json`` (see scenario/metrics.py for the
-definitions) and ``timeseries.csv`` (one row per control tick). With one file and no
-other scenario, --out may name the results folder directly (``--flat``).
+definitions) and ``timeseries.csv`` (one row per control tick); with ``--bag`` (ros
+backend) also ``bag/`` (rosbag2, MCAP, all of our topics) and ``plot.png`` drawn from it.
 """
 
 from __future__ import annotations
@@ -57,12 +58,20 @@ def run(args) -> int:
             metrics, arrays = run_inprocess(sc, progress=show)
         else:
             from .ros_backend import run_ros
-            metrics, arrays = run_ros(sc, out, progress=show)
+            bag = out / "bag" if args.bag else None
+            if bag is not None and bag.exists():
+                import shutil
+                shutil.rmtree(bag)
+            metrics, arrays = run_ros(sc, out, progress=show, bag=bag)
         if show:
             show(1.0)
             sys.stderr.write("\n")
         metrics["backend"] = args.backend
         write_results(out, metrics, arrays)
+        if args.backend == "ros" and args.bag:
+            from .plots import plot_bag
+            first = sc.description.split(": ", 1)[-1].split("\n")[0][:90]
+            plot_bag(out / "bag", out / "plot.png", title=f"{sc.name}: {first}")
         verdict = "FELL" if metrics["fell"] else "ok"
         print(f"{sc.name}: {verdict}; speed {metrics['speed_mean']:.3f} m/s, turn rate "
               f"{metrics['turn_rate_mean']:+.3f} rad/s, {metrics['gait_cycles']} steps, "
@@ -82,9 +91,26 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--flat", action="store_true",
                    help="with one scenario, write straight into --out")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--bag", action="store_true",
+                   help="ros backend: record a bag (DIR/<name>/bag) and plot it")
+    pl = sub.add_parser("plot", help="draw the thesis-style figure of a bag")
+    pl.add_argument("bag", help="rosbag2 folder with /odom and /hexapod/gait_command")
+    pl.add_argument("--out", help="PNG file (default: <bag>/../plot.png)")
     args = parser.parse_args(argv)
     if args.command == "run":
+        if args.bag and args.backend != "ros":
+            parser.error("--bag needs --backend ros")
         return run(args)
+    if args.command == "plot":
+        from .plots import plot_bag
+        bag = Path(args.bag)
+        png = Path(args.out) if args.out else bag.resolve().parent / "plot.png"
+        try:
+            print(plot_bag(bag, png))
+        except (ValueError, FileNotFoundError) as err:
+            print(f"hexapod_scenario: {err}", file=sys.stderr)
+            return 2
+        return 0
     return 2
 
 

@@ -60,7 +60,7 @@ def _check_alive(procs: list, logs: Path) -> None:
                                + " | ".join(tail))
 
 
-def simulator_params(scenario: Scenario, path: Path) -> Path:
+def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Path:
     params = {
         "pacing": "lockstep",
         "max_sim_time": float(scenario.duration),
@@ -70,9 +70,9 @@ def simulator_params(scenario: Scenario, path: Path) -> Path:
         "target_center": [float(v) for v in scenario.target_center],
         "target_radius": float(scenario.target_radius),
         "target_speed": float(scenario.target_speed),
-        # controller + planner + this driver must hear the first state.
-        "start_subscribers": ["/joint_states:2", "/odom:2", "/hexapod/foot_contacts:1",
-                              "/clock:1"],
+        # controller + planner + this driver (+ the recorder) must hear the first state.
+        "start_subscribers": [f"/joint_states:{2 + record}", f"/odom:{2 + record}",
+                              f"/hexapod/foot_contacts:{1 + record}", f"/clock:{1 + record}"],
     }
     if scenario.terrain_boxes:
         params["terrain_boxes"] = [float(v) for box in scenario.terrain_boxes for v in box]
@@ -81,8 +81,13 @@ def simulator_params(scenario: Scenario, path: Path) -> Path:
 
 
 def run_ros(scenario: Scenario, out: Path, progress=None,
-            extra_args: dict[str, list[str]] | None = None) -> tuple[dict, dict]:
-    """Run ``scenario`` through the three nodes; returns (metrics, recorded arrays)."""
+            extra_args: dict[str, list[str]] | None = None,
+            bag: Path | None = None) -> tuple[dict, dict]:
+    """Run ``scenario`` through the three nodes; returns (metrics, recorded arrays).
+
+    With ``bag``, the recorder node records all of the project's topics there (rosbag2,
+    MCAP); it is started first and stopped last, so the bag holds the whole run.
+    """
     import rclpy
     import rclpy.executors
     from builtin_interfaces.msg import Time
@@ -156,6 +161,9 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
 
     procs = []
     try:
+        if bag is not None:
+            procs.append((_start([_exe("recorder"), "--ros-args", "-p", f"output:={bag}"],
+                                 logs / "recorder.log"), "recorder"))
         for name in ("gait_planner", "controller"):
             procs.append((_start([_exe(name), "--ros-args", *extra_args.get(name, [])],
                                  logs / f"{name}.log"), name))
@@ -167,7 +175,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                 raise RuntimeError("gait_planner did not subscribe to /hexapod/walk_command; "
                                    f"see {logs}")
         send_until(LEAD_TICKS)
-        params = simulator_params(scenario, logs / "simulator_params.yaml")
+        params = simulator_params(scenario, logs / "simulator_params.yaml", bag is not None)
         procs.append((_start([_exe("simulator"), "--ros-args", "--params-file", str(params),
                               *extra_args.get("simulator", [])], logs / "simulator.log"),
                       "simulator"))

@@ -1,0 +1,156 @@
+"""Bag recorder node: ``ros2 run hexapod_vmc recorder --ros-args -p output:=BAG_DIR``.
+
+Records topics into a rosbag2 bag in the MCAP storage layout (a folder holding
+``metadata.yaml`` and ``<name>_0.mcap``; ros2 profile, cdr encoding, message definitions
+embedded, ``hexapod_msgs`` included), so ``ros2 bag info``, Foxglove and PlotJuggler open
+it. Messages are written as received (serialized CDR, no decoding), time-stamped with
+the node's clock (wall time; simulation time with ``use_sim_time:=true``).
+
+Parameters:
+  output    bag folder to create [path]; must not exist (default: rosbag2_<date-time>)
+  topics    topics to record (default: all of this project's, see DEFAULT_TOPICS)
+
+On SIGINT or SIGTERM the bag is closed cleanly (message counts in metadata.yaml match
+the file). Written with the rosbags library (rosbag2 layout, MCAP storage).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+
+from ..node_main import log_final, run_node
+
+DEFAULT_TOPICS = {
+    "/joint_states": "sensor_msgs/msg/JointState",
+    "/odom": "nav_msgs/msg/Odometry",
+    "/clock": "rosgraph_msgs/msg/Clock",
+    "/hexapod/foot_contacts": "hexapod_msgs/msg/FootContacts",
+    "/hexapod/joint_torques": "hexapod_msgs/msg/JointTorques",
+    "/hexapod/walk_command": "hexapod_msgs/msg/WalkCommand",
+    "/hexapod/gait_command": "hexapod_msgs/msg/GaitCommand",
+    "/hexapod/vmc_state": "hexapod_msgs/msg/VmcState",
+    "/hexapod/pendulum": "sensor_msgs/msg/JointState",
+    "/hexapod/target": "geometry_msgs/msg/PointStamped",
+    "/hexapod/push": "hexapod_msgs/msg/BodyPush",
+    "/cmd_vel": "geometry_msgs/msg/Twist",
+}
+
+
+def hexapod_msgs_dir() -> Path:
+    """The installed hexapod_msgs/msg folder (ament index, or next to the Python module)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        path = Path(get_package_share_directory("hexapod_msgs")) / "msg"
+        if path.is_dir():
+            return path
+    except Exception:  # noqa: BLE001 - fall back to the module location
+        pass
+    import hexapod_msgs
+
+    prefix = Path(hexapod_msgs.__file__).resolve()
+    for parent in prefix.parents:
+        candidate = parent / "share" / "hexapod_msgs" / "msg"
+        if candidate.is_dir():
+            return candidate
+    raise FileNotFoundError("cannot find the hexapod_msgs message definitions")
+
+
+def make_typestore():
+    """Jazzy's standard types plus hexapod_msgs, for the embedded definitions."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = {}
+    for path in sorted(hexapod_msgs_dir().glob("*.msg")):
+        types.update(get_types_from_msg(path.read_text(), f"hexapod_msgs/msg/{path.stem}"))
+    store.register(types)
+    return store
+
+
+def import_msg_class(msgtype: str):
+    pkg, _, name = msgtype.split("/")
+    module = __import__(f"{pkg}.msg", fromlist=[name])
+    return getattr(module, name)
+
+
+class BagRecorder:
+    """A rosbag2 (MCAP) writer for serialized messages; ROS-free apart from the types."""
+
+    def __init__(self, output: Path) -> None:
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        self.path = Path(output)
+        if self.path.exists():
+            raise ValueError(f"parameter 'output' = '{self.path}' already exists")
+        self.store = make_typestore()
+        self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.open()
+        self.connections = {}
+        self.counts: dict[str, int] = {}
+        self.closed = False
+
+    def add(self, topic: str, msgtype: str):
+        self.connections[topic] = self.writer.add_connection(topic, msgtype, typestore=self.store)
+        self.counts[topic] = 0
+
+    def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
+        if not self.closed:
+            self.writer.write(self.connections[topic], stamp_ns, data)
+            self.counts[topic] += 1
+
+    def close(self) -> None:
+        if not self.closed:
+            self.closed = True
+            self.writer.close()
+
+
+class RecorderNode(Node):
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        self.declare_parameter("output", "", ParameterDescriptor(
+            description="bag folder to create (must not exist); default rosbag2_<date-time>"))
+        self.declare_parameter("topics", list(DEFAULT_TOPICS), ParameterDescriptor(
+            description="topics to record; their types must be known (ours) or published"))
+        output = self.get_parameter("output").value or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+        self.topics = list(self.get_parameter("topics").value)
+        self.bag = BagRecorder(Path(output))
+        self.subs = []
+        self.pending = set(self.topics)
+        self.subscribe_known()
+        self.create_timer(0.5, self.subscribe_known)
+        self.get_logger().info(f"recording {len(self.topics)} topics to {self.bag.path}")
+
+    def subscribe_known(self) -> None:
+        """Subscribe to every requested topic whose type is known or now published."""
+        published = dict(self.get_topic_names_and_types())
+        for topic in sorted(self.pending):
+            msgtype = DEFAULT_TOPICS.get(topic) or (published.get(topic) or [None])[0]
+            if msgtype is None:
+                continue
+            self.bag.add(topic, msgtype)
+            cls = import_msg_class(msgtype)
+            self.subs.append(self.create_subscription(
+                cls, topic, lambda data, t=topic: self.on_message(t, data),
+                QoSProfile(depth=1000), raw=True))
+            self.pending.discard(topic)
+
+    def on_message(self, topic: str, data: bytes) -> None:
+        self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+
+    def on_shutdown(self) -> None:
+        self.bag.close()
+        total = sum(self.bag.counts.values())
+        log_final(self, f"bag closed: {self.bag.path} ({total} messages)")
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(RecorderNode, "recorder", args)
+
+
+if __name__ == "__main__":
+    main()

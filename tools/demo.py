@@ -1,0 +1,48 @@
+#!/usr/bin/env python3
+"""The main job (``./dev demo``): the thesis' Fig. 6-2 walk through the ROS 2 nodes.
+
+Starts the simulator, gait planner, controller and bag recorder as four processes (ROS 2
+over DDS, lockstep), drives the Fig. 6-2 speed steps (0.2 -> 0.4 -> 0.5 m/s) and leaves in
+``results/demo/`` (or --out):
+  fig6_2_straight_steps/metrics.json   metrics (speed, turn rate, z, roll, pitch, steps ...)
+  fig6_2_straight_steps/bag/           rosbag2 bag (MCAP) of all the project's topics
+  fig6_2_straight_steps/plot.png       thesis-style figure drawn from the bag
+  fig6_2_straight_steps/timeseries.csv one row per control tick
+  fig6_2_straight_steps/logs/          the nodes' logs
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=str(ROOT / "results" / "demo"))
+    parser.add_argument("--scenario", default=str(ROOT / "config" / "scenarios"
+                                                  / "fig6_2_straight_steps.yaml"))
+    args = parser.parse_args()
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from hexapod_sim.scenario.cli import main as scenario_main
+
+    code = scenario_main(["run", args.scenario, "--out", args.out, "--backend", "ros", "--bag"])
+    name = Path(args.scenario).stem
+    out = Path(args.out) / name
+    metrics = json.loads((out / "metrics.json").read_text())
+    print(f"\ndemo: {'the robot FELL' if metrics['fell'] else 'walked'} "
+          f"{metrics['displacement']:.2f} m in {metrics['sim_time']:.1f} s of simulated time")
+    for seg in metrics["segments"]:
+        print(f"  commanded {seg['command'][0]:.2f} m/s -> measured {seg['speed_mean']:.3f} m/s"
+              f" (z {seg['z_min']:.3f}-{seg['z_max']:.3f} m, roll rms {seg['roll_rms']:.3f} rad)")
+    print(f"results: {out}/ (metrics.json, bag/, plot.png, timeseries.csv, logs/)")
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
