@@ -1,8 +1,13 @@
 """ament_python package hexapod_vmc: VMC core library and the controller / planner nodes."""
 
+from glob import glob
+
 from setuptools import find_packages, setup
 
 PACKAGE = "hexapod_vmc"
+# The repository's config/ (robot, gains, scenarios) is installed into share/hexapod_vmc.
+CONFIG = sorted(glob("../config/*.yaml"))
+SCENARIOS = sorted(glob("../config/scenarios/*.yaml"))
 
 setup(
     name=PACKAGE,
@@ -11,6 +16,9 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
+        (f"share/{PACKAGE}/config", CONFIG),
+        (f"share/{PACKAGE}/config/scenarios", SCENARIOS),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

@@ -16,16 +16,33 @@ from hexapod_vmc.core.swing_controller import SwingGains
 CONFIG = Path(__file__).resolve().parent.parent / "config"
 
 
-@pytest.mark.parametrize("file, key, cls", [
-    ("robot.yaml", "robot", RobotConfig),
-    ("controller.yaml", "stance", StanceGains),
-    ("controller.yaml", "swing", SwingGains),
-])
-def test_yaml_mirrors_declared_defaults(file, key, cls):
-    data = yaml.safe_load((CONFIG / file).read_text())[key]
-    declared = {f.name for f in dataclasses.fields(cls)}
-    assert set(data) == declared
-    assert from_mapping(cls, data) == cls()
+def test_robot_yaml_mirrors_declared_defaults():
+    data = yaml.safe_load((CONFIG / "robot.yaml").read_text())["robot"]
+    assert set(data) == {f.name for f in dataclasses.fields(RobotConfig)}
+    assert from_mapping(RobotConfig, data) == RobotConfig()
+
+
+def ros_params(file: str, node: str) -> dict:
+    return yaml.safe_load((CONFIG / file).read_text())[node]["ros__parameters"]
+
+
+def declared(cls, prefix: str = "") -> dict:
+    return {prefix + f.name: list(f.default) if isinstance(f.default, tuple) else f.default
+            for f in dataclasses.fields(cls)}
+
+
+def test_controller_yaml_mirrors_declared_gains():
+    params = ros_params("controller.yaml", "controller")
+    expected = {**declared(StanceGains, "stance."), **declared(SwingGains, "swing."),
+                "robot_config": "", "sync_tolerance": 0.0}
+    assert params == expected
+
+
+def test_gait_planner_yaml_mirrors_declared_params():
+    from hexapod_vmc.core.gait_planner import GaitParams
+
+    assert ros_params("gait_planner.yaml", "gait_planner") == {**declared(GaitParams),
+                                                               "robot_config": ""}
 
 
 def test_robot_config_matches_thesis_numbers():

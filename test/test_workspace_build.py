@@ -60,6 +60,11 @@ def test_colcon_build_install_tree(tmp_path, venv_prefix):
     assert list((install / "hexapod_msgs").rglob("_walk_command.py"))
     assert (install / "hexapod_msgs" / "share" / "hexapod_msgs" / "msg" / "WalkCommand.msg").is_file()
     assert (install / "setup.bash").is_file()
+    share = install / "hexapod_vmc" / "share" / "hexapod_vmc"
+    assert (share / "launch" / "hexapod.launch.py").is_file()
+    for name in ("robot.yaml", "controller.yaml", "gait_planner.yaml", "simulator.yaml"):
+        assert (share / "config" / name).is_file(), name
+    assert (share / "config" / "scenarios" / "fig6_2_straight_steps.yaml").is_file()
 
 
 def renamed_copy(dst: Path, new_name: str) -> Path:

@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Walking benchmark (issue 5). Run: ./dev bench bench_walking [--seconds 20]
+
+The same straight-walking scenario (0.3 m/s) three ways, side by side in one run:
+  1. bare MuJoCo stepping with zero torque (mj_step only);
+  2. the in-process backend (simulator class + gait planner + controller, one loop);
+  3. the ros backend in lockstep (simulator, planner, controller as three processes);
+plus the controller's per-tick compute time (planner + controller, median and p99) and,
+in realtime mode, the fraction of control ticks whose torques arrived late.
+Real-time factor = simulated time / wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from hexapod_sim.scenario.inprocess import run_inprocess, stamp_seconds
+from hexapod_sim.scenario.ros_backend import run_ros
+from hexapod_sim.scenario.spec import load_scenario
+from hexapod_sim.simulator import HexapodSim, SimConfig
+from hexapod_vmc.core.gait_planner import GaitPlanner
+from hexapod_vmc.core.robot_config import RobotConfig
+from hexapod_vmc.core.walking_controller import WalkingController
+from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
+
+SCENARIO = """
+name: bench_walk
+duration: {duration}
+settle_time: 1.0
+timeline:
+  - {{t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}}
+"""
+
+
+def bare(seconds: float) -> float:
+    sim = HexapodSim()
+    m, d = sim.model, sim.data
+    steps = int(seconds / m.opt.timestep)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(m, d)
+    return seconds / (time.perf_counter() - t0)
+
+
+def controller_tick_times(seconds: float = 4.0) -> np.ndarray:
+    robot = RobotConfig()
+    sim = HexapodSim(robot, SimConfig())
+    planner, ctl = GaitPlanner(robot), WalkingController(robot)
+    planner.set_command(0.3, 0.0, 0.0, 0.0)
+    times = []
+    for _ in range(int(seconds / 0.002)):
+        s = sim.state()
+        _, t = stamp_seconds(s.time)
+        meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat_wxyz_to_xyzw(s.quat_WB),
+                                      s.v_B, s.w_B, s.contact)
+        t0 = time.perf_counter()
+        plan = planner.update(meas)
+        out = ctl.update(meas, plan)
+        times.append(time.perf_counter() - t0)
+        sim.step(out.torques)
+    return np.array(times)
+
+
+def realtime_lateness(seconds: float) -> tuple[int, int, int]:
+    """(ticks, late, missing) of a realtime-paced run of the three nodes."""
+    exe = lambda n: str(Path(sys.prefix) / "bin" / n)  # noqa: E731
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    with tempfile.TemporaryDirectory() as tmp:
+        logs = [open(Path(tmp) / f"{n}.log", "w") for n in ("p", "c", "s")]
+        procs = [subprocess.Popen([exe("gait_planner")], stdout=logs[0], stderr=subprocess.STDOUT, env=env),
+                 subprocess.Popen([exe("controller"), "--ros-args", "-p", "sync_tolerance:=0.01"],
+                                  stdout=logs[1], stderr=subprocess.STDOUT, env=env)]
+        time.sleep(2.0)
+        sim = subprocess.Popen([exe("simulator"), "--ros-args", "-p", "pacing:=realtime",
+                                "-p", f"max_sim_time:={seconds}", "-p", "watchdog_timeout:=1.0"],
+                               stdout=logs[2], stderr=subprocess.STDOUT, env=env)
+        sim.wait(timeout=seconds * 10 + 120)
+        for p in procs:
+            p.terminate()
+            p.wait()
+        text = (Path(tmp) / "s.log").read_text()
+    m = re.search(r"ticks=(\d+), commands=\d+, rejected=\d+, late=(\d+), missing=(\d+)", text)
+    return (int(m.group(1)), int(m.group(2)), int(m.group(3))) if m else (0, 0, 0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--seconds", type=float, default=20.0)
+    args = parser.parse_args()
+    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "bench_walk.yaml"
+        path.write_text(SCENARIO.format(duration=args.seconds))
+        sc = load_scenario(path)
+        rtf_bare = bare(args.seconds)
+        m_in, _ = run_inprocess(sc)
+        m_ros, _ = run_ros(sc, Path(tmp) / "ros")
+    ticks = controller_tick_times()
+    print(f"{args.seconds:.0f} s straight walking at 0.3 m/s; real-time factor (sim / wall):")
+    print(f"  bare MuJoCo, zero torque      {rtf_bare:8.1f}")
+    print(f"  in-process backend            {m_in['real_time_factor']:8.1f}   "
+          f"({m_in['real_time_factor'] / rtf_bare:.3f} x bare)")
+    print(f"  ros backend, lockstep         {m_ros['real_time_factor']:8.2f}   "
+          f"({m_ros['real_time_factor'] / m_in['real_time_factor']:.3f} x in-process)")
+    print(f"  same metrics both backends:   {m_in['displacement'] == m_ros['displacement']}")
+    print(f"planner + controller per tick: median {np.median(ticks) * 1e6:.0f} us, "
+          f"p99 {np.percentile(ticks, 99) * 1e6:.0f} us")
+    n, late, missing = realtime_lateness(min(args.seconds, 10.0))
+    if n:
+        print(f"realtime mode, {n} ticks: late {late} ({100 * late / n:.1f} %), "
+              f"missing {missing} ({100 * missing / n:.1f} %)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,24 @@
+# Gait planner node parameters (ros2 run hexapod_vmc gait_planner --ros-args --params-file config/gait_planner.yaml).
+# Mirrors hexapod_vmc.core.gait_planner.GaitParams; test/test_config_files.py checks the two agree.
+gait_planner:
+  ros__parameters:
+    robot_config: ""   # robot description YAML; empty = built-in (= config/robot.yaml)
+    max_speed: 0.8   # speed command limit (the tested top speed) [m/s, range [0.0, 3.0]]
+    max_turn_rate: 1.5   # turn rate command limit [rad/s, range [0.0, 6.0]]
+    accel_limit: 1.0   # rate limit of the desired body velocity [m/s^2, range [0.01, 50.0]]
+    yaw_accel_limit: 3.0   # rate limit of the desired yaw rate [rad/s^2, range [0.01, 100.0]]
+    body_height: 0.15   # desired body height z_d [m, range [0.05, 0.19]]
+    step_height: 0.03   # swing pod height above the stance [m, range [0.0, 0.1]]
+    down_depth: 0.02   # Down state: pod target below the stance height [m, range [0.0, 0.1]]
+    stance_time: 0.3   # desired stance duration, sets the stride [s, range [0.05, 5.0]]
+    min_step: 0.012   # least half stride (down threshold) [m, range [0.0, 0.1]]
+    max_step: 0.065   # largest half stride [m, range [0.005, 0.15]]
+    touchdown_lead: 0.07   # put the swing tripod down this early, so the Down state and the load transfer fit in the stride [s, range [0.0, 1.0]]
+    lift_fraction: 0.5   # lift threshold as a fraction of the down threshold [-, range [0.0, 1.0]]
+    max_foot_offset: 0.07   # swing targets stay this close to the nominal foot [m, range [0.0, 0.2]]
+    transfer_time: 0.04   # load transfer to an equal share in double support [s, range [0.0, 2.0]]
+    lift_timeout: 0.15   # longest Lift state [s, range [0.01, 5.0]]
+    swing_timeout: 0.6   # longest Swing state [s, range [0.01, 10.0]]
+    down_timeout: 0.2   # longest Down state [s, range [0.01, 5.0]]
+    command_timeout: 0.5   # with no command for this long the robot stands [s, range [0.01, 60.0]]
+    min_motion: 0.005   # foot speeds below this count as standing still [m/s, range [0.0, 1.0]]
