@@ -186,3 +186,18 @@ def test_same_inputs_give_the_same_numbers_twice():
         return sim.state()
     a, b = run(), run()
     assert np.array_equal(a.q, b.q) and np.array_equal(a.p_WB, b.p_WB)
+
+
+def test_terrain_box_supports_a_foot():
+    """A 3 cm box under the LF foot: standing on it, that foot rests 3 cm higher."""
+    nominal = np.array(CFG.nominal_foot_positions)
+    x, y = nominal[0, 0], nominal[0, 1]
+    cfg = SimConfig(terrain_boxes=((x, y, 0.015, 0.03, 0.03, 0.015),), initial_drop=0.04)
+    sim = HexapodSim(CFG, cfg)
+    q0 = sim.nominal_joint_angles()
+    for _ in range(1500):
+        s = sim.state()
+        sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)
+    s = sim.state()
+    assert s.contact[0] and s.p_WF[0, 2] == pytest.approx(0.03 + 0.005, abs=0.004)
+    assert s.p_WF[1:, 2].max() < 0.03                 # the others on the floor or in the air

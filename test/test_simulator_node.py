@@ -193,3 +193,50 @@ def test_bad_parameter_stops_start_up_with_its_name(params, message):
                          text=True, timeout=120)
     assert out.returncode != 0
     assert message in out.stdout + out.stderr
+
+
+def test_reset_push_pendulum_and_target_over_ros(tmp_path, probe, ros_node):
+    from geometry_msgs.msg import PointStamped
+    from std_srvs.srv import Trigger
+
+    from hexapod_msgs.msg import BodyPush
+
+    seen = {"pend": None, "target": None, "odom": None}
+    subs = [
+        ros_node.create_subscription(JointState, "/hexapod/pendulum",
+                                     lambda m: seen.__setitem__("pend", m), 10),
+        ros_node.create_subscription(PointStamped, "/hexapod/target",
+                                     lambda m: seen.__setitem__("target", m), 10),
+        ros_node.create_subscription(Odometry, "/odom", lambda m: seen.__setitem__("odom", m), 10),
+    ]
+    push_pub = ros_node.create_publisher(BodyPush, "/hexapod/push", 10)
+    proc, log = start_sim(tmp_path, watchdog_timeout=60.0, pendulum=True,
+                          pendulum_initial_angle=0.05, target_path="circle")
+    try:
+        probe.answer = 10 ** 6
+        assert spin_until(ros_node, lambda: seen["pend"] is not None
+                          and seen["target"] is not None and push_pub.get_subscription_count(),
+                          60), log.read_text()
+        assert seen["pend"].name == ["pendulum"]
+        assert seen["target"].header.frame_id == "odom"
+        # A sideways push (40 N for 0.05 s) moves the body to +y.
+        push = BodyPush(duration=0.05)
+        push.force.y = 40.0
+        push_pub.publish(push)
+        assert spin_until(ros_node, lambda: seen["odom"] is not None
+                          and seen["odom"].pose.pose.position.y > 0.005, 60), log.read_text()
+        # Reset: back to the initial pose (at the origin, time 0).
+        client = ros_node.create_client(Trigger, "/hexapod/reset")
+        assert client.wait_for_service(timeout_sec=30)
+        future = client.call_async(Trigger.Request())
+        assert spin_until(ros_node, future.done, 30) and future.result().success
+        assert spin_until(ros_node, lambda: abs(seen["odom"].pose.pose.position.y) < 1e-9
+                          and ns(seen["odom"].header.stamp) == 0, 30)
+        ros_node.destroy_client(client)
+    finally:
+        probe.answer = 0
+        stop(proc)
+        for s in subs:
+            ros_node.destroy_subscription(s)
+        ros_node.destroy_publisher(push_pub)
+    assert "push at t = " in log.read_text()

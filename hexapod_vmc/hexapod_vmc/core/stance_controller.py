@@ -143,6 +143,12 @@ class StanceController:
         For a point foot F_i = (f_i, p_i x f_i), and J_st^T F_i reduces to -J_v^T f_i.
         """
         p_BF, j_v = self.kin.foot_positions_and_swing_jacobians(q)
+        return self.distribute_at(p_BF, j_v, wrench_B, share_a)
+
+    def distribute_at(self, p_BF: np.ndarray, j_v: np.ndarray, wrench_B: np.ndarray,
+                      share_a: float) -> StanceOutput:
+        """distribute() for feet p_BF (m, 3) and swing Jacobians j_v (m, 3, 3) computed
+        by the caller (the walking controller shares them with the swing controller)."""
         stance = self.distribution.distribute(p_BF, wrench_B, share_a)
         scale = 1.0
         f_min = self.gains.min_foot_force

@@ -42,6 +42,12 @@ class SwingController:
         return self.component.force(p, pdot, np.asarray(p_des_B, dtype=float),
                                     np.zeros_like(pdot))
 
+    def forces_at(self, p_BF: np.ndarray, j_v: np.ndarray, qdot: np.ndarray,
+                  p_des_B: np.ndarray) -> np.ndarray:
+        """foot_forces() for feet p_BF (m, 3) and Jacobians j_v (m, 3, 3) given by the caller."""
+        pdot = np.einsum("mij,mj->mi", j_v, qdot)
+        return self.component.force(p_BF, pdot, p_des_B, np.zeros_like(pdot))
+
     def update(self, q: np.ndarray, qdot: np.ndarray, p_des_B: np.ndarray) -> np.ndarray:
         """Joint torques (m, 3) [N*m] moving each foot toward p_des_B (m, 3) [m]."""
         return self.kin.swing_torques(q, self.foot_forces(q, qdot, p_des_B))

@@ -61,14 +61,16 @@ class WalkingController:
     def update(self, meas: Measurement, plan: GaitPlan) -> ControlOutput:
         body = BodyState(meas.height, meas.R_WB, meas.v_B, meas.w_B)
         target = BodyTarget(plan.v_xy, plan.yaw_rate, plan.height, plan.roll, plan.pitch)
-        share = plan.share_a
-        stance_out = self.stance.update(meas.q, body, target, share)
+        # Foot positions and Jacobians once per tick, shared by both controllers.
+        p_BF, j_v = self.kin.foot_positions_and_swing_jacobians(meas.q)
+        wrench = self.stance.body_wrench(body, target)
+        stance_out = self.stance.distribute_at(p_BF, j_v, wrench, plan.share_a)
         tau = np.where(plan.stance[:, None], stance_out.torques, 0.0)
         forces = stance_out.stance.forces[:, :3].copy()
         swing = ~plan.stance
         if swing.any():
-            f_swing = self.swing.foot_forces(meas.q, meas.qd, plan.p_des_B)
-            tau_swing = self.swing.kin.swing_torques(meas.q, f_swing)
+            f_swing = self.swing.forces_at(p_BF, j_v, meas.qd, plan.p_des_B)
+            tau_swing = np.einsum("mij,mi->mj", j_v, f_swing)      # tau = J_v^T f (eq. 4.1)
             tau = np.where(swing[:, None], tau_swing, tau)
             forces[swing] = f_swing[swing]
         tau = tau.reshape(-1)
