@@ -90,6 +90,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     """
     import rclpy
     import rclpy.executors
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from builtin_interfaces.msg import Time
     from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
@@ -154,10 +155,13 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     def on_pend(msg: JointState) -> None:
         pends[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg.position[0]
 
-    node.create_subscription(Clock, "/clock", on_clock, 100)
-    node.create_subscription(Odometry, "/odom", on_odom, 100)
-    node.create_subscription(GaitCommand, "/hexapod/gait_command", on_gait, 100)
-    node.create_subscription(JointState, "/hexapod/pendulum", on_pend, 100)
+    # KEEP_ALL (reliable): lockstep does not wait for this driver, so a bounded queue could
+    # drop samples when the machine is busy; with KEEP_ALL none is lost.
+    keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(Clock, "/clock", on_clock, keep_all)
+    node.create_subscription(Odometry, "/odom", on_odom, keep_all)
+    node.create_subscription(GaitCommand, "/hexapod/gait_command", on_gait, keep_all)
+    node.create_subscription(JointState, "/hexapod/pendulum", on_pend, keep_all)
 
     procs = []
     try:
@@ -211,6 +215,10 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         rclpy.try_shutdown(context=context)
     wall = (state["last_wall"] or 0) - (state["first_wall"] or 0)
     rec = Recorder()
+    missing = [k for k in range(ticks) if k * period_ns not in odoms or k * period_ns not in gaits]
+    if missing:
+        raise RuntimeError(f"the driver missed the state or plan of {len(missing)} ticks "
+                           f"(first at t = {missing[0] * 0.002:.3f} s); see {logs}")
     for k in range(ticks):
         ns = k * period_ns
         od, gc = odoms[ns], gaits[ns]

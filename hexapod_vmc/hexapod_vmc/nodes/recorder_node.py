@@ -11,7 +11,10 @@ Parameters:
   topics    topics to record (default: all of this project's, see DEFAULT_TOPICS)
 
 On SIGINT or SIGTERM the bag is closed cleanly (message counts in metadata.yaml match
-the file). Written with the rosbags library (rosbag2 layout, MCAP storage).
+the file). Written with the rosbags library (rosbag2 layout, MCAP storage); the MCAP file
+is written in chunks of about 1 MiB and flushed twice a second, so after a hard kill
+(SIGKILL, power loss) everything up to the last complete chunk is still readable
+(metadata.yaml is then missing; ``ros2 bag reindex`` or the mcap tools recover it).
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from pathlib import Path
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..node_main import log_final, run_node
 
@@ -103,6 +106,11 @@ class BagRecorder:
             self.writer.write(self.connections[topic], stamp_ns, data)
             self.counts[topic] += 1
 
+    def flush(self) -> None:
+        """Push the written chunks to the file, so a hard kill loses at most the open one."""
+        if not self.closed and self.writer.storage is not None:
+            self.writer.storage.bio.flush()
+
     def close(self) -> None:
         if not self.closed:
             self.closed = True
@@ -120,9 +128,12 @@ class RecorderNode(Node):
         self.topics = list(self.get_parameter("topics").value)
         self.bag = BagRecorder(Path(output))
         self.subs = []
+        # KEEP_ALL, reliable: a busy recorder slows reliable publishers instead of dropping.
+        self.qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
         self.pending = set(self.topics)
         self.subscribe_known()
         self.create_timer(0.5, self.subscribe_known)
+        self.create_timer(0.5, self.bag.flush)
         self.get_logger().info(f"recording {len(self.topics)} topics to {self.bag.path}")
 
     def subscribe_known(self) -> None:
@@ -136,7 +147,7 @@ class RecorderNode(Node):
             cls = import_msg_class(msgtype)
             self.subs.append(self.create_subscription(
                 cls, topic, lambda data, t=topic: self.on_message(t, data),
-                QoSProfile(depth=1000), raw=True))
+                self.qos, raw=True))
             self.pending.discard(topic)
 
     def on_message(self, topic: str, data: bytes) -> None:

@@ -1,0 +1,162 @@
+"""Bags recorded by our recorder, read back by independent readers (mcap + mcap_ros2, and
+rosbags): topics, types, counts and values; clean close on SIGINT; SIGKILL leaves the
+complete chunks readable."""
+
+from __future__ import annotations
+
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from ros_helpers import executable, ros_args, spin_until, start, stop
+
+rclpy = pytest.importorskip("rclpy")
+from hexapod_msgs.msg import JointTorques, WalkCommand  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def mcap_messages(path: Path):
+    """(topic, schema name, decoded message) from the .mcap file, with mcap's reader."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(next(path.glob("*.mcap")), "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        return [(ch.topic, sc.name, msg) for sc, ch, _, msg in reader.iter_decoded_messages()]
+
+
+def mcap_stream_messages(path: Path):
+    """Messages of a possibly truncated .mcap, read record by record until it breaks."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap_ros2.decoder import DecoderFactory
+
+    schemas, channels, out = {}, {}, []
+    factory = DecoderFactory()
+    with open(next(path.glob("*.mcap")), "rb") as f:
+        try:
+            for rec in StreamReader(f).records:
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                elif isinstance(rec, Message):
+                    ch = channels[rec.channel_id]
+                    schema = schemas[ch.schema_id]
+                    out.append((ch.topic, factory.decoder_for(ch.message_encoding, schema)(rec.data)))
+        except Exception:  # noqa: BLE001 - the truncated tail
+            pass
+    return out
+
+
+def metadata_counts(path: Path) -> dict[str, int]:
+    meta = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["storage_identifier"] == "mcap"
+    return {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+
+
+def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    from hexapod_sim.scenario.ros_backend import run_ros
+    from hexapod_sim.scenario.spec import load_scenario
+
+    path = tmp_path / "bag_run.yaml"
+    path.write_text(textwrap.dedent("""
+        name: bag_run
+        duration: 2.0
+        settle_time: 0.5
+        timeline:
+          - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}
+    """))
+    bag = tmp_path / "run" / "bag"
+    metrics, arrays = run_ros(load_scenario(path), tmp_path / "run", bag=bag)
+    msgs = mcap_messages(bag)
+    types = {topic: schema for topic, schema, _ in msgs}
+    assert types["/odom"] == "nav_msgs/msg/Odometry"
+    assert types["/joint_states"] == "sensor_msgs/msg/JointState"
+    assert types["/hexapod/gait_command"] == "hexapod_msgs/msg/GaitCommand"
+    assert types["/hexapod/joint_torques"] == "hexapod_msgs/msg/JointTorques"
+    assert types["/hexapod/vmc_state"] == "hexapod_msgs/msg/VmcState"
+    assert types["/hexapod/walk_command"] == "hexapod_msgs/msg/WalkCommand"
+    counts = {}
+    for topic, _, _ in msgs:
+        counts[topic] = counts.get(topic, 0) + 1
+    recorded = {k: v for k, v in metadata_counts(bag).items() if v}   # silent topics: 0
+    assert recorded == counts
+    # The simulator published one odometry per tick (1000 ticks, plus the final state).
+    odom = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m
+            for topic, _, m in msgs if topic == "/odom"}
+    assert set(range(0, 2_000_000_001, 2_000_000)) <= set(odom)
+    # Values: the driver's record of the last tick equals the bag's message of that stamp.
+    last = odom[1_998_000_000].pose.pose.position
+    assert (last.x, last.y, last.z) == (arrays["x"][-1], arrays["y"][-1], arrays["z"][-1])
+    # rosbags reads the same bag, with the same counts.
+    with AnyReader([bag]) as reader:
+        rb_counts = {c.topic: c.msgcount for c in reader.connections if c.msgcount}
+    assert rb_counts == counts
+
+
+@pytest.fixture(scope="module")
+def ros_node():
+    rclpy.init()
+    node = rclpy.create_node("bag_test_publisher")
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def record(tmp_path, topic: str):
+    bag = tmp_path / "bag"
+    proc = start([executable("recorder"), *ros_args({"output": bag, "topics": f'["{topic}"]'})],
+                 tmp_path / "recorder.log")
+    return proc, bag
+
+
+def test_sigint_closes_the_bag_with_matching_counts(tmp_path, ros_node):
+    proc, bag = record(tmp_path, "/hexapod/walk_command")
+    pub = ros_node.create_publisher(WalkCommand, "/hexapod/walk_command", 1000)
+    try:
+        assert spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 60)
+        for i in range(300):
+            pub.publish(WalkCommand(speed=i * 0.001, heading=-0.5, turn_rate=0.25))
+        spin_until(ros_node, lambda: False, 1.5)   # let the recorder take them in
+    finally:
+        assert stop(proc) == 0, (tmp_path / "recorder.log").read_text()
+        ros_node.destroy_publisher(pub)
+    assert metadata_counts(bag) == {"/hexapod/walk_command": 300}
+    msgs = mcap_messages(bag)
+    assert [m.speed for _, _, m in msgs] == [i * 0.001 for i in range(300)]
+    assert all(m.heading == -0.5 and m.turn_rate == 0.25 for _, _, m in msgs)
+    assert "bag closed" in (tmp_path / "recorder.log").read_text()
+
+
+def test_sigkill_leaves_complete_chunks_readable(tmp_path, ros_node):
+    import os
+    import signal
+
+    proc, bag = record(tmp_path, "/hexapod/joint_torques")
+    pub = ros_node.create_publisher(JointTorques, "/hexapod/joint_torques", 1000)
+    names = [f"joint_number_{j:02d}" for j in range(18)]
+    n = 8000                                     # ~3 MiB: at least two 1 MiB chunks
+    try:
+        assert spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 60)
+        for i in range(n):
+            pub.publish(JointTorques(name=names, effort=[float(i)] * 18))
+            if i % 200 == 199:                   # paced: the recorder keeps up
+                spin_until(ros_node, lambda: False, 0.1)
+        spin_until(ros_node, lambda: False, 2.0)  # recorder drains and flushes (0.5 s)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        ros_node.destroy_publisher(pub)
+    assert not (bag / "metadata.yaml").exists()  # no clean close happened
+    got = mcap_stream_messages(bag)
+    assert len(got) >= 3000                      # at least the complete chunks
+    values = [m.effort[0] for _, m in got]
+    assert values == [float(i) for i in range(len(values))]   # what was published, in order
+    assert all(list(m.name) == names for _, m in got)
