@@ -12,6 +12,7 @@ from ros_helpers import executable, ros_args, spin_until, start, stop
 rclpy = pytest.importorskip("rclpy")
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from hexapod_msgs.msg import FootContacts, JointTorques  # noqa: E402
@@ -34,10 +35,13 @@ class Probe:
         self.contact_stamps: list[int] = []
         self.diag: dict[str, str] = {}
         self.pub = node.create_publisher(JointTorques, "/hexapod/joint_torques", 100)
+        # KEEP_ALL: a busy test process must not drop states (the rate test looks at gaps).
+        keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
         self.subs = [
-            node.create_subscription(JointState, "/joint_states", self.on_joints, 100),
-            node.create_subscription(Odometry, "/odom", self.on_odom, 100),
-            node.create_subscription(FootContacts, "/hexapod/foot_contacts", self.on_contacts, 100),
+            node.create_subscription(JointState, "/joint_states", self.on_joints, keep_all),
+            node.create_subscription(Odometry, "/odom", self.on_odom, keep_all),
+            node.create_subscription(FootContacts, "/hexapod/foot_contacts", self.on_contacts,
+                                     keep_all),
             node.create_subscription(DiagnosticArray, "/diagnostics", self.on_diag, 10),
         ]
         self.answer = 0          # answer this many more new states with zero torque
