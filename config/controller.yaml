@@ -1,5 +1,6 @@
 # Controller node parameters (ros2 run hexapod_vmc controller --ros-args --params-file config/controller.yaml).
-# Gains of thesis eq. 5.1 (StanceGains, under stance.*) and eq. 5.2 (SwingGains, under swing.*);
+# Gains of thesis eq. 5.1 (StanceGains, under stance.*), eq. 5.2 (SwingGains, under swing.*) and
+# the pendulum balancing of eq. 6.1 (BalanceParams, under balance.*; LQR weights, gains computed);
 # test/test_config_files.py checks them.
 controller:
   ros__parameters:
@@ -18,3 +19,14 @@ controller:
     stance.min_foot_force: 1.0   # least normal force a stance foot may be asked for; the wrench beyond weight support is scaled down to respect it (feet cannot pull, App. A.4) [N, range [-1000.0, 1000.0]]
     swing.k_leg: 300.0   # swing foot spring k_leg [N/m, range [0.0, 100000.0]]
     swing.b_leg: 6.0   # swing foot damper b_leg [N*s/m, range [0.0, 10000.0]]
+    balance.enabled: false   # balance a pendulum on the back (eq. 6.1) [-]
+    balance.pendulum_length: 0.3   # pendulum length L (thesis 30 cm) [m, range [0.01, 2.0]]
+    balance.pendulum_mass: 0.18   # pendulum mass m (thesis 0.18 kg) [kg, range [0.001, 5.0]]
+    balance.robot_mass: 3.8   # mass M pushed by F_x [kg, range [0.1, 100.0]]
+    balance.q_position: 20.0   # LQR weight on e_x [1/m^2, range [0.0, 1000000.0]]
+    balance.q_velocity: 5.0   # LQR weight on e_v [s^2/m^2, range [0.0, 1000000.0]]
+    balance.q_offset: 2000.0   # LQR weight on x_pend [1/m^2, range [0.0, 100000000.0]]
+    balance.q_offset_rate: 20.0   # LQR weight on xdot_pend [s^2/m^2, range [0.0, 1000000.0]]
+    balance.r_force: 0.02   # LQR weight on F_x [1/N^2, range [1e-06, 1000.0]]
+    balance.max_position_error: 0.15   # x_d is pulled along so |x - x_d| stays below this [m, range [0.0, 10.0]]
+    balance.max_force: 30.0   # limit of the balancing F_x [N, range [0.0, 500.0]]

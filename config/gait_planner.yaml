@@ -22,3 +22,4 @@ gait_planner:
     down_timeout: 0.2   # longest Down state [s, range [0.01, 5.0]]
     command_timeout: 0.5   # with no command for this long the robot stands [s, range [0.01, 60.0]]
     min_motion: 0.005   # foot speeds below this count as standing still [m/s, range [0.0, 1.0]]
+    min_support_margin: 0.015   # put the swing tripod down when the body centre is closer than this to the support triangle's edge; in double support, shift the load share away from such a tripod [m, range [-1.0, 0.2]]

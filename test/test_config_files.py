@@ -33,8 +33,10 @@ def declared(cls, prefix: str = "") -> dict:
 
 def test_controller_yaml_mirrors_declared_gains():
     params = ros_params("controller.yaml", "controller")
+    from hexapod_vmc.core.pendulum_balance import BalanceParams
+
     expected = {**declared(StanceGains, "stance."), **declared(SwingGains, "swing."),
-                "robot_config": "", "sync_tolerance": 0.0}
+                **declared(BalanceParams, "balance."), "robot_config": "", "sync_tolerance": 0.0}
     assert params == expected
 
 

@@ -65,3 +65,16 @@ timeline:
     assert speed == pytest.approx(0.6) and heading == 0.5
     assert turn == pytest.approx(0.4 * math.sin(2 * math.pi * 0.25 * 1.0))
     assert tl.is_constant(0) and not tl.is_constant(1)
+
+
+def test_a_ramp_goes_on_through_segments_that_set_other_inputs(tmp_path):
+    sc = load_scenario(write(tmp_path, """
+duration: 10
+timeline:
+  - {t: 0, speed: {ramp_to: 0.4, over: 4.0}, heading: 0.0, turn_rate: 0.0}
+  - {t: 0.5, turn_rate: 0.75}
+"""))
+    tl = sc.timeline()
+    assert tl.command(2.0) == (pytest.approx(0.2), 0.0, 0.75)
+    assert tl.command(6.0) == (pytest.approx(0.4), 0.0, 0.75)
+    assert not tl.is_constant(1)

@@ -39,7 +39,8 @@ def ns_to_stamp(ns: int, stamp) -> None:
     stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
 
 
-def measurement_from_state(time: float, q, qd, height: float, quat_xyzw, v_B, w_B, contact):
+def measurement_from_state(time: float, q, qd, height: float, quat_xyzw, v_B, w_B, contact,
+                           p_xy=(0.0, 0.0), pendulum=(float("nan"), float("nan"))):
     """The planner's and controller's Measurement from plain state values.
 
     Both harnesses (the ROS nodes from messages, the in-process loop from the simulator)
@@ -56,4 +57,6 @@ def measurement_from_state(time: float, q, qd, height: float, quat_xyzw, v_B, w_
         R_WB=rotation_from_quat_xyzw(*quat_xyzw),
         v_B=np.asarray(v_B, dtype=float),
         w_B=np.asarray(w_B, dtype=float),
-        contact=np.asarray(contact, dtype=bool))
+        contact=np.asarray(contact, dtype=bool),
+        p_xy=(float(p_xy[0]), float(p_xy[1])),
+        pendulum=(float(pendulum[0]), float(pendulum[1])))

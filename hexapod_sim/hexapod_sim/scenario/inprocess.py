@@ -46,8 +46,13 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     """Run a scenario; returns (metrics, recorded arrays)."""
     robot = robot or RobotConfig()
     sim = HexapodSim(robot, sim_config_for(scenario, sim_config))
+    if gait is None and scenario.planner:
+        import dataclasses
+        gait = dataclasses.replace(GaitParams(), **scenario.planner)
     planner = GaitPlanner(robot, gait)
-    controller = WalkingController(robot, stance, swing)
+    from hexapod_vmc.core.pendulum_balance import BalanceParams
+    balance = BalanceParams(enabled=scenario.balance) if scenario.balance else None
+    controller = WalkingController(robot, stance, swing, balance)
     timeline = scenario.timeline()
     pushes = sorted(scenario.pushes, key=lambda p: p.t)
     period = sim.config.control_period
@@ -61,7 +66,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
             push = pushes.pop(0)
             sim.push(push.force, push.torque, push.duration)
         quat = quat_wxyz_to_xyzw(s.quat_WB)
-        meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat, s.v_B, s.w_B, s.contact)
+        meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat, s.v_B, s.w_B, s.contact,
+                                      s.p_WB[:2], (s.pendulum_angle, s.pendulum_rate))
         planner.set_command(*timeline.command(t), t)
         plan = planner.update(meas)
         out = controller.update(meas, plan)

@@ -99,7 +99,11 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     from hexapod_msgs.msg import BodyPush, GaitCommand, WalkCommand
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    extra_args = extra_args or {}
+    extra_args = {k: list(v) for k, v in (extra_args or {}).items()}
+    for key, value in scenario.planner.items():
+        extra_args.setdefault("gait_planner", []).extend(["-p", f"{key}:={value}"])
+    if scenario.balance:
+        extra_args.setdefault("controller", []).extend(["-p", "balance.enabled:=true"])
     logs = Path(out) / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     period_ns = 2_000_000

@@ -11,23 +11,26 @@ Format (every key documented; unknown keys are errors)::
     expect: {...}                      # optional: the thesis' reported values (report)
     timeline:                          # segments, in time order; each holds from t
       - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
-      - {t: 4.0, speed: 0.4}           # unspecified inputs keep their value
+      - {t: 4.0, speed: 0.4}           # inputs not set keep following their last
+                                       #   setting (a ramp or sine goes on)
       - {t: 8.0, speed: {ramp_to: 0.5, over: 1.0}}      # linear ramp, then hold
       - {t: 9.0, turn_rate: {sine: {amplitude: 0.4, frequency: 0.25}}}
     options:
       pendulum: false                  # the §6.1 pendulum
-      balance: false                   # (pendulum balancing, issue 7)
+      balance: false                   # balance the pendulum (eq. 6.1, LQR gains)
       target: none                     # none, static, circle or line (simulator target)
       target_center: [1.0, 0.0]
       target_radius: 0.5
       target_speed: 0.1
       terrain_boxes: []                # [[x, y, z, half_x, half_y, half_z], ...]
       pushes: []                       # [{t: 3.0, force: [0, 20, 0], duration: 0.1}]
+    planner: {accel_limit: 0.2}        # optional GaitParams overrides (config/gait_planner.yaml)
 
-Inputs: speed [m/s], heading [rad, body frame, CCW+], turn_rate [rad/s]. A value is a
-number (a step), ``{ramp_to: v, over: T}`` (from the value at the segment start to v in
-T seconds) or ``{sine: {amplitude, frequency, offset, phase}}`` (offset + amplitude *
-sin(2 pi frequency (t - t_segment) + phase); offset defaults to the previous value).
+Inputs: speed [m/s], heading [rad, body frame, CCW+], turn_rate [rad/s, CCW+]. A value
+is a number (a step), ``{ramp_to: v, over: T}`` (from the value at the segment start to v
+in T seconds, then held) or ``{sine: {amplitude, frequency, offset, phase}}`` (offset +
+amplitude * sin(2 pi frequency (t - t_segment) + phase); offset defaults to the value at
+the segment start). An input a segment does not set keeps following its last setting.
 Errors name the file, the line and the key.
 """
 
@@ -42,7 +45,7 @@ import yaml
 
 INPUTS = ("speed", "heading", "turn_rate")
 TOP_KEYS = {"name", "description", "duration", "settle_time", "seed", "timeline", "options",
-            "expect"}
+            "expect", "planner"}
 OPTION_KEYS = {"pendulum", "balance", "target", "target_center", "target_radius",
                "target_speed", "terrain_boxes", "pushes"}
 
@@ -83,6 +86,7 @@ class Scenario:
     terrain_boxes: tuple = ()
     pushes: tuple = ()
     expect: dict = field(default_factory=dict)
+    planner: dict = field(default_factory=dict)
     path: str = ""
 
     def timeline(self) -> "Timeline":
@@ -90,21 +94,29 @@ class Scenario:
 
 
 class Timeline:
-    """The three user inputs as functions of time, from the segments."""
+    """The three user inputs as functions of time, from the segments.
+
+    Each input follows the last segment that set it: a ramp or a sine goes on through
+    later segments that set other inputs only. A ramp starts from the input's value at
+    the start of its segment; a sine's offset defaults to that value.
+    """
 
     def __init__(self, segments: tuple) -> None:
         self.segments = segments
-        # Value of each input at each segment's start: what ramps start from and what
-        # inputs a segment does not set carry over.
-        self._start_values: list[dict] = []
-        current = {k: 0.0 for k in INPUTS}
+        # For each segment and input: (index of the segment whose spec is in force, the
+        # value the input had when that segment started).
+        self._active: list[dict] = []
+        active = {k: (None, 0.0) for k in INPUTS}
         for i, seg in enumerate(segments):
-            start = dict(current)
-            self._start_values.append(start)
-            if i + 1 < len(segments):
-                end_t = segments[i + 1].t
-                for k in seg.values:
-                    current[k] = self._value(seg, k, start[k], end_t)
+            for k in seg.values:
+                active[k] = (i, self._eval(active[k], k, seg.t))
+            self._active.append(dict(active))
+
+    def _eval(self, spec: tuple, key: str, t: float) -> float:
+        index, start = spec
+        if index is None:
+            return start
+        return self._value(self.segments[index], key, start, t)
 
     @staticmethod
     def _value(seg: Segment, key: str, start: float, t: float) -> float:
@@ -128,14 +140,14 @@ class Timeline:
 
     def command(self, t: float) -> tuple[float, float, float]:
         """(speed, heading, turn_rate) in force at time t [s]."""
-        i = self.segment_index(t)
-        seg = self.segments[i]
-        start = self._start_values[i]
-        return tuple(self._value(seg, k, start[k], t) if k in seg.values else start[k]
-                     for k in INPUTS)
+        active = self._active[self.segment_index(t)]
+        return tuple(self._eval(active[k], k, t) for k in INPUTS)
 
     def is_constant(self, i: int) -> bool:
-        return all(isinstance(v, float) for v in self.segments[i].values.values())
+        """The inputs do not change during segment i (no ramp or sine in force)."""
+        specs = [self.segments[idx].values[k] for k, (idx, _) in self._active[i].items()
+                 if idx is not None]
+        return all(isinstance(v, float) for v in specs)
 
 
 # Parsing with line numbers ---------------------------------------------------------------
@@ -311,9 +323,21 @@ def load_scenario(path: str | Path) -> Scenario:
                         else (0.0, 0.0, 0.0),
                         _number(path, pm["duration"][1], f"{pk}.duration", lo=0.0, strict_lo=True)))
                 opts[k] = tuple(pushes)
+    planner = {}
+    if "planner" in top:
+        from hexapod_vmc.core.gait_planner import GaitParams
+        from hexapod_vmc.core.params import from_mapping
+
+        pm = _mapping(path, top["planner"][1], "planner")
+        planner = {k: _scalar(path, v, f"planner.{k}") for k, (_, v) in pm.items()}
+        try:
+            from_mapping(GaitParams, planner)
+        except (TypeError, ValueError) as err:
+            raise _err(path, top["planner"][1], "planner", str(err)) from None
     expect = {}
     if "expect" in top:
         em = _mapping(path, top["expect"][1], "expect")
         expect = {k: _scalar(path, v, f"expect.{k}") for k, (_, v) in em.items()}
     return Scenario(name=name, description=desc, duration=duration, settle_time=settle,
-                    seed=seed, segments=tuple(segments), expect=expect, path=path, **opts)
+                    seed=seed, segments=tuple(segments), expect=expect, planner=planner,
+                    path=path, **opts)

@@ -74,6 +74,11 @@ class GaitParams:
                                    doc="with no command for this long the robot stands")
     min_motion: float = param(0.005, "m/s", 0.0, 1.0,
                               doc="foot speeds below this count as standing still")
+    min_support_margin: float = param(0.015, "m", -1.0, 0.2,
+                                      doc="put the swing tripod down when the body centre "
+                                          "is closer than this to the support triangle's "
+                                          "edge; in double support, shift the load share "
+                                          "away from such a tripod")
 
 
 @dataclass(frozen=True)
@@ -86,6 +91,8 @@ class Measurement:
         height: body height above the ground [m]. R_WB: (3, 3) body orientation.
         v_B, w_B: (3,) body linear [m/s] and angular [rad/s] velocity in {B}.
         contact: (6,) foot switches.
+        p_xy: (2,) body position in the world [m].
+        pendulum: (angle [rad], rate [rad/s]) of the pendulum about body y, NaN without one.
     """
 
     time: float
@@ -96,6 +103,8 @@ class Measurement:
     v_B: np.ndarray
     w_B: np.ndarray
     contact: np.ndarray
+    p_xy: tuple = (0.0, 0.0)
+    pendulum: tuple = (float("nan"), float("nan"))
 
 
 @dataclass(frozen=True)
@@ -128,6 +137,23 @@ class GaitPlan:
     thresholds: tuple
     cycles: int
     timeouts: int
+
+
+def support_margin(feet_xy: np.ndarray) -> float:
+    """Signed distance [m] of the origin (the body centre) inside the triangle of three
+    feet (3, 2), in the horizontal plane: positive inside, negative outside."""
+    (x1, y1), (x2, y2), (x3, y3) = feet_xy.tolist()
+    area2 = (x2 - x1) * (y3 - y1) - (x3 - x1) * (y2 - y1)
+    if abs(area2) < 1e-12:
+        return -math.inf
+    sign = 1.0 if area2 > 0 else -1.0
+    margin = math.inf
+    for (ax, ay), (bx, by) in (((x1, y1), (x2, y2)), ((x2, y2), (x3, y3)), ((x3, y3), (x1, y1))):
+        ex, ey = bx - ax, by - ay
+        # Distance of the origin from edge a-b, positive on the triangle's side.
+        d = sign * (ex * (0.0 - ay) - ey * (0.0 - ax)) / math.hypot(ex, ey)
+        margin = min(margin, d)
+    return margin
 
 
 class GaitPlanner:
@@ -225,14 +251,17 @@ class GaitPlanner:
         lift = p.lift_fraction * stride
         state = self.machine.state
         swing = state.swing_tripod
+        margin = math.inf
         if swing is not None:
             idx = self.tripods[swing]
             feet_down = bool(np.all(meas.contact[idx]))
             feet_up = not bool(np.any(meas.contact[idx]))
+            margin = support_margin(feet_B[self.tripods["A" if swing == "B" else "B"], :2])
         else:
             feet_down, feet_up = True, False
         inputs = TransitionInputs(t, lags["A"], lags["B"], lift,
-                                  down if moving else -math.inf, feet_down, feet_up, moving)
+                                  down if moving else -math.inf, feet_down, feet_up, moving,
+                                  margin, p.min_support_margin)
         previous = state
         state = self.machine.update(inputs)
         if state != previous and state.phase == "lift":
@@ -270,8 +299,16 @@ class GaitPlanner:
                 p_des[idx, 2] = self.p_nom[idx, 2] - p.down_depth
         pods = np.stack([feet_B[self.tripods["A"]].mean(axis=0),
                          feet_B[self.tripods["B"]].mean(axis=0)])
+        share_a = self.machine.share_a(t)
+        if state == WalkState.DOUBLE_SUPPORT:
+            # Stability guard: a tripod whose triangle barely holds the body centre cannot
+            # carry its share without pulling; give the load to the one that can.
+            m_a = support_margin(feet_B[self.tripods["A"], :2])
+            m_b = support_margin(feet_B[self.tripods["B"], :2])
+            if min(m_a, m_b) < p.min_support_margin and max(m_a, m_b) > 0:
+                share_a = max(m_a, 0.0) / (max(m_a, 0.0) + max(m_b, 0.0))
         return GaitPlan(
-            time=t, walk_state=state, stance=stance, share_a=self.machine.share_a(t),
+            time=t, walk_state=state, stance=stance, share_a=share_a,
             v_xy=(float(self.v_xy[0]), float(self.v_xy[1])), yaw_rate=float(self.yaw_rate),
             height=p.body_height, roll=0.0, pitch=0.0, p_des_B=p_des, pods_B=pods,
             lag=(lags["A"], lags["B"]), thresholds=(lift, down),

@@ -14,7 +14,11 @@ Transitions (the trigger events of Fig. 5-3):
 - X_SWING -> X_DOWN: the supporting tripod's lag reaches ``down_threshold`` (the swing
   pod, mirroring it, is that far ahead), or ``swing_timeout`` has passed;
 - X_DOWN -> DOUBLE_SUPPORT: every foot of X touches the ground, or ``down_timeout`` has
-  passed (then the feet that touch are used).
+  passed (then the feet that touch are used);
+- X_LIFT or X_SWING -> X_DOWN at once when the body's centre comes closer than
+  ``min_support_margin`` to the edge of the supporting tripod's triangle (a stability
+  guard the thesis does not need for steady walking; it keeps sudden changes of
+  direction, e.g. the diamond of Fig. 6-6, from tipping the robot over).
 
 "Lag" is the distance by which a tripod's virtual pod trails its nominal place along the
 commanded motion (see gait_planner). Timeouts keep the machine cycling when a foot
@@ -61,6 +65,9 @@ class TransitionInputs:
         swing_feet_down: every foot of the swing tripod reads contact.
         swing_feet_up: no foot of the swing tripod reads contact.
         moving: a motion is commanded (otherwise the robot stands in double support).
+        support_margin: distance of the body centre inside the supporting tripod's
+            triangle (horizontal, negative outside) [m]; +inf in double support.
+        min_support_margin: the stability guard's threshold [m].
     """
 
     time: float
@@ -71,6 +78,8 @@ class TransitionInputs:
     swing_feet_down: bool
     swing_feet_up: bool
     moving: bool
+    support_margin: float = float("inf")
+    min_support_margin: float = -float("inf")
 
 
 class GaitStateMachine:
@@ -95,6 +104,7 @@ class GaitStateMachine:
         self.entered = time
         self.share_start = 0.5     # tripod A's share when double support began
         self.timeouts = 0
+        self.guards = 0            # early touchdowns by the stability guard
         self.cycles = 0            # completed steps (touchdowns)
 
     def share_a(self, time: float) -> float:
@@ -124,6 +134,9 @@ class GaitStateMachine:
                 behind = "A" if x.lag_a >= x.lag_b else "B"
                 if max(x.lag_a, x.lag_b) >= x.lift_threshold:
                     self._enter(WalkState.A_LIFT if behind == "A" else WalkState.B_LIFT, t)
+        elif s.phase in ("lift", "swing") and x.support_margin < x.min_support_margin:
+            self.guards += 1
+            self._enter(WalkState(int(s) + (2 if s.phase == "lift" else 1)), t)
         elif s.phase == "lift":
             if x.swing_feet_up or dwell >= self.lift_timeout:
                 self.timeouts += not x.swing_feet_up

@@ -116,18 +116,31 @@ class StanceController:
                                           gains.f_weight, gains.k_roll, gains.b_roll,
                                           gains.k_pitch, gains.b_pitch, gains.b_yaw)
 
-    def body_wrench(self, state: BodyState, target: BodyTarget) -> np.ndarray:
-        """Eq. 5.1 in {H}, returned in {B}: (6,) [f_x, f_y, f_z, n_x, n_y, n_z]."""
+    @staticmethod
+    def heading_frame(state: BodyState) -> tuple:
+        """(roll, pitch, yaw, R_HB, twist_H): attitude, body-to-heading rotation and the
+        body twist (v_H, w_H) as a (2, 3) array in the heading frame {H}."""
         roll, pitch, yaw = roll_pitch_yaw(state.R_WB)
         cy, sy = math.cos(yaw), math.sin(yaw)
         R_WH = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
         R_HB = R_WH.T @ state.R_WB
-        # Body twist in {H}: rows are (v_H, w_H).
         twist_H = np.array((state.v_B, state.w_B), dtype=float) @ R_HB.T
+        return roll, pitch, yaw, R_HB, twist_H
+
+    def body_wrench(self, state: BodyState, target: BodyTarget, fx_H: float | None = None,
+                    frame: tuple | None = None) -> np.ndarray:
+        """Eq. 5.1 in {H}, returned in {B}: (6,) [f_x, f_y, f_z, n_x, n_y, n_z].
+
+        ``fx_H`` replaces the x damper's force (eq. 6.1, pendulum balancing); ``frame`` is
+        heading_frame(state) when the caller already has it.
+        """
+        roll, pitch, _, R_HB, twist_H = frame or self.heading_frame(state)
         x = np.array([0.0, 0.0, state.height, roll, pitch, 0.0])
         x_des = np.array([0.0, 0.0, target.height, target.roll, target.pitch, 0.0])
         xdot_des = np.array([target.v_xy[0], target.v_xy[1], 0.0, 0.0, 0.0, target.yaw_rate])
         wrench_H = self.components.force(x, twist_H.reshape(6), x_des, xdot_des)
+        if fx_H is not None:
+            wrench_H[0] = fx_H
         # Back to {B}: force and moment rows times R_HB (= R_HB^T applied to each).
         return (wrench_H.reshape(2, 3) @ R_HB).reshape(6)
 

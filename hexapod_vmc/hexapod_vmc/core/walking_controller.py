@@ -10,6 +10,7 @@ import numpy as np
 
 from .gait_planner import GaitPlan, Measurement
 from .kinematics import LegKinematics
+from .pendulum_balance import BalanceParams, PendulumBalancer
 from .robot_config import RobotConfig
 from .stance_controller import BodyState, BodyTarget, StanceController, StanceGains
 from .stance_distribution import HexapodForceDistribution
@@ -45,7 +46,8 @@ class ControlOutput:
 
 class WalkingController:
     def __init__(self, robot: RobotConfig, stance_gains: StanceGains | None = None,
-                 swing_gains: SwingGains | None = None) -> None:
+                 swing_gains: SwingGains | None = None,
+                 balance: BalanceParams | None = None) -> None:
         self.robot = robot
         self.kin = LegKinematics.from_config(robot)
         dist = HexapodForceDistribution(robot.sides, robot.tripod_indices("A"),
@@ -53,6 +55,9 @@ class WalkingController:
         self.stance = StanceController(self.kin, dist, stance_gains)
         self.swing = SwingController(self.kin, swing_gains)
         self.limit = robot.torque_limit
+        self.balancer = (PendulumBalancer(balance) if balance is not None and balance.enabled
+                         else None)
+        self.balance_state = np.full(4, np.nan)
 
     def set_gains(self, stance_gains: StanceGains, swing_gains: SwingGains) -> None:
         self.stance.set_gains(stance_gains)
@@ -63,7 +68,15 @@ class WalkingController:
         target = BodyTarget(plan.v_xy, plan.yaw_rate, plan.height, plan.roll, plan.pitch)
         # Foot positions and Jacobians once per tick, shared by both controllers.
         p_BF, j_v = self.kin.foot_positions_and_swing_jacobians(meas.q)
-        wrench = self.stance.body_wrench(body, target)
+        frame = self.stance.heading_frame(body)
+        fx_H = None
+        theta, theta_rate = meas.pendulum
+        if self.balancer is not None and np.isfinite(theta) and np.isfinite(theta_rate):
+            _, pitch, yaw, _, twist_H = frame
+            fx_H, self.balance_state = self.balancer.force_x(
+                meas.time, meas.p_xy, yaw, twist_H[0, :2], plan.v_xy, pitch, twist_H[1, 1],
+                theta, theta_rate)
+        wrench = self.stance.body_wrench(body, target, fx_H, frame)
         stance_out = self.stance.distribute_at(p_BF, j_v, wrench, plan.share_a)
         tau = np.where(plan.stance[:, None], stance_out.torques, 0.0)
         forces = stance_out.stance.forces[:, :3].copy()

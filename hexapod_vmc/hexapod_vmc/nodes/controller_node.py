@@ -29,6 +29,7 @@ from sensor_msgs.msg import JointState
 
 from hexapod_msgs.msg import GaitCommand, JointTorques, VmcState
 
+from ..core.pendulum_balance import BalanceParams
 from ..core.robot_config import load_robot_config
 from ..core.stance_controller import StanceGains
 from ..core.swing_controller import SwingGains
@@ -55,12 +56,14 @@ class ControllerNode(Node):
         robot = load_robot_config(self.get_parameter("robot_config").value or None)
         self.stance_gains = declare_config(self, StanceGains, prefix="stance.")
         self.swing_gains = declare_config(self, SwingGains, prefix="swing.")
+        self.balance = declare_config(self, BalanceParams, prefix="balance.")
         self.declare_parameter("sync_tolerance", 0.0, ParameterDescriptor(
             description="largest age difference of odometry accepted for a state [s, range "
                         "[0, 1]]; 0 = exact stamps (lockstep)",
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)]))
         self.tolerance_ns = int(self.get_parameter("sync_tolerance").value * 1e9)
-        self.controller = WalkingController(robot, self.stance_gains, self.swing_gains)
+        self.controller = WalkingController(robot, self.stance_gains, self.swing_gains,
+                                            self.balance)
         self.robot = robot
         self.leg_names = list(robot.leg_names)
         self.joint_names = list(robot.joint_names)
@@ -69,6 +72,9 @@ class ControllerNode(Node):
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
         self.create_subscription(Odometry, "/odom", self.odom_callback, 10)
         self.create_subscription(GaitCommand, "/hexapod/gait_command", self.gait_callback, 10)
+        self.pendulums: dict[int, JointState] = {}
+        if self.balance.enabled:
+            self.create_subscription(JointState, "/hexapod/pendulum", self.pendulum_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)
         self.joints: dict[int, JointState] = {}
         self.odoms: dict[int, Odometry] = {}
@@ -93,6 +99,9 @@ class ControllerNode(Node):
     def gait_callback(self, msg: GaitCommand) -> None:
         self.try_tick(self._store(self.gaits, msg))
 
+    def pendulum_callback(self, msg: JointState) -> None:
+        self.try_tick(self._store(self.pendulums, msg))
+
     def _odom_for(self, ns: int) -> Odometry | None:
         if ns in self.odoms:
             return self.odoms[ns]
@@ -109,6 +118,12 @@ class ControllerNode(Node):
         od = self._odom_for(ns)
         if js is None or gait is None or od is None:
             return
+        pendulum = (float("nan"), float("nan"))
+        if self.balance.enabled:
+            pm = self.pendulums.get(ns)
+            if pm is None:
+                return                      # wait for the pendulum state of this stamp
+            pendulum = (pm.position[0], pm.velocity[0])
         if len(js.position) != len(self.joint_names) or len(js.velocity) != len(self.joint_names):
             self.get_logger().error(f"joint state with {len(js.position)} positions, expected "
                                     f"{len(self.joint_names)}; skipped", throttle_duration_sec=1.0)
@@ -121,7 +136,7 @@ class ControllerNode(Node):
             self.get_logger().error("gait command does not match the robot's legs; skipped",
                                     throttle_duration_sec=1.0)
             return
-        meas = measurement_from_msgs(js, od, [False] * len(self.leg_names))
+        meas = measurement_from_msgs(js, od, [False] * len(self.leg_names), pendulum)
         plan = msg_to_plan(gait)
         out = self.controller.update(meas, plan)
         if not np.all(np.isfinite(out.torques)):
