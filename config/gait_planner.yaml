@@ -1,5 +1,6 @@
 # Gait planner node parameters (ros2 run hexapod_vmc gait_planner --ros-args --params-file config/gait_planner.yaml).
-# Mirrors hexapod_vmc.core.gait_planner.GaitParams; test/test_config_files.py checks the two agree.
+# Mirrors hexapod_vmc.core.gait_planner.GaitParams and TrackingParams (tracking.*);
+# test/test_config_files.py checks that they agree.
 gait_planner:
   ros__parameters:
     robot_config: ""   # robot description YAML; empty = built-in (= config/robot.yaml)
@@ -23,3 +24,8 @@ gait_planner:
     command_timeout: 0.5   # with no command for this long the robot stands [s, range [0.01, 60.0]]
     min_motion: 0.005   # foot speeds below this count as standing still [m/s, range [0.0, 1.0]]
     min_support_margin: 0.015   # put the swing tripod down when the body centre is closer than this to the support triangle's edge; in double support, shift the load share away from such a tripod [m, range [-1.0, 0.2]]
+    tracking.enabled: false   # follow the target on /hexapod/target [-]
+    tracking.k_turn: 3.0   # turn rate per radian of bearing error [rad/s / rad] [1/s, range [0.0, 20.0]]
+    tracking.k_speed: 0.5   # speed per metre beyond the follow distance [m/s / m] [1/s, range [0.0, 20.0]]
+    tracking.follow_distance: 0.5   # distance kept to the target [m, range [0.0, 10.0]]
+    tracking.max_speed: 0.25   # speed limit while tracking [m/s, range [0.0, 3.0]]

@@ -41,10 +41,10 @@ def test_controller_yaml_mirrors_declared_gains():
 
 
 def test_gait_planner_yaml_mirrors_declared_params():
-    from hexapod_vmc.core.gait_planner import GaitParams
+    from hexapod_vmc.core.gait_planner import GaitParams, TrackingParams
 
-    assert ros_params("gait_planner.yaml", "gait_planner") == {**declared(GaitParams),
-                                                               "robot_config": ""}
+    assert ros_params("gait_planner.yaml", "gait_planner") == {
+        **declared(GaitParams), **declared(TrackingParams, "tracking."), "robot_config": ""}
 
 
 def test_robot_config_matches_thesis_numbers():

@@ -104,3 +104,37 @@ def test_balancing_through_the_ros_nodes_matches_inprocess(tmp_path):
     assert not ros_m["fell"] and np.abs(ros_a["pendulum"]).max() <= 0.055
     np.testing.assert_allclose(ros_a["pendulum"], inp_a["pendulum"], atol=1e-9)
     np.testing.assert_allclose(ros_a["x"], inp_a["x"], atol=1e-9)
+
+
+def test_tracking_a_target_on_a_circle_with_the_pendulum():
+    """Target on a 0.5 m circle at 0.1 m/s; the robot faces and follows it, pendulum on."""
+    m, a = run("tracking_circle_pendulum")
+    assert not m["fell"] and np.abs(a["pendulum"]).max() < 0.3
+    assert m["bearing_error_rms"] <= 0.15                   # after the 5 s settle time
+    # It follows: after settling, the target stays near the follow distance (0.5 m).
+    t = a["t"]
+    dist = np.hypot(a["target_x"] - a["x"], a["target_y"] - a["y"])[t > 5.0]
+    assert dist.max() <= 0.8
+
+
+@pytest.mark.ros
+def test_tracking_through_the_ros_nodes_matches_inprocess(tmp_path):
+    from hexapod_sim.scenario.ros_backend import run_ros
+
+    path = tmp_path / "track_short.yaml"
+    path.write_text(textwrap.dedent("""
+        name: track_short
+        duration: 3.0
+        settle_time: 1.0
+        timeline:
+          - {t: 0.0, speed: 0.0, heading: 0.0, turn_rate: 0.0}
+        options: {pendulum: true, balance: true, track: true, target: circle,
+                  target_center: [1.0, 0.5], target_radius: 0.5, target_speed: 0.1}
+    """))
+    sc = load_scenario(path)
+    ros_m, ros_a = run_ros(sc, tmp_path / "ros")
+    inp_m, inp_a = run_inprocess(sc)
+    assert not ros_m["fell"]
+    assert abs(ros_a["cmd_turn"]).max() > 0.1              # tracking did turn the robot
+    for key in ("x", "y", "pendulum", "cmd_turn", "target_x"):
+        np.testing.assert_allclose(ros_a[key], inp_a[key], atol=1e-9, err_msg=key)

@@ -131,6 +131,10 @@ class SimulatorNode(Node):
         self.waits = []
         topics = {"/joint_states": self.pub_joints, "/odom": self.pub_odom,
                   "/hexapod/foot_contacts": self.pub_contacts, "/clock": self.pub_clock}
+        if self.pub_pend is not None:
+            topics["/hexapod/pendulum"] = self.pub_pend
+        if self.pub_target is not None:
+            topics["/hexapod/target"] = self.pub_target
         for item in self.cfg.start_subscribers:
             topic, _, count = item.rpartition(":")
             if topic not in topics or not count.isdigit():

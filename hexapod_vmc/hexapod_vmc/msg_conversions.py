@@ -14,7 +14,8 @@ from .ros_conversions import measurement_from_state, stamp_to_ns
 
 
 def measurement_from_msgs(joint_state, odom, in_contact,
-                          pendulum=(float("nan"), float("nan"))):
+                          pendulum=(float("nan"), float("nan")),
+                          target_xy=(float("nan"), float("nan"))):
     """Measurement from /joint_states, /odom, the foot switches and the pendulum state."""
     p = odom.pose.pose.position
     o = odom.pose.pose.orientation
@@ -22,7 +23,7 @@ def measurement_from_msgs(joint_state, odom, in_contact,
     return measurement_from_state(
         stamp_to_ns(joint_state.header.stamp) * 1e-9, joint_state.position,
         joint_state.velocity, p.z, (o.x, o.y, o.z, o.w), (lin.x, lin.y, lin.z),
-        (ang.x, ang.y, ang.z), in_contact, (p.x, p.y), pendulum)
+        (ang.x, ang.y, ang.z), in_contact, (p.x, p.y), pendulum, target_xy)
 
 
 def plan_to_msg(plan: GaitPlan, stamp, leg_names, command) -> GaitCommand:

@@ -40,7 +40,8 @@ def ns_to_stamp(ns: int, stamp) -> None:
 
 
 def measurement_from_state(time: float, q, qd, height: float, quat_xyzw, v_B, w_B, contact,
-                           p_xy=(0.0, 0.0), pendulum=(float("nan"), float("nan"))):
+                           p_xy=(0.0, 0.0), pendulum=(float("nan"), float("nan")),
+                           target_xy=(float("nan"), float("nan"))):
     """The planner's and controller's Measurement from plain state values.
 
     Both harnesses (the ROS nodes from messages, the in-process loop from the simulator)
@@ -59,4 +60,5 @@ def measurement_from_state(time: float, q, qd, height: float, quat_xyzw, v_B, w_
         w_B=np.asarray(w_B, dtype=float),
         contact=np.asarray(contact, dtype=bool),
         p_xy=(float(p_xy[0]), float(p_xy[1])),
-        pendulum=(float(pendulum[0]), float(pendulum[1])))
+        pendulum=(float(pendulum[0]), float(pendulum[1])),
+        target_xy=(float(target_xy[0]), float(target_xy[1])))

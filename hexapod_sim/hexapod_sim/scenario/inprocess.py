@@ -49,7 +49,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     if gait is None and scenario.planner:
         import dataclasses
         gait = dataclasses.replace(GaitParams(), **scenario.planner)
-    planner = GaitPlanner(robot, gait)
+    from hexapod_vmc.core.gait_planner import TrackingParams
+    planner = GaitPlanner(robot, gait, TrackingParams(enabled=scenario.track))
     from hexapod_vmc.core.pendulum_balance import BalanceParams
     balance = BalanceParams(enabled=scenario.balance) if scenario.balance else None
     controller = WalkingController(robot, stance, swing, balance)
@@ -67,12 +68,13 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
             sim.push(push.force, push.torque, push.duration)
         quat = quat_wxyz_to_xyzw(s.quat_WB)
         meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat, s.v_B, s.w_B, s.contact,
-                                      s.p_WB[:2], (s.pendulum_angle, s.pendulum_rate))
+                                      s.p_WB[:2], (s.pendulum_angle, s.pendulum_rate),
+                                      s.p_W_target[:2])
         planner.set_command(*timeline.command(t), t)
         plan = planner.update(meas)
         out = controller.update(meas, plan)
         rec.add(t, s.p_WB, quat, s.v_B, s.w_B, planner.command, int(plan.walk_state),
-                plan.cycles, s.pendulum_angle)
+                plan.cycles, s.pendulum_angle, s.p_W_target[:2])
         sim.step(out.torques)
         if progress is not None and k % 250 == 0:
             progress(k / ticks)

@@ -11,7 +11,9 @@ Definitions (actual values from odometry):
 - fell: at any time z < 0.08 m or z > 0.25 m, or |roll| or |pitch| > 0.6 rad;
 - path_radius: least-squares circle through the settled x-y path [m];
 - facing_error_rms: angle between the body x axis and the direction to that circle's
-  centre [rad] (for "facing the centre" paths).
+  centre [rad] (for "facing the centre" paths);
+- bearing_error_rms: angle between the body x axis and the direction to the target
+  (object tracking) [rad], after the settle time.
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ import numpy as np
 from hexapod_vmc.ros_conversions import rotation_from_quat_xyzw
 
 FIELDS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz",
-          "cmd_speed", "cmd_heading", "cmd_turn", "walk_state", "cycles", "pendulum")
+          "cmd_speed", "cmd_heading", "cmd_turn", "walk_state", "cycles", "pendulum",
+          "target_x", "target_y")
 FALL_Z = (0.08, 0.25)
 FALL_ANGLE = 0.6
 
@@ -35,9 +38,9 @@ class Recorder:
         self.rows: list[list[float]] = []
 
     def add(self, t, p_WB, quat_xyzw, v_B, w_B, command, walk_state, cycles,
-            pendulum=float("nan")) -> None:
+            pendulum=float("nan"), target_xy=(float("nan"), float("nan"))) -> None:
         self.rows.append([t, *p_WB, *quat_xyzw, *v_B, *w_B, *command, walk_state, cycles,
-                          pendulum])
+                          pendulum, *target_xy])
 
     def arrays(self) -> dict[str, np.ndarray]:
         a = np.array(self.rows, dtype=float).reshape(-1, len(FIELDS))
@@ -140,6 +143,11 @@ def compute_metrics(rec: dict[str, np.ndarray], scenario, wall_time: float,
         to_c = np.arctan2(circle[1] - rec["y"][windows], circle[0] - rec["x"][windows])
         facing = _rms(wrap(d["yaw"][windows] - to_c))
     pend = rec["pendulum"]
+    bearing = None
+    if np.isfinite(rec["target_x"]).any():
+        to_t = np.arctan2(rec["target_y"] - rec["y"], rec["target_x"] - rec["x"])
+        sel = windows & np.isfinite(rec["target_x"])
+        bearing = _rms(wrap(to_t[sel] - d["yaw"][sel]))
     metrics = {
         "scenario": scenario.name,
         "fell": bool(fell_mask.any()),
@@ -158,6 +166,7 @@ def compute_metrics(rec: dict[str, np.ndarray], scenario, wall_time: float,
         "path_radius": circle[2] if circle else None,
         "facing_error_rms": facing,
         "pendulum_peak": float(np.nanmax(np.abs(pend))) if np.isfinite(pend).any() else None,
+        "bearing_error_rms": bearing,
         "segments": segments,
     }
     return metrics

@@ -70,10 +70,16 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
         "target_center": [float(v) for v in scenario.target_center],
         "target_radius": float(scenario.target_radius),
         "target_speed": float(scenario.target_speed),
-        # controller + planner + this driver (+ the recorder) must hear the first state.
-        "start_subscribers": [f"/joint_states:{2 + record}", f"/odom:{2 + record}",
+        # controller + planner + this driver (+ the recorder) must hear the first state;
+        # with tracking the planner also needs the first odometry.
+        "start_subscribers": [f"/joint_states:{2 + record}",
+                              f"/odom:{2 + record + scenario.track}",
                               f"/hexapod/foot_contacts:{1 + record}", f"/clock:{1 + record}"],
     }
+    if scenario.pendulum:     # the driver, the recorder and the balancing controller
+        params["start_subscribers"].append(f"/hexapod/pendulum:{1 + record + scenario.balance}")
+    if scenario.target != "none":     # the driver, the recorder and the tracking planner
+        params["start_subscribers"].append(f"/hexapod/target:{1 + record + scenario.track}")
     if scenario.terrain_boxes:
         params["terrain_boxes"] = [float(v) for box in scenario.terrain_boxes for v in box]
     path.write_text(yaml.safe_dump({"simulator": {"ros__parameters": params}}))
@@ -92,6 +98,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     import rclpy.executors
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from builtin_interfaces.msg import Time
+    from geometry_msgs.msg import PointStamped
     from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
@@ -104,6 +111,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         extra_args.setdefault("gait_planner", []).extend(["-p", f"{key}:={value}"])
     if scenario.balance:
         extra_args.setdefault("controller", []).extend(["-p", "balance.enabled:=true"])
+    if scenario.track:
+        extra_args.setdefault("gait_planner", []).extend(["-p", "tracking.enabled:=true"])
     logs = Path(out) / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     period_ns = 2_000_000
@@ -124,6 +133,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     odoms: dict[int, Odometry] = {}
     gaits: dict[int, GaitCommand] = {}
     pends: dict[int, float] = {}
+    targets: dict[int, tuple] = {}
     sent = [-1]
     state = {"clock": -1, "first_wall": None, "last_wall": None}
 
@@ -167,6 +177,12 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     node.create_subscription(GaitCommand, "/hexapod/gait_command", on_gait, keep_all)
     node.create_subscription(JointState, "/hexapod/pendulum", on_pend, keep_all)
 
+    def on_target(msg) -> None:
+        targets[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = (
+            msg.point.x, msg.point.y)
+
+    node.create_subscription(PointStamped, "/hexapod/target", on_target, keep_all)
+
     procs = []
     try:
         if bag is not None:
@@ -202,7 +218,12 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
             pub_push.publish(msg)
         last_ns = (ticks - 1) * period_ns
         last_progress = (time.monotonic(), -1)
-        while not (last_ns in odoms and last_ns in gaits):
+        def have_last() -> bool:
+            return (last_ns in odoms and last_ns in gaits
+                    and (not scenario.pendulum or last_ns in pends)
+                    and (scenario.target == "none" or last_ns in targets))
+
+        while not have_last():
             spin()
             if state["clock"] < last_ns:
                 _check_alive(procs, logs)
@@ -219,7 +240,9 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         rclpy.try_shutdown(context=context)
     wall = (state["last_wall"] or 0) - (state["first_wall"] or 0)
     rec = Recorder()
-    missing = [k for k in range(ticks) if k * period_ns not in odoms or k * period_ns not in gaits]
+    missing = [k for k in range(ticks) if k * period_ns not in odoms or k * period_ns not in gaits
+               or (scenario.pendulum and k * period_ns not in pends)
+               or (scenario.target != "none" and k * period_ns not in targets)]
     if missing:
         raise RuntimeError(f"the driver missed the state or plan of {len(missing)} ticks "
                            f"(first at t = {missing[0] * 0.002:.3f} s); see {logs}")
@@ -231,6 +254,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         rec.add(ns * 1e-9, (p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (lin.x, lin.y, lin.z),
                 (ang.x, ang.y, ang.z), (gc.command.speed, gc.command.heading,
                                         gc.command.turn_rate),
-                gc.walk_state, gc.cycles, pends.get(ns, float("nan")))
+                gc.walk_state, gc.cycles, pends.get(ns, float("nan")),
+                targets.get(ns, (float("nan"), float("nan"))))
     arrays = rec.arrays()
     return compute_metrics(arrays, scenario, wall), arrays

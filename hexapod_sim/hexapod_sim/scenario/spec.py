@@ -18,6 +18,7 @@ Format (every key documented; unknown keys are errors)::
     options:
       pendulum: false                  # the §6.1 pendulum
       balance: false                   # balance the pendulum (eq. 6.1, LQR gains)
+      track: false                     # follow the target (turn rate and speed from it)
       target: none                     # none, static, circle or line (simulator target)
       target_center: [1.0, 0.0]
       target_radius: 0.5
@@ -46,7 +47,7 @@ import yaml
 INPUTS = ("speed", "heading", "turn_rate")
 TOP_KEYS = {"name", "description", "duration", "settle_time", "seed", "timeline", "options",
             "expect", "planner"}
-OPTION_KEYS = {"pendulum", "balance", "target", "target_center", "target_radius",
+OPTION_KEYS = {"pendulum", "balance", "track", "target", "target_center", "target_radius",
                "target_speed", "terrain_boxes", "pushes"}
 
 
@@ -79,6 +80,7 @@ class Scenario:
     segments: tuple
     pendulum: bool = False
     balance: bool = False
+    track: bool = False
     target: str = "none"
     target_center: tuple = (1.0, 0.0)
     target_radius: float = 0.5
@@ -284,7 +286,7 @@ def load_scenario(path: str | Path) -> Scenario:
             key = f"options.{k}"
             if k not in OPTION_KEYS:
                 raise _err(path, knode, key, f"unknown key; known: {sorted(OPTION_KEYS)}")
-            if k in ("pendulum", "balance"):
+            if k in ("pendulum", "balance", "track"):
                 opts[k] = _bool(path, vnode, key)
             elif k == "target":
                 v = _scalar(path, vnode, key)

@@ -82,6 +82,21 @@ class GaitParams:
 
 
 @dataclass(frozen=True)
+class TrackingParams:
+    """Object tracking (thesis ch. 6): a linear law on the bearing and distance to a target
+    sets the turn rate and speed, so the body faces and follows it (mirrored in
+    config/gait_planner.yaml under tracking.*)."""
+
+    enabled: bool = param(False, "-", doc="follow the target on /hexapod/target")
+    k_turn: float = param(3.0, "1/s", 0.0, 20.0,
+                          doc="turn rate per radian of bearing error [rad/s / rad]")
+    k_speed: float = param(0.5, "1/s", 0.0, 20.0,
+                           doc="speed per metre beyond the follow distance [m/s / m]")
+    follow_distance: float = param(0.5, "m", 0.0, 10.0, doc="distance kept to the target")
+    max_speed: float = param(0.25, "m/s", 0.0, 3.0, doc="speed limit while tracking")
+
+
+@dataclass(frozen=True)
 class Measurement:
     """What the planner and the controller see in one control tick (from the simulator or
     from the ROS messages, through the same conversion).
@@ -93,6 +108,7 @@ class Measurement:
         contact: (6,) foot switches.
         p_xy: (2,) body position in the world [m].
         pendulum: (angle [rad], rate [rad/s]) of the pendulum about body y, NaN without one.
+        target_xy: (2,) target position in the world [m], NaN without one.
     """
 
     time: float
@@ -105,6 +121,7 @@ class Measurement:
     contact: np.ndarray
     p_xy: tuple = (0.0, 0.0)
     pendulum: tuple = (float("nan"), float("nan"))
+    target_xy: tuple = (float("nan"), float("nan"))
 
 
 @dataclass(frozen=True)
@@ -159,10 +176,13 @@ def support_margin(feet_xy: np.ndarray) -> float:
 class GaitPlanner:
     """Turns (speed, heading, turn rate) into GaitPlans, tick by tick."""
 
-    def __init__(self, robot: RobotConfig, params: GaitParams | None = None) -> None:
+    def __init__(self, robot: RobotConfig, params: GaitParams | None = None,
+                 tracking: TrackingParams | None = None) -> None:
         self.robot = robot
         self.params = params or GaitParams()
         validate(self.params)
+        self.tracking = tracking or TrackingParams()
+        validate(self.tracking)
         self.kin = LegKinematics.from_config(robot)
         self.p_nom = np.array(robot.nominal_foot_positions, dtype=float)
         self.tripods = {"A": np.array(robot.tripod_indices("A")),
@@ -226,10 +246,25 @@ class GaitPlanner:
         dw = turn - self.yaw_rate
         self.yaw_rate += max(-p.yaw_accel_limit * dt, min(p.yaw_accel_limit * dt, dw))
 
+    def track(self, meas: Measurement) -> None:
+        """Object tracking: command the turn rate (and speed) from the target's bearing."""
+        tr = self.tracking
+        tx, ty = meas.target_xy
+        if not (math.isfinite(tx) and math.isfinite(ty)):
+            return
+        yaw = math.atan2(meas.R_WB[1, 0], meas.R_WB[0, 0])
+        dx, dy = tx - meas.p_xy[0], ty - meas.p_xy[1]
+        bearing = math.remainder(math.atan2(dy, dx) - yaw, 2 * math.pi)
+        distance = math.hypot(dx, dy)
+        speed = max(0.0, min(tr.max_speed, tr.k_speed * (distance - tr.follow_distance)))
+        self.set_command(speed, 0.0, tr.k_turn * bearing, meas.time)
+
     def update(self, meas: Measurement) -> GaitPlan:
         """One planning tick."""
         p = self.params
         t = meas.time
+        if self.tracking.enabled:
+            self.track(meas)
         self._ramp(t)
         feet_B = self.kin.foot_positions(meas.q)
         # Expected backward motion of each stance foot relative to the body.

@@ -23,16 +23,17 @@ from __future__ import annotations
 import bisect
 import math
 
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import PointStamped, Twist
+from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from hexapod_msgs.msg import FootContacts, GaitCommand, WalkCommand
 
-from ..core.gait_planner import GaitParams, GaitPlanner
+from ..core.gait_planner import GaitParams, GaitPlanner, TrackingParams
 from ..core.robot_config import load_robot_config
-from ..msg_conversions import plan_to_msg
+from ..msg_conversions import measurement_from_msgs, plan_to_msg
 from ..node_main import run_node
 from ..ros_conversions import measurement_from_state, stamp_to_ns
 from ..ros_params import declare_config, update_config
@@ -45,7 +46,8 @@ class GaitPlannerNode(Node):
             description="robot description YAML (empty: built-in defaults)"))
         robot = load_robot_config(self.get_parameter("robot_config").value or None)
         params = declare_config(self, GaitParams)
-        self.planner = GaitPlanner(robot, params)
+        tracking = declare_config(self, TrackingParams, prefix="tracking.")
+        self.planner = GaitPlanner(robot, params, tracking)
         self.leg_names = list(robot.leg_names)
         self.pub = self.create_publisher(GaitCommand, "/hexapod/gait_command", 10)
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
@@ -53,6 +55,12 @@ class GaitPlannerNode(Node):
         self.create_subscription(WalkCommand, "/hexapod/walk_command", self.walk_callback, 100)
         self.create_subscription(Twist, "/cmd_vel", self.twist_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)
+        self.odoms: dict[int, Odometry] = {}
+        self.targets: dict[int, PointStamped] = {}
+        if tracking.enabled:
+            # Tracking needs the body pose and the target of the same stamp.
+            self.create_subscription(Odometry, "/odom", self.odom_callback, 10)
+            self.create_subscription(PointStamped, "/hexapod/target", self.target_callback, 10)
         self.contacts: dict[int, list[bool]] = {}
         self.pending: JointState | None = None
         self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
@@ -92,17 +100,40 @@ class GaitPlannerNode(Node):
             self.planner.set_command(*cmd, when)
 
     # State ------------------------------------------------------------------------------
+    @staticmethod
+    def _keep(table: dict, ns: int, value) -> None:
+        table[ns] = value
+        for old in [k for k in table if k < ns - 50_000_000]:
+            del table[old]
+
+    def _complete(self, ns: int) -> bool:
+        if ns not in self.contacts:
+            return False
+        return not self.planner.tracking.enabled or (ns in self.odoms and ns in self.targets)
+
+    def _retry_pending(self, ns: int) -> None:
+        if self.pending is not None and stamp_to_ns(self.pending.header.stamp) == ns \
+                and self._complete(ns):
+            self.plan(self.pending, self.contacts[ns])
+
     def contacts_callback(self, msg: FootContacts) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        self.contacts[ns] = list(msg.in_contact)
-        for old in [k for k in self.contacts if k < ns - 50_000_000]:
-            del self.contacts[old]
-        if self.pending is not None and stamp_to_ns(self.pending.header.stamp) == ns:
-            self.plan(self.pending, self.contacts[ns])
+        self._keep(self.contacts, ns, list(msg.in_contact))
+        self._retry_pending(ns)
+
+    def odom_callback(self, msg: Odometry) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        self._keep(self.odoms, ns, msg)
+        self._retry_pending(ns)
+
+    def target_callback(self, msg: PointStamped) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        self._keep(self.targets, ns, msg)
+        self._retry_pending(ns)
 
     def joint_callback(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        if ns in self.contacts:
+        if self._complete(ns):
             self.plan(msg, self.contacts[ns])
         else:
             if self.pending is not None and self.contacts:
@@ -128,10 +159,15 @@ class GaitPlannerNode(Node):
         if not all(math.isfinite(v) for v in js.position):
             self.get_logger().error("non-finite joint state; skipped", throttle_duration_sec=1.0)
             return
-        # The planner uses joint angles, foot switches and time (no odometry).
-        meas = measurement_from_state(ns * 1e-9, js.position, js.position, 0.0,
-                                      (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
-                                      contact)
+        # The planner uses joint angles, foot switches and time; tracking also the body
+        # pose and the target.
+        od, tg = self.odoms.get(ns), self.targets.get(ns)
+        if self.planner.tracking.enabled and od is not None and tg is not None:
+            meas = measurement_from_msgs(js, od, contact, target_xy=(tg.point.x, tg.point.y))
+        else:
+            meas = measurement_from_state(ns * 1e-9, js.position, js.position, 0.0,
+                                          (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0),
+                                          (0.0, 0.0, 0.0), contact)
         self.apply_commands(ns)
         plan = self.planner.update(meas)
         self.last_msg = plan_to_msg(plan, js.header.stamp, self.leg_names, self.planner.command)
@@ -140,10 +176,13 @@ class GaitPlannerNode(Node):
     def on_parameters(self, params) -> SetParametersResult:
         try:
             new = update_config(self.planner.params, params)
+            tracking = update_config(self.planner.tracking, params, prefix="tracking.")
         except ValueError as err:
             return SetParametersResult(successful=False, reason=str(err))
         if new is not None:
             self.planner.set_params(new)
+        if tracking is not None:
+            self.planner.tracking = tracking      # switched on or off while running
         return SetParametersResult(successful=True)
 
 
