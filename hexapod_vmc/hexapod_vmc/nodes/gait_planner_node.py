@@ -57,10 +57,9 @@ class GaitPlannerNode(Node):
         self.add_on_set_parameters_callback(self.on_parameters)
         self.odoms: dict[int, Odometry] = {}
         self.targets: dict[int, PointStamped] = {}
+        self.tracking_subs: list = []
         if tracking.enabled:
-            # Tracking needs the body pose and the target of the same stamp.
-            self.create_subscription(Odometry, "/odom", self.odom_callback, 10)
-            self.create_subscription(PointStamped, "/hexapod/target", self.target_callback, 10)
+            self.subscribe_tracking()
         self.contacts: dict[int, list[bool]] = {}
         self.pending: JointState | None = None
         self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
@@ -100,6 +99,13 @@ class GaitPlannerNode(Node):
             self.planner.set_command(*cmd, when)
 
     # State ------------------------------------------------------------------------------
+    def subscribe_tracking(self) -> None:
+        """Tracking needs the body pose and the target of the same stamp."""
+        if not self.tracking_subs:
+            self.tracking_subs = [
+                self.create_subscription(Odometry, "/odom", self.odom_callback, 10),
+                self.create_subscription(PointStamped, "/hexapod/target", self.target_callback, 10)]
+
     @staticmethod
     def _keep(table: dict, ns: int, value) -> None:
         table[ns] = value
@@ -109,7 +115,11 @@ class GaitPlannerNode(Node):
     def _complete(self, ns: int) -> bool:
         if ns not in self.contacts:
             return False
-        return not self.planner.tracking.enabled or (ns in self.odoms and ns in self.targets)
+        if not self.planner.tracking.enabled:
+            return True
+        if not self.targets and self.count_publishers("/hexapod/target") == 0:
+            return True                 # nothing publishes a target: plan without tracking
+        return ns in self.odoms and ns in self.targets
 
     def _retry_pending(self, ns: int) -> None:
         if self.pending is not None and stamp_to_ns(self.pending.header.stamp) == ns \
@@ -183,6 +193,8 @@ class GaitPlannerNode(Node):
             self.planner.set_params(new)
         if tracking is not None:
             self.planner.tracking = tracking      # switched on or off while running
+            if tracking.enabled:
+                self.subscribe_tracking()
         return SetParametersResult(successful=True)
 
 
