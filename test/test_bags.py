@@ -95,6 +95,11 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
     # Values: the driver's record of the last tick equals the bag's message of that stamp.
     last = odom[1_998_000_000].pose.pose.position
     assert (last.x, last.y, last.z) == (arrays["x"][-1], arrays["y"][-1], arrays["z"][-1])
+    # The thesis-layout plot is drawn from the bag: path, 3 + 3 time series, walk state.
+    from hexapod_sim.scenario.plots import plot_series, read_bag
+
+    assert plot_series(read_bag(bag), tmp_path / "plot.png", "bag") == 8
+    assert (tmp_path / "plot.png").stat().st_size > 20_000
     # rosbags reads the same bag, with the same counts.
     with AnyReader([bag]) as reader:
         rb_counts = {c.topic: c.msgcount for c in reader.connections if c.msgcount}

@@ -4,5 +4,6 @@ description: >
 duration: 8.0
 settle_time: 2.0
 seed: 0
+expect: {path: "followed (Fig. 6-1 sketch)"}
 timeline:
   - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.3}

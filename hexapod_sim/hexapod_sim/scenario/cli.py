@@ -1,11 +1,15 @@
-"""``hexapod_scenario``: run scenario files and write results; plot bags.
+"""``hexapod_scenario``: run scenario files, plot bags, render videos, write the report.
 
-    hexapod_scenario run FILE [FILE ...] --out DIR [--backend inprocess|ros] [--bag]
+    hexapod_scenario run (FILE ... | --all) --out DIR [--backend inprocess|ros] [--bag] [--video]
     hexapod_scenario plot BAG [--out PNG]
+    hexapod_scenario report --out DIR [FILE ...]
 
 For each scenario, DIR/<name>/ gets ``metrics.json`` (see scenario/metrics.py for the
-definitions) and ``timeseries.csv`` (one row per control tick); with ``--bag`` (ros
-backend) also ``bag/`` (rosbag2, MCAP, all of our topics) and ``plot.png`` drawn from it.
+definitions), ``timeseries.csv`` (one row per control tick) and ``plot.png`` (thesis
+layout); with ``--bag`` (ros backend) also ``bag/`` (rosbag2, MCAP, all of our topics),
+the plot then being drawn from the bag; with ``--video`` also ``video.mp4`` (MuJoCo's
+off-screen renderer; from the bag for the ros backend). ``report`` runs the scenarios
+(in-process) and writes DIR/report.md: every scenario's figures beside the thesis'.
 """
 
 from __future__ import annotations
@@ -20,9 +24,11 @@ from .metrics import FIELDS
 from .spec import ScenarioError, load_scenario
 
 
-def write_results(out: Path, metrics: dict, arrays: dict) -> None:
+def write_results(out: Path, metrics: dict, arrays: dict, timeseries: bool = True) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    if not timeseries:
+        return
     with open(out / "timeseries.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(FIELDS)
@@ -39,10 +45,61 @@ def progress_bar(name: str):
     return show
 
 
+def scenario_dir() -> Path:
+    """config/scenarios of the repository (source checkout) or of the installed share."""
+    here = Path(__file__).resolve().parents[3] / "config" / "scenarios"
+    if here.is_dir():
+        return here
+    from ament_index_python.packages import get_package_share_directory
+    return Path(get_package_share_directory("hexapod_vmc")) / "config" / "scenarios"
+
+
+def scenario_files(args) -> list[Path]:
+    files = [Path(f) for f in getattr(args, "files", []) or []]
+    if getattr(args, "all", False) or not files:
+        files = sorted(scenario_dir().glob("*.yaml"))
+    return files
+
+
+def run_one(sc, out: Path, backend: str, bag: bool, video: bool, fps: float, show,
+            timeseries: bool = True) -> dict:
+    from .plots import plot_bag, plot_series, series_from_arrays
+    first = sc.description.split(": ", 1)[-1].split("\n")[0][:90]
+    title = f"{sc.name}: {first}"
+    if backend == "inprocess":
+        from .inprocess import run_inprocess
+        frames, sims = ([] if video else None), []
+        metrics, arrays = run_inprocess(sc, progress=show, frames=frames, fps=fps, sim_out=sims)
+        plot_series(series_from_arrays(arrays), out / "plot.png", title)
+        if video:
+            from .video import render_video
+            metrics["video_frames"] = render_video(sims[0].model, frames, out / "video.mp4", fps)
+    else:
+        from .ros_backend import run_ros
+        bag_dir = out / "bag" if bag else None
+        if bag_dir is not None and bag_dir.exists():
+            import shutil
+            shutil.rmtree(bag_dir)
+        metrics, arrays = run_ros(sc, out, progress=show, bag=bag_dir)
+        if bag_dir is not None:
+            plot_bag(bag_dir, out / "plot.png", title)
+            if video:
+                from ..simulator import HexapodSim
+                from .inprocess import sim_config_for
+                from .video import configurations_from_bag, render_video
+                sim = HexapodSim(config=sim_config_for(sc))
+                metrics["video_frames"] = render_video(
+                    sim.model, configurations_from_bag(bag_dir, sim, fps), out / "video.mp4", fps)
+        else:
+            plot_series(series_from_arrays(arrays), out / "plot.png", title)
+    metrics["backend"] = backend
+    write_results(out, metrics, arrays, timeseries)
+    return metrics
+
+
 def run(args) -> int:
-    files = [Path(f) for f in args.files]
     scenarios = []
-    for f in files:
+    for f in scenario_files(args):
         try:
             scenarios.append(load_scenario(f))
         except (ScenarioError, FileNotFoundError) as err:
@@ -53,25 +110,10 @@ def run(args) -> int:
     for sc in scenarios:
         out = out_root if (args.flat and len(scenarios) == 1) else out_root / sc.name
         show = progress_bar(sc.name) if not args.quiet else None
-        if args.backend == "inprocess":
-            from .inprocess import run_inprocess
-            metrics, arrays = run_inprocess(sc, progress=show)
-        else:
-            from .ros_backend import run_ros
-            bag = out / "bag" if args.bag else None
-            if bag is not None and bag.exists():
-                import shutil
-                shutil.rmtree(bag)
-            metrics, arrays = run_ros(sc, out, progress=show, bag=bag)
+        metrics = run_one(sc, out, args.backend, args.bag, args.video, args.fps, show)
         if show:
             show(1.0)
             sys.stderr.write("\n")
-        metrics["backend"] = args.backend
-        write_results(out, metrics, arrays)
-        if args.backend == "ros" and args.bag:
-            from .plots import plot_bag
-            first = sc.description.split(": ", 1)[-1].split("\n")[0][:90]
-            plot_bag(out / "bag", out / "plot.png", title=f"{sc.name}: {first}")
         verdict = "FELL" if metrics["fell"] else "ok"
         print(f"{sc.name}: {verdict}; speed {metrics['speed_mean']:.3f} m/s, turn rate "
               f"{metrics['turn_rate_mean']:+.3f} rad/s, {metrics['gait_cycles']} steps, "
@@ -85,7 +127,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="hexapod_scenario", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run scenario files")
-    r.add_argument("files", nargs="+", help="scenario YAML files (config/scenarios/)")
+    r.add_argument("files", nargs="*", help="scenario YAML files (config/scenarios/)")
+    r.add_argument("--all", action="store_true", help="every file in config/scenarios/")
     r.add_argument("--out", required=True, help="results folder")
     r.add_argument("--backend", choices=("inprocess", "ros"), default="inprocess")
     r.add_argument("--flat", action="store_true",
@@ -93,6 +136,11 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--bag", action="store_true",
                    help="ros backend: record a bag (DIR/<name>/bag) and plot it")
+    r.add_argument("--video", action="store_true", help="also render DIR/<name>/video.mp4")
+    r.add_argument("--fps", type=float, default=30.0, help="video frames per second of sim time")
+    rp = sub.add_parser("report", help="run the scenarios and write report.md")
+    rp.add_argument("files", nargs="*", help="scenario files (default: all)")
+    rp.add_argument("--out", required=True, help="report folder")
     pl = sub.add_parser("plot", help="draw the thesis-style figure of a bag")
     pl.add_argument("bag", help="rosbag2 folder with /odom and /hexapod/gait_command")
     pl.add_argument("--out", help="PNG file (default: <bag>/../plot.png)")
@@ -100,7 +148,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "run":
         if args.bag and args.backend != "ros":
             parser.error("--bag needs --backend ros")
+        if args.video and args.backend == "ros" and not args.bag:
+            parser.error("--video with the ros backend renders from the bag: add --bag")
+        if not args.files and not args.all:
+            parser.error("name scenario files or use --all")
         return run(args)
+    if args.command == "report":
+        from .report import write_report
+        return write_report(scenario_files(args), Path(args.out))
     if args.command == "plot":
         from .plots import plot_bag
         bag = Path(args.bag)

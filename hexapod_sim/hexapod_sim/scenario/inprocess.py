@@ -42,8 +42,13 @@ def stamp_seconds(t: float) -> tuple[int, float]:
 def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                   gait: GaitParams | None = None, stance: StanceGains | None = None,
                   swing: SwingGains | None = None, sim_config: SimConfig | None = None,
-                  progress=None) -> tuple[dict, dict]:
-    """Run a scenario; returns (metrics, recorded arrays)."""
+                  progress=None, frames: list | None = None, fps: float = 30.0,
+                  sim_out: list | None = None) -> tuple[dict, dict]:
+    """Run a scenario; returns (metrics, recorded arrays).
+
+    With ``frames`` (a list), the robot's qpos is appended at ``fps`` frames per second of
+    simulated time, for render_video; ``sim_out`` receives the simulator (its model).
+    """
     robot = robot or RobotConfig()
     sim = HexapodSim(robot, sim_config_for(scenario, sim_config))
     if gait is None and scenario.planner:
@@ -59,6 +64,9 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     period = sim.config.control_period
     ticks = int(round(scenario.duration / period))
     rec = Recorder()
+    frame_every = max(1, int(round(1.0 / (fps * period))))
+    if sim_out is not None:
+        sim_out.append(sim)
     wall0 = time.perf_counter()
     for k in range(ticks):
         s = sim.state()
@@ -75,6 +83,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         out = controller.update(meas, plan)
         rec.add(t, s.p_WB, quat, s.v_B, s.w_B, planner.command, int(plan.walk_state),
                 plan.cycles, s.pendulum_angle, s.p_W_target[:2])
+        if frames is not None and k % frame_every == 0:
+            frames.append(sim.data.qpos.copy())
         sim.step(out.torques)
         if progress is not None and k % 250 == 0:
             progress(k / ticks)

@@ -66,14 +66,33 @@ def _euler_and_twist(o: np.ndarray):
     return roll, pitch, yaw, speed, direction, turn
 
 
+def series_from_arrays(arrays: dict, body_height: float = 0.15) -> dict[str, np.ndarray]:
+    """The read_bag() layout from a run's recorded arrays (scenario/metrics.py FIELDS)."""
+    t = arrays["t"]
+    odom = np.column_stack([t, arrays["x"], arrays["y"], arrays["z"], arrays["qx"],
+                            arrays["qy"], arrays["qz"], arrays["qw"], arrays["vx"],
+                            arrays["vy"], arrays["vz"], arrays["wx"], arrays["wy"], arrays["wz"]])
+    gait = np.column_stack([t, arrays["cmd_speed"], arrays["cmd_heading"], arrays["cmd_turn"],
+                            np.full_like(t, body_height), np.zeros_like(t), np.zeros_like(t),
+                            arrays["walk_state"]])
+    finite = np.isfinite(arrays["pendulum"])
+    pend = np.column_stack([t[finite], arrays["pendulum"][finite]])
+    return {"odom": odom, "gait": gait, "pendulum": pend}
+
+
 def plot_bag(bag: str | Path, png: str | Path, title: str = "") -> Path:
     """Draw the thesis-style figure of a bag into ``png``; returns its path."""
+    plot_series(read_bag(bag), png, title or Path(bag).name)
+    return Path(png)
+
+
+def plot_series(data: dict, png: str | Path, title: str = "") -> int:
+    """Draw the thesis-style figure of a series into ``png``; returns the panel count."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    data = read_bag(bag)
     o, g, pend = data["odom"], data["gait"], data["pendulum"]
     t = o[:, 0]
     roll, pitch, yaw, speed, direction, turn = _euler_and_twist(o)
@@ -123,10 +142,11 @@ def plot_bag(bag: str | Path, png: str | Path, title: str = "") -> Path:
     a.set_xlabel("time [s]")
     a.set_ylabel("walk state")
     a.grid(alpha=0.3)
-    fig.suptitle(title or Path(bag).name)
+    fig.suptitle(title)
     fig.tight_layout()
     png = Path(png)
     png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(png, dpi=90)
+    panels = sum(1 for ax in fig.axes if ax.axison)
     plt.close(fig)
-    return png
+    return panels

@@ -1,0 +1,57 @@
+"""Plots (thesis layout) and videos (MuJoCo off-screen renderer) of runs."""
+
+from __future__ import annotations
+
+import textwrap
+
+import numpy as np
+import pytest
+
+from hexapod_sim.scenario.inprocess import run_inprocess
+from hexapod_sim.scenario.plots import plot_series, series_from_arrays
+from hexapod_sim.scenario.spec import load_scenario
+
+SHORT = textwrap.dedent("""
+    name: short_pendulum
+    duration: 1.0
+    settle_time: 0.2
+    timeline:
+      - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
+    options: {pendulum: true, balance: true}
+""")
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("sc") / "short.yaml"
+    path.write_text(SHORT)
+    frames, sims = [], []
+    metrics, arrays = run_inprocess(load_scenario(path), frames=frames, fps=10.0, sim_out=sims)
+    return metrics, arrays, frames, sims[0]
+
+
+def test_plot_has_all_panels(short_run, tmp_path):
+    import matplotlib.image as mpimg
+
+    _, arrays, _, _ = short_run
+    png = tmp_path / "plot.png"
+    panels = plot_series(series_from_arrays(arrays), png, "short")
+    # x-y path, speed / direction / turn rate, z / roll / pitch, walk state, pendulum.
+    assert panels == 9
+    image = mpimg.imread(png)
+    assert image.shape[0] > 500 and image.shape[1] > 500
+
+
+def test_video_has_the_expected_frame_count(short_run, tmp_path):
+    import imageio.v3 as iio
+
+    from hexapod_sim.scenario.video import render_video
+
+    _, _, frames, sim = short_run
+    assert len(frames) == 10                    # 1 s of simulation at 10 frames per second
+    path = tmp_path / "video.mp4"
+    assert render_video(sim.model, frames, path, fps=10.0, width=320, height=240) == 10
+    count = sum(1 for _ in iio.imiter(path))
+    assert count == 10
+    first = next(iter(iio.imiter(path)))
+    assert first.shape == (240, 320, 3) and float(np.std(first)) > 5.0   # not a blank frame
