@@ -88,10 +88,11 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
         counts[topic] = counts.get(topic, 0) + 1
     recorded = {k: v for k, v in metadata_counts(bag).items() if v}   # silent topics: 0
     assert recorded == counts
-    # The simulator published one odometry per tick (1000 ticks, plus the final state).
+    # One odometry per control tick of the run (1000 ticks of 2 ms; the simulator's final
+    # state after the last step may or may not make it into the bag before it stops).
     odom = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m
             for topic, _, m in msgs if topic == "/odom"}
-    assert set(range(0, 2_000_000_001, 2_000_000)) <= set(odom)
+    assert set(range(0, 2_000_000_000, 2_000_000)) <= set(odom)
     # Values: the driver's record of the last tick equals the bag's message of that stamp.
     last = odom[1_998_000_000].pose.pose.position
     assert (last.x, last.y, last.z) == (arrays["x"][-1], arrays["y"][-1], arrays["z"][-1])
