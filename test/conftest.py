@@ -31,3 +31,16 @@ def repo_root() -> Path:
 def venv_prefix() -> Path:
     """Prefix of the project environment that runs the tests (``.venv``)."""
     return Path(sys.prefix)
+
+
+@pytest.fixture(scope="module")
+def ros_node():
+    """An rclpy node of the test process, for tests that talk to node processes over DDS
+    (one context per test module)."""
+    import rclpy
+
+    rclpy.init()
+    node = rclpy.create_node("test_probe")
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()

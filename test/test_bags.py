@@ -107,14 +107,6 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
     assert rb_counts == counts
 
 
-@pytest.fixture(scope="module")
-def ros_node():
-    rclpy.init()
-    node = rclpy.create_node("bag_test_publisher")
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
-
 
 def record(tmp_path, topic: str):
     bag = tmp_path / "bag"

@@ -21,14 +21,6 @@ from hexapod_msgs.msg import GaitCommand, WalkCommand  # noqa: E402
 pytestmark = pytest.mark.ros
 
 
-@pytest.fixture(scope="module")
-def ros_node():
-    rclpy.init()
-    node = rclpy.create_node("walking_test_probe")
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
-
 
 @pytest.fixture
 def graph(tmp_path):

@@ -85,14 +85,6 @@ class Probe:
                 self.diag = {kv.key: kv.value for kv in status.values}
 
 
-@pytest.fixture(scope="module")
-def ros_node():
-    rclpy.init()
-    node = rclpy.create_node("simulator_test_probe")
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
-
 
 @pytest.fixture
 def probe(ros_node):
