@@ -150,15 +150,14 @@ class LegKinematics:
         sa, ca, sb, cb, sbk, cbk, rho, h = self._planar(q)
         s = self.sides
         drho_db, drho_dk = -h, -self.L2 * sbk
-        dh_db, dh_dk = rho, self.L2 * cbk
-        jac = np.empty((self.m, 3, 3))
-        jac[:, 0, 0], jac[:, 1, 0], jac[:, 2, 0] = -rho * ca, -s * rho * sa, 0.0
-        jac[:, 0, 1], jac[:, 1, 1], jac[:, 2, 1] = -sa * drho_db, s * ca * drho_db, dh_db
-        jac[:, 0, 2], jac[:, 1, 2], jac[:, 2, 2] = -sa * drho_dk, s * ca * drho_dk, dh_dk
-        p = np.empty((self.m, 3))
-        p[:, 0] = self.p_BH[:, 0] - rho * sa
-        p[:, 1] = self.p_BH[:, 1] + s * rho * ca
-        p[:, 2] = self.p_BH[:, 2] + h
+        s_ca = s * ca
+        zero = np.zeros(self.m)
+        # One array construction: rows x, y, z; columns hip_z, hip_x, knee; legs last.
+        jac = np.array([[-rho * ca, -sa * drho_db, -sa * drho_dk],
+                        [-s * rho * sa, s_ca * drho_db, s_ca * drho_dk],
+                        [zero, rho, self.L2 * cbk]]).transpose(2, 0, 1)
+        p = np.array([self.p_BH[:, 0] - rho * sa, self.p_BH[:, 1] + s * rho * ca,
+                      self.p_BH[:, 2] + h]).T
         return p, jac
 
     def stance_jacobians(self, q: np.ndarray) -> np.ndarray:

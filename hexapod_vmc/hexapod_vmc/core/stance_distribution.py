@@ -199,6 +199,15 @@ class HexapodForceDistribution:
             raise ValueError(f"share_a must lie in [0, 1], got {share_a!r}")
         p = np.asarray(p_BF, dtype=float)
         f = np.asarray(wrench, dtype=float)
+        if share_a in (0.0, 1.0):
+            # Single support, the common case in walking: one tripod, no accumulation.
+            name = "A" if share_a == 1.0 else "B"
+            idx = self.tripods[name]
+            result = self.distributors[name].distribute(p[idx], f)
+            forces = np.zeros((self.num_legs, 6))
+            forces[idx] = result.forces
+            return StanceForces(forces, result.admissible, result.fallback, result.residual,
+                                result.condition, forces[:, FZ] < 0.0)
         forces = np.zeros((self.num_legs, 6))
         residual = np.zeros(6)
         admissible, fallback, condition = True, False, 0.0
