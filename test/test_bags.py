@@ -115,7 +115,11 @@ def record(tmp_path, topic: str):
     return proc, bag
 
 
-def test_sigint_closes_the_bag_with_matching_counts(tmp_path, ros_node):
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_signal_closes_the_bag_with_matching_counts(tmp_path, ros_node, signame):
+    import os
+    import signal
+
     proc, bag = record(tmp_path, "/hexapod/walk_command")
     pub = ros_node.create_publisher(WalkCommand, "/hexapod/walk_command", 1000)
     try:
@@ -124,7 +128,8 @@ def test_sigint_closes_the_bag_with_matching_counts(tmp_path, ros_node):
             pub.publish(WalkCommand(speed=i * 0.001, heading=-0.5, turn_rate=0.25))
         spin_until(ros_node, lambda: False, 1.5)   # let the recorder take them in
     finally:
-        assert stop(proc) == 0, (tmp_path / "recorder.log").read_text()
+        os.killpg(proc.pid, getattr(signal, signame))
+        assert proc.wait(timeout=30) == 0, (tmp_path / "recorder.log").read_text()
         ros_node.destroy_publisher(pub)
     assert metadata_counts(bag) == {"/hexapod/walk_command": 300}
     msgs = mcap_messages(bag)
