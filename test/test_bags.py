@@ -8,6 +8,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -75,6 +76,13 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
     """))
     bag = tmp_path / "run" / "bag"
     metrics, arrays = run_ros(load_scenario(path), tmp_path / "run", bag=bag)
+    # Recording does not disturb the lockstep run: it equals the in-process one.
+    from hexapod_sim.scenario.inprocess import run_inprocess
+
+    _, inproc = run_inprocess(load_scenario(path))
+    assert metrics["late_commands"] == 0
+    for key in ("x", "y", "z", "cmd_speed", "walk_state"):
+        assert np.array_equal(arrays[key], inproc[key]), key
     msgs = mcap_messages(bag)
     types = {topic: schema for topic, schema, _ in msgs}
     assert types["/odom"] == "nav_msgs/msg/Odometry"

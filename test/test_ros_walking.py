@@ -166,4 +166,5 @@ def test_ros_backend_matches_inprocess(tmp_path):
             assert b == pytest.approx(a, abs=1e-9), where
         else:
             assert a == b, where
+    assert ros_m.pop("late_commands") == 0
     compare(inp_m, ros_m)

@@ -2,7 +2,8 @@
 
 This process is the scenario driver: it publishes the timeline as WalkCommands stamped
 with the simulation time they apply at, ``LEAD_TICKS`` ticks ahead (so they are in the
-planner before it needs them: the run is deterministic), schedules pushes the same way,
+planner before it needs them: the run is deterministic; ``late_commands`` in the metrics
+counts any that were not), schedules pushes the same way,
 and records /odom, /hexapod/gait_command and /hexapod/pendulum by stamp. Node logs go to
 ``<out>/logs/``.
 
@@ -24,7 +25,7 @@ import yaml
 from .metrics import Recorder, compute_metrics
 from .spec import Scenario
 
-LEAD_TICKS = 25
+LEAD_TICKS = 500            # commands go out 1 s of simulated time ahead
 START_TIMEOUT = 120.0       # bound on start-up (discovery), not a timing assertion
 STALL_TIMEOUT = 60.0        # no progress for this long means a node died
 
@@ -96,6 +97,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     """
     import rclpy
     import rclpy.executors
+    from rclpy.duration import Duration
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from builtin_interfaces.msg import Time
     from geometry_msgs.msg import PointStamped
@@ -135,7 +137,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     pends: dict[int, float] = {}
     targets: dict[int, tuple] = {}
     sent = [-1]
-    state = {"clock": -1, "first_wall": None, "last_wall": None}
+    state = {"clock": -1, "first_wall": None, "last_wall": None, "late": 0}
 
     def stamp(ns: int) -> Time:
         return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
@@ -144,6 +146,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         while sent[0] < min(tick, ticks - 1):
             sent[0] += 1
             ns = sent[0] * period_ns
+            if ns <= state["clock"]:
+                state["late"] += 1      # the planner may already have planned that tick
             speed, heading, turn = timeline.command(ns * 1e-9)
             msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn)
             msg.header.stamp = stamp(ns)
@@ -192,13 +196,19 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
             procs.append((_start([_exe(name), "--ros-args", *extra_args.get(name, [])],
                                  logs / f"{name}.log"), name))
         deadline = time.monotonic() + START_TIMEOUT
-        while pub_cmd.get_subscription_count() < 1:
+        # The planner, and the recorder when there is one, must hear every command.
+        expected = 1 + (bag is not None)
+        while pub_cmd.get_subscription_count() < expected:
             spin()
             _check_alive(procs, logs)
             if time.monotonic() > deadline:
                 raise RuntimeError("gait_planner did not subscribe to /hexapod/walk_command; "
                                    f"see {logs}")
         send_until(LEAD_TICKS)
+        # The planner must hold the first commands before it plans tick 0: wait until it
+        # has acknowledged them (reliable QoS), only then start the simulator.
+        if not pub_cmd.wait_for_all_acked(Duration(seconds=START_TIMEOUT)):
+            raise RuntimeError("gait_planner did not acknowledge the first walk commands")
         params = simulator_params(scenario, logs / "simulator_params.yaml", bag is not None)
         procs.append((_start([_exe("simulator"), "--ros-args", "--params-file", str(params),
                               *extra_args.get("simulator", [])], logs / "simulator.log"),
@@ -257,4 +267,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                 gc.walk_state, gc.cycles, pends.get(ns, float("nan")),
                 targets.get(ns, (float("nan"), float("nan"))))
     arrays = rec.arrays()
-    return compute_metrics(arrays, scenario, wall), arrays
+    metrics = compute_metrics(arrays, scenario, wall)
+    # Commands sent after their tick had started: the run may then differ from the
+    # in-process one (it stays a valid run). 0 in a deterministic run.
+    metrics["late_commands"] = state["late"]
+    return metrics, arrays

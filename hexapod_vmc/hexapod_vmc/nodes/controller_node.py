@@ -105,10 +105,10 @@ class ControllerNode(Node):
     def _odom_for(self, ns: int) -> Odometry | None:
         if ns in self.odoms:
             return self.odoms[ns]
-        if self.tolerance_ns and self.odoms:
-            newest = max(k for k in self.odoms if k <= ns) if any(k <= ns for k in self.odoms) else None
-            if newest is not None and ns - newest <= self.tolerance_ns:
-                return self.odoms[newest]
+        if self.tolerance_ns:
+            older = [k for k in self.odoms if ns - self.tolerance_ns <= k <= ns]
+            if older:
+                return self.odoms[max(older)]
         return None
 
     def try_tick(self, ns: int) -> None:

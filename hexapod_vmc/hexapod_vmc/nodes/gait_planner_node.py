@@ -52,8 +52,10 @@ class GaitPlannerNode(Node):
         self.pub = self.create_publisher(GaitCommand, "/hexapod/gait_command", 10)
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
         self.create_subscription(FootContacts, "/hexapod/foot_contacts", self.contacts_callback, 10)
-        self.create_subscription(WalkCommand, "/hexapod/walk_command", self.walk_callback, 100)
-        self.create_subscription(Twist, "/cmd_vel", self.twist_callback, 10)
+        # Deep queue: scheduled commands may be sent up to a second ahead (scenario playback).
+        self.walk_sub = self.create_subscription(WalkCommand, "/hexapod/walk_command",
+                                                 self.walk_callback, 1000)
+        self.twist_sub = self.create_subscription(Twist, "/cmd_vel", self.twist_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)
         self.odoms: dict[int, Odometry] = {}
         self.targets: dict[int, PointStamped] = {}
@@ -91,6 +93,22 @@ class GaitPlannerNode(Node):
     def twist_callback(self, msg: Twist) -> None:
         vx, vy = msg.linear.x, msg.linear.y
         self.enqueue(0, math.hypot(vx, vy), math.atan2(vy, vx), msg.angular.z, "/cmd_vel")
+
+    def drain_commands(self) -> None:
+        """Take every command already received before planning a tick.
+
+        The executor hands out one message per subscription per wait, so a burst of
+        scheduled commands would otherwise trickle in one per tick, after the states they
+        were meant for. (Uses the executor's own take call on the subscription handle.)
+        """
+        for sub, callback in ((self.walk_sub, self.walk_callback),
+                              (self.twist_sub, self.twist_callback)):
+            while True:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                callback(taken[0])
 
     def apply_commands(self, now_ns: int) -> None:
         while self.queue and self.queue[0][0] <= now_ns:
@@ -178,6 +196,9 @@ class GaitPlannerNode(Node):
             meas = measurement_from_state(ns * 1e-9, js.position, js.position, 0.0,
                                           (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0),
                                           (0.0, 0.0, 0.0), contact)
+        self.drain_commands()
+        if ns == 0:
+            self.get_logger().info(f"first state: {len(self.queue)} scheduled commands queued")
         self.apply_commands(ns)
         plan = self.planner.update(meas)
         self.last_msg = plan_to_msg(plan, js.header.stamp, self.leg_names, self.planner.command)
