@@ -31,6 +31,7 @@ setup(
             "controller = hexapod_vmc.nodes.controller_node:main",
             "gait_planner = hexapod_vmc.nodes.gait_planner_node:main",
             "recorder = hexapod_vmc.nodes.recorder_node:main",
+            "walk_command = hexapod_vmc.nodes.walk_command_node:main",
         ],
     },
 )

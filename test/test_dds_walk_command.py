@@ -73,3 +73,24 @@ def test_walk_command_crosses_processes(tmp_path):
             stop(pub)
     received = json.loads(out.read_text())
     assert received == SENT
+
+
+def test_walk_command_tool_publishes(tmp_path):
+    """The walk_command console script (for machines without the ros2 CLI)."""
+    from ros_helpers import executable
+
+    out = tmp_path / "received.json"
+    sub = start(python_script(SUBSCRIBER) + [str(out)], tmp_path / "sub.log")
+    tool = None
+    try:
+        assert wait_for_file(tmp_path / "received.json.ready", 60, sub)
+        tool = start([executable("walk_command"), "--speed", "0.35", "--heading", "1.5",
+                      "--turn-rate", "-0.2", "--duration", "30"], tmp_path / "tool.log")
+        assert wait_for_file(out, 60, sub), (tmp_path / "tool.log").read_text()
+        sub.wait(timeout=30)
+    finally:
+        stop(sub)
+        if tool is not None:
+            stop(tool)
+    got = json.loads(out.read_text())
+    assert (got["speed"], got["heading"], got["turn_rate"]) == (0.35, 1.5, -0.2)

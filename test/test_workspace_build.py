@@ -25,7 +25,7 @@ pytestmark = pytest.mark.build
 REPO = Path(__file__).resolve().parent.parent
 EXECUTABLES = {
     "hexapod_sim": ["simulator"],
-    "hexapod_vmc": ["controller", "gait_planner"],
+    "hexapod_vmc": ["controller", "gait_planner", "recorder", "walk_command"],
 }
 
 
