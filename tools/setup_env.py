@@ -94,6 +94,14 @@ def python_site_packages(venv: Path) -> Path:
 
 def ensure_venv(venv: Path) -> None:
     if venv_python(venv).exists():
+        out = subprocess.run([str(venv_python(venv)), "-c",
+                              "import sys; print('%d.%d' % sys.version_info[:2])"],
+                             capture_output=True, text=True)
+        have = out.stdout.strip()
+        want = "%d.%d" % sys.version_info[:2]
+        if have != want:
+            sys.exit(f"[setup] {venv} was made with Python {have}, but set-up runs with "
+                     f"Python {want} ({sys.executable}); delete it (rm -rf {venv}) to switch")
         return
     log(f"creating virtual environment {venv} with {sys.executable}")
     run([sys.executable, "-m", "venv", str(venv)])
