@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from hexapod_vmc.core.stance_controller import roll_pitch_yaw
 from hexapod_vmc.ros_conversions import rotation_from_quat_xyzw
 
 FIELDS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz",
@@ -59,9 +60,7 @@ def derived(rec: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     w_z = np.zeros(n)
     for i in range(n):
         R = rotation_from_quat_xyzw(rec["qx"][i], rec["qy"][i], rec["qz"][i], rec["qw"][i])
-        roll[i] = math.atan2(R[2, 1], R[2, 2])
-        pitch[i] = -math.asin(max(-1.0, min(1.0, R[2, 0])))
-        yaw[i] = math.atan2(R[1, 0], R[0, 0])
+        roll[i], pitch[i], yaw[i] = roll_pitch_yaw(R)
         v_w[i] = R @ [rec["vx"][i], rec["vy"][i], rec["vz"][i]]
         w_z[i] = (R @ [rec["wx"][i], rec["wy"][i], rec["wz"][i]])[2]
     c, s = np.cos(yaw), np.sin(yaw)

@@ -11,7 +11,6 @@ walk state over time at the bottom; pendulum angle where present.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -47,23 +46,12 @@ def read_bag(path: str | Path) -> dict[str, np.ndarray]:
 
 
 def _euler_and_twist(o: np.ndarray):
-    from hexapod_vmc.ros_conversions import rotation_from_quat_xyzw
+    """roll, pitch, yaw, speed, direction, turn rate of odometry rows (metrics' definitions)."""
+    from .metrics import derived
 
-    n = o.shape[0]
-    roll, pitch, yaw = np.zeros(n), np.zeros(n), np.zeros(n)
-    speed, direction, turn = np.zeros(n), np.zeros(n), np.zeros(n)
-    for i in range(n):
-        R = rotation_from_quat_xyzw(*o[i, 4:8])
-        roll[i] = math.atan2(R[2, 1], R[2, 2])
-        pitch[i] = -math.asin(max(-1.0, min(1.0, R[2, 0])))
-        yaw[i] = math.atan2(R[1, 0], R[0, 0])
-        v_w = R @ o[i, 8:11]
-        c, s = math.cos(yaw[i]), math.sin(yaw[i])
-        vh = (c * v_w[0] + s * v_w[1], -s * v_w[0] + c * v_w[1])
-        speed[i] = math.hypot(*vh)
-        direction[i] = math.atan2(vh[1], vh[0])
-        turn[i] = (R @ o[i, 11:14])[2]
-    return roll, pitch, yaw, speed, direction, turn
+    cols = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz")
+    d = derived({k: o[:, i] for i, k in enumerate(cols)})
+    return d["roll"], d["pitch"], d["yaw"], d["speed"], d["direction"], d["turn"]
 
 
 def series_from_arrays(arrays: dict, body_height: float = 0.15) -> dict[str, np.ndarray]:
