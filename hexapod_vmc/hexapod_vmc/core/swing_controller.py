@@ -37,10 +37,9 @@ class SwingController:
 
     def foot_forces(self, q: np.ndarray, qdot: np.ndarray, p_des_B: np.ndarray) -> np.ndarray:
         """Virtual forces (m, 3) [N] at the feet for desired foot positions p_des_B (m, 3)."""
-        p = self.kin.foot_positions(q)
-        pdot = np.einsum("mij,mj->mi", self.kin.swing_jacobians(q), np.asarray(qdot, float))
-        return self.component.force(p, pdot, np.asarray(p_des_B, dtype=float),
-                                    np.zeros_like(pdot))
+        p, j_v = self.kin.foot_positions_and_swing_jacobians(q)
+        return self.forces_at(p, j_v, np.asarray(qdot, dtype=float),
+                              np.asarray(p_des_B, dtype=float))
 
     def forces_at(self, p_BF: np.ndarray, j_v: np.ndarray, qdot: np.ndarray,
                   p_des_B: np.ndarray) -> np.ndarray:

@@ -193,7 +193,7 @@ class GaitPlannerNode(Node):
         if self.planner.tracking.enabled and od is not None and tg is not None:
             meas = measurement_from_msgs(js, od, contact, target_xy=(tg.point.x, tg.point.y))
         else:
-            meas = measurement_from_state(ns * 1e-9, js.position, js.position, 0.0,
+            meas = measurement_from_state(ns * 1e-9, js.position, js.velocity, 0.0,
                                           (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0),
                                           (0.0, 0.0, 0.0), contact)
         self.drain_commands()
