@@ -244,6 +244,21 @@ def cond1(matrix: np.ndarray, inverse: np.ndarray) -> float:
     return float(norms[0] * norms[1])
 
 
+def checked_inverse(matrix: np.ndarray, max_condition: float
+                    ) -> tuple[np.ndarray | None, float]:
+    """(inverse, 1-norm condition) of a square matrix; the inverse is None when the matrix
+    is singular (condition inf) or its condition exceeds ``max_condition`` (the caller
+    then falls back)."""
+    try:
+        inverse = np.linalg.inv(matrix)
+    except np.linalg.LinAlgError:
+        return None, float("inf")
+    condition = cond1(matrix, inverse)
+    if not np.isfinite(condition) or condition > max_condition:
+        return None, condition
+    return inverse, condition
+
+
 def _finish(model: ParallelModel, forces: np.ndarray, wrench: np.ndarray, method: str,
             condition: float, tol: float) -> Distribution:
     residual = model.residual(forces, wrench)
@@ -283,14 +298,10 @@ def solve_full(model: ParallelModel, wrench: np.ndarray,
     if k.shape[0] != k.shape[1]:
         raise ValueError(f"K is {k.shape[0]} x {k.shape[1]}: the full solve needs "
                          f"r = {model.r} design constraints, got {model.design.rfs.size}")
-    try:
-        lu_inv = np.linalg.inv(k)
-    except np.linalg.LinAlgError:
+    k_inv, condition = checked_inverse(k, max_condition)
+    if k_inv is None:
         return solve_least_squares(model, f, "full", tol)
-    condition = cond1(k, lu_inv)
-    if not np.isfinite(condition) or condition > max_condition:
-        return solve_least_squares(model, f, "full", tol)
-    x = np.linalg.solve(k, np.concatenate([f, rhs_fixed]))
+    x = k_inv @ np.concatenate([f, rhs_fixed])
     return _finish(model, x.reshape(model.p, model.n), f, "full", condition, tol)
 
 
@@ -322,12 +333,8 @@ def solve_partitioned(model: ParallelModel, wrench: np.ndarray,
         return solve_least_squares(model, f, "partitioned", tol)
     q, w, g, u, a_m, _, a_r = reduced
     m = a_m - a_r @ dc.B                                 # A.18: [A^m - A^r B]
-    try:
-        m_inv = np.linalg.inv(m)
-    except np.linalg.LinAlgError:
-        return solve_least_squares(model, f, "partitioned", tol)
-    condition = cond1(m, m_inv)
-    if not np.isfinite(condition) or condition > max_condition:
+    m_inv, condition = checked_inverse(m, max_condition)
+    if m_inv is None:
         return solve_least_squares(model, f, "partitioned", tol)
     f_m = m_inv @ (f - u - a_r @ dc.c)                   # A.18
     f_r = dc.c - dc.B @ f_m                              # A.16
@@ -353,12 +360,8 @@ def solve_pseudo_inverse(model: ParallelModel, wrench: np.ndarray,
     q, w, g, u, a_m, a_r1, a_r2 = reduced
     a = np.hstack([a_m, a_r1]) - a_r2 @ dc.B             # A.21
     aat = a @ a.T
-    try:
-        aat_inv = np.linalg.inv(aat)
-    except np.linalg.LinAlgError:
-        return solve_least_squares(model, f, "pseudo_inverse", tol)
-    condition = cond1(aat, aat_inv)
-    if not np.isfinite(condition) or condition > max_condition**2:
+    aat_inv, condition = checked_inverse(aat, max_condition**2)  # cond(A A^T) = cond(A)^2
+    if aat_inv is None:
         return solve_least_squares(model, f, "pseudo_inverse", tol)
     y = a.T @ (aat_inv @ (f - u - a_r2 @ dc.c))          # A.22
     f_r2 = dc.c - dc.B @ y                                # A.19

@@ -36,8 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .force_distribution import (DEFAULT_ADMISSIBLE_TOL, DEFAULT_MAX_CONDITION,
-                                 DesignConstraints, Distribution, ParallelModel, cond1,
-                                 solve_least_squares)
+                                 DesignConstraints, Distribution, ParallelModel,
+                                 checked_inverse, solve_least_squares)
 from .kinematics import skew
 
 FX, FY, FZ, NX, NY, NZ = range(6)
@@ -139,12 +139,8 @@ class TripodDistributor:
             [z1, -x1, z2 + z3, 0.0, -x2, -x3],
             [-y1, 0.0, -(y2 + y3), x2 + x3 + 2 * x1, 0.0, 0.0],
         ])
-        try:
-            m_inv = np.linalg.inv(m)
-            condition = cond1(m, m_inv)
-        except np.linalg.LinAlgError:
-            condition = float("inf")
-        if not np.isfinite(condition) or condition > self.max_condition:
+        m_inv, condition = checked_inverse(m, self.max_condition)
+        if m_inv is None:
             result = solve_least_squares(tripod_model(p), f, "tripod", self.tol)
             forces = np.empty_like(result.forces)
             forces[self.order] = result.forces
