@@ -118,6 +118,19 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
         v = w.odom.twist.twist.linear
         assert math.hypot(v.x, v.y) < 0.05
         assert w.odom.pose.pose.position.z >= 0.12
+
+        # After a simulator reset (time back to 0) the planner and controller go on: the
+        # robot walks again from the origin. (The watchdog only steps after 60 s.)
+        from std_srvs.srv import Trigger
+
+        client = ros_node.create_client(Trigger, "/hexapod/reset")
+        assert client.wait_for_service(timeout_sec=30)
+        future = client.call_async(Trigger.Request())
+        assert spin_until(ros_node, future.done, 30) and future.result().success
+        ros_node.destroy_client(client)
+        assert spin_until(ros_node, lambda: w.t() < 0.5, 30)
+        assert w.walk(0.3, 0.0, 0.0, until_t=2.0, timeout=50)
+        assert w.odom.pose.pose.position.x >= 0.2
     finally:
         w.close()
     for p in procs.values():

@@ -38,6 +38,7 @@ from ..msg_conversions import measurement_from_msgs, msg_to_plan, output_to_vmc_
 from ..node_main import run_node
 from ..ros_conversions import stamp_to_ns
 from ..ros_params import declare_config, update_config
+from ..stamp_buffer import StampBuffer
 
 
 def _finite_state(js: JointState, od: Odometry) -> bool:
@@ -67,27 +68,26 @@ class ControllerNode(Node):
         self.robot = robot
         self.leg_names = list(robot.leg_names)
         self.joint_names = list(robot.joint_names)
+        keep = max(100_000_000, self.tolerance_ns)       # 0.1 s, or the sync tolerance
+        self.joints = StampBuffer(keep)
+        self.odoms = StampBuffer(keep)
+        self.gaits = StampBuffer(keep)
+        self.pendulums = StampBuffer(keep)
         self.pub_tau = self.create_publisher(JointTorques, "/hexapod/joint_torques", 10)
         self.pub_state = self.create_publisher(VmcState, "/hexapod/vmc_state", 10)
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
         self.create_subscription(Odometry, "/odom", self.odom_callback, 10)
         self.create_subscription(GaitCommand, "/hexapod/gait_command", self.gait_callback, 10)
-        self.pendulums: dict[int, JointState] = {}
         if self.balance.enabled:
             self.create_subscription(JointState, "/hexapod/pendulum", self.pendulum_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)
-        self.joints: dict[int, JointState] = {}
-        self.odoms: dict[int, Odometry] = {}
-        self.gaits: dict[int, GaitCommand] = {}
         self.ticks = 0
         self.get_logger().info("controller ready")
 
-    def _store(self, table: dict, msg) -> int:
+    @staticmethod
+    def _store(table: StampBuffer, msg) -> int:
         ns = stamp_to_ns(msg.header.stamp)
-        table[ns] = msg
-        if len(table) > 50:
-            for old in sorted(table)[:-25]:
-                del table[old]
+        table.put(ns, msg)
         return ns
 
     def joint_callback(self, msg: JointState) -> None:
@@ -102,20 +102,11 @@ class ControllerNode(Node):
     def pendulum_callback(self, msg: JointState) -> None:
         self.try_tick(self._store(self.pendulums, msg))
 
-    def _odom_for(self, ns: int) -> Odometry | None:
-        if ns in self.odoms:
-            return self.odoms[ns]
-        if self.tolerance_ns:
-            older = [k for k in self.odoms if ns - self.tolerance_ns <= k <= ns]
-            if older:
-                return self.odoms[max(older)]
-        return None
-
     def try_tick(self, ns: int) -> None:
         """Compute once all three messages of a stamp are in. A re-sent state (lockstep
         republish) is answered again: the earlier reply may have been lost."""
         js, gait = self.joints.get(ns), self.gaits.get(ns)
-        od = self._odom_for(ns)
+        od = self.odoms.latest_within(ns, self.tolerance_ns)
         if js is None or gait is None or od is None:
             return
         pendulum = (float("nan"), float("nan"))

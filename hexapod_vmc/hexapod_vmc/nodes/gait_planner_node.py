@@ -36,6 +36,7 @@ from ..core.robot_config import load_robot_config
 from ..msg_conversions import measurement_from_msgs, plan_to_msg
 from ..node_main import run_node
 from ..ros_conversions import measurement_from_state, stamp_to_ns
+from ..stamp_buffer import StampBuffer
 from ..ros_params import declare_config, update_config
 
 
@@ -57,12 +58,12 @@ class GaitPlannerNode(Node):
                                                  self.walk_callback, 1000)
         self.twist_sub = self.create_subscription(Twist, "/cmd_vel", self.twist_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)
-        self.odoms: dict[int, Odometry] = {}
-        self.targets: dict[int, PointStamped] = {}
+        self.odoms = StampBuffer(50_000_000)
+        self.targets = StampBuffer(50_000_000)
         self.tracking_subs: list = []
         if tracking.enabled:
             self.subscribe_tracking()
-        self.contacts: dict[int, list[bool]] = {}
+        self.contacts = StampBuffer(50_000_000)
         self.pending: JointState | None = None
         self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
         self.seq = 0
@@ -124,12 +125,6 @@ class GaitPlannerNode(Node):
                 self.create_subscription(Odometry, "/odom", self.odom_callback, 10),
                 self.create_subscription(PointStamped, "/hexapod/target", self.target_callback, 10)]
 
-    @staticmethod
-    def _keep(table: dict, ns: int, value) -> None:
-        table[ns] = value
-        for old in [k for k in table if k < ns - 50_000_000]:
-            del table[old]
-
     def _complete(self, ns: int) -> bool:
         if ns not in self.contacts:
             return False
@@ -146,17 +141,17 @@ class GaitPlannerNode(Node):
 
     def contacts_callback(self, msg: FootContacts) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        self._keep(self.contacts, ns, list(msg.in_contact))
+        self.contacts.put(ns, list(msg.in_contact))
         self._retry_pending(ns)
 
     def odom_callback(self, msg: Odometry) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        self._keep(self.odoms, ns, msg)
+        self.odoms.put(ns, msg)
         self._retry_pending(ns)
 
     def target_callback(self, msg: PointStamped) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        self._keep(self.targets, ns, msg)
+        self.targets.put(ns, msg)
         self._retry_pending(ns)
 
     def joint_callback(self, msg: JointState) -> None:
