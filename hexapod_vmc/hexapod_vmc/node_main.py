@@ -14,18 +14,38 @@ import sys
 from typing import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
+    import os
+    prof_dir = os.environ.get("HEXAPOD_PROFILE_DIR")
+    if prof_dir:
+        import cProfile
+        prof = cProfile.Profile()
+        prof.enable()
+        try:
+            _run_node(factory, name, args)
+        finally:
+            prof.disable()
+            prof.dump_stats(os.path.join(prof_dir, f"{name}.prof"))
+        return
+    _run_node(factory, name, args)
+
+
+def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     node = None
     code = 0
     try:
         node = factory()
+        # One executor for the node's life: rclpy.spin_once(node) would add and remove
+        # the node (and rebuild its wait set) on every call.
+        executor = make_executor()
+        executor.add_node(node)
         while rclpy.ok() and not getattr(node, "done", False):
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as err:
@@ -40,6 +60,18 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
         rclpy.try_shutdown()
     if code:
         raise SystemExit(code)
+
+
+def make_executor(context=None):
+    """The executor the nodes spin on: rclpy's EventsExecutor (C++, event driven; it does
+    not rebuild a wait set of every entity per callback, which costs ~150 us of Python per
+    message with the SingleThreadedExecutor). HEXAPOD_EXECUTOR=single selects the
+    SingleThreadedExecutor instead."""
+    import os
+    if os.environ.get("HEXAPOD_EXECUTOR", "events") == "single":
+        return SingleThreadedExecutor(context=context)
+    from rclpy.experimental.events_executor import EventsExecutor
+    return EventsExecutor(context=context)
 
 
 def log_final(node: Node, text: str) -> None:

@@ -67,6 +67,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     frame_every = max(1, int(round(1.0 / (fps * period))))
     if sim_out is not None:
         sim_out.append(sim)
+    previous_plan = None
     wall0 = time.perf_counter()
     for k in range(ticks):
         s = sim.state()
@@ -80,7 +81,10 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                                       s.p_W_target[:2])
         planner.set_command(*timeline.command(t), t)
         plan = planner.update(meas)
-        out = controller.update(meas, plan)
+        # Plan latency as in the ROS graph (controller_node): the controller applies the
+        # plan made from the previous state (this one's on the first tick).
+        out = controller.update(meas, plan if previous_plan is None else previous_plan)
+        previous_plan = plan
         rec.add(t, s.p_WB, quat, s.v_B, s.w_B, planner.command, int(plan.walk_state),
                 plan.cycles, s.pendulum_angle, s.p_W_target[:2])
         if frames is not None and k % frame_every == 0:

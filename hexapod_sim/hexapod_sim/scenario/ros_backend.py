@@ -97,6 +97,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     """
     import rclpy
     import rclpy.executors
+
+    from hexapod_vmc.node_main import make_executor
     from rclpy.duration import Duration
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from builtin_interfaces.msg import Time
@@ -125,7 +127,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node("scenario_driver", context=context)
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor = make_executor(context)
     executor.add_node(node)
 
     def spin() -> None:

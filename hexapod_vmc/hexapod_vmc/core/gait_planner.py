@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
+from .jit import kernel
 from .kinematics import LegKinematics
 from .params import param, validate
 from .robot_config import RobotConfig
@@ -156,21 +157,78 @@ class GaitPlan:
     timeouts: int
 
 
-def support_margin(feet_xy: np.ndarray) -> float:
-    """Signed distance [m] of the origin (the body centre) inside the triangle of three
-    feet (3, 2), in the horizontal plane: positive inside, negative outside."""
-    (x1, y1), (x2, y2), (x3, y3) = feet_xy.tolist()
+@kernel
+def support_margin_kernel(feet, legs):  # pragma: no cover - compiled
+    """support_margin() of the feet feet[legs] (rows of an (m, >=2) array)."""
+    x1, y1 = feet[legs[0], 0], feet[legs[0], 1]
+    x2, y2 = feet[legs[1], 0], feet[legs[1], 1]
+    x3, y3 = feet[legs[2], 0], feet[legs[2], 1]
     area2 = (x2 - x1) * (y3 - y1) - (x3 - x1) * (y2 - y1)
     if abs(area2) < 1e-12:
         return -math.inf
     sign = 1.0 if area2 > 0 else -1.0
     margin = math.inf
-    for (ax, ay), (bx, by) in (((x1, y1), (x2, y2)), ((x2, y2), (x3, y3)), ((x3, y3), (x1, y1))):
+    for ax, ay, bx, by in ((x1, y1, x2, y2), (x2, y2, x3, y3), (x3, y3, x1, y1)):
         ex, ey = bx - ax, by - ay
         # Distance of the origin from edge a-b, positive on the triangle's side.
         d = sign * (ex * (0.0 - ay) - ey * (0.0 - ax)) / math.hypot(ex, ey)
         margin = min(margin, d)
     return margin
+
+
+def support_margin(feet_xy: np.ndarray) -> float:
+    """Signed distance [m] of the origin (the body centre) inside the triangle of three
+    feet (3, 2), in the horizontal plane: positive inside, negative outside."""
+    return support_margin_kernel(np.asarray(feet_xy, dtype=float), np.arange(3))
+
+
+@kernel
+def lag_kernel(feet_B, p_nom, vx, vy, w, tripods, foot_vel, dirs, lags,
+               pods):  # pragma: no cover - compiled
+    """The module docstring's lag rule for the tripods (rows of tripods (2, 3)).
+
+    Fills foot_vel (m, 2), the expected velocity of each stance foot relative to the
+    body, -(v + w x p_nom); dirs (m, 2), its direction (zero for a tripod at rest); lags
+    (2,); and pods (2, 3), the tripods' virtual pod legs (centroids of their feet).
+    Returns the largest of the tripods' mean foot speeds.
+    """
+    mean_speed = 0.0
+    for t in range(tripods.shape[0]):
+        s = 0.0
+        for leg in tripods[t]:
+            fx = -(vx - w * p_nom[leg, 1])
+            fy = -(vy + w * p_nom[leg, 0])
+            foot_vel[leg, 0], foot_vel[leg, 1] = fx, fy
+            s += math.hypot(fx, fy)
+        s /= tripods.shape[1]
+        mean_speed = max(mean_speed, s)
+        lag = 0.0
+        for c in range(3):
+            pods[t, c] = 0.0
+        for leg in tripods[t]:
+            if s > 1e-9:
+                dirs[leg, 0], dirs[leg, 1] = foot_vel[leg, 0] / s, foot_vel[leg, 1] / s
+            else:
+                dirs[leg, 0], dirs[leg, 1] = 0.0, 0.0
+            lag += ((feet_B[leg, 0] - p_nom[leg, 0]) * dirs[leg, 0]
+                    + (feet_B[leg, 1] - p_nom[leg, 1]) * dirs[leg, 1])
+            for c in range(3):
+                pods[t, c] += feet_B[leg, c] / tripods.shape[1]
+        lags[t] = lag / tripods.shape[1]
+    return mean_speed
+
+
+@kernel
+def swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height,
+                         p_des):  # pragma: no cover - compiled
+    """Swing-phase foot targets: p_nom moved by ``-dirs * distance`` (at most max_offset)
+    in x-y, at p_nom's z + height."""
+    for leg in legs:
+        ox, oy = -dirs[leg, 0] * distance, -dirs[leg, 1] * distance
+        scale = min(1.0, max_offset / max(math.hypot(ox, oy), 1e-12))
+        p_des[leg, 0] = p_nom[leg, 0] + ox * scale
+        p_des[leg, 1] = p_nom[leg, 1] + oy * scale
+        p_des[leg, 2] = p_nom[leg, 2] + height
 
 
 class GaitPlanner:
@@ -187,6 +245,7 @@ class GaitPlanner:
         self.p_nom = np.array(robot.nominal_foot_positions, dtype=float)
         self.tripods = {"A": np.array(robot.tripod_indices("A")),
                         "B": np.array(robot.tripod_indices("B"))}
+        self._tripod_rows = np.array([self.tripods["A"], self.tripods["B"]])
         self.machine = GaitStateMachine(self.params.transfer_time, self.params.lift_timeout,
                                         self.params.swing_timeout, self.params.down_timeout)
         self.reset(0.0)
@@ -237,12 +296,12 @@ class GaitPlanner:
         speed, heading, turn = self.command
         if time - self.command_time > p.command_timeout:
             speed, turn = 0.0, 0.0      # stale command: stop and stand
-        target = np.array([speed * math.cos(heading), speed * math.sin(heading)])
-        dv = target - self.v_xy
-        n = float(np.hypot(*dv))
+        vx, vy = float(self.v_xy[0]), float(self.v_xy[1])
+        dvx, dvy = speed * math.cos(heading) - vx, speed * math.sin(heading) - vy
+        n = math.hypot(dvx, dvy)
         if n > p.accel_limit * dt:
-            dv *= p.accel_limit * dt / n
-        self.v_xy = self.v_xy + dv
+            dvx, dvy = dvx * (p.accel_limit * dt / n), dvy * (p.accel_limit * dt / n)
+        self.v_xy = np.array((vx + dvx, vy + dvy))
         dw = turn - self.yaw_rate
         self.yaw_rate += max(-p.yaw_accel_limit * dt, min(p.yaw_accel_limit * dt, dw))
 
@@ -267,18 +326,13 @@ class GaitPlanner:
             self.track(meas)
         self._ramp(t)
         feet_B = self.kin.foot_positions(meas.q)
-        # Expected backward motion of each stance foot relative to the body.
-        vx, vy, w = self.v_xy[0], self.v_xy[1], self.yaw_rate
-        foot_vel = -np.stack([vx - w * self.p_nom[:, 1], vy + w * self.p_nom[:, 0]], axis=1)
-        speeds = np.hypot(foot_vel[:, 0], foot_vel[:, 1])
-        lags, dirs, mean_speed = {}, np.zeros((6, 2)), 0.0
-        for name, idx in self.tripods.items():
-            s = float(speeds[idx].mean())
-            mean_speed = max(mean_speed, s)
-            if s > 1e-9:
-                dirs[idx] = foot_vel[idx] / s
-            drift = feet_B[idx, :2] - self.p_nom[idx, :2]
-            lags[name] = float(np.mean(np.sum(drift * dirs[idx], axis=1)))
+        # Expected backward motion of each stance foot relative to the body, and the lags.
+        foot_vel, dirs = np.zeros((6, 2)), np.zeros((6, 2))
+        lag_ab, pods = np.empty(2), np.empty((2, 3))
+        mean_speed = lag_kernel(feet_B, self.p_nom, float(self.v_xy[0]), float(self.v_xy[1]),
+                                float(self.yaw_rate), self._tripod_rows, foot_vel, dirs,
+                                lag_ab, pods)
+        lags = {"A": float(lag_ab[0]), "B": float(lag_ab[1])}
         moving = mean_speed > p.min_motion
         stride = min(p.max_step, max(p.min_step, 0.5 * p.stance_time * mean_speed))
         lead = min(0.5 * stride, mean_speed * p.touchdown_lead)
@@ -288,10 +342,9 @@ class GaitPlanner:
         swing = state.swing_tripod
         margin = math.inf
         if swing is not None:
-            idx = self.tripods[swing]
-            feet_down = bool(np.all(meas.contact[idx]))
-            feet_up = not bool(np.any(meas.contact[idx]))
-            margin = support_margin(feet_B[self.tripods["A" if swing == "B" else "B"], :2])
+            contact = [bool(meas.contact[i]) for i in self.tripods[swing]]
+            feet_down, feet_up = all(contact), not any(contact)
+            margin = support_margin_kernel(feet_B, self.tripods["A" if swing == "B" else "B"])
         else:
             feet_down, feet_up = True, False
         inputs = TransitionInputs(t, lags["A"], lags["B"], lift,
@@ -317,11 +370,8 @@ class GaitPlanner:
             elif state.phase == "swing":
                 # Mirror the supporting tripod: as far ahead as it will be behind at
                 # touchdown (its lag now plus the lead).
-                offset = -dirs[idx] * (lags[support] + lead)
-                norm = np.hypot(offset[:, 0], offset[:, 1])
-                scale = np.minimum(1.0, p.max_foot_offset / np.maximum(norm, 1e-12))
-                p_des[idx, :2] = self.p_nom[idx, :2] + offset * scale[:, None]
-                p_des[idx, 2] = self.p_nom[idx, 2] + p.step_height
+                swing_targets_kernel(idx, self.p_nom, dirs, lags[support] + lead,
+                                     p.max_foot_offset, p.step_height, p_des)
                 self.down_B = p_des.copy()
             else:
                 # Down: the target moves with the ground (backward relative to the body),
@@ -332,14 +382,12 @@ class GaitPlanner:
                     self.down_B[idx, :2] += foot_vel[idx] * dt
                 p_des[idx, :2] = self.down_B[idx, :2]
                 p_des[idx, 2] = self.p_nom[idx, 2] - p.down_depth
-        pods = np.stack([feet_B[self.tripods["A"]].mean(axis=0),
-                         feet_B[self.tripods["B"]].mean(axis=0)])
         share_a = self.machine.share_a(t)
         if state == WalkState.DOUBLE_SUPPORT:
             # Stability guard: a tripod whose triangle barely holds the body centre cannot
             # carry its share without pulling; give the load to the one that can.
-            m_a = support_margin(feet_B[self.tripods["A"], :2])
-            m_b = support_margin(feet_B[self.tripods["B"], :2])
+            m_a = support_margin_kernel(feet_B, self.tripods["A"])
+            m_b = support_margin_kernel(feet_B, self.tripods["B"])
             if min(m_a, m_b) < p.min_support_margin and max(m_a, m_b) > 0:
                 share_a = max(m_a, 0.0) / (max(m_a, 0.0) + max(m_b, 0.0))
         return GaitPlan(

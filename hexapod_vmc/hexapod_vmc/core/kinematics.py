@@ -26,8 +26,11 @@ forward kinematics and of rotation-matrix composition, and against MuJoCo.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from .jit import kernel
 from .robot_config import RobotConfig
 
 
@@ -43,6 +46,37 @@ def skew(v: np.ndarray) -> np.ndarray:
     out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
     out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
     return out
+
+
+@kernel
+def foot_kinematics_kernel(p_BH, sides, L1, L2, q, p_out, jac_out):  # pragma: no cover
+    """Compiled p_BF (m, 3) and J_v (m, 3, 3) of the module docstring, into p_out and
+    jac_out; returns False (outputs untouched past the first bad leg) when q holds a
+    non-finite angle."""
+    for i in range(q.shape[0]):
+        a, b, k = q[i, 0], q[i, 1], q[i, 2]
+        if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(k)):
+            return False
+        sa, ca = math.sin(a), math.cos(a)
+        sb, cb = math.sin(b), math.cos(b)
+        sbk, cbk = math.sin(b + k), math.cos(b + k)
+        rho = L1 * cb + L2 * cbk
+        h = L1 * sb + L2 * sbk
+        s = sides[i]
+        drho_db, drho_dk = -h, -L2 * sbk
+        p_out[i, 0] = p_BH[i, 0] - rho * sa
+        p_out[i, 1] = p_BH[i, 1] + s * rho * ca
+        p_out[i, 2] = p_BH[i, 2] + h
+        jac_out[i, 0, 0] = -rho * ca
+        jac_out[i, 0, 1] = -sa * drho_db
+        jac_out[i, 0, 2] = -sa * drho_dk
+        jac_out[i, 1, 0] = -s * rho * sa
+        jac_out[i, 1, 1] = s * ca * drho_db
+        jac_out[i, 1, 2] = s * ca * drho_dk
+        jac_out[i, 2, 0] = 0.0
+        jac_out[i, 2, 1] = rho
+        jac_out[i, 2, 2] = L2 * cbk
+    return True
 
 
 def _as_joint_array(q: np.ndarray, m: int, name: str = "q") -> np.ndarray:
@@ -93,15 +127,6 @@ class LegKinematics:
         return LegKinematics(self.p_BH[idx], self.sides[idx], self.L1, self.L2)
 
     # Forward kinematics --------------------------------------------------------------
-    def _planar(self, q: np.ndarray):
-        a, b, k = q[:, 0], q[:, 1], q[:, 2]
-        sa, ca = np.sin(a), np.cos(a)
-        sb, cb = np.sin(b), np.cos(b)
-        sbk, cbk = np.sin(b + k), np.cos(b + k)
-        rho = self.L1 * cb + self.L2 * cbk
-        h = self.L1 * sb + self.L2 * sbk
-        return sa, ca, sb, cb, sbk, cbk, rho, h
-
     def foot_positions(self, q: np.ndarray) -> np.ndarray:
         """Foot positions p_BF [m] in the body frame, (m, 3), for joint angles q (m, 3)."""
         return self.foot_positions_and_swing_jacobians(q)[0]
@@ -146,18 +171,13 @@ class LegKinematics:
     def foot_positions_and_swing_jacobians(self, q: np.ndarray
                                            ) -> tuple[np.ndarray, np.ndarray]:
         """p_BF (m, 3) and J_v (m, 3, 3) from one evaluation of the trigonometry."""
-        q = _as_joint_array(q, self.m)
-        sa, ca, sb, cb, sbk, cbk, rho, h = self._planar(q)
-        s = self.sides
-        drho_db, drho_dk = -h, -self.L2 * sbk
-        s_ca = s * ca
-        zero = np.zeros(self.m)
-        # One array construction: rows x, y, z; columns hip_z, hip_x, knee; legs last.
-        jac = np.array([[-rho * ca, -sa * drho_db, -sa * drho_dk],
-                        [-s * rho * sa, s_ca * drho_db, s_ca * drho_dk],
-                        [zero, rho, self.L2 * cbk]]).transpose(2, 0, 1)
-        p = np.array([self.p_BH[:, 0] - rho * sa, self.p_BH[:, 1] + s * rho * ca,
-                      self.p_BH[:, 2] + h]).T
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.m, 3):
+            _as_joint_array(q, self.m)          # raises, naming the shape
+        p = np.empty((self.m, 3))
+        jac = np.empty((self.m, 3, 3))
+        if not foot_kinematics_kernel(self.p_BH, self.sides, self.L1, self.L2, q, p, jac):
+            _as_joint_array(q, self.m)          # raises, naming the values
         return p, jac
 
     def stance_jacobians(self, q: np.ndarray) -> np.ndarray:

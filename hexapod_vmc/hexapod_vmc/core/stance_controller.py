@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .jit import kernel
 from .kinematics import LegKinematics
 from .params import param, validate
 from .stance_distribution import HexapodForceDistribution, StanceForces
@@ -94,6 +95,44 @@ def roll_pitch_yaw(R: np.ndarray) -> tuple[float, float, float]:
             math.atan2(float(R[1, 0]), float(R[0, 0])))
 
 
+@kernel
+def heading_frame_kernel(R_WB, v_B, w_B, R_HB, twist_H):  # pragma: no cover - compiled
+    """Fills R_HB (3, 3) = R_WH(yaw)^T R_WB and twist_H (2, 3) = [v; w] in {H}; returns
+    (roll, pitch, yaw) as roll_pitch_yaw does."""
+    r20 = max(-1.0, min(1.0, R_WB[2, 0]))
+    roll = math.atan2(R_WB[2, 1], R_WB[2, 2])
+    pitch = -math.asin(r20)
+    yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    for j in range(3):
+        R_HB[0, j] = cy * R_WB[0, j] + sy * R_WB[1, j]
+        R_HB[1, j] = -sy * R_WB[0, j] + cy * R_WB[1, j]
+        R_HB[2, j] = R_WB[2, j]
+    for i in range(3):
+        tv, tw = 0.0, 0.0
+        for j in range(3):
+            tv += R_HB[i, j] * v_B[j]
+            tw += R_HB[i, j] * w_B[j]
+        twist_H[0, i], twist_H[1, i] = tv, tw
+    return roll, pitch, yaw
+
+
+@kernel
+def body_wrench_kernel(x, twist_H, x_des, xdot_des, stiffness, damping, bias, fx_H, R_HB,
+                       wrench_B):  # pragma: no cover - compiled
+    """Eq. 5.1 in {H} (stiffness (x_des - x) + damping (xdot_des - xdot) + bias, with
+    f_x replaced by fx_H unless it is NaN), rotated into {B}: wrench_B (6,)."""
+    w = np.empty(6)
+    for i in range(6):
+        w[i] = (stiffness[i] * (x_des[i] - x[i])
+                + damping[i] * (xdot_des[i] - twist_H[i // 3, i % 3]) + bias[i])
+    if not math.isnan(fx_H):
+        w[0] = fx_H
+    for j in range(3):
+        wrench_B[j] = w[0] * R_HB[0, j] + w[1] * R_HB[1, j] + w[2] * R_HB[2, j]
+        wrench_B[3 + j] = w[3] * R_HB[0, j] + w[4] * R_HB[1, j] + w[5] * R_HB[2, j]
+
+
 class StanceController:
     """The stance tripod controller (eq. 5.1 + distribution + eq. 4.5) for all legs.
 
@@ -115,16 +154,18 @@ class StanceController:
         self.components = body_components(gains.b_x, gains.b_y, gains.k_z, gains.b_z,
                                           gains.f_weight, gains.k_roll, gains.b_roll,
                                           gains.k_pitch, gains.b_pitch, gains.b_yaw)
+        self._linear = self.components.linear_terms()
 
     @staticmethod
     def heading_frame(state: BodyState) -> tuple:
         """(roll, pitch, yaw, R_HB, twist_H): attitude, body-to-heading rotation and the
         body twist (v_H, w_H) as a (2, 3) array in the heading frame {H}."""
-        roll, pitch, yaw = roll_pitch_yaw(state.R_WB)
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        R_WH = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-        R_HB = R_WH.T @ state.R_WB
-        twist_H = np.array((state.v_B, state.w_B), dtype=float) @ R_HB.T
+        R_HB = np.empty((3, 3))
+        twist_H = np.empty((2, 3))
+        roll, pitch, yaw = heading_frame_kernel(np.asarray(state.R_WB, dtype=float),
+                                                np.asarray(state.v_B, dtype=float),
+                                                np.asarray(state.w_B, dtype=float),
+                                                R_HB, twist_H)
         return roll, pitch, yaw, R_HB, twist_H
 
     def body_wrench(self, state: BodyState, target: BodyTarget, fx_H: float | None = None,
@@ -138,11 +179,11 @@ class StanceController:
         x = np.array([0.0, 0.0, state.height, roll, pitch, 0.0])
         x_des = np.array([0.0, 0.0, target.height, target.roll, target.pitch, 0.0])
         xdot_des = np.array([target.v_xy[0], target.v_xy[1], 0.0, 0.0, 0.0, target.yaw_rate])
-        wrench_H = self.components.force(x, twist_H.reshape(6), x_des, xdot_des)
-        if fx_H is not None:
-            wrench_H[0] = fx_H
-        # Back to {B}: force and moment rows times R_HB (= R_HB^T applied to each).
-        return (wrench_H.reshape(2, 3) @ R_HB).reshape(6)
+        wrench_B = np.empty(6)
+        # The components' law in {H}, then back to {B} (force and moment rows times R_HB).
+        body_wrench_kernel(x, twist_H, x_des, xdot_des, *self._linear,
+                           math.nan if fx_H is None else float(fx_H), R_HB, wrench_B)
+        return wrench_B
 
     def update(self, q: np.ndarray, state: BodyState, target: BodyTarget,
                share_a: float) -> StanceOutput:
@@ -161,16 +202,24 @@ class StanceController:
     def distribute_at(self, p_BF: np.ndarray, j_v: np.ndarray, wrench_B: np.ndarray,
                       share_a: float) -> StanceOutput:
         """distribute() for feet p_BF (m, 3) and swing Jacobians j_v (m, 3, 3) computed
-        by the caller (the walking controller shares them with the swing controller)."""
+        by the caller."""
+        out = self.distribute_forces(p_BF, wrench_B, share_a)
+        torques = -np.einsum("mij,mi->mj", j_v, out.stance.forces[:, :3])
+        return StanceOutput(out.wrench_B, out.stance, torques, out.wrench_scale)
+
+    def distribute_forces(self, p_BF: np.ndarray, wrench_B: np.ndarray, share_a: float
+                          ) -> StanceOutput:
+        """The distribution with the unilateral limit, without the torque map (the
+        walking controller maps all legs' forces to torques in one compiled pass);
+        ``torques`` is None."""
         stance = self.distribution.distribute(p_BF, wrench_B, share_a)
         scale = 1.0
         f_min = self.gains.min_foot_force
         legs = self.distribution.stance_legs(share_a)
-        if np.any(stance.forces[legs, 2] < f_min):
+        if min(stance.forces[legs, 2].tolist()) < f_min:
             stance, wrench_B, scale = self._respect_unilateral(p_BF, wrench_B, share_a,
                                                                stance, legs, f_min)
-        torques = -np.einsum("mij,mi->mj", j_v, stance.forces[:, :3])
-        return StanceOutput(wrench_B, stance, torques, scale)
+        return StanceOutput(wrench_B, stance, None, scale)
 
     def _respect_unilateral(self, p_BF, wrench_B, share_a, stance, legs, f_min):
         """Scale the part of the wrench beyond weight support so no stance foot pulls.

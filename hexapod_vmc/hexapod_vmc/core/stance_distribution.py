@@ -38,6 +38,7 @@ import numpy as np
 from .force_distribution import (DEFAULT_ADMISSIBLE_TOL, DEFAULT_MAX_CONDITION,
                                  DesignConstraints, Distribution, ParallelModel,
                                  checked_inverse, solve_least_squares)
+from .jit import kernel
 from .kinematics import skew
 
 FX, FY, FZ, NX, NY, NZ = range(6)
@@ -78,6 +79,109 @@ def tripod_model(p_BF: np.ndarray) -> ParallelModel:
     """The general ParallelModel of one tripod, legs in (lone, 2, 3) order (reference)."""
     return ParallelModel(point_foot_constraints(p_BF), np.tile([NX, NY, NZ], (3, 1)),
                          tripod_design_constraints())
+
+
+@kernel
+def invert_kernel(m, out):  # pragma: no cover - compiled
+    """Gauss-Jordan inverse with partial pivoting of the square matrix m into out;
+    returns False when a pivot is zero or not finite (singular matrix)."""
+    n = m.shape[0]
+    a = m.copy()
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 1.0 if i == j else 0.0
+    for col in range(n):
+        piv, best = col, abs(a[col, col])
+        for r in range(col + 1, n):
+            if abs(a[r, col]) > best:
+                piv, best = r, abs(a[r, col])
+        if not (best > 0.0) or not math.isfinite(best):
+            return False
+        if piv != col:
+            for j in range(n):
+                a[col, j], a[piv, j] = a[piv, j], a[col, j]
+                out[col, j], out[piv, j] = out[piv, j], out[col, j]
+        d = 1.0 / a[col, col]
+        for j in range(n):
+            a[col, j] *= d
+            out[col, j] *= d
+        for r in range(n):
+            if r != col:
+                fac = a[r, col]
+                if fac != 0.0:
+                    for j in range(n):
+                        a[r, j] -= fac * a[col, j]
+                        out[r, j] -= fac * out[col, j]
+    return True
+
+
+@kernel
+def cond1_kernel(m, inv):  # pragma: no cover - compiled
+    """1-norm condition number ||m||_1 ||m^-1||_1 (largest absolute column sums)."""
+    n = m.shape[0]
+    nm, ni = 0.0, 0.0
+    for j in range(n):
+        sm, si = 0.0, 0.0
+        for i in range(n):
+            sm += abs(m[i, j])
+            si += abs(inv[i, j])
+        nm, ni = max(nm, sm), max(ni, si)
+    return nm * ni
+
+
+@kernel
+def tripod_kernel(p_BF, legs, wrench, share, max_condition, tol, forces_out,
+                  residual_out):  # pragma: no cover - compiled
+    """Eq. 4.13 for one tripod: distribute ``share * wrench`` over the feet p_BF[legs]
+    (legs in (lone leg, leg 2, leg 3) order, indices into p_BF's rows).
+
+    Writes the rows legs of forces_out (wrench (f, p x f) of each leg on the body) and
+    adds the unproduced part to residual_out. Returns (condition, admissible): the 1-norm
+    condition number of the 6 x 6 matrix, inf (nothing written) when it is singular, or
+    above max_condition (nothing written) for the caller's least-squares fallback; and
+    whether the tripod's residual is within tol (relative to the largest wrench entry,
+    at least 1).
+    """
+    i1, i2, i3 = legs[0], legs[1], legs[2]
+    x1, y1, z1 = p_BF[i1, 0], p_BF[i1, 1], p_BF[i1, 2]
+    x2, y2, z2 = p_BF[i2, 0], p_BF[i2, 1], p_BF[i2, 2]
+    x3, y3, z3 = p_BF[i3, 0], p_BF[i3, 1], p_BF[i3, 2]
+    # Columns: f_x1, f_z1, f_x2 (+f_x3), f_y2 (+f_y3 + 2 f_y1), f_z2, f_z3.
+    m = np.zeros((6, 6))
+    m[0, 0], m[0, 2] = 1.0, 2.0
+    m[1, 3] = 4.0
+    m[2, 1], m[2, 4], m[2, 5] = 1.0, 1.0, 1.0
+    m[3, 1], m[3, 3], m[3, 4], m[3, 5] = y1, -(z2 + z3 + 2.0 * z1), y2, y3
+    m[4, 0], m[4, 1], m[4, 2], m[4, 4], m[4, 5] = z1, -x1, z2 + z3, -x2, -x3
+    m[5, 0], m[5, 2], m[5, 3] = -y1, -(y2 + y3), x2 + x3 + 2.0 * x1
+    inv = np.empty((6, 6))
+    if not invert_kernel(m, inv):
+        return math.inf, False
+    condition = cond1_kernel(m, inv)
+    if not (condition <= max_condition):
+        return (condition if math.isfinite(condition) else math.inf), False
+    x = np.zeros(6)
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += inv[i, j] * wrench[j]
+        x[i] = share * acc
+    fx1, fz1, fx2, fy2, fz2, fz3 = x[0], x[1], x[2], x[3], x[4], x[5]
+    fy1 = 2.0 * fy2
+    rows = ((i1, x1, y1, z1, fx1, fy1, fz1), (i2, x2, y2, z2, fx2, fy2, fz2),
+            (i3, x3, y3, z3, fx2, fy2, fz3))
+    for leg, px, py, pz, fx, fy, fz in rows:
+        f = forces_out[leg]
+        f[0], f[1], f[2] = fx, fy, fz
+        f[3], f[4], f[5] = py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx
+    scale, worst = 1.0, 0.0
+    for c in range(6):
+        w = share * wrench[c]
+        r = w - forces_out[i1, c] - forces_out[i2, c] - forces_out[i3, c]
+        residual_out[c] += r
+        scale, worst = max(scale, abs(w)), max(worst, abs(r))
+    return condition, worst <= tol * scale
+
 
 
 @dataclass(frozen=True)
@@ -122,41 +226,22 @@ class TripodDistributor:
         conditioned geometry (e.g. colinear feet) uses the least-squares fallback and is
         flagged, with the unproduced part of the wrench in ``residual``.
         """
-        p = np.asarray(p_BF, dtype=float)[self.order]
+        p = np.asarray(p_BF, dtype=float)
         f = np.asarray(wrench, dtype=float)
         if f.shape != (6,) or p.shape != (3, 3) or not math.isfinite(f.sum() + p.sum()):
             # NaN and inf propagate through the sums: one check for all 15 values.
             if f.shape != (6,) or not np.all(np.isfinite(f)):
                 raise ValueError(f"wrench must be 6 finite values, got {f!r}")
             raise ValueError(f"p_BF must be (3, 3) finite foot positions, got {p_BF!r}")
-        (x1, y1, z1), (x2, y2, z2), (x3, y3, z3) = p.tolist()
-        # Columns: f_x1, f_z1, f_x2 (+f_x3), f_y2 (+f_y3 + 2 f_y1), f_z2, f_z3.
-        m = np.array([
-            [1.0, 0.0, 2.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, 4.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0, 0.0, 1.0, 1.0],
-            [0.0, y1, 0.0, -(z2 + z3 + 2 * z1), y2, y3],
-            [z1, -x1, z2 + z3, 0.0, -x2, -x3],
-            [-y1, 0.0, -(y2 + y3), x2 + x3 + 2 * x1, 0.0, 0.0],
-        ])
-        m_inv, condition = checked_inverse(m, self.max_condition)
-        if m_inv is None:
-            result = solve_least_squares(tripod_model(p), f, "tripod", self.tol)
-            forces = np.empty_like(result.forces)
+        forces = np.zeros((3, 6))
+        residual = np.zeros(6)
+        condition, admissible = tripod_kernel(p, self.order, f, 1.0, self.max_condition,
+                                              self.tol, forces, residual)
+        if not condition <= self.max_condition:
+            result = solve_least_squares(tripod_model(p[self.order]), f, "tripod", self.tol)
             forces[self.order] = result.forces
             return Distribution(forces, result.method, True, result.admissible,
                                 result.residual, condition)
-        fx1, fz1, fx2, fy2, fz2, fz3 = (m_inv @ f).tolist()
-        fy1 = 2.0 * fy2
-        # Rows (f, p x f) per leg; scalar arithmetic (np.cross costs ~15 us here).
-        rows = [[fx1, fy1, fz1, y1 * fz1 - z1 * fy1, z1 * fx1 - x1 * fz1, x1 * fy1 - y1 * fx1],
-                [fx2, fy2, fz2, y2 * fz2 - z2 * fy2, z2 * fx2 - x2 * fz2, x2 * fy2 - y2 * fx2],
-                [fx2, fy2, fz3, y3 * fz3 - z3 * fy2, z3 * fx2 - x3 * fz3, x3 * fy2 - y3 * fx2]]
-        forces = np.empty((3, 6))
-        forces[self.order] = rows
-        residual = f - forces.sum(axis=0)
-        scale = max(1.0, max(abs(v) for v in f.tolist()))
-        admissible = max(abs(v) for v in residual.tolist()) <= self.tol * scale
         return Distribution(forces, "tripod", False, admissible, residual, condition)
 
 
@@ -176,6 +261,9 @@ class HexapodForceDistribution:
         self.tripods = {"A": np.array(tripod_a), "B": np.array(tripod_b)}
         self.distributors = {k: TripodDistributor(sides[v], max_condition)
                              for k, v in self.tripods.items()}
+        # Global leg indices of each tripod in (lone leg, leg 2, leg 3) order.
+        self.ordered = {k: v[self.distributors[k].order] for k, v in self.tripods.items()}
+        self.max_condition = max_condition
 
     def stance_legs(self, share_a: float) -> np.ndarray:
         """Indices of the legs that carry load for tripod A's share ``share_a``."""
@@ -195,27 +283,32 @@ class HexapodForceDistribution:
             raise ValueError(f"share_a must lie in [0, 1], got {share_a!r}")
         p = np.asarray(p_BF, dtype=float)
         f = np.asarray(wrench, dtype=float)
-        if share_a in (0.0, 1.0):
-            # Single support, the common case in walking: one tripod, no accumulation.
-            name = "A" if share_a == 1.0 else "B"
-            idx = self.tripods[name]
-            result = self.distributors[name].distribute(p[idx], f)
-            forces = np.zeros((self.num_legs, 6))
-            forces[idx] = result.forces
-            return StanceForces(forces, result.admissible, result.fallback, result.residual,
-                                result.condition, forces[:, FZ] < 0.0)
+        if p.shape != (self.num_legs, 3) or f.shape != (6,) \
+                or not math.isfinite(f.sum() + p.sum()):
+            if f.shape != (6,) or not np.all(np.isfinite(f)):
+                raise ValueError(f"wrench must be 6 finite values, got {f!r}")
+            raise ValueError(f"p_BF must be ({self.num_legs}, 3) finite foot positions, "
+                             f"got {p_BF!r}")
         forces = np.zeros((self.num_legs, 6))
         residual = np.zeros(6)
         admissible, fallback, condition = True, False, 0.0
         for name, share in (("A", share_a), ("B", 1.0 - share_a)):
             if share <= 0.0:
                 continue
-            idx = self.tripods[name]
-            result = self.distributors[name].distribute(p[idx], share * f)
-            forces[idx] = result.forces
-            residual += result.residual
-            admissible &= result.admissible
-            fallback |= result.fallback
-            condition = max(condition, result.condition)
+            legs = self.ordered[name]
+            part = np.zeros(6)
+            c, ok = tripod_kernel(p, legs, f, share, self.max_condition,
+                                  self.distributors[name].tol, forces, part)
+            if c <= self.max_condition:
+                admissible &= ok
+            else:
+                # Singular or badly conditioned tripod: the flagged least-squares fallback.
+                result = self.distributors[name].distribute(p[self.tripods[name]], share * f)
+                forces[self.tripods[name]] = result.forces
+                part = result.residual
+                admissible &= result.admissible
+                fallback = True
+            residual += part
+            condition = max(condition, c)
         return StanceForces(forces, admissible, fallback, residual, condition,
                             forces[:, FZ] < 0.0)

@@ -34,6 +34,8 @@ class SwingController:
         validate(gains)
         self.gains = gains
         self.component = foot_components(gains.k_leg, gains.b_leg)
+        #: (stiffness, damping, bias) of the foot component, for the compiled tick.
+        self.linear_terms = self.component.linear_terms()
 
     def foot_forces(self, q: np.ndarray, qdot: np.ndarray, p_des_B: np.ndarray) -> np.ndarray:
         """Virtual forces (m, 3) [N] at the feet for desired foot positions p_des_B (m, 3)."""

@@ -39,6 +39,12 @@ class VirtualComponent(ABC):
               xdot_des: np.ndarray) -> np.ndarray:
         """Generalized force (dim,) on the action frame."""
 
+    @abstractmethod
+    def linear_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(stiffness, damping, bias), each (dim,), with
+        ``force = stiffness (x_des - x) + damping (xdot_des - xdot) + bias``: the
+        component's law in the form the compiled control tick evaluates."""
+
     def __add__(self, other: "VirtualComponent") -> "Composite":
         return Composite((self, other))
 
@@ -59,6 +65,10 @@ class Spring(VirtualComponent):
     def force(self, x, xdot, x_des, xdot_des):
         return self.stiffness * (x_des - x)
 
+    def linear_terms(self):
+        zero = np.zeros(self.dim)
+        return self.stiffness.copy(), zero, zero.copy()
+
 
 @dataclass(frozen=True, eq=False)
 class Damper(VirtualComponent):
@@ -76,6 +86,10 @@ class Damper(VirtualComponent):
     def force(self, x, xdot, x_des, xdot_des):
         return self.damping * (xdot_des - xdot)
 
+    def linear_terms(self):
+        zero = np.zeros(self.dim)
+        return zero, self.damping.copy(), zero.copy()
+
 
 @dataclass(frozen=True, eq=False)
 class ForceSource(VirtualComponent):
@@ -92,6 +106,10 @@ class ForceSource(VirtualComponent):
         if np.shape(x) == self.value.shape:
             return self.value.copy()
         return np.broadcast_to(self.value, np.shape(x)).copy()
+
+    def linear_terms(self):
+        zero = np.zeros(self.dim)
+        return zero, zero.copy(), self.value.copy()
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,6 +135,10 @@ class Composite(VirtualComponent):
         for part in self.parts[1:]:
             total = total + part.force(x, xdot, x_des, xdot_des)
         return total
+
+    def linear_terms(self):
+        terms = [part.linear_terms() for part in self.parts]
+        return tuple(np.sum([t[i] for t in terms], axis=0) for i in range(3))
 
 
 def spring_damper(stiffness, damping) -> Composite:

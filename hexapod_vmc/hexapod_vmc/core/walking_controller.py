@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .gait_planner import GaitPlan, Measurement
+from .jit import kernel
 from .kinematics import LegKinematics
 from .pendulum_balance import BalanceParams, PendulumBalancer
 from .robot_config import RobotConfig
@@ -44,6 +45,38 @@ class ControlOutput:
     wrench_scale: float
 
 
+@kernel
+def joint_torques_kernel(j_v, stance, stance_forces, p_BF, qd, p_des_B, stiffness, damping,
+                         bias, limit, tau_out, leg_forces_out,
+                         saturated_out):  # pragma: no cover - compiled
+    """Joint torques of all legs, clipped to +-limit (joint order, 3 per leg).
+
+    Stance leg: tau = J_st^T F = -J_v^T f (f = stance_forces[leg, :3], the leg's force on
+    the body, eq. 4.5). Swing leg: the foot component of eq. 5.2 (stiffness, damping,
+    bias per axis, desired rate 0) at the foot velocity J_v qd, then tau = J_v^T f
+    (eq. 4.1). leg_forces_out (m, 3) receives the force used for each leg.
+    """
+    for leg in range(j_v.shape[0]):
+        f = leg_forces_out[leg]
+        if stance[leg]:
+            for i in range(3):
+                f[i] = stance_forces[leg, i]
+            sign = -1.0
+        else:
+            for i in range(3):
+                pdot = 0.0
+                for j in range(3):
+                    pdot += j_v[leg, i, j] * qd[leg, j]
+                f[i] = (stiffness[i] * (p_des_B[leg, i] - p_BF[leg, i]) - damping[i] * pdot
+                        + bias[i])
+            sign = 1.0
+        for j in range(3):
+            t = sign * (j_v[leg, 0, j] * f[0] + j_v[leg, 1, j] * f[1] + j_v[leg, 2, j] * f[2])
+            k = 3 * leg + j
+            saturated_out[k] = abs(t) > limit
+            tau_out[k] = max(-limit, min(limit, t))
+
+
 class WalkingController:
     def __init__(self, robot: RobotConfig, stance_gains: StanceGains | None = None,
                  swing_gains: SwingGains | None = None,
@@ -77,18 +110,13 @@ class WalkingController:
                 meas.time, meas.p_xy, yaw, twist_H[0, :2], plan.v_xy, pitch, twist_H[1, 1],
                 theta, theta_rate)
         wrench = self.stance.body_wrench(body, target, fx_H, frame)
-        stance_out = self.stance.distribute_at(p_BF, j_v, wrench, plan.share_a)
-        tau = np.where(plan.stance[:, None], stance_out.torques, 0.0)
-        forces = stance_out.stance.forces[:, :3].copy()
-        swing = ~plan.stance
-        if swing.any():
-            f_swing = self.swing.forces_at(p_BF, j_v, meas.qd, plan.p_des_B)
-            tau_swing = np.einsum("mij,mi->mj", j_v, f_swing)      # tau = J_v^T f (eq. 4.1)
-            tau = np.where(swing[:, None], tau_swing, tau)
-            forces[swing] = f_swing[swing]
-        tau = tau.reshape(-1)
-        saturated = np.abs(tau) > self.limit
-        tau = np.clip(tau, -self.limit, self.limit)
+        stance_out = self.stance.distribute_forces(p_BF, wrench, plan.share_a)
+        n = 3 * self.kin.m
+        tau, forces, saturated = np.empty(n), np.empty((self.kin.m, 3)), np.empty(n, bool)
+        joint_torques_kernel(j_v, np.asarray(plan.stance, dtype=bool), stance_out.stance.forces,
+                             p_BF, np.asarray(meas.qd, dtype=float).reshape(-1, 3),
+                             np.asarray(plan.p_des_B, dtype=float), *self.swing.linear_terms,
+                             float(self.limit), tau, forces, saturated)
         return ControlOutput(tau, stance_out.wrench_B, forces, saturated,
                              stance_out.stance.admissible, stance_out.stance.fallback,
                              stance_out.stance.pulling & plan.stance, stance_out.wrench_scale)

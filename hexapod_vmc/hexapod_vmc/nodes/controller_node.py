@@ -1,7 +1,8 @@
 """VMC controller node: ``ros2 run hexapod_vmc controller``.
 
 Subscribes /joint_states, /odom and /hexapod/gait_command and, for every state whose
-three messages (same header.stamp) are in, runs one control tick (thesis ch. 3-5): the
+joint state and odometry (same header.stamp) are in, runs one control tick (thesis ch.
+3-5) with the gait command planned from the previous state (see "Plan latency"): the
 stance controller (eq. 5.1, force distribution, eq. 4.5) on the stance legs and the swing
 controller (eq. 5.2, eq. 4.1) on the swing legs, with torque limits.
 Publishes /hexapod/joint_torques (hexapod_msgs/JointTorques, stamp = the state's) and
@@ -15,6 +16,13 @@ refused with the reason. ``sync_tolerance`` [s]: 0 matches stamps exactly (locks
 real-time mode a larger value lets the controller use slightly older odometry.
 Non-finite state messages are logged and skipped (no torque is sent; the simulator's
 watchdog then holds the joints safely).
+
+Plan latency: the torques for the state at t_k use the gait command the planner made
+from the state at t_(k-1) (from t_k itself for the first state, and the first after a
+reset). The planner and the controller then work on the same state at the same time,
+on two cores, instead of one after the other; the plan is one control period (2 ms) old,
+as between any two nodes of a real robot. The in-process backend does the same, so both
+give the same numbers.
 """
 
 from __future__ import annotations
@@ -82,6 +90,7 @@ class ControllerNode(Node):
             self.create_subscription(JointState, "/hexapod/pendulum", self.pendulum_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)
         self.ticks = 0
+        self.answered_ns = -1
         self.get_logger().info("controller ready")
 
     @staticmethod
@@ -97,15 +106,27 @@ class ControllerNode(Node):
         self.try_tick(self._store(self.odoms, msg))
 
     def gait_callback(self, msg: GaitCommand) -> None:
-        self.try_tick(self._store(self.gaits, msg))
+        self._store(self.gaits, msg)
+        newest = self.joints.newest         # the state waiting for this plan, if any
+        if newest >= 0 and newest != self.answered_ns:
+            self.try_tick(newest)
 
     def pendulum_callback(self, msg: JointState) -> None:
         self.try_tick(self._store(self.pendulums, msg))
 
+    def plan_stamp(self, ns: int) -> int:
+        """Stamp of the plan for the state at ``ns``: the previous state's (plan latency,
+        module docstring), or ``ns`` when there is none (first state, after a reset)."""
+        older = [k for k in self.joints if k < ns]
+        return max(older) if older else ns
+
     def try_tick(self, ns: int) -> None:
-        """Compute once all three messages of a stamp are in. A re-sent state (lockstep
-        republish) is answered again: the earlier reply may have been lost."""
-        js, gait = self.joints.get(ns), self.gaits.get(ns)
+        """Compute once the state of a stamp and its plan are in. A re-sent state
+        (lockstep republish) is answered again: the earlier reply may have been lost."""
+        js = self.joints.get(ns)
+        if js is None:
+            return
+        gait = self.gaits.latest_within(self.plan_stamp(ns), self.tolerance_ns)
         od = self.odoms.latest_within(ns, self.tolerance_ns)
         if js is None or gait is None or od is None:
             return
@@ -139,6 +160,7 @@ class ControllerNode(Node):
         cmd.name = self.joint_names
         cmd.effort = out.torques.tolist()
         self.pub_tau.publish(cmd)
+        self.answered_ns = ns
         self.pub_state.publish(output_to_vmc_state(out, plan, js.header.stamp, self.leg_names))
         self.ticks += 1
         if out.saturated.any():
