@@ -118,3 +118,76 @@ def test_gains_are_validated_with_names():
         from_mapping(StanceGains, {"k_zz": 3.0})
     with pytest.raises(ValueError, match="parameter 'b_leg' = nan is not finite"):
         SwingController(KIN, SwingGains(b_leg=float("nan")))
+
+
+def test_linear_terms_reproduce_every_components_force():
+    """The (stiffness, damping, bias) form the compiled tick evaluates gives the same
+    force as the components' own force() (the eq. 5.1 set and single components)."""
+    rng = np.random.default_rng(7)
+    comps = [body_components(10, 11, 1000, 20, 32, 5, 0.5, 6, 0.6, 2), Spring([3.0] * 6),
+             Damper([1.0] * 6), ForceSource([1, 2, 3, 4, 5, 6])]
+    for comp in comps:
+        k, b, f0 = comp.linear_terms()
+        for _ in range(5):
+            x, xd, x_des, xd_des = rng.normal(size=(4, 6))
+            np.testing.assert_allclose(k * (x_des - x) + b * (xd_des - xd) + f0,
+                                       comp.force(x, xd, x_des, xd_des), atol=1e-12)
+
+
+def test_body_wrench_of_a_moving_tilted_body_matches_the_components_in_the_heading_frame():
+    """Yawed, pitched, rolled and moving: eq. 5.1 by Composite.force in {H} on the twist
+    rotated into {H}, then rotated back into {B}, equals the controller's wrench."""
+    ctl = stance_controller()
+    roll, pitch, yaw = 0.04, -0.06, 0.9
+
+    def rot(axis, a):
+        c, s = np.cos(a), np.sin(a)
+        return {"x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+                "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+                "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+
+    R_WB = rot("z", yaw) @ rot("y", pitch) @ rot("x", roll)
+    v_B, w_B = np.array([0.3, -0.1, 0.05]), np.array([0.2, -0.1, 0.4])
+    target = BodyTarget(v_xy=(0.25, 0.1), yaw_rate=0.3, height=0.15)
+    out = ctl.body_wrench(BodyState(0.142, R_WB, v_B, w_B), target)
+    R_HB = rot("z", yaw).T @ R_WB
+    twist_H = np.concatenate([R_HB @ v_B, R_HB @ w_B])
+    wrench_H = ctl.components.force(np.array([0, 0, 0.142, roll, pitch, 0]), twist_H,
+                                    np.array([0, 0, 0.15, 0, 0, 0]),
+                                    np.array([0.25, 0.1, 0, 0, 0, 0.3]))
+    np.testing.assert_allclose(out[:3], R_HB.T @ wrench_H[:3], atol=1e-12)
+    np.testing.assert_allclose(out[3:], R_HB.T @ wrench_H[3:], atol=1e-12)
+    # The pendulum balancer's x force replaces the x damper's.
+    out_fx = ctl.body_wrench(BodyState(0.142, R_WB, v_B, w_B), target, fx_H=-2.5)
+    wrench_H[0] = -2.5
+    np.testing.assert_allclose(out_fx[:3], R_HB.T @ wrench_H[:3], atol=1e-12)
+
+
+def test_walking_controller_torques_are_stance_and_swing_jacobian_maps_with_limits():
+    """Mixed roles: stance legs get J_st^T F of their distributed forces, swing legs the
+    eq. 5.2 foot force through J_v^T (the numpy paths), each clipped to the limit."""
+    from hexapod_vmc.core.gait_planner import GaitPlan, Measurement
+    from hexapod_vmc.core.gait_state_machine import WalkState
+    from hexapod_vmc.core.walking_controller import WalkingController
+
+    ctl = WalkingController(CFG)
+    rng = np.random.default_rng(3)
+    q = KIN.inverse(np.array(CFG.nominal_foot_positions) + rng.uniform(-0.01, 0.01, (6, 3)))
+    qd = rng.normal(scale=0.5, size=(6, 3))
+    stance = np.zeros(6, bool)
+    stance[list(CFG.tripod_indices("A"))] = True
+    p_des = KIN.foot_positions(q) + np.array([0.02, 0.0, 0.03])
+    p_des[1] += [0.0, 0.0, 1.0]                      # one far target: saturates
+    plan = GaitPlan(0.0, WalkState.B_SWING, stance, 1.0, (0.2, 0.0), 0.0, 0.15, 0.0, 0.0,
+                    p_des, np.zeros((2, 3)), (0.0, 0.0), (0.0, 0.0), 0, 0)
+    meas = Measurement(0.0, q, qd, 0.148, np.eye(3), np.array([0.1, 0, 0]), np.zeros(3),
+                       stance.copy())
+    out = ctl.update(meas, plan)
+    forces = ctl.stance.distribution.distribute(KIN.foot_positions(q), out.wrench_B, 1.0).forces
+    expected = np.where(stance[:, None], KIN.stance_torques(q, forces),
+                        ctl.swing.update(q, qd, p_des))
+    limit = CFG.torque_limit
+    np.testing.assert_allclose(out.torques, np.clip(expected, -limit, limit).reshape(-1),
+                               atol=1e-12)
+    np.testing.assert_array_equal(out.saturated, np.abs(expected.reshape(-1)) > limit)
+    assert out.saturated[3:6].any() and not out.saturated[list(range(0, 3))].any()

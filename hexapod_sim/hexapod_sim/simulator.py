@@ -144,6 +144,9 @@ class HexapodSim:
         self.foot_geoms = np.array([m.geom(f"{leg}_foot").id for leg in legs])
         self.foot_sites = np.array([m.site(f"{leg}_foot").id for leg in legs])
         self._foot_index = {int(g): i for i, g in enumerate(self.foot_geoms)}
+        # geom id -> leg index, -1 for geoms that are not feet (vectorised lookup).
+        self._leg_of_geom = np.full(self.model.ngeom, -1, dtype=int)
+        self._leg_of_geom[list(self._foot_index)] = list(self._foot_index.values())
         self.pendulum_joint = m.joint("pendulum").id if self.config.pendulum else None
         self.target_mocap = (m.body_mocapid[m.body("target").id]
                              if self.config.target_path != "none" else None)
@@ -235,18 +238,15 @@ class HexapodSim:
         """(6,) contact flags and (6, 3) ground reaction forces on the feet in {W} [N]."""
         m, d = self.model, self.data
         forces = np.zeros((len(self.foot_geoms), 3))
-        for i in range(d.ncon):
-            con = d.contact[i]
-            leg = self._foot_index.get(int(con.geom1))
-            sign = -1.0          # the normal points from geom1 to geom2
-            if leg is None:
-                leg = self._foot_index.get(int(con.geom2))
-                sign = 1.0
-            if leg is None:
-                continue
-            mujoco.mj_contactForce(m, d, i, self._force6)
-            frame = con.frame.reshape(3, 3)
-            forces[leg] += sign * (frame.T @ self._force6[:3])
+        if d.ncon:
+            con = d.contact
+            leg1, leg2 = self._leg_of_geom[con.geom1], self._leg_of_geom[con.geom2]
+            frames = con.frame
+            for i in np.flatnonzero((leg1 >= 0) | (leg2 >= 0)).tolist():
+                # The normal points from geom1 to geom2: the force on geom1 is minus it.
+                leg, sign = (int(leg1[i]), -1.0) if leg1[i] >= 0 else (int(leg2[i]), 1.0)
+                mujoco.mj_contactForce(m, d, i, self._force6)
+                forces[leg] += sign * (self._force6[:3] @ frames[i].reshape(3, 3))
         normal = forces[:, 2]
         return normal > self.config.contact_threshold, forces
 

@@ -35,6 +35,8 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Vector3
 from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -283,25 +285,20 @@ class SimulatorNode(Node):
     # Publishing --------------------------------------------------------------------------
     def publish_state(self, republish: bool = False) -> None:
         """Publish the current state (all topics; a republish sends them all again, for
-        late subscribers). /joint_states goes last: it is the controller's trigger, and
-        the other topics of the same stamp are then already sent."""
+        late subscribers).
+
+        Order: what the controller joins with the joint state (odometry, pendulum) and
+        the planner's target first; then /joint_states, the controller's and planner's
+        trigger; then the foot contacts (the planner waits for them) and /clock, which
+        no node of the control loop needs, so they are off its critical path.
+        """
         s = self.sim.state()
         self.last_publish_wall = time.monotonic()
         ns = int(round(s.time * 1e9))
         self.state_stamp_ns = ns
         js = JointState()
         ns_to_stamp(ns, js.header.stamp)
-        js.name = self.joint_names
-        js.position = s.q.tolist()
-        js.velocity = s.qd.tolist()
-        js.effort = s.tau.tolist()
-        self.publish_others(s, js.header.stamp)
-        self.pub_joints.publish(js)
-
-    def publish_others(self, s, stamp) -> None:
-        clock = Clock()
-        clock.clock = stamp
-        self.pub_clock.publish(clock)
+        stamp = js.header.stamp
         tick = s.tick
         if tick % self.odom_div == 0:
             od = Odometry()
@@ -316,15 +313,6 @@ class SimulatorNode(Node):
             lin.x, lin.y, lin.z = s.v_B.tolist()
             ang.x, ang.y, ang.z = s.w_B.tolist()
             self.pub_odom.publish(od)
-        if tick % self.contacts_div == 0:
-            fc = FootContacts()
-            fc.header.stamp = stamp
-            fc.header.frame_id = "odom"
-            fc.leg_names = self.leg_names
-            fc.in_contact = [bool(c) for c in s.contact]
-            fc.position = [Point(x=x, y=y, z=z) for x, y, z in s.p_WF.tolist()]
-            fc.force = [Vector3(x=x, y=y, z=z) for x, y, z in s.f_contact_W.tolist()]
-            self.pub_contacts.publish(fc)
         if self.pub_pend is not None:
             pj = JointState()
             pj.header.stamp = stamp
@@ -338,6 +326,23 @@ class SimulatorNode(Node):
             pt.header.frame_id = "odom"
             pt.point.x, pt.point.y, pt.point.z = s.p_W_target.tolist()
             self.pub_target.publish(pt)
+        js.name = self.joint_names
+        js.position = s.q.tolist()
+        js.velocity = s.qd.tolist()
+        js.effort = s.tau.tolist()
+        self.pub_joints.publish(js)
+        if tick % self.contacts_div == 0:
+            fc = FootContacts()
+            fc.header.stamp = stamp
+            fc.header.frame_id = "odom"
+            fc.leg_names = self.leg_names
+            fc.in_contact = [bool(c) for c in s.contact]
+            fc.position = [Point(x=x, y=y, z=z) for x, y, z in s.p_WF.tolist()]
+            fc.force = [Vector3(x=x, y=y, z=z) for x, y, z in s.f_contact_W.tolist()]
+            self.pub_contacts.publish(fc)
+        clock = Clock()
+        clock.clock = stamp
+        self.pub_clock.publish(clock)
 
     def publish_diagnostics(self) -> None:
         status = DiagnosticStatus()
@@ -354,6 +359,11 @@ class SimulatorNode(Node):
         self.pub_diag.publish(arr)
 
     def on_shutdown(self) -> None:
+        if self.done and rclpy.ok():
+            # Finished at max_sim_time: let reliable readers (recorder, scenario driver)
+            # acknowledge the last states before the writers go away with them.
+            for pub in (self.pub_odom, self.pub_joints, self.pub_contacts, self.pub_clock):
+                pub.wait_for_all_acked(Duration(seconds=2.0))
         counts = ", ".join(f"{k}={v}" for k, v in self.counts.items())
         log_final(self, f"simulator stopped at t = {self.sim.data.time:.3f} s: {counts}")
 

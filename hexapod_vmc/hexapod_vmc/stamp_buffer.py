@@ -35,3 +35,10 @@ class StampBuffer(dict):
             return self[ns]
         older = [k for k in self if ns - tolerance_ns <= k <= ns]
         return self[max(older)] if older else None
+
+    def drop_newer(self, ns: int) -> None:
+        """Forget the entries newer than ``ns`` (another topic showed that time went back
+        to ``ns``: they belong to the run before the reset)."""
+        for k in [k for k in self if k > ns]:
+            del self[k]
+        self.newest = max(self, default=-1)

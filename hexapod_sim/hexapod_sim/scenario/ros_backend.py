@@ -53,9 +53,11 @@ def _stop(proc: subprocess.Popen) -> None:
             proc.wait()
 
 
-def _check_alive(procs: list, logs: Path) -> None:
+def _check_alive(procs: list, logs: Path, finished_ok: tuple = ()) -> None:
+    """Raise if a node exited; nodes named in ``finished_ok`` may have exited with status
+    0 (the simulator stops at max_sim_time while its last messages are still in flight)."""
     for proc, name in procs:
-        if proc.poll() is not None:
+        if proc.poll() is not None and not (name in finished_ok and proc.returncode == 0):
             tail = (logs / f"{name}.log").read_text(errors="replace").strip().splitlines()[-5:]
             raise RuntimeError(f"{name} exited with status {proc.returncode}: "
                                + " | ".join(tail))
@@ -75,7 +77,8 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
         # with tracking the planner also needs the first odometry.
         "start_subscribers": [f"/joint_states:{2 + record}",
                               f"/odom:{2 + record + scenario.track}",
-                              f"/hexapod/foot_contacts:{1 + record}", f"/clock:{1 + record}"],
+                              f"/hexapod/foot_contacts:{1 + record}"]
+                             + ([f"/clock:{int(record)}"] if record else []),
     }
     if scenario.pendulum:     # the driver, the recorder and the balancing controller
         params["start_subscribers"].append(f"/hexapod/pendulum:{1 + record + scenario.balance}")
@@ -104,7 +107,6 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     from builtin_interfaces.msg import Time
     from geometry_msgs.msg import PointStamped
     from nav_msgs.msg import Odometry
-    from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
 
     from hexapod_msgs.msg import BodyPush, GaitCommand, WalkCommand
@@ -155,8 +157,11 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
             msg.header.stamp = stamp(ns)
             pub_cmd.publish(msg)
 
-    def on_clock(msg: Clock) -> None:
-        ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+    def on_odom(msg: Odometry) -> None:
+        # Odometry comes every tick in lockstep; it also drives the commands and progress
+        # (a /clock subscription would wake this process once more per tick).
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        odoms[ns] = msg
         state["clock"] = ns
         now = time.perf_counter()
         if state["first_wall"] is None:
@@ -165,9 +170,6 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         send_until(ns // period_ns + LEAD_TICKS)
         if progress is not None and (ns // period_ns) % 250 == 0:
             progress(min(1.0, ns * 1e-9 / scenario.duration))
-
-    def on_odom(msg: Odometry) -> None:
-        odoms[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg
 
     def on_gait(msg: GaitCommand) -> None:
         gaits[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg
@@ -178,7 +180,6 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     # KEEP_ALL (reliable): lockstep does not wait for this driver, so a bounded queue could
     # drop samples when the machine is busy; with KEEP_ALL none is lost.
     keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(Clock, "/clock", on_clock, keep_all)
     node.create_subscription(Odometry, "/odom", on_odom, keep_all)
     node.create_subscription(GaitCommand, "/hexapod/gait_command", on_gait, keep_all)
     node.create_subscription(JointState, "/hexapod/pendulum", on_pend, keep_all)
@@ -238,7 +239,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         while not have_last():
             spin()
             if state["clock"] < last_ns:
-                _check_alive(procs, logs)
+                _check_alive(procs, logs, finished_ok=("simulator",))
             if state["clock"] != last_progress[1]:
                 last_progress = (time.monotonic(), state["clock"])
             elif time.monotonic() - last_progress[0] > STALL_TIMEOUT:

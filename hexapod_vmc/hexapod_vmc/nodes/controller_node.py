@@ -106,7 +106,12 @@ class ControllerNode(Node):
         self.try_tick(self._store(self.odoms, msg))
 
     def gait_callback(self, msg: GaitCommand) -> None:
-        self._store(self.gaits, msg)
+        # Converted on arrival, while the controller waits for the next state.
+        if len(msg.stance) != len(self.leg_names) or len(msg.foot_targets) != len(self.leg_names):
+            self.get_logger().error("gait command does not match the robot's legs; skipped",
+                                    throttle_duration_sec=1.0)
+            return
+        self.gaits.put(stamp_to_ns(msg.header.stamp), msg_to_plan(msg))
         newest = self.joints.newest         # the state waiting for this plan, if any
         if newest >= 0 and newest != self.answered_ns:
             self.try_tick(newest)
@@ -144,12 +149,8 @@ class ControllerNode(Node):
             self.get_logger().error("non-finite joint state or odometry; no torques sent",
                                     throttle_duration_sec=1.0)
             return
-        if len(gait.stance) != len(self.leg_names) or len(gait.foot_targets) != len(self.leg_names):
-            self.get_logger().error("gait command does not match the robot's legs; skipped",
-                                    throttle_duration_sec=1.0)
-            return
         meas = measurement_from_msgs(js, od, [False] * len(self.leg_names), pendulum)
-        plan = msg_to_plan(gait)
+        plan = gait
         out = self.controller.update(meas, plan)
         if not np.all(np.isfinite(out.torques)):
             self.get_logger().error("non-finite torques computed; not sent",

@@ -64,7 +64,9 @@ class GaitPlannerNode(Node):
         if tracking.enabled:
             self.subscribe_tracking()
         self.contacts = StampBuffer(50_000_000)
-        self.pending: JointState | None = None
+        # States waiting for their foot contacts (the simulator may be one tick ahead:
+        # the controller needs this tick's plan only for the next state).
+        self.pending = StampBuffer(50_000_000)
         self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
         self.seq = 0
         self.last_ns = -1
@@ -134,10 +136,21 @@ class GaitPlannerNode(Node):
             return True                 # nothing publishes a target: plan without tracking
         return ns in self.odoms and ns in self.targets
 
-    def _retry_pending(self, ns: int) -> None:
-        if self.pending is not None and stamp_to_ns(self.pending.header.stamp) == ns \
-                and self._complete(ns):
-            self.plan(self.pending, self.contacts[ns])
+    def _retry_pending(self, ns: int | None = None) -> None:
+        """Plan the waiting states in stamp order: each once its inputs are in, or, when a
+        newer foot-contact message has come (its own was skipped: a decimated topic),
+        with the newest older contacts. Deterministic in lockstep, where every state has
+        its contacts and each topic arrives in order."""
+        while self.pending:
+            ns = min(self.pending)
+            if self._complete(ns):
+                contact = self.contacts[ns]
+            elif self.contacts and self.contacts.newest > ns:
+                older = [k for k in self.contacts if k < ns]
+                contact = self.contacts[max(older) if older else self.contacts.newest]
+            else:
+                return
+            self.plan(self.pending.pop(ns), contact)
 
     def contacts_callback(self, msg: FootContacts) -> None:
         ns = stamp_to_ns(msg.header.stamp)
@@ -156,16 +169,14 @@ class GaitPlannerNode(Node):
 
     def joint_callback(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        if self._complete(ns):
-            self.plan(msg, self.contacts[ns])
-        else:
-            if self.pending is not None and self.contacts:
-                # The previous state's contacts never came (decimated topic): use the latest.
-                self.plan(self.pending, self.contacts[max(self.contacts)])
-            self.pending = msg
+        if ns < self.pending.newest or ns < self.last_ns:
+            # Time went back (a reset): inputs stamped after it are from the old run.
+            for table in (self.contacts, self.odoms, self.targets):
+                table.drop_newer(ns)
+        self.pending.put(ns, msg)
+        self._retry_pending()
 
     def plan(self, js: JointState, contact: list[bool]) -> None:
-        self.pending = None
         ns = stamp_to_ns(js.header.stamp)
         if ns == self.last_ns and self.last_msg is not None:
             # A re-sent state: the planner is stateful, so send the same plan again.
