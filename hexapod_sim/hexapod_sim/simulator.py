@@ -238,15 +238,21 @@ class HexapodSim:
         """(6,) contact flags and (6, 3) ground reaction forces on the feet in {W} [N]."""
         m, d = self.model, self.data
         forces = np.zeros((len(self.foot_geoms), 3))
-        if d.ncon:
+        ncon = d.ncon
+        if ncon:
             con = d.contact
             leg1, leg2 = self._leg_of_geom[con.geom1], self._leg_of_geom[con.geom2]
-            frames = con.frame
-            for i in np.flatnonzero((leg1 >= 0) | (leg2 >= 0)).tolist():
+            rows = np.flatnonzero((leg1 >= 0) | (leg2 >= 0))
+            if rows.size:
+                f6 = np.empty((rows.size, 6))
+                for k, i in enumerate(rows.tolist()):
+                    mujoco.mj_contactForce(m, d, i, f6[k])
                 # The normal points from geom1 to geom2: the force on geom1 is minus it.
-                leg, sign = (int(leg1[i]), -1.0) if leg1[i] >= 0 else (int(leg2[i]), 1.0)
-                mujoco.mj_contactForce(m, d, i, self._force6)
-                forces[leg] += sign * (self._force6[:3] @ frames[i].reshape(3, 3))
+                on_geom1 = leg1[rows] >= 0
+                legs = np.where(on_geom1, leg1[rows], leg2[rows])
+                sign = np.where(on_geom1, -1.0, 1.0)
+                f_W = np.einsum("ki,kij->kj", f6[:, :3], con.frame[rows].reshape(-1, 3, 3))
+                np.add.at(forces, legs, sign[:, None] * f_W)
         normal = forces[:, 2]
         return normal > self.config.contact_threshold, forces
 
