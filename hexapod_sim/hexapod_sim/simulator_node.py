@@ -46,6 +46,7 @@ from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
 from hexapod_vmc.core.params import param
 from hexapod_vmc.core.robot_config import load_robot_config
 from hexapod_vmc.node_main import log_final, run_node
+from hexapod_vmc.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_vmc.ros_conversions import ns_to_stamp, quat_wxyz_to_xyzw, stamp_to_ns
 from hexapod_vmc.ros_params import declare_config
 
@@ -104,14 +105,15 @@ class SimulatorNode(Node):
         self.leg_names = list(robot.leg_names)
         self.n = len(self.joint_names)
 
-        self.pub_joints = self.create_publisher(JointState, "/joint_states", 10)
-        self.pub_odom = self.create_publisher(Odometry, "/odom", 10)
-        self.pub_contacts = self.create_publisher(FootContacts, "/hexapod/foot_contacts", 10)
-        self.pub_clock = self.create_publisher(Clock, "/clock", 10)
+        depth = LOOP_PUBLISHER_DEPTH
+        self.pub_joints = self.create_publisher(JointState, "/joint_states", depth)
+        self.pub_odom = self.create_publisher(Odometry, "/odom", depth)
+        self.pub_contacts = self.create_publisher(FootContacts, "/hexapod/foot_contacts", depth)
+        self.pub_clock = self.create_publisher(Clock, "/clock", depth)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.pub_pend = (self.create_publisher(JointState, "/hexapod/pendulum", 10)
+        self.pub_pend = (self.create_publisher(JointState, "/hexapod/pendulum", depth)
                          if sim_cfg.pendulum else None)
-        self.pub_target = (self.create_publisher(PointStamped, "/hexapod/target", 10)
+        self.pub_target = (self.create_publisher(PointStamped, "/hexapod/target", depth)
                            if sim_cfg.target_path != "none" else None)
         self.create_subscription(JointTorques, "/hexapod/joint_torques", self.torques_callback, 10)
         self.create_subscription(BodyPush, "/hexapod/push", self.push_callback, 10)

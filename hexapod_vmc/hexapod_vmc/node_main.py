@@ -62,13 +62,21 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
         raise SystemExit(code)
 
 
+def uses_events_executor() -> bool:
+    """Whether make_executor() gives the EventsExecutor (HEXAPOD_EXECUTOR unset or not
+    "single"). It hands out every received message in arrival order; a node must then
+    not take messages from a subscription itself (the executor would find the message
+    gone and fail)."""
+    import os
+    return os.environ.get("HEXAPOD_EXECUTOR", "events") != "single"
+
+
 def make_executor(context=None):
     """The executor the nodes spin on: rclpy's EventsExecutor (C++, event driven; it does
     not rebuild a wait set of every entity per callback, which costs ~150 us of Python per
     message with the SingleThreadedExecutor). HEXAPOD_EXECUTOR=single selects the
     SingleThreadedExecutor instead."""
-    import os
-    if os.environ.get("HEXAPOD_EXECUTOR", "events") == "single":
+    if not uses_events_executor():
         return SingleThreadedExecutor(context=context)
     from rclpy.experimental.events_executor import EventsExecutor
     return EventsExecutor(context=context)

@@ -47,6 +47,7 @@ from ..node_main import run_node
 from ..ros_conversions import stamp_to_ns
 from ..ros_params import declare_config, update_config
 from ..stamp_buffer import StampBuffer
+from ..qos import LOOP_PUBLISHER_DEPTH
 
 
 def _finite_state(js: JointState, od: Odometry) -> bool:
@@ -81,8 +82,9 @@ class ControllerNode(Node):
         self.odoms = StampBuffer(keep)
         self.gaits = StampBuffer(keep)
         self.pendulums = StampBuffer(keep)
-        self.pub_tau = self.create_publisher(JointTorques, "/hexapod/joint_torques", 10)
-        self.pub_state = self.create_publisher(VmcState, "/hexapod/vmc_state", 10)
+        depth = LOOP_PUBLISHER_DEPTH
+        self.pub_tau = self.create_publisher(JointTorques, "/hexapod/joint_torques", depth)
+        self.pub_state = self.create_publisher(VmcState, "/hexapod/vmc_state", depth)
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
         self.create_subscription(Odometry, "/odom", self.odom_callback, 10)
         self.create_subscription(GaitCommand, "/hexapod/gait_command", self.gait_callback, 10)

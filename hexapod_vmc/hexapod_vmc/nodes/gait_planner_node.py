@@ -34,10 +34,11 @@ from hexapod_msgs.msg import FootContacts, GaitCommand, WalkCommand
 from ..core.gait_planner import GaitParams, GaitPlanner, TrackingParams
 from ..core.robot_config import load_robot_config
 from ..msg_conversions import measurement_from_msgs, plan_to_msg
-from ..node_main import run_node
+from ..node_main import run_node, uses_events_executor
 from ..ros_conversions import measurement_from_state, stamp_to_ns
 from ..stamp_buffer import StampBuffer
 from ..ros_params import declare_config, update_config
+from ..qos import LOOP_PUBLISHER_DEPTH
 
 
 class GaitPlannerNode(Node):
@@ -50,7 +51,7 @@ class GaitPlannerNode(Node):
         tracking = declare_config(self, TrackingParams, prefix="tracking.")
         self.planner = GaitPlanner(robot, params, tracking)
         self.leg_names = list(robot.leg_names)
-        self.pub = self.create_publisher(GaitCommand, "/hexapod/gait_command", 10)
+        self.pub = self.create_publisher(GaitCommand, "/hexapod/gait_command", LOOP_PUBLISHER_DEPTH)
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
         self.create_subscription(FootContacts, "/hexapod/foot_contacts", self.contacts_callback, 10)
         # Deep queue: scheduled commands may be sent up to a second ahead (scenario playback).
@@ -100,10 +101,14 @@ class GaitPlannerNode(Node):
     def drain_commands(self) -> None:
         """Take every command already received before planning a tick.
 
-        The executor hands out one message per subscription per wait, so a burst of
-        scheduled commands would otherwise trickle in one per tick, after the states they
-        were meant for. (Uses the executor's own take call on the subscription handle.)
+        The SingleThreadedExecutor (HEXAPOD_EXECUTOR=single) hands out one message per
+        subscription per wait, so a burst of scheduled commands would otherwise trickle
+        in one per tick, after the states they were meant for. (Uses the executor's own
+        take call on the subscription handle.) The default EventsExecutor needs none of
+        this.
         """
+        if uses_events_executor():
+            return          # it delivers every message in arrival order already
         for sub, callback in ((self.walk_sub, self.walk_callback),
                               (self.twist_sub, self.twist_callback)):
             while True:
