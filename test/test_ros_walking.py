@@ -30,7 +30,9 @@ def graph(tmp_path):
         "controller": start([executable("controller")], tmp_path / "controller.log"),
         "simulator": start([executable("simulator"), *ros_args(
             {"watchdog_timeout": 60.0, "start_subscribers":
-             '["/joint_states:2", "/odom:1", "/hexapod/foot_contacts:1"]'})],
+             # The controller and the test's watcher: the run starts only once the test
+             # hears the state (the loop runs faster than real time).
+             '["/joint_states:2", "/odom:2", "/hexapod/foot_contacts:1"]'})],
             tmp_path / "simulator.log"),
     }
     yield procs, tmp_path
@@ -62,6 +64,9 @@ class Watcher:
         """Publish the command (zero stamp: at once) while the sim runs to ``until_t``."""
         msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn)
         last = [-1.0]
+
+        # The first command must reach the planner: wait until it has matched.
+        spin_until(self.node, lambda: self.pub.get_subscription_count() >= 1, 30)
 
         def publish_and_check():
             if self.t() - last[0] >= 0.1 or last[0] < 0:

@@ -184,6 +184,29 @@ def tripod_kernel(p_BF, legs, wrench, share, max_condition, tol, forces_out,
 
 
 
+
+@kernel
+def stance_kernel(p_BF, tripods, wrench, share_a, max_condition, tol, forces_out,
+                  residual_out):  # pragma: no cover - compiled
+    """Both tripods (rows of tripods (2, 3), each in (lone, 2, 3) order): tripod A takes
+    ``share_a`` of the wrench, tripod B the rest (a tripod with no share is skipped).
+    Returns (largest condition, all admissible, failed) with bit 0 / bit 1 of failed set
+    for a tripod A / B that needs the least-squares fallback (its rows and residual are
+    left to the caller)."""
+    condition, admissible, failed = 0.0, True, 0
+    for t in range(2):
+        share = share_a if t == 0 else 1.0 - share_a
+        if share <= 0.0:
+            continue
+        c, ok = tripod_kernel(p_BF, tripods[t], wrench, share, max_condition, tol,
+                              forces_out, residual_out)
+        if c <= max_condition:
+            admissible = admissible and ok
+        else:
+            failed |= 1 << t
+        condition = max(condition, c)
+    return condition, admissible, failed
+
 @dataclass(frozen=True)
 class StanceForces:
     """Distributed forces of the stance legs.
@@ -263,6 +286,7 @@ class HexapodForceDistribution:
                              for k, v in self.tripods.items()}
         # Global leg indices of each tripod in (lone leg, leg 2, leg 3) order.
         self.ordered = {k: v[self.distributors[k].order] for k, v in self.tripods.items()}
+        self._ordered_rows = np.array([self.ordered["A"], self.ordered["B"]])
         self.max_condition = max_condition
 
     def stance_legs(self, share_a: float) -> np.ndarray:
@@ -291,24 +315,16 @@ class HexapodForceDistribution:
                              f"got {p_BF!r}")
         forces = np.zeros((self.num_legs, 6))
         residual = np.zeros(6)
-        admissible, fallback, condition = True, False, 0.0
-        for name, share in (("A", share_a), ("B", 1.0 - share_a)):
-            if share <= 0.0:
-                continue
-            legs = self.ordered[name]
-            part = np.zeros(6)
-            c, ok = tripod_kernel(p, legs, f, share, self.max_condition,
-                                  self.distributors[name].tol, forces, part)
-            if c <= self.max_condition:
-                admissible &= ok
-            else:
+        condition, admissible, failed = stance_kernel(
+            p, self._ordered_rows, f, float(share_a), self.max_condition,
+            self.distributors["A"].tol, forces, residual)
+        fallback = failed != 0
+        for bit, name, share in ((1, "A", share_a), (2, "B", 1.0 - share_a)):
+            if failed & bit:
                 # Singular or badly conditioned tripod: the flagged least-squares fallback.
                 result = self.distributors[name].distribute(p[self.tripods[name]], share * f)
                 forces[self.tripods[name]] = result.forces
-                part = result.residual
-                admissible &= result.admissible
-                fallback = True
-            residual += part
-            condition = max(condition, c)
+                residual += result.residual
+                admissible = admissible and result.admissible
         return StanceForces(forces, admissible, fallback, residual, condition,
                             forces[:, FZ] < 0.0)
