@@ -145,6 +145,22 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
     assert "limited to speed 0.800 m/s" in planner_log
 
 
+def test_ctrl_c_stops_all_three_nodes_cleanly_mid_run(graph, ros_node):
+    """SIGINT while the loop runs: every node exits with status 0, and no callback
+    publishes into a shut-down context (no traceback, no FATAL log)."""
+    procs, logs = graph
+    w = Watcher(ros_node)
+    try:
+        assert w.walk(0.3, 0.0, 0.0, until_t=1.0)
+    finally:
+        w.close()
+    codes = {name: stop(p) for name, p in procs.items()}
+    assert codes == {name: 0 for name in procs}, codes
+    for name in procs:
+        text = (logs / f"{name}.log").read_text()
+        assert "Traceback" not in text and "FATAL" not in text, text[-2000:]
+
+
 SHORT = textwrap.dedent("""
     name: backend_check
     duration: 3.0

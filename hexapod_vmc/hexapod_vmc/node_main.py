@@ -1,21 +1,24 @@
 """The shared ``main()`` of the project's nodes (ROS 2 demo pattern).
 
-init / spin / except (KeyboardInterrupt, ExternalShutdownException) / finally destroy +
-try_shutdown. A ValueError raised while the node starts (a bad parameter, a model that
-does not match the config) is printed with the node's name and exits with status 2.
-A node may define ``done`` (stop spinning when true) and ``on_shutdown()`` (called once
-at the end, also after Ctrl-C; the ROS context may already be shut down then, so it
-should only log or write files).
+init / spin on one executor / finally on_shutdown, destroy and try_shutdown. SIGINT
+(Ctrl-C) and SIGTERM stop the spin loop between callbacks and the node exits with status
+0. A ValueError raised while the node starts (a bad parameter, a model that does not
+match the config) is printed with the node's name and exits with status 2. A node may
+define ``done`` (stop spinning when true) and ``on_shutdown()`` (called once at the end,
+also after Ctrl-C, while the ROS context is still valid). ``HEXAPOD_PROFILE_DIR=DIR``
+writes a cProfile of the node's run to ``DIR/<node>.prof``.
 """
 
 from __future__ import annotations
 
+import signal
 import sys
 from typing import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
@@ -35,7 +38,13 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
 
 
 def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
+    # SIGINT / SIGTERM end the spin loop here, between callbacks, with the ROS context
+    # still valid: a callback never publishes into a context that Ctrl-C already shut
+    # down, and on_shutdown() can still log and close files.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
     code = 0
     try:
@@ -44,7 +53,7 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
         # the node (and rebuild its wait set) on every call.
         executor = make_executor()
         executor.add_node(node)
-        while rclpy.ok() and not getattr(node, "done", False):
+        while rclpy.ok() and not stop and not getattr(node, "done", False):
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -58,6 +67,8 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
                 shutdown()
             node.destroy_node()
         rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     if code:
         raise SystemExit(code)
 
