@@ -6,7 +6,9 @@ The same straight-walking scenario (0.3 m/s) three ways, side by side in one run
   2. the in-process backend (simulator class + gait planner + controller, one loop);
   3. the ros backend in lockstep (simulator, planner, controller as three processes);
 plus the controller's per-tick compute time (planner + controller, median and p99) and,
-in realtime mode, the fraction of control ticks whose torques arrived late.
+in realtime mode, the fraction of control ticks whose torques arrived late. The ros
+runs are made twice: with normal scheduling and with the nodes under SCHED_FIFO
+(``--sched-priority``, default 20; needs root / CAP_SYS_NICE, skipped otherwise).
 Real-time factor = simulated time / wall time.
 """
 
@@ -71,18 +73,23 @@ def controller_tick_times(seconds: float = 4.0) -> np.ndarray:
     return np.array(times)
 
 
-def realtime_lateness(seconds: float) -> tuple[int, int, int]:
-    """(ticks, late, missing) of a realtime-paced run of the three nodes."""
+def realtime_lateness(seconds: float, prio: int = 0) -> tuple[int, int, int]:
+    """(ticks, late, missing) of a realtime-paced run of the three nodes (SCHED_FIFO
+    priority ``prio`` for the simulator and controller, prio - 5 for the planner)."""
     exe = lambda n: str(Path(sys.prefix) / "bin" / n)  # noqa: E731
     env = dict(os.environ, PYTHONUNBUFFERED="1")
+    sched = lambda p: ["-p", f"sched_priority:={p}"] if prio else []  # noqa: E731
     with tempfile.TemporaryDirectory() as tmp:
         logs = [open(Path(tmp) / f"{n}.log", "w") for n in ("p", "c", "s")]
-        procs = [subprocess.Popen([exe("gait_planner")], stdout=logs[0], stderr=subprocess.STDOUT, env=env),
-                 subprocess.Popen([exe("controller"), "--ros-args", "-p", "sync_tolerance:=0.01"],
+        procs = [subprocess.Popen([exe("gait_planner"), "--ros-args", *sched(max(1, prio - 5))],
+                                  stdout=logs[0], stderr=subprocess.STDOUT, env=env),
+                 subprocess.Popen([exe("controller"), "--ros-args", "-p", "sync_tolerance:=0.01",
+                                   *sched(prio)],
                                   stdout=logs[1], stderr=subprocess.STDOUT, env=env)]
         time.sleep(2.0)
         sim = subprocess.Popen([exe("simulator"), "--ros-args", "-p", "pacing:=realtime",
-                                "-p", f"max_sim_time:={seconds}", "-p", "watchdog_timeout:=1.0"],
+                                "-p", f"max_sim_time:={seconds}", "-p", "watchdog_timeout:=1.0",
+                                *sched(prio)],
                                stdout=logs[2], stderr=subprocess.STDOUT, env=env)
         sim.wait(timeout=seconds * 10 + 120)
         for p in procs:
@@ -93,12 +100,24 @@ def realtime_lateness(seconds: float) -> tuple[int, int, int]:
     return (int(m.group(1)), int(m.group(2)), int(m.group(3))) if m else (0, 0, 0)
 
 
+def can_use_fifo() -> bool:
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except PermissionError:
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--sched-priority", type=int, default=20,
+                        help="SCHED_FIFO priority of the second ros runs (0: skip them)")
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    prio = args.sched_priority if args.sched_priority and can_use_fifo() else 0
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench_walk.yaml"
         path.write_text(SCENARIO.format(duration=args.seconds))
@@ -106,6 +125,7 @@ def main() -> None:
         rtf_bare = bare(args.seconds)
         m_in, _ = run_inprocess(sc)
         m_ros, _ = run_ros(sc, Path(tmp) / "ros")
+        m_fifo = run_ros(sc, Path(tmp) / "ros_fifo", sched_priority=prio)[0] if prio else None
     ticks = controller_tick_times()
     print(f"{args.seconds:.0f} s straight walking at 0.3 m/s; real-time factor (sim / wall):")
     print(f"  bare MuJoCo, zero torque      {rtf_bare:8.1f}")
@@ -113,13 +133,24 @@ def main() -> None:
           f"({m_in['real_time_factor'] / rtf_bare:.3f} x bare)")
     print(f"  ros backend, lockstep         {m_ros['real_time_factor']:8.2f}   "
           f"({m_ros['real_time_factor'] / m_in['real_time_factor']:.3f} x in-process)")
-    print(f"  same metrics both backends:   {m_in['displacement'] == m_ros['displacement']}")
+    if m_fifo is not None:
+        print(f"  ros lockstep, SCHED_FIFO {prio:2d}   {m_fifo['real_time_factor']:8.2f}   "
+              f"({m_fifo['real_time_factor'] / m_ros['real_time_factor']:.2f} x normal "
+              f"scheduling)")
+    else:
+        print("  ros lockstep, SCHED_FIFO      (skipped: not permitted or --sched-priority 0)")
+    same = m_in["displacement"] == m_ros["displacement"] and (
+        m_fifo is None or m_fifo["displacement"] == m_in["displacement"])
+    print(f"  same metrics all backends:    {same}")
     print(f"planner + controller per tick: median {np.median(ticks) * 1e6:.0f} us, "
           f"p99 {np.percentile(ticks, 99) * 1e6:.0f} us")
-    n, late, missing = realtime_lateness(min(args.seconds, 10.0))
-    if n:
-        print(f"realtime mode, {n} ticks: late {late} ({100 * late / n:.1f} %), "
-              f"missing {missing} ({100 * missing / n:.1f} %)")
+    for label, p in (("normal scheduling", 0), (f"SCHED_FIFO {prio}", prio)):
+        if label != "normal scheduling" and not prio:
+            continue
+        n, late, missing = realtime_lateness(min(args.seconds, 10.0), p)
+        if n:
+            print(f"realtime mode, {label}, {n} ticks: late {late} ({100 * late / n:.1f} %), "
+                  f"missing {missing} ({100 * missing / n:.1f} %)")
 
 
 if __name__ == "__main__":

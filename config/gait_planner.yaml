@@ -4,6 +4,7 @@
 gait_planner:
   ros__parameters:
     robot_config: ""   # robot description YAML; empty = built-in (= config/robot.yaml)
+    sched_priority: 0  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling (needs CAP_SYS_NICE)
     max_speed: 0.8   # speed command limit (the tested top speed) [m/s, range [0.0, 3.0]]
     max_turn_rate: 1.5   # turn rate command limit [rad/s, range [0.0, 6.0]]
     accel_limit: 1.0   # rate limit of the desired body velocity [m/s^2, range [0.01, 50.0]]

@@ -32,3 +32,4 @@ simulator:
     start_subscribers: []      # hold the first state until e.g. ["/odom:2"] are matched
     robot_config: ""           # robot description YAML; empty = built-in (= config/robot.yaml)
     model_path: ""             # MJCF file; empty = packaged hexapod_sim/models/hexapod.xml
+    sched_priority: 0  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling (needs CAP_SYS_NICE)

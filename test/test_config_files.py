@@ -36,7 +36,8 @@ def test_controller_yaml_mirrors_declared_gains():
     from hexapod_vmc.core.pendulum_balance import BalanceParams
 
     expected = {**declared(StanceGains, "stance."), **declared(SwingGains, "swing."),
-                **declared(BalanceParams, "balance."), "robot_config": "", "sync_tolerance": 0.0}
+                **declared(BalanceParams, "balance."), "robot_config": "", "sync_tolerance": 0.0,
+                "sched_priority": 0}
     assert params == expected
 
 
@@ -44,7 +45,8 @@ def test_gait_planner_yaml_mirrors_declared_params():
     from hexapod_vmc.core.gait_planner import GaitParams, TrackingParams
 
     assert ros_params("gait_planner.yaml", "gait_planner") == {
-        **declared(GaitParams), **declared(TrackingParams, "tracking."), "robot_config": ""}
+        **declared(GaitParams), **declared(TrackingParams, "tracking."), "robot_config": "",
+        "sched_priority": 0}
 
 
 def test_robot_config_matches_thesis_numbers():
@@ -77,5 +79,5 @@ def test_simulator_yaml_mirrors_declared_defaults():
         for f in dataclasses.fields(cls):
             value = f.default
             declared[f.name] = list(value) if isinstance(value, tuple) else value
-    extra = {"robot_config": "", "model_path": ""}
+    extra = {"robot_config": "", "model_path": "", "sched_priority": 0}
     assert params == {**declared, **extra}

@@ -5,6 +5,7 @@ backend against the in-process one."""
 from __future__ import annotations
 
 import math
+import os
 import textwrap
 
 import pytest
@@ -173,17 +174,33 @@ SHORT = textwrap.dedent("""
 """)
 
 
-def test_ros_backend_matches_inprocess(tmp_path):
+def fifo_permitted() -> bool:
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except PermissionError:
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
+@pytest.mark.parametrize("sched_priority", [0, 20])
+def test_ros_backend_matches_inprocess(tmp_path, sched_priority):
     """Lockstep makes the three-process run compute on the same numbers as the
-    in-process loop: the metrics agree to 1e-9 (in practice they are identical)."""
+    in-process loop: the metrics agree to 1e-9 (in practice they are identical), also
+    with the nodes under SCHED_FIFO (where the system permits it)."""
     from hexapod_sim.scenario.inprocess import run_inprocess
     from hexapod_sim.scenario.ros_backend import run_ros
     from hexapod_sim.scenario.spec import load_scenario
 
+    if sched_priority and not fifo_permitted():
+        pytest.skip("SCHED_FIFO needs CAP_SYS_NICE")
     path = tmp_path / "backend_check.yaml"
     path.write_text(SHORT)
     sc = load_scenario(path)
-    ros_m, _ = run_ros(sc, tmp_path / "ros")
+    ros_m, _ = run_ros(sc, tmp_path / "ros", sched_priority=sched_priority)
+    if sched_priority:
+        log = (tmp_path / "ros" / "logs" / "controller.log").read_text()
+        assert f"threads run under SCHED_FIFO, priority {sched_priority}" in log
     inp_m, _ = run_inprocess(sc)
     assert not inp_m["fell"] and inp_m["gait_cycles"] >= 8
 

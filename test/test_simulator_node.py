@@ -183,6 +183,7 @@ def test_realtime_publishes_at_the_configured_rates(tmp_path, probe, ros_node):
                          "[1e-05, 0.01]]): Invalid parameter value (-0.5)"),
     ({"odom_rate_hz": 300.0}, "parameter 'odom_rate_hz' = 300.0 Hz must divide"),
     ({"pacing": "fast"}, "parameter 'pacing' = 'fast' must be lockstep or realtime"),
+    ({"sched_priority": 120}, "parameter 'sched_priority': Invalid parameter value (120)"),
 ])
 def test_bad_parameter_stops_start_up_with_its_name(params, message):
     out = subprocess.run([executable("simulator"), *ros_args(params)], capture_output=True,

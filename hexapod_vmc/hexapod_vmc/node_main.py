@@ -7,22 +7,29 @@ match the config) is printed with the node's name and exits with status 2. A nod
 define ``done`` (stop spinning when true) and ``on_shutdown()`` (called once at the end,
 also after Ctrl-C, while the ROS context is still valid). ``HEXAPOD_PROFILE_DIR=DIR``
 writes a cProfile of the node's run to ``DIR/<node>.prof``.
+
+Every node also declares ``sched_priority`` (int, [0, 99], default 0): above 0 its
+threads (the Python thread and the DDS middleware's) run under SCHED_FIFO with that
+priority, as real-time control loops do (ROS 2 real-time guidance); 0 keeps normal
+scheduling. It needs CAP_SYS_NICE (root); without it the node warns and goes on.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from typing import Callable
 
 import rclpy
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
-    import os
     prof_dir = os.environ.get("HEXAPOD_PROFILE_DIR")
     if prof_dir:
         import cProfile
@@ -49,6 +56,7 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
     code = 0
     try:
         node = factory()
+        declare_sched_priority(node)
         # One executor for the node's life: rclpy.spin_once(node) would add and remove
         # the node (and rebuild its wait set) on every call.
         executor = make_executor()
@@ -73,12 +81,47 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
         raise SystemExit(code)
 
 
+def apply_sched_priority(priority: int) -> None:
+    """Run every thread of this process under SCHED_FIFO at ``priority`` (1-99), or
+    under normal scheduling (0). Threads started later inherit it. Raises ValueError for
+    a priority outside [0, 99] and PermissionError without CAP_SYS_NICE."""
+    if not (isinstance(priority, int) and 0 <= priority <= 99):
+        raise ValueError(f"parameter 'sched_priority' = {priority!r} must be an integer in "
+                         "[0, 99] (0: normal scheduling)")
+    policy = os.SCHED_FIFO if priority > 0 else os.SCHED_OTHER
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setscheduler(int(tid), policy, os.sched_param(priority))
+        except ProcessLookupError:
+            pass                            # the thread ended meanwhile
+
+
+def declare_sched_priority(node: Node) -> int:
+    """Declare the node's ``sched_priority`` parameter and apply it (module docstring)."""
+    try:
+        value = node.declare_parameter("sched_priority", 0, ParameterDescriptor(
+            description="SCHED_FIFO priority of the node's threads [-, range [0, 99]]; "
+                        "0 = normal scheduling; needs CAP_SYS_NICE",
+            integer_range=[IntegerRange(from_value=0, to_value=99, step=1)])).value
+    except (InvalidParameterValueException, InvalidParameterTypeException) as err:
+        raise ValueError(f"parameter 'sched_priority': {err} (an integer in [0, 99], "
+                         "0: normal scheduling)") from None
+    if value:
+        try:
+            apply_sched_priority(value)
+        except PermissionError:
+            node.get_logger().warning(f"sched_priority {value} refused by the system (needs "
+                                      "CAP_SYS_NICE); normal scheduling")
+            return 0
+        node.get_logger().info(f"threads run under SCHED_FIFO, priority {value}")
+    return value
+
+
 def uses_events_executor() -> bool:
     """Whether make_executor() gives the EventsExecutor (HEXAPOD_EXECUTOR unset or not
     "single"). It hands out every received message in arrival order; a node must then
     not take messages from a subscription itself (the executor would find the message
     gone and fail)."""
-    import os
     return os.environ.get("HEXAPOD_EXECUTOR", "events") != "single"
 
 

@@ -62,7 +62,7 @@ def scenario_files(args) -> list[Path]:
 
 
 def run_one(sc, out: Path, backend: str, bag: bool, video: bool, fps: float, show,
-            timeseries: bool = True) -> dict:
+            timeseries: bool = True, sched_priority: int = 0) -> dict:
     from .plots import plot_bag, plot_series, series_from_arrays
     first = sc.description.split(": ", 1)[-1].split("\n")[0][:90]
     title = f"{sc.name}: {first}"
@@ -80,7 +80,8 @@ def run_one(sc, out: Path, backend: str, bag: bool, video: bool, fps: float, sho
         if bag_dir is not None and bag_dir.exists():
             import shutil
             shutil.rmtree(bag_dir)
-        metrics, arrays = run_ros(sc, out, progress=show, bag=bag_dir)
+        metrics, arrays = run_ros(sc, out, progress=show, bag=bag_dir,
+                                  sched_priority=sched_priority)
         if bag_dir is not None:
             plot_bag(bag_dir, out / "plot.png", title)
             if video:
@@ -110,7 +111,8 @@ def run(args) -> int:
     for sc in scenarios:
         out = out_root if (args.flat and len(scenarios) == 1) else out_root / sc.name
         show = progress_bar(sc.name) if not args.quiet else None
-        metrics = run_one(sc, out, args.backend, args.bag, args.video, args.fps, show)
+        metrics = run_one(sc, out, args.backend, args.bag, args.video, args.fps, show,
+                          sched_priority=args.sched_priority)
         if show:
             show(1.0)
             sys.stderr.write("\n")
@@ -138,6 +140,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="ros backend: record a bag (DIR/<name>/bag) and plot it")
     r.add_argument("--video", action="store_true", help="also render DIR/<name>/video.mp4")
     r.add_argument("--fps", type=float, default=30.0, help="video frames per second of sim time")
+    r.add_argument("--sched-priority", type=int, default=0, metavar="N",
+                   help="ros backend: run the nodes under SCHED_FIFO priority N (1-99; needs "
+                        "root / CAP_SYS_NICE); 0 = normal scheduling")
     rp = sub.add_parser("report", help="run the scenarios and write report.md")
     rp.add_argument("files", nargs="*", help="scenario files (default: all)")
     rp.add_argument("--out", required=True, help="report folder")

@@ -92,8 +92,12 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
 
 def run_ros(scenario: Scenario, out: Path, progress=None,
             extra_args: dict[str, list[str]] | None = None,
-            bag: Path | None = None) -> tuple[dict, dict]:
+            bag: Path | None = None, sched_priority: int = 0) -> tuple[dict, dict]:
     """Run ``scenario`` through the three nodes; returns (metrics, recorded arrays).
+
+    ``sched_priority`` > 0 runs the nodes under SCHED_FIFO with that priority (their
+    ``sched_priority`` parameter) and this driver, which records the metrics, one below,
+    so it keeps up with them; it needs CAP_SYS_NICE (root).
 
     With ``bag``, the recorder node records all of the project's topics there (rosbag2,
     MCAP); it is started first and stopped last, so the bag holds the whole run.
@@ -101,7 +105,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     import rclpy
     import rclpy.executors
 
-    from hexapod_vmc.node_main import make_executor
+    from hexapod_vmc.node_main import apply_sched_priority, make_executor
     from rclpy.duration import Duration
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from builtin_interfaces.msg import Time
@@ -113,6 +117,13 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     extra_args = {k: list(v) for k, v in (extra_args or {}).items()}
+    if sched_priority:
+        # The simulator and the controller are the loop's critical path; the planner's
+        # plan is needed one tick later; the recorder and this driver must keep up with it.
+        for name, prio in (("simulator", sched_priority), ("controller", sched_priority),
+                           ("gait_planner", max(1, sched_priority - 5)),
+                           ("recorder", max(1, sched_priority - 5))):
+            extra_args.setdefault(name, []).extend(["-p", f"sched_priority:={prio}"])
     for key, value in scenario.planner.items():
         extra_args.setdefault("gait_planner", []).extend(["-p", f"{key}:={value}"])
     if scenario.balance:
@@ -130,6 +141,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     rclpy.init(context=context)
     node = rclpy.create_node("scenario_driver", context=context)
     executor = make_executor(context)
+    if sched_priority:
+        apply_sched_priority(max(1, sched_priority - 5))    # raises without CAP_SYS_NICE
     executor.add_node(node)
 
     def spin() -> None:
@@ -193,7 +206,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     procs = []
     try:
         if bag is not None:
-            procs.append((_start([_exe("recorder"), "--ros-args", "-p", f"output:={bag}"],
+            procs.append((_start([_exe("recorder"), "--ros-args", "-p", f"output:={bag}",
+                                  *extra_args.get("recorder", [])],
                                  logs / "recorder.log"), "recorder"))
         for name in ("gait_planner", "controller"):
             procs.append((_start([_exe(name), "--ros-args", *extra_args.get(name, [])],
@@ -251,6 +265,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         executor.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+        if sched_priority:
+            apply_sched_priority(0)
     wall = (state["last_wall"] or 0) - (state["first_wall"] or 0)
     rec = Recorder()
     missing = [k for k in range(ticks) if k * period_ns not in odoms or k * period_ns not in gaits
