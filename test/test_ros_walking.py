@@ -183,17 +183,20 @@ def fifo_permitted() -> bool:
     return True
 
 
-@pytest.mark.parametrize("sched_priority", [0, 20])
-def test_ros_backend_matches_inprocess(tmp_path, sched_priority):
+@pytest.mark.parametrize("sched_priority, executor", [(0, "events"), (20, "events"),
+                                                     (0, "single")])
+def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, executor):
     """Lockstep makes the three-process run compute on the same numbers as the
     in-process loop: the metrics agree to 1e-9 (in practice they are identical), also
-    with the nodes under SCHED_FIFO (where the system permits it)."""
+    with the nodes under SCHED_FIFO (where the system permits it) and on rclpy's
+    SingleThreadedExecutor (HEXAPOD_EXECUTOR=single) instead of the EventsExecutor."""
     from hexapod_sim.scenario.inprocess import run_inprocess
     from hexapod_sim.scenario.ros_backend import run_ros
     from hexapod_sim.scenario.spec import load_scenario
 
     if sched_priority and not fifo_permitted():
         pytest.skip("SCHED_FIFO needs CAP_SYS_NICE")
+    monkeypatch.setenv("HEXAPOD_EXECUTOR", executor)
     path = tmp_path / "backend_check.yaml"
     path.write_text(SHORT)
     sc = load_scenario(path)
