@@ -33,6 +33,7 @@ from hexapod_sim.simulator import HexapodSim, SimConfig
 from hexapod_vmc.core.gait_planner import GaitPlanner
 from hexapod_vmc.core.robot_config import RobotConfig
 from hexapod_vmc.core.walking_controller import WalkingController
+from hexapod_vmc.node_main import sched_fifo_permitted
 from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
 
 SCENARIO = """
@@ -100,15 +101,6 @@ def realtime_lateness(seconds: float, prio: int = 0) -> tuple[int, int, int]:
     return (int(m.group(1)), int(m.group(2)), int(m.group(3))) if m else (0, 0, 0)
 
 
-def can_use_fifo() -> bool:
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
-    except PermissionError:
-        return False
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return True
-
-
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seconds", type=float, default=20.0)
@@ -117,7 +109,7 @@ def main() -> None:
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    prio = args.sched_priority if args.sched_priority and can_use_fifo() else 0
+    prio = args.sched_priority if args.sched_priority and sched_fifo_permitted() else 0
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench_walk.yaml"
         path.write_text(SCENARIO.format(duration=args.seconds))

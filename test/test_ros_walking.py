@@ -5,7 +5,6 @@ backend against the in-process one."""
 from __future__ import annotations
 
 import math
-import os
 import textwrap
 
 import pytest
@@ -174,15 +173,6 @@ SHORT = textwrap.dedent("""
 """)
 
 
-def fifo_permitted() -> bool:
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
-    except PermissionError:
-        return False
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return True
-
-
 @pytest.mark.parametrize("sched_priority, executor", [(0, "events"), (20, "events"),
                                                      (0, "single")])
 def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, executor):
@@ -193,8 +183,9 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
     from hexapod_sim.scenario.inprocess import run_inprocess
     from hexapod_sim.scenario.ros_backend import run_ros
     from hexapod_sim.scenario.spec import load_scenario
+    from hexapod_vmc.node_main import sched_fifo_permitted
 
-    if sched_priority and not fifo_permitted():
+    if sched_priority and not sched_fifo_permitted():
         pytest.skip("SCHED_FIFO needs CAP_SYS_NICE")
     monkeypatch.setenv("HEXAPOD_EXECUTOR", executor)
     path = tmp_path / "backend_check.yaml"

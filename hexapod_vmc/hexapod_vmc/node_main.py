@@ -96,6 +96,16 @@ def apply_sched_priority(priority: int) -> None:
             pass                            # the thread ended meanwhile
 
 
+def sched_fifo_permitted() -> bool:
+    """Whether this process may use SCHED_FIFO (CAP_SYS_NICE); leaves it as it was."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except PermissionError:
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
 def declare_sched_priority(node: Node) -> int:
     """Declare the node's ``sched_priority`` parameter and apply it (module docstring)."""
     try:

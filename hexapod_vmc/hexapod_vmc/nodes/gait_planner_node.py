@@ -141,7 +141,7 @@ class GaitPlannerNode(Node):
             return True                 # nothing publishes a target: plan without tracking
         return ns in self.odoms and ns in self.targets
 
-    def _retry_pending(self, ns: int | None = None) -> None:
+    def _retry_pending(self) -> None:
         """Plan the waiting states in stamp order: each once its inputs are in, or, when a
         newer foot-contact message has come (its own was skipped: a decimated topic),
         with the newest older contacts. Deterministic in lockstep, where every state has
@@ -160,17 +160,17 @@ class GaitPlannerNode(Node):
     def contacts_callback(self, msg: FootContacts) -> None:
         ns = stamp_to_ns(msg.header.stamp)
         self.contacts.put(ns, list(msg.in_contact))
-        self._retry_pending(ns)
+        self._retry_pending()
 
     def odom_callback(self, msg: Odometry) -> None:
         ns = stamp_to_ns(msg.header.stamp)
         self.odoms.put(ns, msg)
-        self._retry_pending(ns)
+        self._retry_pending()
 
     def target_callback(self, msg: PointStamped) -> None:
         ns = stamp_to_ns(msg.header.stamp)
         self.targets.put(ns, msg)
-        self._retry_pending(ns)
+        self._retry_pending()
 
     def joint_callback(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
