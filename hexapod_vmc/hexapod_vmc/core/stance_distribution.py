@@ -229,6 +229,18 @@ class StanceForces:
     pulling: np.ndarray
 
 
+def _checked_inputs(p_BF, wrench, num_legs: int) -> tuple[np.ndarray, np.ndarray]:
+    """p_BF (num_legs, 3) and wrench (6,) as float arrays; ValueError naming the bad one."""
+    p = np.asarray(p_BF, dtype=float)
+    f = np.asarray(wrench, dtype=float)
+    if f.shape != (6,) or p.shape != (num_legs, 3) or not math.isfinite(f.sum() + p.sum()):
+        # NaN and inf propagate through the sums: one check for all the values.
+        if f.shape != (6,) or not np.all(np.isfinite(f)):
+            raise ValueError(f"wrench must be 6 finite values, got {f!r}")
+        raise ValueError(f"p_BF must be ({num_legs}, 3) finite foot positions, got {p_BF!r}")
+    return p, f
+
+
 class TripodDistributor:
     """Fast eq. 4.13 solve for one tripod; agrees with the general partitioned method.
 
@@ -249,23 +261,25 @@ class TripodDistributor:
         conditioned geometry (e.g. colinear feet) uses the least-squares fallback and is
         flagged, with the unproduced part of the wrench in ``residual``.
         """
-        p = np.asarray(p_BF, dtype=float)
-        f = np.asarray(wrench, dtype=float)
-        if f.shape != (6,) or p.shape != (3, 3) or not math.isfinite(f.sum() + p.sum()):
-            # NaN and inf propagate through the sums: one check for all 15 values.
-            if f.shape != (6,) or not np.all(np.isfinite(f)):
-                raise ValueError(f"wrench must be 6 finite values, got {f!r}")
-            raise ValueError(f"p_BF must be (3, 3) finite foot positions, got {p_BF!r}")
+        p, f = _checked_inputs(p_BF, wrench, 3)
         forces = np.zeros((3, 6))
         residual = np.zeros(6)
         condition, admissible = tripod_kernel(p, self.order, f, 1.0, self.max_condition,
                                               self.tol, forces, residual)
         if not condition <= self.max_condition:
-            result = solve_least_squares(tripod_model(p[self.order]), f, "tripod", self.tol)
-            forces[self.order] = result.forces
-            return Distribution(forces, result.method, True, result.admissible,
-                                result.residual, condition)
+            return self.fallback(p, f, condition)
         return Distribution(forces, "tripod", False, admissible, residual, condition)
+
+    def fallback(self, p_BF: np.ndarray, wrench: np.ndarray, condition: float = math.inf
+                 ) -> Distribution:
+        """The flagged least-squares solution (rows in the caller's order) for a tripod
+        whose 6 x 6 system is singular or worse than max_condition (``condition``)."""
+        result = solve_least_squares(tripod_model(p_BF[self.order]), wrench, "tripod",
+                                     self.tol)
+        forces = np.empty_like(result.forces)
+        forces[self.order] = result.forces
+        return Distribution(forces, result.method, True, result.admissible, result.residual,
+                            condition)
 
 
 class HexapodForceDistribution:
@@ -305,14 +319,7 @@ class HexapodForceDistribution:
         """
         if not (0.0 <= share_a <= 1.0):
             raise ValueError(f"share_a must lie in [0, 1], got {share_a!r}")
-        p = np.asarray(p_BF, dtype=float)
-        f = np.asarray(wrench, dtype=float)
-        if p.shape != (self.num_legs, 3) or f.shape != (6,) \
-                or not math.isfinite(f.sum() + p.sum()):
-            if f.shape != (6,) or not np.all(np.isfinite(f)):
-                raise ValueError(f"wrench must be 6 finite values, got {f!r}")
-            raise ValueError(f"p_BF must be ({self.num_legs}, 3) finite foot positions, "
-                             f"got {p_BF!r}")
+        p, f = _checked_inputs(p_BF, wrench, self.num_legs)
         forces = np.zeros((self.num_legs, 6))
         residual = np.zeros(6)
         condition, admissible, failed = stance_kernel(
@@ -322,7 +329,7 @@ class HexapodForceDistribution:
         for bit, name, share in ((1, "A", share_a), (2, "B", 1.0 - share_a)):
             if failed & bit:
                 # Singular or badly conditioned tripod: the flagged least-squares fallback.
-                result = self.distributors[name].distribute(p[self.tripods[name]], share * f)
+                result = self.distributors[name].fallback(p[self.tripods[name]], share * f)
                 forces[self.tripods[name]] = result.forces
                 residual += result.residual
                 admissible = admissible and result.admissible
