@@ -143,10 +143,9 @@ class HexapodSim:
         legs = self.robot.leg_names
         self.foot_geoms = np.array([m.geom(f"{leg}_foot").id for leg in legs])
         self.foot_sites = np.array([m.site(f"{leg}_foot").id for leg in legs])
-        self._foot_index = {int(g): i for i, g in enumerate(self.foot_geoms)}
         # geom id -> leg index, -1 for geoms that are not feet (vectorised lookup).
         self._leg_of_geom = np.full(self.model.ngeom, -1, dtype=int)
-        self._leg_of_geom[list(self._foot_index)] = list(self._foot_index.values())
+        self._leg_of_geom[self.foot_geoms] = np.arange(len(self.foot_geoms))
         self.pendulum_joint = m.joint("pendulum").id if self.config.pendulum else None
         self.target_mocap = (m.body_mocapid[m.body("target").id]
                              if self.config.target_path != "none" else None)

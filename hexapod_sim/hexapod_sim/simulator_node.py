@@ -133,12 +133,15 @@ class SimulatorNode(Node):
         self.done = False
 
         self.waits = []
+        # The state topics, by name: what start_subscribers may wait for, and what
+        # reliable readers must have acknowledged before the node exits.
         topics = {"/joint_states": self.pub_joints, "/odom": self.pub_odom,
                   "/hexapod/foot_contacts": self.pub_contacts, "/clock": self.pub_clock}
         if self.pub_pend is not None:
             topics["/hexapod/pendulum"] = self.pub_pend
         if self.pub_target is not None:
             topics["/hexapod/target"] = self.pub_target
+        self.state_publishers = topics
         for item in self.cfg.start_subscribers:
             topic, _, count = item.rpartition(":")
             if topic not in topics or not count.isdigit():
@@ -364,7 +367,7 @@ class SimulatorNode(Node):
         if self.done and rclpy.ok():
             # Finished at max_sim_time: let reliable readers (recorder, scenario driver)
             # acknowledge the last states before the writers go away with them.
-            for pub in (self.pub_odom, self.pub_joints, self.pub_contacts, self.pub_clock):
+            for pub in self.state_publishers.values():
                 pub.wait_for_all_acked(Duration(seconds=2.0))
         counts = ", ".join(f"{k}={v}" for k, v in self.counts.items())
         log_final(self, f"simulator stopped at t = {self.sim.data.time:.3f} s: {counts}")
