@@ -154,7 +154,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     pends: dict[int, float] = {}
     targets: dict[int, tuple] = {}
     sent = [-1]
-    state = {"clock": -1, "first_wall": None, "last_wall": None, "late": 0}
+    # newest: the stamp of the newest state (odometry) received [ns].
+    state = {"newest": -1, "first_wall": None, "last_wall": None, "late": 0}
 
     def stamp(ns: int) -> Time:
         return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
@@ -163,7 +164,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         while sent[0] < min(tick, ticks - 1):
             sent[0] += 1
             ns = sent[0] * period_ns
-            if ns <= state["clock"]:
+            if ns <= state["newest"]:
                 state["late"] += 1      # the planner may already have planned that tick
             speed, heading, turn = timeline.command(ns * 1e-9)
             msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn)
@@ -175,7 +176,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         # (a /clock subscription would wake this process once more per tick).
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         odoms[ns] = msg
-        state["clock"] = ns
+        state["newest"] = ns
         now = time.perf_counter()
         if state["first_wall"] is None:
             state["first_wall"] = now
@@ -252,12 +253,12 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
 
         while not have_last():
             spin()
-            if state["clock"] < last_ns:
+            if state["newest"] < last_ns:
                 _check_alive(procs, logs, finished_ok=("simulator",))
-            if state["clock"] != last_progress[1]:
-                last_progress = (time.monotonic(), state["clock"])
+            if state["newest"] != last_progress[1]:
+                last_progress = (time.monotonic(), state["newest"])
             elif time.monotonic() - last_progress[0] > STALL_TIMEOUT:
-                raise RuntimeError(f"the run stalled at t = {state['clock'] * 1e-9:.3f} s; "
+                raise RuntimeError(f"the run stalled at t = {state['newest'] * 1e-9:.3f} s; "
                                    f"see {logs}")
     finally:
         for proc, _ in reversed(procs):
