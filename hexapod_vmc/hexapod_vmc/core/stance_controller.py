@@ -88,21 +88,23 @@ class StanceOutput:
     wrench_scale: float = 1.0  # fraction of the wrench beyond weight support applied
 
 
+@kernel
+def roll_pitch_yaw_kernel(R):  # pragma: no cover - compiled
+    """roll_pitch_yaw() of a (3, 3) float array."""
+    r20 = max(-1.0, min(1.0, R[2, 0]))
+    return (math.atan2(R[2, 1], R[2, 2]), -math.asin(r20), math.atan2(R[1, 0], R[0, 0]))
+
+
 def roll_pitch_yaw(R: np.ndarray) -> tuple[float, float, float]:
     """Z-Y-X Euler angles (roll about x, pitch about y, yaw about z) [rad] of R_WB."""
-    r20 = max(-1.0, min(1.0, float(R[2, 0])))
-    return (math.atan2(float(R[2, 1]), float(R[2, 2])), -math.asin(r20),
-            math.atan2(float(R[1, 0]), float(R[0, 0])))
+    return roll_pitch_yaw_kernel(np.asarray(R, dtype=float))
 
 
 @kernel
 def heading_frame_kernel(R_WB, v_B, w_B, R_HB, twist_H):  # pragma: no cover - compiled
     """Fills R_HB (3, 3) = R_WH(yaw)^T R_WB and twist_H (2, 3) = [v; w] in {H}; returns
-    (roll, pitch, yaw) as roll_pitch_yaw does."""
-    r20 = max(-1.0, min(1.0, R_WB[2, 0]))
-    roll = math.atan2(R_WB[2, 1], R_WB[2, 2])
-    pitch = -math.asin(r20)
-    yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
+    (roll, pitch, yaw) of R_WB."""
+    roll, pitch, yaw = roll_pitch_yaw_kernel(R_WB)
     cy, sy = math.cos(yaw), math.sin(yaw)
     for j in range(3):
         R_HB[0, j] = cy * R_WB[0, j] + sy * R_WB[1, j]
