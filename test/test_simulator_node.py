@@ -198,13 +198,21 @@ def test_reset_push_pendulum_and_target_over_ros(tmp_path, probe, ros_node):
 
     from hexapod_msgs.msg import BodyPush
 
-    seen = {"pend": None, "target": None, "odom": None}
+    seen = {"pend": None, "target": None, "odom": None, "origin_at_0": False}
+
+    def on_odom(m):
+        seen["odom"] = m
+        # Kept as a flag: the probe answers at once, so the state at t = 0 is soon
+        # followed by newer ones.
+        if ns(m.header.stamp) == 0 and abs(m.pose.pose.position.y) < 1e-9:
+            seen["origin_at_0"] = True
+
     subs = [
         ros_node.create_subscription(JointState, "/hexapod/pendulum",
                                      lambda m: seen.__setitem__("pend", m), 10),
         ros_node.create_subscription(PointStamped, "/hexapod/target",
                                      lambda m: seen.__setitem__("target", m), 10),
-        ros_node.create_subscription(Odometry, "/odom", lambda m: seen.__setitem__("odom", m), 10),
+        ros_node.create_subscription(Odometry, "/odom", on_odom, 10),
     ]
     push_pub = ros_node.create_publisher(BodyPush, "/hexapod/push", 10)
     proc, log = start_sim(tmp_path, watchdog_timeout=60.0, pendulum=True,
@@ -225,10 +233,10 @@ def test_reset_push_pendulum_and_target_over_ros(tmp_path, probe, ros_node):
         # Reset: back to the initial pose (at the origin, time 0).
         client = ros_node.create_client(Trigger, "/hexapod/reset")
         assert client.wait_for_service(timeout_sec=30)
+        seen["origin_at_0"] = False         # the body is at y > 0.005 now
         future = client.call_async(Trigger.Request())
         assert spin_until(ros_node, future.done, 30) and future.result().success
-        assert spin_until(ros_node, lambda: abs(seen["odom"].pose.pose.position.y) < 1e-9
-                          and ns(seen["odom"].header.stamp) == 0, 30)
+        assert spin_until(ros_node, lambda: seen["origin_at_0"], 30)
         ros_node.destroy_client(client)
     finally:
         probe.answer = 0
