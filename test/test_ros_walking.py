@@ -20,13 +20,19 @@ from hexapod_msgs.msg import GaitCommand, WalkCommand  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
+LONG_TIMEOUT = 60.0     # s, the planner's command_timeout while the test commands
+MAX_SPEED = 0.8         # m/s, GaitParams.max_speed (documented default)
 
 
 @pytest.fixture
 def graph(tmp_path):
     """Planner, controller and simulator (lockstep) as three processes."""
     procs = {
-        "gait_planner": start([executable("gait_planner")], tmp_path / "gait_planner.log"),
+        # The test publishes its commands from a process that shares two cores with the
+        # loop (which runs faster than real time): a long command_timeout keeps a
+        # starved test from stopping the robot. The silence check sets it to 0.5 s.
+        "gait_planner": start([executable("gait_planner"), *ros_args(
+            {"command_timeout": LONG_TIMEOUT})], tmp_path / "gait_planner.log"),
         "controller": start([executable("controller")], tmp_path / "controller.log"),
         "simulator": start([executable("simulator"), *ros_args(
             {"watchdog_timeout": 60.0, "start_subscribers":
@@ -60,10 +66,21 @@ class Watcher:
         return (self.odom.header.stamp.sec + self.odom.header.stamp.nanosec * 1e-9
                 if self.odom else -1.0)
 
-    def walk(self, speed, heading, turn, until_t: float, timeout: float = 600.0) -> bool:
-        """Publish the command (zero stamp: at once) while the sim runs to ``until_t``."""
+    def position(self):
+        p = self.odom.pose.pose.position
+        return p.x, p.y, p.z
+
+    def walk(self, speed, heading, turn, duration: float, timeout: float = 600.0) -> bool:
+        """Publish the command (zero stamp: at once) until the planner has taken it, then
+        keep publishing for ``duration`` of simulated time from that moment.
+
+        The moment and the pose there are kept in ``t_go`` and ``start``, so checks do not
+        depend on how long the command took to arrive (the loop does not wait for it).
+        """
         msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn)
+        expected = min(speed, MAX_SPEED)
         last = [-1.0]
+        self.t_go = None
 
         # The first command must reach the planner: wait until it has matched.
         spin_until(self.node, lambda: self.pub.get_subscription_count() >= 1, 30)
@@ -72,7 +89,12 @@ class Watcher:
             if self.t() - last[0] >= 0.1 or last[0] < 0:
                 self.pub.publish(msg)
                 last[0] = max(self.t(), 0.0)
-            return self.t() >= until_t
+            if (self.t_go is None and self.gait is not None and self.odom is not None
+                    and self.gait.command.speed == pytest.approx(expected)
+                    and self.gait.command.heading == pytest.approx(heading)
+                    and self.gait.command.turn_rate == pytest.approx(turn)):
+                self.t_go, self.start = self.t(), self.position()
+            return self.t_go is not None and self.t() >= self.t_go + duration
         return spin_until(self.node, publish_and_check, timeout)
 
     def close(self):
@@ -96,10 +118,13 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
     procs, logs = graph
     w = Watcher(ros_node)
     try:
-        assert w.walk(0.3, 0.0, 0.0, until_t=4.0), (logs / "simulator.log").read_text()[-2000:]
-        p = w.odom.pose.pose.position
-        assert p.x >= 0.5 and abs(p.y) <= 0.2 * p.x          # walked forward, >= 0.5 m
-        assert 0.12 <= p.z <= 0.18                          # standing tall, not fallen
+        # 4 s after the planner took the command (0.3 m/s, from standing).
+        assert w.walk(0.3, 0.0, 0.0, duration=4.0), (logs / "simulator.log").read_text()[-2000:]
+        x, y, z = w.position()
+        dx, dy = x - w.start[0], y - w.start[1]
+        # walked forward, >= 0.5 m
+        assert dx >= 0.5 and abs(dy) <= 0.2 * dx, (w.t_go, w.start, (x, y, z), w.t())
+        assert 0.12 <= z <= 0.18                            # standing tall, not fallen
         assert w.gait.command.speed == pytest.approx(0.3)
 
         # Gains can be changed while running; out-of-range values are refused.
@@ -113,10 +138,12 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
         # A NaN command is rejected (the last good one stays); an out-of-range speed is
         # limited to max_speed.
         w.pub.publish(WalkCommand(speed=float("nan"), heading=0.0, turn_rate=0.0))
-        assert w.walk(5.0, 0.0, 0.0, until_t=w.t() + 0.5)
-        assert w.gait.command.speed == pytest.approx(0.8)     # GaitParams.max_speed
+        assert w.walk(5.0, 0.0, 0.0, duration=0.5)      # waits for speed == max_speed
+        assert w.gait.command.speed == pytest.approx(MAX_SPEED)
 
-        # Silence: after command_timeout (0.5 s) the robot stops and stands.
+        # Silence: after command_timeout (set to 0.5 s while running) the robot stops and
+        # stands.
+        assert set_param(ros_node, "gait_planner", "command_timeout", 0.5).successful
         t_stop = w.t()
         assert spin_until(ros_node, lambda: w.t() >= t_stop + 2.5, 600)
         assert w.gait.body_velocity.x == 0.0 and w.gait.yaw_rate == 0.0
@@ -128,14 +155,17 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
         # robot walks again from the origin. (The watchdog only steps after 60 s.)
         from std_srvs.srv import Trigger
 
+        assert set_param(ros_node, "gait_planner", "command_timeout", LONG_TIMEOUT).successful
+
         client = ros_node.create_client(Trigger, "/hexapod/reset")
         assert client.wait_for_service(timeout_sec=30)
         future = client.call_async(Trigger.Request())
         assert spin_until(ros_node, future.done, 30) and future.result().success
         ros_node.destroy_client(client)
         assert spin_until(ros_node, lambda: w.t() < 0.5, 30)
-        assert w.walk(0.3, 0.0, 0.0, until_t=2.0, timeout=50)
-        assert w.odom.pose.pose.position.x >= 0.2
+        assert w.walk(0.3, 0.0, 0.0, duration=2.0, timeout=50)
+        assert abs(w.start[0]) <= 0.05                      # the planner began at the origin
+        assert w.position()[0] - w.start[0] >= 0.2
     finally:
         w.close()
     for p in procs.values():
@@ -151,7 +181,7 @@ def test_ctrl_c_stops_all_three_nodes_cleanly_mid_run(graph, ros_node):
     procs, logs = graph
     w = Watcher(ros_node)
     try:
-        assert w.walk(0.3, 0.0, 0.0, until_t=1.0)
+        assert w.walk(0.3, 0.0, 0.0, duration=1.0)
     finally:
         w.close()
     codes = {name: stop(p) for name, p in procs.items()}
