@@ -4,7 +4,8 @@ Publishes (stamps are simulation time):
   /joint_states            sensor_msgs/JointState       every control tick
   /odom                    nav_msgs/Odometry            pose in "odom", twist in "base_link"
   /hexapod/foot_contacts   hexapod_msgs/FootContacts    foot switches, positions, forces
-  /clock                   rosgraph_msgs/Clock          every control tick
+  /clock                   rosgraph_msgs/Clock          every control tick (while it has
+                                                        subscribers)
   /hexapod/pendulum        sensor_msgs/JointState       with the pendulum option
   /hexapod/target          geometry_msgs/PointStamped   with a target path
   /diagnostics             diagnostic_msgs/DiagnosticArray  counters, once a second
@@ -345,9 +346,10 @@ class SimulatorNode(Node):
             fc.position = [Point(x=x, y=y, z=z) for x, y, z in s.p_WF.tolist()]
             fc.force = [Vector3(x=x, y=y, z=z) for x, y, z in s.f_contact_W.tolist()]
             self.pub_contacts.publish(fc)
-        clock = Clock()
-        clock.clock = stamp
-        self.pub_clock.publish(clock)
+        if self.pub_clock.get_subscription_count():     # nodes with use_sim_time, bags
+            clock = Clock()
+            clock.clock = stamp
+            self.pub_clock.publish(clock)
 
     def publish_diagnostics(self) -> None:
         status = DiagnosticStatus()

@@ -15,7 +15,7 @@ from hexapod_vmc.core.gait_planner import GaitPlanner, GaitParams
 from hexapod_vmc.core.robot_config import RobotConfig
 from hexapod_vmc.core.stance_controller import StanceGains
 from hexapod_vmc.core.swing_controller import SwingGains
-from hexapod_vmc.core.walking_controller import WalkingController
+from hexapod_vmc.core.walking_controller import WalkingController, warm_up_kernels
 from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
 
 from ..simulator import HexapodSim, SimConfig
@@ -68,6 +68,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     if sim_out is not None:
         sim_out.append(sim)
     previous_plan = None
+    warm_up_kernels(robot)      # as the nodes do at start-up: not timed
     wall0 = time.perf_counter()
     for k in range(ticks):
         s = sim.state()

@@ -7,6 +7,12 @@ counts any that were not), schedules pushes the same way,
 and records /odom, /hexapod/gait_command and /hexapod/pendulum by stamp. Node logs go to
 ``<out>/logs/``.
 
+A command goes out when it changes and otherwise every ``keepalive_ticks`` (well inside
+the planner's command_timeout): the planner holds a command until the next one, so it
+plans as if it had one every tick (the in-process loop sets it every tick). The
+recorded topics are taken as serialized messages (only the stamp is read on arrival)
+and deserialized after the run, so recording costs the loop little.
+
 Start order: planner and controller first; once the planner's subscription to
 /hexapod/walk_command is matched, the first commands are sent and the simulator starts.
 """
@@ -15,6 +21,7 @@ from __future__ import annotations
 
 import os
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -26,6 +33,7 @@ from .metrics import Recorder, compute_metrics
 from .spec import Scenario
 
 LEAD_TICKS = 500            # commands go out 1 s of simulated time ahead
+KEEPALIVE_MAX_TICKS = 50    # an unchanged command is re-sent at least every 0.1 s
 START_TIMEOUT = 120.0       # bound on start-up (discovery), not a timing assertion
 STALL_TIMEOUT = 60.0        # no progress for this long means a node died
 
@@ -61,6 +69,28 @@ def _check_alive(procs: list, logs: Path, finished_ok: tuple = ()) -> None:
             tail = (logs / f"{name}.log").read_text(errors="replace").strip().splitlines()[-5:]
             raise RuntimeError(f"{name} exited with status {proc.returncode}: "
                                + " | ".join(tail))
+
+
+def raw_stamp_ns(data: bytes) -> int:
+    """header.stamp [ns] of a serialized message whose first field is std_msgs/Header.
+
+    CDR (little-endian, as Fast DDS writes on x86): a 4-byte encapsulation header, then
+    header.stamp.sec (int32) and header.stamp.nanosec (uint32). Other encodings raise
+    ValueError (tested against rclpy's deserialize_message).
+    """
+    if len(data) < 12 or data[:2] != b"\x00\x01":
+        raise ValueError(f"not a little-endian CDR message: {bytes(data[:4])!r}")
+    sec, nanosec = struct.unpack_from("<iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+def keepalive_ticks(scenario: Scenario, period: float) -> int:
+    """Ticks between re-sends of an unchanged command: a quarter of the planner's
+    command_timeout (the scenario's, or the default), at most KEEPALIVE_MAX_TICKS."""
+    from hexapod_vmc.core.gait_planner import GaitParams
+
+    timeout = float(scenario.planner.get("command_timeout", GaitParams().command_timeout))
+    return max(1, min(KEEPALIVE_MAX_TICKS, int(timeout / (4 * period))))
 
 
 def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Path:
@@ -113,6 +143,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import JointState
 
+    from rclpy.serialization import deserialize_message
+
     from hexapod_msgs.msg import BodyPush, GaitCommand, WalkCommand
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -149,11 +181,14 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         executor.spin_once(timeout_sec=0.05)
     pub_cmd = node.create_publisher(WalkCommand, "/hexapod/walk_command", 1000)
     pub_push = node.create_publisher(BodyPush, "/hexapod/push", 10)
-    odoms: dict[int, Odometry] = {}
-    gaits: dict[int, GaitCommand] = {}
-    pends: dict[int, float] = {}
-    targets: dict[int, tuple] = {}
+    # Serialized messages by stamp [ns], deserialized after the run.
+    odoms: dict[int, bytes] = {}
+    gaits: dict[int, bytes] = {}
+    pends: dict[int, bytes] = {}
+    targets: dict[int, bytes] = {}
     sent = [-1]
+    keepalive = keepalive_ticks(scenario, period_ns * 1e-9)
+    last_cmd = {"command": None, "tick": -keepalive}
     # newest: the stamp of the newest state (odometry) received [ns].
     state = {"newest": -1, "first_wall": None, "last_wall": None, "late": 0}
 
@@ -164,17 +199,21 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         while sent[0] < min(tick, ticks - 1):
             sent[0] += 1
             ns = sent[0] * period_ns
+            command = timeline.command(ns * 1e-9)
+            if command == last_cmd["command"] and sent[0] - last_cmd["tick"] < keepalive:
+                continue                # the planner still holds it
             if ns <= state["newest"]:
                 state["late"] += 1      # the planner may already have planned that tick
-            speed, heading, turn = timeline.command(ns * 1e-9)
+            speed, heading, turn = command
             msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn)
             msg.header.stamp = stamp(ns)
             pub_cmd.publish(msg)
+            last_cmd["command"], last_cmd["tick"] = command, sent[0]
 
-    def on_odom(msg: Odometry) -> None:
+    def on_odom(msg: bytes) -> None:
         # Odometry comes every tick in lockstep; it also drives the commands and progress
         # (a /clock subscription would wake this process once more per tick).
-        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        ns = raw_stamp_ns(msg)
         odoms[ns] = msg
         state["newest"] = ns
         now = time.perf_counter()
@@ -185,24 +224,23 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         if progress is not None and (ns // period_ns) % 250 == 0:
             progress(min(1.0, ns * 1e-9 / scenario.duration))
 
-    def on_gait(msg: GaitCommand) -> None:
-        gaits[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg
+    def on_gait(msg: bytes) -> None:
+        gaits[raw_stamp_ns(msg)] = msg
 
-    def on_pend(msg: JointState) -> None:
-        pends[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg.position[0]
+    def on_pend(msg: bytes) -> None:
+        pends[raw_stamp_ns(msg)] = msg
 
     # KEEP_ALL (reliable): lockstep does not wait for this driver, so a bounded queue could
     # drop samples when the machine is busy; with KEEP_ALL none is lost.
     keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(Odometry, "/odom", on_odom, keep_all)
-    node.create_subscription(GaitCommand, "/hexapod/gait_command", on_gait, keep_all)
-    node.create_subscription(JointState, "/hexapod/pendulum", on_pend, keep_all)
+    node.create_subscription(Odometry, "/odom", on_odom, keep_all, raw=True)
+    node.create_subscription(GaitCommand, "/hexapod/gait_command", on_gait, keep_all, raw=True)
+    node.create_subscription(JointState, "/hexapod/pendulum", on_pend, keep_all, raw=True)
 
-    def on_target(msg) -> None:
-        targets[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = (
-            msg.point.x, msg.point.y)
+    def on_target(msg: bytes) -> None:
+        targets[raw_stamp_ns(msg)] = msg
 
-    node.create_subscription(PointStamped, "/hexapod/target", on_target, keep_all)
+    node.create_subscription(PointStamped, "/hexapod/target", on_target, keep_all, raw=True)
 
     procs = []
     try:
@@ -276,16 +314,23 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     if missing:
         raise RuntimeError(f"the driver missed the state or plan of {len(missing)} ticks "
                            f"(first at t = {missing[0] * 0.002:.3f} s); see {logs}")
+    nan = float("nan")
     for k in range(ticks):
         ns = k * period_ns
-        od, gc = odoms[ns], gaits[ns]
+        od = deserialize_message(odoms[ns], Odometry)
+        gc = deserialize_message(gaits[ns], GaitCommand)
+        pendulum = deserialize_message(pends[ns], JointState).position[0] if ns in pends else nan
+        if ns in targets:
+            point = deserialize_message(targets[ns], PointStamped).point
+            target = (point.x, point.y)
+        else:
+            target = (nan, nan)
         p, o = od.pose.pose.position, od.pose.pose.orientation
         lin, ang = od.twist.twist.linear, od.twist.twist.angular
         rec.add(ns * 1e-9, (p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (lin.x, lin.y, lin.z),
                 (ang.x, ang.y, ang.z), (gc.command.speed, gc.command.heading,
                                         gc.command.turn_rate),
-                gc.walk_state, gc.cycles, pends.get(ns, float("nan")),
-                targets.get(ns, (float("nan"), float("nan"))))
+                gc.walk_state, gc.cycles, pendulum, target)
     arrays = rec.arrays()
     metrics = compute_metrics(arrays, scenario, wall)
     # Commands sent after their tick had started: the run may then differ from the

@@ -120,3 +120,32 @@ class WalkingController:
         return ControlOutput(tau, stance_out.wrench_B, forces, saturated,
                              stance_out.stance.admissible, stance_out.stance.fallback,
                              stance_out.stance.pulling & plan.stance, stance_out.wrench_scale)
+
+
+def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.002) -> None:
+    """Load the compiled kernels before the first real state arrives.
+
+    numba reads a kernel from its cache on the first call, and the first call in a
+    process also sets up numba itself (about 0.5 s in all): without this it happens in
+    the first control tick. A throwaway planner and controller run ``seconds`` of a
+    robot whose stance feet drift backward as in walking, with the foot switches
+    following the plan, so double support, lift and swing (stance and swing paths) are
+    all called. Nothing of it is kept.
+    """
+    from .gait_planner import GaitPlanner
+
+    planner, ctl = GaitPlanner(robot), WalkingController(robot)
+    p_nom = np.array(robot.nominal_foot_positions, dtype=float)
+    planner.set_command(0.3, 0.0, 0.0, 0.0)
+    contact = np.ones(len(p_nom), dtype=bool)
+    eye, zero = np.eye(3), np.zeros(3)
+    for k in range(int(round(seconds / period))):
+        feet = p_nom.copy()
+        feet[:, 0] -= min(0.3 * k * period, 0.04)
+        q = ctl.kin.inverse(feet)
+        meas = Measurement(time=k * period, q=q, qd=np.zeros_like(q),
+                           height=robot.nominal_height, R_WB=eye, v_B=zero, w_B=zero,
+                           contact=contact)
+        plan = planner.update(meas)
+        ctl.update(meas, plan)
+        contact = np.asarray(plan.stance, dtype=bool)

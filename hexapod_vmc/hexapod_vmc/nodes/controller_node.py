@@ -5,9 +5,12 @@ joint state and odometry (same header.stamp) are in, runs one control tick (thes
 3-5) with the gait command planned from the previous state (see "Plan latency"): the
 stance controller (eq. 5.1, force distribution, eq. 4.5) on the stance legs and the swing
 controller (eq. 5.2, eq. 4.1) on the swing legs, with torque limits.
-Publishes /hexapod/joint_torques (hexapod_msgs/JointTorques, stamp = the state's) and
+Publishes /hexapod/joint_torques (hexapod_msgs/JointTorques, stamp = the state's; its
+optional ``name`` is left empty, the order is the fixed joint order) and
 /hexapod/vmc_state (hexapod_msgs/VmcState: body wrench, per-leg forces, torques,
-saturation and admissibility flags).
+saturation and admissibility flags), every tick while it has subscribers (a bag
+recorder, a plot; with none the message is not built).
+The compiled kernels are loaded at start-up (``warm_up_kernels``), not in the first tick.
 
 Parameters: every stance gain as ``stance.<name>`` and swing gain as ``swing.<name>``
 (units and ranges in the descriptions and config/controller.yaml); they can be changed
@@ -41,7 +44,7 @@ from ..core.pendulum_balance import BalanceParams
 from ..core.robot_config import load_robot_config
 from ..core.stance_controller import StanceGains
 from ..core.swing_controller import SwingGains
-from ..core.walking_controller import WalkingController
+from ..core.walking_controller import WalkingController, warm_up_kernels
 from ..msg_conversions import measurement_from_msgs, msg_to_plan, output_to_vmc_state
 from ..node_main import run_node
 from ..ros_conversions import stamp_to_ns
@@ -74,6 +77,7 @@ class ControllerNode(Node):
         self.tolerance_ns = int(self.get_parameter("sync_tolerance").value * 1e9)
         self.controller = WalkingController(robot, self.stance_gains, self.swing_gains,
                                             self.balance)
+        warm_up_kernels(robot)
         self.robot = robot
         self.leg_names = list(robot.leg_names)
         self.joint_names = list(robot.joint_names)
@@ -160,11 +164,12 @@ class ControllerNode(Node):
             return
         cmd = JointTorques()
         cmd.header.stamp = js.header.stamp
-        cmd.name = self.joint_names
         cmd.effort = out.torques.tolist()
         self.pub_tau.publish(cmd)
         self.answered_ns = ns
-        self.pub_state.publish(output_to_vmc_state(out, plan, js.header.stamp, self.leg_names))
+        if self.pub_state.get_subscription_count():
+            self.pub_state.publish(output_to_vmc_state(out, plan, js.header.stamp,
+                                                       self.leg_names))
         self.ticks += 1
         if out.saturated.any():
             self.get_logger().warning(f"torque limit reached on {int(out.saturated.sum())} "

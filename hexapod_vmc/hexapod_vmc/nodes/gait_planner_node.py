@@ -33,6 +33,7 @@ from hexapod_msgs.msg import FootContacts, GaitCommand, WalkCommand
 
 from ..core.gait_planner import GaitParams, GaitPlanner, TrackingParams
 from ..core.robot_config import load_robot_config
+from ..core.walking_controller import warm_up_kernels
 from ..msg_conversions import measurement_from_msgs, plan_to_msg
 from ..node_main import run_node, uses_events_executor
 from ..ros_conversions import measurement_from_state, stamp_to_ns
@@ -50,6 +51,7 @@ class GaitPlannerNode(Node):
         params = declare_config(self, GaitParams)
         tracking = declare_config(self, TrackingParams, prefix="tracking.")
         self.planner = GaitPlanner(robot, params, tracking)
+        warm_up_kernels(robot)      # compiled kernels loaded now, not in the first tick
         self.leg_names = list(robot.leg_names)
         self.pub = self.create_publisher(GaitCommand, "/hexapod/gait_command", LOOP_PUBLISHER_DEPTH)
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)

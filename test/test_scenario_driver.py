@@ -1,0 +1,89 @@
+"""Parts of the ros backend's scenario driver that the closed-loop tests do not isolate:
+the stamp read from serialized messages, the command keep-alive, and the kernel
+warm-up the nodes run at start-up."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from geometry_msgs.msg import PointStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from hexapod_msgs.msg import GaitCommand  # noqa: E402
+from hexapod_sim.scenario.ros_backend import keepalive_ticks, raw_stamp_ns  # noqa: E402
+from hexapod_sim.scenario.spec import load_scenario  # noqa: E402
+
+
+
+@pytest.mark.parametrize("msg_type", [Odometry, GaitCommand, JointState, PointStamped])
+@pytest.mark.parametrize("sec, nanosec", [(0, 0), (0, 2_000_000), (17, 999_999_999),
+                                          (2**31 - 1, 123)])
+def test_raw_stamp_is_the_header_stamp(msg_type, sec, nanosec):
+    """The stamp read from the serialized bytes equals the one rclpy serialized, with
+    variable-length fields (frame ids, names) present."""
+    msg = msg_type()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    msg.header.frame_id = "odom" * 7
+    if msg_type is JointState:
+        msg.name = ["a", "bb"]
+        msg.position = [1.0, 2.0]
+    assert raw_stamp_ns(serialize_message(msg)) == sec * 1_000_000_000 + nanosec
+
+
+def test_raw_stamp_refuses_other_encodings():
+    data = bytearray(serialize_message(Odometry()))
+    data[1] = 0x00          # big-endian CDR
+    with pytest.raises(ValueError, match="little-endian CDR"):
+        raw_stamp_ns(bytes(data))
+    with pytest.raises(ValueError, match="little-endian CDR"):
+        raw_stamp_ns(b"\x00\x01\x00")
+
+
+def test_keepalive_stays_well_inside_the_command_timeout(tmp_path):
+    def scenario(extra: str = ""):
+        path = tmp_path / "s.yaml"
+        path.write_text(textwrap.dedent(f"""
+            name: k
+            duration: 1.0
+            timeline:
+              - {{t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}}
+            {extra}
+        """))
+        return load_scenario(path)
+
+    assert keepalive_ticks(scenario(), 0.002) == 50              # default timeout 0.5 s
+    small = scenario("planner: {command_timeout: 0.02}")
+    assert keepalive_ticks(small, 0.002) * 0.002 <= 0.02 / 4 + 1e-12
+    tiny = scenario("planner: {command_timeout: 0.01}")
+    assert keepalive_ticks(tiny, 0.002) == 1
+
+
+def test_warm_up_loads_every_per_tick_kernel():
+    """After warm_up_kernels, a new process has a compiled signature for every kernel
+    the planner and the controller call per tick (none is loaded in the first tick)."""
+    code = textwrap.dedent("""
+        import numba
+        from hexapod_vmc.core import gait_planner, kinematics, stance_controller
+        from hexapod_vmc.core import stance_distribution, walking_controller
+        from hexapod_vmc.core.robot_config import RobotConfig
+        walking_controller.warm_up_kernels(RobotConfig())
+        for mod, names in ((kinematics, ["foot_kinematics_kernel"]),
+                           (gait_planner, ["support_margin_kernel", "lag_kernel",
+                                           "swing_targets_kernel"]),
+                           (stance_distribution, ["stance_kernel"]),
+                           (stance_controller, ["heading_frame_kernel", "body_wrench_kernel"]),
+                           (walking_controller, ["joint_torques_kernel"])):
+            for name in names:
+                print(name, len(getattr(mod, name).signatures))
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    counts = dict(line.split() for line in out.splitlines())
+    assert len(counts) == 8 and all(int(n) >= 1 for n in counts.values()), counts
