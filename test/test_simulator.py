@@ -201,3 +201,33 @@ def test_terrain_box_supports_a_foot():
     s = sim.state()
     assert s.contact[0] and s.p_WF[0, 2] == pytest.approx(0.03 + 0.005, abs=0.004)
     assert s.p_WF[1:, 2].max() < 0.03                 # the others on the floor or in the air
+
+
+def test_decoded_contact_forces_equal_mj_contact_force():
+    """The vectorised pyramid decoding gives mj_contactForce's contact-frame force (to
+    1e-12 N) for every foot contact of a walk with a turn and a sideways component."""
+    from hexapod_vmc.core.gait_planner import GaitPlanner
+    from hexapod_vmc.core.walking_controller import WalkingController
+    from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
+
+    robot = RobotConfig()
+    sim = HexapodSim(robot)
+    planner, ctl = GaitPlanner(robot), WalkingController(robot)
+    planner.set_command(0.4, 0.3, 0.2, 0.0)
+    checked, swinging = 0, 0
+    for _ in range(750):
+        s = sim.state()
+        swinging += not s.contact.all()
+        m, d = sim.model, sim.data
+        rows = np.arange(d.ncon)
+        if rows.size:
+            ref = np.empty((rows.size, 6))
+            for i in rows.tolist():
+                mujoco.mj_contactForce(m, d, i, ref[i])
+            np.testing.assert_allclose(sim._contact_forces(rows), ref[:, :3], rtol=0,
+                                       atol=1e-12)
+            checked += rows.size
+        meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
+                                      quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B, s.contact)
+        sim.step(ctl.update(meas, planner.update(meas)).torques)
+    assert checked > 2000 and swinging > 100        # feet were lifted and put down

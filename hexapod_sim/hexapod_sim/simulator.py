@@ -243,17 +243,41 @@ class HexapodSim:
             leg1, leg2 = self._leg_of_geom[con.geom1], self._leg_of_geom[con.geom2]
             rows = np.flatnonzero((leg1 >= 0) | (leg2 >= 0))
             if rows.size:
-                f6 = np.empty((rows.size, 6))
-                for k, i in enumerate(rows.tolist()):
-                    mujoco.mj_contactForce(m, d, i, f6[k])
+                f_C = self._contact_forces(rows)
                 # The normal points from geom1 to geom2: the force on geom1 is minus it.
                 on_geom1 = leg1[rows] >= 0
                 legs = np.where(on_geom1, leg1[rows], leg2[rows])
                 sign = np.where(on_geom1, -1.0, 1.0)
-                f_W = np.einsum("ki,kij->kj", f6[:, :3], con.frame[rows].reshape(-1, 3, 3))
+                f_W = np.einsum("ki,kij->kj", f_C, con.frame[rows].reshape(-1, 3, 3))
                 np.add.at(forces, legs, sign[:, None] * f_W)
         normal = forces[:, 2]
         return normal > self.config.contact_threshold, forces
+
+    def _contact_forces(self, rows: np.ndarray) -> np.ndarray:
+        """(k, 3) force of each contact in ``rows`` in its contact frame (normal first), as
+        mj_contactForce gives it.
+
+        With the model's pyramidal friction cone and condim 3 (the feet), the force is
+        decoded from the four pyramid-edge forces in efc_force at once: normal = their
+        sum, tangential_i = mu_i * (f_2i - f_2i+1) (MuJoCo's pyramid edges n +- mu_i t_i).
+        Other cones or dimensions call mj_contactForce per contact.
+        """
+        m, d = self.model, self.data
+        con = d.contact
+        adr, dim = con.efc_address[rows], con.dim[rows]
+        if m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL and np.all(dim == 3):
+            active = adr >= 0           # contacts beyond the margin have no constraint
+            f = d.efc_force[adr[active, None] + np.arange(4)]
+            mu = con.friction[rows[active], :2]
+            out = np.zeros((rows.size, 3))
+            out[active, 0] = f.sum(axis=1)
+            out[active, 1] = mu[:, 0] * (f[:, 0] - f[:, 1])
+            out[active, 2] = mu[:, 1] * (f[:, 2] - f[:, 3])
+            return out
+        f6 = np.empty((rows.size, 6))
+        for k, i in enumerate(rows.tolist()):
+            mujoco.mj_contactForce(m, d, i, f6[k])
+        return f6[:, :3]
 
     def state(self) -> SimState:
         m, d = self.model, self.data
