@@ -203,9 +203,9 @@ def test_terrain_box_supports_a_foot():
     assert s.p_WF[1:, 2].max() < 0.03                 # the others on the floor or in the air
 
 
-def test_decoded_contact_forces_equal_mj_contact_force():
-    """The vectorised pyramid decoding gives mj_contactForce's contact-frame force (to
-    1e-12 N) for every foot contact of a walk with a turn and a sideways component."""
+def test_compiled_foot_forces_equal_mj_contact_force():
+    """The compiled pyramid decoding gives the foot forces that mj_contactForce per
+    contact gives (to 1e-12 N), during a walk with a turn and a sideways component."""
     from hexapod_vmc.core.gait_planner import GaitPlanner
     from hexapod_vmc.core.walking_controller import WalkingController
     from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
@@ -218,16 +218,26 @@ def test_decoded_contact_forces_equal_mj_contact_force():
     for _ in range(750):
         s = sim.state()
         swinging += not s.contact.all()
-        m, d = sim.model, sim.data
-        rows = np.arange(d.ncon)
-        if rows.size:
-            ref = np.empty((rows.size, 6))
-            for i in rows.tolist():
-                mujoco.mj_contactForce(m, d, i, ref[i])
-            np.testing.assert_allclose(sim._contact_forces(rows), ref[:, :3], rtol=0,
+        if sim.data.ncon:
+            np.testing.assert_allclose(s.f_contact_W, sim._foot_forces_general(), rtol=0,
                                        atol=1e-12)
-            checked += rows.size
+            checked += 1
         meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
                                       quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B, s.contact)
         sim.step(ctl.update(meas, planner.update(meas)).torques)
-    assert checked > 2000 and swinging > 100        # feet were lifted and put down
+    assert checked > 700 and swinging > 100        # feet were lifted and put down
+
+
+def test_foot_forces_with_an_elliptic_cone_use_mj_contact_force():
+    """Another friction cone takes the general path (mj_contactForce): standing under a
+    joint PD, the ground reaction forces still carry the weight."""
+    sim = HexapodSim(CFG, SimConfig(initial_drop=0.01))
+    sim.model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    sim._pyramidal = False          # as the constructor finds it for this model
+    q0 = sim.nominal_joint_angles()
+    for _ in range(1500):
+        s = sim.state()
+        sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)
+    s = sim.state()
+    assert s.contact.all()
+    assert s.f_contact_W[:, 2].sum() == pytest.approx(sum(sim.model.body_mass) * 9.81, rel=1e-3)

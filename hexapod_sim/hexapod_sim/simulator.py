@@ -20,12 +20,47 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hexapod_vmc.core.jit import kernel
 from hexapod_vmc.core.kinematics import LegKinematics
 from hexapod_vmc.core.params import param, validate
 from hexapod_vmc.core.robot_config import RobotConfig
 
 from .model import BASE_BODY, build_model, check_model
 
+
+
+@kernel
+def foot_forces_kernel(geom1, geom2, efc_address, dim, friction, frame, efc_force,
+                       leg_of_geom, forces_W):  # pragma: no cover (compiled)
+    """Ground reaction force on each foot in {W} [N], summed over its contacts, into
+    ``forces_W`` (6, 3); returns False (and leaves the rest to the caller) if a foot
+    contact is not a condim-3 contact.
+
+    The contact-frame force is decoded from the four pyramid-edge forces in efc_force
+    (pyramidal cone: edges n +- mu_i t_i, so normal = their sum and tangential_i =
+    mu_i (f_2i - f_2i+1)), as mj_contactForce does; ``frame`` rows are the contact axes
+    (normal first) in {W}. The normal points from geom1 to geom2, so the force on geom1
+    is minus it. A contact beyond its margin (no constraint rows) carries no force.
+    """
+    forces_W[:] = 0.0
+    for i in range(geom1.shape[0]):
+        leg1, leg2 = leg_of_geom[geom1[i]], leg_of_geom[geom2[i]]
+        if leg1 < 0 and leg2 < 0:
+            continue
+        if dim[i] != 3:
+            return False
+        a = efc_address[i]
+        if a < 0:
+            continue
+        f0, f1, f2, f3 = efc_force[a], efc_force[a + 1], efc_force[a + 2], efc_force[a + 3]
+        fn = f0 + f1 + f2 + f3
+        ft1 = friction[i, 0] * (f0 - f1)
+        ft2 = friction[i, 1] * (f2 - f3)
+        leg, sign = (leg1, -1.0) if leg1 >= 0 else (leg2, 1.0)
+        for j in range(3):
+            forces_W[leg, j] += sign * (fn * frame[i, j] + ft1 * frame[i, 3 + j]
+                                        + ft2 * frame[i, 6 + j])
+    return True
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -145,6 +180,7 @@ class HexapodSim:
         self.foot_sites = np.array([m.site(f"{leg}_foot").id for leg in legs])
         # geom id -> leg index, -1 for geoms that are not feet (vectorised lookup).
         self._leg_of_geom = np.full(self.model.ngeom, -1, dtype=int)
+        self._pyramidal = self.model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._leg_of_geom[self.foot_geoms] = np.arange(len(self.foot_geoms))
         self.pendulum_joint = m.joint("pendulum").id if self.config.pendulum else None
         self.target_mocap = (m.body_mocapid[m.body("target").id]
@@ -237,47 +273,34 @@ class HexapodSim:
         """(6,) contact flags and (6, 3) ground reaction forces on the feet in {W} [N]."""
         m, d = self.model, self.data
         forces = np.zeros((len(self.foot_geoms), 3))
-        ncon = d.ncon
-        if ncon:
+        if d.ncon:
             con = d.contact
-            leg1, leg2 = self._leg_of_geom[con.geom1], self._leg_of_geom[con.geom2]
-            rows = np.flatnonzero((leg1 >= 0) | (leg2 >= 0))
-            if rows.size:
-                f_C = self._contact_forces(rows)
-                # The normal points from geom1 to geom2: the force on geom1 is minus it.
-                on_geom1 = leg1[rows] >= 0
-                legs = np.where(on_geom1, leg1[rows], leg2[rows])
-                sign = np.where(on_geom1, -1.0, 1.0)
-                f_W = np.einsum("ki,kij->kj", f_C, con.frame[rows].reshape(-1, 3, 3))
-                np.add.at(forces, legs, sign[:, None] * f_W)
+            if not (self._pyramidal and foot_forces_kernel(
+                    con.geom1, con.geom2, con.efc_address, con.dim, con.friction, con.frame,
+                    d.efc_force, self._leg_of_geom, forces)):
+                forces = self._foot_forces_general()
         normal = forces[:, 2]
         return normal > self.config.contact_threshold, forces
 
-    def _contact_forces(self, rows: np.ndarray) -> np.ndarray:
-        """(k, 3) force of each contact in ``rows`` in its contact frame (normal first), as
-        mj_contactForce gives it.
-
-        With the model's pyramidal friction cone and condim 3 (the feet), the force is
-        decoded from the four pyramid-edge forces in efc_force at once: normal = their
-        sum, tangential_i = mu_i * (f_2i - f_2i+1) (MuJoCo's pyramid edges n +- mu_i t_i).
-        Other cones or dimensions call mj_contactForce per contact.
-        """
+    def _foot_forces_general(self) -> np.ndarray:
+        """foot_contacts' forces through mj_contactForce per contact (any cone and
+        condim; the reference the compiled decoding is tested against)."""
         m, d = self.model, self.data
+        forces = np.zeros((len(self.foot_geoms), 3))
         con = d.contact
-        adr, dim = con.efc_address[rows], con.dim[rows]
-        if m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL and np.all(dim == 3):
-            active = adr >= 0           # contacts beyond the margin have no constraint
-            f = d.efc_force[adr[active, None] + np.arange(4)]
-            mu = con.friction[rows[active], :2]
-            out = np.zeros((rows.size, 3))
-            out[active, 0] = f.sum(axis=1)
-            out[active, 1] = mu[:, 0] * (f[:, 0] - f[:, 1])
-            out[active, 2] = mu[:, 1] * (f[:, 2] - f[:, 3])
-            return out
-        f6 = np.empty((rows.size, 6))
-        for k, i in enumerate(rows.tolist()):
-            mujoco.mj_contactForce(m, d, i, f6[k])
-        return f6[:, :3]
+        leg1, leg2 = self._leg_of_geom[con.geom1], self._leg_of_geom[con.geom2]
+        rows = np.flatnonzero((leg1 >= 0) | (leg2 >= 0))
+        if rows.size:
+            f6 = np.empty((rows.size, 6))
+            for k, i in enumerate(rows.tolist()):
+                mujoco.mj_contactForce(m, d, i, f6[k])
+            # The normal points from geom1 to geom2: the force on geom1 is minus it.
+            on_geom1 = leg1[rows] >= 0
+            legs = np.where(on_geom1, leg1[rows], leg2[rows])
+            sign = np.where(on_geom1, -1.0, 1.0)
+            f_W = np.einsum("ki,kij->kj", f6[:, :3], con.frame[rows].reshape(-1, 3, 3))
+            np.add.at(forces, legs, sign[:, None] * f_W)
+        return forces
 
     def state(self) -> SimState:
         m, d = self.model, self.data
