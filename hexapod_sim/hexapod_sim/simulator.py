@@ -180,8 +180,9 @@ class HexapodSim:
         self.foot_sites = np.array([m.site(f"{leg}_foot").id for leg in legs])
         # geom id -> leg index, -1 for geoms that are not feet (vectorised lookup).
         self._leg_of_geom = np.full(self.model.ngeom, -1, dtype=int)
-        self._pyramidal = self.model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._leg_of_geom[self.foot_geoms] = np.arange(len(self.foot_geoms))
+        self._pyramidal = self.model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+        self._warm_up_foot_forces()
         self.pendulum_joint = m.joint("pendulum").id if self.config.pendulum else None
         self.target_mocap = (m.body_mocapid[m.body("target").id]
                              if self.config.target_path != "none" else None)
@@ -189,7 +190,6 @@ class HexapodSim:
         self.kinematics = LegKinematics.from_config(self.robot)
         self._push_until = -1.0
         self._push_wrench = np.zeros(6)
-        self._force6 = np.zeros(6)
         self.reset()
 
     # Set-up ----------------------------------------------------------------------------
@@ -281,6 +281,19 @@ class HexapodSim:
                 forces = self._foot_forces_general()
         normal = forces[:, 2]
         return normal > self.config.contact_threshold, forces
+
+    def _warm_up_foot_forces(self) -> None:
+        """Load the compiled foot-force kernel now, not in the first tick. MuJoCo's contact
+        fields are strided views (one contact: contiguous), so both layouts are loaded,
+        on dummy contacts with no constraint rows (they add nothing)."""
+        forces = np.zeros((len(self.foot_geoms), 3))
+        for n in (1, 2):
+            ints = np.zeros((n, 2), dtype=np.int32)[:, 0]         # strided like d.contact
+            adr = np.full((n, 2), -1, dtype=np.int32)[:, 0]
+            dim = np.full((n, 2), 3, dtype=np.int32)[:, 0]
+            rows = np.zeros((n, 16))
+            foot_forces_kernel(ints, ints, adr, dim, rows[:, :5], rows[:, 5:14],
+                               self.data.efc_force, self._leg_of_geom, forces)
 
     def _foot_forces_general(self) -> np.ndarray:
         """foot_contacts' forces through mj_contactForce per contact (any cone and
