@@ -1,4 +1,5 @@
-# Controller -> anyone, one per control tick: what the virtual model controllers did.
+# Controller -> anyone, one per control tick while the topic has subscribers (the
+# controller does not build it for nobody): what the virtual model controllers did.
 # Frame: base_link. Units: N, N*m.
 # header.stamp: the stamp of the state the torques were computed from.
 
