@@ -16,6 +16,7 @@ from ros_helpers import executable, ros_args, spin_until, start, stop
 
 rclpy = pytest.importorskip("rclpy")
 from hexapod_msgs.msg import JointTorques, WalkCommand  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -134,7 +135,9 @@ def test_signal_closes_the_bag_with_matching_counts(tmp_path, ros_node, signame)
         assert spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 60)
         for i in range(300):
             pub.publish(WalkCommand(speed=i * 0.001, heading=-0.5, turn_rate=0.25))
-        spin_until(ros_node, lambda: False, 1.5)   # let the recorder take them in
+        # The recorder's reader holds them all (acknowledged); the signal may come before
+        # its callbacks have run: it writes what it received before closing the bag.
+        assert pub.wait_for_all_acked(Duration(seconds=60))
     finally:
         os.killpg(proc.pid, getattr(signal, signame))
         assert proc.wait(timeout=30) == 0, (tmp_path / "recorder.log").read_text()
@@ -144,6 +147,32 @@ def test_signal_closes_the_bag_with_matching_counts(tmp_path, ros_node, signame)
     assert [m.speed for _, _, m in msgs] == [i * 0.001 for i in range(300)]
     assert all(m.heading == -0.5 and m.turn_rate == 0.25 for _, _, m in msgs)
     assert "bag closed" in (tmp_path / "recorder.log").read_text()
+
+
+def test_shutdown_writes_what_arrived_but_was_not_handed_out(tmp_path, ros_node):
+    """Messages DDS has delivered to the recorder but its executor has not run yet are
+    written at shutdown, not lost: here its executor never runs at all."""
+    from rclpy.parameter import Parameter
+
+    from hexapod_vmc.nodes.recorder_node import RecorderNode
+
+    bag = tmp_path / "bag"
+    rec = RecorderNode(parameter_overrides=[
+        Parameter("output", value=str(bag)),
+        Parameter("topics", value=["/hexapod/walk_command"])])
+    pub = ros_node.create_publisher(WalkCommand, "/hexapod/walk_command", 1000)
+    try:
+        assert spin_until(ros_node, lambda: pub.get_subscription_count() >= 1, 60)
+        for i in range(50):
+            pub.publish(WalkCommand(speed=i * 0.01))
+        assert pub.wait_for_all_acked(Duration(seconds=60))
+        assert rec.bag.counts.get("/hexapod/walk_command", 0) == 0    # none handed out yet
+        rec.on_shutdown()
+    finally:
+        rec.destroy_node()
+        ros_node.destroy_publisher(pub)
+    assert metadata_counts(bag) == {"/hexapod/walk_command": 50}
+    assert [m.speed for _, _, m in mcap_messages(bag)] == [i * 0.01 for i in range(50)]
 
 
 def test_sigkill_leaves_complete_chunks_readable(tmp_path, ros_node):

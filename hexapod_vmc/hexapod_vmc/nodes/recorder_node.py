@@ -10,8 +10,9 @@ Parameters:
   output    bag folder to create [path]; must not exist (default: rosbag2_<date-time>)
   topics    topics to record (default: all of this project's, see DEFAULT_TOPICS)
 
-On SIGINT or SIGTERM the bag is closed cleanly (message counts in metadata.yaml match
-the file). Written with the rosbags library (rosbag2 layout, MCAP storage); the MCAP file
+On SIGINT or SIGTERM the messages already received are written (also those the executor
+had not handed out yet) and the bag is closed cleanly (message counts in metadata.yaml
+match the file). Written with the rosbags library (rosbag2 layout, MCAP storage); the MCAP file
 is written in chunks of about 1 MiB and flushed twice a second, so after a hard kill
 (SIGKILL, power loss) everything up to the last complete chunk is still readable
 (metadata.yaml is then missing; ``ros2 bag reindex`` or the mcap tools recover it).
@@ -118,8 +119,9 @@ class BagRecorder:
 
 
 class RecorderNode(Node):
-    def __init__(self) -> None:
-        super().__init__("recorder")
+    def __init__(self, **node_options) -> None:
+        """``node_options`` go to rclpy's Node (e.g. parameter_overrides, context)."""
+        super().__init__("recorder", **node_options)
         self.declare_parameter("output", "", ParameterDescriptor(
             description="bag folder to create (must not exist); default rosbag2_<date-time>"))
         self.declare_parameter("topics", list(DEFAULT_TOPICS), ParameterDescriptor(
@@ -153,7 +155,24 @@ class RecorderNode(Node):
     def on_message(self, topic: str, data: bytes) -> None:
         self.bag.write(topic, self.get_clock().now().nanoseconds, data)
 
+    def drain(self) -> int:
+        """Write the messages DDS has already received but the executor has not handed out
+        yet; returns how many. Called at shutdown, so Ctrl-C loses nothing that arrived."""
+        n = 0
+        for sub in self.subs:
+            while True:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                if taken is None:
+                    break
+                self.on_message(sub.topic_name, taken[0])
+                n += 1
+        return n
+
     def on_shutdown(self) -> None:
+        drained = self.drain()
+        if drained:
+            self.get_logger().info(f"wrote {drained} messages received before the stop")
         self.bag.close()
         total = sum(self.bag.counts.values())
         log_final(self, f"bag closed: {self.bag.path} ({total} messages)")
