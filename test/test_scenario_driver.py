@@ -67,23 +67,21 @@ def test_keepalive_stays_well_inside_the_command_timeout(tmp_path):
 
 def test_warm_up_loads_every_per_tick_kernel():
     """After warm_up_kernels, a new process has a compiled signature for every kernel
-    the planner and the controller call per tick (none is loaded in the first tick)."""
+    the planner and the controller call from Python per tick (without pendulum
+    balancing): none is loaded in the first tick."""
     code = textwrap.dedent("""
         import numba
-        from hexapod_vmc.core import gait_planner, kinematics, stance_controller
-        from hexapod_vmc.core import stance_distribution, walking_controller
+        from hexapod_vmc.core import gait_planner, kinematics, walking_controller
         from hexapod_vmc.core.robot_config import RobotConfig
         walking_controller.warm_up_kernels(RobotConfig())
         for mod, names in ((kinematics, ["foot_kinematics_kernel"]),
                            (gait_planner, ["support_margin_kernel", "lag_kernel",
                                            "swing_targets_kernel"]),
-                           (stance_distribution, ["stance_kernel"]),
-                           (stance_controller, ["heading_frame_kernel", "body_wrench_kernel"]),
-                           (walking_controller, ["joint_torques_kernel"])):
+                           (walking_controller, ["control_tick_kernel"])):
             for name in names:
                 print(name, len(getattr(mod, name).signatures))
     """)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     counts = dict(line.split() for line in out.splitlines())
-    assert len(counts) == 8 and all(int(n) >= 1 for n in counts.values()), counts
+    assert len(counts) == 5 and all(int(n) >= 1 for n in counts.values()), counts

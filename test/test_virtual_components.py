@@ -191,3 +191,57 @@ def test_walking_controller_torques_are_stance_and_swing_jacobian_maps_with_limi
                                atol=1e-12)
     np.testing.assert_array_equal(out.saturated, np.abs(expected.reshape(-1)) > limit)
     assert out.saturated[3:6].any() and not out.saturated[list(range(0, 3))].any()
+
+
+def test_compiled_tick_equals_the_step_by_step_path_bit_for_bit():
+    """Along a walk with a turn and a sideways component (single and double support,
+    ticks where the unilateral limit scales the wrench), the one-call compiled tick gives
+    exactly what the step-by-step path gives, field for field."""
+    from hexapod_sim.simulator import HexapodSim
+    from hexapod_vmc.core.gait_planner import GaitPlanner
+    from hexapod_vmc.core.walking_controller import WalkingController
+    from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
+
+    sim = HexapodSim(CFG)
+    planner, ctl = GaitPlanner(CFG), WalkingController(CFG)
+    planner.set_command(0.4, 0.5, 0.3, 0.0)
+    scaled = double = 0
+    for _ in range(1500):
+        s = sim.state()
+        meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
+                                      quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B, s.contact)
+        plan = planner.update(meas)
+        fast, ref = ctl._update_compiled(meas, plan), ctl.update_steps(meas, plan)
+        assert fast is not None
+        for name in ("torques", "wrench_B", "leg_forces_B", "saturated", "pulling"):
+            np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), name)
+        assert (fast.admissible, fast.fallback, fast.wrench_scale) == (
+            ref.admissible, ref.fallback, ref.wrench_scale)
+        scaled += fast.wrench_scale < 1.0
+        double += 0.0 < plan.share_a < 1.0
+        sim.step(fast.torques)
+    assert scaled > 20 and double > 50
+
+
+def test_singular_tripod_leaves_the_tick_to_the_flagged_fallback():
+    """Colinear stance feet: the compiled call declines and update() gives the
+    step-by-step path's flagged least-squares result, with finite torques."""
+    from hexapod_vmc.core.gait_planner import GaitPlan, Measurement
+    from hexapod_vmc.core.gait_state_machine import WalkState
+    from hexapod_vmc.core.walking_controller import WalkingController
+
+    ctl = WalkingController(CFG)
+    feet = np.array(CFG.nominal_foot_positions, dtype=float)
+    a = list(CFG.tripod_indices("A"))                       # LF, RM, LR
+    feet[a] = [[0.1, 0.05, -0.12], [0.0, 0.05, -0.12], [-0.1, 0.05, -0.12]]   # one line
+    q = KIN.inverse(feet)
+    np.testing.assert_allclose(KIN.foot_positions(q)[a], feet[a], atol=1e-9)
+    stance = np.zeros(6, bool)
+    stance[a] = True
+    plan = GaitPlan(0.0, WalkState.B_SWING, stance, 1.0, (0.0, 0.0), 0.0, 0.15, 0.0, 0.0,
+                    feet, np.zeros((2, 3)), (0.0, 0.0), (0.0, 0.0), 0, 0)
+    meas = Measurement(0.0, q, np.zeros((6, 3)), 0.15, np.eye(3), np.zeros(3), np.zeros(3),
+                       stance.copy())
+    assert ctl._update_compiled(meas, plan) is None
+    out = ctl.update(meas, plan)
+    assert out.fallback and np.all(np.isfinite(out.torques))

@@ -43,14 +43,17 @@ class WalkState(enum.IntEnum):
     @property
     def swing_tripod(self) -> str | None:
         """"A", "B", or None in double support."""
-        if self == WalkState.DOUBLE_SUPPORT:
-            return None
-        return "B" if self <= WalkState.B_DOWN else "A"
+        return _SWING_TRIPOD[self]
 
     @property
     def phase(self) -> str:
-        return {0: "double_support", 1: "lift", 2: "swing", 3: "down",
-                4: "lift", 5: "swing", 6: "down"}[int(self)]
+        """"double_support", "lift", "swing" or "down"."""
+        return _PHASE[self]
+
+
+# By state number (looked up several times per tick).
+_SWING_TRIPOD = (None, "B", "B", "B", "A", "A", "A")
+_PHASE = ("double_support", "lift", "swing", "down", "lift", "swing", "down")
 
 
 @dataclass

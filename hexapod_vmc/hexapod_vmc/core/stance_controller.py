@@ -135,6 +135,19 @@ def body_wrench_kernel(x, twist_H, x_des, xdot_des, stiffness, damping, bias, fx
         wrench_B[3 + j] = w[3] * R_HB[0, j] + w[4] * R_HB[1, j] + w[5] * R_HB[2, j]
 
 
+@kernel
+def unilateral_scale_kernel(f0, f1, f_min):  # pragma: no cover - compiled
+    """Largest a in [0, 1] with f0 + a f1 >= f_min for every stance foot (normal forces
+    f0 of the weight-support wrench and f1 of the rest; see
+    StanceController._respect_unilateral)."""
+    alpha = 1.0
+    for i in range(f0.shape[0]):
+        a, b = f0[i], f1[i]
+        if b < 0.0 and a + alpha * b < f_min:
+            alpha = min(alpha, max(0.0, (f_min - a) / b))
+    return alpha
+
+
 class StanceController:
     """The stance tripod controller (eq. 5.1 + distribution + eq. 4.5) for all legs.
 
@@ -236,10 +249,7 @@ class StanceController:
         s0 = self.distribution.distribute(p_BF, base, share_a)
         f0 = s0.forces[legs, 2]
         f1 = stance.forces[legs, 2] - f0
-        alpha = 1.0
-        for a, b in zip(f0.tolist(), f1.tolist()):
-            if b < 0.0 and a + alpha * b < f_min:
-                alpha = min(alpha, max(0.0, (f_min - a) / b))
+        alpha = unilateral_scale_kernel(f0, f1, float(f_min))
         forces = s0.forces + alpha * (stance.forces - s0.forces)
         wrench = base + alpha * (wrench_B - base)
         residual = s0.residual + alpha * (stance.residual - s0.residual)
