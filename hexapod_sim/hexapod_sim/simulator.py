@@ -149,6 +149,14 @@ class SimState:
     p_W_target: np.ndarray
 
 
+def _as_index(ids: np.ndarray) -> slice | np.ndarray:
+    """``ids`` as a slice when they are consecutive, else the array itself."""
+    ids = np.asarray(ids)
+    if ids.size and np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size)):
+        return slice(int(ids[0]), int(ids[0]) + ids.size)
+    return ids
+
+
 class HexapodSim:
     """MuJoCo hexapod. ``step(tau)`` advances one control tick; ``state()`` reads it out.
 
@@ -171,6 +179,11 @@ class HexapodSim:
         self.qpos_adr = np.array([m.jnt_qposadr[m.joint(n).id] for n in names])
         self.qvel_adr = np.array([m.jnt_dofadr[m.joint(n).id] for n in names])
         self.actuator_ids = np.array([m.actuator(n).id for n in names])
+        # The same as slices when the ids are consecutive (they are in the packaged
+        # model): slicing is cheaper than fancy indexing, per tick.
+        self._q_index = _as_index(self.qpos_adr)
+        self._qd_index = _as_index(self.qvel_adr)
+        self._act_index = _as_index(self.actuator_ids)
         self.base_id = m.body(BASE_BODY).id
         root = m.body(BASE_BODY).jntadr[0]
         self.root_qpos = m.jnt_qposadr[root]
@@ -212,6 +225,7 @@ class HexapodSim:
             d.qpos[m.jnt_qposadr[self.pendulum_joint]] = self.config.pendulum_initial_angle
         self.tick = 0
         self._push_until = -1.0
+        self._pushing = False           # mj_resetData cleared xfrc_applied
         self._update_target()
         mujoco.mj_forward(m, d)
         return self.state()
@@ -227,16 +241,19 @@ class HexapodSim:
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (len(self.actuator_ids),):
             raise ValueError(f"tau must have {len(self.actuator_ids)} values, got {tau.shape}")
-        if not np.all(np.isfinite(tau)):
+        if not np.isfinite(tau).all():
             raise ValueError(f"tau holds non-finite values: {tau.tolist()}")
         m, d = self.model, self.data
-        d.ctrl[self.actuator_ids] = tau
+        d.ctrl[self._act_index] = tau
         for _ in range(self.config.substeps):
             if d.time < self._push_until:
                 d.xfrc_applied[self.base_id] = self._push_wrench
-            else:
+                self._pushing = True
+            elif self._pushing:
                 d.xfrc_applied[self.base_id] = 0.0
-            self._update_target()
+                self._pushing = False
+            if self.target_mocap is not None:
+                self._update_target()
             mujoco.mj_step(m, d)
         self.tick += 1
 
@@ -332,8 +349,8 @@ class HexapodSim:
                   else np.full(3, np.nan))
         return SimState(
             time=float(d.time), tick=self.tick,
-            q=d.qpos[self.qpos_adr].copy(), qd=d.qvel[self.qvel_adr].copy(),
-            tau=d.actuator_force[self.actuator_ids].copy(),
+            q=d.qpos[self._q_index].copy(), qd=d.qvel[self._qd_index].copy(),
+            tau=d.actuator_force[self._act_index].copy(),
             p_WB=d.qpos[r:r + 3].copy(), quat_WB=quat, R_WB=R_WB,
             v_W=v_W, w_W=R_WB @ w_B, v_B=R_WB.T @ v_W, w_B=w_B,
             p_WF=d.site_xpos[self.foot_sites].copy(), contact=contact, f_contact_W=forces,
