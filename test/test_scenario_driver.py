@@ -85,3 +85,30 @@ def test_warm_up_loads_every_per_tick_kernel():
                          check=True).stdout
     counts = dict(line.split() for line in out.splitlines())
     assert len(counts) == 5 and all(int(n) >= 1 for n in counts.values()), counts
+
+
+def test_nodes_keep_start_up_objects_out_of_full_collections(tmp_path):
+    """run_node freezes what start-up made before it spins: a full garbage collection
+    in a running node does not walk the modules, kernels and node (~25 ms otherwise)."""
+    code = textwrap.dedent("""
+        import gc
+        from rclpy.node import Node
+        from hexapod_vmc.node_main import run_node
+
+        class Probe(Node):
+            def __init__(self):
+                super().__init__("gc_probe")
+                self.done = False
+                self.create_timer(0.01, self.check)
+
+            def check(self):
+                gc.collect()
+                print("frozen", gc.get_freeze_count(), "tracked", len(gc.get_objects()))
+                self.done = True
+
+        run_node(Probe, "gc_probe")
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, timeout=120).stdout.split()
+    frozen, tracked = int(out[1]), int(out[3])
+    assert frozen > 10_000 and tracked < frozen / 100, out

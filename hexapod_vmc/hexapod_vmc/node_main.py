@@ -16,6 +16,7 @@ scheduling. It needs CAP_SYS_NICE (root); without it the node warns and goes on.
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -61,6 +62,10 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
         # the node (and rebuild its wait set) on every call.
         executor = make_executor()
         executor.add_node(node)
+        # Everything made at start-up (modules, compiled kernels, the node) is long-lived:
+        # keep it out of the garbage collector's full passes, which otherwise take ~25 ms
+        # (a dozen control ticks) whenever they come.
+        gc.freeze()
         while rclpy.ok() and not stop and not getattr(node, "done", False):
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
