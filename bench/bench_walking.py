@@ -136,6 +136,7 @@ def main() -> None:
     print(f"  same metrics all backends:    {same}")
     print(f"planner + controller per tick: median {np.median(ticks) * 1e6:.0f} us, "
           f"p99 {np.percentile(ticks, 99) * 1e6:.0f} us")
+    late_pct = {}
     for label, p in (("normal scheduling", 0), (f"SCHED_FIFO {prio}", prio)):
         if label != "normal scheduling" and not prio:
             continue
@@ -143,6 +144,20 @@ def main() -> None:
         if n:
             print(f"realtime mode, {label}, {n} ticks: late {late} ({100 * late / n:.1f} %), "
                   f"missing {missing} ({100 * missing / n:.1f} %)")
+            late_pct[label] = 100 * (late + missing) / n
+    # The targets on this machine, each as measured above (late ticks: torques
+    # for an older state, or none, when the tick came).
+    verdict = lambda ok: "met" if ok else "NOT met"  # noqa: E731
+    print("targets:")
+    print(f"  in-process >= 15x real time          {m_in['real_time_factor']:6.1f}      "
+          f"{verdict(m_in['real_time_factor'] >= 15)}")
+    rows = [("normal scheduling", m_ros["real_time_factor"])]
+    if m_fifo is not None:
+        rows.append((f"SCHED_FIFO {prio}", m_fifo["real_time_factor"]))
+    for label, rtf in rows:
+        print(f"  ros lockstep >= 1.5x, {label:17s} {rtf:6.2f}      {verdict(rtf >= 1.5)}")
+    for label, pct in late_pct.items():
+        print(f"  realtime late < 1 %, {label:17s} {pct:6.2f} %    {verdict(pct < 1.0)}")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
-"""Parts of the ros backend's scenario driver that the closed-loop tests do not isolate:
-the stamp read from serialized messages, the command keep-alive, and the kernel
-warm-up the nodes run at start-up."""
+"""Parts of the ros backend's scenario driver and of the nodes' start-up that the
+closed-loop tests do not isolate: the stamp read from serialized messages, the command
+keep-alive, the kernel warm-up, and the frozen start-up objects."""
 
 from __future__ import annotations
 
