@@ -110,6 +110,18 @@ class SimulatorNode(Node):
         self.pub_joints = self.create_publisher(JointState, "/joint_states", depth)
         self.pub_odom = self.create_publisher(Odometry, "/odom", depth)
         self.pub_contacts = self.create_publisher(FootContacts, "/hexapod/foot_contacts", depth)
+        # One message object per state topic, refilled every tick (publish serializes at
+        # once): building nested messages anew was a good part of the tick.
+        self.msg_odom = Odometry()
+        self.msg_odom.header.frame_id = "odom"
+        self.msg_odom.child_frame_id = "base_link"
+        self.msg_joints = JointState()
+        self.msg_joints.name = list(self.joint_names)
+        self.msg_contacts = FootContacts()
+        self.msg_contacts.header.frame_id = "odom"
+        self.msg_contacts.leg_names = list(self.leg_names)
+        self.msg_contacts.position = [Point() for _ in self.leg_names]
+        self.msg_contacts.force = [Vector3() for _ in self.leg_names]
         self.pub_clock = self.create_publisher(Clock, "/clock", depth)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.pub_pend = (self.create_publisher(JointState, "/hexapod/pendulum", depth)
@@ -302,15 +314,13 @@ class SimulatorNode(Node):
         self.last_publish_wall = time.monotonic()
         ns = int(round(s.time * 1e9))
         self.state_stamp_ns = ns
-        js = JointState()
+        js = self.msg_joints
         ns_to_stamp(ns, js.header.stamp)
         stamp = js.header.stamp
         tick = s.tick
         if tick % self.odom_div == 0:
-            od = Odometry()
+            od = self.msg_odom
             od.header.stamp = stamp
-            od.header.frame_id = "odom"
-            od.child_frame_id = "base_link"
             p = od.pose.pose.position
             p.x, p.y, p.z = s.p_WB.tolist()
             o = od.pose.pose.orientation
@@ -332,19 +342,18 @@ class SimulatorNode(Node):
             pt.header.frame_id = "odom"
             pt.point.x, pt.point.y, pt.point.z = s.p_W_target.tolist()
             self.pub_target.publish(pt)
-        js.name = self.joint_names
         js.position = s.q.tolist()
         js.velocity = s.qd.tolist()
         js.effort = s.tau.tolist()
         self.pub_joints.publish(js)
         if tick % self.contacts_div == 0:
-            fc = FootContacts()
+            fc = self.msg_contacts
             fc.header.stamp = stamp
-            fc.header.frame_id = "odom"
-            fc.leg_names = self.leg_names
-            fc.in_contact = [bool(c) for c in s.contact]
-            fc.position = [Point(x=x, y=y, z=z) for x, y, z in s.p_WF.tolist()]
-            fc.force = [Vector3(x=x, y=y, z=z) for x, y, z in s.f_contact_W.tolist()]
+            fc.in_contact = s.contact.tolist()
+            for point, (x, y, z) in zip(fc.position, s.p_WF.tolist()):
+                point.x, point.y, point.z = x, y, z
+            for force, (x, y, z) in zip(fc.force, s.f_contact_W.tolist()):
+                force.x, force.y, force.z = x, y, z
             self.pub_contacts.publish(fc)
         if self.pub_clock.get_subscription_count():     # nodes with use_sim_time, bags
             clock = Clock()

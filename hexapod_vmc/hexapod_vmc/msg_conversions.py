@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from geometry_msgs.msg import Point, Vector3
 
-from hexapod_msgs.msg import GaitCommand, VmcState, WalkCommand
+from hexapod_msgs.msg import GaitCommand, VmcState
 
 from .core.gait_planner import GaitPlan
 from .core.gait_state_machine import WalkState
@@ -26,28 +26,37 @@ def measurement_from_msgs(joint_state, odom, in_contact,
         (ang.x, ang.y, ang.z), in_contact, (p.x, p.y), pendulum, target_xy)
 
 
-def plan_to_msg(plan: GaitPlan, stamp, leg_names, command) -> GaitCommand:
-    msg = GaitCommand()
+def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
+                msg: GaitCommand | None = None) -> GaitCommand:
+    """The GaitCommand of a plan; ``msg``, a GaitCommand made here before, is refilled
+    instead of building a new one (its nested messages are reused)."""
+    if msg is None or len(msg.foot_targets) != len(plan.p_des_B) or len(msg.pods) != len(
+            plan.pods_B):
+        msg = GaitCommand()
+        msg.foot_targets = [Point() for _ in range(len(plan.p_des_B))]
+        msg.pods = [Point() for _ in range(len(plan.pods_B))]
     msg.header.stamp = stamp
     msg.header.frame_id = "base_link"
     msg.walk_state = int(plan.walk_state)
     msg.leg_names = list(leg_names)
     msg.stance = [bool(s) for s in plan.stance]
     msg.load_share_a = float(plan.share_a)
-    msg.body_velocity = Vector3(x=float(plan.v_xy[0]), y=float(plan.v_xy[1]), z=0.0)
+    v = msg.body_velocity
+    v.x, v.y, v.z = float(plan.v_xy[0]), float(plan.v_xy[1]), 0.0
     msg.yaw_rate = float(plan.yaw_rate)
     msg.body_height = float(plan.height)
     msg.body_roll = float(plan.roll)
     msg.body_pitch = float(plan.pitch)
-    msg.foot_targets = [Point(x=x, y=y, z=z) for x, y, z in plan.p_des_B.tolist()]
-    msg.pods = [Point(x=x, y=y, z=z) for x, y, z in plan.pods_B.tolist()]
+    for points, values in ((msg.foot_targets, plan.p_des_B), (msg.pods, plan.pods_B)):
+        for point, (x, y, z) in zip(points, values.tolist()):
+            point.x, point.y, point.z = x, y, z
     msg.lag = [float(v) for v in plan.lag]
     msg.lift_threshold, msg.down_threshold = (float(v) for v in plan.thresholds)
     msg.cycles = int(plan.cycles)
     msg.timeouts = int(plan.timeouts)
-    msg.command = WalkCommand(speed=float(command[0]), heading=float(command[1]),
-                              turn_rate=float(command[2]))
-    msg.command.header.stamp = stamp
+    c = msg.command
+    c.speed, c.heading, c.turn_rate = float(command[0]), float(command[1]), float(command[2])
+    c.header.stamp = stamp
     return msg
 
 

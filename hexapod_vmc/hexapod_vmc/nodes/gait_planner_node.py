@@ -214,7 +214,8 @@ class GaitPlannerNode(Node):
             self.get_logger().info(f"first state: {len(self.queue)} scheduled commands queued")
         self.apply_commands(ns)
         plan = self.planner.update(meas)
-        self.last_msg = plan_to_msg(plan, js.header.stamp, self.leg_names, self.planner.command)
+        self.last_msg = plan_to_msg(plan, js.header.stamp, self.leg_names, self.planner.command,
+                                    self.last_msg)      # refilled, not rebuilt
         self.pub.publish(self.last_msg)
 
     def on_parameters(self, params) -> SetParametersResult:
