@@ -149,15 +149,15 @@ def main() -> None:
     # for an older state, or none, when the tick came).
     verdict = lambda ok: "met" if ok else "NOT met"  # noqa: E731
     print("targets:")
-    print(f"  in-process >= 15x real time          {m_in['real_time_factor']:6.1f}      "
+    print(f"  in-process >= 15x real time{'':20s}{m_in['real_time_factor']:6.1f}      "
           f"{verdict(m_in['real_time_factor'] >= 15)}")
     rows = [("normal scheduling", m_ros["real_time_factor"])]
     if m_fifo is not None:
         rows.append((f"SCHED_FIFO {prio}", m_fifo["real_time_factor"]))
     for label, rtf in rows:
-        print(f"  ros lockstep >= 1.5x, {label:17s} {rtf:6.2f}      {verdict(rtf >= 1.5)}")
+        print(f"  ros lockstep >= 1.5x, {label:25s} {rtf:6.2f}      {verdict(rtf >= 1.5)}")
     for label, pct in late_pct.items():
-        print(f"  realtime late < 1 %, {label:17s} {pct:6.2f} %    {verdict(pct < 1.0)}")
+        print(f"  realtime late < 1 %, {label:26s} {pct:6.2f} %    {verdict(pct < 1.0)}")
 
 
 if __name__ == "__main__":
