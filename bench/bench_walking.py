@@ -2,8 +2,9 @@
 """Walking benchmark (issue 5). Run: ./dev bench bench_walking [--seconds 20]
 
 The same straight-walking scenario (0.3 m/s) three ways, side by side in one run:
-  1. bare MuJoCo stepping with zero torque (mj_step only);
-  2. the in-process backend (simulator class + gait planner + controller, one loop);
+  1. bare MuJoCo stepping with zero torque (mj_step only), best of 3 runs;
+  2. the in-process backend (simulator class + gait planner + controller, one loop),
+     best of 3 runs;
   3. the ros backend in lockstep (simulator, planner, controller as three processes);
 plus the controller's per-tick compute time (planner + controller, median and p99) and,
 in realtime mode, the fraction of control ticks whose torques arrived late. The ros
@@ -35,6 +36,8 @@ from hexapod_vmc.core.robot_config import RobotConfig
 from hexapod_vmc.core.walking_controller import WalkingController
 from hexapod_vmc.node_main import sched_fifo_permitted
 from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
+
+REPEATS = 3         # runs of the bare and in-process cases; the best is reported
 
 SCENARIO = """
 name: bench_walk
@@ -114,12 +117,16 @@ def main() -> None:
         path = Path(tmp) / "bench_walk.yaml"
         path.write_text(SCENARIO.format(duration=args.seconds))
         sc = load_scenario(path)
-        rtf_bare = bare(args.seconds)
-        m_in, _ = run_inprocess(sc)
+        # The in-process rows are best of REPEATS runs (as timeit reports): on a shared
+        # machine noise only ever slows a run down. The ros runs are made once each.
+        rtf_bare = max(bare(args.seconds) for _ in range(REPEATS))
+        m_in = max((run_inprocess(sc)[0] for _ in range(REPEATS)),
+                   key=lambda m: m["real_time_factor"])
         m_ros, _ = run_ros(sc, Path(tmp) / "ros")
         m_fifo = run_ros(sc, Path(tmp) / "ros_fifo", sched_priority=prio)[0] if prio else None
     ticks = controller_tick_times()
-    print(f"{args.seconds:.0f} s straight walking at 0.3 m/s; real-time factor (sim / wall):")
+    print(f"{args.seconds:.0f} s straight walking at 0.3 m/s; real-time factor (sim / wall; "
+          f"bare and in-process: best of {REPEATS} runs):")
     print(f"  bare MuJoCo, zero torque      {rtf_bare:8.1f}")
     print(f"  in-process backend            {m_in['real_time_factor']:8.1f}   "
           f"({m_in['real_time_factor'] / rtf_bare:.3f} x bare)")
