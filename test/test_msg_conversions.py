@@ -46,3 +46,56 @@ def test_a_refilled_gait_command_equals_a_fresh_one_and_round_trips():
         np.testing.assert_array_equal(back.stance, plan.stance)
         np.testing.assert_array_equal(back.p_des_B, plan.p_des_B)
         assert back.v_xy == plan.v_xy and back.yaw_rate == plan.yaw_rate
+
+
+def test_decoded_subscriptions_give_the_published_fields_and_survive_garbage(ros_node):
+    """A CdrDecoder subscription hands the callback rosbags' decoding of what was
+    published (same field names and values as the rclpy message); bytes that do not
+    decode are logged and dropped, and the next message still arrives."""
+    from geometry_msgs.msg import Point
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from hexapod_msgs.msg import GaitCommand
+    from hexapod_vmc.typestore import CdrDecoder, type_name
+    from ros_helpers import spin_until
+
+    assert type_name(Odometry) == "nav_msgs/msg/Odometry"
+    assert type_name(GaitCommand) == "hexapod_msgs/msg/GaitCommand"
+    qos = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                     reliability=ReliabilityPolicy.RELIABLE)
+    got = {"odom": [], "gait": []}
+    decoder = CdrDecoder()
+    subs = [decoder.subscribe(ros_node, Odometry, "/test_decoded/odom", got["odom"].append, qos),
+            decoder.subscribe(ros_node, GaitCommand, "/test_decoded/gait", got["gait"].append,
+                              qos)]
+    pub_odom = ros_node.create_publisher(Odometry, "/test_decoded/odom", qos)
+    pub_gait = ros_node.create_publisher(GaitCommand, "/test_decoded/gait", qos)
+    try:
+        assert spin_until(ros_node, lambda: pub_odom.get_subscription_count() >= 1
+                          and pub_gait.get_subscription_count() >= 1, 60)
+        od = Odometry()
+        od.header.stamp.sec, od.header.stamp.nanosec = 3, 2_000_000
+        od.child_frame_id = "base_link"
+        od.pose.pose.position.x, od.pose.pose.orientation.w = 1.25, 0.5
+        od.twist.twist.angular.z = -0.75
+        gc = GaitCommand(walk_state=5, leg_names=["LF", "RM"], stance=[True, False],
+                         foot_targets=[Point(x=0.1, y=0.2, z=-0.15), Point(x=-0.1)])
+        gc.command.speed = 0.3
+        pub_odom.publish(b"\x00\x01\x00\x00 not an odometry")      # raw bytes: garbage
+        pub_odom.publish(od)
+        pub_gait.publish(gc)
+        assert spin_until(ros_node, lambda: got["odom"] and got["gait"], 60)
+    finally:
+        for s in subs:
+            ros_node.destroy_subscription(s)
+        ros_node.destroy_publisher(pub_odom)
+        ros_node.destroy_publisher(pub_gait)
+    (o,), (g,) = got["odom"], got["gait"]
+    assert (o.header.stamp.sec, o.header.stamp.nanosec, o.child_frame_id) == (3, 2_000_000,
+                                                                           "base_link")
+    assert (o.pose.pose.position.x, o.pose.pose.orientation.w, o.twist.twist.angular.z) == (
+        1.25, 0.5, -0.75)
+    assert g.walk_state == 5 and list(g.leg_names) == ["LF", "RM"]
+    assert list(g.stance) == [True, False] and g.command.speed == 0.3
+    assert [(p.x, p.y, p.z) for p in g.foot_targets] == [(0.1, 0.2, -0.15), (-0.1, 0.0, 0.0)]

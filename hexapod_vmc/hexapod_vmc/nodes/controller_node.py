@@ -50,6 +50,7 @@ from ..node_main import run_node
 from ..ros_conversions import stamp_to_ns
 from ..ros_params import declare_config, update_config
 from ..stamp_buffer import StampBuffer
+from ..typestore import CdrDecoder
 from ..qos import LOOP_PUBLISHER_DEPTH
 
 
@@ -90,8 +91,11 @@ class ControllerNode(Node):
         self.pub_tau = self.create_publisher(JointTorques, "/hexapod/joint_torques", depth)
         self.pub_state = self.create_publisher(VmcState, "/hexapod/vmc_state", depth)
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
-        self.create_subscription(Odometry, "/odom", self.odom_callback, 10)
-        self.create_subscription(GaitCommand, "/hexapod/gait_command", self.gait_callback, 10)
+        # Odometry and the gait command are nested messages: decoded by rosbags, several
+        # times faster than rclpy's Python classes (typestore.CdrDecoder).
+        decoder = CdrDecoder()
+        decoder.subscribe(self, Odometry, "/odom", self.odom_callback, 10)
+        decoder.subscribe(self, GaitCommand, "/hexapod/gait_command", self.gait_callback, 10)
         if self.balance.enabled:
             self.create_subscription(JointState, "/hexapod/pendulum", self.pendulum_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)

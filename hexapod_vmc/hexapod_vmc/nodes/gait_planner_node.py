@@ -38,6 +38,7 @@ from ..msg_conversions import measurement_from_msgs, plan_to_msg
 from ..node_main import run_node, uses_events_executor
 from ..ros_conversions import measurement_from_state, stamp_to_ns
 from ..stamp_buffer import StampBuffer
+from ..typestore import CdrDecoder
 from ..ros_params import declare_config, update_config
 from ..qos import LOOP_PUBLISHER_DEPTH
 
@@ -55,7 +56,9 @@ class GaitPlannerNode(Node):
         self.leg_names = list(robot.leg_names)
         self.pub = self.create_publisher(GaitCommand, "/hexapod/gait_command", LOOP_PUBLISHER_DEPTH)
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
-        self.create_subscription(FootContacts, "/hexapod/foot_contacts", self.contacts_callback, 10)
+        # FootContacts is a nested message: decoded by rosbags, faster than rclpy's classes.
+        CdrDecoder().subscribe(self, FootContacts, "/hexapod/foot_contacts",
+                               self.contacts_callback, 10)
         # Deep queue: scheduled commands may be sent up to a second ahead (scenario playback).
         self.walk_sub = self.create_subscription(WalkCommand, "/hexapod/walk_command",
                                                  self.walk_callback, 1000)

@@ -28,6 +28,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..node_main import log_final, run_node
+from ..typestore import make_typestore
 
 DEFAULT_TOPICS = {
     "/joint_states": "sensor_msgs/msg/JointState",
@@ -43,37 +44,6 @@ DEFAULT_TOPICS = {
     "/hexapod/push": "hexapod_msgs/msg/BodyPush",
     "/cmd_vel": "geometry_msgs/msg/Twist",
 }
-
-
-def hexapod_msgs_dir() -> Path:
-    """The installed hexapod_msgs/msg folder (ament index, or next to the Python module)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = Path(get_package_share_directory("hexapod_msgs")) / "msg"
-        if path.is_dir():
-            return path
-    except Exception:  # noqa: BLE001 - fall back to the module location
-        pass
-    import hexapod_msgs
-
-    prefix = Path(hexapod_msgs.__file__).resolve()
-    for parent in prefix.parents:
-        candidate = parent / "share" / "hexapod_msgs" / "msg"
-        if candidate.is_dir():
-            return candidate
-    raise FileNotFoundError("cannot find the hexapod_msgs message definitions")
-
-
-def make_typestore():
-    """Jazzy's standard types plus hexapod_msgs, for the embedded definitions."""
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-    store = get_typestore(Stores.ROS2_JAZZY)
-    types = {}
-    for path in sorted(hexapod_msgs_dir().glob("*.msg")):
-        types.update(get_types_from_msg(path.read_text(), f"hexapod_msgs/msg/{path.stem}"))
-    store.register(types)
-    return store
 
 
 def import_msg_class(msgtype: str):
