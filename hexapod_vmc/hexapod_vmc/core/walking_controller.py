@@ -90,7 +90,7 @@ def joint_torques_kernel(j_v, stance, stance_forces, p_BF, qd, p_des_B, stiffnes
 @kernel
 def control_tick_kernel(q, qd, R_WB, v_B, w_B, height, v_x, v_y, yaw_rate, height_des,
                         roll_des, pitch_des, stance, share_a, p_des_B, p_BH, sides, L1, L2,
-                        body_stiffness, body_damping, body_bias, ordered_rows, tripod_rows,
+                        body_stiffness, body_damping, body_bias, ordered_rows, legs,
                         max_condition, tol, f_min, foot_stiffness, foot_damping, foot_bias,
                         limit, p_BF, j_v, R_HB, twist_H, wrench_B, forces, residual, tau,
                         leg_forces, saturated):  # pragma: no cover - compiled
@@ -101,9 +101,10 @@ def control_tick_kernel(q, qd, R_WB, v_B, w_B, height, v_x, v_y, yaw_rate, heigh
 
     The steps are those of WalkingController.update_steps, on the same kernels: foot
     kinematics, heading frame, eq. 5.1 wrench, both tripods' distribution with tripod A's
-    share (``ordered_rows``: rows in (lone, 2, 3) order; ``tripod_rows``: the tripods'
-    legs), the unilateral limit (the wrench beyond weight support scaled so no stance
-    foot is asked for less than f_min), and the torque map with the limit.
+    share (``ordered_rows``: rows in (lone, 2, 3) order), the unilateral limit on the
+    stance legs ``legs`` (HexapodForceDistribution.stance_legs: the wrench beyond weight
+    support scaled so no stance foot is asked for less than f_min), and the torque map
+    with the limit.
     """
     if not foot_kinematics_kernel(p_BH, sides, L1, L2, q, p_BF, j_v):
         return False, False, 1.0
@@ -122,14 +123,7 @@ def control_tick_kernel(q, qd, R_WB, v_B, w_B, height, v_x, v_y, yaw_rate, heigh
                                           max_condition, tol, forces, residual)
     if failed != 0:
         return False, False, 1.0
-    # Stance legs (HexapodForceDistribution.stance_legs): A, B, or both in double support.
-    n_rows = 0
-    legs = np.empty(2 * tripod_rows.shape[1], dtype=np.int64)
-    for t in range(2):
-        if (t == 0 and share_a > 0.0) or (t == 1 and share_a < 1.0):
-            for leg in tripod_rows[t]:
-                legs[n_rows] = leg
-                n_rows += 1
+    n_rows = legs.shape[0]
     lowest = math.inf
     for k in range(n_rows):
         lowest = min(lowest, forces[legs[k], 2])
@@ -175,7 +169,6 @@ class WalkingController:
         self.balancer = (PendulumBalancer(balance) if balance is not None and balance.enabled
                          else None)
         self.balance_state = np.full(4, np.nan)
-        self._tripod_rows = np.array([dist.tripods["A"], dist.tripods["B"]])
 
     def set_gains(self, stance_gains: StanceGains, swing_gains: SwingGains) -> None:
         self.stance.set_gains(stance_gains)
@@ -205,7 +198,8 @@ class WalkingController:
             float(plan.v_xy[1]), float(plan.yaw_rate), float(plan.height), float(plan.roll),
             float(plan.pitch), stance_mask, float(plan.share_a),
             np.asarray(plan.p_des_B, dtype=float), self.kin.p_BH, self.kin.sides,
-            self.kin.L1, self.kin.L2, *st._linear, dist._ordered_rows, self._tripod_rows,
+            self.kin.L1, self.kin.L2, *st._linear, dist._ordered_rows,
+            dist.stance_legs(plan.share_a),
             dist.max_condition, dist.distributors["A"].tol, st.gains.min_foot_force,
             *self.swing.linear_terms, float(self.limit), p_BF, j_v, R_HB, twist_H, wrench,
             forces, residual, tau, leg_forces, saturated)
@@ -242,6 +236,9 @@ class WalkingController:
                              stance_out.stance.pulling & plan.stance, stance_out.wrench_scale)
 
 
+_kernels_warm = False       # warm_up_kernels has run in this process
+
+
 def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.002) -> None:
     """Load the compiled kernels before the first real state arrives.
 
@@ -250,8 +247,12 @@ def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.
     the first control tick. A throwaway planner and controller run ``seconds`` of a
     robot whose stance feet drift backward as in walking, with the foot switches
     following the plan, so double support, lift and swing (stance and swing paths) are
-    all called. Nothing of it is kept.
+    all called. Nothing of it is kept. Later calls in the same process return at once
+    (the kernels stay loaded).
     """
+    global _kernels_warm
+    if _kernels_warm:
+        return
     from .gait_planner import GaitPlanner
 
     planner, ctl = GaitPlanner(robot), WalkingController(robot)
@@ -269,3 +270,4 @@ def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.
         plan = planner.update(meas)
         ctl.update(meas, plan)
         contact = np.asarray(plan.stance, dtype=bool)
+    _kernels_warm = True
