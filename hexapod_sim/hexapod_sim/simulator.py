@@ -28,7 +28,6 @@ from hexapod_vmc.core.robot_config import RobotConfig
 from .model import BASE_BODY, build_model, check_model
 
 
-
 @kernel
 def foot_forces_kernel(geom1, geom2, efc_address, dim, friction, frame, efc_force,
                        leg_of_geom, forces_W):  # pragma: no cover (compiled)
@@ -61,6 +60,7 @@ def foot_forces_kernel(geom1, geom2, efc_address, dim, friction, frame, efc_forc
             forces_W[leg, j] += sign * (fn * frame[i, j] + ft1 * frame[i, 3 + j]
                                         + ft2 * frame[i, 6 + j])
     return True
+
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -252,8 +252,7 @@ class HexapodSim:
             elif self._pushing:
                 d.xfrc_applied[self.base_id] = 0.0
                 self._pushing = False
-            if self.target_mocap is not None:
-                self._update_target()
+            self._update_target()
             mujoco.mj_step(m, d)
         self.tick += 1
 
@@ -288,7 +287,7 @@ class HexapodSim:
     # Reading ---------------------------------------------------------------------------
     def foot_contacts(self) -> tuple[np.ndarray, np.ndarray]:
         """(6,) contact flags and (6, 3) ground reaction forces on the feet in {W} [N]."""
-        m, d = self.model, self.data
+        d = self.data
         forces = np.zeros((len(self.foot_geoms), 3))
         if d.ncon:
             con = d.contact

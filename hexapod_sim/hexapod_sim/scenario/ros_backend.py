@@ -133,7 +133,6 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     MCAP); it is started first and stopped last, so the bag holds the whole run.
     """
     import rclpy
-    import rclpy.executors
 
     from hexapod_vmc.node_main import apply_sched_priority, make_executor
     from rclpy.duration import Duration

@@ -143,7 +143,7 @@ class ControllerNode(Node):
             return
         gait = self.gaits.latest_within(self.plan_stamp(ns), self.tolerance_ns)
         od = self.odoms.latest_within(ns, self.tolerance_ns)
-        if js is None or gait is None or od is None:
+        if gait is None or od is None:
             return
         pendulum = (float("nan"), float("nan"))
         if self.balance.enabled:
