@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""Force distribution and stance tick benchmark (issue 3). Run: ./dev bench bench_force_distribution
+"""Force distribution and control tick benchmark. Run: ./dev bench bench_force_distribution
 
 Prints, measured side by side in one run, the time per call of the full K solve (A.10),
 the extended partitioned method (A.11-A.18) and the pseudo-inverse variant (A.19-A.22)
-at p = 3 (hexapod tripod) and p = 100 (millipede), the fast tripod path, and one full
-stance tick (body state -> wrench -> forces -> 9 torques). Ratios are what to read:
+at p = 3 (hexapod tripod) and p = 100 (millipede), the fast tripod path, and one control
+tick (body state -> wrench -> forces -> 18 torques). Ratios are what to read:
 absolute times move with the machine's load.
 """
 
@@ -14,15 +14,14 @@ import time
 
 import numpy as np
 
-from hexapod_vmc.core.force_distribution import (solve_full, solve_partitioned,
-                                                 solve_pseudo_inverse)
-from hexapod_vmc.core.kinematics import LegKinematics
+from hexapod_common.robot_config import RobotConfig
+from hexapod_vmc.core.force_distribution import solve_full, solve_partitioned, solve_pseudo_inverse
+from hexapod_vmc.core.gait_planner import GaitPlan
+from hexapod_vmc.core.gait_state_machine import WalkState
+from hexapod_vmc.core.measurement import Measurement
 from hexapod_vmc.core.multi_leg import millipede_model
-from hexapod_vmc.core.robot_config import RobotConfig
-from hexapod_vmc.core.stance_controller import BodyState, BodyTarget, StanceController
-from hexapod_vmc.core.stance_distribution import (HexapodForceDistribution,
-                                                  TripodDistributor, tripod_model,
-                                                  tripod_order)
+from hexapod_vmc.core.stance_distribution import TripodDistributor, tripod_model, tripod_order
+from hexapod_vmc.core.walking_controller import WalkingController
 
 
 def per_call(fn, min_time: float = 0.3, repeats: int = 7) -> tuple[float, float]:
@@ -77,19 +76,26 @@ def main() -> None:
     fast_t = per_call(lambda: fast.distribute(p3, wrench))[0]
     print(f"{'p = 3 fast eq. 4.13 path':34s} {'':10s} {fast_t * 1e6:12.1f}")
 
-    kin = LegKinematics.from_config(cfg)
-    dist = HexapodForceDistribution(cfg.sides, cfg.tripod_indices("A"), cfg.tripod_indices("B"))
-    ctl = StanceController(kin, dist)
+    ctl = WalkingController(cfg)
+    kin = ctl.kin
     q = kin.inverse(np.array(cfg.nominal_foot_positions) + rng.uniform(-0.02, 0.02, (6, 3)))
-    state = BodyState(0.148, np.eye(3), np.array([0.18, 0.01, -0.02]), np.array([0.01, 0.0, 0.02]))
-    target = BodyTarget(v_xy=(0.2, 0.0), yaw_rate=0.0)
-    med, p99 = tick_distribution(lambda: ctl.update(q, state, target, share_a=1.0))
-    print(f"\nstance tick (state -> wrench -> forces -> 9 torques), single support: "
-          f"median {med * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us")
-    med2, p992 = tick_distribution(lambda: ctl.update(q, state, target, share_a=0.5))
-    print(f"stance tick, double support (18 torques): median {med2 * 1e6:.1f} us, "
-          f"p99 {p992 * 1e6:.1f} us")
+    meas = Measurement(0.0, q, np.zeros((6, 3)), 0.148, np.eye(3), np.array([0.18, 0.01, -0.02]),
+                       np.array([0.01, 0.0, 0.02]), np.ones(6, bool))
 
+    def plan(stance, share_a):
+        return GaitPlan(0.0, WalkState.DOUBLE_SUPPORT, stance, share_a, (0.2, 0.0), 0.0, 0.15,
+                        0.0, 0.0, kin.foot_positions(q), np.zeros((2, 3)), (0.0, 0.0),
+                        (0.0, 0.0), 0, 0)
+
+    single = np.zeros(6, bool)
+    single[legs] = True
+    one, both = plan(single, 1.0), plan(np.ones(6, bool), 0.5)
+    med, p99 = tick_distribution(lambda: ctl.update(meas, one))
+    print(f"\ncontrol tick (state -> wrench -> forces -> 18 torques), single support: "
+          f"median {med * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us")
+    med2, p992 = tick_distribution(lambda: ctl.update(meas, both))
+    print(f"control tick, double support: median {med2 * 1e6:.1f} us, "
+          f"p99 {p992 * 1e6:.1f} us")
 
 if __name__ == "__main__":
     main()

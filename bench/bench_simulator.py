@@ -12,10 +12,10 @@ Ratios are what to read; absolute numbers move with the machine's load.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import mujoco
 import numpy as np

@@ -17,25 +17,26 @@ from __future__ import annotations
 
 import argparse
 import os
+from pathlib import Path
 import re
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from hexapod_sim.scenario.inprocess import run_inprocess, stamp_seconds
-from hexapod_sim.scenario.ros_backend import run_ros
-from hexapod_sim.scenario.spec import load_scenario
+from hexapod_bringup.scenario.inprocess import run_inprocess, stamp_seconds
+from hexapod_bringup.scenario.ros_backend import run_ros
+from hexapod_bringup.scenario.spec import load_scenario
+from hexapod_common.conversions import quat_wxyz_to_xyzw
+from hexapod_common.robot_config import RobotConfig
+from hexapod_common.ros.node_main import sched_fifo_permitted
 from hexapod_sim.simulator import HexapodSim, SimConfig
 from hexapod_vmc.core.gait_planner import GaitPlanner
-from hexapod_vmc.core.robot_config import RobotConfig
+from hexapod_vmc.core.measurement import measurement_from_state
 from hexapod_vmc.core.walking_controller import WalkingController
-from hexapod_vmc.node_main import sched_fifo_permitted
-from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
 
 REPEATS = 3         # runs of the bare and in-process cases; the best is reported
 
@@ -79,7 +80,8 @@ def controller_tick_times(seconds: float = 4.0) -> np.ndarray:
 
 def realtime_lateness(seconds: float, prio: int = 0) -> tuple[int, int, int]:
     """(ticks, late, missing) of a realtime-paced run of the three nodes (SCHED_FIFO
-    priority ``prio`` for the simulator and controller, prio - 5 for the planner)."""
+    priority ``prio`` for the simulator and controller, prio - 5 for the planner).
+    """
     exe = lambda n: str(Path(sys.prefix) / "bin" / n)  # noqa: E731
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     sched = lambda p: ["-p", f"sched_priority:={p}"] if prio else []  # noqa: E731

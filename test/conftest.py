@@ -8,8 +8,8 @@ The variables are set before any rclpy import, and child processes inherit them.
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
+import sys
 
 import pytest
 
@@ -36,7 +36,8 @@ def venv_prefix() -> Path:
 @pytest.fixture(scope="module")
 def ros_node():
     """An rclpy node of the test process, for tests that talk to node processes over DDS
-    (one context per test module)."""
+    (one context per test module).
+    """
     import rclpy
 
     rclpy.init()

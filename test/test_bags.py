@@ -1,22 +1,22 @@
-"""Bags recorded by our recorder, read back by independent readers (mcap + mcap_ros2, and
-rosbags): topics, types, counts and values; clean close on SIGINT; SIGKILL leaves the
-complete chunks readable."""
+"""Bags recorded by our recorder, read back by independent readers (mcap + mcap_ros2, and rosbags):
+topics, types, counts and values; clean close on SIGINT; SIGKILL leaves the complete chunks
+readable.
+"""
 
 from __future__ import annotations
 
-import textwrap
-import time
 from pathlib import Path
+import textwrap
 
 import numpy as np
 import pytest
+from ros_helpers import executable, ros_args, spin_until, start
 import yaml
 
-from ros_helpers import executable, ros_args, spin_until, start, stop
-
 rclpy = pytest.importorskip("rclpy")
-from hexapod_msgs.msg import JointTorques, WalkCommand  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
+
+from hexapod_msgs.msg import JointTorques, WalkCommand  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -64,8 +64,8 @@ def metadata_counts(path: Path) -> dict[str, int]:
 def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
     from rosbags.highlevel import AnyReader
 
-    from hexapod_sim.scenario.ros_backend import run_ros
-    from hexapod_sim.scenario.spec import load_scenario
+    from hexapod_bringup.scenario.ros_backend import run_ros
+    from hexapod_bringup.scenario.spec import load_scenario
 
     path = tmp_path / "bag_run.yaml"
     path.write_text(textwrap.dedent("""
@@ -78,7 +78,7 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
     bag = tmp_path / "run" / "bag"
     metrics, arrays = run_ros(load_scenario(path), tmp_path / "run", bag=bag)
     # Recording does not disturb the lockstep run: it equals the in-process one.
-    from hexapod_sim.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.inprocess import run_inprocess
 
     _, inproc = run_inprocess(load_scenario(path))
     assert metrics["late_commands"] == 0
@@ -106,7 +106,7 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
     last = odom[1_998_000_000].pose.pose.position
     assert (last.x, last.y, last.z) == (arrays["x"][-1], arrays["y"][-1], arrays["z"][-1])
     # The thesis-layout plot is drawn from the bag: path, 3 + 3 time series, walk state.
-    from hexapod_sim.scenario.plots import plot_series, read_bag
+    from hexapod_bringup.scenario.plots import plot_series, read_bag
 
     assert plot_series(read_bag(bag), tmp_path / "plot.png", "bag") == 8
     assert (tmp_path / "plot.png").stat().st_size > 20_000
@@ -151,10 +151,11 @@ def test_signal_closes_the_bag_with_matching_counts(tmp_path, ros_node, signame)
 
 def test_shutdown_writes_what_arrived_but_was_not_handed_out(tmp_path, ros_node):
     """Messages DDS has delivered to the recorder but its executor has not run yet are
-    written at shutdown, not lost: here its executor never runs at all."""
+    written at shutdown, not lost: here its executor never runs at all.
+    """
     from rclpy.parameter import Parameter
 
-    from hexapod_vmc.nodes.recorder_node import RecorderNode
+    from hexapod_bringup.recorder_node import RecorderNode
 
     bag = tmp_path / "bag"
     rec = RecorderNode(parameter_overrides=[

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from hexapod_vmc.core.params import from_mapping
-from hexapod_vmc.core.robot_config import RobotConfig, load_robot_config
+from hexapod_common.params import from_mapping
+from hexapod_common.robot_config import RobotConfig, load_robot_config
 from hexapod_vmc.core.stance_controller import StanceGains
 from hexapod_vmc.core.swing_controller import SwingGains
 

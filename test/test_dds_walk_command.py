@@ -6,7 +6,6 @@ import json
 import textwrap
 
 import pytest
-
 from ros_helpers import python_script, start, stop, wait_for_file
 
 pytestmark = pytest.mark.ros

@@ -1,19 +1,30 @@
-"""Parallel virtual models (App. A.5): full, partitioned and pseudo-inverse solutions,
-the hexapod tripod instance (eq. 4.7-4.9), double support, the millipede, admissibility."""
+"""Parallel virtual models (App.
+
+A.5): full, partitioned and pseudo-inverse solutions, the hexapod tripod instance (eq. 4.7-4.9),
+double support, the millipede, admissibility.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from hexapod_vmc.core.force_distribution import (DesignConstraints, ParallelModel,
-                                                 solve_full, solve_partitioned,
-                                                 solve_pseudo_inverse)
+from hexapod_common.robot_config import RobotConfig
+from hexapod_vmc.core.force_distribution import (
+    DesignConstraints,
+    ParallelModel,
+    solve_full,
+    solve_partitioned,
+    solve_pseudo_inverse,
+)
 from hexapod_vmc.core.multi_leg import millipede_model
-from hexapod_vmc.core.robot_config import RobotConfig
-from hexapod_vmc.core.stance_distribution import (HexapodForceDistribution,
-                                                  TripodDistributor, point_foot_constraints,
-                                                  tripod_design_constraints, tripod_model)
+from hexapod_vmc.core.stance_distribution import (
+    HexapodForceDistribution,
+    TripodDistributor,
+    point_foot_constraints,
+    tripod_design_constraints,
+    tripod_model,
+)
 
 CFG = RobotConfig()
 NOMINAL = np.array(CFG.nominal_foot_positions)
@@ -68,9 +79,10 @@ def test_methods_agree_and_forces_satisfy_all_constraints(tripod, seed):
 
 
 def test_standing_tripod_load_split_from_statics():
-    """Symmetric tripod A at the nominal stance carrying only its weight W: moment
-    balance about x (0.125 (f_LF + f_LR) = 0.125 f_RM) and about y (0.19 f_LF =
-    0.19 f_LR) give f_RM = W/2 and f_LF = f_LR = W/4, with no horizontal force."""
+    """Symmetric tripod A at the nominal stance carrying only its weight W: moment balance about x
+    (0.125 (f_LF + f_LR) = 0.125 f_RM) and about y (0.19 f_LF = 0.19 f_LR) give f_RM = W/2 and f_LF
+    = f_LR = W/4, with no horizontal force.
+    """
     weight = CFG.total_mass * 9.81
     dist = HexapodForceDistribution(SIDES, TRIPODS["A"], TRIPODS["B"])
     out = dist.distribute(NOMINAL, np.array([0, 0, weight, 0, 0, 0.0]), share_a=1.0)
@@ -117,9 +129,10 @@ def test_millipede_partitioned_agrees_with_full(seed):
 
 
 def test_pseudo_inverse_with_fewer_design_constraints():
-    """s = 1 < r = 3: only f_y1 = 2 f_y2 is imposed; the other redundant components are
-    chosen by the minimum-norm solution (A.22). Sum, foot moments and the imposed
-    constraint hold, and the free part has the least norm of all solutions."""
+    """S = 1 < r = 3: only f_y1 = 2 f_y2 is imposed; the other redundant components are chosen by
+    the minimum-norm solution (A.22). Sum, foot moments and the imposed constraint hold, and the
+    free part has the least norm of all solutions.
+    """
     rng = np.random.default_rng(5)
     legs = order_for("A")
     p = random_feet(rng, legs)
@@ -158,8 +171,9 @@ def test_pseudo_inverse_with_fewer_design_constraints():
 
 
 def test_colinear_feet_fall_back_flagged_and_finite():
-    """Feet on one line cannot make a moment about that line: the 6 x 6 system is
-    singular; the result is flagged, finite, and the unproduced moment is reported."""
+    """Feet on one line cannot make a moment about that line: the 6 x 6 system is singular; the
+    result is flagged, finite, and the unproduced moment is reported.
+    """
     p = np.array([[0.0, -0.125, -0.15], [0.19, -0.125, -0.15], [-0.19, -0.125, -0.15]])
     sides = np.array([-1, 1, 1])
     wrench = np.array([0.0, 0.0, 30.0, 2.0, 0.0, 0.0])   # n_x about a line along x

@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner, Measurement
+from hexapod_common.kinematics import LegKinematics
+from hexapod_common.robot_config import RobotConfig
+from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner
 from hexapod_vmc.core.gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
-from hexapod_vmc.core.kinematics import LegKinematics
-from hexapod_vmc.core.robot_config import RobotConfig
+from hexapod_vmc.core.measurement import Measurement
 
 CFG = RobotConfig()
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hexapod_vmc.core.kinematics import LegKinematics, UnreachableError
-from hexapod_vmc.core.robot_config import RobotConfig
+from hexapod_common.kinematics import LegKinematics, UnreachableError
+from hexapod_common.robot_config import RobotConfig
 
 CFG = RobotConfig()
 KIN = LegKinematics.from_config(CFG)
@@ -84,7 +84,7 @@ def test_joint_axes_are_the_rotation_axes_of_the_chain():
 
 @pytest.mark.parametrize("seed", range(3))
 def test_virtual_work_identity_swing_and_stance(seed):
-    """tau . dtheta = F . dx for tau = J^T F, with dx from finite differences of FK."""
+    """Tau . dtheta = F . dx for tau = J^T F, with dx from finite differences of FK."""
     rng = np.random.default_rng(200 + seed)
     q = random_q(rng)
     dtheta = rng.normal(size=q.shape) * 1e-6
@@ -103,8 +103,10 @@ def test_virtual_work_identity_swing_and_stance(seed):
 
 
 def test_point_foot_stance_torques_equal_minus_swing_transpose():
-    """For F = (f, p x f) (a point foot), J_st^T F = -J_v^T f (the leg pushes the ground
-    with -f). This is the identity the stance controller uses."""
+    """For F = (f, p x f) (a point foot), J_st^T F = -J_v^T f (the leg pushes the ground with -f).
+
+    This is the identity the stance controller uses.
+    """
     rng = np.random.default_rng(3)
     q = random_q(rng)
     f = rng.normal(size=(6, 3))
@@ -115,8 +117,9 @@ def test_point_foot_stance_torques_equal_minus_swing_transpose():
 
 
 def test_nominal_foot_forces_from_statics():
-    """Standing leg, shank vertical under the knee: a vertical foot force needs no knee
-    torque, and the hip_x torque is force x horizontal reach (hand statics)."""
+    """Standing leg, shank vertical under the knee: a vertical foot force needs no knee torque, and
+    the hip_x torque is force x horizontal reach (hand statics).
+    """
     # Middle left leg: hip at (0, 0.04, 0); with hip_z = 0, hip_x = -30 deg and knee
     # = -60 deg the thigh reaches L cos30 = 0.0866 m out and the shank points straight down.
     kin = KIN.subset([1])

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-LAUNCH = Path(__file__).resolve().parent.parent / "hexapod_vmc" / "launch" / "hexapod.launch.py"
+LAUNCH = (Path(__file__).resolve().parent.parent / "hexapod_bringup" / "launch"
+          / "hexapod.launch.py")
 
 
 def test_launch_file_is_valid_python_naming_the_three_nodes():

@@ -8,8 +8,9 @@ import pytest
 pytest.importorskip("rclpy")
 from builtin_interfaces.msg import Time  # noqa: E402
 
-from hexapod_vmc.core.gait_planner import GaitPlanner, Measurement  # noqa: E402
-from hexapod_vmc.core.robot_config import RobotConfig  # noqa: E402
+from hexapod_common.robot_config import RobotConfig  # noqa: E402
+from hexapod_vmc.core.gait_planner import GaitPlanner
+from hexapod_vmc.core.measurement import Measurement  # noqa: E402
 from hexapod_vmc.msg_conversions import msg_to_plan, plan_to_msg  # noqa: E402
 
 
@@ -51,14 +52,15 @@ def test_a_refilled_gait_command_equals_a_fresh_one_and_round_trips():
 def test_decoded_subscriptions_give_the_published_fields_and_survive_garbage(ros_node):
     """A CdrDecoder subscription hands the callback rosbags' decoding of what was
     published (same field names and values as the rclpy message); bytes that do not
-    decode are logged and dropped, and the next message still arrives."""
+    decode are logged and dropped, and the next message still arrives.
+    """
     from geometry_msgs.msg import Point
     from nav_msgs.msg import Odometry
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    from hexapod_msgs.msg import GaitCommand
-    from hexapod_vmc.typestore import CdrDecoder, type_name
     from ros_helpers import spin_until
+
+    from hexapod_common.ros.typestore import CdrDecoder, type_name
+    from hexapod_msgs.msg import GaitCommand
 
     assert type_name(Odometry) == "nav_msgs/msg/Odometry"
     assert type_name(GaitCommand) == "hexapod_msgs/msg/GaitCommand"

@@ -7,9 +7,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from hexapod_sim.scenario.inprocess import run_inprocess
-from hexapod_sim.scenario.plots import plot_series, series_from_arrays
-from hexapod_sim.scenario.spec import load_scenario
+from hexapod_bringup.scenario.inprocess import run_inprocess
+from hexapod_bringup.scenario.plots import plot_series, series_from_arrays
+from hexapod_bringup.scenario.spec import load_scenario
 
 SHORT = textwrap.dedent("""
     name: short_pendulum
@@ -17,7 +17,8 @@ SHORT = textwrap.dedent("""
     settle_time: 0.2
     timeline:
       - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
-    options: {pendulum: true, balance: true}
+    simulator: {pendulum: true}
+    options: {balance: true}
 """)
 
 
@@ -45,7 +46,7 @@ def test_plot_has_all_panels(short_run, tmp_path):
 def test_video_has_the_expected_frame_count(short_run, tmp_path):
     import imageio.v3 as iio
 
-    from hexapod_sim.scenario.video import render_video
+    from hexapod_bringup.scenario.video import render_video
 
     _, _, frames, sim = short_run
     assert len(frames) == 10                    # 1 s of simulation at 10 frames per second

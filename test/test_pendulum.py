@@ -2,22 +2,22 @@
 
 from __future__ import annotations
 
+from functools import cache
 import math
-import textwrap
-from functools import lru_cache
 from pathlib import Path
+import textwrap
 
 import numpy as np
 import pytest
 
-from hexapod_sim.scenario.inprocess import run_inprocess
-from hexapod_sim.scenario.spec import load_scenario
+from hexapod_bringup.scenario.inprocess import run_inprocess
+from hexapod_bringup.scenario.spec import load_scenario
 from hexapod_vmc.core.pendulum_balance import BalanceParams, linear_model, lqr_gains
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
 
 
-@lru_cache(maxsize=None)
+@cache
 def run(name: str):
     return run_inprocess(load_scenario(SCENARIOS / f"{name}.yaml"))
 
@@ -25,7 +25,8 @@ def run(name: str):
 def test_linear_model_and_lqr_gains():
     """The upright pendulum on the robot is unstable with the pole sqrt(g (M + m) / (M L))
     (hand derivation: 9.81 * 3.98 / (3.8 * 0.3) -> 5.852 rad/s); the LQR closes the loop
-    stably, and its gains satisfy the Riccati optimality condition."""
+    stably, and its gains satisfy the Riccati optimality condition.
+    """
     from scipy.linalg import solve_continuous_are
 
     p = BalanceParams()
@@ -87,7 +88,7 @@ def test_fig6_7_complex_path_with_pendulum():
 
 @pytest.mark.ros
 def test_balancing_through_the_ros_nodes_matches_inprocess(tmp_path):
-    from hexapod_sim.scenario.ros_backend import run_ros
+    from hexapod_bringup.scenario.ros_backend import run_ros
 
     path = tmp_path / "pend_short.yaml"
     path.write_text(textwrap.dedent("""
@@ -96,7 +97,8 @@ def test_balancing_through_the_ros_nodes_matches_inprocess(tmp_path):
         settle_time: 1.0
         timeline:
           - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
-        options: {pendulum: true, balance: true}
+        simulator: {pendulum: true}
+        options: {balance: true}
     """))
     sc = load_scenario(path)
     ros_m, ros_a = run_ros(sc, tmp_path / "ros")
@@ -119,7 +121,7 @@ def test_tracking_a_target_on_a_circle_with_the_pendulum():
 
 @pytest.mark.ros
 def test_tracking_through_the_ros_nodes_matches_inprocess(tmp_path):
-    from hexapod_sim.scenario.ros_backend import run_ros
+    from hexapod_bringup.scenario.ros_backend import run_ros
 
     path = tmp_path / "track_short.yaml"
     path.write_text(textwrap.dedent("""
@@ -128,8 +130,9 @@ def test_tracking_through_the_ros_nodes_matches_inprocess(tmp_path):
         settle_time: 1.0
         timeline:
           - {t: 0.0, speed: 0.0, heading: 0.0, turn_rate: 0.0}
-        options: {pendulum: true, balance: true, track: true, target: circle,
-                  target_center: [1.0, 0.5], target_radius: 0.5, target_speed: 0.1}
+        simulator: {pendulum: true, target_path: circle, target_center: [1.0, 0.5],
+                    target_radius: 0.5, target_speed: 0.1}
+        options: {balance: true, track: true}
     """))
     sc = load_scenario(path)
     ros_m, ros_a = run_ros(sc, tmp_path / "ros")

@@ -1,6 +1,7 @@
-"""The three nodes as separate processes over DDS (lockstep): walking from a WalkCommand
-published by the test, bad commands, parameters changed while running, and the ros
-backend against the in-process one."""
+"""The three nodes as separate processes over DDS (lockstep): walking from a WalkCommand published
+by the test, bad commands, parameters changed while running, and the ros backend against the in-
+process one.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +9,6 @@ import math
 import textwrap
 
 import pytest
-
 from ros_helpers import executable, ros_args, spin_until, start, stop
 
 rclpy = pytest.importorskip("rclpy")
@@ -71,8 +71,8 @@ class Watcher:
         return p.x, p.y, p.z
 
     def walk(self, speed, heading, turn, duration: float, timeout: float = 600.0) -> bool:
-        """Publish the command (zero stamp: at once) until the planner has taken it, then
-        keep publishing for ``duration`` of simulated time from that moment.
+        """Publish the command (zero stamp: at once) until the planner has taken it, then keep
+        publishing for ``duration`` of simulated time from that moment.
 
         The moment and the pose there are kept in ``t_go`` and ``start``, so checks do not
         depend on how long the command took to arrive (the loop does not wait for it).
@@ -176,8 +176,9 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
 
 
 def test_ctrl_c_stops_all_three_nodes_cleanly_mid_run(graph, ros_node):
-    """SIGINT while the loop runs: every node exits with status 0, and no callback
-    publishes into a shut-down context (no traceback, no FATAL log)."""
+    """SIGINT while the loop runs: every node exits with status 0, and no callback publishes into a
+    shut-down context (no traceback, no FATAL log).
+    """
     procs, logs = graph
     w = Watcher(ros_node)
     try:
@@ -206,14 +207,15 @@ SHORT = textwrap.dedent("""
 @pytest.mark.parametrize("sched_priority, executor", [(0, "events"), (20, "events"),
                                                      (0, "single")])
 def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, executor):
-    """Lockstep makes the three-process run compute on the same numbers as the
-    in-process loop: the metrics agree to 1e-9 (in practice they are identical), also
-    with the nodes under SCHED_FIFO (where the system permits it) and on rclpy's
-    SingleThreadedExecutor (HEXAPOD_EXECUTOR=single) instead of the EventsExecutor."""
-    from hexapod_sim.scenario.inprocess import run_inprocess
-    from hexapod_sim.scenario.ros_backend import run_ros
-    from hexapod_sim.scenario.spec import load_scenario
-    from hexapod_vmc.node_main import sched_fifo_permitted
+    """Lockstep makes the three-process run compute on the same numbers as the in-process loop: the
+    metrics agree to 1e-9 (in practice they are identical), also with the nodes under SCHED_FIFO
+    (where the system permits it) and on rclpy's SingleThreadedExecutor (HEXAPOD_EXECUTOR=single)
+    instead of the EventsExecutor.
+    """
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.ros_backend import run_ros
+    from hexapod_bringup.scenario.spec import load_scenario
+    from hexapod_common.ros.node_main import sched_fifo_permitted
 
     if sched_priority and not sched_fifo_permitted():
         pytest.skip("SCHED_FIFO needs CAP_SYS_NICE")

@@ -1,6 +1,7 @@
 """Parts of the ros backend's scenario driver and of the nodes' start-up that the
 closed-loop tests do not isolate: the stamp read from serialized messages, the command
-keep-alive, the kernel warm-up, and the frozen start-up objects."""
+keep-alive, the kernel warm-up, and the frozen start-up objects.
+"""
 
 from __future__ import annotations
 
@@ -16,10 +17,9 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
+from hexapod_bringup.scenario.ros_backend import keepalive_ticks, raw_stamp_ns  # noqa: E402
+from hexapod_bringup.scenario.spec import load_scenario  # noqa: E402
 from hexapod_msgs.msg import GaitCommand  # noqa: E402
-from hexapod_sim.scenario.ros_backend import keepalive_ticks, raw_stamp_ns  # noqa: E402
-from hexapod_sim.scenario.spec import load_scenario  # noqa: E402
-
 
 
 @pytest.mark.parametrize("msg_type", [Odometry, GaitCommand, JointState, PointStamped])
@@ -27,7 +27,8 @@ from hexapod_sim.scenario.spec import load_scenario  # noqa: E402
                                           (2**31 - 1, 123)])
 def test_raw_stamp_is_the_header_stamp(msg_type, sec, nanosec):
     """The stamp read from the serialized bytes equals the one rclpy serialized, with
-    variable-length fields (frame ids, names) present."""
+    variable-length fields (frame ids, names) present.
+    """
     msg = msg_type()
     msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
     msg.header.frame_id = "odom" * 7
@@ -67,12 +68,14 @@ def test_keepalive_stays_well_inside_the_command_timeout(tmp_path):
 
 def test_warm_up_loads_every_per_tick_kernel():
     """After warm_up_kernels, a new process has a compiled signature for every kernel
-    the planner and the controller call from Python per tick (without pendulum
-    balancing): none is loaded in the first tick."""
+    the planner and the controller call from Python per tick (walking and pendulum
+    balancing alike): none is loaded in the first tick.
+    """
     code = textwrap.dedent("""
         import numba
-        from hexapod_vmc.core import gait_planner, kinematics, walking_controller
-        from hexapod_vmc.core.robot_config import RobotConfig
+        from hexapod_common import kinematics
+        from hexapod_common.robot_config import RobotConfig
+        from hexapod_vmc.core import gait_planner, walking_controller
         walking_controller.warm_up_kernels(RobotConfig())
         for mod, names in ((kinematics, ["foot_kinematics_kernel"]),
                            (gait_planner, ["support_margin_kernel", "lag_kernel",
@@ -88,12 +91,13 @@ def test_warm_up_loads_every_per_tick_kernel():
 
 
 def test_nodes_keep_start_up_objects_out_of_full_collections(tmp_path):
-    """run_node freezes what start-up made before it spins: a full garbage collection
-    in a running node does not walk the modules, kernels and node (~25 ms otherwise)."""
+    """run_node freezes what start-up made before it spins: a full garbage collection in a running
+    node does not walk the modules, kernels and node (~25 ms otherwise).
+    """
     code = textwrap.dedent("""
         import gc
         from rclpy.node import Node
-        from hexapod_vmc.node_main import run_node
+        from hexapod_common.ros.node_main import run_node
 
         class Probe(Node):
             def __init__(self):

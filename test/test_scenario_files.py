@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from hexapod_sim.scenario.spec import ScenarioError, load_scenario
+from hexapod_bringup.scenario.spec import Ramp, ScenarioError, Sine, load_scenario
+from hexapod_sim.simulator import SimConfig
+from hexapod_vmc.core.gait_planner import GaitParams
 
 SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "config" / "scenarios").glob("*.yaml"))
 
@@ -38,8 +40,18 @@ def write(tmp_path, text: str) -> Path:
      r"bad.yaml:4: 'timeline\[1\].t': must be later than the previous segment"),
     ("duration: 5\ntimeline:\n  - {t: 0, turn_rate: {sine: {amplitude: 1}}}\n",
      r"bad.yaml:3: 'timeline\[0\].turn_rate.sine': needs 'frequency'"),
-    ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n  pendulum: yes please\n",
-     r"bad.yaml:5: 'options.pendulum': must be true or false"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n  balance: yes please\n",
+     r"bad.yaml:5: 'options.balance': must be true or false"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n  balance: true\n",
+     r"bad.yaml:5: 'options.balance': needs the pendulum: set simulator.pendulum: true"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n  pendulum: true\n",
+     r"bad.yaml:5: 'options.pendulum': unknown key; known: \['balance', 'pushes', 'track'\]"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\nsimulator:\n  frictoin: 0.5\n",
+     r"bad.yaml:5: 'simulator': simulator.: unknown key\(s\) \['frictoin'\]"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\nsimulator: {friction: 9.0}\n",
+     r"bad.yaml:4: 'simulator': parameter 'simulator.friction' = 9.0 is outside its range"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\nplanner: {stance_time: -1.0}\n",
+     r"bad.yaml:4: 'planner': parameter 'planner.stance_time' = -1.0 is outside its range"),
     ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n  pushes: [{t: 1, force: [1, 2], duration: 0.1}]\n",
      r"bad.yaml:5: 'options.pushes\[0\].force': must be a list of 3 numbers"),
     ("timeline:\n  - {t: 0}\n", r"bad.yaml:1: 'duration': is required"),
@@ -65,6 +77,26 @@ timeline:
     assert speed == pytest.approx(0.6) and heading == 0.5
     assert turn == pytest.approx(0.4 * math.sin(2 * math.pi * 0.25 * 1.0))
     assert tl.is_constant(0) and not tl.is_constant(1)
+    assert sc.segments[1].values["speed"] == Ramp(to=0.6, over=2.0)
+    assert sc.segments[2].values["turn_rate"] == Sine(amplitude=0.4, frequency=0.25)
+
+
+def test_simulator_and_planner_sections_are_the_nodes_parameters(tmp_path):
+    """The sections give the declared dataclasses, the defaults elsewhere; a list of boxes becomes
+    rows of six.
+    """
+    sc = load_scenario(write(tmp_path, """
+duration: 5
+timeline:
+  - {t: 0, speed: 0.2}
+simulator: {friction: 0.6, pendulum: true, terrain_boxes: [[1, 0, 0, 0.1, 0.5, 0.01]]}
+planner: {accel_limit: 0.2}
+"""))
+    assert sc.simulator == SimConfig(friction=0.6, pendulum=True,
+                                     terrain_boxes=((1.0, 0.0, 0.0, 0.1, 0.5, 0.01),))
+    assert sc.planner == GaitParams(accel_limit=0.2)
+    assert load_scenario(write(tmp_path, "duration: 1\ntimeline:\n  - {t: 0}\n")).planner == \
+        GaitParams()
 
 
 def test_a_ramp_goes_on_through_segments_that_set_other_inputs(tmp_path):

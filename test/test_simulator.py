@@ -8,10 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from hexapod_common.kinematics import LegKinematics
+from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.model import ModelMismatchError
 from hexapod_sim.simulator import HexapodSim, SimConfig
-from hexapod_vmc.core.kinematics import LegKinematics
-from hexapod_vmc.core.robot_config import RobotConfig
 
 CFG = RobotConfig()
 
@@ -51,7 +51,8 @@ def test_mass_and_dimensions_match_the_thesis(sim):
 
 def test_swing_jacobian_matches_mujoco(sim):
     """The core's J_v (foot relative to body, in {B}) equals MuJoCo's site Jacobian
-    restricted to the leg joints and rotated into the body frame."""
+    restricted to the leg joints and rotated into the body frame.
+    """
     rng = np.random.default_rng(0)
     kin = LegKinematics.from_config(CFG)
     m, d = sim.model, sim.data
@@ -85,8 +86,9 @@ def test_zero_torque_settles_without_nan_and_dissipates():
 
 
 def test_joint_pd_stand_settles_at_the_kinematic_height():
-    """A joint PD to the nominal stance holds the body at the height the kinematics
-    predict: nominal foot depth 0.15 m below the body plus the 5 mm foot radius."""
+    """A joint PD to the nominal stance holds the body at the height the kinematics predict:
+    nominal foot depth 0.15 m below the body plus the 5 mm foot radius.
+    """
     sim = HexapodSim(CFG, SimConfig(initial_drop=0.01))
     q0 = sim.nominal_joint_angles()
     for _ in range(1500):
@@ -145,8 +147,9 @@ def test_bad_sim_config_and_inputs_raise():
 
 
 def test_pendulum_and_target_options():
-    """Pendulum (§6.1: 30 cm, 0.18 kg, pin about y): released at 0.05 rad on a robot
-    held still, it falls the way it leans. The target moves on its circle at its speed."""
+    """Pendulum (§6.1: 30 cm, 0.18 kg, pin about y): released at 0.05 rad on a robot held still, it
+    falls the way it leans. The target moves on its circle at its speed.
+    """
     cfg = SimConfig(pendulum=True, pendulum_initial_angle=0.05, target_path="circle",
                     target_center=(1.0, 0.0), target_radius=0.5, target_speed=0.1)
     sim = HexapodSim(CFG, cfg)
@@ -205,10 +208,12 @@ def test_terrain_box_supports_a_foot():
 
 def test_compiled_foot_forces_equal_mj_contact_force():
     """The compiled pyramid decoding gives the foot forces that mj_contactForce per
-    contact gives (to 1e-12 N), during a walk with a turn and a sideways component."""
+    contact gives (to 1e-12 N), during a walk with a turn and a sideways component.
+    """
+    from hexapod_common.conversions import quat_wxyz_to_xyzw
     from hexapod_vmc.core.gait_planner import GaitPlanner
+    from hexapod_vmc.core.measurement import measurement_from_state
     from hexapod_vmc.core.walking_controller import WalkingController
-    from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
 
     robot = RobotConfig()
     sim = HexapodSim(robot)
@@ -229,8 +234,9 @@ def test_compiled_foot_forces_equal_mj_contact_force():
 
 
 def test_foot_forces_with_an_elliptic_cone_use_mj_contact_force():
-    """Another friction cone takes the general path (mj_contactForce): standing under a
-    joint PD, the ground reaction forces still carry the weight."""
+    """Another friction cone takes the general path (mj_contactForce): standing under a joint PD,
+    the ground reaction forces still carry the weight.
+    """
     sim = HexapodSim(CFG, SimConfig(initial_drop=0.01))
     sim.model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     sim._pyramidal = False          # as the constructor finds it for this model

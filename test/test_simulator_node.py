@@ -1,12 +1,12 @@
-"""The simulator node as a separate process over DDS: lockstep stepping, rejected commands,
-the watchdog, real-time publishing rates and start-up parameter checks."""
+"""The simulator node as a separate process over DDS: lockstep stepping, rejected commands, the
+watchdog, real-time publishing rates and start-up parameter checks.
+"""
 
 from __future__ import annotations
 
 import subprocess
 
 import pytest
-
 from ros_helpers import executable, ros_args, spin_until, start, stop
 
 rclpy = pytest.importorskip("rclpy")
@@ -56,8 +56,9 @@ class Probe:
         return sorted(set(self.joint_stamps))
 
     def on_joints(self, msg):
-        """Answer like a controller: every state, including a re-sent one (our earlier
-        answer may have been lost while discovery was still going on)."""
+        """Answer like a controller: every state, including a re-sent one (our earlier answer may
+        have been lost while discovery was still going on).
+        """
         stamp = ns(msg.header.stamp)
         self.joint_stamps.append(stamp)
         if stamp in self.answered:

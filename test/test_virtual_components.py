@@ -5,19 +5,47 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hexapod_vmc.core.kinematics import LegKinematics
-from hexapod_vmc.core.params import from_mapping, validate
-from hexapod_vmc.core.robot_config import RobotConfig
-from hexapod_vmc.core.stance_controller import (BodyState, BodyTarget, StanceController,
-                                                StanceGains)
-from hexapod_vmc.core.stance_distribution import HexapodForceDistribution
+from hexapod_common.kinematics import LegKinematics
+from hexapod_common.params import from_mapping, validate
+from hexapod_common.robot_config import RobotConfig
+from hexapod_vmc.core.force_distribution import solve_partitioned
+from hexapod_vmc.core.gait_planner import GaitPlan
+from hexapod_vmc.core.gait_state_machine import WalkState
+from hexapod_vmc.core.measurement import Measurement
+from hexapod_vmc.core.pendulum_balance import BalanceParams, lqr_gains
+from hexapod_vmc.core.stance_controller import BodyState, BodyTarget, StanceController, StanceGains
+from hexapod_vmc.core.stance_distribution import tripod_model, tripod_order
 from hexapod_vmc.core.swing_controller import SwingController, SwingGains
-from hexapod_vmc.core.virtual_components import (Composite, Damper, ForceSource, Spring,
-                                                 body_components, foot_components)
+from hexapod_vmc.core.virtual_components import (
+    Composite,
+    Damper,
+    ForceSource,
+    Spring,
+    body_components,
+    foot_components,
+)
+from hexapod_vmc.core.walking_controller import WalkingController
 
 CFG = RobotConfig()
 KIN = LegKinematics.from_config(CFG)
 Q0 = KIN.inverse(np.array(CFG.nominal_foot_positions))
+
+
+def plan_for(stance, share_a, p_des, v_xy=(0.0, 0.0), height=0.15) -> GaitPlan:
+    return GaitPlan(0.0, WalkState.DOUBLE_SUPPORT, np.asarray(stance, bool), share_a, v_xy,
+                    0.0, height, 0.0, 0.0, np.asarray(p_des, float), np.zeros((2, 3)),
+                    (0.0, 0.0), (0.0, 0.0), 0, 0)
+
+
+def at_rest(q, height=0.15, R_WB=np.eye(3), v_B=np.zeros(3), qd=None, **kw) -> Measurement:
+    return Measurement(0.0, q, np.zeros((6, 3)) if qd is None else qd, height, R_WB, v_B,
+                       np.zeros(3), np.ones(6, bool), **kw)
+
+
+def body_forces(q, leg_forces_B):
+    """(m, 6) wrenches F_i = (f_i, p_i x f_i) of point feet at the legs' feet (eq. 4.5)."""
+    p = KIN.foot_positions(q)
+    return np.hstack([leg_forces_B, np.cross(p, leg_forces_B)])
 
 
 def test_spring_damper_source_and_composite():
@@ -69,28 +97,26 @@ def test_component_input_checks():
         Composite((Spring([1.0]), Damper([1.0, 2.0])))
 
 
-def stance_controller() -> StanceController:
-    dist = HexapodForceDistribution(CFG.sides, CFG.tripod_indices("A"), CFG.tripod_indices("B"))
-    return StanceController(KIN, dist, StanceGains())
-
-
 def test_stance_at_target_commands_only_the_weight_force():
+    """All six feet down, the body at its target: eq. 5.1 leaves f_weight alone; the legs' forces
+    sum to it, and the torques are J_st^T F (eq. 4.5) of those forces.
+    """
     gains = StanceGains()
-    ctl = stance_controller()
-    state = BodyState(0.15, np.eye(3), np.zeros(3), np.zeros(3))
-    out = ctl.update(Q0, state, BodyTarget(height=0.15), share_a=0.5)
+    ctl = WalkingController(CFG)
+    out = ctl.update(at_rest(Q0), plan_for(np.ones(6), 0.5, KIN.foot_positions(Q0)))
     np.testing.assert_allclose(out.wrench_B, [0, 0, gains.f_weight, 0, 0, 0], atol=1e-12)
-    np.testing.assert_allclose(out.stance.forces.sum(axis=0), out.wrench_B, atol=1e-9)
-    # tau = J_st^T F for every leg (eq. 4.5).
-    np.testing.assert_allclose(out.torques, KIN.stance_torques(Q0, out.stance.forces),
-                               atol=1e-12)
+    F = body_forces(Q0, out.leg_forces_B)
+    np.testing.assert_allclose(F.sum(axis=0), out.wrench_B, atol=1e-9)
+    np.testing.assert_allclose(out.torques, KIN.stance_torques(Q0, F).reshape(-1), atol=1e-12)
+    assert out.admissible and not out.fallback and out.wrench_scale == 1.0
 
 
 def test_stance_wrench_is_expressed_in_the_body_frame():
     """With the body rolled by 0.1 rad and at rest at the target height, the heading-frame
-    wrench is the weight force plus the roll spring; in {B} the weight force tilts."""
+    wrench is the weight force plus the roll spring; in {B} the weight force tilts.
+    """
     gains = StanceGains()
-    ctl = stance_controller()
+    ctl = StanceController(gains)
     c, s = np.cos(0.1), np.sin(0.1)
     R_WB = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
     out = ctl.body_wrench(BodyState(0.15, R_WB, np.zeros(3), np.zeros(3)), BodyTarget())
@@ -100,15 +126,20 @@ def test_stance_wrench_is_expressed_in_the_body_frame():
     np.testing.assert_allclose(out[3:], R_WB.T @ n_h, atol=1e-12)
 
 
-def test_swing_controller_spring_damper_through_jacobian():
-    ctl = SwingController(KIN, SwingGains(k_leg=300.0, b_leg=6.0))
-    assert np.allclose(ctl.update(Q0, np.zeros((6, 3)), KIN.foot_positions(Q0)), 0.0)
-    target = KIN.foot_positions(Q0) + np.array([0.0, 0.0, 0.03])
+def test_swing_legs_get_the_foot_spring_damper_through_the_jacobian():
+    """Every leg in swing: tau = J_v^T (k_leg (p_d - p) - b_leg J_v qd) (eq. 5.2, 4.1)."""
+    ctl = WalkingController(CFG, swing_gains=SwingGains(k_leg=300.0, b_leg=6.0))
+    swing = np.zeros(6, bool)
+    p = KIN.foot_positions(Q0)
+    assert np.allclose(ctl.update(at_rest(Q0), plan_for(swing, 1.0, p)).torques, 0.0)
+    target = p + np.array([0.0, 0.0, 0.03])
     qdot = np.random.default_rng(1).normal(size=(6, 3))
-    tau = ctl.update(Q0, qdot, target)
+    out = ctl.update(at_rest(Q0, qd=qdot), plan_for(swing, 1.0, target))
     jv = KIN.swing_jacobians(Q0)
-    f = 300.0 * (target - KIN.foot_positions(Q0)) - 6.0 * np.einsum("mij,mj->mi", jv, qdot)
-    np.testing.assert_allclose(tau, np.einsum("mij,mi->mj", jv, f), atol=1e-12)
+    f = 300.0 * (target - p) - 6.0 * np.einsum("mij,mj->mi", jv, qdot)
+    np.testing.assert_allclose(out.leg_forces_B, f, atol=1e-12)
+    np.testing.assert_allclose(out.torques, np.einsum("mij,mi->mj", jv, f).reshape(-1),
+                               atol=1e-12)
 
 
 def test_gains_are_validated_with_names():
@@ -117,12 +148,13 @@ def test_gains_are_validated_with_names():
     with pytest.raises(ValueError, match=r"unknown key\(s\) \['k_zz'\]"):
         from_mapping(StanceGains, {"k_zz": 3.0})
     with pytest.raises(ValueError, match="parameter 'b_leg' = nan is not finite"):
-        SwingController(KIN, SwingGains(b_leg=float("nan")))
+        SwingController(SwingGains(b_leg=float("nan")))
 
 
 def test_linear_terms_reproduce_every_components_force():
-    """The (stiffness, damping, bias) form the compiled tick evaluates gives the same
-    force as the components' own force() (the eq. 5.1 set and single components)."""
+    """The (stiffness, damping, bias) each component states is the law its force()
+    applies, for the eq. 5.1 set and for single components (independent arithmetic).
+    """
     rng = np.random.default_rng(7)
     comps = [body_components(10, 11, 1000, 20, 32, 5, 0.5, 6, 0.6, 2), Spring([3.0] * 6),
              Damper([1.0] * 6), ForceSource([1, 2, 3, 4, 5, 6])]
@@ -134,18 +166,19 @@ def test_linear_terms_reproduce_every_components_force():
                                        comp.force(x, xd, x_des, xd_des), atol=1e-12)
 
 
+def rot(axis, a):
+    c, s = np.cos(a), np.sin(a)
+    return {"x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+            "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+            "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+
+
 def test_body_wrench_of_a_moving_tilted_body_matches_the_components_in_the_heading_frame():
-    """Yawed, pitched, rolled and moving: eq. 5.1 by Composite.force in {H} on the twist
-    rotated into {H}, then rotated back into {B}, equals the controller's wrench."""
-    ctl = stance_controller()
+    """Yawed, pitched, rolled and moving: eq. 5.1 by Composite.force in {H} on the twist rotated
+    into {H}, then rotated back into {B}, equals the controller's wrench.
+    """
+    ctl = StanceController()
     roll, pitch, yaw = 0.04, -0.06, 0.9
-
-    def rot(axis, a):
-        c, s = np.cos(a), np.sin(a)
-        return {"x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
-                "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
-                "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
-
     R_WB = rot("z", yaw) @ rot("y", pitch) @ rot("x", roll)
     v_B, w_B = np.array([0.3, -0.1, 0.05]), np.array([0.2, -0.1, 0.4])
     target = BodyTarget(v_xy=(0.25, 0.1), yaw_rate=0.3, height=0.15)
@@ -164,46 +197,72 @@ def test_body_wrench_of_a_moving_tilted_body_matches_the_components_in_the_headi
 
 
 def test_walking_controller_torques_are_stance_and_swing_jacobian_maps_with_limits():
-    """Mixed roles: stance legs get J_st^T F of their distributed forces, swing legs the
-    eq. 5.2 foot force through J_v^T (the numpy paths), each clipped to the limit."""
-    from hexapod_vmc.core.gait_planner import GaitPlan, Measurement
-    from hexapod_vmc.core.gait_state_machine import WalkState
-    from hexapod_vmc.core.walking_controller import WalkingController
-
+    """Mixed roles: stance legs get J_st^T F of their distributed forces (the general partitioned
+    solver), swing legs the eq. 5.2 foot force through J_v^T, each clipped.
+    """
     ctl = WalkingController(CFG)
     rng = np.random.default_rng(3)
     q = KIN.inverse(np.array(CFG.nominal_foot_positions) + rng.uniform(-0.01, 0.01, (6, 3)))
     qd = rng.normal(scale=0.5, size=(6, 3))
     stance = np.zeros(6, bool)
-    stance[list(CFG.tripod_indices("A"))] = True
-    p_des = KIN.foot_positions(q) + np.array([0.02, 0.0, 0.03])
+    a = list(CFG.tripod_indices("A"))
+    stance[a] = True
+    p = KIN.foot_positions(q)
+    p_des = p + np.array([0.02, 0.0, 0.03])
     p_des[1] += [0.0, 0.0, 1.0]                      # one far target: saturates
-    plan = GaitPlan(0.0, WalkState.B_SWING, stance, 1.0, (0.2, 0.0), 0.0, 0.15, 0.0, 0.0,
-                    p_des, np.zeros((2, 3)), (0.0, 0.0), (0.0, 0.0), 0, 0)
-    meas = Measurement(0.0, q, qd, 0.148, np.eye(3), np.array([0.1, 0, 0]), np.zeros(3),
-                       stance.copy())
-    out = ctl.update(meas, plan)
-    forces = ctl.stance.distribution.distribute(KIN.foot_positions(q), out.wrench_B, 1.0).forces
-    expected = np.where(stance[:, None], KIN.stance_torques(q, forces),
-                        ctl.swing.update(q, qd, p_des))
+    out = ctl.update(Measurement(0.0, q, qd, 0.148, np.eye(3), np.array([0.1, 0, 0]),
+                                 np.zeros(3), stance.copy()),
+                     plan_for(stance, 1.0, p_des, v_xy=(0.2, 0.0)))
+    order = np.array(a)[tripod_order(np.array(CFG.sides)[a])]
+    ref = solve_partitioned(tripod_model(p[order]), out.wrench_B)
+    F = np.zeros((6, 6))
+    F[order] = ref.forces
+    jv = KIN.swing_jacobians(q)
+    f_swing = 300.0 * (p_des - p) - 6.0 * np.einsum("mij,mj->mi", jv, qd)
+    expected = np.where(stance[:, None], KIN.stance_torques(q, F),
+                        np.einsum("mij,mi->mj", jv, f_swing))
     limit = CFG.torque_limit
     np.testing.assert_allclose(out.torques, np.clip(expected, -limit, limit).reshape(-1),
-                               atol=1e-12)
+                               atol=1e-9)
     np.testing.assert_array_equal(out.saturated, np.abs(expected.reshape(-1)) > limit)
     assert out.saturated[3:6].any() and not out.saturated[list(range(0, 3))].any()
 
 
-def test_compiled_tick_equals_the_step_by_step_path_bit_for_bit():
+def reference_tick(ctl, meas, plan, wrench_B):
+    """Independent numpy torques for a tick whose applied wrench is ``wrench_B``: each tripod's
+    share by the general partitioned solver (A.11-A.18), tau = J_st^T F for stance legs and J_v^T
+    of eq. 5.2 (Composite.force) for swing legs, clipped.
+    """
+    p = KIN.foot_positions(meas.q)
+    F = np.zeros((6, 6))
+    for name, share in (("A", plan.share_a), ("B", 1.0 - plan.share_a)):
+        if share > 0:
+            legs = np.array(CFG.tripod_indices(name))
+            order = legs[tripod_order(np.array(CFG.sides)[legs])]
+            F[order] = solve_partitioned(tripod_model(p[order]), share * wrench_B).forces
+    jv = KIN.swing_jacobians(meas.q)
+    pdot = np.einsum("mij,mj->mi", jv, meas.qd)
+    f_swing = ctl.swing.component.force(p, pdot, plan.p_des_B, np.zeros_like(pdot))
+    tau = np.where(np.asarray(plan.stance)[:, None], KIN.stance_torques(meas.q, F),
+                   np.einsum("mij,mi->mj", jv, f_swing))
+    return np.clip(tau, -CFG.torque_limit, CFG.torque_limit).reshape(-1), F
+
+
+def test_the_tick_along_a_walk_equals_the_numpy_references():
     """Along a walk with a turn and a sideways component (single and double support,
-    ticks where the unilateral limit scales the wrench), the one-call compiled tick gives
-    exactly what the step-by-step path gives, field for field."""
+    ticks where the unilateral limit scales the wrench): the wrench is eq. 5.1 by the
+    components in {H}, scaled only as far as the unilateral limit needs, and the torques
+    are those of the general
+    solver and the Jacobians (reference_tick).
+    """
+    from hexapod_common.conversions import quat_wxyz_to_xyzw
     from hexapod_sim.simulator import HexapodSim
     from hexapod_vmc.core.gait_planner import GaitPlanner
-    from hexapod_vmc.core.walking_controller import WalkingController
-    from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
+    from hexapod_vmc.core.measurement import measurement_from_state
 
     sim = HexapodSim(CFG)
     planner, ctl = GaitPlanner(CFG), WalkingController(CFG)
+    gains = ctl.stance.gains
     planner.set_command(0.4, 0.5, 0.3, 0.0)
     scaled = double = 0
     for _ in range(1500):
@@ -211,25 +270,67 @@ def test_compiled_tick_equals_the_step_by_step_path_bit_for_bit():
         meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
                                       quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B, s.contact)
         plan = planner.update(meas)
-        fast, ref = ctl._update_compiled(meas, plan), ctl.update_steps(meas, plan)
-        assert fast is not None
-        for name in ("torques", "wrench_B", "leg_forces_B", "saturated", "pulling"):
-            np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), name)
-        assert (fast.admissible, fast.fallback, fast.wrench_scale) == (
-            ref.admissible, ref.fallback, ref.wrench_scale)
-        scaled += fast.wrench_scale < 1.0
+        out = ctl.update(meas, plan)
+        full = ctl.stance.body_wrench(
+            BodyState(meas.height, meas.R_WB, meas.v_B, meas.w_B),
+            BodyTarget(plan.v_xy, plan.yaw_rate, plan.height, plan.roll, plan.pitch))
+        base = np.array([0, 0, full[2], 0, 0, 0])
+        np.testing.assert_allclose(out.wrench_B, base + out.wrench_scale * (full - base),
+                                   atol=1e-12)
+        tau, F = reference_tick(ctl, meas, plan, out.wrench_B)
+        np.testing.assert_allclose(out.torques, tau, atol=1e-9)
+        loaded = [i for i in range(6) if F[i].any()]
+        # No foot is pushed below min_foot_force by the part beyond weight support (a foot
+        # the weight support alone loads less keeps at least that); when the wrench is
+        # scaled, the scale is the largest that holds: some foot sits on its bound.
+        _, F0 = reference_tick(ctl, meas, plan, base)
+        bound = np.minimum(gains.min_foot_force, F0[loaded, 2])
+        assert np.all(F[loaded, 2] >= bound - 1e-9)
+        if 0.0 < out.wrench_scale < 1.0:
+            scaled += 1
+            assert np.min(np.abs(F[loaded, 2] - gains.min_foot_force)) < 1e-9
+        assert out.admissible and not out.fallback
         double += 0.0 < plan.share_a < 1.0
-        sim.step(fast.torques)
+        sim.step(out.torques)
     assert scaled > 20 and double > 50
 
 
-def test_singular_tripod_leaves_the_tick_to_the_flagged_fallback():
-    """Colinear stance feet: the compiled call declines and update() gives the
-    step-by-step path's flagged least-squares result, with finite torques."""
-    from hexapod_vmc.core.gait_planner import GaitPlan, Measurement
-    from hexapod_vmc.core.gait_state_machine import WalkState
-    from hexapod_vmc.core.walking_controller import WalkingController
+def test_balancing_enters_the_tick_as_the_x_force_of_eq_6_1():
+    """Balancing on: the heading-frame x force is F_x = -K s (eq. 6.1, LQR gains), with s = [e_x,
+    e_v, L sin(theta + pitch), L cos(theta + pitch)(thetadot + pitchdot)]; on the first tick the
+    set point is the body (e_x = 0); the other components are eq. 5.1's.
+    """
+    params = BalanceParams(enabled=True)
+    ctl = WalkingController(CFG, balance=params)
+    K, L = lqr_gains(params), params.pendulum_length
+    theta, theta_rate, v_x, pitch = 0.02, -0.1, 0.05, 0.01
+    R_WB = rot("y", pitch)
+    meas = at_rest(Q0, R_WB=R_WB, v_B=R_WB.T @ np.array([v_x, 0, 0]), pendulum=(theta,
+                   theta_rate), p_xy=(0.3, -0.2))
+    plan = plan_for(np.ones(6), 0.5, KIN.foot_positions(Q0), v_xy=(0.2, 0.0))
+    out = ctl.update(meas, plan)
+    s = [0.0, v_x - 0.2, L * np.sin(theta + pitch), L * np.cos(theta + pitch) * theta_rate]
+    np.testing.assert_allclose(out.balance_state, s, atol=1e-12)
+    fx = float(np.clip(-K @ s, -params.max_force, params.max_force))
+    expected = ctl.stance.body_wrench(BodyState(0.15, R_WB, meas.v_B, np.zeros(3)),
+                                      BodyTarget(v_xy=(0.2, 0.0)), fx_H=fx)
+    if out.wrench_scale == 1.0:
+        np.testing.assert_allclose(out.wrench_B, expected, atol=1e-12)
+    assert (R_WB @ out.wrench_B[:3])[0] == pytest.approx(out.wrench_scale * fx, abs=1e-9)
+    # The set point then moves with the desired velocity: after 0.1 s, e_x = x - x_d.
+    later = at_rest(Q0, R_WB=R_WB, v_B=meas.v_B, pendulum=(theta, theta_rate),
+                    p_xy=(0.3, -0.2))
+    later = Measurement(**{**later.__dict__, "time": 0.1})
+    out2 = ctl.update(later, plan)
+    assert out2.balance_state[0] == pytest.approx(-0.2 * 0.1, abs=1e-12)
 
+
+def test_singular_tripod_is_flagged_and_least_squares_within_the_tick():
+    """Colinear stance feet: the tick takes the least-squares Minimum Force Set, flagged (fallback,
+    not admissible), with finite torques; the forces still meet eq. 4.8 and the point-foot
+    constraints, and what they miss of the wrench is as small as those constraints allow (the
+    residual is orthogonal to every wrench they can produce).
+    """
     ctl = WalkingController(CFG)
     feet = np.array(CFG.nominal_foot_positions, dtype=float)
     a = list(CFG.tripod_indices("A"))                       # LF, RM, LR
@@ -238,10 +339,20 @@ def test_singular_tripod_leaves_the_tick_to_the_flagged_fallback():
     np.testing.assert_allclose(KIN.foot_positions(q)[a], feet[a], atol=1e-9)
     stance = np.zeros(6, bool)
     stance[a] = True
-    plan = GaitPlan(0.0, WalkState.B_SWING, stance, 1.0, (0.0, 0.0), 0.0, 0.15, 0.0, 0.0,
-                    feet, np.zeros((2, 3)), (0.0, 0.0), (0.0, 0.0), 0, 0)
-    meas = Measurement(0.0, q, np.zeros((6, 3)), 0.15, np.eye(3), np.zeros(3), np.zeros(3),
-                       stance.copy())
-    assert ctl._update_compiled(meas, plan) is None
-    out = ctl.update(meas, plan)
-    assert out.fallback and np.all(np.isfinite(out.torques))
+    out = ctl.update(at_rest(q), plan_for(stance, 1.0, feet))
+    assert out.fallback and not out.admissible and np.all(np.isfinite(out.torques))
+    order = np.array(a)[tripod_order(np.array(CFG.sides)[a])]
+    f = out.leg_forces_B[order]                 # (lone, 2, 3)
+    np.testing.assert_allclose([f[2, 0] - f[1, 0], f[2, 1] - f[1, 1], f[0, 1] - 2 * f[1, 1]],
+                               0.0, atol=1e-12)                         # eq. 4.8
+    F = body_forces(q, out.leg_forces_B)
+    residual = out.wrench_B - F.sum(axis=0)
+    assert np.linalg.norm(residual) > 1e-3
+    # Wrenches the constrained tripod can produce: one per Minimum Force Set component
+    # (f_x1, f_z1, f_x2, f_y2, f_z2, f_z3, with f_x3 = f_x2, f_y3 = f_y2, f_y1 = 2 f_y2).
+    columns = []
+    for fm in np.eye(6):
+        fx1, fz1, fx2, fy2, fz2, fz3 = fm
+        legs = np.array([[fx1, 2 * fy2, fz1], [fx2, fy2, fz2], [fx2, fy2, fz3]])
+        columns.append(np.concatenate([legs.sum(0), np.cross(feet[order], legs).sum(0)]))
+    np.testing.assert_allclose(np.array(columns) @ residual, 0.0, atol=1e-9)

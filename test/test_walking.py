@@ -7,19 +7,19 @@ measured after each segment's settle_time (scenario files, config/scenarios/).
 
 from __future__ import annotations
 
+from functools import cache
 import math
-from functools import lru_cache
 from pathlib import Path
 
 import pytest
 
-from hexapod_sim.scenario.inprocess import run_inprocess
-from hexapod_sim.scenario.spec import load_scenario
+from hexapod_bringup.scenario.inprocess import run_inprocess
+from hexapod_bringup.scenario.spec import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
 
 
-@lru_cache(maxsize=None)
+@cache
 def metrics_of(name: str) -> dict:
     metrics, _ = run_inprocess(load_scenario(SCENARIOS / f"{name}.yaml"))
     return metrics

@@ -1,7 +1,8 @@
 """The ROS-install workflow and the set-up's change detection.
 
-- ``colcon build`` at the repository root builds all three packages, and the install tree
-  holds what ``ros2 run`` needs: ament index markers, package.xml, executables in lib/<pkg>.
+- ``colcon build`` at the repository root builds all five packages, and the install tree
+  holds what ``ros2 run`` needs: ament index markers, package.xml, executables in lib/<pkg>,
+  the launch file, and every file of config/ in the share folder of exactly one package.
 - An edited message is rebuilt: a temporary copy of hexapod_msgs (renamed, one field
   added) builds with the same function the set-up uses, and the new field imports.
 - The set-up's stamp for hexapod_msgs changes when a .msg file changes.
@@ -11,21 +12,31 @@ from __future__ import annotations
 
 import importlib.util
 import os
+from pathlib import Path
 import re
 import shutil
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 
 import pytest
 
 pytestmark = pytest.mark.build
 
 REPO = Path(__file__).resolve().parent.parent
+PACKAGES = ("hexapod_msgs", "hexapod_common", "hexapod_sim", "hexapod_vmc", "hexapod_bringup")
 EXECUTABLES = {
     "hexapod_sim": ["simulator"],
-    "hexapod_vmc": ["controller", "gait_planner", "recorder", "walk_command"],
+    "hexapod_vmc": ["controller", "gait_planner"],
+    "hexapod_bringup": ["hexapod_scenario", "recorder", "walk_command", "hexapod_demo"],
+}
+#: Which package installs which file of config/ (as config/README.md lists it).
+CONFIG_OWNERS = {
+    "robot.yaml": "hexapod_common",
+    "simulator.yaml": "hexapod_sim",
+    "controller.yaml": "hexapod_vmc",
+    "gait_planner.yaml": "hexapod_vmc",
+    "scenarios/fig6_2_straight_steps.yaml": "hexapod_bringup",
 }
 
 
@@ -45,10 +56,10 @@ def test_colcon_build_install_tree(tmp_path, venv_prefix):
     proc = subprocess.run(cmd, env=env, cwd=tmp_path, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     output = proc.stdout + proc.stderr
-    for pkg in ("hexapod_msgs", "hexapod_sim", "hexapod_vmc"):
+    for pkg in PACKAGES:
         assert f"Finished <<< {pkg}" in output, output[-2000:]
     install = tmp_path / "install"
-    for pkg in ("hexapod_msgs", "hexapod_sim", "hexapod_vmc"):
+    for pkg in PACKAGES:
         share = install / pkg / "share"
         assert (share / "ament_index" / "resource_index" / "packages" / pkg).is_file()
         assert (share / pkg / "package.xml").is_file()
@@ -60,11 +71,38 @@ def test_colcon_build_install_tree(tmp_path, venv_prefix):
     assert list((install / "hexapod_msgs").rglob("_walk_command.py"))
     assert (install / "hexapod_msgs" / "share" / "hexapod_msgs" / "msg" / "WalkCommand.msg").is_file()
     assert (install / "setup.bash").is_file()
-    share = install / "hexapod_vmc" / "share" / "hexapod_vmc"
-    assert (share / "launch" / "hexapod.launch.py").is_file()
-    for name in ("robot.yaml", "controller.yaml", "gait_planner.yaml", "simulator.yaml"):
-        assert (share / "config" / name).is_file(), name
-    assert (share / "config" / "scenarios" / "fig6_2_straight_steps.yaml").is_file()
+    assert (install / "hexapod_bringup" / "share" / "hexapod_bringup" / "launch"
+            / "hexapod.launch.py").is_file()
+    assert_config_installed_once(
+        {pkg: install / pkg / "share" / pkg / "config" for pkg in PACKAGES})
+
+
+def assert_config_installed_once(config_dirs: dict) -> None:
+    """Every file of config/ is in exactly one package's share/<pkg>/config, the one
+    CONFIG_OWNERS names where it names one.
+    """
+    sources = sorted(p.relative_to(REPO / "config") for p in (REPO / "config").rglob("*.yaml"))
+    assert len(sources) > 10
+    for rel in sources:
+        owners = [pkg for pkg, folder in config_dirs.items() if (folder / rel).is_file()]
+        assert len(owners) == 1, (rel, owners)
+        assert CONFIG_OWNERS.get(str(rel), owners[0]) == owners[0], (rel, owners)
+
+
+def test_project_environment_has_every_share_file(venv_prefix):
+    """./dev's environment (editable installs) has the same share files as a colcon
+    install, found through hexapod_common.share_directory.
+    """
+    from hexapod_common import share_directory
+
+    for pkg in PACKAGES:
+        assert (share_directory(pkg) / "package.xml").is_file(), pkg
+    assert_config_installed_once(
+        {pkg: share_directory(pkg) / "config" for pkg in PACKAGES})
+    assert (share_directory("hexapod_bringup") / "launch" / "hexapod.launch.py").is_file()
+    for pkg, exes in EXECUTABLES.items():
+        for exe in exes:
+            assert (venv_prefix / "lib" / pkg / exe).is_file(), (pkg, exe)
 
 
 def renamed_copy(dst: Path, new_name: str) -> Path:

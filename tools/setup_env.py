@@ -8,8 +8,11 @@ in ``.venv/.hexapod-stamps/``):
 2. installs ``requirements.txt`` (all pins live there) into it;
 3. builds the ``hexapod_msgs`` interface package with the rosidl toolchain from the
    ROS 2 Jazzy wheels (CMake + Ninja) and installs it into the environment prefix;
-4. installs ``hexapod_sim`` and ``hexapod_vmc`` (editable) so their executables are on
-   the environment's PATH.
+4. installs the Python packages ``hexapod_common``, ``hexapod_sim``, ``hexapod_vmc`` and
+   ``hexapod_bringup`` (editable) so their executables are on the environment's PATH,
+   and links each package's installed files (the ``data_files`` of its setup.py:
+   package.xml, the ament index marker, launch files, its part of ``config/``) into
+   ``.venv/share/``, as ``colcon build --symlink-install`` would.
 
 Nothing is written outside the project folder (besides pip's own download cache).
 Delete ``.venv/`` to start from scratch.
@@ -20,15 +23,15 @@ from __future__ import annotations
 import argparse
 import hashlib
 import os
+from pathlib import Path
 import shutil
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 SUPPORTED_PYTHON = ((3, 11), (3, 12))
-PYTHON_PACKAGES = ("hexapod_vmc", "hexapod_sim")
+PYTHON_PACKAGES = ("hexapod_common", "hexapod_sim", "hexapod_vmc", "hexapod_bringup")
 INTERFACE_PACKAGE = "hexapod_msgs"
 
 
@@ -171,15 +174,55 @@ def ensure_python_packages(venv: Path, stamps: Stamps) -> None:
     py = str(venv_python(venv))
     for name in PYTHON_PACKAGES:
         pkg = ROOT / name
-        key = tree_hash([pkg / "setup.py", pkg / "setup.cfg", pkg / "package.xml"],
+        # config/ and launch/ count too: a new file there is a new link in share/.
+        key = tree_hash([pkg / "setup.py", pkg / "setup.cfg", pkg / "package.xml",
+                         ROOT / "config", *[p for p in [pkg / "launch"] if p.is_dir()]],
                         extra=sys.version)
         if stamps.fresh(name, key):
             continue
         log(f"installing {name} (editable)")
         run([py, "-m", "pip", "install", "--disable-pip-version-check", "-q", "--no-deps",
              "--no-build-isolation", "-e", str(pkg)], logfile=venv / "logs" / f"{name}.log")
+        link_share_files(venv, pkg)
         stamps.write(name, key)
     link_executables(venv)
+
+
+_DATA_FILES_SCRIPT = """
+import json, runpy, sys, setuptools
+captured = {}
+setuptools.setup = lambda **kwargs: captured.update(kwargs)
+runpy.run_path("setup.py", run_name="__main__")
+print(json.dumps(captured.get("data_files", [])))
+"""
+
+
+def setup_data_files(venv: Path, pkg: Path) -> list[tuple[str, list[str]]]:
+    """The ``data_files`` a package's setup.py declares (its ``setup()`` call is caught
+    in the environment's interpreter; nothing is built).
+    """
+    import json
+
+    out = subprocess.run([str(venv_python(venv)), "-c", _DATA_FILES_SCRIPT], cwd=pkg,
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out)
+
+
+def link_share_files(venv: Path, pkg: Path) -> None:
+    """Symlink every file of the package's data_files into the venv prefix (module
+    docstring, step 4); links that no longer point into the package are replaced.
+    """
+    for dest, sources in setup_data_files(venv, pkg):
+        folder = venv / dest
+        folder.mkdir(parents=True, exist_ok=True)
+        for source in sources:
+            target = (pkg / source).resolve()
+            link = folder / target.name
+            if link.is_symlink() and link.resolve() == target:
+                continue
+            if link.exists() or link.is_symlink():
+                link.unlink()
+            link.symlink_to(target)
 
 
 def link_executables(venv: Path) -> None:

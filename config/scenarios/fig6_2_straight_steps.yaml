@@ -5,7 +5,6 @@ description: >
   and a periodic walk state.
 duration: 12.0
 settle_time: 1.5
-seed: 0
 expect: {speed_steps: "tracks 0.2, 0.4, 0.5", z: "steady at 0.15", walk_state: periodic}
 timeline:
   - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}

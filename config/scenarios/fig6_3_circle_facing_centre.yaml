@@ -9,7 +9,6 @@ description: >
   stumbles for about 2 s, then walks stably.
 duration: 14.0
 settle_time: 2.0
-seed: 0
 expect: {turn_rate: 0.3, radius: 0.667, stumble_s: 2.0}
 timeline:
   - {t: 0.0, speed: 0.2, heading: -1.5707963267948966, turn_rate: 0.3}

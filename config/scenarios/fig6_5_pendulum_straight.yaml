@@ -6,8 +6,8 @@ description: >
   about 0.01 rad.
 duration: 10.0
 settle_time: 3.0
-seed: 0
 expect: {pendulum_peak: 0.055, pendulum_after: 0.01}
 timeline:
   - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
-options: {pendulum: true, balance: true}
+simulator: {pendulum: true}
+options: {balance: true}

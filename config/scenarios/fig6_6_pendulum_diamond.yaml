@@ -6,7 +6,6 @@ description: >
   reversals stay within what the balancing can absorb.
 duration: 12.0
 settle_time: 1.5
-seed: 0
 expect: {pendulum: "stays up", path: diamond}
 planner: {accel_limit: 0.2}
 timeline:
@@ -14,4 +13,5 @@ timeline:
   - {t: 3.0, heading: -2.356194490192345}
   - {t: 6.0, heading: -0.7853981633974483}
   - {t: 9.0, heading: 0.7853981633974483}
-options: {pendulum: true, balance: true}
+simulator: {pendulum: true}
+options: {balance: true}

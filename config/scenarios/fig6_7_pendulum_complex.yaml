@@ -6,11 +6,11 @@ description: >
   doubles at 16 s.
 duration: 22.0
 settle_time: 1.0
-seed: 0
 expect: {pendulum: "stays up", turn_rate: tracked}
 timeline:
   - {t: 0.0, speed: {ramp_to: 0.4, over: 4.0}, heading: 0.0, turn_rate: 0.0}
   - {t: 0.5, turn_rate: 0.75}
   - {t: 14.0, turn_rate: {sine: {amplitude: 0.6, frequency: 0.25, offset: 0.0}}}
   - {t: 16.0, turn_rate: {sine: {amplitude: 0.6, frequency: 0.5, offset: 0.0}}}
-options: {pendulum: true, balance: true}
+simulator: {pendulum: true}
+options: {balance: true}

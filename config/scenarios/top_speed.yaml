@@ -5,7 +5,6 @@ description: >
   measured over the last 5 s.
 duration: 7.0
 settle_time: 2.0
-seed: 0
 expect: {speed: 0.8}
 timeline:
   - {t: 0.0, speed: 0.8, heading: 0.0, turn_rate: 0.0}

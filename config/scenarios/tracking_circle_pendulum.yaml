@@ -6,16 +6,16 @@ description: >
   pendulum on its back. The walk command is only the starting input: tracking sets it.
 duration: 20.0
 settle_time: 5.0
-seed: 0
 expect: {bearing_error_rms: 0.15}
 planner: {accel_limit: 0.2}
 timeline:
   - {t: 0.0, speed: 0.0, heading: 0.0, turn_rate: 0.0}
-options:
+simulator:
   pendulum: true
-  balance: true
-  track: true
-  target: circle
+  target_path: circle
   target_center: [1.0, 0.0]
   target_radius: 0.5
   target_speed: 0.1
+options:
+  balance: true
+  track: true

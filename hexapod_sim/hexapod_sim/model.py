@@ -1,6 +1,6 @@
 """Loading the MJCF hexapod, adding the optional parts, and checking it against the config.
 
-The base model is ``models/hexapod.xml``. Optional parts are added here with MuJoCo's
+The base model is hexapod_common's ``models/hexapod.xml``. Optional parts are added here with MuJoCo's
 model-editing API (``mujoco.MjSpec``) from the simulator configuration, never by editing
 the XML: the pendulum of thesis §6.1, a target object moved along a path (mocap body),
 and terrain boxes. :func:`check_model` compares the compiled model with the kinematics
@@ -10,14 +10,16 @@ raises ``ModelMismatchError`` naming every mismatch.
 
 from __future__ import annotations
 
+from importlib.resources import files
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from hexapod_vmc.core.robot_config import JOINT_TYPES, RobotConfig
+from hexapod_common.robot_config import JOINT_TYPES, RobotConfig
 
-DEFAULT_MODEL = Path(__file__).resolve().parent / "models" / "hexapod.xml"
+#: The robot description (MJCF), package data of hexapod_common.
+DEFAULT_MODEL = Path(str(files("hexapod_common") / "models" / "hexapod.xml"))
 BASE_BODY = "base_link"
 
 

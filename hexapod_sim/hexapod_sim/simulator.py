@@ -4,7 +4,7 @@ One control tick is ``control_period / timestep`` physics steps with the joint t
 constant (zero-order hold). Frames: world frame "odom" {W} (z up), body frame {B}
 ("base_link", x forward, y left, z up). MuJoCo quaternions are w-first; this class gives
 both the quaternion (w, x, y, z) and the rotation matrix R_WB, and the ROS nodes convert
-to ROS order in one place (hexapod_vmc.ros_conversions).
+to ROS order in one place (hexapod_common.conversions).
 
 Initial pose (:meth:`HexapodSim.reset`): body level at the nominal height plus the foot
 radius, heading +x at the origin, joints at the inverse kinematics of the nominal stance
@@ -14,16 +14,16 @@ the whole robot by that much.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import mujoco
 import numpy as np
 
-from hexapod_vmc.core.jit import kernel
-from hexapod_vmc.core.kinematics import LegKinematics
-from hexapod_vmc.core.params import param, validate
-from hexapod_vmc.core.robot_config import RobotConfig
+from hexapod_common.jit import kernel
+from hexapod_common.kinematics import LegKinematics
+from hexapod_common.params import param, validate
+from hexapod_common.robot_config import RobotConfig
 
 from .model import BASE_BODY, build_model, check_model
 
@@ -258,7 +258,8 @@ class HexapodSim:
 
     def push(self, force_W: np.ndarray, torque_W: np.ndarray, duration: float) -> None:
         """Apply a constant force [N] and torque [N*m] (world frame) at the body's centre
-        of mass for ``duration`` [s] from now."""
+        of mass for ``duration`` [s] from now.
+        """
         f = np.asarray(force_W, dtype=float).reshape(3)
         t = np.asarray(torque_W, dtype=float).reshape(3)
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(t))):
@@ -299,9 +300,11 @@ class HexapodSim:
         return normal > self.config.contact_threshold, forces
 
     def _warm_up_foot_forces(self) -> None:
-        """Load the compiled foot-force kernel now, not in the first tick. MuJoCo's contact
-        fields are strided views (one contact: contiguous), so both layouts are loaded,
-        on dummy contacts with no constraint rows (they add nothing)."""
+        """Load the compiled foot-force kernel now, not in the first tick.
+
+        MuJoCo's contact fields are strided views (one contact: contiguous), so both layouts are
+        loaded, on dummy contacts with no constraint rows (they add nothing).
+        """
         forces = np.zeros((len(self.foot_geoms), 3))
         for n in (1, 2):
             ints = np.zeros((n, 2), dtype=np.int32)[:, 0]         # strided like d.contact
@@ -312,8 +315,9 @@ class HexapodSim:
                                self.data.efc_force, self._leg_of_geom, forces)
 
     def _foot_forces_general(self) -> np.ndarray:
-        """foot_contacts' forces through mj_contactForce per contact (any cone and
-        condim; the reference the compiled decoding is tested against)."""
+        """foot_contacts' forces through mj_contactForce per contact (any cone and condim; the
+        reference the compiled decoding is tested against).
+        """
         m, d = self.model, self.data
         forces = np.zeros((len(self.foot_geoms), 3))
         con = d.contact

@@ -28,14 +28,14 @@ length or with NaN / inf is rejected with a throttled error and never applied.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 import time
-from dataclasses import dataclass
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Vector3
 from nav_msgs.msg import Odometry
+import numpy as np
 import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -43,13 +43,13 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from hexapod_common.conversions import ns_to_stamp, quat_wxyz_to_xyzw, stamp_to_ns
+from hexapod_common.params import param
+from hexapod_common.robot_config import load_robot_config
+from hexapod_common.ros.node_main import log_final, run_node
+from hexapod_common.ros.params import declare_config
+from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
-from hexapod_vmc.core.params import param
-from hexapod_vmc.core.robot_config import load_robot_config
-from hexapod_vmc.node_main import log_final, run_node
-from hexapod_vmc.qos import LOOP_PUBLISHER_DEPTH
-from hexapod_vmc.ros_conversions import ns_to_stamp, quat_wxyz_to_xyzw, stamp_to_ns
-from hexapod_vmc.ros_params import declare_config
 
 from .simulator import HexapodSim, SimConfig
 
@@ -111,7 +111,7 @@ class SimulatorNode(Node):
         self.pub_odom = self.create_publisher(Odometry, "/odom", depth)
         self.pub_contacts = self.create_publisher(FootContacts, "/hexapod/foot_contacts", depth)
         # One message object per state topic, refilled every tick (publish serializes at
-        # once): building nested messages anew was a good part of the tick.
+        # once, so nothing published is changed afterwards).
         self.msg_odom = Odometry()
         self.msg_odom.header.frame_id = "odom"
         self.msg_odom.child_frame_id = "base_link"
@@ -251,7 +251,7 @@ class SimulatorNode(Node):
             self.engage_watchdog()
             self.advance(self.safe_torques())
         elif now - self.last_publish_wall > self.cfg.republish_period:
-            self.publish_state(republish=True)
+            self.publish_state()
 
     def realtime_tick_callback(self) -> None:
         if not self.started:
@@ -301,9 +301,9 @@ class SimulatorNode(Node):
         return response
 
     # Publishing --------------------------------------------------------------------------
-    def publish_state(self, republish: bool = False) -> None:
-        """Publish the current state (all topics; a republish sends them all again, for
-        late subscribers).
+    def publish_state(self) -> None:
+        """Publish the current state (all topics; a republish sends them all again, for late
+        subscribers).
 
         Order: what the controller joins with the joint state (odometry, pendulum) and
         the planner's target first; then /joint_states, the controller's and planner's

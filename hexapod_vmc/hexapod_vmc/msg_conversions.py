@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-import numpy as np
 from geometry_msgs.msg import Point, Vector3
+import numpy as np
 
+from hexapod_common.conversions import stamp_to_ns
 from hexapod_msgs.msg import GaitCommand, VmcState
 
 from .core.gait_planner import GaitPlan
 from .core.gait_state_machine import WalkState
+from .core.measurement import measurement_from_state
 from .core.walking_controller import ControlOutput
-from .ros_conversions import measurement_from_state, stamp_to_ns
 
 
 def measurement_from_msgs(joint_state, odom, in_contact,
@@ -28,8 +29,9 @@ def measurement_from_msgs(joint_state, odom, in_contact,
 
 def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
                 msg: GaitCommand | None = None) -> GaitCommand:
-    """The GaitCommand of a plan; ``msg``, a GaitCommand made here before, is refilled
-    instead of building a new one (its nested messages are reused)."""
+    """The GaitCommand of a plan; ``msg``, a GaitCommand made here before, is refilled instead of
+    building a new one (its nested messages are reused).
+    """
     if msg is None or len(msg.foot_targets) != len(plan.p_des_B) or len(msg.pods) != len(
             plan.pods_B):
         msg = GaitCommand()

@@ -38,7 +38,8 @@ class StampBuffer(dict):
 
     def drop_newer(self, ns: int) -> None:
         """Forget the entries newer than ``ns`` (another topic showed that time went back
-        to ``ns``: they belong to the run before the reset)."""
+        to ``ns``: they belong to the run before the reset).
+        """
         for k in [k for k in self if k > ns]:
             del self[k]
         self.newest = max(self, default=-1)

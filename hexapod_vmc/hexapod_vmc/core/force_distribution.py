@@ -32,8 +32,11 @@ and report the part of ``F`` that is not produced (``residual``). They never ret
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
+
+from hexapod_common.jit import kernel
 
 #: Condition number (1-norm) above which the n x n system counts as badly conditioned.
 DEFAULT_MAX_CONDITION = 1e8
@@ -238,22 +241,66 @@ def _check_wrench(wrench: np.ndarray, n: int) -> np.ndarray:
     return f
 
 
-def cond1(matrix: np.ndarray, inverse: np.ndarray) -> float:
-    """1-norm condition number from a matrix and its inverse."""
-    norms = np.abs(np.stack((matrix, inverse))).sum(axis=1).max(axis=1)
-    return float(norms[0] * norms[1])
+@kernel
+def invert_kernel(m, out):  # pragma: no cover - compiled
+    """Gauss-Jordan inverse with partial pivoting of the square matrix m into out; returns False
+    when a pivot is zero or not finite (singular matrix).
+    """
+    n = m.shape[0]
+    a = m.copy()
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 1.0 if i == j else 0.0
+    for col in range(n):
+        piv, best = col, abs(a[col, col])
+        for r in range(col + 1, n):
+            if abs(a[r, col]) > best:
+                piv, best = r, abs(a[r, col])
+        if not (best > 0.0) or not math.isfinite(best):
+            return False
+        if piv != col:
+            for j in range(n):
+                a[col, j], a[piv, j] = a[piv, j], a[col, j]
+                out[col, j], out[piv, j] = out[piv, j], out[col, j]
+        d = 1.0 / a[col, col]
+        for j in range(n):
+            a[col, j] *= d
+            out[col, j] *= d
+        for r in range(n):
+            if r != col:
+                fac = a[r, col]
+                if fac != 0.0:
+                    for j in range(n):
+                        a[r, j] -= fac * a[col, j]
+                        out[r, j] -= fac * out[col, j]
+    return True
+
+
+@kernel
+def cond1_kernel(m, inv):  # pragma: no cover - compiled
+    """1-norm condition number ||m||_1 ||m^-1||_1 (largest absolute column sums)."""
+    n = m.shape[0]
+    nm, ni = 0.0, 0.0
+    for j in range(n):
+        sm, si = 0.0, 0.0
+        for i in range(n):
+            sm += abs(m[i, j])
+            si += abs(inv[i, j])
+        nm, ni = max(nm, sm), max(ni, si)
+    return nm * ni
 
 
 def checked_inverse(matrix: np.ndarray, max_condition: float
                     ) -> tuple[np.ndarray | None, float]:
-    """(inverse, 1-norm condition) of a square matrix; the inverse is None when the matrix
-    is singular (condition inf) or its condition exceeds ``max_condition`` (the caller
-    then falls back)."""
-    try:
-        inverse = np.linalg.inv(matrix)
-    except np.linalg.LinAlgError:
+    """(inverse, 1-norm condition) of a square matrix; the inverse is None when the matrix is
+    singular (condition inf) or its condition exceeds ``max_condition`` (the caller then falls
+    back).
+    """
+    m = np.ascontiguousarray(matrix, dtype=float)
+    inverse = np.empty_like(m)
+    if not invert_kernel(m, inverse):
         return None, float("inf")
-    condition = cond1(matrix, inverse)
+    condition = cond1_kernel(m, inverse)
     if not np.isfinite(condition) or condition > max_condition:
         return None, condition
     return inverse, condition

@@ -1,5 +1,5 @@
-"""The walking control algorithm (thesis §5.3): user inputs -> desired body motion, walk
-state, leg roles, load share and swing-foot targets, through virtual pod legs.
+"""The walking control algorithm (thesis §5.3): user inputs -> desired body motion, walk state, leg
+roles, load share and swing-foot targets, through virtual pod legs.
 
 Inputs: speed V_mag [m/s], heading V_ang [rad, body frame, CCW+] and turn rate Omega
 [rad/s] (WalkCommand), limited to documented ranges and rate-limited by an acceleration
@@ -28,16 +28,19 @@ The lift threshold is ``lift_fraction * D``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
+from hexapod_common.conversions import roll_pitch_yaw
+from hexapod_common.jit import kernel
+from hexapod_common.kinematics import LegKinematics
+from hexapod_common.params import param, validate
+from hexapod_common.robot_config import RobotConfig
+
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
-from .jit import kernel
-from .kinematics import LegKinematics
-from .params import param, validate
-from .robot_config import RobotConfig
+from .measurement import Measurement
 
 
 @dataclass(frozen=True)
@@ -84,9 +87,11 @@ class GaitParams:
 
 @dataclass(frozen=True)
 class TrackingParams:
-    """Object tracking (thesis ch. 6): a linear law on the bearing and distance to a target
-    sets the turn rate and speed, so the body faces and follows it (mirrored in
-    config/gait_planner.yaml under tracking.*)."""
+    """Object tracking (thesis ch.
+
+    6): a linear law on the bearing and distance to a target sets the turn rate and speed, so the
+    body faces and follows it (mirrored in config/gait_planner.yaml under tracking.*).
+    """
 
     enabled: bool = param(False, "-", doc="follow the target on /hexapod/target")
     k_turn: float = param(3.0, "1/s", 0.0, 20.0,
@@ -95,34 +100,6 @@ class TrackingParams:
                            doc="speed per metre beyond the follow distance [m/s / m]")
     follow_distance: float = param(0.5, "m", 0.0, 10.0, doc="distance kept to the target")
     max_speed: float = param(0.25, "m/s", 0.0, 3.0, doc="speed limit while tracking")
-
-
-@dataclass(frozen=True)
-class Measurement:
-    """What the planner and the controller see in one control tick (from the simulator or
-    from the ROS messages, through the same conversion).
-
-    Attributes:
-        time: [s]. q, qd: (6, 3) joint angles [rad] and rates [rad/s].
-        height: body height above the ground [m]. R_WB: (3, 3) body orientation.
-        v_B, w_B: (3,) body linear [m/s] and angular [rad/s] velocity in {B}.
-        contact: (6,) foot switches.
-        p_xy: (2,) body position in the world [m].
-        pendulum: (angle [rad], rate [rad/s]) of the pendulum about body y, NaN without one.
-        target_xy: (2,) target position in the world [m], NaN without one.
-    """
-
-    time: float
-    q: np.ndarray
-    qd: np.ndarray
-    height: float
-    R_WB: np.ndarray
-    v_B: np.ndarray
-    w_B: np.ndarray
-    contact: np.ndarray
-    p_xy: tuple = (0.0, 0.0)
-    pendulum: tuple = (float("nan"), float("nan"))
-    target_xy: tuple = (float("nan"), float("nan"))
 
 
 @dataclass(frozen=True)
@@ -159,7 +136,10 @@ class GaitPlan:
 
 @kernel
 def support_margin_kernel(feet, legs):  # pragma: no cover - compiled
-    """support_margin() of the feet feet[legs] (rows of an (m, >=2) array)."""
+    """Signed distance [m] of the origin (the body centre) inside the triangle of the feet
+    feet[legs] (rows of an (m, >=2) array), in the horizontal plane: positive inside,
+    negative outside, -inf for a degenerate triangle.
+    """
     x1, y1 = feet[legs[0], 0], feet[legs[0], 1]
     x2, y2 = feet[legs[1], 0], feet[legs[1], 1]
     x3, y3 = feet[legs[2], 0], feet[legs[2], 1]
@@ -174,12 +154,6 @@ def support_margin_kernel(feet, legs):  # pragma: no cover - compiled
         d = sign * (ex * (0.0 - ay) - ey * (0.0 - ax)) / math.hypot(ex, ey)
         margin = min(margin, d)
     return margin
-
-
-def support_margin(feet_xy: np.ndarray) -> float:
-    """Signed distance [m] of the origin (the body centre) inside the triangle of three
-    feet (3, 2), in the horizontal plane: positive inside, negative outside."""
-    return support_margin_kernel(np.asarray(feet_xy, dtype=float), np.arange(3))
 
 
 @kernel
@@ -221,8 +195,9 @@ def lag_kernel(feet_B, p_nom, vx, vy, w, tripods, foot_vel, dirs, lags,
 @kernel
 def swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height,
                          p_des):  # pragma: no cover - compiled
-    """Swing-phase foot targets: p_nom moved by ``-dirs * distance`` (at most max_offset)
-    in x-y, at p_nom's z + height."""
+    """Swing-phase foot targets: p_nom moved by ``-dirs * distance`` (at most max_offset) in x-y,
+    at p_nom's z + height.
+    """
     for leg in legs:
         ox, oy = -dirs[leg, 0] * distance, -dirs[leg, 1] * distance
         scale = min(1.0, max_offset / max(math.hypot(ox, oy), 1e-12))
@@ -311,7 +286,7 @@ class GaitPlanner:
         tx, ty = meas.target_xy
         if not (math.isfinite(tx) and math.isfinite(ty)):
             return
-        yaw = math.atan2(meas.R_WB[1, 0], meas.R_WB[0, 0])
+        yaw = roll_pitch_yaw(meas.R_WB)[2]
         dx, dy = tx - meas.p_xy[0], ty - meas.p_xy[1]
         bearing = math.remainder(math.atan2(dy, dx) - yaw, 2 * math.pi)
         distance = math.hypot(dx, dy)

@@ -27,8 +27,8 @@ switch never changes; they are reported in GaitCommand.
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
+import enum
 
 
 class WalkState(enum.IntEnum):
@@ -107,7 +107,6 @@ class GaitStateMachine:
         self.entered = time
         self.share_start = 0.5     # tripod A's share when double support began
         self.timeouts = 0
-        self.guards = 0            # early touchdowns by the stability guard
         self.cycles = 0            # completed steps (touchdowns)
 
     def share_a(self, time: float) -> float:
@@ -138,7 +137,6 @@ class GaitStateMachine:
                 if max(x.lag_a, x.lag_b) >= x.lift_threshold:
                     self._enter(WalkState.A_LIFT if behind == "A" else WalkState.B_LIFT, t)
         elif s.phase in ("lift", "swing") and x.support_margin < x.min_support_margin:
-            self.guards += 1
             self._enter(WalkState(int(s) + (2 if s.phase == "lift" else 1)), t)
         elif s.phase == "lift":
             if x.swing_feet_up or dwell >= self.lift_timeout:

@@ -77,10 +77,3 @@ def grouped_design_constraints(num_legs: int) -> DesignConstraints:
                 row[2 * k + j] = -1.0       # f_comp(leg) = f_comp(lead)
                 rows.append(row)
     return DesignConstraints(mfs=mfs, rfs=rfs, B=np.array(rows), c=np.zeros(len(rfs)))
-
-
-def point_foot_model(p_BF: np.ndarray, design: DesignConstraints) -> ParallelModel:
-    """Legs with three or more joints and point feet (l = 3, the hexapod's kind)."""
-    p = np.asarray(p_BF, dtype=float)
-    return ParallelModel(point_foot_constraints(p), np.tile([NX, NY, NZ], (p.shape[0], 1)),
-                         design)

@@ -29,10 +29,12 @@ configured weights; the closed loop is checked to be stable.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
-from .params import param, validate
+from hexapod_common.jit import kernel
+from hexapod_common.params import param, validate
 
 GRAVITY = 9.81
 
@@ -81,51 +83,55 @@ def lqr_gains(p: BalanceParams) -> np.ndarray:
     return k
 
 
+@kernel
+def balance_force_kernel(K, length, max_position_error, max_force, memory, time, p_x, p_y,
+                         yaw, v_x_H, v_y_H, v_x_des, v_y_des, pitch, pitch_rate, theta,
+                         theta_rate, state_out):  # pragma: no cover - compiled
+    """Eq. 6.1: F_x [N] in the heading frame; the LQR state s is written to state_out (4,).
+
+    memory (4,): the moving set point x_d in the world (x, y) [m], the time it was last
+    moved [s], and 1 once it is set (0 after a reset: the first call puts it at the body).
+    Inputs: time [s]; body position p_x, p_y in the world [m] and yaw [rad]; body velocity
+    (v_x_H, v_y_H) and desired velocity (v_x_des, v_y_des) in the heading frame [m/s]; body
+    pitch [rad] and pitch rate [rad/s]; pendulum angle theta about body y [rad] and its rate
+    [rad/s]. x_d moves with the desired velocity and is pulled along so that |x - x_d|
+    stays within max_position_error (no wind-up); F_x is clipped to +-max_force.
+    """
+    c, s = math.cos(yaw), math.sin(yaw)
+    if memory[3] == 0.0:
+        memory[0], memory[1] = p_x, p_y
+        memory[3] = 1.0
+    else:
+        dt = max(0.0, time - memory[2])
+        memory[0] = memory[0] + (c * v_x_des - s * v_y_des) * dt
+        memory[1] = memory[1] + (s * v_x_des + c * v_y_des) * dt
+    memory[2] = time
+    err_x, err_y = p_x - memory[0], p_y - memory[1]
+    n = math.hypot(err_x, err_y)
+    if n > max_position_error:
+        memory[0] = p_x - err_x * (max_position_error / n)
+        memory[1] = p_y - err_y * (max_position_error / n)
+        err_x, err_y = p_x - memory[0], p_y - memory[1]
+    ang = theta + pitch
+    state_out[0] = c * err_x + s * err_y
+    state_out[1] = v_x_H - v_x_des
+    state_out[2] = length * math.sin(ang)
+    state_out[3] = length * math.cos(ang) * (theta_rate + pitch_rate)
+    f = 0.0
+    for i in range(4):
+        f -= K[i] * state_out[i]
+    return max(-max_force, min(max_force, f))
+
+
 class PendulumBalancer:
-    """Eq. 6.1 with LQR gains; keeps the moving set point x_d (world frame)."""
+    """Eq. 6.1 with LQR gains (balance_force_kernel) and its moving set point."""
 
     def __init__(self, params: BalanceParams) -> None:
         validate(params)
         self.params = params
         self.K = lqr_gains(params)
-        self.p_d: np.ndarray | None = None
-        self.last_time: float | None = None
+        #: balance_force_kernel's memory: set point (x, y) [m], last time [s], set flag.
+        self.memory = np.zeros(4)
 
     def reset(self) -> None:
-        self.p_d = None
-        self.last_time = None
-
-    def force_x(self, time: float, p_xy: np.ndarray, yaw: float, v_H: np.ndarray,
-                v_d_H: tuple, pitch: float, pitch_rate: float, theta: float,
-                theta_rate: float) -> tuple[float, np.ndarray]:
-        """F_x [N] in the heading frame, and the state s used.
-
-        Args:
-            time: [s]. p_xy: (2,) body position in the world [m]. yaw: body yaw [rad].
-            v_H: (2,) body velocity in the heading frame [m/s]. v_d_H: desired (2,) [m/s].
-            pitch, pitch_rate: body pitch [rad], [rad/s]. theta, theta_rate: pendulum angle
-            about body y [rad] and rate [rad/s].
-        """
-        p = self.params
-        c, s = np.cos(yaw), np.sin(yaw)
-        R_WH = np.array([[c, -s], [s, c]])
-        p_xy = np.asarray(p_xy, dtype=float)
-        if self.p_d is None:
-            self.p_d = p_xy.copy()
-        else:
-            dt = max(0.0, time - self.last_time)
-            self.p_d = self.p_d + R_WH @ np.asarray(v_d_H, dtype=float) * dt
-        self.last_time = time
-        err = p_xy - self.p_d
-        n = float(np.hypot(*err))
-        if n > p.max_position_error:             # pull the set point along (no wind-up)
-            self.p_d = p_xy - err * (p.max_position_error / n)
-            err = p_xy - self.p_d
-        e_x = float((R_WH.T @ err)[0])
-        e_v = float(v_H[0] - v_d_H[0])
-        ang = theta + pitch
-        x_pend = p.pendulum_length * np.sin(ang)
-        xdot_pend = p.pendulum_length * np.cos(ang) * (theta_rate + pitch_rate)
-        state = np.array([e_x, e_v, x_pend, xdot_pend])
-        f = float(-self.K @ state)
-        return max(-p.max_force, min(p.max_force, f)), state
+        self.memory[:] = 0.0

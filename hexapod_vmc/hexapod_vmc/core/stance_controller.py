@@ -1,5 +1,8 @@
-"""Stance controller (thesis §3.2, eq. 5.1, §4.2): body virtual components -> wrench ->
-force distribution over the stance legs -> joint torques tau = J_st^T F (eq. 4.5).
+"""Stance controller (thesis §3.2, eq.
+
+5.1, §4.2): body virtual components -> wrench -> force distribution over the stance legs, with the
+unilateral limit -> each leg's force on the body, which the walking controller maps to joint
+torques tau = J_st^T F (eq. 4.5).
 
 Frames: the body components act in the heading frame {H} (origin at the body, z up along
 gravity, x along the body's heading), so the weight force and the height spring push
@@ -10,15 +13,16 @@ the thesis' setting.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
-from .jit import kernel
-from .kinematics import LegKinematics
-from .params import param, validate
-from .stance_distribution import HexapodForceDistribution, StanceForces
+from hexapod_common.conversions import roll_pitch_yaw_kernel
+from hexapod_common.jit import kernel
+from hexapod_common.params import param, validate
+
+from .stance_distribution import stance_kernel
 from .virtual_components import body_components
 
 
@@ -78,32 +82,11 @@ class BodyTarget:
     pitch: float = 0.0
 
 
-@dataclass(frozen=True)
-class StanceOutput:
-    """One stance tick: body wrench, distributed forces and joint torques."""
-
-    wrench_B: np.ndarray      # (6,) body wrench applied, in {B} [N, N*m]
-    stance: StanceForces      # distributed per-leg forces and flags
-    torques: np.ndarray       # (m, 3) joint torques [N*m]; zero for swing legs
-    wrench_scale: float = 1.0  # fraction of the wrench beyond weight support applied
-
-
-@kernel
-def roll_pitch_yaw_kernel(R):  # pragma: no cover - compiled
-    """roll_pitch_yaw() of a (3, 3) float array."""
-    r20 = max(-1.0, min(1.0, R[2, 0]))
-    return (math.atan2(R[2, 1], R[2, 2]), -math.asin(r20), math.atan2(R[1, 0], R[0, 0]))
-
-
-def roll_pitch_yaw(R: np.ndarray) -> tuple[float, float, float]:
-    """Z-Y-X Euler angles (roll about x, pitch about y, yaw about z) [rad] of R_WB."""
-    return roll_pitch_yaw_kernel(np.asarray(R, dtype=float))
-
-
 @kernel
 def heading_frame_kernel(R_WB, v_B, w_B, R_HB, twist_H):  # pragma: no cover - compiled
-    """Fills R_HB (3, 3) = R_WH(yaw)^T R_WB and twist_H (2, 3) = [v; w] in {H}; returns
-    (roll, pitch, yaw) of R_WB."""
+    """Fills R_HB (3, 3) = R_WH(yaw)^T R_WB and twist_H (2, 3) = [v; w] in {H}; returns (roll,
+    pitch, yaw) of R_WB.
+    """
     roll, pitch, yaw = roll_pitch_yaw_kernel(R_WB)
     cy, sy = math.cos(yaw), math.sin(yaw)
     for j in range(3):
@@ -120,10 +103,19 @@ def heading_frame_kernel(R_WB, v_B, w_B, R_HB, twist_H):  # pragma: no cover - c
 
 
 @kernel
-def body_wrench_kernel(x, twist_H, x_des, xdot_des, stiffness, damping, bias, fx_H, R_HB,
+def body_wrench_kernel(height, roll, pitch, twist_H, height_des, roll_des, pitch_des, v_x_des,
+                       v_y_des, yaw_rate_des, stiffness, damping, bias, fx_H, R_HB,
                        wrench_B):  # pragma: no cover - compiled
-    """Eq. 5.1 in {H} (stiffness (x_des - x) + damping (xdot_des - xdot) + bias, with
-    f_x replaced by fx_H unless it is NaN), rotated into {B}: wrench_B (6,)."""
+    """Eq.
+
+    5.1 in {H}, ``stiffness (x_des - x) + damping (xdot_des - xdot) + bias`` with x = (0, 0,
+    height, roll, pitch, 0), x_des = (0, 0, height_des, roll_des, pitch_des, 0), xdot = twist_H (2,
+    3) and xdot_des = (v_x_des, v_y_des, 0, 0, 0, yaw_rate_des); f_x is replaced by fx_H unless it
+    is NaN (eq. 6.1). Rotated into {B}: wrench_B (6,).
+    """
+    x = (0.0, 0.0, height, roll, pitch, 0.0)
+    x_des = (0.0, 0.0, height_des, roll_des, pitch_des, 0.0)
+    xdot_des = (v_x_des, v_y_des, 0.0, 0.0, 0.0, yaw_rate_des)
     w = np.empty(6)
     for i in range(6):
         w[i] = (stiffness[i] * (x_des[i] - x[i])
@@ -138,8 +130,8 @@ def body_wrench_kernel(x, twist_H, x_des, xdot_des, stiffness, damping, bias, fx
 @kernel
 def unilateral_scale_kernel(f0, f1, f_min):  # pragma: no cover - compiled
     """Largest a in [0, 1] with f0 + a f1 >= f_min for every stance foot (normal forces
-    f0 of the weight-support wrench and f1 of the rest; see
-    StanceController._respect_unilateral)."""
+    f0 of the weight-support wrench and f1 of the rest; see stance_forces_kernel).
+    """
     alpha = 1.0
     for i in range(f0.shape[0]):
         a, b = f0[i], f1[i]
@@ -148,19 +140,64 @@ def unilateral_scale_kernel(f0, f1, f_min):  # pragma: no cover - compiled
     return alpha
 
 
+@kernel
+def stance_forces_kernel(p_BF, tripod_rows, wrench_B, share_a, max_condition, tol, f_min,
+                         forces, residual):  # pragma: no cover - compiled
+    """The stance legs' forces for the body wrench (stance_kernel) within the unilateral
+    limit (feet cannot pull, App. A.4); returns (admissible, fallback, wrench_scale).
+
+    Forces are linear in the wrench: with w = w0 + a (w - w0), w0 = (0, 0, f_z, 0, 0, 0),
+    every stance foot's normal force is f0 + a f1. When a foot would be asked for less
+    than f_min, a is the largest value in [0, 1] keeping all of them >= f_min (0 when even
+    w0 needs pulling: the body is outside the support polygon, and only w0 is applied).
+    wrench_B (6,) is scaled in place; forces (m, 6) and residual (6,) are overwritten.
+    The stance legs are those of the tripods with a positive share.
+    """
+    forces[:] = 0.0
+    residual[:] = 0.0
+    _, admissible, fallback = stance_kernel(p_BF, tripod_rows, wrench_B, share_a,
+                                            max_condition, tol, forces, residual)
+    n = 0
+    legs = np.empty(6, dtype=np.int64)
+    for t in range(2):
+        if (share_a if t == 0 else 1.0 - share_a) > 0.0:
+            for k in range(3):
+                legs[n] = tripod_rows[t, k]
+                n += 1
+    lowest = math.inf
+    for k in range(n):
+        lowest = min(lowest, forces[legs[k], 2])
+    if not lowest < f_min:
+        return admissible, fallback, 1.0
+    base = np.zeros(6)
+    base[2] = wrench_B[2]
+    forces0 = np.zeros_like(forces)
+    residual0 = np.zeros(6)
+    _, admissible0, fallback0 = stance_kernel(p_BF, tripod_rows, base, share_a,
+                                              max_condition, tol, forces0, residual0)
+    f0 = np.empty(n)
+    f1 = np.empty(n)
+    for k in range(n):
+        f0[k] = forces0[legs[k], 2]
+        f1[k] = forces[legs[k], 2] - f0[k]
+    scale = unilateral_scale_kernel(f0, f1, f_min)
+    for i in range(forces.shape[0]):
+        for j in range(forces.shape[1]):
+            forces[i, j] = forces0[i, j] + scale * (forces[i, j] - forces0[i, j])
+    for i in range(6):
+        wrench_B[i] = base[i] + scale * (wrench_B[i] - base[i])
+        residual[i] = residual0[i] + scale * (residual[i] - residual0[i])
+    return admissible and admissible0, fallback or fallback0, scale
+
+
 class StanceController:
-    """The stance tripod controller (eq. 5.1 + distribution + eq. 4.5) for all legs.
+    """The body's virtual components of eq. 5.1, in the form the control tick evaluates.
 
     Args:
-        kinematics: kinematics of all legs (joint order).
-        distribution: the hexapod force distribution (tripods, double support).
         gains: body virtual component gains.
     """
 
-    def __init__(self, kinematics: LegKinematics, distribution: HexapodForceDistribution,
-                 gains: StanceGains | None = None) -> None:
-        self.kin = kinematics
-        self.distribution = distribution
+    def __init__(self, gains: StanceGains | None = None) -> None:
         self.set_gains(gains or StanceGains())
 
     def set_gains(self, gains: StanceGains) -> None:
@@ -169,91 +206,24 @@ class StanceController:
         self.components = body_components(gains.b_x, gains.b_y, gains.k_z, gains.b_z,
                                           gains.f_weight, gains.k_roll, gains.b_roll,
                                           gains.k_pitch, gains.b_pitch, gains.b_yaw)
-        self._linear = self.components.linear_terms()
+        #: (stiffness, damping, bias), each (6,), of the eq. 5.1 components.
+        self.linear_terms = self.components.linear_terms()
 
-    @staticmethod
-    def heading_frame(state: BodyState) -> tuple:
-        """(roll, pitch, yaw, R_HB, twist_H): attitude, body-to-heading rotation and the
-        body twist (v_H, w_H) as a (2, 3) array in the heading frame {H}."""
-        R_HB = np.empty((3, 3))
-        twist_H = np.empty((2, 3))
-        roll, pitch, yaw = heading_frame_kernel(np.asarray(state.R_WB, dtype=float),
-                                                np.asarray(state.v_B, dtype=float),
-                                                np.asarray(state.w_B, dtype=float),
-                                                R_HB, twist_H)
-        return roll, pitch, yaw, R_HB, twist_H
+    def body_wrench(self, state: BodyState, target: BodyTarget,
+                    fx_H: float | None = None) -> np.ndarray:
+        """Eq.
 
-    def body_wrench(self, state: BodyState, target: BodyTarget, fx_H: float | None = None,
-                    frame: tuple | None = None) -> np.ndarray:
-        """Eq. 5.1 in {H}, returned in {B}: (6,) [f_x, f_y, f_z, n_x, n_y, n_z].
-
-        ``fx_H`` replaces the x damper's force (eq. 6.1, pendulum balancing); ``frame`` is
-        heading_frame(state) when the caller already has it.
+        5.1 in {H}, returned in {B}: (6,) [f_x, f_y, f_z, n_x, n_y, n_z], with the control tick's
+        kernels. ``fx_H`` replaces the x damper's force (eq. 6.1).
         """
-        roll, pitch, _, R_HB, twist_H = frame or self.heading_frame(state)
-        x = np.array([0.0, 0.0, state.height, roll, pitch, 0.0])
-        x_des = np.array([0.0, 0.0, target.height, target.roll, target.pitch, 0.0])
-        xdot_des = np.array([target.v_xy[0], target.v_xy[1], 0.0, 0.0, 0.0, target.yaw_rate])
+        R_HB, twist_H = np.empty((3, 3)), np.empty((2, 3))
+        roll, pitch, _ = heading_frame_kernel(np.asarray(state.R_WB, dtype=float),
+                                              np.asarray(state.v_B, dtype=float),
+                                              np.asarray(state.w_B, dtype=float),
+                                              R_HB, twist_H)
         wrench_B = np.empty(6)
-        # The components' law in {H}, then back to {B} (force and moment rows times R_HB).
-        body_wrench_kernel(x, twist_H, x_des, xdot_des, *self._linear,
+        body_wrench_kernel(float(state.height), roll, pitch, twist_H, float(target.height),
+                           float(target.roll), float(target.pitch), float(target.v_xy[0]),
+                           float(target.v_xy[1]), float(target.yaw_rate), *self.linear_terms,
                            math.nan if fx_H is None else float(fx_H), R_HB, wrench_B)
         return wrench_B
-
-    def update(self, q: np.ndarray, state: BodyState, target: BodyTarget,
-               share_a: float) -> StanceOutput:
-        """One control tick for the stance legs (share_a: tripod A's load share)."""
-        wrench_B = self.body_wrench(state, target)
-        return self.distribute(q, wrench_B, share_a)
-
-    def distribute(self, q: np.ndarray, wrench_B: np.ndarray, share_a: float) -> StanceOutput:
-        """Distribute a body wrench over the stance legs and map it to joint torques.
-
-        For a point foot F_i = (f_i, p_i x f_i), and J_st^T F_i reduces to -J_v^T f_i.
-        """
-        p_BF, j_v = self.kin.foot_positions_and_swing_jacobians(q)
-        return self.distribute_at(p_BF, j_v, wrench_B, share_a)
-
-    def distribute_at(self, p_BF: np.ndarray, j_v: np.ndarray, wrench_B: np.ndarray,
-                      share_a: float) -> StanceOutput:
-        """distribute() for feet p_BF (m, 3) and swing Jacobians j_v (m, 3, 3) computed
-        by the caller."""
-        out = self.distribute_forces(p_BF, wrench_B, share_a)
-        torques = -np.einsum("mij,mi->mj", j_v, out.stance.forces[:, :3])
-        return StanceOutput(out.wrench_B, out.stance, torques, out.wrench_scale)
-
-    def distribute_forces(self, p_BF: np.ndarray, wrench_B: np.ndarray, share_a: float
-                          ) -> StanceOutput:
-        """The distribution with the unilateral limit, without the torque map (the
-        walking controller maps all legs' forces to torques in one compiled pass);
-        ``torques`` is None."""
-        stance = self.distribution.distribute(p_BF, wrench_B, share_a)
-        scale = 1.0
-        f_min = self.gains.min_foot_force
-        legs = self.distribution.stance_legs(share_a)
-        if min(stance.forces[legs, 2].tolist()) < f_min:
-            stance, wrench_B, scale = self._respect_unilateral(p_BF, wrench_B, share_a,
-                                                               stance, legs, f_min)
-        return StanceOutput(wrench_B, stance, None, scale)
-
-    def _respect_unilateral(self, p_BF, wrench_B, share_a, stance, legs, f_min):
-        """Scale the part of the wrench beyond weight support so no stance foot pulls.
-
-        Forces are linear in the wrench: with w = w0 + a (w - w0), w0 = (0, 0, f_z, 0, 0, 0),
-        every stance foot's normal force is f0 + a f1; a is the largest value in [0, 1]
-        keeping all of them >= f_min (0 when even w0 needs pulling: the body is outside
-        the support polygon, and only w0 is applied).
-        """
-        base = np.zeros(6)
-        base[2] = wrench_B[2]
-        s0 = self.distribution.distribute(p_BF, base, share_a)
-        f0 = s0.forces[legs, 2]
-        f1 = stance.forces[legs, 2] - f0
-        alpha = unilateral_scale_kernel(f0, f1, float(f_min))
-        forces = s0.forces + alpha * (stance.forces - s0.forces)
-        wrench = base + alpha * (wrench_B - base)
-        residual = s0.residual + alpha * (stance.residual - s0.residual)
-        scaled = StanceForces(forces, stance.admissible and s0.admissible,
-                              stance.fallback or s0.fallback, residual,
-                              max(stance.condition, s0.condition), forces[:, 2] < 0.0)
-        return scaled, wrench, alpha

@@ -30,16 +30,23 @@ its tripod (thesis §5.3: the load is transferred between the tripods in double 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
-from .force_distribution import (DEFAULT_ADMISSIBLE_TOL, DEFAULT_MAX_CONDITION,
-                                 DesignConstraints, Distribution, ParallelModel,
-                                 checked_inverse, solve_least_squares)
-from .jit import kernel
-from .kinematics import skew
+from hexapod_common.jit import kernel
+from hexapod_common.kinematics import skew
+
+from .force_distribution import (
+    DEFAULT_ADMISSIBLE_TOL,
+    DEFAULT_MAX_CONDITION,
+    DesignConstraints,
+    Distribution,
+    ParallelModel,
+    cond1_kernel,
+    invert_kernel,
+)
 
 FX, FY, FZ, NX, NY, NZ = range(6)
 
@@ -82,65 +89,60 @@ def tripod_model(p_BF: np.ndarray) -> ParallelModel:
 
 
 @kernel
-def invert_kernel(m, out):  # pragma: no cover - compiled
-    """Gauss-Jordan inverse with partial pivoting of the square matrix m into out;
-    returns False when a pivot is zero or not finite (singular matrix)."""
+def least_squares_kernel(m, wrench, share, x):  # pragma: no cover - compiled
+    """X (6,) minimising |m x - share * wrench| for a singular or badly conditioned m
+    (6, 6), as damped least squares: (m^T m + lam I) x = m^T share wrench with lam = 1e-12
+    of the largest diagonal entry of m^T m (a 0 solution when nothing is finite).
+
+    Scalar code, no LAPACK: the tick runs in real-time threads, where a BLAS thread pool
+    that spins while it waits must not be woken.
+    """
     n = m.shape[0]
-    a = m.copy()
+    a = np.empty((n, n))
+    rhs = np.empty(n)
+    top = 0.0
     for i in range(n):
+        acc = 0.0
+        for k in range(n):
+            acc += m[k, i] * wrench[k]
+        rhs[i] = share * acc
         for j in range(n):
-            out[i, j] = 1.0 if i == j else 0.0
-    for col in range(n):
-        piv, best = col, abs(a[col, col])
-        for r in range(col + 1, n):
-            if abs(a[r, col]) > best:
-                piv, best = r, abs(a[r, col])
-        if not (best > 0.0) or not math.isfinite(best):
-            return False
-        if piv != col:
-            for j in range(n):
-                a[col, j], a[piv, j] = a[piv, j], a[col, j]
-                out[col, j], out[piv, j] = out[piv, j], out[col, j]
-        d = 1.0 / a[col, col]
-        for j in range(n):
-            a[col, j] *= d
-            out[col, j] *= d
-        for r in range(n):
-            if r != col:
-                fac = a[r, col]
-                if fac != 0.0:
-                    for j in range(n):
-                        a[r, j] -= fac * a[col, j]
-                        out[r, j] -= fac * out[col, j]
-    return True
-
-
-@kernel
-def cond1_kernel(m, inv):  # pragma: no cover - compiled
-    """1-norm condition number ||m||_1 ||m^-1||_1 (largest absolute column sums)."""
-    n = m.shape[0]
-    nm, ni = 0.0, 0.0
-    for j in range(n):
-        sm, si = 0.0, 0.0
+            s = 0.0
+            for k in range(n):
+                s += m[k, i] * m[k, j]
+            a[i, j] = s
+        top = max(top, a[i, i])
+    for i in range(n):
+        a[i, i] += 1e-12 * top if top > 0.0 else 1.0
+    inv = np.empty((n, n))
+    x[:] = 0.0
+    if invert_kernel(a, inv):
         for i in range(n):
-            sm += abs(m[i, j])
-            si += abs(inv[i, j])
-        nm, ni = max(nm, sm), max(ni, si)
-    return nm * ni
+            acc = 0.0
+            for j in range(n):
+                acc += inv[i, j] * rhs[j]
+            x[i] = acc
+    for i in range(n):
+        if not math.isfinite(x[i]):
+            x[:] = 0.0
+            break
 
 
 @kernel
 def tripod_kernel(p_BF, legs, wrench, share, max_condition, tol, forces_out,
                   residual_out):  # pragma: no cover - compiled
-    """Eq. 4.13 for one tripod: distribute ``share * wrench`` over the feet p_BF[legs]
-    (legs in (lone leg, leg 2, leg 3) order, indices into p_BF's rows).
+    """Eq.
+
+    4.13 for one tripod: distribute ``share * wrench`` over the feet p_BF[legs] (legs in (lone leg,
+    leg 2, leg 3) order, indices into p_BF's rows).
 
     Writes the rows legs of forces_out (wrench (f, p x f) of each leg on the body) and
-    adds the unproduced part to residual_out. Returns (condition, admissible): the 1-norm
-    condition number of the 6 x 6 matrix, inf (nothing written) when it is singular, or
-    above max_condition (nothing written) for the caller's least-squares fallback; and
-    whether the tripod's residual is within tol (relative to the largest wrench entry,
-    at least 1).
+    adds the unproduced part to residual_out. Returns (condition, admissible, fallback):
+    the 1-norm condition number of the 6 x 6 matrix (inf when singular); whether the
+    tripod's residual is within tol (relative to the largest wrench entry, at least 1);
+    and whether the matrix was singular or worse than max_condition, so that the Minimum
+    Force Set came from least_squares_kernel instead (the forces still meet every natural
+    and design constraint; the wrench they miss is in the residual, App. A.4).
     """
     i1, i2, i3 = legs[0], legs[1], legs[2]
     x1, y1, z1 = p_BF[i1, 0], p_BF[i1, 1], p_BF[i1, 2]
@@ -155,17 +157,21 @@ def tripod_kernel(p_BF, legs, wrench, share, max_condition, tol, forces_out,
     m[4, 0], m[4, 1], m[4, 2], m[4, 4], m[4, 5] = z1, -x1, z2 + z3, -x2, -x3
     m[5, 0], m[5, 2], m[5, 3] = -y1, -(y2 + y3), x2 + x3 + 2.0 * x1
     inv = np.empty((6, 6))
-    if not invert_kernel(m, inv):
-        return math.inf, False
-    condition = cond1_kernel(m, inv)
-    if not (condition <= max_condition):
-        return (condition if math.isfinite(condition) else math.inf), False
+    condition = math.inf
+    if invert_kernel(m, inv):
+        condition = cond1_kernel(m, inv)
+        if not math.isfinite(condition):
+            condition = math.inf
     x = np.zeros(6)
-    for i in range(6):
-        acc = 0.0
-        for j in range(6):
-            acc += inv[i, j] * wrench[j]
-        x[i] = share * acc
+    fallback = not (condition <= max_condition)
+    if fallback:
+        least_squares_kernel(m, wrench, share, x)
+    else:
+        for i in range(6):
+            acc = 0.0
+            for j in range(6):
+                acc += inv[i, j] * wrench[j]
+            x[i] = share * acc
     fx1, fz1, fx2, fy2, fz2, fz3 = x[0], x[1], x[2], x[3], x[4], x[5]
     fy1 = 2.0 * fy2
     rows = ((i1, x1, y1, z1, fx1, fy1, fz1), (i2, x2, y2, z2, fx2, fy2, fz2),
@@ -180,32 +186,28 @@ def tripod_kernel(p_BF, legs, wrench, share, max_condition, tol, forces_out,
         r = w - forces_out[i1, c] - forces_out[i2, c] - forces_out[i3, c]
         residual_out[c] += r
         scale, worst = max(scale, abs(w)), max(worst, abs(r))
-    return condition, worst <= tol * scale
-
-
+    return condition, worst <= tol * scale, fallback
 
 
 @kernel
 def stance_kernel(p_BF, tripods, wrench, share_a, max_condition, tol, forces_out,
                   residual_out):  # pragma: no cover - compiled
     """Both tripods (rows of tripods (2, 3), each in (lone, 2, 3) order): tripod A takes
-    ``share_a`` of the wrench, tripod B the rest (a tripod with no share is skipped).
-    Returns (largest condition, all admissible, failed) with bit 0 / bit 1 of failed set
-    for a tripod A / B that needs the least-squares fallback (its rows and residual are
-    left to the caller)."""
-    condition, admissible, failed = 0.0, True, 0
+    ``share_a`` of the wrench, tripod B the rest (a tripod with no share is skipped). Returns
+    (largest condition, all admissible, any fallback).
+    """
+    condition, admissible, fallback = 0.0, True, False
     for t in range(2):
         share = share_a if t == 0 else 1.0 - share_a
         if share <= 0.0:
             continue
-        c, ok = tripod_kernel(p_BF, tripods[t], wrench, share, max_condition, tol,
-                              forces_out, residual_out)
-        if c <= max_condition:
-            admissible = admissible and ok
-        else:
-            failed |= 1 << t
+        c, ok, fb = tripod_kernel(p_BF, tripods[t], wrench, share, max_condition, tol,
+                                  forces_out, residual_out)
+        admissible = admissible and ok
+        fallback = fallback or fb
         condition = max(condition, c)
-    return condition, admissible, failed
+    return condition, admissible, fallback
+
 
 @dataclass(frozen=True)
 class StanceForces:
@@ -258,28 +260,17 @@ class TripodDistributor:
         """Forces (3, 6) on the body for feet at p_BF (3, 3) [m] and body wrench (6,).
 
         Rows are in the caller's leg order. Never returns NaN: a singular or badly
-        conditioned geometry (e.g. colinear feet) uses the least-squares fallback and is
-        flagged, with the unproduced part of the wrench in ``residual``.
+        conditioned geometry (e.g. colinear feet) takes the least-squares Minimum Force
+        Set and is flagged, with the unproduced part of the wrench in ``residual``.
         """
         p, f = _checked_inputs(p_BF, wrench, 3)
         forces = np.zeros((3, 6))
         residual = np.zeros(6)
-        condition, admissible = tripod_kernel(p, self.order, f, 1.0, self.max_condition,
-                                              self.tol, forces, residual)
-        if not condition <= self.max_condition:
-            return self.fallback(p, f, condition)
-        return Distribution(forces, "tripod", False, admissible, residual, condition)
-
-    def fallback(self, p_BF: np.ndarray, wrench: np.ndarray, condition: float = math.inf
-                 ) -> Distribution:
-        """The flagged least-squares solution (rows in the caller's order) for a tripod
-        whose 6 x 6 system is singular or worse than max_condition (``condition``)."""
-        result = solve_least_squares(tripod_model(p_BF[self.order]), wrench, "tripod",
-                                     self.tol)
-        forces = np.empty_like(result.forces)
-        forces[self.order] = result.forces
-        return Distribution(forces, result.method, True, result.admissible, result.residual,
-                            condition)
+        condition, admissible, fallback = tripod_kernel(p, self.order, f, 1.0,
+                                                        self.max_condition, self.tol,
+                                                        forces, residual)
+        method = "tripod+fallback" if fallback else "tripod"
+        return Distribution(forces, method, fallback, admissible, residual, condition)
 
 
 class HexapodForceDistribution:
@@ -291,25 +282,15 @@ class HexapodForceDistribution:
     """
 
     def __init__(self, sides: np.ndarray, tripod_a: tuple[int, ...],
-                 tripod_b: tuple[int, ...], max_condition: float = DEFAULT_MAX_CONDITION
-                 ) -> None:
+                 tripod_b: tuple[int, ...], max_condition: float = DEFAULT_MAX_CONDITION,
+                 tol: float = DEFAULT_ADMISSIBLE_TOL) -> None:
         sides = np.asarray(sides)
         self.num_legs = sides.shape[0]
         self.tripods = {"A": np.array(tripod_a), "B": np.array(tripod_b)}
-        self.distributors = {k: TripodDistributor(sides[v], max_condition)
-                             for k, v in self.tripods.items()}
-        # Global leg indices of each tripod in (lone leg, leg 2, leg 3) order.
-        self.ordered = {k: v[self.distributors[k].order] for k, v in self.tripods.items()}
-        self._ordered_rows = np.array([self.ordered["A"], self.ordered["B"]])
+        #: (2, 3) global leg indices of tripods A and B in (lone leg, leg 2, leg 3) order.
+        self.tripod_rows = np.array([v[tripod_order(sides[v])] for v in self.tripods.values()])
         self.max_condition = max_condition
-
-    def stance_legs(self, share_a: float) -> np.ndarray:
-        """Indices of the legs that carry load for tripod A's share ``share_a``."""
-        if share_a >= 1.0:
-            return self.tripods["A"]
-        if share_a <= 0.0:
-            return self.tripods["B"]
-        return np.concatenate([self.tripods["A"], self.tripods["B"]])
+        self.tol = tol
 
     def distribute(self, p_BF: np.ndarray, wrench: np.ndarray, share_a: float) -> StanceForces:
         """Forces (6, 6) for feet p_BF (6, 3) [m], body wrench (6,), tripod A's share.
@@ -322,16 +303,8 @@ class HexapodForceDistribution:
         p, f = _checked_inputs(p_BF, wrench, self.num_legs)
         forces = np.zeros((self.num_legs, 6))
         residual = np.zeros(6)
-        condition, admissible, failed = stance_kernel(
-            p, self._ordered_rows, f, float(share_a), self.max_condition,
-            self.distributors["A"].tol, forces, residual)
-        fallback = failed != 0
-        for bit, name, share in ((1, "A", share_a), (2, "B", 1.0 - share_a)):
-            if failed & bit:
-                # Singular or badly conditioned tripod: the flagged least-squares fallback.
-                result = self.distributors[name].fallback(p[self.tripods[name]], share * f)
-                forces[self.tripods[name]] = result.forces
-                residual += result.residual
-                admissible = admissible and result.admissible
+        condition, admissible, fallback = stance_kernel(
+            p, self.tripod_rows, f, float(share_a), self.max_condition, self.tol, forces,
+            residual)
         return StanceForces(forces, admissible, fallback, residual, condition,
                             forces[:, FZ] < 0.0)

@@ -1,14 +1,16 @@
 """Virtual components (thesis ch. 2, §5.2): springs, dampers, force sources, composites.
 
 Every component acts on an n-dimensional generalized coordinate (for the body n = 6:
-x, y, z [m] and roll, pitch, yaw [rad]; for a foot n = 3: x, y, z [m]) and returns a
-generalized force (N for translational axes, N*m for rotational ones) from one method,
-:meth:`VirtualComponent.force`, given the actual and desired state:
+x, y, z [m] and roll, pitch, yaw [rad]; for a foot n = 3: x, y, z [m]). Each states its
+law once, as per-axis linear terms (:meth:`VirtualComponent.linear_terms`), and the base
+class derives the generalized force (N for translational axes, N*m for rotational ones)
+from them, given the actual and desired state:
 
-    force(x, xdot, x_des, xdot_des) -> (n,)    or (m, n) for m frames at once
+    force(x, xdot, x_des, xdot_des) = stiffness (x_des - x) + damping (xdot_des - xdot)
+                                      + bias                -> (n,) or (m, n) for m frames
 
-Gains are per axis, so a component that acts on some axes only has zero gains on the
-others. Composites add their parts. The body components of eq. 5.1 and the swing-foot
+The compiled control tick evaluates the same terms. Gains are per axis, so a component
+that acts on some axes only has zero gains on the others. Composites add their parts. The body components of eq. 5.1 and the swing-foot
 components of eq. 5.2 are built by :func:`body_components` and :func:`foot_components`.
 """
 
@@ -35,17 +37,16 @@ class VirtualComponent(ABC):
     dim: int
 
     @abstractmethod
+    def linear_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(stiffness, damping, bias), each (dim,): the component's law (module docstring)."""
+
     def force(self, x: np.ndarray, xdot: np.ndarray, x_des: np.ndarray,
               xdot_des: np.ndarray) -> np.ndarray:
-        """Generalized force (dim,) on the action frame."""
+        """Generalized force (dim,) on the action frame, or (m, dim) for m frames."""
+        stiffness, damping, bias = self.linear_terms()
+        return stiffness * (x_des - x) + damping * (xdot_des - xdot) + bias
 
-    @abstractmethod
-    def linear_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(stiffness, damping, bias), each (dim,), with
-        ``force = stiffness (x_des - x) + damping (xdot_des - xdot) + bias``: the
-        component's law in the form the compiled control tick evaluates."""
-
-    def __add__(self, other: "VirtualComponent") -> "Composite":
+    def __add__(self, other: VirtualComponent) -> Composite:
         return Composite((self, other))
 
 
@@ -61,9 +62,6 @@ class Spring(VirtualComponent):
             raise ValueError(f"stiffness must be >= 0, got {k.tolist()}")
         object.__setattr__(self, "stiffness", k)
         object.__setattr__(self, "dim", k.shape[0])
-
-    def force(self, x, xdot, x_des, xdot_des):
-        return self.stiffness * (x_des - x)
 
     def linear_terms(self):
         zero = np.zeros(self.dim)
@@ -83,9 +81,6 @@ class Damper(VirtualComponent):
         object.__setattr__(self, "damping", b)
         object.__setattr__(self, "dim", b.shape[0])
 
-    def force(self, x, xdot, x_des, xdot_des):
-        return self.damping * (xdot_des - xdot)
-
     def linear_terms(self):
         zero = np.zeros(self.dim)
         return zero, self.damping.copy(), zero.copy()
@@ -101,11 +96,6 @@ class ForceSource(VirtualComponent):
         v = _gains(self.value, "value")
         object.__setattr__(self, "value", v)
         object.__setattr__(self, "dim", v.shape[0])
-
-    def force(self, x, xdot, x_des, xdot_des):
-        if np.shape(x) == self.value.shape:
-            return self.value.copy()
-        return np.broadcast_to(self.value, np.shape(x)).copy()
 
     def linear_terms(self):
         zero = np.zeros(self.dim)
@@ -129,12 +119,6 @@ class Composite(VirtualComponent):
             raise ValueError(f"parts of a Composite must share one dimension, got {dims}")
         object.__setattr__(self, "parts", tuple(flat))
         object.__setattr__(self, "dim", dims.pop())
-
-    def force(self, x, xdot, x_des, xdot_des):
-        total = self.parts[0].force(x, xdot, x_des, xdot_des)
-        for part in self.parts[1:]:
-            total = total + part.force(x, xdot, x_des, xdot_des)
-        return total
 
     def linear_terms(self):
         terms = [part.linear_terms() for part in self.parts]
@@ -170,8 +154,7 @@ def body_components(b_x: float, b_y: float, k_z: float, b_z: float, f_weight: fl
 
 
 def foot_components(k_leg: float, b_leg: float) -> Composite:
-    """The swing controller's foot spring-damper of thesis eq. 5.2 (desired rate 0):
-
-        F_i = k_leg (p_d - p) - b_leg pdot     per axis x, y, z
+    """The swing controller's foot spring-damper of thesis eq. 5.2 (desired rate 0): F_i = k_leg
+    (p_d - p) - b_leg pdot     per axis x, y, z
     """
     return spring_damper([k_leg] * 3, [b_leg] * 3)

@@ -2,7 +2,7 @@
 
 Subscribes /joint_states, /odom and /hexapod/gait_command and, for every state whose
 joint state and odometry (same header.stamp) are in, runs one control tick (thesis ch.
-3-5) with the gait command planned from the previous state (see "Plan latency"): the
+3-5) with the gait command planned from the previous state (plan latency, below): the
 stance controller (eq. 5.1, force distribution, eq. 4.5) on the stance legs and the swing
 controller (eq. 5.2, eq. 4.1) on the swing legs, with torque limits.
 Publishes /hexapod/joint_torques (hexapod_msgs/JointTorques, stamp = the state's; its
@@ -18,40 +18,37 @@ while running (``ros2 param set /controller stance.k_z 1200.0``); out-of-range v
 refused with the reason. ``sync_tolerance`` [s]: 0 matches stamps exactly (lockstep); in
 real-time mode a larger value lets the controller use slightly older odometry.
 Non-finite state messages are logged and skipped (no torque is sent; the simulator's
-watchdog then holds the joints safely).
+watchdog then applies zero torque plus joint damping).
 
-Plan latency: the torques for the state at t_k use the gait command the planner made
-from the state at t_(k-1) (from t_k itself for the first state, and the first after a
-reset). The planner and the controller then work on the same state at the same time,
-on two cores, instead of one after the other; the plan is one control period (2 ms) old,
-as between any two nodes of a real robot. The in-process backend does the same, so both
-give the same numbers.
+Plan latency: the torques for the state at t_k use the gait command planned from the
+state at t_(k-1) (from t_k itself for the first state, and the first after a reset);
+README, "Virtual model control, as built".
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from nav_msgs.msg import Odometry
+import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from hexapod_common.conversions import stamp_to_ns
+from hexapod_common.robot_config import load_robot_config
+from hexapod_common.ros.node_main import run_node
+from hexapod_common.ros.params import declare_config, update_config
+from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
+from hexapod_common.ros.typestore import CdrDecoder
 from hexapod_msgs.msg import GaitCommand, JointTorques, VmcState
 
 from ..core.pendulum_balance import BalanceParams
-from ..core.robot_config import load_robot_config
 from ..core.stance_controller import StanceGains
 from ..core.swing_controller import SwingGains
 from ..core.walking_controller import WalkingController, warm_up_kernels
 from ..msg_conversions import measurement_from_msgs, msg_to_plan, output_to_vmc_state
-from ..node_main import run_node
-from ..ros_conversions import stamp_to_ns
-from ..ros_params import declare_config, update_config
 from ..stamp_buffer import StampBuffer
-from ..typestore import CdrDecoder
-from ..qos import LOOP_PUBLISHER_DEPTH
 
 
 def _finite_state(js: JointState, od: Odometry) -> bool:
@@ -91,8 +88,8 @@ class ControllerNode(Node):
         self.pub_tau = self.create_publisher(JointTorques, "/hexapod/joint_torques", depth)
         self.pub_state = self.create_publisher(VmcState, "/hexapod/vmc_state", depth)
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
-        # Odometry and the gait command are nested messages: decoded by rosbags, several
-        # times faster than rclpy's Python classes (typestore.CdrDecoder).
+        # Odometry and the gait command are nested messages: decoded by rosbags, faster
+        # than rclpy's Python classes (typestore.CdrDecoder).
         decoder = CdrDecoder()
         decoder.subscribe(self, Odometry, "/odom", self.odom_callback, 10)
         decoder.subscribe(self, GaitCommand, "/hexapod/gait_command", self.gait_callback, 10)
@@ -130,14 +127,18 @@ class ControllerNode(Node):
         self.try_tick(self._store(self.pendulums, msg))
 
     def plan_stamp(self, ns: int) -> int:
-        """Stamp of the plan for the state at ``ns``: the previous state's (plan latency,
-        module docstring), or ``ns`` when there is none (first state, after a reset)."""
+        """Stamp of the plan for the state at ``ns``: the previous state's (plan latency, module
+        docstring), or ``ns`` when there is none (first state, after a reset).
+        """
         older = [k for k in self.joints if k < ns]
         return max(older) if older else ns
 
     def try_tick(self, ns: int) -> None:
-        """Compute once the state of a stamp and its plan are in. A re-sent state
-        (lockstep republish) is answered again: the earlier reply may have been lost."""
+        """Compute once the state of a stamp and its plan are in.
+
+        A re-sent state (lockstep republish) is answered again: the earlier reply may have been
+        lost.
+        """
         js = self.joints.get(ns)
         if js is None:
             return

@@ -29,18 +29,19 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from hexapod_common.conversions import stamp_to_ns
+from hexapod_common.robot_config import load_robot_config
+from hexapod_common.ros.node_main import run_node, uses_events_executor
+from hexapod_common.ros.params import declare_config, update_config
+from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
+from hexapod_common.ros.typestore import CdrDecoder
 from hexapod_msgs.msg import FootContacts, GaitCommand, WalkCommand
 
 from ..core.gait_planner import GaitParams, GaitPlanner, TrackingParams
-from ..core.robot_config import load_robot_config
+from ..core.measurement import measurement_from_state
 from ..core.walking_controller import warm_up_kernels
 from ..msg_conversions import measurement_from_msgs, plan_to_msg
-from ..node_main import run_node, uses_events_executor
-from ..ros_conversions import measurement_from_state, stamp_to_ns
 from ..stamp_buffer import StampBuffer
-from ..typestore import CdrDecoder
-from ..ros_params import declare_config, update_config
-from ..qos import LOOP_PUBLISHER_DEPTH
 
 
 class GaitPlannerNode(Node):
@@ -147,10 +148,11 @@ class GaitPlannerNode(Node):
         return ns in self.odoms and ns in self.targets
 
     def _retry_pending(self) -> None:
-        """Plan the waiting states in stamp order: each once its inputs are in, or, when a
-        newer foot-contact message has come (its own was skipped: a decimated topic),
-        with the newest older contacts. Deterministic in lockstep, where every state has
-        its contacts and each topic arrives in order."""
+        """Plan the waiting states in stamp order: each once its inputs are in, or, when a newer
+        foot-contact message has come (its own was skipped: a decimated topic), with the newest
+        older contacts. Deterministic in lockstep, where every state has its contacts and each
+        topic arrives in order.
+        """
         while self.pending:
             ns = min(self.pending)
             if self._complete(ns):

@@ -7,7 +7,6 @@ Format (every key documented; unknown keys are errors)::
     duration: 12.0                     # [s] > 0, simulated time
     settle_time: 1.5                   # [s] >= 0: errors are measured from this long
                                        #   after the start of each segment
-    seed: 0                            # integer; fixes everything random
     expect: {...}                      # optional: the thesis' reported values (report)
     timeline:                          # segments, in time order; each holds from t
       - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
@@ -15,40 +14,47 @@ Format (every key documented; unknown keys are errors)::
                                        #   setting (a ramp or sine goes on)
       - {t: 8.0, speed: {ramp_to: 0.5, over: 1.0}}      # linear ramp, then hold
       - {t: 9.0, turn_rate: {sine: {amplitude: 0.4, frequency: 0.25}}}
+    simulator:                         # optional simulator parameters (SimConfig,
+      pendulum: true                   #   config/simulator.yaml): the §6.1 pendulum,
+      target_path: circle              #   a target object (none, static, circle, line),
+      terrain_boxes: [[1, 0, 0, 0.1, 0.5, 0.01]]   # boxes (x, y, z, half_x, half_y, half_z)
+    planner: {accel_limit: 0.2}        # optional gait planner parameters (GaitParams,
+                                       #   config/gait_planner.yaml)
     options:
-      pendulum: false                  # the §6.1 pendulum
       balance: false                   # balance the pendulum (eq. 6.1, LQR gains)
       track: false                     # follow the target (turn rate and speed from it)
-      target: none                     # none, static, circle or line (simulator target)
-      target_center: [1.0, 0.0]
-      target_radius: 0.5
-      target_speed: 0.1
-      terrain_boxes: []                # [[x, y, z, half_x, half_y, half_z], ...]
       pushes: []                       # [{t: 3.0, force: [0, 20, 0], duration: 0.1}]
-    planner: {accel_limit: 0.2}        # optional GaitParams overrides (config/gait_planner.yaml)
 
 Inputs: speed [m/s], heading [rad, body frame, CCW+], turn_rate [rad/s, CCW+]. A value
-is a number (a step), ``{ramp_to: v, over: T}`` (from the value at the segment start to v
-in T seconds, then held) or ``{sine: {amplitude, frequency, offset, phase}}`` (offset +
-amplitude * sin(2 pi frequency (t - t_segment) + phase); offset defaults to the value at
-the segment start). An input a segment does not set keeps following its last setting.
-Errors name the file, the line and the key.
+is a number (a :class:`Step`), ``{ramp_to: v, over: T}`` (a :class:`Ramp` from the value
+at the segment start to v in T seconds, then held) or ``{sine: {amplitude, frequency,
+offset, phase}}`` (a :class:`Sine`: offset + amplitude * sin(2 pi frequency (t -
+t_segment) + phase); offset defaults to the value at the segment start). An input a
+segment does not set keeps following its last setting.
+
+The ``simulator`` and ``planner`` sections are read by the parameters' own declarations
+(``hexapod_common.params.from_mapping``), the ones the nodes declare their ROS
+parameters from: the same names, units, ranges and checks. Errors name the file, the
+line and the key.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+import math
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from hexapod_common.params import from_mapping
+from hexapod_sim.simulator import SimConfig
+from hexapod_vmc.core.gait_planner import GaitParams
+
 INPUTS = ("speed", "heading", "turn_rate")
-TOP_KEYS = {"name", "description", "duration", "settle_time", "seed", "timeline", "options",
-            "expect", "planner"}
-OPTION_KEYS = {"pendulum", "balance", "track", "target", "target_center", "target_radius",
-               "target_speed", "terrain_boxes", "pushes"}
+TOP_KEYS = {"name", "description", "duration", "settle_time", "timeline", "options",
+            "expect", "simulator", "planner"}
+OPTION_KEYS = {"balance", "track", "pushes"}
 
 
 class ScenarioError(ValueError):
@@ -56,9 +62,48 @@ class ScenarioError(ValueError):
 
 
 @dataclass(frozen=True)
+class Step:
+    """The input jumps to ``value`` at the segment start and holds it."""
+
+    value: float
+
+    def at(self, start: float, dt: float) -> float:
+        """The input ``dt`` [s] into its segment, from ``start`` at the segment start."""
+        return self.value
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """Linear from the value at the segment start to ``to`` in ``over`` [s], then held."""
+
+    to: float
+    over: float
+
+    def at(self, start: float, dt: float) -> float:
+        frac = 1.0 if self.over <= 0 else min(1.0, max(0.0, dt / self.over))
+        return start + (self.to - start) * frac
+
+
+@dataclass(frozen=True)
+class Sine:
+    """offset + amplitude sin(2 pi frequency dt + phase); offset None: the value at the segment
+    start. frequency [Hz], phase [rad].
+    """
+
+    amplitude: float
+    frequency: float
+    offset: float | None = None
+    phase: float = 0.0
+
+    def at(self, start: float, dt: float) -> float:
+        off = start if self.offset is None else self.offset
+        return off + self.amplitude * math.sin(2 * math.pi * self.frequency * dt + self.phase)
+
+
+@dataclass(frozen=True)
 class Segment:
     t: float
-    values: dict          # input -> float | ("ramp", to, over) | ("sine", amp, f, off, ph)
+    values: dict          # input name -> Step | Ramp | Sine
     line: int = 0
 
 
@@ -76,22 +121,16 @@ class Scenario:
     description: str
     duration: float
     settle_time: float
-    seed: int
     segments: tuple
-    pendulum: bool = False
+    simulator: SimConfig = SimConfig()
+    planner: GaitParams = GaitParams()
     balance: bool = False
     track: bool = False
-    target: str = "none"
-    target_center: tuple = (1.0, 0.0)
-    target_radius: float = 0.5
-    target_speed: float = 0.1
-    terrain_boxes: tuple = ()
     pushes: tuple = ()
     expect: dict = field(default_factory=dict)
-    planner: dict = field(default_factory=dict)
     path: str = ""
 
-    def timeline(self) -> "Timeline":
+    def timeline(self) -> Timeline:
         return Timeline(self.segments)
 
 
@@ -122,16 +161,7 @@ class Timeline:
 
     @staticmethod
     def _value(seg: Segment, key: str, start: float, t: float) -> float:
-        v = seg.values[key]
-        if isinstance(v, float):
-            return v
-        if v[0] == "ramp":
-            _, to, over = v
-            frac = 1.0 if over <= 0 else min(1.0, max(0.0, (t - seg.t) / over))
-            return start + (to - start) * frac
-        _, amp, freq, offset, phase = v
-        off = start if offset is None else offset
-        return off + amp * math.sin(2 * math.pi * freq * (t - seg.t) + phase)
+        return seg.values[key].at(start, t - seg.t)
 
     def segment_index(self, t: float) -> int:
         i = 0
@@ -149,7 +179,7 @@ class Timeline:
         """The inputs do not change during segment i (no ramp or sine in force)."""
         specs = [self.segments[idx].values[k] for k, (idx, _) in self._active[i].items()
                  if idx is not None]
-        return all(isinstance(v, float) for v in specs)
+        return all(isinstance(v, Step) for v in specs)
 
 
 # Parsing with line numbers ---------------------------------------------------------------
@@ -206,11 +236,11 @@ def _vector(path, node, key, n: int) -> tuple:
 
 def _input_value(path: str, node, key: str):
     if isinstance(node, yaml.ScalarNode):
-        return _number(path, node, key)
+        return Step(_number(path, node, key))
     m = _mapping(path, node, key)
     if set(m) == {"ramp_to", "over"}:
-        return ("ramp", _number(path, m["ramp_to"][1], f"{key}.ramp_to"),
-                _number(path, m["over"][1], f"{key}.over", lo=0.0))
+        return Ramp(_number(path, m["ramp_to"][1], f"{key}.ramp_to"),
+                    _number(path, m["over"][1], f"{key}.over", lo=0.0))
     if set(m) == {"sine"}:
         s = _mapping(path, m["sine"][1], f"{key}.sine")
         unknown = set(s) - {"amplitude", "frequency", "offset", "phase"}
@@ -221,10 +251,11 @@ def _input_value(path: str, node, key: str):
         for req in ("amplitude", "frequency"):
             if req not in s:
                 raise _err(path, m["sine"][1], f"{key}.sine", f"needs '{req}'")
-        return ("sine", _number(path, s["amplitude"][1], f"{key}.sine.amplitude"),
-                _number(path, s["frequency"][1], f"{key}.sine.frequency", lo=0.0),
-                _number(path, s["offset"][1], f"{key}.sine.offset") if "offset" in s else None,
-                _number(path, s["phase"][1], f"{key}.sine.phase") if "phase" in s else 0.0)
+        return Sine(_number(path, s["amplitude"][1], f"{key}.sine.amplitude"),
+                    _number(path, s["frequency"][1], f"{key}.sine.frequency", lo=0.0),
+                    _number(path, s["offset"][1], f"{key}.sine.offset") if "offset" in s
+                    else None,
+                    _number(path, s["phase"][1], f"{key}.sine.phase") if "phase" in s else 0.0)
     k = sorted(m)[0] if m else key
     raise _err(path, node, key, f"must be a number, {{ramp_to, over}} or {{sine: ...}}; "
                f"got keys {sorted(m)}" if m else "is empty")
@@ -250,9 +281,6 @@ def load_scenario(path: str | Path) -> Scenario:
     duration = _number(path, top["duration"][1], "duration", lo=0.0, strict_lo=True)
     settle = (_number(path, top["settle_time"][1], "settle_time", lo=0.0)
               if "settle_time" in top else 1.0)
-    seed = _scalar(path, top["seed"][1], "seed") if "seed" in top else 0
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        raise _err(path, top["seed"][1], "seed", f"must be an integer, got {seed!r}")
     name = str(_scalar(path, top["name"][1], "name")) if "name" in top else Path(path).stem
     desc = str(_scalar(path, top["description"][1], "description")) if "description" in top else ""
     tl_node = top["timeline"][1]
@@ -276,7 +304,7 @@ def load_scenario(path: str | Path) -> Scenario:
             raise _err(path, m["t"][1], f"{key}.t", "the first segment must start at 0")
         last_t = t
         values = {k: _input_value(path, m[k][1], f"{key}.{k}") for k in INPUTS if k in m}
-        if "speed" in values and isinstance(values["speed"], float) and values["speed"] < 0:
+        if "speed" in values and isinstance(values["speed"], Step) and values["speed"].value < 0:
             raise _err(path, m["speed"][1], f"{key}.speed", "must be >= 0 (use heading)")
         segments.append(Segment(t, values, seg_node.start_mark.line + 1))
     opts: dict[str, Any] = {}
@@ -286,23 +314,8 @@ def load_scenario(path: str | Path) -> Scenario:
             key = f"options.{k}"
             if k not in OPTION_KEYS:
                 raise _err(path, knode, key, f"unknown key; known: {sorted(OPTION_KEYS)}")
-            if k in ("pendulum", "balance", "track"):
+            if k in ("balance", "track"):
                 opts[k] = _bool(path, vnode, key)
-            elif k == "target":
-                v = _scalar(path, vnode, key)
-                if v not in ("none", "static", "circle", "line"):
-                    raise _err(path, vnode, key, f"must be none, static, circle or line, got {v!r}")
-                opts[k] = v
-            elif k == "target_center":
-                opts[k] = _vector(path, vnode, key, 2)
-            elif k in ("target_radius",):
-                opts[k] = _number(path, vnode, key, lo=0.0)
-            elif k == "target_speed":
-                opts[k] = _number(path, vnode, key)
-            elif k == "terrain_boxes":
-                if not isinstance(vnode, yaml.SequenceNode):
-                    raise _err(path, vnode, key, "must be a list of [x, y, z, hx, hy, hz]")
-                opts[k] = tuple(_vector(path, b, f"{key}[{j}]", 6) for j, b in enumerate(vnode.value))
             elif k == "pushes":
                 if not isinstance(vnode, yaml.SequenceNode):
                     raise _err(path, vnode, key, "must be a list of pushes")
@@ -325,21 +338,28 @@ def load_scenario(path: str | Path) -> Scenario:
                         else (0.0, 0.0, 0.0),
                         _number(path, pm["duration"][1], f"{pk}.duration", lo=0.0, strict_lo=True)))
                 opts[k] = tuple(pushes)
-    planner = {}
-    if "planner" in top:
-        from hexapod_vmc.core.gait_planner import GaitParams
-        from hexapod_vmc.core.params import from_mapping
-
-        pm = _mapping(path, top["planner"][1], "planner")
-        planner = {k: _scalar(path, v, f"planner.{k}") for k, (_, v) in pm.items()}
-        try:
-            from_mapping(GaitParams, planner)
-        except (TypeError, ValueError) as err:
-            raise _err(path, top["planner"][1], "planner", str(err)) from None
+    sections = {name: _parameters(path, top, name, cls)
+                for name, cls in (("simulator", SimConfig), ("planner", GaitParams))}
+    if opts.get("balance") and not sections["simulator"].pendulum:
+        raise _err(path, top["options"][1], "options.balance",
+                   "needs the pendulum: set simulator.pendulum: true")
     expect = {}
     if "expect" in top:
         em = _mapping(path, top["expect"][1], "expect")
         expect = {k: _scalar(path, v, f"expect.{k}") for k, (_, v) in em.items()}
     return Scenario(name=name, description=desc, duration=duration, settle_time=settle,
-                    seed=seed, segments=tuple(segments), expect=expect, planner=planner,
-                    path=path, **opts)
+                    segments=tuple(segments), expect=expect, path=path, **sections, **opts)
+
+
+def _parameters(path: str, top: dict, name: str, cls):
+    """The ``name`` section as a ``cls`` (SimConfig, GaitParams), through the parameters'
+    declarations; the defaults when the section is absent.
+    """
+    if name not in top:
+        return cls()
+    node = top[name][1]
+    values = {k: yaml.safe_load(yaml.serialize(v)) for k, (_, v) in _mapping(path, node, name).items()}
+    try:
+        return from_mapping(cls, values, where=f"{name}.")
+    except (TypeError, ValueError) as err:
+        raise _err(path, node, name, str(err)) from None

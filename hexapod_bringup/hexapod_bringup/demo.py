@@ -1,9 +1,8 @@
-#!/usr/bin/env python3
-"""The main job (``./dev demo``): the thesis' Fig. 6-2 walk through the ROS 2 nodes.
+"""The main job (``./dev demo``, ``ros2 run hexapod_bringup hexapod_demo``): the thesis' Fig. 6-2 walk through the ROS 2 nodes.
 
 Starts the simulator, gait planner, controller and bag recorder as four processes (ROS 2
 over DDS, lockstep), drives the Fig. 6-2 speed steps (0.2 -> 0.4 -> 0.5 m/s) and leaves in
-``results/demo/`` (or --out):
+``results/demo/`` of the current folder (or --out):
   fig6_2_straight_steps/metrics.json   metrics (speed, turn rate, z, roll, pitch, steps ...)
   fig6_2_straight_steps/bag/           rosbag2 bag (MCAP) of all the project's topics
   fig6_2_straight_steps/plot.png       thesis-style figure drawn from the bag
@@ -16,20 +15,23 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 from pathlib import Path
+import sys
 
-ROOT = Path(__file__).resolve().parent.parent
 
+def main(argv: list[str] | None = None) -> int:
+    from hexapod_common import config_file
 
-def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=str(ROOT / "results" / "demo"))
-    parser.add_argument("--scenario", default=str(ROOT / "config" / "scenarios"
-                                                  / "fig6_2_straight_steps.yaml"))
-    args = parser.parse_args()
+    parser.add_argument("--out", default="results/demo",
+                        help="results folder (default: results/demo in the current folder)")
+    parser.add_argument("--scenario", help="scenario file (default: the installed "
+                        "fig6_2_straight_steps.yaml of hexapod_bringup)")
+    args = parser.parse_args(argv)
+    if args.scenario is None:
+        args.scenario = str(config_file("hexapod_bringup", "scenarios/fig6_2_straight_steps.yaml"))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    from hexapod_sim.scenario.cli import main as scenario_main
+    from hexapod_bringup.scenario.cli import main as scenario_main
 
     code = scenario_main(["run", args.scenario, "--out", args.out, "--backend", "ros", "--bag"])
     name = Path(args.scenario).stem

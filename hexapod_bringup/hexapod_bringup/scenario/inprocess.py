@@ -7,30 +7,34 @@ in the messages), so the ``ros`` backend in lockstep gives the same behaviour.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
-import numpy as np
-
-from hexapod_vmc.core.gait_planner import GaitPlanner, GaitParams
-from hexapod_vmc.core.robot_config import RobotConfig
+from hexapod_common.conversions import quat_wxyz_to_xyzw
+from hexapod_common.robot_config import RobotConfig
+from hexapod_sim.simulator import HexapodSim, SimConfig
+from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner, TrackingParams
+from hexapod_vmc.core.measurement import measurement_from_state
+from hexapod_vmc.core.pendulum_balance import BalanceParams
 from hexapod_vmc.core.stance_controller import StanceGains
 from hexapod_vmc.core.swing_controller import SwingGains
 from hexapod_vmc.core.walking_controller import WalkingController, warm_up_kernels
-from hexapod_vmc.ros_conversions import measurement_from_state, quat_wxyz_to_xyzw
 
-from ..simulator import HexapodSim, SimConfig
 from .metrics import Recorder, compute_metrics
 from .spec import Scenario
 
 
 def sim_config_for(scenario: Scenario, base: SimConfig | None = None) -> SimConfig:
-    import dataclasses
-
-    base = base or SimConfig()
+    """The scenario's simulator parameters, or ``base`` with the scenario's world (the
+    pendulum, the target and the terrain) when a base is given.
+    """
+    if base is None:
+        return scenario.simulator
+    s = scenario.simulator
     return dataclasses.replace(
-        base, pendulum=scenario.pendulum, target_path=scenario.target,
-        target_center=scenario.target_center, target_radius=scenario.target_radius,
-        target_speed=scenario.target_speed, terrain_boxes=scenario.terrain_boxes)
+        base, pendulum=s.pendulum, target_path=s.target_path, target_center=s.target_center,
+        target_radius=s.target_radius, target_speed=s.target_speed,
+        terrain_boxes=s.terrain_boxes)
 
 
 def stamp_seconds(t: float) -> tuple[int, float]:
@@ -51,12 +55,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     """
     robot = robot or RobotConfig()
     sim = HexapodSim(robot, sim_config_for(scenario, sim_config))
-    if gait is None and scenario.planner:
-        import dataclasses
-        gait = dataclasses.replace(GaitParams(), **scenario.planner)
-    from hexapod_vmc.core.gait_planner import TrackingParams
-    planner = GaitPlanner(robot, gait, TrackingParams(enabled=scenario.track))
-    from hexapod_vmc.core.pendulum_balance import BalanceParams
+    planner = GaitPlanner(robot, gait or scenario.planner,
+                          TrackingParams(enabled=scenario.track))
     balance = BalanceParams(enabled=scenario.balance) if scenario.balance else None
     controller = WalkingController(robot, stance, swing, balance)
     timeline = scenario.timeline()

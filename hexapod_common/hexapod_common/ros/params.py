@@ -16,7 +16,7 @@ from typing import Any, TypeVar
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-from .core.params import validate
+from ..params import validate
 
 T = TypeVar("T")
 
@@ -118,3 +118,12 @@ def update_config(current: T, params, prefix: str = "") -> T | None:
     except (TypeError, ValueError) as err:
         raise ValueError(str(err)) from None
     return new
+
+
+def to_parameters(obj: Any, prefix: str = "") -> dict[str, Any]:
+    """ROS parameter values ``prefix + name`` of every declared field of the dataclass
+    ``obj``, as declare_config declares them (nested tuples flattened), e.g. for a
+    ``--params-file``.
+    """
+    return {prefix + f.name: _flatten(getattr(obj, f.name))[0]
+            for f in dataclasses.fields(obj) if "unit" in f.metadata}

@@ -20,14 +20,16 @@ Start order: planner and controller first; once the planner's subscription to
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import signal
 import struct
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import yaml
+
+from hexapod_common.ros.params import to_parameters
 
 from .metrics import Recorder, compute_metrics
 from .spec import Scenario
@@ -42,10 +44,19 @@ def _exe(name: str) -> str:
     return str(Path(sys.prefix) / "bin" / name)
 
 
+def _normal_scheduling() -> None:
+    """In a new node process: leave the driver's SCHED_FIFO (a child inherits it), so the node
+    starts up (kernels, LQR gains) under normal scheduling and takes its own ``sched_priority``
+    only then; a BLAS thread pool that spins while it waits would otherwise starve its own workers
+    at real-time priority.
+    """
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
 def _start(args: list[str], log: Path) -> subprocess.Popen:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     return subprocess.Popen(args, stdout=open(log, "w"), stderr=subprocess.STDOUT, env=env,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_normal_scheduling)
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -62,8 +73,9 @@ def _stop(proc: subprocess.Popen) -> None:
 
 
 def _check_alive(procs: list, logs: Path, finished_ok: tuple = ()) -> None:
-    """Raise if a node exited; nodes named in ``finished_ok`` may have exited with status
-    0 (the simulator stops at max_sim_time while its last messages are still in flight)."""
+    """Raise if a node exited; nodes named in ``finished_ok`` may have exited with status 0 (the
+    simulator stops at max_sim_time while its last messages are still in flight).
+    """
     for proc, name in procs:
         if proc.poll() is not None and not (name in finished_ok and proc.returncode == 0):
             tail = (logs / f"{name}.log").read_text(errors="replace").strip().splitlines()[-5:]
@@ -85,24 +97,32 @@ def raw_stamp_ns(data: bytes) -> int:
 
 
 def keepalive_ticks(scenario: Scenario, period: float) -> int:
-    """Ticks between re-sends of an unchanged command: a quarter of the planner's
-    command_timeout (the scenario's, or the default), at most KEEPALIVE_MAX_TICKS."""
-    from hexapod_vmc.core.gait_planner import GaitParams
-
-    timeout = float(scenario.planner.get("command_timeout", GaitParams().command_timeout))
+    """Ticks between re-sends of an unchanged command: a quarter of the planner's command_timeout
+    (the scenario's, or the default), at most KEEPALIVE_MAX_TICKS.
+    """
+    timeout = scenario.planner.command_timeout
     return max(1, min(KEEPALIVE_MAX_TICKS, int(timeout / (4 * period))))
 
 
+def node_params(node: str, params: dict, path: Path) -> Path:
+    """A ``--params-file`` for ``node`` holding ``params`` (an empty list is left out: a parameter
+    file cannot type it, and the node's default is the same).
+    """
+    params = {k: v for k, v in params.items() if v != []}
+    path.write_text(yaml.safe_dump({node: {"ros__parameters": params}}))
+    return path
+
+
 def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Path:
+    """The simulator's parameters: the scenario's SimConfig (every declared field, as the in-
+    process backend uses it) and lockstep pacing until the scenario's end.
+    """
+    sim = scenario.simulator
     params = {
+        **to_parameters(sim),
         "pacing": "lockstep",
         "max_sim_time": float(scenario.duration),
         "watchdog_timeout": 30.0,
-        "pendulum": bool(scenario.pendulum),
-        "target_path": scenario.target,
-        "target_center": [float(v) for v in scenario.target_center],
-        "target_radius": float(scenario.target_radius),
-        "target_speed": float(scenario.target_speed),
         # controller + planner + this driver (+ the recorder) must hear the first state;
         # with tracking the planner also needs the first odometry.
         "start_subscribers": [f"/joint_states:{2 + record}",
@@ -110,14 +130,11 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
                               f"/hexapod/foot_contacts:{1 + record}"]
                              + ([f"/clock:{int(record)}"] if record else []),
     }
-    if scenario.pendulum:     # the driver, the recorder and the balancing controller
+    if sim.pendulum:     # the driver, the recorder and the balancing controller
         params["start_subscribers"].append(f"/hexapod/pendulum:{1 + record + scenario.balance}")
-    if scenario.target != "none":     # the driver, the recorder and the tracking planner
+    if sim.target_path != "none":     # the driver, the recorder and the tracking planner
         params["start_subscribers"].append(f"/hexapod/target:{1 + record + scenario.track}")
-    if scenario.terrain_boxes:
-        params["terrain_boxes"] = [float(v) for box in scenario.terrain_boxes for v in box]
-    path.write_text(yaml.safe_dump({"simulator": {"ros__parameters": params}}))
-    return path
+    return node_params("simulator", params, path)
 
 
 def run_ros(scenario: Scenario, out: Path, progress=None,
@@ -132,18 +149,16 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     With ``bag``, the recorder node records all of the project's topics there (rosbag2,
     MCAP); it is started first and stopped last, so the bag holds the whole run.
     """
-    import rclpy
-
-    from hexapod_vmc.node_main import apply_sched_priority, make_executor
-    from rclpy.duration import Duration
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from builtin_interfaces.msg import Time
     from geometry_msgs.msg import PointStamped
     from nav_msgs.msg import Odometry
+    import rclpy
+    from rclpy.duration import Duration
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
-    from rclpy.serialization import deserialize_message
-
+    from hexapod_common.ros.node_main import apply_sched_priority, make_executor
     from hexapod_msgs.msg import BodyPush, GaitCommand, WalkCommand
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -155,8 +170,6 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                            ("gait_planner", max(1, sched_priority - 5)),
                            ("recorder", max(1, sched_priority - 5))):
             extra_args.setdefault(name, []).extend(["-p", f"sched_priority:={prio}"])
-    for key, value in scenario.planner.items():
-        extra_args.setdefault("gait_planner", []).extend(["-p", f"{key}:={value}"])
     if scenario.balance:
         extra_args.setdefault("controller", []).extend(["-p", "balance.enabled:=true"])
     if scenario.track:
@@ -247,8 +260,12 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
             procs.append((_start([_exe("recorder"), "--ros-args", "-p", f"output:={bag}",
                                   *extra_args.get("recorder", [])],
                                  logs / "recorder.log"), "recorder"))
-        for name in ("gait_planner", "controller"):
-            procs.append((_start([_exe(name), "--ros-args", *extra_args.get(name, [])],
+        # The planner takes the scenario's GaitParams (every declared field).
+        planner_file = node_params("gait_planner", to_parameters(scenario.planner),
+                                   logs / "gait_planner_params.yaml")
+        for name, files in (("gait_planner", ["--params-file", str(planner_file)]),
+                            ("controller", [])):
+            procs.append((_start([_exe(name), "--ros-args", *files, *extra_args.get(name, [])],
                                  logs / f"{name}.log"), name))
         deadline = time.monotonic() + START_TIMEOUT
         # The planner, and the recorder when there is one, must hear every command.
@@ -285,8 +302,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         last_progress = (time.monotonic(), -1)
         def have_last() -> bool:
             return (last_ns in odoms and last_ns in gaits
-                    and (not scenario.pendulum or last_ns in pends)
-                    and (scenario.target == "none" or last_ns in targets))
+                    and (not scenario.simulator.pendulum or last_ns in pends)
+                    and (scenario.simulator.target_path == "none" or last_ns in targets))
 
         while not have_last():
             spin()
@@ -308,8 +325,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     wall = (state["last_wall"] or 0) - (state["first_wall"] or 0)
     rec = Recorder()
     missing = [k for k in range(ticks) if k * period_ns not in odoms or k * period_ns not in gaits
-               or (scenario.pendulum and k * period_ns not in pends)
-               or (scenario.target != "none" and k * period_ns not in targets)]
+               or (scenario.simulator.pendulum and k * period_ns not in pends)
+               or (scenario.simulator.target_path != "none" and k * period_ns not in targets)]
     if missing:
         raise RuntimeError(f"the driver missed the state or plan of {len(missing)} ticks "
                            f"(first at t = {missing[0] * 0.002:.3f} s); see {logs}")

@@ -15,26 +15,11 @@ off-screen renderer; from the bag for the ros backend). ``report`` runs the scen
 from __future__ import annotations
 
 import argparse
-import csv
-import json
-import sys
 from pathlib import Path
+import sys
 
-from .metrics import FIELDS
+from .runner import run_one
 from .spec import ScenarioError, load_scenario
-
-
-def write_results(out: Path, metrics: dict, arrays: dict, timeseries: bool = True) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    if not timeseries:
-        return
-    with open(out / "timeseries.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(FIELDS)
-        n = len(arrays["t"])
-        for i in range(n):
-            w.writerow([f"{arrays[k][i]:.9g}" for k in FIELDS])
 
 
 def progress_bar(name: str):
@@ -46,12 +31,10 @@ def progress_bar(name: str):
 
 
 def scenario_dir() -> Path:
-    """config/scenarios of the repository (source checkout) or of the installed share."""
-    here = Path(__file__).resolve().parents[3] / "config" / "scenarios"
-    if here.is_dir():
-        return here
-    from ament_index_python.packages import get_package_share_directory
-    return Path(get_package_share_directory("hexapod_vmc")) / "config" / "scenarios"
+    """The installed scenarios: share/hexapod_bringup/config/scenarios."""
+    from hexapod_common import config_file
+
+    return config_file("hexapod_bringup", "scenarios")
 
 
 def scenario_files(args) -> list[Path]:
@@ -59,43 +42,6 @@ def scenario_files(args) -> list[Path]:
     if getattr(args, "all", False) or not files:
         files = sorted(scenario_dir().glob("*.yaml"))
     return files
-
-
-def run_one(sc, out: Path, backend: str, bag: bool, video: bool, fps: float, show,
-            timeseries: bool = True, sched_priority: int = 0) -> dict:
-    from .plots import plot_bag, plot_series, series_from_arrays
-    first = sc.description.split(": ", 1)[-1].split("\n")[0][:90]
-    title = f"{sc.name}: {first}"
-    if backend == "inprocess":
-        from .inprocess import run_inprocess
-        frames, sims = ([] if video else None), []
-        metrics, arrays = run_inprocess(sc, progress=show, frames=frames, fps=fps, sim_out=sims)
-        plot_series(series_from_arrays(arrays), out / "plot.png", title)
-        if video:
-            from .video import render_video
-            metrics["video_frames"] = render_video(sims[0].model, frames, out / "video.mp4", fps)
-    else:
-        from .ros_backend import run_ros
-        bag_dir = out / "bag" if bag else None
-        if bag_dir is not None and bag_dir.exists():
-            import shutil
-            shutil.rmtree(bag_dir)
-        metrics, arrays = run_ros(sc, out, progress=show, bag=bag_dir,
-                                  sched_priority=sched_priority)
-        if bag_dir is not None:
-            plot_bag(bag_dir, out / "plot.png", title)
-            if video:
-                from ..simulator import HexapodSim
-                from .inprocess import sim_config_for
-                from .video import configurations_from_bag, render_video
-                sim = HexapodSim(config=sim_config_for(sc))
-                metrics["video_frames"] = render_video(
-                    sim.model, configurations_from_bag(bag_dir, sim, fps), out / "video.mp4", fps)
-        else:
-            plot_series(series_from_arrays(arrays), out / "plot.png", title)
-    metrics["backend"] = backend
-    write_results(out, metrics, arrays, timeseries)
-    return metrics
 
 
 def run(args) -> int:
@@ -148,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     rp.add_argument("--out", required=True, help="report folder")
     pl = sub.add_parser("plot", help="draw the thesis-style figure of a bag")
     pl.add_argument("bag", help="rosbag2 folder with /odom and /hexapod/gait_command")
-    pl.add_argument("--out", help="PNG file (default: <bag>/../plot.png)")
+    pl.add_argument("--out", help="PNG file (default: plot.png beside the bag folder)")
     args = parser.parse_args(argv)
     if args.command == "run":
         if args.bag and args.backend != "ros":

@@ -22,8 +22,7 @@ import math
 
 import numpy as np
 
-from hexapod_vmc.core.stance_controller import roll_pitch_yaw
-from hexapod_vmc.ros_conversions import rotation_from_quat_xyzw
+from hexapod_common.conversions import roll_pitch_yaw, rotation_from_quat_xyzw
 
 FIELDS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz",
           "cmd_speed", "cmd_heading", "cmd_turn", "walk_state", "cycles", "pendulum",

@@ -17,7 +17,6 @@ Frames: body frame {B} at the body centre, x forward, y left, z up (REP 103).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -138,12 +137,3 @@ def load_robot_config(path: str | Path | None = None) -> RobotConfig:
         return from_mapping(RobotConfig, data.get("robot", {}))
     except (TypeError, ValueError) as err:
         raise ValueError(f"{path}: robot: {err}") from None
-
-
-def to_mapping(obj: Any) -> dict[str, Any]:
-    """Plain YAML-ready mapping of a config dataclass (tuples become lists)."""
-    def plain(v: Any) -> Any:
-        if isinstance(v, tuple):
-            return [plain(x) for x in v]
-        return v
-    return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}

@@ -20,15 +20,15 @@ is written in chunks of about 1 MiB and flushed twice a second, so after a hard 
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
+import time
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from ..node_main import log_final, run_node
-from ..typestore import make_typestore
+from hexapod_common.ros.node_main import log_final, run_node
+from hexapod_common.ros.typestore import make_typestore
 
 DEFAULT_TOPICS = {
     "/joint_states": "sensor_msgs/msg/JointState",
@@ -126,8 +126,9 @@ class RecorderNode(Node):
         self.bag.write(topic, self.get_clock().now().nanoseconds, data)
 
     def drain(self) -> int:
-        """Write the messages DDS has already received but the executor has not handed out
-        yet; returns how many. Called at shutdown, so Ctrl-C loses nothing that arrived."""
+        """Write the messages DDS has already received but the executor has not handed out yet;
+        returns how many. Called at shutdown, so Ctrl-C loses nothing that arrived.
+        """
         n = 0
         for sub in self.subs:
             while True:

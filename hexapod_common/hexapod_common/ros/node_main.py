@@ -16,14 +16,14 @@ scheduling. It needs CAP_SYS_NICE (root); without it the node warns and goes on.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 import gc
 import os
 import signal
 import sys
-from typing import Callable
 
-import rclpy
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -63,8 +63,8 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
         executor = make_executor()
         executor.add_node(node)
         # Everything made at start-up (modules, compiled kernels, the node) is long-lived:
-        # keep it out of the garbage collector's full passes, which otherwise take ~25 ms
-        # (a dozen control ticks) whenever they come.
+        # keep it out of the garbage collector's full passes, which would otherwise walk
+        # all of it in the middle of a control tick.
         gc.freeze()
         while rclpy.ok() and not stop and not getattr(node, "done", False):
             executor.spin_once(timeout_sec=0.1)
@@ -89,7 +89,8 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
 def apply_sched_priority(priority: int) -> None:
     """Run every thread of this process under SCHED_FIFO at ``priority`` (1-99), or
     under normal scheduling (0). Threads started later inherit it. Raises ValueError for
-    a priority outside [0, 99] and PermissionError without CAP_SYS_NICE."""
+    a priority outside [0, 99] and PermissionError without CAP_SYS_NICE.
+    """
     if not (isinstance(priority, int) and 0 <= priority <= 99):
         raise ValueError(f"parameter 'sched_priority' = {priority!r} must be an integer in "
                          "[0, 99] (0: normal scheduling)")
@@ -133,18 +134,19 @@ def declare_sched_priority(node: Node) -> int:
 
 
 def uses_events_executor() -> bool:
-    """Whether make_executor() gives the EventsExecutor (HEXAPOD_EXECUTOR unset or not
-    "single"). It hands out every received message in arrival order; a node must then
-    not take messages from a subscription itself (the executor would find the message
-    gone and fail)."""
+    """Whether make_executor() gives the EventsExecutor (HEXAPOD_EXECUTOR unset or not "single").
+
+    It hands out every received message in arrival order; a node must then not take messages from a
+    subscription itself (the executor would find the message gone and fail).
+    """
     return os.environ.get("HEXAPOD_EXECUTOR", "events") != "single"
 
 
 def make_executor(context=None):
-    """The executor the nodes spin on: rclpy's EventsExecutor (C++, event driven; it does
-    not rebuild a wait set of every entity per callback, which costs ~150 us of Python per
-    message with the SingleThreadedExecutor). HEXAPOD_EXECUTOR=single selects the
-    SingleThreadedExecutor instead."""
+    """The executor the nodes spin on: rclpy's EventsExecutor (C++, event driven; it does not
+    rebuild a wait set of every entity per callback as the SingleThreadedExecutor does).
+    HEXAPOD_EXECUTOR=single selects the SingleThreadedExecutor instead.
+    """
     if not uses_events_executor():
         return SingleThreadedExecutor(context=context)
     from rclpy.experimental.events_executor import EventsExecutor

@@ -50,9 +50,9 @@ def skew(v: np.ndarray) -> np.ndarray:
 
 @kernel
 def foot_kinematics_kernel(p_BH, sides, L1, L2, q, p_out, jac_out):  # pragma: no cover
-    """Compiled p_BF (m, 3) and J_v (m, 3, 3) of the module docstring, into p_out and
-    jac_out; returns False (outputs untouched past the first bad leg) when q holds a
-    non-finite angle."""
+    """Compiled p_BF (m, 3) and J_v (m, 3, 3) of the module docstring, into p_out and jac_out;
+    returns False (outputs untouched past the first bad leg) when q holds a non-finite angle.
+    """
     for i in range(q.shape[0]):
         a, b, k = q[i, 0], q[i, 1], q[i, 2]
         if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(k)):
@@ -117,12 +117,12 @@ class LegKinematics:
 
     @classmethod
     def from_config(cls, config: RobotConfig, legs: tuple[int, ...] | None = None
-                    ) -> "LegKinematics":
+                    ) -> LegKinematics:
         idx = list(range(config.num_legs)) if legs is None else list(legs)
         return cls(np.asarray(config.hip_positions)[idx], np.asarray(config.sides)[idx],
                    config.thigh_length, config.shank_length)
 
-    def subset(self, legs: tuple[int, ...] | list[int]) -> "LegKinematics":
+    def subset(self, legs: tuple[int, ...] | list[int]) -> LegKinematics:
         idx = list(legs)
         return LegKinematics(self.p_BH[idx], self.sides[idx], self.L1, self.L2)
 
@@ -130,15 +130,6 @@ class LegKinematics:
     def foot_positions(self, q: np.ndarray) -> np.ndarray:
         """Foot positions p_BF [m] in the body frame, (m, 3), for joint angles q (m, 3)."""
         return self.foot_positions_and_swing_jacobians(q)[0]
-
-    def knee_positions(self, q: np.ndarray) -> np.ndarray:
-        """Knee positions [m] in the body frame, (m, 3)."""
-        q = _as_joint_array(q, self.m)
-        a, b = q[:, 0], q[:, 1]
-        rho, h = self.L1 * np.cos(b), self.L1 * np.sin(b)
-        return np.stack([self.p_BH[:, 0] - rho * np.sin(a),
-                         self.p_BH[:, 1] + self.sides * rho * np.cos(a),
-                         self.p_BH[:, 2] + h], axis=1)
 
     def joint_axes(self, q: np.ndarray) -> np.ndarray:
         """Unit joint axes in {B}, (m, 3, 3): column j is the axis of joint j."""
@@ -193,7 +184,7 @@ class LegKinematics:
 
     # Torque maps ---------------------------------------------------------------------
     def swing_torques(self, q: np.ndarray, f_foot_B: np.ndarray) -> np.ndarray:
-        """tau = J_v^T f (eq. 4.1): f_foot_B (m, 3) [N] force the leg applies at its foot."""
+        """Tau = J_v^T f (eq. 4.1): f_foot_B (m, 3) [N] force the leg applies at its foot."""
         jv = self.swing_jacobians(q)
         f = np.asarray(f_foot_B, dtype=float)
         if f.shape != (self.m, 3):
@@ -201,7 +192,7 @@ class LegKinematics:
         return np.einsum("mij,mi->mj", jv, f)
 
     def stance_torques(self, q: np.ndarray, wrench_B: np.ndarray) -> np.ndarray:
-        """tau = J_st^T F (eq. 4.5): wrench_B (m, 6) [N, N*m] each leg applies to the body."""
+        """Tau = J_st^T F (eq. 4.5): wrench_B (m, 6) [N, N*m] each leg applies to the body."""
         js = self.stance_jacobians(q)
         w = np.asarray(wrench_B, dtype=float)
         if w.shape != (self.m, 6):

@@ -8,9 +8,10 @@ unknown keys by name. The ROS nodes declare their parameters from the same metad
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 import dataclasses
 import math
-from typing import Any, Mapping, TypeVar
+from typing import Any, TypeVar
 
 T = TypeVar("T")
 
@@ -24,15 +25,6 @@ def param(default: Any, unit: str, lo: float | None = None, hi: float | None = N
     """
     return dataclasses.field(default=default, metadata={"unit": unit, "lo": lo, "hi": hi,
                                                         "doc": doc, "inner": inner})
-
-
-def describe(cls_or_obj: Any) -> dict[str, dict[str, Any]]:
-    """Name -> {default, unit, lo, hi, doc} for every declared parameter."""
-    out = {}
-    for f in dataclasses.fields(cls_or_obj):
-        if "unit" in f.metadata:
-            out[f.name] = {"default": f.default, **f.metadata}
-    return out
 
 
 def check_value(name: str, value: Any, lo: float | None, hi: float | None) -> None:

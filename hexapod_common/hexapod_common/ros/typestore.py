@@ -5,16 +5,15 @@
 
 ``CdrDecoder`` subscribes to a topic in serialized form and hands the callback rosbags'
 decoding of it: objects with the rclpy messages' field names (sequences of numbers as
-numpy arrays), built several times faster than rclpy's conversion into its Python
-classes for nested messages (here: Odometry 12 vs 54 us, GaitCommand 24 vs 50 us,
-FootContacts 20 vs 35 us per message). The nodes use it on their per-tick inputs. A
+numpy arrays), built faster than rclpy's conversion into its Python classes for nested
+messages (docs/performance.md). The nodes use it on their per-tick inputs. A
 message that does not decode is logged (throttled) and dropped; the node goes on.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 
 def hexapod_msgs_dir() -> Path:
@@ -62,7 +61,8 @@ class CdrDecoder:
 
     def subscribe(self, node, msg_class, topic: str, callback: Callable, qos):
         """node.create_subscription(msg_class, topic, ...) whose callback receives the
-        decoded message."""
+        decoded message.
+        """
         name = type_name(msg_class)
         deserialize = self.store.deserialize_cdr
         logger = node.get_logger()

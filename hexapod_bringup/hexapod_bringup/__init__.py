@@ -1,0 +1,4 @@
+"""Bring-up and experiments: the launch file, the scenario tool (scenario format, the in-process
+and ros backends, metrics, plots, videos, report), the bag recorder, the ``walk_command`` publisher
+and the demo (``./dev demo``).
+"""

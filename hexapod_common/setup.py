@@ -1,0 +1,30 @@
+"""ament_python package hexapod_common: robot description, conversions and the ROS helpers every node uses."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = "hexapod_common"
+# The files of the repository's config/ that this package installs into
+# share/hexapod_common/config (config/README.md: which package installs which file).
+CONFIG = ["robot.yaml"]
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={PACKAGE: ["models/*.xml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", [f"../config/{name}" for name in CONFIG]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="hexapod VMC developers",
+    maintainer_email="dev@hexapod-vmc.org",
+    description="robot description, conversions and the ROS helpers every node uses.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+        ],
+    },
+)
