@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""How often each mechanism that is not in the thesis acts. Run: ./dev bench bench_departures
+"""How often each mechanism that is not in the thesis acts: ./dev bench bench_departures.
 
 For every thesis scenario (in-process, deterministic; one process per scenario on all
 cores) it counts, per control tick:

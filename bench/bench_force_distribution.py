@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Force distribution and control tick benchmark. Run: ./dev bench bench_force_distribution
+"""Force distribution and control tick benchmark: ./dev bench bench_force_distribution.
 
 Prints, measured side by side in one run, the time per call of the full K solve (A.10),
 the extended partitioned method (A.11-A.18) and the pseudo-inverse variant (A.19-A.22)

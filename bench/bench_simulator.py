@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Simulator benchmark (issue 4). Run: ./dev bench bench_simulator
+"""Simulator benchmark: ./dev bench bench_simulator.
 
 Side by side in one run, on the same model:
 - bare ``mujoco.mj_step`` (physics steps per second, zero torque, robot standing);
@@ -99,8 +99,9 @@ def main() -> None:
           f"{node_steps / bare:.3f} x bare")
     per_tick_class = 2 / cls
     per_tick_node = 2 / node_steps
+    overhead = per_tick_node - per_tick_class
     print(f"per control tick: class {per_tick_class * 1e6:.0f} us, node round trip "
-          f"{per_tick_node * 1e6:.0f} us, node overhead {(per_tick_node - per_tick_class) * 1e6:.0f} us")
+          f"{per_tick_node * 1e6:.0f} us, node overhead {overhead * 1e6:.0f} us")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Walking benchmark (issue 5). Run: ./dev bench bench_walking [--seconds 20]
+"""Walking benchmark: ./dev bench bench_walking [--seconds 20].
 
 The same straight-walking scenario (0.3 m/s) three ways, side by side in one run:
   1. bare MuJoCo stepping with zero torque (mj_step only), best of 3 runs;
@@ -79,8 +79,10 @@ def controller_tick_times(seconds: float = 4.0) -> np.ndarray:
 
 
 def realtime_lateness(seconds: float, prio: int = 0) -> tuple[int, int, int]:
-    """(ticks, late, missing) of a realtime-paced run of the three nodes (SCHED_FIFO
-    priority ``prio`` for the simulator and controller, prio - 5 for the planner).
+    """Return (ticks, late, missing) of a realtime-paced run of the three nodes.
+
+    (ticks, late, missing) of a realtime-paced run of the three nodes (SCHED_FIFO priority ``prio``
+    for the simulator and controller, prio - 5 for the planner).
     """
     exe = lambda n: str(Path(sys.prefix) / "bin" / n)  # noqa: E731
     env = dict(os.environ, PYTHONUNBUFFERED="1")

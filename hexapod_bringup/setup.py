@@ -1,4 +1,4 @@
-"""ament_python package hexapod_bringup: launch file, scenario tool, recorder, walk_command and the demo."""
+"""ament_python package hexapod_bringup: launch, scenarios, recorder, walk_command, demo."""
 
 from glob import glob
 

@@ -1,4 +1,4 @@
-"""ament_python package hexapod_common: robot description, conversions and the ROS helpers every node uses."""
+"""ament_python package hexapod_common: robot description, conversions, ROS helpers."""
 
 from setuptools import find_packages, setup
 

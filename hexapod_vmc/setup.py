@@ -1,4 +1,4 @@
-"""ament_python package hexapod_vmc: Virtual Model Control core library and the controller and gait_planner nodes."""
+"""ament_python package hexapod_vmc: the VMC core and the controller and planner nodes."""
 
 from setuptools import find_packages, setup
 

@@ -35,8 +35,10 @@ def venv_prefix() -> Path:
 
 @pytest.fixture(scope="module")
 def ros_node():
-    """An rclpy node of the test process, for tests that talk to node processes over DDS
-    (one context per test module).
+    """Give the test module an rclpy node of the test process.
+
+    An rclpy node of the test process, for tests that talk to node processes over DDS (one context
+    per test module).
     """
     import rclpy
 

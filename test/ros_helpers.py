@@ -11,7 +11,7 @@ import time
 
 
 def ros_env(**extra: str) -> dict:
-    """The test's environment (domain id and localhost discovery come from conftest)."""
+    """Return the test's environment (domain id and localhost discovery from conftest)."""
     env = dict(os.environ)
     env.update(extra)
     env["PYTHONUNBUFFERED"] = "1"

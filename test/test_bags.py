@@ -1,4 +1,6 @@
-"""Bags recorded by our recorder, read back by independent readers (mcap + mcap_ros2, and rosbags):
+"""Bags recorded by our recorder, read back by independent readers.
+
+Bags recorded by our recorder, read back by independent readers (mcap + mcap_ros2, and rosbags):
 topics, types, counts and values; clean close on SIGINT; SIGKILL leaves the complete chunks
 readable.
 """
@@ -49,7 +51,8 @@ def mcap_stream_messages(path: Path):
                 elif isinstance(rec, Message):
                     ch = channels[rec.channel_id]
                     schema = schemas[ch.schema_id]
-                    out.append((ch.topic, factory.decoder_for(ch.message_encoding, schema)(rec.data)))
+                    decode = factory.decoder_for(ch.message_encoding, schema)
+                    out.append((ch.topic, decode(rec.data)))
         except Exception:  # noqa: BLE001 - the truncated tail
             pass
     return out
@@ -58,7 +61,8 @@ def mcap_stream_messages(path: Path):
 def metadata_counts(path: Path) -> dict[str, int]:
     meta = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap"
-    return {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    return {t["topic_metadata"]["name"]: t["message_count"]
+            for t in meta["topics_with_message_count"]}
 
 
 def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
@@ -150,8 +154,10 @@ def test_signal_closes_the_bag_with_matching_counts(tmp_path, ros_node, signame)
 
 
 def test_shutdown_writes_what_arrived_but_was_not_handed_out(tmp_path, ros_node):
-    """Messages DDS has delivered to the recorder but its executor has not run yet are
-    written at shutdown, not lost: here its executor never runs at all.
+    """Messages received but not yet handed out are written at shutdown.
+
+    Messages DDS has delivered to the recorder but its executor has not run yet are written at
+    shutdown, not lost: here its executor never runs at all.
     """
     from rclpy.parameter import Parameter
 

@@ -73,7 +73,8 @@ def test_simulator_yaml_mirrors_declared_defaults():
     from hexapod_sim.simulator import SimConfig
     from hexapod_sim.simulator_node import SimNodeConfig
 
-    params = yaml.safe_load((CONFIG / "simulator.yaml").read_text())["simulator"]["ros__parameters"]
+    params = yaml.safe_load((CONFIG / "simulator.yaml").read_text())
+    params = params["simulator"]["ros__parameters"]
     declared = {}
     for cls in (SimConfig, SimNodeConfig):
         for f in dataclasses.fields(cls):

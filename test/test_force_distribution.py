@@ -40,7 +40,7 @@ def random_feet(rng, legs) -> np.ndarray:
 
 
 def random_wrench(rng) -> np.ndarray:
-    """A body wrench of walking size: forces of some N, weight-sized f_z, moments ~1 N*m."""
+    """Draw a body wrench of walking size: forces of some N, f_z of the weight, moments ~1 N*m."""
     return np.array([*rng.normal(0, 5, 2), rng.uniform(20, 45), *rng.normal(0, 1.0, 3)])
 
 
@@ -79,7 +79,9 @@ def test_methods_agree_and_forces_satisfy_all_constraints(tripod, seed):
 
 
 def test_standing_tripod_load_split_from_statics():
-    """Symmetric tripod A at the nominal stance carrying only its weight W: moment balance about x
+    """Tripod A standing carries its weight as statics say.
+
+    Symmetric tripod A at the nominal stance carrying only its weight W: moment balance about x
     (0.125 (f_LF + f_LR) = 0.125 f_RM) and about y (0.19 f_LF = 0.19 f_LR) give f_RM = W/2 and f_LF
     = f_LR = W/4, with no horizontal force.
     """
@@ -129,9 +131,11 @@ def test_millipede_partitioned_agrees_with_full(seed):
 
 
 def test_pseudo_inverse_with_fewer_design_constraints():
-    """S = 1 < r = 3: only f_y1 = 2 f_y2 is imposed; the other redundant components are chosen by
-    the minimum-norm solution (A.22). Sum, foot moments and the imposed constraint hold, and the
-    free part has the least norm of all solutions.
+    """Fewer design constraints than r: the pseudo-inverse's minimum-norm solution.
+
+    S = 1 < r = 3: only f_y1 = 2 f_y2 is imposed; the other redundant components are chosen by the
+    minimum-norm solution (A.22). Sum, foot moments and the imposed constraint hold, and the free
+    part has the least norm of all solutions.
     """
     rng = np.random.default_rng(5)
     legs = order_for("A")
@@ -171,8 +175,10 @@ def test_pseudo_inverse_with_fewer_design_constraints():
 
 
 def test_colinear_feet_fall_back_flagged_and_finite():
-    """Feet on one line cannot make a moment about that line: the 6 x 6 system is singular; the
-    result is flagged, finite, and the unproduced moment is reported.
+    """Colinear feet fall back, flagged and finite.
+
+    Feet on one line cannot make a moment about that line: the 6 x 6 system is singular; the result
+    is flagged, finite, and the unproduced moment is reported.
     """
     p = np.array([[0.0, -0.125, -0.15], [0.19, -0.125, -0.15], [-0.19, -0.125, -0.15]])
     sides = np.array([-1, 1, 1])

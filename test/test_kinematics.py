@@ -117,7 +117,9 @@ def test_point_foot_stance_torques_equal_minus_swing_transpose():
 
 
 def test_nominal_foot_forces_from_statics():
-    """Standing leg, shank vertical under the knee: a vertical foot force needs no knee torque, and
+    """A vertical foot force on a vertical shank needs no knee torque.
+
+    Standing leg, shank vertical under the knee: a vertical foot force needs no knee torque, and
     the hip_x torque is force x horizontal reach (hand statics).
     """
     # Middle left leg: hip at (0, 0.04, 0); with hip_z = 0, hip_x = -30 deg and knee

@@ -1,4 +1,6 @@
-"""Lint as ROS packages do it (ament_flake8, ament_pep257), with ruff and ruff.toml: 99 columns,
+"""Lint as ROS packages do it (ament_flake8, ament_pep257), with ruff and ruff.toml.
+
+Lint as ROS packages do it (ament_flake8, ament_pep257), with ruff and ruff.toml: 99 columns,
 pyflakes and pycodestyle, import order, pep257 where docstrings exist.
 """
 
@@ -20,9 +22,9 @@ def test_the_code_is_lint_clean():
 
 
 def test_the_linter_reads_the_project_settings():
-    """A line of 100 columns and a misordered import are caught (the check is not empty)."""
+    """A line of 101 columns and a misordered import are caught (the check is not empty)."""
     ruff = Path(sys.prefix) / "bin" / "ruff"
-    bad = 'import sys\nimport os\n\nX = "' + "x" * 92 + '"\n'
+    bad = 'import sys\nimport os\n\nX = "' + "x" * 95 + '"\nprint(sys, os)\n'
     proc = subprocess.run([str(ruff), "check", "--no-cache", "--output-format", "concise",
                            "--stdin-filename", "probe.py", "-"], cwd=REPO, input=bad,
                           capture_output=True, text=True)

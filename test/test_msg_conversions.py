@@ -50,9 +50,11 @@ def test_a_refilled_gait_command_equals_a_fresh_one_and_round_trips():
 
 
 def test_decoded_subscriptions_give_the_published_fields_and_survive_garbage(ros_node):
-    """A CdrDecoder subscription hands the callback rosbags' decoding of what was
-    published (same field names and values as the rclpy message); bytes that do not
-    decode are logged and dropped, and the next message still arrives.
+    """A CdrDecoder subscription decodes what was published, and survives garbage.
+
+    A CdrDecoder subscription hands the callback rosbags' decoding of what was published (same
+    field names and values as the rclpy message); bytes that do not decode are logged and dropped,
+    and the next message still arrives.
     """
     from geometry_msgs.msg import Point
     from nav_msgs.msg import Odometry

@@ -60,8 +60,10 @@ def imports_of(name: str, path: Path) -> set[str]:
 
 
 def project_graph() -> dict[str, set[str]]:
-    """Module -> the project modules it imports (an imported name that is not a module
-    counts as its module).
+    """Map each module to the project modules it imports.
+
+    Module -> the project modules it imports (an imported name that is not a module counts as its
+    module).
     """
     mods = modules()
     graph = {}
@@ -129,8 +131,10 @@ def test_package_xml_declares_the_project_packages_it_imports(pkg):
 
 
 def test_no_module_climbs_into_the_source_tree():
-    """Installed code finds files through its package (package data, share/), never by
-    walking up from its own file to the repository.
+    """Installed code never walks up from its own file to the repository.
+
+    Installed code finds files through its package (package data, share/), never by walking up from
+    its own file to the repository.
     """
     climbing = re.compile(r"parents\[\d+\]|\.parent\.parent|\.\./")
     bad = [f"{path.relative_to(REPO)}:{i}" for path in modules().values()

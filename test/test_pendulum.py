@@ -23,9 +23,11 @@ def run(name: str):
 
 
 def test_linear_model_and_lqr_gains():
-    """The upright pendulum on the robot is unstable with the pole sqrt(g (M + m) / (M L))
-    (hand derivation: 9.81 * 3.98 / (3.8 * 0.3) -> 5.852 rad/s); the LQR closes the loop
-    stably, and its gains satisfy the Riccati optimality condition.
+    """The upright pendulum is unstable, and the LQR stabilises it optimally.
+
+    The upright pendulum on the robot is unstable with the pole sqrt(g (M + m) / (M L)) (hand
+    derivation: 9.81 * 3.98 / (3.8 * 0.3) -> 5.852 rad/s); the LQR closes the loop stably, and its
+    gains satisfy the Riccati optimality condition.
     """
     from scipy.linalg import solve_continuous_are
 

@@ -1,5 +1,7 @@
-"""The three nodes as separate processes over DDS (lockstep): walking from a WalkCommand published
-by the test, bad commands, parameters changed while running, and the ros backend against the in-
+"""The three nodes as separate processes over DDS (lockstep).
+
+The three nodes as separate processes over DDS (lockstep): walking from a WalkCommand published by
+the test, bad commands, parameters changed while running, and the ros backend against the in-
 process one.
 """
 
@@ -71,7 +73,9 @@ class Watcher:
         return p.x, p.y, p.z
 
     def walk(self, speed, heading, turn, duration: float, timeout: float = 600.0) -> bool:
-        """Publish the command (zero stamp: at once) until the planner has taken it, then keep
+        """Publish the command until the planner has taken it, then for ``duration``.
+
+        Publish the command (zero stamp: at once) until the planner has taken it, then keep
         publishing for ``duration`` of simulated time from that moment.
 
         The moment and the pose there are kept in ``t_go`` and ``start``, so checks do not
@@ -176,7 +180,9 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
 
 
 def test_ctrl_c_stops_all_three_nodes_cleanly_mid_run(graph, ros_node):
-    """SIGINT while the loop runs: every node exits with status 0, and no callback publishes into a
+    """SIGINT while the loop runs stops every node cleanly.
+
+    SIGINT while the loop runs: every node exits with status 0, and no callback publishes into a
     shut-down context (no traceback, no FATAL log).
     """
     procs, logs = graph
@@ -207,7 +213,9 @@ SHORT = textwrap.dedent("""
 @pytest.mark.parametrize("sched_priority, executor", [(0, "events"), (20, "events"),
                                                      (0, "single")])
 def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, executor):
-    """Lockstep makes the three-process run compute on the same numbers as the in-process loop: the
+    """The three-process run computes the in-process loop's numbers.
+
+    Lockstep makes the three-process run compute on the same numbers as the in-process loop: the
     metrics agree to 1e-9 (in practice they are identical), also with the nodes under SCHED_FIFO
     (where the system permits it) and on rclpy's SingleThreadedExecutor (HEXAPOD_EXECUTOR=single)
     instead of the EventsExecutor.

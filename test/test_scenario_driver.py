@@ -1,6 +1,8 @@
-"""Parts of the ros backend's scenario driver and of the nodes' start-up that the
-closed-loop tests do not isolate: the stamp read from serialized messages, the command
-keep-alive, the kernel warm-up, and the frozen start-up objects.
+"""Parts of the scenario driver and of the nodes' start-up.
+
+Parts of the ros backend's scenario driver and of the nodes' start-up that the closed-loop tests do
+not isolate: the stamp read from serialized messages, the command keep-alive, the kernel warm-up,
+and the frozen start-up objects.
 """
 
 from __future__ import annotations
@@ -26,8 +28,10 @@ from hexapod_msgs.msg import GaitCommand  # noqa: E402
 @pytest.mark.parametrize("sec, nanosec", [(0, 0), (0, 2_000_000), (17, 999_999_999),
                                           (2**31 - 1, 123)])
 def test_raw_stamp_is_the_header_stamp(msg_type, sec, nanosec):
-    """The stamp read from the serialized bytes equals the one rclpy serialized, with
-    variable-length fields (frame ids, names) present.
+    """The stamp read from serialized bytes equals rclpy's.
+
+    The stamp read from the serialized bytes equals the one rclpy serialized, with variable-length
+    fields (frame ids, names) present.
     """
     msg = msg_type()
     msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
@@ -67,9 +71,11 @@ def test_keepalive_stays_well_inside_the_command_timeout(tmp_path):
 
 
 def test_warm_up_loads_every_per_tick_kernel():
-    """After warm_up_kernels, a new process has a compiled signature for every kernel
-    the planner and the controller call from Python per tick (walking and pendulum
-    balancing alike): none is loaded in the first tick.
+    """After warm_up_kernels every per-tick kernel is compiled.
+
+    After warm_up_kernels, a new process has a compiled signature for every kernel the planner and
+    the controller call from Python per tick (walking and pendulum balancing alike): none is loaded
+    in the first tick.
     """
     code = textwrap.dedent("""
         import numba
@@ -91,7 +97,9 @@ def test_warm_up_loads_every_per_tick_kernel():
 
 
 def test_nodes_keep_start_up_objects_out_of_full_collections(tmp_path):
-    """run_node freezes what start-up made before it spins: a full garbage collection in a running
+    """A node's full garbage collection does not walk its start-up objects.
+
+    run_node freezes what start-up made before it spins: a full garbage collection in a running
     node does not walk the modules, kernels and node (~25 ms otherwise).
     """
     code = textwrap.dedent("""

@@ -11,7 +11,8 @@ from hexapod_bringup.scenario.spec import Ramp, ScenarioError, Sine, load_scenar
 from hexapod_sim.simulator import SimConfig
 from hexapod_vmc.core.gait_planner import GaitParams
 
-SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "config" / "scenarios").glob("*.yaml"))
+SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "config" / "scenarios")
+                   .glob("*.yaml"))
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
@@ -52,7 +53,8 @@ def write(tmp_path, text: str) -> Path:
      r"bad.yaml:4: 'simulator': parameter 'simulator.friction' = 9.0 is outside its range"),
     ("duration: 5\ntimeline:\n  - {t: 0}\nplanner: {stance_time: -1.0}\n",
      r"bad.yaml:4: 'planner': parameter 'planner.stance_time' = -1.0 is outside its range"),
-    ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n  pushes: [{t: 1, force: [1, 2], duration: 0.1}]\n",
+    ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n"
+     "  pushes: [{t: 1, force: [1, 2], duration: 0.1}]\n",
      r"bad.yaml:5: 'options.pushes\[0\].force': must be a list of 3 numbers"),
     ("timeline:\n  - {t: 0}\n", r"bad.yaml:1: 'duration': is required"),
 ])
@@ -82,7 +84,9 @@ timeline:
 
 
 def test_simulator_and_planner_sections_are_the_nodes_parameters(tmp_path):
-    """The sections give the declared dataclasses, the defaults elsewhere; a list of boxes becomes
+    """The simulator and planner sections give the declared dataclasses.
+
+    The sections give the declared dataclasses, the defaults elsewhere; a list of boxes becomes
     rows of six.
     """
     sc = load_scenario(write(tmp_path, """

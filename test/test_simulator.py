@@ -50,8 +50,10 @@ def test_mass_and_dimensions_match_the_thesis(sim):
 
 
 def test_swing_jacobian_matches_mujoco(sim):
-    """The core's J_v (foot relative to body, in {B}) equals MuJoCo's site Jacobian
-    restricted to the leg joints and rotated into the body frame.
+    """The kinematics' J_v equals MuJoCo's site Jacobian.
+
+    The core's J_v (foot relative to body, in {B}) equals MuJoCo's site Jacobian restricted to the
+    leg joints and rotated into the body frame.
     """
     rng = np.random.default_rng(0)
     kin = LegKinematics.from_config(CFG)
@@ -86,8 +88,10 @@ def test_zero_torque_settles_without_nan_and_dissipates():
 
 
 def test_joint_pd_stand_settles_at_the_kinematic_height():
-    """A joint PD to the nominal stance holds the body at the height the kinematics predict:
-    nominal foot depth 0.15 m below the body plus the 5 mm foot radius.
+    """A joint PD to the nominal stance stands at the kinematic height.
+
+    A joint PD to the nominal stance holds the body at the height the kinematics predict: nominal
+    foot depth 0.15 m below the body plus the 5 mm foot radius.
     """
     sim = HexapodSim(CFG, SimConfig(initial_drop=0.01))
     q0 = sim.nominal_joint_angles()
@@ -147,7 +151,9 @@ def test_bad_sim_config_and_inputs_raise():
 
 
 def test_pendulum_and_target_options():
-    """Pendulum (§6.1: 30 cm, 0.18 kg, pin about y): released at 0.05 rad on a robot held still, it
+    """The pendulum falls the way it leans; the target moves on its circle.
+
+    Pendulum (§6.1: 30 cm, 0.18 kg, pin about y): released at 0.05 rad on a robot held still, it
     falls the way it leans. The target moves on its circle at its speed.
     """
     cfg = SimConfig(pendulum=True, pendulum_initial_angle=0.05, target_path="circle",
@@ -207,8 +213,10 @@ def test_terrain_box_supports_a_foot():
 
 
 def test_compiled_foot_forces_equal_mj_contact_force():
-    """The compiled pyramid decoding gives the foot forces that mj_contactForce per
-    contact gives (to 1e-12 N), during a walk with a turn and a sideways component.
+    """The compiled pyramid decoding equals mj_contactForce.
+
+    The compiled pyramid decoding gives the foot forces that mj_contactForce per contact gives (to
+    1e-12 N), during a walk with a turn and a sideways component.
     """
     from hexapod_common.conversions import quat_wxyz_to_xyzw
     from hexapod_vmc.core.gait_planner import GaitPlanner
@@ -234,8 +242,10 @@ def test_compiled_foot_forces_equal_mj_contact_force():
 
 
 def test_foot_forces_with_an_elliptic_cone_use_mj_contact_force():
-    """Another friction cone takes the general path (mj_contactForce): standing under a joint PD,
-    the ground reaction forces still carry the weight.
+    """An elliptic friction cone takes the general path and still carries the weight.
+
+    Another friction cone takes the general path (mj_contactForce): standing under a joint PD, the
+    ground reaction forces still carry the weight.
     """
     sim = HexapodSim(CFG, SimConfig(initial_drop=0.01))
     sim.model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC

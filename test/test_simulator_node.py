@@ -1,4 +1,6 @@
-"""The simulator node as a separate process over DDS: lockstep stepping, rejected commands, the
+"""The simulator node as a separate process over DDS.
+
+The simulator node as a separate process over DDS: lockstep stepping, rejected commands, the
 watchdog, real-time publishing rates and start-up parameter checks.
 """
 
@@ -36,7 +38,8 @@ class Probe:
         self.diag: dict[str, str] = {}
         self.pub = node.create_publisher(JointTorques, "/hexapod/joint_torques", 100)
         # KEEP_ALL: a busy test process must not drop states (the rate test looks at gaps).
-        keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+        keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                              reliability=ReliabilityPolicy.RELIABLE)
         self.subs = [
             node.create_subscription(JointState, "/joint_states", self.on_joints, keep_all),
             node.create_subscription(Odometry, "/odom", self.on_odom, keep_all),
@@ -56,8 +59,10 @@ class Probe:
         return sorted(set(self.joint_stamps))
 
     def on_joints(self, msg):
-        """Answer like a controller: every state, including a re-sent one (our earlier answer may
-        have been lost while discovery was still going on).
+        """Answer every state like a controller, a re-sent one too.
+
+        Answer like a controller: every state, including a re-sent one (our earlier answer may have
+        been lost while discovery was still going on).
         """
         stamp = ns(msg.header.stamp)
         self.joint_stamps.append(stamp)

@@ -98,8 +98,10 @@ def test_component_input_checks():
 
 
 def test_stance_at_target_commands_only_the_weight_force():
-    """All six feet down, the body at its target: eq. 5.1 leaves f_weight alone; the legs' forces
-    sum to it, and the torques are J_st^T F (eq. 4.5) of those forces.
+    """At the target with six feet down, the legs carry f_weight alone.
+
+    All six feet down, the body at its target: eq. 5.1 leaves f_weight alone; the legs' forces sum
+    to it, and the torques are J_st^T F (eq. 4.5) of those forces.
     """
     gains = StanceGains()
     ctl = WalkingController(CFG)
@@ -112,8 +114,10 @@ def test_stance_at_target_commands_only_the_weight_force():
 
 
 def test_stance_wrench_is_expressed_in_the_body_frame():
-    """With the body rolled by 0.1 rad and at rest at the target height, the heading-frame
-    wrench is the weight force plus the roll spring; in {B} the weight force tilts.
+    """The heading-frame wrench of a rolled body is rotated into {B}.
+
+    With the body rolled by 0.1 rad and at rest at the target height, the heading-frame wrench is
+    the weight force plus the roll spring; in {B} the weight force tilts.
     """
     gains = StanceGains()
     ctl = StanceController(gains)
@@ -152,8 +156,10 @@ def test_gains_are_validated_with_names():
 
 
 def test_linear_terms_reproduce_every_components_force():
-    """The (stiffness, damping, bias) each component states is the law its force()
-    applies, for the eq. 5.1 set and for single components (independent arithmetic).
+    """Each component's force() applies the linear terms it states.
+
+    The (stiffness, damping, bias) each component states is the law its force() applies, for the
+    eq. 5.1 set and for single components (independent arithmetic).
     """
     rng = np.random.default_rng(7)
     comps = [body_components(10, 11, 1000, 20, 32, 5, 0.5, 6, 0.6, 2), Spring([3.0] * 6),
@@ -174,8 +180,10 @@ def rot(axis, a):
 
 
 def test_body_wrench_of_a_moving_tilted_body_matches_the_components_in_the_heading_frame():
-    """Yawed, pitched, rolled and moving: eq. 5.1 by Composite.force in {H} on the twist rotated
-    into {H}, then rotated back into {B}, equals the controller's wrench.
+    """Eq. 5.1 of a moving, tilted body equals the components' law in {H}.
+
+    Yawed, pitched, rolled and moving: eq. 5.1 by Composite.force in {H} on the twist rotated into
+    {H}, then rotated back into {B}, equals the controller's wrench.
     """
     ctl = StanceController()
     roll, pitch, yaw = 0.04, -0.06, 0.9
@@ -197,7 +205,9 @@ def test_body_wrench_of_a_moving_tilted_body_matches_the_components_in_the_headi
 
 
 def test_walking_controller_torques_are_stance_and_swing_jacobian_maps_with_limits():
-    """Mixed roles: stance legs get J_st^T F of their distributed forces (the general partitioned
+    """Stance and swing legs get their Jacobian maps, clipped to the limit.
+
+    Mixed roles: stance legs get J_st^T F of their distributed forces (the general partitioned
     solver), swing legs the eq. 5.2 foot force through J_v^T, each clipped.
     """
     ctl = WalkingController(CFG)
@@ -229,9 +239,11 @@ def test_walking_controller_torques_are_stance_and_swing_jacobian_maps_with_limi
 
 
 def reference_tick(ctl, meas, plan, wrench_B):
-    """Independent numpy torques for a tick whose applied wrench is ``wrench_B``: each tripod's
-    share by the general partitioned solver (A.11-A.18), tau = J_st^T F for stance legs and J_v^T
-    of eq. 5.2 (Composite.force) for swing legs, clipped.
+    """Compute a tick's torques with numpy references.
+
+    Independent numpy torques for a tick whose applied wrench is ``wrench_B``: each tripod's share
+    by the general partitioned solver (A.11-A.18), tau = J_st^T F for stance legs and J_v^T of eq.
+    5.2 (Composite.force) for swing legs, clipped.
     """
     p = KIN.foot_positions(meas.q)
     F = np.zeros((6, 6))
@@ -249,11 +261,12 @@ def reference_tick(ctl, meas, plan, wrench_B):
 
 
 def test_the_tick_along_a_walk_equals_the_numpy_references():
-    """Along a walk with a turn and a sideways component (single and double support,
-    ticks where the unilateral limit scales the wrench): the wrench is eq. 5.1 by the
-    components in {H}, scaled only as far as the unilateral limit needs, and the torques
-    are those of the general
-    solver and the Jacobians (reference_tick).
+    """Along a walk, every tick equals the numpy references.
+
+    Along a walk with a turn and a sideways component (single and double support, ticks where the
+    unilateral limit scales the wrench): the wrench is eq. 5.1 by the components in {H}, scaled
+    only as far as the unilateral limit needs, and the torques are those of the general solver and
+    the Jacobians (reference_tick).
     """
     from hexapod_common.conversions import quat_wxyz_to_xyzw
     from hexapod_sim.simulator import HexapodSim
@@ -296,9 +309,11 @@ def test_the_tick_along_a_walk_equals_the_numpy_references():
 
 
 def test_balancing_enters_the_tick_as_the_x_force_of_eq_6_1():
-    """Balancing on: the heading-frame x force is F_x = -K s (eq. 6.1, LQR gains), with s = [e_x,
-    e_v, L sin(theta + pitch), L cos(theta + pitch)(thetadot + pitchdot)]; on the first tick the
-    set point is the body (e_x = 0); the other components are eq. 5.1's.
+    """With balancing on, eq. 6.1 gives the tick's x force.
+
+    Balancing on: the heading-frame x force is F_x = -K s (eq. 6.1, LQR gains), with s = [e_x, e_v,
+    L sin(theta + pitch), L cos(theta + pitch)(thetadot + pitchdot)]; on the first tick the set
+    point is the body (e_x = 0); the other components are eq. 5.1's.
     """
     params = BalanceParams(enabled=True)
     ctl = WalkingController(CFG, balance=params)
@@ -326,7 +341,9 @@ def test_balancing_enters_the_tick_as_the_x_force_of_eq_6_1():
 
 
 def test_singular_tripod_is_flagged_and_least_squares_within_the_tick():
-    """Colinear stance feet: the tick takes the least-squares Minimum Force Set, flagged (fallback,
+    """Colinear stance feet take the flagged least-squares solution.
+
+    Colinear stance feet: the tick takes the least-squares Minimum Force Set, flagged (fallback,
     not admissible), with finite torques; the forces still meet eq. 4.8 and the point-foot
     constraints, and what they miss of the wrench is as small as those constraints allow (the
     residual is orthogonal to every wrench they can produce).

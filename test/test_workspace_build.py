@@ -69,7 +69,8 @@ def test_colcon_build_install_tree(tmp_path, venv_prefix):
             assert path.is_file() and os.access(path, os.X_OK), path
     # The interface package carries its Python bindings and message definitions.
     assert list((install / "hexapod_msgs").rglob("_walk_command.py"))
-    assert (install / "hexapod_msgs" / "share" / "hexapod_msgs" / "msg" / "WalkCommand.msg").is_file()
+    msgs_share = install / "hexapod_msgs" / "share" / "hexapod_msgs"
+    assert (msgs_share / "msg" / "WalkCommand.msg").is_file()
     assert (install / "setup.bash").is_file()
     assert (install / "hexapod_bringup" / "share" / "hexapod_bringup" / "launch"
             / "hexapod.launch.py").is_file()
@@ -78,8 +79,10 @@ def test_colcon_build_install_tree(tmp_path, venv_prefix):
 
 
 def assert_config_installed_once(config_dirs: dict) -> None:
-    """Every file of config/ is in exactly one package's share/<pkg>/config, the one
-    CONFIG_OWNERS names where it names one.
+    """Check that each file of config/ is installed by exactly one package.
+
+    Every file of config/ is in exactly one package's share/<pkg>/config, the one CONFIG_OWNERS
+    names where it names one.
     """
     sources = sorted(p.relative_to(REPO / "config") for p in (REPO / "config").rglob("*.yaml"))
     assert len(sources) > 10
@@ -90,8 +93,10 @@ def assert_config_installed_once(config_dirs: dict) -> None:
 
 
 def test_project_environment_has_every_share_file(venv_prefix):
-    """./dev's environment (editable installs) has the same share files as a colcon
-    install, found through hexapod_common.share_directory.
+    """The ./dev environment has the share files a colcon install has.
+
+    ./dev's environment (editable installs) has the same share files as a colcon install, found
+    through hexapod_common.share_directory.
     """
     from hexapod_common import share_directory
 

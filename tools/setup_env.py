@@ -90,7 +90,8 @@ def venv_python(venv: Path) -> Path:
 
 def python_site_packages(venv: Path) -> Path:
     out = subprocess.run(
-        [str(venv_python(venv)), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        [str(venv_python(venv)), "-c",
+         "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
         check=True, capture_output=True, text=True)
     return Path(out.stdout.strip())
 
@@ -198,8 +199,10 @@ print(json.dumps(captured.get("data_files", [])))
 
 
 def setup_data_files(venv: Path, pkg: Path) -> list[tuple[str, list[str]]]:
-    """The ``data_files`` a package's setup.py declares (its ``setup()`` call is caught
-    in the environment's interpreter; nothing is built).
+    """Return the ``data_files`` a package's setup.py declares.
+
+    The ``data_files`` a package's setup.py declares (its ``setup()`` call is caught in the
+    environment's interpreter; nothing is built).
     """
     import json
 
@@ -209,8 +212,10 @@ def setup_data_files(venv: Path, pkg: Path) -> list[tuple[str, list[str]]]:
 
 
 def link_share_files(venv: Path, pkg: Path) -> None:
-    """Symlink every file of the package's data_files into the venv prefix (module
-    docstring, step 4); links that no longer point into the package are replaced.
+    """Symlink every file of the package's data_files into the venv prefix.
+
+    Symlink every file of the package's data_files into the venv prefix (module docstring, step 4);
+    links that no longer point into the package are replaced.
     """
     for dest, sources in setup_data_files(venv, pkg):
         folder = venv / dest

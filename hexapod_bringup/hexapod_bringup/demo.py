@@ -1,4 +1,6 @@
-"""The main job (``./dev demo``, ``ros2 run hexapod_bringup hexapod_demo``): the thesis' Fig. 6-2 walk through the ROS 2 nodes.
+"""The main job: the thesis' Fig. 6-2 walk through the ROS 2 nodes.
+
+Run as ``./dev demo`` or ``ros2 run hexapod_bringup hexapod_demo``.
 
 Starts the simulator, gait planner, controller and bag recorder as four processes (ROS 2
 over DDS, lockstep), drives the Fig. 6-2 speed steps (0.2 -> 0.4 -> 0.5 m/s) and leaves in

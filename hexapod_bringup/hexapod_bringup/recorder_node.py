@@ -101,7 +101,8 @@ class RecorderNode(Node):
         self.bag = BagRecorder(Path(output))
         self.subs = []
         # KEEP_ALL, reliable: a busy recorder slows reliable publishers instead of dropping.
-        self.qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+        self.qos = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                              reliability=ReliabilityPolicy.RELIABLE)
         self.pending = set(self.topics)
         self.subscribe_known()
         self.create_timer(0.5, self.subscribe_known)
@@ -126,7 +127,9 @@ class RecorderNode(Node):
         self.bag.write(topic, self.get_clock().now().nanoseconds, data)
 
     def drain(self) -> int:
-        """Write the messages DDS has already received but the executor has not handed out yet;
+        """Write what DDS has received but the executor has not handed out; return the count.
+
+        Write the messages DDS has already received but the executor has not handed out yet;
         returns how many. Called at shutdown, so Ctrl-C loses nothing that arrived.
         """
         n = 0

@@ -20,7 +20,9 @@ __all__ = ["share_directory", "config_file"]
 
 
 def share_directory(package: str) -> Path:
-    """``share/<package>`` of an installed package: from the ament index (a colcon install or a
+    """Return ``share/<package>`` of an installed package.
+
+    ``share/<package>`` of an installed package: from the ament index (a colcon install or a
     sourced ROS workspace), else from this interpreter's prefix (the project's ``.venv``, where
     ``./dev setup`` installs the share files).
 
@@ -44,7 +46,9 @@ def share_directory(package: str) -> Path:
 
 
 def config_file(package: str, name: str) -> Path:
-    """``share/<package>/config/<name>``: a file of the repository's ``config/`` that ``package``
+    """Return ``share/<package>/config/<name>``.
+
+    ``share/<package>/config/<name>``: a file of the repository's ``config/`` that ``package``
     installs (see config/README.md).
     """
     path = share_directory(package) / "config" / name

@@ -13,9 +13,33 @@ a debugger); the tests compare the kernels against the general numpy implementat
 
 from __future__ import annotations
 
-from numba import njit
+import hashlib
+from pathlib import Path
+
+from numba import config, njit
 
 __all__ = ["kernel"]
+
+_DIGESTS: dict[Path, str] = {}
+
+
+def _package_root(source: Path) -> Path:
+    """Return the top-level package folder of a module file."""
+    root = source.parent
+    while (root.parent / "__init__.py").is_file():
+        root = root.parent
+    return root
+
+
+def _tree_digest(package: Path) -> str:
+    """Return a digest of every module of a package (names and contents)."""
+    if package not in _DIGESTS:
+        digest = hashlib.sha256()
+        for path in sorted(package.rglob("*.py")):
+            digest.update(str(path.relative_to(package)).encode())
+            digest.update(path.read_bytes())
+        _DIGESTS[package] = digest.hexdigest()[:16]
+    return _DIGESTS[package]
 
 
 def kernel(fn):
@@ -23,5 +47,18 @@ def kernel(fn):
 
     ``error_model="numpy"``: a division by zero gives inf / NaN as in numpy instead of
     raising, and the callers check finiteness where it matters.
+
+    The cache folder is named after the sources of ``fn``'s package and of this one:
+    numba checks only the file that defines a kernel, so a kernel calling kernels of
+    other modules would otherwise keep their old code after they change. Any edit of
+    either package's modules compiles afresh (a few seconds, once).
     """
-    return njit(cache=True, nogil=True, error_model="numpy")(fn)
+    package = _package_root(Path(fn.__code__.co_filename).resolve())
+    digest = f"{_tree_digest(_package_root(Path(__file__).resolve()))}-{_tree_digest(package)}"
+    base = Path(config.CACHE_DIR) if config.CACHE_DIR else package / "__pycache__"
+    previous = config.CACHE_DIR
+    config.CACHE_DIR = str(base / f"kernels-{digest}")
+    try:
+        return njit(cache=True, nogil=True, error_model="numpy")(fn)
+    finally:
+        config.CACHE_DIR = previous

@@ -50,8 +50,10 @@ def skew(v: np.ndarray) -> np.ndarray:
 
 @kernel
 def foot_kinematics_kernel(p_BH, sides, L1, L2, q, p_out, jac_out):  # pragma: no cover
-    """Compiled p_BF (m, 3) and J_v (m, 3, 3) of the module docstring, into p_out and jac_out;
-    returns False (outputs untouched past the first bad leg) when q holds a non-finite angle.
+    """Compute p_BF (m, 3) and J_v (m, 3, 3) of the module docstring, compiled.
+
+    Compiled p_BF (m, 3) and J_v (m, 3, 3) of the module docstring, into p_out and jac_out; returns
+    False (outputs untouched past the first bad leg) when q holds a non-finite angle.
     """
     for i in range(q.shape[0]):
         a, b, k = q[i, 0], q[i, 1], q[i, 2]
@@ -132,7 +134,7 @@ class LegKinematics:
         return self.foot_positions_and_swing_jacobians(q)[0]
 
     def joint_axes(self, q: np.ndarray) -> np.ndarray:
-        """Unit joint axes in {B}, (m, 3, 3): column j is the axis of joint j."""
+        """Return the unit joint axes in {B}, (m, 3, 3): column j is the axis of joint j."""
         q = _as_joint_array(q, self.m)
         a = q[:, 0]
         axes = np.zeros((self.m, 3, 3))

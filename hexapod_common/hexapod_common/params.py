@@ -18,7 +18,7 @@ T = TypeVar("T")
 
 def param(default: Any, unit: str, lo: float | None = None, hi: float | None = None,
           doc: str = "", inner: int = 0) -> Any:
-    """A dataclass field with unit, inclusive range [lo, hi] and description.
+    """Declare a dataclass field with unit, inclusive range [lo, hi] and description.
 
     ``inner`` is the length of each row of a tuple-of-tuples field whose default is empty
     (so a flat list of values can be split into rows).

@@ -1,11 +1,11 @@
 """Loading the MJCF hexapod, adding the optional parts, and checking it against the config.
 
-The base model is hexapod_common's ``models/hexapod.xml``. Optional parts are added here with MuJoCo's
-model-editing API (``mujoco.MjSpec``) from the simulator configuration, never by editing
-the XML: the pendulum of thesis §6.1, a target object moved along a path (mocap body),
-and terrain boxes. :func:`check_model` compares the compiled model with the kinematics
-config (joint names and order, counts, link lengths, hip positions, axes, mass) and
-raises ``ModelMismatchError`` naming every mismatch.
+The base model is hexapod_common's ``models/hexapod.xml``. Optional parts are added here
+with MuJoCo's model-editing API (``mujoco.MjSpec``) from the simulator configuration,
+never by editing the XML: the pendulum of thesis §6.1, a target object moved along a
+path (mocap body), and terrain boxes. :func:`check_model` compares the compiled model with
+the kinematics config (joint names and order, counts, link lengths, hip positions, axes,
+mass) and raises ``ModelMismatchError`` naming every mismatch.
 """
 
 from __future__ import annotations
@@ -77,7 +77,8 @@ def check_model(model: mujoco.MjModel, robot: RobotConfig, tol: float = 1e-6) ->
     problems: list[str] = []
     expected = robot.joint_names
     hinge = [model.joint(j).name for j in range(model.njnt)
-             if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and model.joint(j).name != "pendulum"]
+             if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+             and model.joint(j).name != "pendulum"]
     if len(hinge) != len(expected):
         problems.append(f"model has {len(hinge)} leg joints, config expects {len(expected)}")
     actuated = [model.joint(model.actuator_trnid[a, 0]).name for a in range(model.nu)]

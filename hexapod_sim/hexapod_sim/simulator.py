@@ -31,9 +31,11 @@ from .model import BASE_BODY, build_model, check_model
 @kernel
 def foot_forces_kernel(geom1, geom2, efc_address, dim, friction, frame, efc_force,
                        leg_of_geom, forces_W):  # pragma: no cover (compiled)
-    """Ground reaction force on each foot in {W} [N], summed over its contacts, into
-    ``forces_W`` (6, 3); returns False (and leaves the rest to the caller) if a foot
-    contact is not a condim-3 contact.
+    """Sum the ground reaction force on each foot in {W} [N] over its contacts.
+
+    Ground reaction force on each foot in {W} [N], summed over its contacts, into ``forces_W`` (6,
+    3); returns False (and leaves the rest to the caller) if a foot contact is not a condim-3
+    contact.
 
     The contact-frame force is decoded from the four pyramid-edge forces in efc_force
     (pyramidal cone: edges n +- mu_i t_i, so normal = their sum and tangential_i =
@@ -257,8 +259,10 @@ class HexapodSim:
         self.tick += 1
 
     def push(self, force_W: np.ndarray, torque_W: np.ndarray, duration: float) -> None:
-        """Apply a constant force [N] and torque [N*m] (world frame) at the body's centre
-        of mass for ``duration`` [s] from now.
+        """Push the body for a while.
+
+        Apply a constant force [N] and torque [N*m] (world frame) at the body's centre of mass for
+        ``duration`` [s] from now.
         """
         f = np.asarray(force_W, dtype=float).reshape(3)
         t = np.asarray(torque_W, dtype=float).reshape(3)
@@ -315,7 +319,9 @@ class HexapodSim:
                                self.data.efc_force, self._leg_of_geom, forces)
 
     def _foot_forces_general(self) -> np.ndarray:
-        """foot_contacts' forces through mj_contactForce per contact (any cone and condim; the
+        """Compute the foot forces with mj_contactForce per contact.
+
+        foot_contacts' forces through mj_contactForce per contact (any cone and condim; the
         reference the compiled decoding is tested against).
         """
         m, d = self.model, self.data

@@ -302,7 +302,9 @@ class SimulatorNode(Node):
 
     # Publishing --------------------------------------------------------------------------
     def publish_state(self) -> None:
-        """Publish the current state (all topics; a republish sends them all again, for late
+        """Publish the current state on all topics.
+
+        Publish the current state (all topics; a republish sends them all again, for late
         subscribers).
 
         Order: what the controller joins with the joint state (odometry, pendulum) and
@@ -367,7 +369,8 @@ class SimulatorNode(Node):
         status.level = DiagnosticStatus.WARN if self.watchdog_engaged else DiagnosticStatus.OK
         status.message = "watchdog engaged" if self.watchdog_engaged else "ok"
         values = dict(self.counts, sim_time=f"{self.sim.data.time:.3f}",
-                      pacing=self.cfg.pacing, watchdog="engaged" if self.watchdog_engaged else "ok")
+                      pacing=self.cfg.pacing,
+                      watchdog="engaged" if self.watchdog_engaged else "ok")
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         arr = DiagnosticArray()
         ns_to_stamp(self.state_stamp_ns, arr.header.stamp)

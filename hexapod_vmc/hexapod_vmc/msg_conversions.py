@@ -29,7 +29,9 @@ def measurement_from_msgs(joint_state, odom, in_contact,
 
 def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
                 msg: GaitCommand | None = None) -> GaitCommand:
-    """The GaitCommand of a plan; ``msg``, a GaitCommand made here before, is refilled instead of
+    """Fill a GaitCommand from a plan.
+
+    The GaitCommand of a plan; ``msg``, a GaitCommand made here before, is refilled instead of
     building a new one (its nested messages are reused).
     """
     if msg is None or len(msg.foot_targets) != len(plan.p_des_B) or len(msg.pods) != len(

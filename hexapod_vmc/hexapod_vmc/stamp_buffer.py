@@ -30,15 +30,17 @@ class StampBuffer(dict):
             del self[old]
 
     def latest_within(self, ns: int, tolerance_ns: int) -> Any | None:
-        """The entry at ``ns``, else the newest one at most ``tolerance_ns`` older."""
+        """Return the entry at ``ns``, else the newest one at most ``tolerance_ns`` older."""
         if ns in self:
             return self[ns]
         older = [k for k in self if ns - tolerance_ns <= k <= ns]
         return self[max(older)] if older else None
 
     def drop_newer(self, ns: int) -> None:
-        """Forget the entries newer than ``ns`` (another topic showed that time went back
-        to ``ns``: they belong to the run before the reset).
+        """Forget the entries newer than ``ns``.
+
+        Forget the entries newer than ``ns`` (another topic showed that time went back to ``ns``:
+        they belong to the run before the reset).
         """
         for k in [k for k in self if k > ns]:
             del self[k]

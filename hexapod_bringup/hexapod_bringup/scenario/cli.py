@@ -31,7 +31,7 @@ def progress_bar(name: str):
 
 
 def scenario_dir() -> Path:
-    """The installed scenarios: share/hexapod_bringup/config/scenarios."""
+    """Return the installed scenarios folder, share/hexapod_bringup/config/scenarios."""
     from hexapod_common import config_file
 
     return config_file("hexapod_bringup", "scenarios")

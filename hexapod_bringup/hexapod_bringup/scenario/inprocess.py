@@ -25,8 +25,10 @@ from .spec import Scenario
 
 
 def sim_config_for(scenario: Scenario, base: SimConfig | None = None) -> SimConfig:
-    """The scenario's simulator parameters, or ``base`` with the scenario's world (the
-    pendulum, the target and the terrain) when a base is given.
+    """Return the simulator parameters of a scenario.
+
+    The scenario's simulator parameters, or ``base`` with the scenario's world (the pendulum, the
+    target and the terrain) when a base is given.
     """
     if base is None:
         return scenario.simulator

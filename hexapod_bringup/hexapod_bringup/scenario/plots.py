@@ -55,7 +55,7 @@ def _euler_and_twist(o: np.ndarray):
 
 
 def series_from_arrays(arrays: dict, body_height: float = 0.15) -> dict[str, np.ndarray]:
-    """The read_bag() layout from a run's recorded arrays (scenario/metrics.py FIELDS)."""
+    """Give a run's recorded arrays the read_bag() layout (scenario/metrics.py FIELDS)."""
     t = arrays["t"]
     odom = np.column_stack([t, arrays["x"], arrays["y"], arrays["z"], arrays["qx"],
                             arrays["qy"], arrays["qz"], arrays["qw"], arrays["vx"],

@@ -45,10 +45,12 @@ def _exe(name: str) -> str:
 
 
 def _normal_scheduling() -> None:
-    """In a new node process: leave the driver's SCHED_FIFO (a child inherits it), so the node
-    starts up (kernels, LQR gains) under normal scheduling and takes its own ``sched_priority``
-    only then; a BLAS thread pool that spins while it waits would otherwise starve its own workers
-    at real-time priority.
+    """Start a node process under normal scheduling.
+
+    In a new node process: leave the driver's SCHED_FIFO (a child inherits it), so the node starts
+    up (kernels, LQR gains) under normal scheduling and takes its own ``sched_priority`` only then;
+    a BLAS thread pool that spins while it waits would otherwise starve its own workers at
+    real-time priority.
     """
     os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
 
@@ -73,7 +75,9 @@ def _stop(proc: subprocess.Popen) -> None:
 
 
 def _check_alive(procs: list, logs: Path, finished_ok: tuple = ()) -> None:
-    """Raise if a node exited; nodes named in ``finished_ok`` may have exited with status 0 (the
+    """Raise if a node exited.
+
+    Raise if a node exited; nodes named in ``finished_ok`` may have exited with status 0 (the
     simulator stops at max_sim_time while its last messages are still in flight).
     """
     for proc, name in procs:
@@ -97,15 +101,19 @@ def raw_stamp_ns(data: bytes) -> int:
 
 
 def keepalive_ticks(scenario: Scenario, period: float) -> int:
-    """Ticks between re-sends of an unchanged command: a quarter of the planner's command_timeout
-    (the scenario's, or the default), at most KEEPALIVE_MAX_TICKS.
+    """Return the ticks between re-sends of an unchanged command.
+
+    Ticks between re-sends of an unchanged command: a quarter of the planner's command_timeout (the
+    scenario's, or the default), at most KEEPALIVE_MAX_TICKS.
     """
     timeout = scenario.planner.command_timeout
     return max(1, min(KEEPALIVE_MAX_TICKS, int(timeout / (4 * period))))
 
 
 def node_params(node: str, params: dict, path: Path) -> Path:
-    """A ``--params-file`` for ``node`` holding ``params`` (an empty list is left out: a parameter
+    """Write a ``--params-file`` for ``node`` holding ``params``; return its path.
+
+    A ``--params-file`` for ``node`` holding ``params`` (an empty list is left out: a parameter
     file cannot type it, and the node's default is the same).
     """
     params = {k: v for k, v in params.items() if v != []}
@@ -114,8 +122,10 @@ def node_params(node: str, params: dict, path: Path) -> Path:
 
 
 def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Path:
-    """The simulator's parameters: the scenario's SimConfig (every declared field, as the in-
-    process backend uses it) and lockstep pacing until the scenario's end.
+    """Write the simulator's parameter file for a scenario; return its path.
+
+    The simulator's parameters: the scenario's SimConfig (every declared field, as the in-process
+    backend uses it) and lockstep pacing until the scenario's end.
     """
     sim = scenario.simulator
     params = {

@@ -1,6 +1,8 @@
-"""Run one scenario on a backend and write its results folder (metrics.json,
-timeseries.csv, plot.png; bag/ and video.mp4 when asked for): what ``hexapod_scenario run``
-and ``hexapod_scenario report`` do for each scenario.
+"""Run one scenario on a backend and write its results folder.
+
+Run one scenario on a backend and write its results folder (metrics.json, timeseries.csv, plot.png;
+bag/ and video.mp4 when asked for): what ``hexapod_scenario run`` and ``hexapod_scenario report``
+do for each scenario.
 """
 
 from __future__ import annotations

@@ -68,7 +68,7 @@ class Step:
     value: float
 
     def at(self, start: float, dt: float) -> float:
-        """The input ``dt`` [s] into its segment, from ``start`` at the segment start."""
+        """Return the input ``dt`` [s] into its segment, from ``start`` at the segment start."""
         return self.value
 
 
@@ -86,8 +86,10 @@ class Ramp:
 
 @dataclass(frozen=True)
 class Sine:
-    """offset + amplitude sin(2 pi frequency dt + phase); offset None: the value at the segment
-    start. frequency [Hz], phase [rad].
+    """A sine about an offset (the value at the segment start when None).
+
+    offset + amplitude sin(2 pi frequency dt + phase); offset None: the value at the segment start.
+    frequency [Hz], phase [rad].
     """
 
     amplitude: float
@@ -176,7 +178,7 @@ class Timeline:
         return tuple(self._eval(active[k], k, t) for k in INPUTS)
 
     def is_constant(self, i: int) -> bool:
-        """The inputs do not change during segment i (no ramp or sine in force)."""
+        """Tell whether the inputs stay constant during segment i (no ramp or sine in force)."""
         specs = [self.segments[idx].values[k] for k, (idx, _) in self._active[i].items()
                  if idx is not None]
         return all(isinstance(v, Step) for v in specs)
@@ -293,7 +295,8 @@ def load_scenario(path: str | Path) -> Scenario:
         m = _mapping(path, seg_node, key)
         for k, (knode, _) in m.items():
             if k != "t" and k not in INPUTS:
-                raise _err(path, knode, f"{key}.{k}", f"unknown key; known: t, {', '.join(INPUTS)}")
+                raise _err(path, knode, f"{key}.{k}",
+                           f"unknown key; known: t, {', '.join(INPUTS)}")
         if "t" not in m:
             raise _err(path, seg_node, f"{key}.t", "is required")
         t = _number(path, m["t"][1], f"{key}.t", lo=0.0)
@@ -336,7 +339,8 @@ def load_scenario(path: str | Path) -> Scenario:
                         _vector(path, pm["force"][1], f"{pk}.force", 3),
                         _vector(path, pm["torque"][1], f"{pk}.torque", 3) if "torque" in pm
                         else (0.0, 0.0, 0.0),
-                        _number(path, pm["duration"][1], f"{pk}.duration", lo=0.0, strict_lo=True)))
+                        _number(path, pm["duration"][1], f"{pk}.duration", lo=0.0,
+                                strict_lo=True)))
                 opts[k] = tuple(pushes)
     sections = {name: _parameters(path, top, name, cls)
                 for name, cls in (("simulator", SimConfig), ("planner", GaitParams))}
@@ -352,13 +356,16 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def _parameters(path: str, top: dict, name: str, cls):
-    """The ``name`` section as a ``cls`` (SimConfig, GaitParams), through the parameters'
+    """Read the ``name`` section as a ``cls`` (SimConfig, GaitParams).
+
+    The ``name`` section as a ``cls`` (SimConfig, GaitParams), through the parameters'
     declarations; the defaults when the section is absent.
     """
     if name not in top:
         return cls()
     node = top[name][1]
-    values = {k: yaml.safe_load(yaml.serialize(v)) for k, (_, v) in _mapping(path, node, name).items()}
+    values = {k: yaml.safe_load(yaml.serialize(v))
+              for k, (_, v) in _mapping(path, node, name).items()}
     try:
         return from_mapping(cls, values, where=f"{name}.")
     except (TypeError, ValueError) as err:

@@ -87,9 +87,11 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
 
 
 def apply_sched_priority(priority: int) -> None:
-    """Run every thread of this process under SCHED_FIFO at ``priority`` (1-99), or
-    under normal scheduling (0). Threads started later inherit it. Raises ValueError for
-    a priority outside [0, 99] and PermissionError without CAP_SYS_NICE.
+    """Run every thread of this process under SCHED_FIFO, or normal scheduling.
+
+    Run every thread of this process under SCHED_FIFO at ``priority`` (1-99), or under normal
+    scheduling (0). Threads started later inherit it. Raises ValueError for a priority outside [0,
+    99] and PermissionError without CAP_SYS_NICE.
     """
     if not (isinstance(priority, int) and 0 <= priority <= 99):
         raise ValueError(f"parameter 'sched_priority' = {priority!r} must be an integer in "
@@ -143,8 +145,10 @@ def uses_events_executor() -> bool:
 
 
 def make_executor(context=None):
-    """The executor the nodes spin on: rclpy's EventsExecutor (C++, event driven; it does not
-    rebuild a wait set of every entity per callback as the SingleThreadedExecutor does).
+    """Make the executor the nodes spin on.
+
+    The executor the nodes spin on: rclpy's EventsExecutor (C++, event driven; it does not rebuild
+    a wait set of every entity per callback as the SingleThreadedExecutor does).
     HEXAPOD_EXECUTOR=single selects the SingleThreadedExecutor instead.
     """
     if not uses_events_executor():

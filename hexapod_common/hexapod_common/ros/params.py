@@ -96,7 +96,7 @@ def _unflatten(name: str, value: Any, default: Any, inner: int) -> Any:
 
 
 def update_config(current: T, params, prefix: str = "") -> T | None:
-    """A copy of ``current`` with the changed ROS parameters applied, validated.
+    """Return a copy of ``current`` with the changed ROS parameters applied, validated.
 
     For ``add_on_set_parameters_callback``: returns None when no parameter belongs to
     this config; raises ValueError naming the parameter when a value is refused.
@@ -121,9 +121,10 @@ def update_config(current: T, params, prefix: str = "") -> T | None:
 
 
 def to_parameters(obj: Any, prefix: str = "") -> dict[str, Any]:
-    """ROS parameter values ``prefix + name`` of every declared field of the dataclass
-    ``obj``, as declare_config declares them (nested tuples flattened), e.g. for a
-    ``--params-file``.
+    """Return the ROS parameter values of a config dataclass.
+
+    ROS parameter values ``prefix + name`` of every declared field of the dataclass ``obj``, as
+    declare_config declares them (nested tuples flattened), e.g. for a ``--params-file``.
     """
     return {prefix + f.name: _flatten(getattr(obj, f.name))[0]
             for f in dataclasses.fields(obj) if "unit" in f.metadata}

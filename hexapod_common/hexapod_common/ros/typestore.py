@@ -17,7 +17,7 @@ from pathlib import Path
 
 
 def hexapod_msgs_dir() -> Path:
-    """The installed hexapod_msgs/msg folder (ament index, or next to the Python module)."""
+    """Find the installed hexapod_msgs/msg folder (ament index, or beside the module)."""
     try:
         from ament_index_python.packages import get_package_share_directory
         path = Path(get_package_share_directory("hexapod_msgs")) / "msg"
@@ -60,8 +60,10 @@ class CdrDecoder:
         self.store = make_typestore()
 
     def subscribe(self, node, msg_class, topic: str, callback: Callable, qos):
-        """node.create_subscription(msg_class, topic, ...) whose callback receives the
-        decoded message.
+        """Subscribe a callback that receives the decoded message.
+
+        node.create_subscription(msg_class, topic, ...) whose callback receives the decoded
+        message.
         """
         name = type_name(msg_class)
         deserialize = self.store.deserialize_cdr

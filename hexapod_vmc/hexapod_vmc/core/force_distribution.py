@@ -106,7 +106,7 @@ class DesignConstraints:
             raise ValueError("mfs, rfs and r1 must not share components")
 
     def matrix(self, num_unknowns: int) -> np.ndarray:
-        """The design constraint rows D (s, pn) of K in general form: D x = c."""
+        """Return the design constraint rows D (s, pn) of K in general form: D x = c."""
         d = np.zeros((self.rfs.size, num_unknowns))
         d[np.arange(self.rfs.size), self.rfs] = 1.0
         free = np.concatenate([self.mfs, self.r1])
@@ -201,7 +201,7 @@ class ParallelModel:
         return g.transpose(1, 0, 2).reshape(self.n, self.p * self.d), u
 
     def assemble(self, f_a: np.ndarray, q: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """Forces (p, n) from the stacked f^a (p d,) using f^ib = Q f^ia + w (A.12)."""
+        """Assemble the forces (p, n) from the stacked f^a (p d,): f^ib = Q f^ia + w (A.12)."""
         fa = f_a.reshape(self.p, self.d)
         fb = np.einsum("pld,pd->pl", q, fa) + w
         forces = np.zeros((self.p, self.n))
@@ -243,8 +243,10 @@ def _check_wrench(wrench: np.ndarray, n: int) -> np.ndarray:
 
 @kernel
 def invert_kernel(m, out):  # pragma: no cover - compiled
-    """Gauss-Jordan inverse with partial pivoting of the square matrix m into out; returns False
-    when a pivot is zero or not finite (singular matrix).
+    """Invert a square matrix by Gauss-Jordan elimination with partial pivoting.
+
+    Gauss-Jordan inverse with partial pivoting of the square matrix m into out; returns False when
+    a pivot is zero or not finite (singular matrix).
     """
     n = m.shape[0]
     a = m.copy()
@@ -292,9 +294,10 @@ def cond1_kernel(m, inv):  # pragma: no cover - compiled
 
 def checked_inverse(matrix: np.ndarray, max_condition: float
                     ) -> tuple[np.ndarray | None, float]:
-    """(inverse, 1-norm condition) of a square matrix; the inverse is None when the matrix is
-    singular (condition inf) or its condition exceeds ``max_condition`` (the caller then falls
-    back).
+    """Return (inverse, 1-norm condition) of a square matrix.
+
+    (inverse, 1-norm condition) of a square matrix; the inverse is None when the matrix is singular
+    (condition inf) or its condition exceeds ``max_condition`` (the caller then falls back).
     """
     m = np.ascontiguousarray(matrix, dtype=float)
     inverse = np.empty_like(m)
@@ -339,7 +342,7 @@ def solve_least_squares(model: ParallelModel, wrench: np.ndarray, method: str,
 def solve_full(model: ParallelModel, wrench: np.ndarray,
                max_condition: float = DEFAULT_MAX_CONDITION,
                tol: float = DEFAULT_ADMISSIBLE_TOL) -> Distribution:
-    """Reference: assemble K (A.10) and solve it directly (needs s = r design constraints)."""
+    """Solve K (A.10) directly, the reference (needs s = r design constraints)."""
     f = _check_wrench(wrench, model.n)
     k, rhs_fixed = model.constraint_matrix()
     if k.shape[0] != k.shape[1]:
@@ -353,7 +356,7 @@ def solve_full(model: ParallelModel, wrench: np.ndarray,
 
 
 def _reduced_system(model: ParallelModel):
-    """Common part of A.14-A.21: Q, w, G, u and the column blocks of G."""
+    """Compute the common part of A.14-A.21: Q, w, G, u and the column blocks of G."""
     try:
         q, w = model.eliminate_cfs()
     except np.linalg.LinAlgError:
@@ -369,7 +372,10 @@ def _reduced_system(model: ParallelModel):
 def solve_partitioned(model: ParallelModel, wrench: np.ndarray,
                       max_condition: float = DEFAULT_MAX_CONDITION,
                       tol: float = DEFAULT_ADMISSIBLE_TOL) -> Distribution:
-    """Extended partitioned force set method (A.11-A.18): p l x l solves and one n x n."""
+    """Solve by the extended partitioned force set method (A.11-A.18).
+
+    p l x l solves eliminate the CFS, then one n x n system gives the MFS.
+    """
     f = _check_wrench(wrench, model.n)
     dc = model.design
     if dc.r1.size:

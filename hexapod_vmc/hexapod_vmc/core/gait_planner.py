@@ -1,4 +1,6 @@
-"""The walking control algorithm (thesis §5.3): user inputs -> desired body motion, walk state, leg
+"""The walking control algorithm (thesis §5.3), through virtual pod legs.
+
+The walking control algorithm (thesis §5.3): user inputs -> desired body motion, walk state, leg
 roles, load share and swing-foot targets, through virtual pod legs.
 
 Inputs: speed V_mag [m/s], heading V_ang [rad, body frame, CCW+] and turn rate Omega
@@ -136,9 +138,11 @@ class GaitPlan:
 
 @kernel
 def support_margin_kernel(feet, legs):  # pragma: no cover - compiled
-    """Signed distance [m] of the origin (the body centre) inside the triangle of the feet
-    feet[legs] (rows of an (m, >=2) array), in the horizontal plane: positive inside,
-    negative outside, -inf for a degenerate triangle.
+    """Return how far the body centre lies inside the support triangle [m].
+
+    Signed distance [m] of the origin (the body centre) inside the triangle of the feet feet[legs]
+    (rows of an (m, >=2) array), in the horizontal plane: positive inside, negative outside, -inf
+    for a degenerate triangle.
     """
     x1, y1 = feet[legs[0], 0], feet[legs[0], 1]
     x2, y2 = feet[legs[1], 0], feet[legs[1], 1]
@@ -159,7 +163,7 @@ def support_margin_kernel(feet, legs):  # pragma: no cover - compiled
 @kernel
 def lag_kernel(feet_B, p_nom, vx, vy, w, tripods, foot_vel, dirs, lags,
                pods):  # pragma: no cover - compiled
-    """The module docstring's lag rule for the tripods (rows of tripods (2, 3)).
+    """Apply the module docstring's lag rule to the tripods (rows of tripods (2, 3)).
 
     Fills foot_vel (m, 2), the expected velocity of each stance foot relative to the
     body, -(v + w x p_nom); dirs (m, 2), its direction (zero for a tripod at rest); lags
@@ -195,8 +199,10 @@ def lag_kernel(feet_B, p_nom, vx, vy, w, tripods, foot_vel, dirs, lags,
 @kernel
 def swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height,
                          p_des):  # pragma: no cover - compiled
-    """Swing-phase foot targets: p_nom moved by ``-dirs * distance`` (at most max_offset) in x-y,
-    at p_nom's z + height.
+    """Compute the swing-phase foot targets.
+
+    Swing-phase foot targets: p_nom moved by ``-dirs * distance`` (at most max_offset) in x-y, at
+    p_nom's z + height.
     """
     for leg in legs:
         ox, oy = -dirs[leg, 0] * distance, -dirs[leg, 1] * distance

@@ -45,8 +45,10 @@ class Measurement:
 
 def measurement_from_state(time: float, q, qd, height: float, quat_xyzw, v_B, w_B, contact,
                            p_xy=(0.0, 0.0), pendulum=NAN2, target_xy=NAN2) -> Measurement:
-    """A Measurement from plain state values; ``quat_xyzw`` is the ROS-order quaternion of the body
-    in the world (module docstring).
+    """Build a Measurement from plain state values.
+
+    A Measurement from plain state values; ``quat_xyzw`` is the ROS-order quaternion of the body in
+    the world (module docstring).
     """
     return Measurement(
         time=float(time),

@@ -39,7 +39,7 @@ def two_joint_leg_constraints(p_BF: np.ndarray, u_B: np.ndarray) -> np.ndarray:
 def millipede_model(num_legs: int = 100, seed: int = 0, spacing: float = 0.02,
                     half_width: float = 0.05, height: float = 0.08,
                     max_splay: float = 0.6) -> ParallelModel:
-    """The App. A.5.1 millipede with the grouped design constraints above.
+    """Build the App. A.5.1 millipede with the grouped design constraints above.
 
     Legs alternate left / right along the body, ``spacing`` apart [m]; feet at
     ``half_width`` outside the body line and ``height`` below it [m], with a random

@@ -58,7 +58,7 @@ class BalanceParams:
 
 
 def linear_model(p: BalanceParams) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of the linearised robot + pendulum, state [e_x, e_v, x_pend, xdot_pend]."""
+    """Return (A, B) of the linearised robot + pendulum, state [e_x, e_v, x_pend, xdot_pend]."""
     M, m, L, g = p.robot_mass, p.pendulum_mass, p.pendulum_length, GRAVITY
     a = np.array([[0.0, 1.0, 0.0, 0.0],
                   [0.0, 0.0, -m * g / (M * L), 0.0],

@@ -84,8 +84,10 @@ class BodyTarget:
 
 @kernel
 def heading_frame_kernel(R_WB, v_B, w_B, R_HB, twist_H):  # pragma: no cover - compiled
-    """Fills R_HB (3, 3) = R_WH(yaw)^T R_WB and twist_H (2, 3) = [v; w] in {H}; returns (roll,
-    pitch, yaw) of R_WB.
+    """Express the body's attitude and twist in the heading frame {H}.
+
+    Fills R_HB (3, 3) = R_WH(yaw)^T R_WB and twist_H (2, 3) = [v; w] in {H}; returns (roll, pitch,
+    yaw) of R_WB.
     """
     roll, pitch, yaw = roll_pitch_yaw_kernel(R_WB)
     cy, sy = math.cos(yaw), math.sin(yaw)
@@ -129,8 +131,10 @@ def body_wrench_kernel(height, roll, pitch, twist_H, height_des, roll_des, pitch
 
 @kernel
 def unilateral_scale_kernel(f0, f1, f_min):  # pragma: no cover - compiled
-    """Largest a in [0, 1] with f0 + a f1 >= f_min for every stance foot (normal forces
-    f0 of the weight-support wrench and f1 of the rest; see stance_forces_kernel).
+    """Return the largest a in [0, 1] with f0 + a f1 >= f_min for every stance foot.
+
+    Largest a in [0, 1] with f0 + a f1 >= f_min for every stance foot (normal forces f0 of the
+    weight-support wrench and f1 of the rest; see stance_forces_kernel).
     """
     alpha = 1.0
     for i in range(f0.shape[0]):
@@ -143,8 +147,10 @@ def unilateral_scale_kernel(f0, f1, f_min):  # pragma: no cover - compiled
 @kernel
 def stance_forces_kernel(p_BF, tripod_rows, wrench_B, share_a, max_condition, tol, f_min,
                          forces, residual):  # pragma: no cover - compiled
-    """The stance legs' forces for the body wrench (stance_kernel) within the unilateral
-    limit (feet cannot pull, App. A.4); returns (admissible, fallback, wrench_scale).
+    """Distribute the body wrench over the stance legs within the unilateral limit.
+
+    The stance legs' forces for the body wrench (stance_kernel) within the unilateral limit (feet
+    cannot pull, App. A.4); returns (admissible, fallback, wrench_scale).
 
     Forces are linear in the wrench: with w = w0 + a (w - w0), w0 = (0, 0, f_z, 0, 0, 0),
     every stance foot's normal force is f0 + a f1. When a foot would be asked for less

@@ -83,45 +83,79 @@ def tripod_order(sides: np.ndarray) -> np.ndarray:
 
 
 def tripod_model(p_BF: np.ndarray) -> ParallelModel:
-    """The general ParallelModel of one tripod, legs in (lone, 2, 3) order (reference)."""
+    """Build the general ParallelModel of one tripod, legs in (lone, 2, 3) order (reference)."""
     return ParallelModel(point_foot_constraints(p_BF), np.tile([NX, NY, NZ], (3, 1)),
                          tripod_design_constraints())
 
 
 @kernel
 def least_squares_kernel(m, wrench, share, x):  # pragma: no cover - compiled
-    """X (6,) minimising |m x - share * wrench| for a singular or badly conditioned m
-    (6, 6), as damped least squares: (m^T m + lam I) x = m^T share wrench with lam = 1e-12
-    of the largest diagonal entry of m^T m (a 0 solution when nothing is finite).
+    """Solve |m x - share * wrench| -> min for a singular or badly conditioned m (6, 6).
+
+    Householder QR with column pivoting; columns whose remaining norm is below 1e-10 of
+    the largest are dropped (their x is 0), so the residual is orthogonal to every column
+    of m to rounding precision. x (6,) is written (0 when nothing is finite).
 
     Scalar code, no LAPACK: the tick runs in real-time threads, where a BLAS thread pool
     that spins while it waits must not be woken.
     """
     n = m.shape[0]
-    a = np.empty((n, n))
-    rhs = np.empty(n)
-    top = 0.0
+    a = m.copy()
+    b = np.empty(n)
     for i in range(n):
-        acc = 0.0
-        for k in range(n):
-            acc += m[k, i] * wrench[k]
-        rhs[i] = share * acc
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += m[k, i] * m[k, j]
-            a[i, j] = s
-        top = max(top, a[i, i])
-    for i in range(n):
-        a[i, i] += 1e-12 * top if top > 0.0 else 1.0
-    inv = np.empty((n, n))
-    x[:] = 0.0
-    if invert_kernel(a, inv):
+        b[i] = share * wrench[i]
+    perm = np.arange(n)
+    largest = 0.0
+    for j in range(n):
+        s = 0.0
         for i in range(n):
-            acc = 0.0
-            for j in range(n):
-                acc += inv[i, j] * rhs[j]
-            x[i] = acc
+            s += a[i, j] * a[i, j]
+        largest = max(largest, math.sqrt(s))
+    rank = 0
+    for k in range(n):
+        best, pivot = -1.0, k
+        for j in range(k, n):
+            s = 0.0
+            for i in range(k, n):
+                s += a[i, j] * a[i, j]
+            if s > best:
+                best, pivot = s, j
+        if not (math.sqrt(best) > 1e-10 * largest):
+            break
+        if pivot != k:
+            for i in range(n):
+                a[i, k], a[i, pivot] = a[i, pivot], a[i, k]
+            perm[k], perm[pivot] = perm[pivot], perm[k]
+        norm = math.sqrt(best)
+        alpha = -norm if a[k, k] >= 0.0 else norm
+        v = np.zeros(n)
+        for i in range(k, n):
+            v[i] = a[i, k]
+        v[k] -= alpha
+        vv = 0.0
+        for i in range(k, n):
+            vv += v[i] * v[i]
+        if vv > 0.0:
+            for j in range(k, n):
+                d = 0.0
+                for i in range(k, n):
+                    d += v[i] * a[i, j]
+                d *= 2.0 / vv
+                for i in range(k, n):
+                    a[i, j] -= d * v[i]
+            d = 0.0
+            for i in range(k, n):
+                d += v[i] * b[i]
+            d *= 2.0 / vv
+            for i in range(k, n):
+                b[i] -= d * v[i]
+        rank += 1
+    x[:] = 0.0
+    for k in range(rank - 1, -1, -1):
+        s = b[k]
+        for j in range(k + 1, rank):
+            s -= a[k, j] * x[perm[j]]
+        x[perm[k]] = s / a[k, k]
     for i in range(n):
         if not math.isfinite(x[i]):
             x[:] = 0.0
@@ -192,9 +226,11 @@ def tripod_kernel(p_BF, legs, wrench, share, max_condition, tol, forces_out,
 @kernel
 def stance_kernel(p_BF, tripods, wrench, share_a, max_condition, tol, forces_out,
                   residual_out):  # pragma: no cover - compiled
-    """Both tripods (rows of tripods (2, 3), each in (lone, 2, 3) order): tripod A takes
-    ``share_a`` of the wrench, tripod B the rest (a tripod with no share is skipped). Returns
-    (largest condition, all admissible, any fallback).
+    """Distribute the wrench over both tripods by tripod A's load share.
+
+    Both tripods (rows of tripods (2, 3), each in (lone, 2, 3) order): tripod A takes ``share_a``
+    of the wrench, tripod B the rest (a tripod with no share is skipped). Returns (largest
+    condition, all admissible, any fallback).
     """
     condition, admissible, fallback = 0.0, True, False
     for t in range(2):
@@ -257,7 +293,7 @@ class TripodDistributor:
         self.tol = tol
 
     def distribute(self, p_BF: np.ndarray, wrench: np.ndarray) -> Distribution:
-        """Forces (3, 6) on the body for feet at p_BF (3, 3) [m] and body wrench (6,).
+        """Return the forces (3, 6) on the body for feet p_BF (3, 3) [m] and body wrench (6,).
 
         Rows are in the caller's leg order. Never returns NaN: a singular or badly
         conditioned geometry (e.g. colinear feet) takes the least-squares Minimum Force
@@ -293,7 +329,7 @@ class HexapodForceDistribution:
         self.tol = tol
 
     def distribute(self, p_BF: np.ndarray, wrench: np.ndarray, share_a: float) -> StanceForces:
-        """Forces (6, 6) for feet p_BF (6, 3) [m], body wrench (6,), tripod A's share.
+        """Return the forces (6, 6) for feet p_BF (6, 3) [m], body wrench (6,), A's share.
 
         share_a = 1: tripod A alone supports the body (B swings); 0: B alone; in between:
         double support with that fraction of the wrench on tripod A.

@@ -10,8 +10,9 @@ from them, given the actual and desired state:
                                       + bias                -> (n,) or (m, n) for m frames
 
 The compiled control tick evaluates the same terms. Gains are per axis, so a component
-that acts on some axes only has zero gains on the others. Composites add their parts. The body components of eq. 5.1 and the swing-foot
-components of eq. 5.2 are built by :func:`body_components` and :func:`foot_components`.
+that acts on some axes only has zero gains on the others. Composites add their parts. The
+body components of eq. 5.1 and the swing-foot components of eq. 5.2 are built by
+:func:`body_components` and :func:`foot_components`.
 """
 
 from __future__ import annotations
@@ -126,14 +127,14 @@ class Composite(VirtualComponent):
 
 
 def spring_damper(stiffness, damping) -> Composite:
-    """A spring and a damper in parallel (a PD controller on the coordinate)."""
+    """Put a spring and a damper in parallel (a PD controller on the coordinate)."""
     return Composite((Spring(stiffness), Damper(damping)))
 
 
 def body_components(b_x: float, b_y: float, k_z: float, b_z: float, f_weight: float,
                     k_roll: float, b_roll: float, k_pitch: float, b_pitch: float,
                     b_yaw: float) -> Composite:
-    """The stance controller's body components of thesis eq. 5.1.
+    """Build the stance controller's body components of thesis eq. 5.1.
 
     Coordinates (x, y, z, roll, pitch, yaw); desired rates (xdot_d, ydot_d, 0, 0, 0,
     yaw_rate_d):
@@ -154,7 +155,8 @@ def body_components(b_x: float, b_y: float, k_z: float, b_z: float, f_weight: fl
 
 
 def foot_components(k_leg: float, b_leg: float) -> Composite:
-    """The swing controller's foot spring-damper of thesis eq. 5.2 (desired rate 0): F_i = k_leg
-    (p_d - p) - b_leg pdot     per axis x, y, z
+    """Build the swing controller's foot spring-damper of thesis eq. 5.2 (desired rate 0).
+
+    F_i = k_leg (p_d - p) - b_leg pdot     per axis x, y, z
     """
     return spring_damper([k_leg] * 3, [b_leg] * 3)

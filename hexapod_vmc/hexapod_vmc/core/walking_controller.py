@@ -40,8 +40,10 @@ from .swing_controller import SwingController, SwingGains, swing_foot_force_kern
 
 
 class TickConstants(NamedTuple):
-    """What a control tick needs besides the state and the plan (packed at start-up and
-    on a gain change).
+    """What a control tick needs besides the state and the plan.
+
+    What a control tick needs besides the state and the plan (packed at start-up and on a gain
+    change).
 
     Attributes:
         p_BH: (m, 3) hip positions in {B} [m]. sides: (m,) +1 left, -1 right.
@@ -142,7 +144,9 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
                         v_x, v_y, yaw_rate, height_des, roll_des, pitch_des, stance, share_a,
                         p_des_B, balance_memory, p_BF, j_v, wrench_B, forces, residual, tau,
                         leg_forces, saturated, balance_state):  # pragma: no cover - compiled
-    """One walking-controller tick (module docstring); returns (done, admissible, fallback,
+    """Run one walking-controller tick (module docstring).
+
+    One walking-controller tick (module docstring); returns (done, admissible, fallback,
     wrench_scale).
 
     c: TickConstants. State: q, qd (m, 3) joint angles [rad] and rates [rad/s]; R_WB (3, 3);

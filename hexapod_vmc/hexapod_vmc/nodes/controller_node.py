@@ -127,7 +127,9 @@ class ControllerNode(Node):
         self.try_tick(self._store(self.pendulums, msg))
 
     def plan_stamp(self, ns: int) -> int:
-        """Stamp of the plan for the state at ``ns``: the previous state's (plan latency, module
+        """Return the stamp of the plan for the state at ``ns``.
+
+        Stamp of the plan for the state at ``ns``: the previous state's (plan latency, module
         docstring), or ``ns`` when there is none (first state, after a reset).
         """
         older = [k for k in self.joints if k < ns]

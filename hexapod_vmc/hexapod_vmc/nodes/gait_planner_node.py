@@ -55,7 +55,8 @@ class GaitPlannerNode(Node):
         self.planner = GaitPlanner(robot, params, tracking)
         warm_up_kernels(robot)      # compiled kernels loaded now, not in the first tick
         self.leg_names = list(robot.leg_names)
-        self.pub = self.create_publisher(GaitCommand, "/hexapod/gait_command", LOOP_PUBLISHER_DEPTH)
+        self.pub = self.create_publisher(GaitCommand, "/hexapod/gait_command",
+                                         LOOP_PUBLISHER_DEPTH)
         self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
         # FootContacts is a nested message: decoded by rosbags, faster than rclpy's classes.
         CdrDecoder().subscribe(self, FootContacts, "/hexapod/foot_contacts",
@@ -136,7 +137,8 @@ class GaitPlannerNode(Node):
         if not self.tracking_subs:
             self.tracking_subs = [
                 self.create_subscription(Odometry, "/odom", self.odom_callback, 10),
-                self.create_subscription(PointStamped, "/hexapod/target", self.target_callback, 10)]
+                self.create_subscription(PointStamped, "/hexapod/target",
+                                         self.target_callback, 10)]
 
     def _complete(self, ns: int) -> bool:
         if ns not in self.contacts:
@@ -148,10 +150,12 @@ class GaitPlannerNode(Node):
         return ns in self.odoms and ns in self.targets
 
     def _retry_pending(self) -> None:
-        """Plan the waiting states in stamp order: each once its inputs are in, or, when a newer
-        foot-contact message has come (its own was skipped: a decimated topic), with the newest
-        older contacts. Deterministic in lockstep, where every state has its contacts and each
-        topic arrives in order.
+        """Plan the waiting states in stamp order.
+
+        Plan the waiting states in stamp order: each once its inputs are in, or, when a newer foot-
+        contact message has come (its own was skipped: a decimated topic), with the newest older
+        contacts. Deterministic in lockstep, where every state has its contacts and each topic
+        arrives in order.
         """
         while self.pending:
             ns = min(self.pending)
