@@ -19,11 +19,25 @@ def test_launch_file_is_valid_python_naming_the_three_nodes():
 
 
 @pytest.mark.skipif(importlib.util.find_spec("launch_ros") is None,
-                    reason="launch_ros is not installed here (PyPI Jazzy wheels have no launch); "
-                           "runs on a full ROS 2 Jazzy install")
-def test_launch_description_loads():
-    from launch.launch_description_sources import PythonLaunchDescriptionSource
+                    reason="launch_ros is not installed here (PyPI Jazzy wheels have no launch; "
+                           "README: how a user adds it); runs where launch_ros is importable")
+def test_installed_launch_description_names_the_three_nodes():
+    """The installed launch file loads and describes the three nodes.
 
-    description = PythonLaunchDescriptionSource(str(LAUNCH)).get_launch_description(None)
-    nodes = [e for e in description.entities if type(e).__name__ == "Node"]
-    assert len(nodes) == 3
+    It is the file ``ros2 launch hexapod_bringup hexapod.launch.py`` finds; loading it
+    resolves the packages' share folders, where their config files are (their presence
+    is test_workspace_build's).
+    """
+    from launch import LaunchContext
+    from launch.launch_description_sources import PythonLaunchDescriptionSource
+    from launch_ros.actions import Node
+
+    from hexapod_common import share_directory
+
+    installed = share_directory("hexapod_bringup") / "launch" / "hexapod.launch.py"
+    description = PythonLaunchDescriptionSource(str(installed)).get_launch_description(
+        LaunchContext())
+    nodes = [e for e in description.entities if isinstance(e, Node)]
+    assert sorted((n.node_package, n.node_executable) for n in nodes) == [
+        ("hexapod_sim", "simulator"), ("hexapod_vmc", "controller"),
+        ("hexapod_vmc", "gait_planner")]
