@@ -1,7 +1,7 @@
-"""Parallel virtual models (App.
+"""Parallel virtual models (App. A.5) and the hexapod's tripod distribution.
 
-A.5): full, partitioned and pseudo-inverse solutions, the hexapod tripod instance (eq. 4.7-4.9),
-double support, the millipede, admissibility.
+Parallel virtual models (App. A.5): full, partitioned and pseudo-inverse solutions, the hexapod
+tripod instance (eq. 4.7-4.9), double support, the millipede, admissibility.
 """
 
 from __future__ import annotations

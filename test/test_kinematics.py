@@ -84,7 +84,7 @@ def test_joint_axes_are_the_rotation_axes_of_the_chain():
 
 @pytest.mark.parametrize("seed", range(3))
 def test_virtual_work_identity_swing_and_stance(seed):
-    """Tau . dtheta = F . dx for tau = J^T F, with dx from finite differences of FK."""
+    """Virtual work: tau . dtheta = F . dx for tau = J^T F, dx from finite differences of FK."""
     rng = np.random.default_rng(200 + seed)
     q = random_q(rng)
     dtheta = rng.normal(size=q.shape) * 1e-6

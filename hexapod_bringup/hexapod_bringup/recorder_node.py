@@ -1,4 +1,4 @@
-"""Bag recorder node: ``ros2 run hexapod_vmc recorder --ros-args -p output:=BAG_DIR``.
+"""Bag recorder node: ``ros2 run hexapod_bringup recorder --ros-args -p output:=BAG_DIR``.
 
 Records topics into a rosbag2 bag in the MCAP storage layout (a folder holding
 ``metadata.yaml`` and ``<name>_0.mcap``; ros2 profile, cdr encoding, message definitions

@@ -1,4 +1,4 @@
-"""Publish a walk command from the command line: ``ros2 run hexapod_vmc walk_command``.
+"""Publish a walk command from the command line: ``ros2 run hexapod_bringup walk_command``.
 
     walk_command --speed 0.3 [--heading 0.0] [--turn-rate 0.0] [--duration 5.0] [--rate 10]
 

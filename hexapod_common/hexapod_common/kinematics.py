@@ -186,7 +186,7 @@ class LegKinematics:
 
     # Torque maps ---------------------------------------------------------------------
     def swing_torques(self, q: np.ndarray, f_foot_B: np.ndarray) -> np.ndarray:
-        """Tau = J_v^T f (eq. 4.1): f_foot_B (m, 3) [N] force the leg applies at its foot."""
+        """Map foot forces to torques, tau = J_v^T f (eq. 4.1); f_foot_B (m, 3) [N] at the feet."""
         jv = self.swing_jacobians(q)
         f = np.asarray(f_foot_B, dtype=float)
         if f.shape != (self.m, 3):
@@ -194,7 +194,7 @@ class LegKinematics:
         return np.einsum("mij,mi->mj", jv, f)
 
     def stance_torques(self, q: np.ndarray, wrench_B: np.ndarray) -> np.ndarray:
-        """Tau = J_st^T F (eq. 4.5): wrench_B (m, 6) [N, N*m] each leg applies to the body."""
+        """Map leg wrenches to torques, tau = J_st^T F (eq. 4.5); wrench_B (m, 6) on the body."""
         js = self.stance_jacobians(q)
         w = np.asarray(wrench_B, dtype=float)
         if w.shape != (self.m, 6):

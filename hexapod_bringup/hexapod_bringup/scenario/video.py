@@ -46,7 +46,7 @@ def render_video(model, configurations: list[np.ndarray], path: str | Path, fps:
 
 
 def configurations_from_bag(bag: str | Path, sim, fps: float) -> list[np.ndarray]:
-    """Qpos per frame (at ``fps`` in simulation time) from a bag's /odom and /joint_states."""
+    """Return qpos per frame (at ``fps`` of simulation time) from a bag's /odom, /joint_states."""
     from rosbags.highlevel import AnyReader
 
     odom, joints = {}, {}

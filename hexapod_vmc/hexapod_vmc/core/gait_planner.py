@@ -89,10 +89,11 @@ class GaitParams:
 
 @dataclass(frozen=True)
 class TrackingParams:
-    """Object tracking (thesis ch.
+    """Object tracking (thesis ch. 6): turn rate and speed from the target's bearing and distance.
 
-    6): a linear law on the bearing and distance to a target sets the turn rate and speed, so the
-    body faces and follows it (mirrored in config/gait_planner.yaml under tracking.*).
+    Object tracking (thesis ch. 6): a linear law on the bearing and distance to a target sets the
+    turn rate and speed, so the body faces and follows it (mirrored in config/gait_planner.yaml
+    under tracking.*).
     """
 
     enabled: bool = param(False, "-", doc="follow the target on /hexapod/target")

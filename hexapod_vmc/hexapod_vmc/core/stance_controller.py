@@ -1,8 +1,8 @@
-"""Stance controller (thesis §3.2, eq.
+"""Stance controller (thesis §3.2, eq. 5.1, §4.2): body components -> wrench -> leg forces.
 
-5.1, §4.2): body virtual components -> wrench -> force distribution over the stance legs, with the
-unilateral limit -> each leg's force on the body, which the walking controller maps to joint
-torques tau = J_st^T F (eq. 4.5).
+Stance controller (thesis §3.2, eq. 5.1, §4.2): body virtual components -> wrench -> force
+distribution over the stance legs, with the unilateral limit -> each leg's force on the body, which
+the walking controller maps to joint torques tau = J_st^T F (eq. 4.5).
 
 Frames: the body components act in the heading frame {H} (origin at the body, z up along
 gravity, x along the body's heading), so the weight force and the height spring push
@@ -108,9 +108,9 @@ def heading_frame_kernel(R_WB, v_B, w_B, R_HB, twist_H):  # pragma: no cover - c
 def body_wrench_kernel(height, roll, pitch, twist_H, height_des, roll_des, pitch_des, v_x_des,
                        v_y_des, yaw_rate_des, stiffness, damping, bias, fx_H, R_HB,
                        wrench_B):  # pragma: no cover - compiled
-    """Eq.
+    """Evaluate eq. 5.1 in the heading frame {H} and rotate the wrench into {B}.
 
-    5.1 in {H}, ``stiffness (x_des - x) + damping (xdot_des - xdot) + bias`` with x = (0, 0,
+    Eq. 5.1 in {H}, ``stiffness (x_des - x) + damping (xdot_des - xdot) + bias`` with x = (0, 0,
     height, roll, pitch, 0), x_des = (0, 0, height_des, roll_des, pitch_des, 0), xdot = twist_H (2,
     3) and xdot_des = (v_x_des, v_y_des, 0, 0, 0, yaw_rate_des); f_x is replaced by fx_H unless it
     is NaN (eq. 6.1). Rotated into {B}: wrench_B (6,).
@@ -217,10 +217,10 @@ class StanceController:
 
     def body_wrench(self, state: BodyState, target: BodyTarget,
                     fx_H: float | None = None) -> np.ndarray:
-        """Eq.
+        """Return the eq. 5.1 wrench of a body state and target, in {B}.
 
-        5.1 in {H}, returned in {B}: (6,) [f_x, f_y, f_z, n_x, n_y, n_z], with the control tick's
-        kernels. ``fx_H`` replaces the x damper's force (eq. 6.1).
+        Eq. 5.1 in {H}, returned in {B}: (6,) [f_x, f_y, f_z, n_x, n_y, n_z], with the control
+        tick's kernels. ``fx_H`` replaces the x damper's force (eq. 6.1).
         """
         R_HB, twist_H = np.empty((3, 3)), np.empty((2, 3))
         roll, pitch, _ = heading_frame_kernel(np.asarray(state.R_WB, dtype=float),

@@ -165,10 +165,10 @@ def least_squares_kernel(m, wrench, share, x):  # pragma: no cover - compiled
 @kernel
 def tripod_kernel(p_BF, legs, wrench, share, max_condition, tol, forces_out,
                   residual_out):  # pragma: no cover - compiled
-    """Eq.
+    """Distribute one tripod's share of the wrench by eq. 4.13.
 
-    4.13 for one tripod: distribute ``share * wrench`` over the feet p_BF[legs] (legs in (lone leg,
-    leg 2, leg 3) order, indices into p_BF's rows).
+    Eq. 4.13 for one tripod: distribute ``share * wrench`` over the feet p_BF[legs] (legs in (lone
+    leg, leg 2, leg 3) order, indices into p_BF's rows).
 
     Writes the rows legs of forces_out (wrench (f, p x f) of each leg on the body) and
     adds the unproduced part to residual_out. Returns (condition, admissible, fallback):

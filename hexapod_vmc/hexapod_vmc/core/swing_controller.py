@@ -1,8 +1,8 @@
-"""Swing controller (thesis §3.1, eq.
+"""Swing controller (thesis §3.1, eq. 5.2, eq. 4.1): foot spring-dampers through J_v^T.
 
-5.2, eq. 4.1): a virtual spring-damper from each swing foot to its desired position, mapped to
-joint torques by the swing Jacobian transpose, tau = J_v^T f. Positions and velocities are of the
-foot relative to the body, in the body frame {B}.
+Swing controller (thesis §3.1, eq. 5.2, eq. 4.1): a virtual spring-damper from each swing foot to
+its desired position, mapped to joint torques by the swing Jacobian transpose, tau = J_v^T f.
+Positions and velocities are of the foot relative to the body, in the body frame {B}.
 """
 
 from __future__ import annotations
@@ -26,10 +26,10 @@ class SwingGains:
 @kernel
 def swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, stiffness, damping, bias, leg,
                             f_out):  # pragma: no cover - compiled
-    """Eq.
+    """Evaluate eq. 5.2 at one swing foot.
 
-    5.2 at foot ``leg``: the foot component (stiffness, damping, bias per axis, desired rate 0) at
-    the foot velocity pdot = J_v qd, into f_out (3,) [N] in {B}.
+    Eq. 5.2 at foot ``leg``: the foot component (stiffness, damping, bias per axis, desired rate 0)
+    at the foot velocity pdot = J_v qd, into f_out (3,) [N] in {B}.
 
     j_v (m, 3, 3), qd (m, 3), p_BF and p_des_B (m, 3): all legs' Jacobians, joint rates,
     foot positions and targets.
@@ -43,9 +43,10 @@ def swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, stiffness, damping, bias, le
 
 
 class SwingController:
-    """The swing feet's virtual components of eq.
+    """The swing feet's virtual components of eq. 5.2.
 
-    5.2, in the form the control tick evaluates (swing_foot_force_kernel).
+    The swing feet's virtual components of eq. 5.2, in the form the control tick evaluates
+    (swing_foot_force_kernel).
     """
 
     def __init__(self, gains: SwingGains | None = None) -> None:

@@ -1,7 +1,7 @@
-"""The overall control scheme (thesis §3.3, Fig.
+"""The overall control scheme (thesis §3.3, Fig. 3-4): one control tick.
 
-3-4) for one tick: the stance controller on the legs the plan puts in stance, the swing controller
-on the others, torque limits.
+The stance controller on the legs the plan puts in stance, the swing controller on the
+others, torque limits.
 
 A tick is one compiled call, ``control_tick_kernel``, for plain walking and for pendulum
 balancing alike. It chains the kernels of the modules that own each equation: leg
