@@ -138,6 +138,11 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
         assert not bad.successful and "stance.k_z" in bad.reason and "out of range" in bad.reason
         bad = set_param(ros_node, "gait_planner", "step_height", 0.5)
         assert not bad.successful and "step_height" in bad.reason
+        # Parameters read at start-up only refuse a change with the reason.
+        for target, name in (("simulator", "friction"), ("controller", "sync_tolerance"),
+                             ("controller", "balance.max_force")):
+            bad = set_param(ros_node, target, name, 0.5)
+            assert not bad.successful and "read-only" in bad.reason, (target, name, bad)
 
         # A NaN command is rejected (the last good one stays); an out-of-range speed is
         # limited to max_speed.

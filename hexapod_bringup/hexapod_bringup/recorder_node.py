@@ -28,6 +28,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hexapod_common.ros.node_main import log_final, run_node
+from hexapod_common.ros.params import READ_ONLY
 from hexapod_common.ros.typestore import make_typestore
 
 DEFAULT_TOPICS = {
@@ -93,9 +94,11 @@ class RecorderNode(Node):
         """``node_options`` go to rclpy's Node (e.g. parameter_overrides, context)."""
         super().__init__("recorder", **node_options)
         self.declare_parameter("output", "", ParameterDescriptor(
-            description="bag folder to create (must not exist); default rosbag2_<date-time>"))
+            description="bag folder to create (must not exist); default rosbag2_<date-time>"
+                        + READ_ONLY, read_only=True))
         self.declare_parameter("topics", list(DEFAULT_TOPICS), ParameterDescriptor(
-            description="topics to record; their types must be known (ours) or published"))
+            description="topics to record; their types must be known (ours) or published"
+                        + READ_ONLY, read_only=True))
         output = self.get_parameter("output").value or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
         self.topics = list(self.get_parameter("topics").value)
         self.bag = BagRecorder(Path(output))

@@ -47,7 +47,7 @@ from hexapod_common.conversions import ns_to_stamp, quat_wxyz_to_xyzw, stamp_to_
 from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros.node_main import log_final, run_node
-from hexapod_common.ros.params import declare_config
+from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
 
@@ -92,8 +92,9 @@ class SimulatorNode(Node):
         self.declare_parameter("robot_config", "", _desc("robot description YAML "
                                                          "(empty: built-in defaults)"))
         robot = load_robot_config(self.get_parameter("robot_config").value or None)
-        sim_cfg = declare_config(self, SimConfig)
-        self.cfg = declare_config(self, SimNodeConfig)
+        # The simulator reads every parameter at start-up only.
+        sim_cfg = declare_config(self, SimConfig, read_only=True)
+        self.cfg = declare_config(self, SimNodeConfig, read_only=True)
         if self.cfg.pacing not in ("lockstep", "realtime"):
             raise ValueError(f"parameter 'pacing' = {self.cfg.pacing!r} must be lockstep "
                              f"or realtime")
@@ -388,8 +389,9 @@ class SimulatorNode(Node):
 
 
 def _desc(text: str):
+    """Describe a parameter the simulator reads at start-up only."""
     from rcl_interfaces.msg import ParameterDescriptor
-    return ParameterDescriptor(description=text)
+    return ParameterDescriptor(description=text + READ_ONLY, read_only=True)
 
 
 def main(args: list[str] | None = None) -> None:

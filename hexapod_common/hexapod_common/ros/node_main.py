@@ -29,6 +29,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from .params import READ_ONLY
+
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
     prof_dir = os.environ.get("HEXAPOD_PROFILE_DIR")
@@ -119,7 +121,7 @@ def declare_sched_priority(node: Node) -> int:
     try:
         value = node.declare_parameter("sched_priority", 0, ParameterDescriptor(
             description="SCHED_FIFO priority of the node's threads [-, range [0, 99]]; "
-                        "0 = normal scheduling; needs CAP_SYS_NICE",
+                        "0 = normal scheduling; needs CAP_SYS_NICE" + READ_ONLY, read_only=True,
             integer_range=[IntegerRange(from_value=0, to_value=99, step=1)])).value
     except (InvalidParameterValueException, InvalidParameterTypeException) as err:
         raise ValueError(f"parameter 'sched_priority': {err} (an integer in [0, 99], "

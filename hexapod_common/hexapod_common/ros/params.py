@@ -40,8 +40,18 @@ def describe_field(f: dataclasses.Field) -> str:
     return f"{md.get('doc', '')} [{md.get('unit', '-')}{rng}]"
 
 
-def declare_config(node, cls: type[T], prefix: str = "", defaults: T | None = None) -> T:
-    """Declare ``cls``'s fields as parameters ``prefix + name`` and return the instance."""
+#: Description suffix of a parameter that is read at start-up only.
+READ_ONLY = " (read-only: read at start-up; restart the node to change it)"
+
+
+def declare_config(node, cls: type[T], prefix: str = "", defaults: T | None = None,
+                   read_only: bool = False) -> T:
+    """Declare ``cls``'s fields as parameters ``prefix + name`` and return the instance.
+
+    ``read_only``: the node reads them at start-up only; ``ros2 param set`` is then refused
+    with rclpy's "read-only" reason instead of reporting a change that has no effect
+    (launch files, parameter files and ``-p`` still set them at start).
+    """
     base = defaults if defaults is not None else cls()
     kwargs = {}
     for f in dataclasses.fields(cls):
@@ -50,7 +60,8 @@ def declare_config(node, cls: type[T], prefix: str = "", defaults: T | None = No
         default = getattr(base, f.name)
         ros_value, inner = _flatten(default)
         inner = inner or f.metadata.get("inner", 0)
-        desc = ParameterDescriptor(description=describe_field(f))
+        desc = ParameterDescriptor(description=describe_field(f) + (READ_ONLY if read_only
+                                                                    else ""), read_only=read_only)
         lo, hi = f.metadata.get("lo"), f.metadata.get("hi")
         if isinstance(default, float) and lo is not None:
             desc.floating_point_range = [FloatingPointRange(from_value=float(lo),

@@ -38,7 +38,7 @@ from sensor_msgs.msg import JointState
 from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros.node_main import run_node
-from hexapod_common.ros.params import declare_config, update_config
+from hexapod_common.ros.params import READ_ONLY, declare_config, update_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
 from hexapod_msgs.msg import GaitCommand, JointTorques, VmcState
@@ -63,14 +63,15 @@ class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__("controller")
         self.declare_parameter("robot_config", "", ParameterDescriptor(
-            description="robot description YAML (empty: built-in defaults)"))
+            description="robot description YAML (empty: built-in defaults)" + READ_ONLY,
+            read_only=True))
         robot = load_robot_config(self.get_parameter("robot_config").value or None)
         self.stance_gains = declare_config(self, StanceGains, prefix="stance.")
         self.swing_gains = declare_config(self, SwingGains, prefix="swing.")
-        self.balance = declare_config(self, BalanceParams, prefix="balance.")
+        self.balance = declare_config(self, BalanceParams, prefix="balance.", read_only=True)
         self.declare_parameter("sync_tolerance", 0.0, ParameterDescriptor(
             description="largest age difference of odometry accepted for a state [s, range "
-                        "[0, 1]]; 0 = exact stamps (lockstep)",
+                        "[0, 1]]; 0 = exact stamps (lockstep)" + READ_ONLY, read_only=True,
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)]))
         self.tolerance_ns = int(self.get_parameter("sync_tolerance").value * 1e9)
         self.controller = WalkingController(robot, self.stance_gains, self.swing_gains,

@@ -32,7 +32,7 @@ from sensor_msgs.msg import JointState
 from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros.node_main import run_node, uses_events_executor
-from hexapod_common.ros.params import declare_config, update_config
+from hexapod_common.ros.params import READ_ONLY, declare_config, update_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
 from hexapod_msgs.msg import FootContacts, GaitCommand, WalkCommand
@@ -48,7 +48,8 @@ class GaitPlannerNode(Node):
     def __init__(self) -> None:
         super().__init__("gait_planner")
         self.declare_parameter("robot_config", "", ParameterDescriptor(
-            description="robot description YAML (empty: built-in defaults)"))
+            description="robot description YAML (empty: built-in defaults)" + READ_ONLY,
+            read_only=True))
         robot = load_robot_config(self.get_parameter("robot_config").value or None)
         params = declare_config(self, GaitParams)
         tracking = declare_config(self, TrackingParams, prefix="tracking.")
