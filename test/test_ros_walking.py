@@ -7,6 +7,7 @@ process one.
 
 from __future__ import annotations
 
+import copy
 import math
 import textwrap
 
@@ -143,6 +144,30 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
                              ("controller", "balance.max_force")):
             bad = set_param(ros_node, target, name, 0.5)
             assert not bad.successful and "read-only" in bad.reason, (target, name, bad)
+
+        # Gait commands another node publishes that the controller cannot use (a walk state
+        # outside Fig. 5-3, a NaN foot target, a stamp of 0 in the middle of the run) are
+        # skipped, logged and counted: the controller stays up and the robot walks on.
+        impostor = ros_node.create_publisher(GaitCommand, "/hexapod/gait_command", 10)
+        for _ in range(50):
+            for change in ("walk_state", "foot_target", "stamp"):
+                msg = copy.deepcopy(w.gait)
+                if change == "walk_state":
+                    msg.walk_state = 42
+                elif change == "foot_target":
+                    msg.foot_targets[0].x = float("nan")
+                else:
+                    msg.header.stamp.sec, msg.header.stamp.nanosec = 0, 0
+                impostor.publish(msg)
+            rclpy.spin_once(ros_node, timeout_sec=0.005)
+        ros_node.destroy_publisher(impostor)
+        assert w.walk(0.3, 0.0, 0.0, duration=1.0, timeout=120)
+        assert procs["controller"].poll() is None
+        assert w.odom.pose.pose.position.z >= 0.12
+        log = (logs / "controller.log").read_text()
+        for reason in ("walk_state = 42 is not a state", "foot_targets[0] = (nan",
+                       "header.stamp = 0.000000 s is not within"):
+            assert reason in log, log[-3000:]
 
         # A NaN command is rejected (the last good one stays); an out-of-range speed is
         # limited to max_speed.

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from geometry_msgs.msg import Point, Vector3
 import numpy as np
 
@@ -62,6 +64,31 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     c.speed, c.heading, c.turn_rate = float(command[0]), float(command[1]), float(command[2])
     c.header.stamp = stamp
     return msg
+
+
+def gait_command_problem(msg, num_legs: int) -> str | None:
+    """Name the first field of a GaitCommand the controller cannot use, with its value.
+
+    None when the message is usable: one stance flag and one foot target per leg, a walk
+    state of Fig. 5-3, a load share in [0, 1], finite body motion and foot targets.
+    """
+    if len(msg.stance) != num_legs or len(msg.foot_targets) != num_legs:
+        return (f"stance / foot_targets have {len(msg.stance)} / {len(msg.foot_targets)} "
+                f"entries, the robot has {num_legs} legs")
+    if msg.walk_state not in WalkState._value2member_map_:
+        return f"walk_state = {msg.walk_state} is not a state of Fig. 5-3 (0-6)"
+    if not 0.0 <= msg.load_share_a <= 1.0:
+        return f"load_share_a = {msg.load_share_a} is outside [0, 1]"
+    v = msg.body_velocity
+    for name, value in (("body_velocity.x", v.x), ("body_velocity.y", v.y),
+                        ("yaw_rate", msg.yaw_rate), ("body_height", msg.body_height),
+                        ("body_roll", msg.body_roll), ("body_pitch", msg.body_pitch)):
+        if not math.isfinite(value):
+            return f"{name} = {value} is not finite"
+    for i, p in enumerate(msg.foot_targets):
+        if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(p.z)):
+            return f"foot_targets[{i}] = ({p.x}, {p.y}, {p.z}) is not finite"
+    return None
 
 
 def msg_to_plan(msg: GaitCommand) -> GaitPlan:

@@ -27,7 +27,9 @@ README, "Virtual model control, as built".
 
 from __future__ import annotations
 
+from collections import OrderedDict
 import math
+import time
 
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -47,8 +49,16 @@ from ..core.pendulum_balance import BalanceParams
 from ..core.stance_controller import StanceGains
 from ..core.swing_controller import SwingGains
 from ..core.walking_controller import WalkingController, warm_up_kernels
-from ..msg_conversions import measurement_from_msgs, msg_to_plan, output_to_vmc_state
+from ..msg_conversions import (
+    gait_command_problem,
+    measurement_from_msgs,
+    msg_to_plan,
+    output_to_vmc_state,
+)
 from ..stamp_buffer import StampBuffer
+
+#: Plans held aside for a state not seen yet (gait_callback) [messages].
+UNMATCHED_GAITS = 16
 
 
 def _finite_state(js: JointState, od: Odometry) -> bool:
@@ -98,6 +108,9 @@ class ControllerNode(Node):
             self.create_subscription(JointState, "/hexapod/pendulum", self.pendulum_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)
         self.ticks = 0
+        self.rejected_gaits = 0
+        self.unmatched_gaits: OrderedDict[int, object] = OrderedDict()
+        self.gait_warned: dict[str, float] = {}     # field -> monotonic time of its warning
         self.answered_ns = -1
         self.get_logger().info("controller ready")
 
@@ -108,18 +121,41 @@ class ControllerNode(Node):
         return ns
 
     def joint_callback(self, msg: JointState) -> None:
-        self.try_tick(self._store(self.joints, msg))
+        ns = self._store(self.joints, msg)
+        plan = self.unmatched_gaits.pop(ns, None)   # came before its state (after a reset)
+        if plan is not None:
+            self.gaits.put(ns, plan)
+        self.try_tick(ns)
 
     def odom_callback(self, msg: Odometry) -> None:
         self.try_tick(self._store(self.odoms, msg))
 
     def gait_callback(self, msg: GaitCommand) -> None:
-        # Converted on arrival, while the controller waits for the next state.
-        if len(msg.stance) != len(self.leg_names) or len(msg.foot_targets) != len(self.leg_names):
-            self.get_logger().error("gait command does not match the robot's legs; skipped",
-                                    throttle_duration_sec=1.0)
+        # Checked and converted on arrival, while the controller waits for the next state.
+        # A plan is for a state the controller has (or is about to get): a stamp outside
+        # the joint-state window (an old one, 0, the wall clock) is held aside, bounded,
+        # until a joint state of that stamp comes (time went back: a reset), so it cannot
+        # reset the stored plans.
+        problem = gait_command_problem(msg, len(self.leg_names))
+        ns = stamp_to_ns(msg.header.stamp)
+        newest = self.joints.newest
+        if problem is None and newest >= 0 and abs(ns - newest) > self.joints.keep_ns:
+            self.unmatched_gaits[ns] = msg_to_plan(msg)
+            while len(self.unmatched_gaits) > UNMATCHED_GAITS:
+                self.unmatched_gaits.popitem(last=False)
+            problem = (f"header.stamp = {ns * 1e-9:.6f} s is not within "
+                       f"{self.joints.keep_ns * 1e-9:g} s of the newest joint state "
+                       f"({newest * 1e-9:.6f} s); held until a state of that stamp")
+        if problem is not None:
+            self.rejected_gaits += 1
+            # Throttled per field (the problem's first word), so each kind is reported.
+            field, now = problem.split(" ", 1)[0], time.monotonic()
+            if now - self.gait_warned.get(field, -math.inf) >= 1.0:
+                self.gait_warned[field] = now
+                self.get_logger().warning(f"gait command skipped: {problem} "
+                                          f"({self.rejected_gaits} skipped so far)")
             return
-        self.gaits.put(stamp_to_ns(msg.header.stamp), msg_to_plan(msg))
+        self.gaits.put(ns, msg_to_plan(msg))
         newest = self.joints.newest         # the state waiting for this plan, if any
         if newest >= 0 and newest != self.answered_ns:
             self.try_tick(newest)
