@@ -30,3 +30,5 @@ gait_planner:
     tracking.k_speed: 0.5   # speed per metre beyond the follow distance [m/s / m] [1/s, range [0.0, 20.0]]
     tracking.follow_distance: 0.5   # distance kept to the target [m, range [0.0, 10.0]]
     tracking.max_speed: 0.25   # speed limit while tracking [m/s, range [0.0, 3.0]]
+    schedule.max_ahead: 60.0   # a command stamped further ahead of the newest state is refused (a wall-clock stamp, say) [s, range [0.01, 3600.0]]
+    schedule.max_queued: 10000   # most commands waiting for their time; more are refused [-, range [1, 1000000]]

@@ -43,10 +43,11 @@ def test_controller_yaml_mirrors_declared_gains():
 
 def test_gait_planner_yaml_mirrors_declared_params():
     from hexapod_vmc.core.gait_planner import GaitParams, TrackingParams
+    from hexapod_vmc.nodes.gait_planner_node import ScheduleParams
 
     assert ros_params("gait_planner.yaml", "gait_planner") == {
-        **declared(GaitParams), **declared(TrackingParams, "tracking."), "robot_config": "",
-        "sched_priority": 0}
+        **declared(GaitParams), **declared(TrackingParams, "tracking."),
+        **declared(ScheduleParams, "schedule."), "robot_config": "", "sched_priority": 0}
 
 
 def test_robot_config_matches_thesis_numbers():

@@ -11,7 +11,11 @@ Publishes:
 
 Command timing: a WalkCommand with a non-zero header.stamp takes effect at that
 simulation time (commands may be sent ahead; scenario playback uses this to be
-deterministic); a zero stamp, and every /cmd_vel, takes effect at the next state.
+deterministic); a zero stamp, and every /cmd_vel, takes effect at the next state. A stamp
+already past takes effect at the next state, with a warning; one more than
+``schedule.max_ahead`` beyond the newest state (e.g. a wall-clock stamp) is refused with a
+warning, as is a command beyond ``schedule.max_queued`` waiting ones; a simulator reset
+drops the waiting commands of the old run.
 Commands are limited to the documented ranges (a warning says so); a non-finite command
 is rejected with a warning; with no command for ``command_timeout`` the robot stops and
 stands. Every GaitParams field is a parameter (``ros2 param set`` works; out-of-range
@@ -21,6 +25,7 @@ values are refused with the reason).
 from __future__ import annotations
 
 import bisect
+from dataclasses import dataclass
 import math
 
 from geometry_msgs.msg import PointStamped, Twist
@@ -30,6 +35,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from hexapod_common.conversions import stamp_to_ns
+from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros.node_main import run_node, uses_events_executor
 from hexapod_common.ros.params import READ_ONLY, declare_config, update_config
@@ -44,6 +50,17 @@ from ..msg_conversions import measurement_from_msgs, plan_to_msg
 from ..stamp_buffer import StampBuffer
 
 
+@dataclass(frozen=True)
+class ScheduleParams:
+    """How far ahead walk commands may be scheduled (read at start-up)."""
+
+    max_ahead: float = param(60.0, "s", 0.01, 3600.0,
+                             doc="a command stamped further ahead of the newest state is "
+                                 "refused (a wall-clock stamp, say)")
+    max_queued: int = param(10000, "-", 1, 1000000,
+                            doc="most commands waiting for their time; more are refused")
+
+
 class GaitPlannerNode(Node):
     def __init__(self) -> None:
         super().__init__("gait_planner")
@@ -53,6 +70,7 @@ class GaitPlannerNode(Node):
         robot = load_robot_config(self.get_parameter("robot_config").value or None)
         params = declare_config(self, GaitParams)
         tracking = declare_config(self, TrackingParams, prefix="tracking.")
+        self.schedule = declare_config(self, ScheduleParams, prefix="schedule.", read_only=True)
         self.planner = GaitPlanner(robot, params, tracking)
         warm_up_kernels(robot)      # compiled kernels loaded now, not in the first tick
         self.leg_names = list(robot.leg_names)
@@ -95,6 +113,28 @@ class GaitPlannerNode(Node):
                 f"{src} limited to speed {limited[0]:.3f} m/s, turn rate {limited[2]:.3f} "
                 f"rad/s (max_speed {self.planner.params.max_speed}, max_turn_rate "
                 f"{self.planner.params.max_turn_rate})", throttle_duration_sec=2.0)
+        newest = max(self.last_ns, self.pending.newest)
+        if stamp_ns > 0 and newest >= 0:
+            if stamp_ns <= self.last_ns:
+                # Its state is planned already: it takes effect at the next one (after the
+                # commands applied so far, before those scheduled later).
+                if self.last_ns - stamp_ns > 100_000_000:
+                    self.get_logger().warning(
+                        f"{src} stamped {stamp_ns * 1e-9:.3f} s, "
+                        f"{(self.last_ns - stamp_ns) * 1e-9:.3f} s before the last planned "
+                        f"state: applied at the next state", throttle_duration_sec=2.0)
+                stamp_ns = self.last_ns + 1
+            elif stamp_ns - newest > self.schedule.max_ahead * 1e9:
+                self.get_logger().warning(
+                    f"rejected {src}: header.stamp = {stamp_ns * 1e-9:.3f} s is more than "
+                    f"schedule.max_ahead = {self.schedule.max_ahead} s after the newest state "
+                    f"({newest * 1e-9:.3f} s); stamp with simulation time, or 0 for now",
+                    throttle_duration_sec=2.0)
+                return
+        if len(self.queue) >= self.schedule.max_queued:
+            self.get_logger().warning(f"rejected {src}: {len(self.queue)} commands wait already "
+                                      f"(schedule.max_queued)", throttle_duration_sec=2.0)
+            return
         self.seq += 1
         bisect.insort(self.queue, (stamp_ns, self.seq, (speed, heading, turn)))
 
@@ -201,6 +241,8 @@ class GaitPlannerNode(Node):
             return
         if ns < self.last_ns:
             self.planner.reset(ns * 1e-9)       # the simulation was reset
+            # Commands scheduled for the old run's future; the ones to apply now stay.
+            self.queue = [c for c in self.queue if c[0] == 0]
         self.last_ns = ns
         if len(js.position) != 3 * len(self.leg_names) or len(contact) != len(self.leg_names):
             self.get_logger().error(f"state with {len(js.position)} joints / {len(contact)} "

@@ -1,0 +1,75 @@
+"""The gait planner node's command schedule, driven in-process (deterministic).
+
+A walk command stamped far ahead of simulation time (a wall-clock stamp) is refused, one
+whose state is planned already takes effect at the next state, the schedule is bounded,
+and a simulator reset drops the commands scheduled in the old run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from hexapod_common.robot_config import RobotConfig  # noqa: E402
+from hexapod_msgs.msg import WalkCommand  # noqa: E402
+from hexapod_vmc.nodes.gait_planner_node import GaitPlannerNode  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def command(speed: float, stamp_s: float) -> WalkCommand:
+    msg = WalkCommand(speed=speed)
+    ns = int(round(stamp_s * 1e9))
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    return msg
+
+
+def state(stamp_s: float) -> JointState:
+    import numpy as np
+
+    from hexapod_common.kinematics import LegKinematics
+
+    robot = RobotConfig()
+    q = LegKinematics.from_config(robot).inverse(np.array(robot.nominal_foot_positions))
+    msg = JointState(position=q.reshape(-1).tolist(), velocity=[0.0] * q.size)
+    ns = int(round(stamp_s * 1e9))
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    return msg
+
+
+@pytest.fixture()
+def planner_node(ros_node):
+    node = GaitPlannerNode()
+    yield node
+    node.destroy_node()
+
+
+def test_wall_clock_stamps_are_refused_and_late_ones_apply_at_the_next_state(planner_node):
+    node = planner_node
+    node.plan(state(2.0), [True] * 6)                    # a state at 2 s is planned
+    node.walk_callback(command(0.3, 1_797_000_000.0))    # a wall-clock stamp
+    assert node.queue == []
+    node.walk_callback(command(0.25, 61.0))              # 59 s ahead: within max_ahead
+    node.walk_callback(command(0.2, 1.0))                # its state is past
+    stamps = [c[0] for c in node.queue]
+    assert stamps == [2_000_000_001, 61_000_000_000]     # next state first, then the 61 s
+    node.plan(state(2.002), [True] * 6)
+    assert node.planner.command[0] == pytest.approx(0.2)
+    assert [c[0] for c in node.queue] == [61_000_000_000]
+
+
+def test_the_schedule_is_bounded_and_a_reset_drops_the_old_run(planner_node):
+    node = planner_node
+    node.schedule = dataclasses.replace(node.schedule, max_queued=5)
+    node.plan(state(1.0), [True] * 6)
+    for k in range(10):
+        node.walk_callback(command(0.1, 2.0 + k))
+    assert len(node.queue) == 5
+    node.walk_callback(command(0.3, 0.0))                # stamp 0: at the next state
+    assert len(node.queue) == 5                          # the bound holds for it too
+    node.plan(state(0.0), [True] * 6)                    # time went back: a reset
+    assert node.queue == []
