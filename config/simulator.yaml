@@ -30,6 +30,11 @@ simulator:
     contacts_rate_hz: 500.0    # /hexapod/foot_contacts rate [Hz]; divides the control rate
     max_sim_time: 0.0          # stop after this much simulated time [s]; 0 = never
     start_subscribers: []      # hold the first state until e.g. ["/odom:2"] are matched
+    max_push_force: 500.0      # a /hexapod/push with a larger force is refused [N]
+    max_push_torque: 100.0     # a /hexapod/push with a larger torque is refused [N*m]
+    max_push_duration: 10.0    # a /hexapod/push lasting longer is refused [s]
+    max_push_ahead: 3600.0     # a push stamped further ahead of the simulation time is refused [s]
+    max_pending_pushes: 1000   # most pushes waiting for their time; more are refused
     robot_config: ""           # robot description YAML; empty = built-in (= config/robot.yaml)
-    model_path: ""             # MJCF file; empty = packaged hexapod_sim/models/hexapod.xml
+    model_path: ""             # MJCF file; empty = hexapod_common's packaged models/hexapod.xml
     sched_priority: 0  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling (needs CAP_SYS_NICE)

@@ -236,6 +236,16 @@ def test_reset_push_pendulum_and_target_over_ros(tmp_path, probe, ros_node):
         push_pub.publish(push)
         assert spin_until(ros_node, lambda: seen["odom"] is not None
                           and seen["odom"].pose.pose.position.y > 0.005, 60), log.read_text()
+        # Pushes beyond the declared bounds are refused with the reason (a 1e6 N push made
+        # MuJoCo diverge and reset time), and so is one stamped with the wall clock.
+        for force, duration, sec in ((1e6, 0.1, 0), (1e30, 0.1, 0), (40.0, 1e5, 0),
+                                     (40.0, 0.05, 1_797_000_000)):
+            bad = BodyPush(duration=duration)
+            bad.force.y = force
+            bad.header.stamp.sec = sec
+            push_pub.publish(bad)
+        assert spin_until(ros_node, lambda: probe.diag.get("rejected_pushes") == "4", 60), (
+            probe.diag, log.read_text()[-3000:])
         # Reset: back to the initial pose (at the origin, time 0).
         client = ros_node.create_client(Trigger, "/hexapod/reset")
         assert client.wait_for_service(timeout_sec=30)
@@ -250,4 +260,8 @@ def test_reset_push_pendulum_and_target_over_ros(tmp_path, probe, ros_node):
         for s in subs:
             ros_node.destroy_subscription(s)
         ros_node.destroy_publisher(push_pub)
-    assert "push at t = " in log.read_text()
+    text = log.read_text()
+    assert "push at t = " in text
+    for reason in ("|force| = 1e+06 N > max_push_force = 500.0 N",
+                   "> max_push_duration = 10.0 s", "more than max_push_ahead = 3600.0 s"):
+        assert reason in text, text[-3000:]

@@ -46,7 +46,7 @@ from std_srvs.srv import Trigger
 from hexapod_common.conversions import ns_to_stamp, quat_wxyz_to_xyzw, stamp_to_ns
 from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
-from hexapod_common.ros.node_main import log_final, run_node
+from hexapod_common.ros.node_main import KeyedThrottle, log_final, run_node
 from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
@@ -76,6 +76,17 @@ class SimNodeConfig:
     start_subscribers: tuple = param((), "-",
                                      doc="hold the first state until these topics have "
                                          "subscribers, as 'topic:count' (e.g. '/odom:2')")
+    max_push_force: float = param(500.0, "N", 0.0, 1e5,
+                                  doc="a /hexapod/push with a larger force is refused")
+    max_push_torque: float = param(100.0, "N*m", 0.0, 1e5,
+                                   doc="a /hexapod/push with a larger torque is refused")
+    max_push_duration: float = param(10.0, "s", 0.0, 1e4,
+                                     doc="a /hexapod/push lasting longer is refused")
+    max_push_ahead: float = param(3600.0, "s", 0.0, 1e7,
+                                  doc="a /hexapod/push stamped further ahead of the "
+                                      "simulation time is refused (a wall-clock stamp)")
+    max_pending_pushes: int = param(1000, "-", 1, 1000000,
+                                    doc="most pushes waiting for their time; more are refused")
 
 
 def _divider(name: str, rate: float, control_rate: float) -> int:
@@ -134,7 +145,7 @@ class SimulatorNode(Node):
         self.create_service(Trigger, "/hexapod/reset", self.reset_callback)
 
         self.counts = dict(ticks=0, commands=0, rejected=0, late=0, missing=0, stale=0,
-                           watchdog_ticks=0)
+                           watchdog_ticks=0, rejected_pushes=0)
         self.watchdog_engaged = False
         self.latest_cmd: np.ndarray | None = None
         self.latest_cmd_stamp = -1
@@ -144,6 +155,7 @@ class SimulatorNode(Node):
         self.last_publish_wall = time.monotonic()
         self.state_stamp_ns = 0
         self.pushes: list[tuple] = []
+        self.push_warned = KeyedThrottle(1.0)       # one report per kind of bad push a second
         self.done = False
 
         self.waits = []
@@ -278,12 +290,30 @@ class SimulatorNode(Node):
         force = [msg.force.x, msg.force.y, msg.force.z]
         torque = [msg.torque.x, msg.torque.y, msg.torque.z]
         values = force + torque + [msg.duration]
+        c, ns = self.cfg, stamp_to_ns(msg.header.stamp)
+        problem = None
         if not all(math.isfinite(v) for v in values) or msg.duration <= 0:
-            self.get_logger().error(f"rejected push: force {force}, torque {torque}, duration "
-                                    f"{msg.duration} (finite values and duration > 0 needed)",
-                                    throttle_duration_sec=1.0)
+            problem = "finite values and duration > 0 needed"
+        elif math.hypot(*force) > c.max_push_force:
+            problem = f"|force| = {math.hypot(*force):g} N > max_push_force = {c.max_push_force} N"
+        elif math.hypot(*torque) > c.max_push_torque:
+            problem = (f"|torque| = {math.hypot(*torque):g} N*m > max_push_torque = "
+                       f"{c.max_push_torque} N*m")
+        elif msg.duration > c.max_push_duration:
+            problem = f"duration {msg.duration} s > max_push_duration = {c.max_push_duration} s"
+        elif (ns - self.state_stamp_ns) * 1e-9 > c.max_push_ahead:
+            problem = (f"header.stamp = {ns * 1e-9:.3f} s is more than max_push_ahead = "
+                       f"{c.max_push_ahead} s after the simulation time "
+                       f"{self.state_stamp_ns * 1e-9:.3f} s")
+        elif len(self.pushes) >= c.max_pending_pushes:
+            problem = f"{len(self.pushes)} pushes wait already (max_pending_pushes)"
+        if problem is not None:
+            self.counts["rejected_pushes"] += 1
+            if self.push_warned.ready(problem.split(" ", 1)[0]):
+                self.get_logger().error(f"rejected push: force {force} N, torque {torque} N*m, "
+                                        f"duration {msg.duration} s: {problem}")
             return
-        self.pushes.append((stamp_to_ns(msg.header.stamp), force, torque, msg.duration))
+        self.pushes.append((ns, force, torque, msg.duration))
         self.pushes.sort(key=lambda p: p[0])
 
     def start_due_pushes(self) -> None:
@@ -296,6 +326,7 @@ class SimulatorNode(Node):
     def reset_callback(self, request, response):
         self.sim.reset()
         self.latest_cmd = None
+        self.pushes.clear()             # scheduled in the run that ended
         self.publish_state()
         response.success = True
         response.message = "reset to the initial pose"

@@ -18,9 +18,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 import gc
+import math
 import os
 import signal
 import sys
+import time
 
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 import rclpy
@@ -165,3 +167,23 @@ def log_final(node: Node, text: str) -> None:
         node.get_logger().info(text)
     else:
         print(f"[INFO] [{node.get_name()}]: {text}", file=sys.stderr, flush=True)
+
+
+class KeyedThrottle:
+    """Allow at most one report per key and ``period`` [s] (wall time).
+
+    Each kind of problem is then reported, although another kind fills the same log
+    call's throttle.
+    """
+
+    def __init__(self, period: float = 1.0) -> None:
+        self.period = period
+        self.last: dict[str, float] = {}
+
+    def ready(self, key: str) -> bool:
+        """Tell whether a report under ``key`` is due now (and count it as made)."""
+        now = time.monotonic()
+        if now - self.last.get(key, -math.inf) < self.period:
+            return False
+        self.last[key] = now
+        return True

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 from collections import OrderedDict
 import math
-import time
 
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -39,7 +38,7 @@ from sensor_msgs.msg import JointState
 
 from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.robot_config import load_robot_config
-from hexapod_common.ros.node_main import run_node
+from hexapod_common.ros.node_main import KeyedThrottle, run_node
 from hexapod_common.ros.params import READ_ONLY, declare_config, update_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
@@ -110,7 +109,7 @@ class ControllerNode(Node):
         self.ticks = 0
         self.rejected_gaits = 0
         self.unmatched_gaits: OrderedDict[int, object] = OrderedDict()
-        self.gait_warned: dict[str, float] = {}     # field -> monotonic time of its warning
+        self.gait_warned = KeyedThrottle(1.0)
         self.answered_ns = -1
         self.get_logger().info("controller ready")
 
@@ -149,9 +148,7 @@ class ControllerNode(Node):
         if problem is not None:
             self.rejected_gaits += 1
             # Throttled per field (the problem's first word), so each kind is reported.
-            field, now = problem.split(" ", 1)[0], time.monotonic()
-            if now - self.gait_warned.get(field, -math.inf) >= 1.0:
-                self.gait_warned[field] = now
+            if self.gait_warned.ready(problem.split(" ", 1)[0]):
                 self.get_logger().warning(f"gait command skipped: {problem} "
                                           f"({self.rejected_gaits} skipped so far)")
             return
