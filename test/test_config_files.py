@@ -70,6 +70,23 @@ def test_bad_robot_file_names_the_key(tmp_path):
         load_robot_config(bad)
 
 
+@pytest.mark.parametrize("text, message", [
+    # A quoted number is text: it would skip the range check.
+    ('robot:\n  torque_limit: "1e9"\n', r"'torque_limit' = '1e9' must be a number"),
+    ('robot:\n  thigh_length: "0.1"\n', r"'thigh_length' = '0.1' must be a number"),
+    ("robot:\n  torque_limit: true\n", r"'torque_limit' = True must be a number"),
+    ("thigh_length: 0.1\n", r"the one key 'robot', got \['thigh_length'\]"),
+    ("robot: {thigh_length: [}\n", r"robot.yaml: not valid YAML"),
+])
+def test_bad_robot_file_is_refused_naming_file_and_key(tmp_path, text, message):
+    bad = tmp_path / "robot.yaml"
+    bad.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        load_robot_config(bad)
+    with pytest.raises(ValueError, match=r"missing.yaml: cannot read: No such file"):
+        load_robot_config(tmp_path / "missing.yaml")
+
+
 def test_simulator_yaml_mirrors_declared_defaults():
     from hexapod_sim.simulator import SimConfig
     from hexapod_sim.simulator_node import SimNodeConfig

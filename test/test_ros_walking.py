@@ -283,3 +283,16 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
             assert a == b, where
     assert ros_m.pop("late_commands") == 0
     compare(inp_m, ros_m)
+
+
+@pytest.mark.parametrize("params, message", [
+    ({"sync_tolerance": -1.0}, "parameter 'sync_tolerance'"),
+    ({"robot_config": "/nonexistent/robot.yaml"}, "robot.yaml: cannot read"),
+])
+def test_bad_controller_parameter_stops_start_up_with_its_name(tmp_path, params, message):
+    import subprocess
+
+    proc = subprocess.run([executable("controller"), *ros_args(params)], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr

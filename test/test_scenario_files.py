@@ -51,6 +51,8 @@ def write(tmp_path, text: str) -> Path:
      r"bad.yaml:5: 'simulator': simulator.: unknown key\(s\) \['frictoin'\]"),
     ("duration: 5\ntimeline:\n  - {t: 0}\nsimulator: {friction: 9.0}\n",
      r"bad.yaml:4: 'simulator': parameter 'simulator.friction' = 9.0 is outside its range"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\nplanner: {max_speed: fast}\n",
+     r"bad.yaml:4: 'planner': parameter 'planner.max_speed' = 'fast' must be a number"),
     ("duration: 5\ntimeline:\n  - {t: 0}\nplanner: {stance_time: -1.0}\n",
      r"bad.yaml:4: 'planner': parameter 'planner.stance_time' = -1.0 is outside its range"),
     ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n"

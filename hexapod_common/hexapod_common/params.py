@@ -51,6 +51,27 @@ def validate(obj: Any, prefix: str = "") -> None:
             check_value(name, value, f.metadata["lo"], f.metadata["hi"])
 
 
+def _check_type(name: str, value: Any, default: Any) -> None:
+    """Raise ValueError unless ``value`` is of its default's kind.
+
+    A quoted number in a YAML file is text, and text would skip the range check.
+    """
+    if isinstance(default, bool):
+        ok, what = isinstance(value, bool), "true or false"
+    elif isinstance(default, int):
+        ok, what = isinstance(value, int) and not isinstance(value, bool), "an integer"
+    elif isinstance(default, float):
+        ok, what = isinstance(value, (int, float)) and not isinstance(value, bool), "a number"
+    elif isinstance(default, str):
+        ok, what = isinstance(value, str), "text"
+    elif isinstance(default, tuple):
+        ok, what = isinstance(value, (tuple, list)), "a list"
+    else:
+        return
+    if not ok:
+        raise ValueError(f"parameter '{name}' = {value!r} must be {what}")
+
+
 def from_mapping(cls: type[T], data: Mapping[str, Any] | None, where: str = "") -> T:
     """Build dataclass ``cls`` from a mapping; unknown keys raise ValueError by name."""
     data = dict(data or {})
@@ -69,6 +90,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any] | None, where: str = "") 
             value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
         elif isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
+        _check_type(f"{where}{name}", value, default)
         kwargs[name] = value
     obj = cls(**kwargs)
     validate(obj, prefix=where)

@@ -119,21 +119,36 @@ class RobotConfig:
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping.
+
+    Raises:
+        ValueError: naming the file, when it is missing, unreadable or not a YAML mapping.
+    """
     import yaml
 
-    with open(path) as f:
-        data = yaml.safe_load(f) or {}
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = yaml.safe_load(f) or {}
+    except OSError as err:
+        raise ValueError(f"{path}: cannot read: {err.strerror or err}") from None
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{path}: not UTF-8 text: {err}") from None
+    except yaml.YAMLError as err:
+        raise ValueError(f"{path}: not valid YAML: {err}") from None
     if not isinstance(data, dict):
         raise ValueError(f"{path}: top level must be a mapping, got {type(data).__name__}")
     return data
 
 
 def load_robot_config(path: str | Path | None = None) -> RobotConfig:
-    """RobotConfig from ``path`` (key ``robot``), or the defaults when path is None."""
+    """Return the RobotConfig of ``path`` (key ``robot``), or the defaults when None."""
     if path is None:
         return RobotConfig()
     data = load_yaml(path)
+    if set(data) != {"robot"}:
+        raise ValueError(f"{path}: the top level must hold the one key 'robot', got "
+                         f"{sorted(data)}")
     try:
-        return from_mapping(RobotConfig, data.get("robot", {}))
+        return from_mapping(RobotConfig, data["robot"])
     except (TypeError, ValueError) as err:
         raise ValueError(f"{path}: robot: {err}") from None

@@ -33,6 +33,7 @@ import math
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -78,10 +79,15 @@ class ControllerNode(Node):
         self.stance_gains = declare_config(self, StanceGains, prefix="stance.")
         self.swing_gains = declare_config(self, SwingGains, prefix="swing.")
         self.balance = declare_config(self, BalanceParams, prefix="balance.", read_only=True)
-        self.declare_parameter("sync_tolerance", 0.0, ParameterDescriptor(
-            description="largest age difference of odometry accepted for a state [s, range "
-                        "[0, 1]]; 0 = exact stamps (lockstep)" + READ_ONLY, read_only=True,
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)]))
+        try:
+            self.declare_parameter("sync_tolerance", 0.0, ParameterDescriptor(
+                description="largest age difference of odometry accepted for a state [s, "
+                            "range [0, 1]]; 0 = exact stamps (lockstep)" + READ_ONLY,
+                read_only=True, floating_point_range=[
+                    FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)]))
+        except (InvalidParameterValueException, InvalidParameterTypeException) as err:
+            raise ValueError(f"parameter 'sync_tolerance': {err} (a number of seconds in "
+                             "[0, 1])") from None
         self.tolerance_ns = int(self.get_parameter("sync_tolerance").value * 1e9)
         self.controller = WalkingController(robot, self.stance_gains, self.swing_gains,
                                             self.balance)
