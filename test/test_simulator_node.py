@@ -163,6 +163,29 @@ def test_watchdog_engages_and_releases(tmp_path, probe, ros_node):
     assert "watchdog engaged" in text and "watchdog released" in text
 
 
+@pytest.mark.parametrize("pacing", ["realtime", "lockstep"])
+def test_use_sim_time_does_not_stop_the_clock_it_drives(tmp_path, probe, ros_node, pacing):
+    """With use_sim_time the simulator still steps and publishes /clock.
+
+    Its timers run on the wall clock: they would otherwise wait for the clock they drive.
+    No torques are sent here, so the watchdog steps it.
+    """
+    from rosgraph_msgs.msg import Clock
+
+    clocks = []
+    sub = ros_node.create_subscription(Clock, "/clock", lambda m: clocks.append(
+        m.clock.sec + m.clock.nanosec * 1e-9), 10)
+    proc, log = start_sim(tmp_path, pacing=pacing, use_sim_time="true",
+                          watchdog_timeout=0.05)
+    try:
+        assert spin_until(ros_node, lambda: clocks and clocks[-1] >= 0.2, 60), log.read_text()
+        assert proc.poll() is None
+    finally:
+        stop(proc)
+        ros_node.destroy_subscription(sub)
+    assert clocks == sorted(clocks)
+
+
 def test_realtime_publishes_at_the_configured_rates(tmp_path, probe, ros_node):
     proc, log = start_sim(tmp_path, pacing="realtime", odom_rate_hz=100.0,
                           contacts_rate_hz=250.0, watchdog_timeout=60.0)

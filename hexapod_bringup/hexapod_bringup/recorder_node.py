@@ -24,6 +24,7 @@ from pathlib import Path
 import time
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -108,8 +109,11 @@ class RecorderNode(Node):
                               reliability=ReliabilityPolicy.RELIABLE)
         self.pending = set(self.topics)
         self.subscribe_known()
-        self.create_timer(0.5, self.subscribe_known)
-        self.create_timer(0.5, self.bag.flush)
+        # Wall-clock timers: with use_sim_time they must not wait for /clock, which may
+        # start only once this recorder has subscribed.
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.5, self.subscribe_known, clock=wall)
+        self.create_timer(0.5, self.bag.flush, clock=wall)
         self.get_logger().info(f"recording {len(self.topics)} topics to {self.bag.path}")
 
     def subscribe_known(self) -> None:

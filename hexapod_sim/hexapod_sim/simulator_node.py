@@ -37,6 +37,8 @@ from geometry_msgs.msg import Point, PointStamped, Vector3
 from nav_msgs.msg import Odometry
 import numpy as np
 import rclpy
+from rclpy.clock import Clock as TimerClock
+from rclpy.clock import ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -175,16 +177,19 @@ class SimulatorNode(Node):
                                  f"'topic:count' with topic one of {sorted(topics)}")
             self.waits.append((topics[topic], topic, int(count)))
         self.started = not self.waits
+        # The simulator drives /clock: its timers run on the steady wall clock, also with
+        # use_sim_time (they would otherwise wait for the clock they drive).
+        wall = TimerClock(clock_type=ClockType.STEADY_TIME)
         if self.started:
             self.publish_state()
         else:
-            self.create_timer(0.02, self.start_timer_callback)
+            self.create_timer(0.02, self.start_timer_callback, clock=wall)
         if self.cfg.pacing == "lockstep":
             self.create_timer(min(self.cfg.republish_period, self.cfg.watchdog_timeout / 2),
-                              self.lockstep_timer_callback)
+                              self.lockstep_timer_callback, clock=wall)
         else:
-            self.create_timer(sim_cfg.control_period, self.realtime_tick_callback)
-        self.create_timer(1.0, self.publish_diagnostics)
+            self.create_timer(sim_cfg.control_period, self.realtime_tick_callback, clock=wall)
+        self.create_timer(1.0, self.publish_diagnostics, clock=wall)
         self.get_logger().info(
             f"simulator ready: {self.cfg.pacing}, control {control_rate:g} Hz, physics "
             f"{1.0 / sim_cfg.timestep:g} Hz, pendulum={sim_cfg.pendulum}, "
