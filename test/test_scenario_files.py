@@ -59,10 +59,53 @@ def write(tmp_path, text: str) -> Path:
      "  pushes: [{t: 1, force: [1, 2], duration: 0.1}]\n",
      r"bad.yaml:5: 'options.pushes\[0\].force': must be a list of 3 numbers"),
     ("timeline:\n  - {t: 0}\n", r"bad.yaml:1: 'duration': is required"),
+    # Found by a hostile-but-fair user: each used to crash, write elsewhere or pass silently.
+    ("duration: 1.0\nsettle_time: 1.5\ntimeline:\n  - {t: 0}\n",
+     r"bad.yaml:2: 'settle_time': 1.5 s leaves nothing to measure in a duration of 1.0 s"),
+    ("name: ../../x\nduration: 5\ntimeline:\n  - {t: 0}\n",
+     r"bad.yaml:1: 'name': '../../x' must be letters, digits"),
+    ("duration: 5\nduration: 6\ntimeline:\n  - {t: 0}\n",
+     r"bad.yaml:2: 'duration': appears twice \(first on line 1\)"),
+    ("duration: 5\ntimeline:\n  - {t: 0, speed: 5.0}\n",
+     r"'timeline\[0\].speed': 5.0 is beyond the planner's limit 0.8"),
+    ("duration: 5\ntimeline:\n  - {t: 0, heading: 90}\n",
+     r"'timeline\[0\].heading': 90.0 is beyond \+-2 pi: headings are in radians"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\n  - {t: 7, speed: 0.2}\n",
+     r"bad.yaml:4: 'timeline\[1\].t': 7.0 s is not before the end"),
+    ("duration: 5\ntimeline:\n  - {t: 0, speed: {ramp_to: -5.0, over: 1.0}}\n",
+     r"'timeline\[0\].speed': must be >= 0"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n"
+     "  pushes: [{t: 9, force: [0, 20, 0], duration: 0.1}]\n",
+     r"'options.pushes\[0\].t': 9.0 s is not before the end"),
 ])
 def test_bad_scenario_names_line_and_key(tmp_path, text, message):
     with pytest.raises(ScenarioError, match=message):
         load_scenario(write(tmp_path, text))
+
+
+def test_a_number_in_exponent_form_is_a_number(tmp_path):
+    """YAML 1.1 reads 1.0e12 (no sign in the exponent) as text; here it is a number."""
+    sc = load_scenario(write(tmp_path, "duration: 1.0e1\ntimeline:\n  - {t: 0}\n"))
+    assert sc.duration == 10.0
+
+
+def test_an_unwritable_out_folder_stops_the_run_before_it_starts(tmp_path, capsys):
+    from hexapod_bringup.scenario.cli import main
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    code = main(["run", str(SCENARIOS[0]), "--out", str(blocker / "results"), "--quiet"])
+    assert code == 2
+    assert "--out" in capsys.readouterr().err and not (blocker.parent / "results").exists()
+
+
+def test_unreadable_files_are_named(tmp_path):
+    with pytest.raises(ScenarioError, match=r": cannot read: Is a directory"):
+        load_scenario(tmp_path)
+    bad = tmp_path / "latin1.yaml"
+    bad.write_bytes("name: caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ScenarioError, match=r"latin1.yaml: not UTF-8 text"):
+        load_scenario(bad)
 
 
 def test_timeline_steps_ramps_and_sines(tmp_path):
@@ -101,7 +144,7 @@ planner: {accel_limit: 0.2}
     assert sc.simulator == SimConfig(friction=0.6, pendulum=True,
                                      terrain_boxes=((1.0, 0.0, 0.0, 0.1, 0.5, 0.01),))
     assert sc.planner == GaitParams(accel_limit=0.2)
-    assert load_scenario(write(tmp_path, "duration: 1\ntimeline:\n  - {t: 0}\n")).planner == \
+    assert load_scenario(write(tmp_path, "duration: 2\ntimeline:\n  - {t: 0}\n")).planner == \
         GaitParams()
 
 

@@ -44,6 +44,25 @@ def scenario_files(args) -> list[Path]:
     return files
 
 
+def writable_folder_problem(folder: Path) -> str | None:
+    """Say why results cannot be written under ``folder``, or None when they can.
+
+    Checked before a run, so that it is not found only after it.
+    """
+    import os
+    import tempfile
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as err:
+        return err.strerror or str(err)
+    if not os.access(folder, os.W_OK):
+        return "not writable"
+    return None
+
+
 def run(args) -> int:
     scenarios = []
     for f in scenario_files(args):
@@ -53,6 +72,10 @@ def run(args) -> int:
             print(f"hexapod_scenario: {err}", file=sys.stderr)
             return 2
     out_root = Path(args.out)
+    problem = writable_folder_problem(out_root)
+    if problem:
+        print(f"hexapod_scenario: --out {out_root}: {problem}", file=sys.stderr)
+        return 2
     failed = 0
     for sc in scenarios:
         out = out_root if (args.flat and len(scenarios) == 1) else out_root / sc.name

@@ -2,11 +2,12 @@
 
 Format (every key documented; unknown keys are errors)::
 
-    name: fig6_2_straight_steps        # identifier (default: the file name)
+    name: fig6_2_straight_steps        # identifier (default: the file name); letters,
+                                       #   digits, _ - . (it names the results folder)
     description: Thesis Fig. 6-2 ...   # free text
     duration: 12.0                     # [s] > 0, simulated time
-    settle_time: 1.5                   # [s] >= 0: errors are measured from this long
-                                       #   after the start of each segment
+    settle_time: 1.5                   # [s] >= 0, < duration: errors are measured from
+                                       #   this long after the start of each segment
     expect: {...}                      # optional: the thesis' reported values (report)
     timeline:                          # segments, in time order; each holds from t
       - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
@@ -30,7 +31,10 @@ is a number (a :class:`Step`), ``{ramp_to: v, over: T}`` (a :class:`Ramp` from t
 at the segment start to v in T seconds, then held) or ``{sine: {amplitude, frequency,
 offset, phase}}`` (a :class:`Sine`: offset + amplitude * sin(2 pi frequency (t -
 t_segment) + phase); offset defaults to the value at the segment start). An input a
-segment does not set keeps following its last setting.
+segment does not set keeps following its last setting. Segments and pushes start before
+``duration``; speeds and turn rates stay within the planner's ``max_speed`` and
+``max_turn_rate`` (no silent limiting); headings are radians within +-2 pi; a key may
+appear once.
 
 The ``simulator`` and ``planner`` sections are read by the parameters' own declarations
 (``hexapod_common.params.from_mapping``), the ones the nodes declare their ROS
@@ -43,6 +47,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
+import re
 from typing import Any
 
 import yaml
@@ -52,6 +57,8 @@ from hexapod_sim.simulator import SimConfig
 from hexapod_vmc.core.gait_planner import GaitParams
 
 INPUTS = ("speed", "heading", "turn_rate")
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
+_YAML12_FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
 TOP_KEYS = {"name", "description", "duration", "settle_time", "timeline", "options",
             "expect", "simulator", "planner"}
 OPTION_KEYS = {"balance", "track", "pushes"}
@@ -197,6 +204,9 @@ def _mapping(path: str, node, key: str) -> dict:
     for k, v in node.value:
         if not isinstance(k, yaml.ScalarNode):
             raise _err(path, k, key, "keys must be plain names")
+        if k.value in out:
+            raise _err(path, k, f"{key}.{k.value}" if key != "<top>" else k.value,
+                       f"appears twice (first on line {out[k.value][0].start_mark.line + 1})")
         out[k.value] = (k, v)
     return out
 
@@ -204,7 +214,10 @@ def _mapping(path: str, node, key: str) -> dict:
 def _scalar(path: str, node, key: str):
     if not isinstance(node, yaml.ScalarNode):
         raise _err(path, node, key, "must be a single value")
-    return yaml.safe_load(yaml.serialize(node))
+    value = yaml.safe_load(yaml.serialize(node))
+    if isinstance(value, str) and node.style is None and _YAML12_FLOAT.fullmatch(value):
+        return float(value)             # YAML 1.1 reads 1.0e12 (no exponent sign) as text
+    return value
 
 
 def _number(path: str, node, key: str, lo: float | None = None, hi: float | None = None,
@@ -267,8 +280,12 @@ def load_scenario(path: str | Path) -> Scenario:
     """Parse and validate a scenario file; raises ScenarioError naming file, line and key."""
     path = str(path)
     try:
-        with open(path) as f:
+        with open(path, encoding="utf-8") as f:
             root = yaml.compose(f)
+    except OSError as err:
+        raise ScenarioError(f"{path}: cannot read: {err.strerror or err}") from None
+    except UnicodeDecodeError as err:
+        raise ScenarioError(f"{path}: not UTF-8 text: {err}") from None
     except yaml.YAMLError as err:
         raise ScenarioError(f"{path}: not valid YAML: {err}") from None
     if root is None:
@@ -283,12 +300,21 @@ def load_scenario(path: str | Path) -> Scenario:
     duration = _number(path, top["duration"][1], "duration", lo=0.0, strict_lo=True)
     settle = (_number(path, top["settle_time"][1], "settle_time", lo=0.0)
               if "settle_time" in top else 1.0)
+    if settle >= duration:
+        node = top["settle_time"][1] if "settle_time" in top else top["duration"][1]
+        raise _err(path, node, "settle_time", f"{settle} s leaves nothing to measure in a "
+                   f"duration of {duration} s")
     name = str(_scalar(path, top["name"][1], "name")) if "name" in top else Path(path).stem
+    if not _NAME.fullmatch(name):
+        raise _err(path, top["name"][1] if "name" in top else root, "name",
+                   f"{name!r} must be letters, digits, '_', '-' or '.' (it names the results "
+                   "folder)")
     desc = str(_scalar(path, top["description"][1], "description")) if "description" in top else ""
     tl_node = top["timeline"][1]
     if not isinstance(tl_node, yaml.SequenceNode) or not tl_node.value:
         raise _err(path, tl_node, "timeline", "must be a non-empty list of segments")
     segments = []
+    steps = []              # (key, input, node, commanded values): checked with the planner
     last_t = -math.inf
     for i, seg_node in enumerate(tl_node.value):
         key = f"timeline[{i}]"
@@ -307,8 +333,18 @@ def load_scenario(path: str | Path) -> Scenario:
             raise _err(path, m["t"][1], f"{key}.t", "the first segment must start at 0")
         last_t = t
         values = {k: _input_value(path, m[k][1], f"{key}.{k}") for k in INPUTS if k in m}
-        if "speed" in values and isinstance(values["speed"], Step) and values["speed"].value < 0:
-            raise _err(path, m["speed"][1], f"{key}.speed", "must be >= 0 (use heading)")
+        if t >= duration:
+            raise _err(path, m["t"][1], f"{key}.t", f"{t} s is not before the end of the "
+                       f"scenario (duration {duration} s)")
+        for k, v in values.items():
+            node = m[k][1]
+            targets = [v.value] if isinstance(v, Step) else [v.to] if isinstance(v, Ramp) else []
+            if k == "speed" and any(x < 0 for x in targets):
+                raise _err(path, node, f"{key}.speed", "must be >= 0 (use heading)")
+            if k == "heading" and any(abs(x) > 2 * math.pi for x in targets):
+                raise _err(path, node, f"{key}.heading", f"{targets[0]} is beyond +-2 pi: "
+                           "headings are in radians")
+            steps.append((key, k, node, targets))
         segments.append(Segment(t, values, seg_node.start_mark.line + 1))
     opts: dict[str, Any] = {}
     if "options" in top:
@@ -344,6 +380,17 @@ def load_scenario(path: str | Path) -> Scenario:
                 opts[k] = tuple(pushes)
     sections = {name: _parameters(path, top, name, cls)
                 for name, cls in (("simulator", SimConfig), ("planner", GaitParams))}
+    limits = {"speed": sections["planner"].max_speed,
+              "turn_rate": sections["planner"].max_turn_rate}
+    for key, k, node, targets in steps:
+        if k in limits and any(abs(x) > limits[k] for x in targets):
+            raise _err(path, node, f"{key}.{k}", f"{targets[0]} is beyond the planner's limit "
+                       f"{limits[k]} (planner.max_{'speed' if k == 'speed' else 'turn_rate'}); "
+                       "the metrics would compare against the limited value")
+    for j, push in enumerate(opts.get("pushes", ())):
+        if push.t >= duration:
+            raise _err(path, top["options"][1], f"options.pushes[{j}].t",
+                       f"{push.t} s is not before the end of the scenario ({duration} s)")
     if opts.get("balance") and not sections["simulator"].pendulum:
         raise _err(path, top["options"][1], "options.balance",
                    "needs the pendulum: set simulator.pendulum: true")
