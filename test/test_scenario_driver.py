@@ -57,6 +57,7 @@ def test_keepalive_stays_well_inside_the_command_timeout(tmp_path):
         path.write_text(textwrap.dedent(f"""
             name: k
             duration: 1.0
+            settle_time: 0.5
             timeline:
               - {{t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}}
             {extra}
