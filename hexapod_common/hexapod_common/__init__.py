@@ -16,7 +16,21 @@ from __future__ import annotations
 from pathlib import Path
 import sys
 
-__all__ = ["share_directory", "config_file"]
+__all__ = ["share_directory", "config_file", "read_text"]
+
+
+def read_text(path: str | Path) -> str:
+    """Return the UTF-8 text of a file.
+
+    Raises:
+        ValueError: naming the file, when it cannot be read or is not UTF-8 text.
+    """
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as err:
+        raise ValueError(f"{path}: cannot read: {err.strerror or err}") from None
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{path}: not UTF-8 text: {err}") from None
 
 
 def share_directory(package: str) -> Path:

@@ -126,13 +126,10 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     """
     import yaml
 
+    from . import read_text
+
     try:
-        with open(path, encoding="utf-8") as f:
-            data = yaml.safe_load(f) or {}
-    except OSError as err:
-        raise ValueError(f"{path}: cannot read: {err.strerror or err}") from None
-    except UnicodeDecodeError as err:
-        raise ValueError(f"{path}: not UTF-8 text: {err}") from None
+        data = yaml.safe_load(read_text(path)) or {}
     except yaml.YAMLError as err:
         raise ValueError(f"{path}: not valid YAML: {err}") from None
     if not isinstance(data, dict):

@@ -52,6 +52,7 @@ from typing import Any
 
 import yaml
 
+from hexapod_common import read_text
 from hexapod_common.params import from_mapping
 from hexapod_sim.simulator import SimConfig
 from hexapod_vmc.core.gait_planner import GaitParams
@@ -280,12 +281,9 @@ def load_scenario(path: str | Path) -> Scenario:
     """Parse and validate a scenario file; raises ScenarioError naming file, line and key."""
     path = str(path)
     try:
-        with open(path, encoding="utf-8") as f:
-            root = yaml.compose(f)
-    except OSError as err:
-        raise ScenarioError(f"{path}: cannot read: {err.strerror or err}") from None
-    except UnicodeDecodeError as err:
-        raise ScenarioError(f"{path}: not UTF-8 text: {err}") from None
+        root = yaml.compose(read_text(path))
+    except ValueError as err:           # read_text: unreadable, not UTF-8
+        raise ScenarioError(str(err)) from None
     except yaml.YAMLError as err:
         raise ScenarioError(f"{path}: not valid YAML: {err}") from None
     if root is None:
