@@ -296,3 +296,34 @@ def test_bad_controller_parameter_stops_start_up_with_its_name(tmp_path, params,
                           text=True, timeout=120)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_a_node_started_from_a_real_time_process_starts_up_under_normal_scheduling(tmp_path):
+    """A node started from a SCHED_FIFO process starts up under normal scheduling.
+
+    A child inherits SCHED_FIFO; the node leaves it before its start-up (the LQR gains,
+    the kernel warm-up: a spinning BLAS pool under SCHED_FIFO starved its own workers).
+    """
+    import os
+    import subprocess
+    import time
+
+    from hexapod_common.ros.node_main import sched_fifo_permitted
+
+    if not sched_fifo_permitted():
+        pytest.skip("SCHED_FIFO is not permitted here (needs CAP_SYS_NICE)")
+    log = tmp_path / "controller.log"
+    with open(log, "w") as out:
+        proc = subprocess.Popen(
+            [executable("controller"), *ros_args({"balance.enabled": "true"})],
+            stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
+            preexec_fn=lambda: os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10)))
+    try:
+        deadline = time.monotonic() + 120
+        while "controller ready" not in log.read_text() and time.monotonic() < deadline:
+            assert proc.poll() is None, log.read_text()
+            time.sleep(0.2)
+        assert "controller ready" in log.read_text(), log.read_text()
+        assert os.sched_getscheduler(proc.pid) == os.SCHED_OTHER
+    finally:
+        stop(proc)

@@ -44,21 +44,10 @@ def _exe(name: str) -> str:
     return str(Path(sys.prefix) / "bin" / name)
 
 
-def _normal_scheduling() -> None:
-    """Start a node process under normal scheduling.
-
-    In a new node process: leave the driver's SCHED_FIFO (a child inherits it), so the node starts
-    up (kernels, LQR gains) under normal scheduling and takes its own ``sched_priority`` only then;
-    a BLAS thread pool that spins while it waits would otherwise starve its own workers at
-    real-time priority.
-    """
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-
-
 def _start(args: list[str], log: Path) -> subprocess.Popen:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     return subprocess.Popen(args, stdout=open(log, "w"), stderr=subprocess.STDOUT, env=env,
-                            start_new_session=True, preexec_fn=_normal_scheduling)
+                            start_new_session=True)
 
 
 def _stop(proc: subprocess.Popen) -> None:

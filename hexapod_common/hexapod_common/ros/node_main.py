@@ -50,6 +50,14 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
 
 
 def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
+    # Start up under normal scheduling even when started from a SCHED_FIFO process (a
+    # child inherits it): a BLAS thread pool that spins while it waits (LQR gains, kernel
+    # warm-up) would otherwise starve its own workers. The node's own sched_priority is
+    # applied once it has started.
+    try:
+        apply_sched_priority(0)
+    except PermissionError:
+        pass                                # nothing to leave: normal scheduling already
     # SIGINT / SIGTERM end the spin loop here, between callbacks, with the ROS context
     # still valid: a callback never publishes into a context that Ctrl-C already shut
     # down, and on_shutdown() can still log and close files.
