@@ -261,13 +261,14 @@ def test_reset_push_pendulum_and_target_over_ros(tmp_path, probe, ros_node):
                           and seen["odom"].pose.pose.position.y > 0.005, 60), log.read_text()
         # Pushes beyond the declared bounds are refused with the reason (a 1e6 N push made
         # MuJoCo diverge and reset time), and so is one stamped with the wall clock.
-        for force, duration, sec in ((1e6, 0.1, 0), (1e30, 0.1, 0), (40.0, 1e5, 0),
-                                     (40.0, 0.05, 1_797_000_000)):
+        for force, torque, duration, sec in ((1e6, 0.0, 0.1, 0), (1e30, 0.0, 0.1, 0),
+                                             (0.0, 1e4, 0.1, 0), (40.0, 0.0, 1e5, 0),
+                                             (40.0, 0.0, 0.05, 1_797_000_000)):
             bad = BodyPush(duration=duration)
-            bad.force.y = force
+            bad.force.y, bad.torque.z = force, torque
             bad.header.stamp.sec = sec
             push_pub.publish(bad)
-        assert spin_until(ros_node, lambda: probe.diag.get("rejected_pushes") == "4", 60), (
+        assert spin_until(ros_node, lambda: probe.diag.get("rejected_pushes") == "5", 60), (
             probe.diag, log.read_text()[-3000:])
         # Reset: back to the initial pose (at the origin, time 0).
         client = ros_node.create_client(Trigger, "/hexapod/reset")
@@ -286,5 +287,6 @@ def test_reset_push_pendulum_and_target_over_ros(tmp_path, probe, ros_node):
     text = log.read_text()
     assert "push at t = " in text
     for reason in ("|force| = 1e+06 N > max_push_force = 500.0 N",
+                   "|torque| = 10000 N*m > max_push_torque = 100.0 N*m",
                    "> max_push_duration = 10.0 s", "more than max_push_ahead = 3600.0 s"):
         assert reason in text, text[-3000:]
