@@ -18,6 +18,7 @@ rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
 from rcl_interfaces.srv import SetParameters  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
 
 from hexapod_msgs.msg import GaitCommand, WalkCommand  # noqa: E402
 
@@ -148,7 +149,10 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
         # Gait commands another node publishes that the controller cannot use (a walk state
         # outside Fig. 5-3, a NaN foot target, a stamp of 0 in the middle of the run) are
         # skipped, logged and counted: the controller stays up and the robot walks on.
-        impostor = ros_node.create_publisher(GaitCommand, "/hexapod/gait_command", 10)
+        impostor = ros_node.create_publisher(GaitCommand, "/hexapod/gait_command", 200)
+        # The controller and this test's own watcher must have matched it first: samples
+        # published before discovery completes reach nobody.
+        assert spin_until(ros_node, lambda: impostor.get_subscription_count() >= 2, 60)
         for _ in range(50):
             for change in ("walk_state", "foot_target", "stamp"):
                 msg = copy.deepcopy(w.gait)
@@ -160,6 +164,7 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
                     msg.header.stamp.sec, msg.header.stamp.nanosec = 0, 0
                 impostor.publish(msg)
             rclpy.spin_once(ros_node, timeout_sec=0.005)
+        assert impostor.wait_for_all_acked(Duration(seconds=60))   # delivered, then gone
         ros_node.destroy_publisher(impostor)
         assert w.walk(0.3, 0.0, 0.0, duration=1.0, timeout=120)
         assert procs["controller"].poll() is None
