@@ -7,13 +7,12 @@ in the messages), so the ``ros`` backend in lockstep gives the same behaviour.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 
 from hexapod_common.conversions import quat_wxyz_to_xyzw
 from hexapod_common.robot_config import RobotConfig
-from hexapod_sim.simulator import HexapodSim, SimConfig
-from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner, TrackingParams
+from hexapod_sim.simulator import HexapodSim
+from hexapod_vmc.core.gait_planner import GaitPlanner, TrackingParams
 from hexapod_vmc.core.measurement import measurement_from_state
 from hexapod_vmc.core.pendulum_balance import BalanceParams
 from hexapod_vmc.core.stance_controller import StanceGains
@@ -24,21 +23,6 @@ from .metrics import Recorder, compute_metrics
 from .spec import Scenario
 
 
-def sim_config_for(scenario: Scenario, base: SimConfig | None = None) -> SimConfig:
-    """Return the simulator parameters of a scenario.
-
-    The scenario's simulator parameters, or ``base`` with the scenario's world (the pendulum, the
-    target and the terrain) when a base is given.
-    """
-    if base is None:
-        return scenario.simulator
-    s = scenario.simulator
-    return dataclasses.replace(
-        base, pendulum=s.pendulum, target_path=s.target_path, target_center=s.target_center,
-        target_radius=s.target_radius, target_speed=s.target_speed,
-        terrain_boxes=s.terrain_boxes)
-
-
 def stamp_seconds(t: float) -> tuple[int, float]:
     """(nanoseconds, seconds) of a simulation time, as the messages carry it."""
     ns = int(round(t * 1e9))
@@ -46,19 +30,20 @@ def stamp_seconds(t: float) -> tuple[int, float]:
 
 
 def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
-                  gait: GaitParams | None = None, stance: StanceGains | None = None,
-                  swing: SwingGains | None = None, sim_config: SimConfig | None = None,
+                  stance: StanceGains | None = None, swing: SwingGains | None = None,
                   progress=None, frames: list | None = None, fps: float = 30.0,
                   sim_out: list | None = None) -> tuple[dict, dict]:
     """Run a scenario; returns (metrics, recorded arrays).
+
+    The simulator and the planner take the scenario's ``simulator`` and ``planner``
+    sections; ``stance`` and ``swing`` gains default to the declared ones.
 
     With ``frames`` (a list), the robot's qpos is appended at ``fps`` frames per second of
     simulated time, for render_video; ``sim_out`` receives the simulator (its model).
     """
     robot = robot or RobotConfig()
-    sim = HexapodSim(robot, sim_config_for(scenario, sim_config))
-    planner = GaitPlanner(robot, gait or scenario.planner,
-                          TrackingParams(enabled=scenario.track))
+    sim = HexapodSim(robot, scenario.simulator)
+    planner = GaitPlanner(robot, scenario.planner, TrackingParams(enabled=scenario.track))
     balance = BalanceParams(enabled=scenario.balance) if scenario.balance else None
     controller = WalkingController(robot, stance, swing, balance)
     timeline = scenario.timeline()

@@ -53,9 +53,8 @@ def run_one(sc, out: Path, backend: str, bag: bool, video: bool, fps: float, sho
             if video:
                 from hexapod_sim.simulator import HexapodSim
 
-                from .inprocess import sim_config_for
                 from .video import configurations_from_bag, render_video
-                sim = HexapodSim(config=sim_config_for(sc))
+                sim = HexapodSim(config=sc.simulator)
                 metrics["video_frames"] = render_video(
                     sim.model, configurations_from_bag(bag_dir, sim, fps), out / "video.mp4", fps)
         else:
