@@ -1,7 +1,6 @@
 """Frames, quaternions and stamps: where ROS and MuJoCo/numpy conventions meet.
 
-Frames, quaternions and stamps: the one place where ROS and MuJoCo/numpy conventions meet
-(ROS-free functions).
+These are the only such conversions, as ROS-free functions.
 
 MuJoCo quaternions are (w, x, y, z); ROS geometry_msgs/Quaternion is (x, y, z, w). Body
 attitude is given as Z-Y-X Euler angles (roll about x, pitch about y, yaw about z) of

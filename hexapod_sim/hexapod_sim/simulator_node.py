@@ -341,8 +341,8 @@ class SimulatorNode(Node):
     def publish_state(self) -> None:
         """Publish the current state on all topics.
 
-        Publish the current state (all topics; a republish sends them all again, for late
-        subscribers).
+        A lockstep re-send of a waiting state goes out on all of them again, for late
+        subscribers.
 
         Order: what the controller joins with the joint state (odometry, pendulum) and
         the planner's target first; then /joint_states, the controller's and planner's

@@ -39,8 +39,8 @@ class StampBuffer(dict):
     def drop_newer(self, ns: int) -> None:
         """Forget the entries newer than ``ns``.
 
-        Forget the entries newer than ``ns`` (another topic showed that time went back to ``ns``:
-        they belong to the run before the reset).
+        Another topic showed that time went back to ``ns``: they belong to the run before
+        the reset.
         """
         for k in [k for k in self if k > ns]:
             del self[k]

@@ -66,8 +66,8 @@ def _stop(proc: subprocess.Popen) -> None:
 def _check_alive(procs: list, logs: Path, finished_ok: tuple = ()) -> None:
     """Raise if a node exited.
 
-    Raise if a node exited; nodes named in ``finished_ok`` may have exited with status 0 (the
-    simulator stops at max_sim_time while its last messages are still in flight).
+    Nodes named in ``finished_ok`` may have exited with status 0 (the simulator stops at
+    max_sim_time while its last messages are still in flight).
     """
     for proc, name in procs:
         if proc.poll() is not None and not (name in finished_ok and proc.returncode == 0):

@@ -1,6 +1,6 @@
 """ROS 2 helpers every node of the project uses.
 
-ROS 2 helpers every node of the project uses: ``node_main`` (the shared ``main()``), ``params``
-(ROS parameters from the config dataclasses), ``qos`` (the loop's history depth) and ``typestore``
-(rosbags types for bags and for decoding the per-tick inputs).
+``node_main`` (the shared ``main()``), ``params`` (ROS parameters from the config
+dataclasses), ``qos`` (the loop's history depth) and ``typestore`` (rosbags types for bags
+and for decoding the per-tick inputs).
 """

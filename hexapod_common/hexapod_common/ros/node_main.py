@@ -101,9 +101,9 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
 def apply_sched_priority(priority: int) -> None:
     """Run every thread of this process under SCHED_FIFO, or normal scheduling.
 
-    Run every thread of this process under SCHED_FIFO at ``priority`` (1-99), or under normal
-    scheduling (0). Threads started later inherit it. Raises ValueError for a priority outside [0,
-    99] and PermissionError without CAP_SYS_NICE.
+    ``priority`` 1-99 is SCHED_FIFO at that priority, 0 normal scheduling. Threads started
+    later inherit it. Raises ValueError for a priority outside [0, 99] and PermissionError
+    without CAP_SYS_NICE.
     """
     if not (isinstance(priority, int) and 0 <= priority <= 99):
         raise ValueError(f"parameter 'sched_priority' = {priority!r} must be an integer in "

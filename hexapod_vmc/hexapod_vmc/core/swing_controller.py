@@ -45,8 +45,7 @@ def swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, stiffness, damping, bias, le
 class SwingController:
     """The swing feet's virtual components of eq. 5.2.
 
-    The swing feet's virtual components of eq. 5.2, in the form the control tick evaluates
-    (swing_foot_force_kernel).
+    In the form the control tick evaluates (swing_foot_force_kernel).
     """
 
     def __init__(self, gains: SwingGains | None = None) -> None:

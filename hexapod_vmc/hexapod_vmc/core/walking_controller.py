@@ -42,8 +42,7 @@ from .swing_controller import SwingController, SwingGains, swing_foot_force_kern
 class TickConstants(NamedTuple):
     """What a control tick needs besides the state and the plan.
 
-    What a control tick needs besides the state and the plan (packed at start-up and on a gain
-    change).
+    Packed at start-up and on a gain change.
 
     Attributes:
         p_BH: (m, 3) hip positions in {B} [m]. sides: (m,) +1 left, -1 right.
