@@ -3,14 +3,19 @@
 
 For every thesis scenario (in-process, deterministic; one process per scenario on all
 cores) it counts, per control tick:
-- the unilateral limit (feet cannot pull): ticks whose eq. 5.1 wrench beyond weight
-  support was scaled down, of all ticks and of the double-support ticks, and the median
-  scale while it acts;
+- the QP of admissible_distribution: ticks whose thesis forces were not admissible (a
+  foot pulling or outside its friction cone), so the QP chose them, of all ticks and of
+  the double-support ticks; ticks whose eq. 5.1 wrench could not be produced at all
+  (then scaled down), and the largest friction use asked of a foot;
+- the landing feet: ticks with a swing foot whose damper acts over the ground, and Down
+  ticks with a swing foot already handed to the stance distribution (down, no load);
 - the stability guard: swing tripods put down early because the body centre came within
   ``min_support_margin`` of the support triangle's edge, of all steps;
 - the torque limit: ticks with at least one joint saturated;
-- the least-squares fallback of a singular tripod: ticks that used it.
-The README's "as built" section quotes this table.
+- the least-squares fallback of a singular tripod: ticks that used it;
+and, with ``--thesis``, the thesis method's unilateral limit instead (ticks whose wrench
+beyond weight support was scaled, of all and of double-support ticks, median scale).
+The README's "as built" section quotes these tables.
 """
 
 from __future__ import annotations
@@ -25,12 +30,18 @@ SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "config" / "scenari
                    .glob("*.yaml"))
 
 
-def measure(path: Path) -> tuple[str, dict]:
+def measure(args: tuple[Path, str]) -> tuple[str, dict]:
+    path, method = args
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.spec import load_scenario
+    from hexapod_common.robot_config import RobotConfig
     from hexapod_vmc.core import gait_state_machine, walking_controller
+    from hexapod_vmc.core.admissible_distribution import DistributionParams
 
-    ticks = {"scale": [], "double": [], "saturated": [], "fallback": []}
+    walking_controller.warm_up_kernels(RobotConfig())     # its ticks are not counted
+    keys = ("scale", "double", "saturated", "fallback", "qp", "exact", "use", "landing",
+            "down", "handed")
+    ticks = {k: [] for k in keys}
     guards = []
     tick = walking_controller.WalkingController.update
     step = gait_state_machine.GaitStateMachine.update
@@ -41,6 +52,16 @@ def measure(path: Path) -> tuple[str, dict]:
         ticks["double"].append(0.0 < plan.share_a < 1.0)
         ticks["saturated"].append(bool(out.saturated.any()))
         ticks["fallback"].append(out.fallback)
+        ticks["qp"].append(out.qp_solved)
+        ticks["exact"].append(out.admissible)
+        ticks["use"].append(float(out.friction_use.max()))
+        landing = plan.landing if plan.landing is not None else np.zeros(6, bool)
+        ticks["landing"].append(bool(np.any(landing & ~np.asarray(plan.stance))))
+        down = plan.walk_state.phase == "down"
+        ticks["down"].append(down)
+        swing = plan.walk_state.swing_tripod
+        idx = list(self.robot.tripod_indices(swing)) if swing else []
+        ticks["handed"].append(down and bool(np.any(np.asarray(plan.stance)[idx])))
         return out
 
     def counted_step(self, x):
@@ -50,31 +71,47 @@ def measure(path: Path) -> tuple[str, dict]:
 
     walking_controller.WalkingController.update = counted_tick
     gait_state_machine.GaitStateMachine.update = counted_step
-    metrics, _ = run_inprocess(load_scenario(path))
-    scale, double = np.array(ticks["scale"]), np.array(ticks["double"])
-    acting = scale < 1.0
+    sc = load_scenario(path)
+    metrics, _ = run_inprocess(sc, distribution=DistributionParams(
+        method=method, friction_coefficient=sc.simulator.friction))
+    t = {k: np.array(v) for k, v in ticks.items()}
+    acting = t["scale"] < 1.0
+    double = t["double"]
     return path.stem, {
-        "ticks": len(scale),
+        "ticks": len(t["scale"]),
         "scaled": acting.mean(),
         "scaled_double": acting[double].mean() if double.any() else float("nan"),
-        "median_scale": float(np.median(scale[acting])) if acting.any() else float("nan"),
+        "median_scale": float(np.median(t["scale"][acting])) if acting.any() else float("nan"),
+        "qp": t["qp"].mean(), "qp_double": t["qp"][double].mean() if double.any() else 0.0,
+        "not_produced": 1.0 - t["exact"].mean(), "max_use": t["use"].max(),
+        "landing": t["landing"].mean(),
+        "handed": t["handed"][t["down"]].mean() if t["down"].any() else 0.0,
         "guards": len(guards), "steps": metrics["gait_cycles"],
-        "saturated": np.mean(ticks["saturated"]), "fallback": np.mean(ticks["fallback"]),
+        "saturated": t["saturated"].mean(), "fallback": t["fallback"].mean(),
         "fell": metrics["fell"],
     }
 
 
 def main() -> int:
+    method = "thesis" if "--thesis" in sys.argv else "qp"
     with ProcessPoolExecutor() as pool:
-        rows = list(pool.map(measure, SCENARIOS))
-    print("mechanisms not in the thesis, how often they act (in-process, every tick)\n")
-    print(f"{'scenario':30s} {'unilateral':>10s} {'in double':>10s} {'median':>7s} "
-          f"{'guard / steps':>14s} {'saturated':>10s} {'fallback':>9s}")
+        rows = list(pool.map(measure, [(p, method) for p in SCENARIOS]))
+    print(f"mechanisms not in the thesis, how often they act (in-process, every tick; "
+          f"distribution method {method})\n")
+    if method == "thesis":
+        print(f"{'scenario':30s} {'unilateral':>10s} {'in double':>10s} {'median':>7s}")
+        for name, r in rows:
+            print(f"{name:30s} {100 * r['scaled']:9.1f}% {100 * r['scaled_double']:9.1f}% "
+                  f"{r['median_scale']:7.2f}" + ("  FELL" if r["fell"] else ""))
+        return 0
+    print(f"{'scenario':28s} {'QP':>6s} {'in dbl':>7s} {'not made':>8s} {'max use':>7s} "
+          f"{'landing':>7s} {'handed':>7s} {'guard/steps':>11s} {'sat.':>5s} {'fallb.':>6s}")
     for name, r in rows:
-        print(f"{name:30s} {100 * r['scaled']:9.1f}% {100 * r['scaled_double']:9.1f}% "
-              f"{r['median_scale']:7.2f} {r['guards']:6d} / {r['steps']:<5d} "
-              f"{100 * r['saturated']:9.1f}% {100 * r['fallback']:8.2f}%"
-              + ("  FELL" if r["fell"] else ""))
+        print(f"{name:28s} {100 * r['qp']:5.1f}% {100 * r['qp_double']:6.1f}% "
+              f"{100 * r['not_produced']:7.2f}% {r['max_use']:7.2f} "
+              f"{100 * r['landing']:6.1f}% {100 * r['handed']:6.1f}% "
+              f"{r['guards']:4d} / {r['steps']:<4d} {100 * r['saturated']:4.1f}% "
+              f"{100 * r['fallback']:5.2f}%" + ("  FELL" if r["fell"] else ""))
     return 0
 
 

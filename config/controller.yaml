@@ -1,6 +1,7 @@
 # Controller node parameters (ros2 run hexapod_vmc controller --ros-args --params-file config/controller.yaml).
-# Gains of thesis eq. 5.1 (StanceGains, under stance.*), eq. 5.2 (SwingGains, under swing.*) and
-# the pendulum balancing of eq. 6.1 (BalanceParams, under balance.*; LQR weights, gains computed);
+# Gains of thesis eq. 5.1 (StanceGains, under stance.*), eq. 5.2 (SwingGains, under swing.*), the
+# pendulum balancing of eq. 6.1 (BalanceParams, under balance.*; LQR weights, gains computed) and
+# the force distribution (DistributionParams, under distribution.*);
 # test/test_config_files.py checks them.
 controller:
   ros__parameters:
@@ -20,6 +21,11 @@ controller:
     stance.min_foot_force: 1.0   # least normal force a stance foot may be asked for; the wrench beyond weight support is scaled down to respect it (feet cannot pull, App. A.4) [N, range [-1000.0, 1000.0]]
     swing.k_leg: 300.0   # swing foot spring k_leg [N/m, range [0.0, 100000.0]]
     swing.b_leg: 6.0   # swing foot damper b_leg [N*s/m, range [0.0, 10000.0]]
+    swing.b_land: 2.0   # damper of a landing swing foot, on its velocity over the ground [N*s/m, range [0.0, 10000.0]]
+    distribution.method: "qp"   # qp: the thesis' tripod solution where it is admissible, else the closest admissible forces over all feet in contact; thesis: the tripod solution with the unilateral scale [-]
+    distribution.friction_coefficient: 1.0   # friction coefficient mu of the feet on the ground (default: the simulator's; the scenarios pass theirs) [-, range [0.01, 5.0]]
+    distribution.friction_margin: 0.2   # feet are asked for at most (1 - margin) mu [-, range [0.0, 0.95]]
+    distribution.max_foot_force: 80.0   # largest normal force asked of a foot at full share [N, range [1.0, 10000.0]]
     balance.enabled: false   # balance a pendulum on the back (eq. 6.1) [-]
     balance.pendulum_length: 0.3   # pendulum length L (thesis 30 cm) [m, range [0.01, 2.0]]
     balance.pendulum_mass: 0.18   # pendulum mass m (thesis 0.18 kg) [kg, range [0.001, 5.0]]

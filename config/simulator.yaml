@@ -6,7 +6,7 @@ simulator:
     # --- physics (SimConfig) ---
     timestep: 0.001            # physics timestep [s, range [1e-05, 0.01]]
     control_period: 0.002      # control tick [s, range [0.0001, 0.1]]; a whole multiple of timestep
-    friction: 1.0              # ground sliding friction coefficient [-, range [0, 5]]
+    friction: 1.0              # sliding friction coefficient of the feet and the ground [-, range [0, 5]]
     foot_radius: 0.005         # radius of the foot spheres, as in the model [m]
     contact_threshold: 0.2     # normal force above which a foot switch reads contact [N]
     initial_drop: 0.0          # lift of the initial pose [m]

@@ -109,6 +109,16 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
     # Values: the driver's record of the last tick equals the bag's message of that stamp.
     last = odom[1_998_000_000].pose.pose.position
     assert (last.x, last.y, last.z) == (arrays["x"][-1], arrays["y"][-1], arrays["z"][-1])
+    # What the controller did, as published: the produced wrench and what was missed of
+    # eq. 5.1 (nothing when admissible), every foot inside its friction cone.
+    vmc = [m for topic, _, m in msgs if topic == "/hexapod/vmc_state"]
+    assert len(vmc) >= 900 and sum(m.admissible for m in vmc) >= 0.98 * len(vmc)
+    for m in vmc:
+        assert len(m.friction_use) == 6 and max(m.friction_use) <= 1.0 + 1e-6
+        if m.admissible:
+            e = m.wrench_error
+            assert max(abs(e.force.x), abs(e.force.y), abs(e.force.z), abs(e.torque.x),
+                       abs(e.torque.y), abs(e.torque.z)) < 1e-8
     # The thesis-layout plot is drawn from the bag: path, 3 + 3 time series, walk state.
     from hexapod_bringup.scenario.plots import plot_series, read_bag
 

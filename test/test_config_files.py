@@ -33,11 +33,13 @@ def declared(cls, prefix: str = "") -> dict:
 
 def test_controller_yaml_mirrors_declared_gains():
     params = ros_params("controller.yaml", "controller")
+    from hexapod_vmc.core.admissible_distribution import DistributionParams
     from hexapod_vmc.core.pendulum_balance import BalanceParams
 
     expected = {**declared(StanceGains, "stance."), **declared(SwingGains, "swing."),
-                **declared(BalanceParams, "balance."), "robot_config": "", "sync_tolerance": 0.0,
-                "sched_priority": 0}
+                **declared(BalanceParams, "balance."),
+                **declared(DistributionParams, "distribution."), "robot_config": "",
+                "sync_tolerance": 0.0, "sched_priority": 0}
     assert params == expected
 
 

@@ -46,7 +46,9 @@ def test_a_refilled_gait_command_equals_a_fresh_one_and_round_trips():
         assert back.walk_state == plan.walk_state and back.share_a == plan.share_a
         np.testing.assert_array_equal(back.stance, plan.stance)
         np.testing.assert_array_equal(back.p_des_B, plan.p_des_B)
+        np.testing.assert_array_equal(back.landing, plan.landing)
         assert back.v_xy == plan.v_xy and back.yaw_rate == plan.yaw_rate
+    assert any(p.landing.any() for p in all_plans)       # the Down states' landing feet
 
 
 def test_decoded_subscriptions_give_the_published_fields_and_survive_garbage(ros_node):

@@ -209,7 +209,9 @@ def test_terrain_box_supports_a_foot():
         sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)
     s = sim.state()
     assert s.contact[0] and s.p_WF[0, 2] == pytest.approx(0.03 + 0.005, abs=0.004)
-    assert s.p_WF[1:, 2].max() < 0.03                 # the others on the floor or in the air
+    # The others that touch stand on the floor, not on the box.
+    others = np.flatnonzero(s.contact[1:]) + 1
+    assert others.size and np.all(np.abs(s.p_WF[others, 2] - 0.005) < 0.004), s.p_WF
 
 
 def test_compiled_foot_forces_equal_mj_contact_force():
@@ -257,3 +259,56 @@ def test_foot_forces_with_an_elliptic_cone_use_mj_contact_force():
     s = sim.state()
     assert s.contact.all()
     assert s.f_contact_W[:, 2].sum() == pytest.approx(sum(sim.model.body_mass) * 9.81, rel=1e-3)
+
+
+def test_friction_parameter_sets_feet_and_floor_and_the_foot_sets_the_contact():
+    """SimConfig.friction is the contacts' coefficient; solref is the foot's own (0.004 s).
+
+    MuJoCo mixes the parameters of two geoms of equal priority (the larger friction, the
+    mean solref); the feet have priority 1, so their own values apply, as documented.
+    """
+    for mu in (0.4, 1.3):
+        sim = HexapodSim(CFG, SimConfig(friction=mu))
+        q0 = sim.nominal_joint_angles()
+        for _ in range(100):
+            s = sim.state()
+            sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)
+        d = sim.data
+        assert d.ncon >= 6
+        np.testing.assert_allclose(d.contact.friction[:d.ncon, 0], mu)
+        np.testing.assert_allclose(d.contact.solref[:d.ncon], [[0.004, 1.0]] * d.ncon)
+
+
+def test_state_after_a_step_is_current():
+    """state() after step(): orientation and foot positions belong to the new qpos."""
+    import mujoco
+
+    sim = HexapodSim(CFG)
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        sim.step(rng.normal(scale=0.5, size=18))
+    s = sim.state()
+    check = mujoco.MjData(sim.model)
+    check.qpos[:], check.qvel[:] = sim.data.qpos, sim.data.qvel
+    mujoco.mj_forward(sim.model, check)
+    np.testing.assert_allclose(s.R_WB, check.xmat[sim.base_id].reshape(3, 3), atol=1e-12)
+    np.testing.assert_allclose(s.p_WF, check.site_xpos[sim.foot_sites], atol=1e-12)
+
+
+def test_touchdowns_are_logged_with_the_speed_the_foot_arrived_with():
+    """A robot dropped from 2 cm: every foot's first contact is logged.
+
+    At about the time a 2 cm fall takes, with nearly no speed over the ground.
+    """
+    sim = HexapodSim(CFG, SimConfig(initial_drop=0.02))
+    sim.log_touchdowns()
+    q0 = sim.nominal_joint_angles()
+    for _ in range(150):
+        s = sim.state()
+        sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)
+    first = {}
+    for t, leg, speed in sim.touchdowns:
+        first.setdefault(int(leg), (t, speed))
+    assert sorted(first) == list(range(6))
+    for t, speed in first.values():
+        assert t == pytest.approx(np.sqrt(2 * 0.02 / 9.81), abs=0.02) and speed < 0.05

@@ -8,6 +8,7 @@ import pytest
 from hexapod_common.kinematics import LegKinematics
 from hexapod_common.params import from_mapping, validate
 from hexapod_common.robot_config import RobotConfig
+from hexapod_vmc.core.admissible_distribution import DistributionParams
 from hexapod_vmc.core.force_distribution import solve_partitioned
 from hexapod_vmc.core.gait_planner import GaitPlan
 from hexapod_vmc.core.gait_state_machine import WalkState
@@ -27,6 +28,9 @@ from hexapod_vmc.core.virtual_components import (
 from hexapod_vmc.core.walking_controller import WalkingController
 
 CFG = RobotConfig()
+#: The thesis' distribution alone (tripod solution, unilateral scale): the method the numpy
+#: references below reproduce; the qp method is tested in test_admissible_distribution.py.
+THESIS = DistributionParams(method="thesis")
 KIN = LegKinematics.from_config(CFG)
 Q0 = KIN.inverse(np.array(CFG.nominal_foot_positions))
 
@@ -210,7 +214,7 @@ def test_walking_controller_torques_are_stance_and_swing_jacobian_maps_with_limi
     Mixed roles: stance legs get J_st^T F of their distributed forces (the general partitioned
     solver), swing legs the eq. 5.2 foot force through J_v^T, each clipped.
     """
-    ctl = WalkingController(CFG)
+    ctl = WalkingController(CFG, distribution=THESIS)
     rng = np.random.default_rng(3)
     q = KIN.inverse(np.array(CFG.nominal_foot_positions) + rng.uniform(-0.01, 0.01, (6, 3)))
     qd = rng.normal(scale=0.5, size=(6, 3))
@@ -243,7 +247,8 @@ def reference_tick(ctl, meas, plan, wrench_B):
 
     Independent numpy torques for a tick whose applied wrench is ``wrench_B``: each tripod's share
     by the general partitioned solver (A.11-A.18), tau = J_st^T F for stance legs and J_v^T of eq.
-    5.2 (Composite.force) for swing legs, clipped.
+    5.2 (Composite.force) for swing legs (landing feet: their damper b_land on the velocity over
+    the ground), clipped.
     """
     p = KIN.foot_positions(meas.q)
     F = np.zeros((6, 6))
@@ -255,6 +260,12 @@ def reference_tick(ctl, meas, plan, wrench_B):
     jv = KIN.swing_jacobians(meas.q)
     pdot = np.einsum("mij,mj->mi", jv, meas.qd)
     f_swing = ctl.swing.component.force(p, pdot, plan.p_des_B, np.zeros_like(pdot))
+    if plan.landing is not None:
+        # Landing feet: the damper b_land on the foot's velocity over the ground.
+        over_ground = pdot + meas.v_B + np.cross(meas.w_B, p)
+        landing_f = (ctl.swing.gains.k_leg * (plan.p_des_B - p)
+                     - ctl.swing.gains.b_land * over_ground)
+        f_swing = np.where(np.asarray(plan.landing)[:, None], landing_f, f_swing)
     tau = np.where(np.asarray(plan.stance)[:, None], KIN.stance_torques(meas.q, F),
                    np.einsum("mij,mi->mj", jv, f_swing))
     return np.clip(tau, -CFG.torque_limit, CFG.torque_limit).reshape(-1), F
@@ -274,7 +285,7 @@ def test_the_tick_along_a_walk_equals_the_numpy_references():
     from hexapod_vmc.core.measurement import measurement_from_state
 
     sim = HexapodSim(CFG)
-    planner, ctl = GaitPlanner(CFG), WalkingController(CFG)
+    planner, ctl = GaitPlanner(CFG), WalkingController(CFG, distribution=THESIS)
     gains = ctl.stance.gains
     planner.set_command(0.4, 0.5, 0.3, 0.0)
     scaled = double = 0
@@ -348,7 +359,7 @@ def test_singular_tripod_is_flagged_and_least_squares_within_the_tick():
     constraints, and what they miss of the wrench is as small as those constraints allow (the
     residual is orthogonal to every wrench they can produce).
     """
-    ctl = WalkingController(CFG)
+    ctl = WalkingController(CFG, distribution=THESIS)
     feet = np.array(CFG.nominal_foot_positions, dtype=float)
     a = list(CFG.tripod_indices("A"))                       # LF, RM, LR
     feet[a] = [[0.1, 0.05, -0.12], [0.0, 0.05, -0.12], [-0.1, 0.05, -0.12]]   # one line
@@ -363,7 +374,10 @@ def test_singular_tripod_is_flagged_and_least_squares_within_the_tick():
     np.testing.assert_allclose([f[2, 0] - f[1, 0], f[2, 1] - f[1, 1], f[0, 1] - 2 * f[1, 1]],
                                0.0, atol=1e-12)                         # eq. 4.8
     F = body_forces(q, out.leg_forces_B)
-    residual = out.wrench_B - F.sum(axis=0)
+    np.testing.assert_allclose(out.wrench_B, F.sum(axis=0), atol=1e-12)      # produced
+    full = out.wrench_B + out.wrench_error                                   # eq. 5.1
+    base = np.array([0, 0, full[2], 0, 0, 0])
+    residual = base + out.wrench_scale * (full - base) - F.sum(axis=0)       # of the applied
     assert np.linalg.norm(residual) > 1e-3
     # Wrenches the constrained tripod can produce: one per Minimum Force Set component
     # (f_x1, f_z1, f_x2, f_y2, f_z2, f_z3, with f_x3 = f_x2, f_y3 = f_y2, f_y1 = 2 f_y2).

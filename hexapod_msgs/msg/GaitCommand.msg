@@ -19,6 +19,10 @@ uint8 walk_state
 string[] leg_names
 bool[] stance
 
+# Per leg: a swing foot coming to rest over the ground before touchdown (the swing
+# controller's damper acts on its velocity over the ground). Empty: no foot.
+bool[] landing
+
 # Share of the body wrench carried by tripod A (1: A alone, 0: B alone, 0.5: equal).
 float64 load_share_a
 

@@ -5,13 +5,19 @@
 
 std_msgs/Header header
 
-# Body wrench applied by the stance legs (eq. 5.1, after the unilateral limit), about the
-# body origin.
+# Body wrench the stance legs' forces produce, about the body origin.
 geometry_msgs/Wrench body_wrench
 
-# Fraction of the wrench beyond weight support applied (< 1 when the full wrench would
-# have needed a foot to pull on the ground).
+# The eq. 5.1 wrench minus the produced one (zero when the whole wrench was produced).
+geometry_msgs/Wrench wrench_error
+
+# Thesis distribution method: fraction of the wrench beyond weight support applied (< 1
+# when the full wrench would have needed a foot to pull on the ground); qp method: 1.
 float64 wrench_scale
+
+# qp method: the thesis' forces were not admissible (a foot pulling or outside its
+# friction cone) and the QP chose the closest admissible ones.
+bool qp_solved
 
 # Per leg (order of leg_names): force on the body from a stance leg, or the swing
 # controller's foot force for a swing leg.
@@ -19,13 +25,17 @@ string[] leg_names
 bool[] stance
 geometry_msgs/Vector3[] leg_forces
 bool[] pulling
+# Per leg: tangential over normal force over the friction coefficient used (1 - margin) mu;
+# at most 1 under the qp method. 0 for a foot carrying nothing.
+float64[] friction_use
 
 # Joint torques sent [N*m] (joint order) and which of them hit the torque limit.
 float64[] torques
 bool[] saturated
 
-# Force distribution flags (App. A.4): the wrench was produced exactly; the
-# least-squares fallback was used (singular or badly conditioned stance).
+# Force distribution flags (App. A.4): the eq. 5.1 wrench was produced exactly (qp method:
+# with every foot inside its limits); the least-squares fallback was used (singular or
+# badly conditioned stance).
 bool admissible
 bool fallback
 

@@ -34,9 +34,12 @@ def build_model(config, model_path: str | Path | None = None) -> mujoco.MjModel:
         raise FileNotFoundError(f"model_path '{path}' does not exist")
     spec = mujoco.MjSpec.from_file(str(path))
     spec.option.timestep = config.timestep
+    friction = [config.friction, 0.005, 0.0001]
     for geom in spec.geoms:
-        if geom.name == "floor":
-            geom.friction = [config.friction, 0.005, 0.0001]
+        # Feet and ground both: MuJoCo takes the foot's (priority 1) or, between geoms
+        # of equal priority, the larger of the two coefficients.
+        if geom.name == "floor" or geom.name.endswith("_foot"):
+            geom.friction = friction
     base = spec.body(BASE_BODY)
     if base is None:
         raise ModelMismatchError(f"model '{path}' has no body named '{BASE_BODY}'")
@@ -50,7 +53,7 @@ def build_model(config, model_path: str | Path | None = None) -> mujoco.MjModel:
     for i, (x, y, z, hx, hy, hz) in enumerate(config.terrain_boxes):
         spec.worldbody.add_geom(name=f"terrain_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
                                 pos=[x, y, z], size=[hx, hy, hz], contype=1, conaffinity=1,
-                                rgba=[0.5, 0.45, 0.4, 1])
+                                friction=friction, rgba=[0.5, 0.45, 0.4, 1])
     return spec.compile()
 
 

@@ -71,7 +71,8 @@ class SimConfig:
     timestep: float = param(0.001, "s", 1e-5, 0.01, doc="physics timestep")
     control_period: float = param(0.002, "s", 1e-4, 0.1,
                                   doc="control tick (500 Hz); a whole multiple of timestep")
-    friction: float = param(1.0, "-", 0.0, 5.0, doc="ground sliding friction coefficient")
+    friction: float = param(1.0, "-", 0.0, 5.0,
+                            doc="sliding friction coefficient of the feet and the ground")
     foot_radius: float = param(0.005, "m", 0.0, 0.05,
                                doc="radius of the foot spheres (as in the model)")
     contact_threshold: float = param(0.2, "N", 0.0, 100.0,
@@ -205,6 +206,10 @@ class HexapodSim:
         self.kinematics = LegKinematics.from_config(self.robot)
         self._push_until = -1.0
         self._push_wrench = np.zeros(6)
+        #: (time [s], leg, horizontal foot speed [m/s]) of every touchdown, when logged
+        #: (log_touchdowns); None otherwise.
+        self.touchdowns: list[tuple[float, int, float]] | None = None
+        self._touching = np.zeros(len(self.foot_geoms), dtype=bool)
         self.reset()
 
     # Set-up ----------------------------------------------------------------------------
@@ -256,7 +261,45 @@ class HexapodSim:
                 self._pushing = False
             self._update_target()
             mujoco.mj_step(m, d)
+            if self.touchdowns is not None:
+                self._log_touchdowns()
+        # mj_step leaves the positions derived from qpos (xmat, site_xpos) at the state
+        # before its last integration; bring them up to the new qpos for state().
+        mujoco.mj_kinematics(m, d)
         self.tick += 1
+
+    def log_touchdowns(self) -> None:
+        """Record each foot's speed over the ground at the start of every contact from now on.
+
+        Per physics step, from MuJoCo: a foot geom that is in contact and was not at the step
+        before touches down; its site's horizontal velocity in {W} at that instant (before
+        the contact's first impulse) is appended to ``touchdowns``. Costs a little per step,
+        so it is off unless asked for.
+        """
+        self.touchdowns = []
+        self._touching = self._feet_in_contact()
+
+    def _feet_in_contact(self) -> np.ndarray:
+        d = self.data
+        touching = np.zeros(len(self.foot_geoms), dtype=bool)
+        if d.ncon:
+            con = d.contact
+            for legs in (self._leg_of_geom[con.geom1], self._leg_of_geom[con.geom2]):
+                touching[legs[legs >= 0]] = True
+        return touching
+
+    def _log_touchdowns(self) -> None:
+        # After mj_step, d.contact and d.cvel both belong to the positions at the start of
+        # that step: the velocity is the one the foot arrived with.
+        touching = self._feet_in_contact()
+        new = np.flatnonzero(touching & ~self._touching)
+        self._touching = touching
+        if new.size:
+            vel = np.empty(6)
+            for leg in new.tolist():
+                mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE,
+                                         int(self.foot_sites[leg]), vel, 0)
+                self.touchdowns.append((float(self.data.time), leg, math.hypot(vel[3], vel[4])))
 
     def push(self, force_W: np.ndarray, torque_W: np.ndarray, duration: float) -> None:
         """Push the body for a while.

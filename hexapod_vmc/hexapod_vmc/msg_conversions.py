@@ -46,6 +46,7 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     msg.walk_state = int(plan.walk_state)
     msg.leg_names = list(leg_names)
     msg.stance = [bool(s) for s in plan.stance]
+    msg.landing = [] if plan.landing is None else [bool(v) for v in plan.landing]
     msg.load_share_a = float(plan.share_a)
     v = msg.body_velocity
     v.x, v.y, v.z = float(plan.v_xy[0]), float(plan.v_xy[1]), 0.0
@@ -75,6 +76,8 @@ def gait_command_problem(msg, num_legs: int) -> str | None:
     if len(msg.stance) != num_legs or len(msg.foot_targets) != num_legs:
         return (f"stance / foot_targets have {len(msg.stance)} / {len(msg.foot_targets)} "
                 f"entries, the robot has {num_legs} legs")
+    if len(msg.landing) not in (0, num_legs):
+        return f"landing has {len(msg.landing)} entries, the robot has {num_legs} legs"
     if msg.walk_state not in WalkState._value2member_map_:
         return f"walk_state = {msg.walk_state} is not a state of Fig. 5-3 (0-6)"
     if not 0.0 <= msg.load_share_a <= 1.0:
@@ -100,7 +103,8 @@ def msg_to_plan(msg: GaitCommand) -> GaitPlan:
         p_des_B=np.array([[p.x, p.y, p.z] for p in msg.foot_targets]),
         pods_B=np.array([[p.x, p.y, p.z] for p in msg.pods]),
         lag=tuple(msg.lag), thresholds=(msg.lift_threshold, msg.down_threshold),
-        cycles=msg.cycles, timeouts=msg.timeouts)
+        cycles=msg.cycles, timeouts=msg.timeouts,
+        landing=np.array(msg.landing, dtype=bool) if len(msg.landing) else None)
 
 
 def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) -> VmcState:
@@ -110,11 +114,16 @@ def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) ->
     w = out.wrench_B.tolist()
     msg.body_wrench.force = Vector3(x=w[0], y=w[1], z=w[2])
     msg.body_wrench.torque = Vector3(x=w[3], y=w[4], z=w[5])
+    e = out.wrench_error.tolist()
+    msg.wrench_error.force = Vector3(x=e[0], y=e[1], z=e[2])
+    msg.wrench_error.torque = Vector3(x=e[3], y=e[4], z=e[5])
     msg.wrench_scale = float(out.wrench_scale)
+    msg.qp_solved = bool(out.qp_solved)
     msg.leg_names = list(leg_names)
     msg.stance = [bool(s) for s in plan.stance]
     msg.leg_forces = [Vector3(x=x, y=y, z=z) for x, y, z in out.leg_forces_B.tolist()]
     msg.pulling = [bool(p) for p in out.pulling]
+    msg.friction_use = out.friction_use.tolist()
     msg.torques = out.torques.tolist()
     msg.saturated = [bool(s) for s in out.saturated]
     msg.admissible = bool(out.admissible)

@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from hexapod_common.conversions import quat_wxyz_to_xyzw
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.simulator import HexapodSim
+from hexapod_vmc.core.admissible_distribution import DistributionParams
 from hexapod_vmc.core.gait_planner import GaitPlanner, TrackingParams
 from hexapod_vmc.core.measurement import measurement_from_state
 from hexapod_vmc.core.pendulum_balance import BalanceParams
@@ -32,11 +35,17 @@ def stamp_seconds(t: float) -> tuple[int, float]:
 def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                   stance: StanceGains | None = None, swing: SwingGains | None = None,
                   progress=None, frames: list | None = None, fps: float = 30.0,
-                  sim_out: list | None = None) -> tuple[dict, dict]:
+                  sim_out: list | None = None,
+                  distribution: DistributionParams | None = None,
+                  touchdowns: bool = False) -> tuple[dict, dict]:
     """Run a scenario; returns (metrics, recorded arrays).
 
     The simulator and the planner take the scenario's ``simulator`` and ``planner``
-    sections; ``stance`` and ``swing`` gains default to the declared ones.
+    sections; ``stance`` and ``swing`` gains default to the declared ones. The controller is
+    told the simulator's friction coefficient (``distribution`` overrides its parameters).
+
+    With ``touchdowns``, the feet's speeds over the ground at touchdown are logged
+    (HexapodSim.log_touchdowns; a cost per physics step) into arrays["touchdowns"].
 
     With ``frames`` (a list), the robot's qpos is appended at ``fps`` frames per second of
     simulated time, for render_video; ``sim_out`` receives the simulator (its model).
@@ -45,7 +54,9 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     sim = HexapodSim(robot, scenario.simulator)
     planner = GaitPlanner(robot, scenario.planner, TrackingParams(enabled=scenario.track))
     balance = BalanceParams(enabled=scenario.balance) if scenario.balance else None
-    controller = WalkingController(robot, stance, swing, balance)
+    distribution = distribution or DistributionParams(
+        friction_coefficient=scenario.simulator.friction)
+    controller = WalkingController(robot, stance, swing, balance, distribution)
     timeline = scenario.timeline()
     pushes = sorted(scenario.pushes, key=lambda p: p.t)
     period = sim.config.control_period
@@ -54,6 +65,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     frame_every = max(1, int(round(1.0 / (fps * period))))
     if sim_out is not None:
         sim_out.append(sim)
+    if touchdowns:
+        sim.log_touchdowns()
     previous_plan = None
     warm_up_kernels(robot)      # as the nodes do at start-up: not timed
     wall0 = time.perf_counter()
@@ -82,4 +95,20 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
             progress(k / ticks)
     wall = time.perf_counter() - wall0
     arrays = rec.arrays()
+    # In-process only (MuJoCo's foot velocities; not in metrics.json, which both backends
+    # write alike): (time [s], leg, speed over the ground [m/s]) of every touchdown.
+    if touchdowns:
+        arrays["touchdowns"] = np.array(sim.touchdowns, dtype=float).reshape(-1, 3)
     return compute_metrics(arrays, scenario, wall, planner.params.body_height), arrays
+
+
+def touchdown_slip(touchdowns: np.ndarray, settle_time: float) -> dict:
+    """Median, 90th percentile and count of the feet's speeds over the ground at touchdown.
+
+    ``touchdowns``: run_inprocess's (n, 3) array; those after ``settle_time`` count [m/s].
+    """
+    v = touchdowns[touchdowns[:, 0] >= settle_time, 2]
+    if not v.size:
+        return {"median": None, "p90": None, "count": 0}
+    return {"median": float(np.median(v)), "p90": float(np.percentile(v, 90)),
+            "count": int(v.size)}

@@ -169,6 +169,9 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                            ("gait_planner", max(1, sched_priority - 5)),
                            ("recorder", max(1, sched_priority - 5))):
             extra_args.setdefault(name, []).extend(["-p", f"sched_priority:={prio}"])
+    # The controller keeps the feet inside the friction cone of the simulated ground.
+    extra_args.setdefault("controller", []).extend(
+        ["-p", f"distribution.friction_coefficient:={float(scenario.simulator.friction)!r}"])
     if scenario.balance:
         extra_args.setdefault("controller", []).extend(["-p", "balance.enabled:=true"])
     if scenario.track:

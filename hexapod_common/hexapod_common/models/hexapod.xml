@@ -5,7 +5,9 @@
   nominal body height 15.0 cm.
   Project choices (not in the thesis; mirrored in config/robot.yaml and checked at start-up):
   hips at x = +0.16 / 0 / -0.16 m, y = +-0.04 m; body height 6 cm; joint ranges; torque limit
-  6 N*m; point feet as 5 mm spheres; ground friction 1.0; motor rotor inertia (armature)
+  6 N*m; point feet as 5 mm spheres whose contact parameters (priority 1: MuJoCo then takes the
+  foot's friction, solref and solimp alone instead of mixing them with the floor's) are
+  solref 0.004 s, damping ratio 1; friction 1.0 on feet and floor (SimConfig.friction sets both); motor rotor inertia (armature)
   3e-4 kg*m^2 (reflected gear-motor inertia; it bounds the joint damping a 500 Hz
   controller can apply stably, kd < 2 I / dt = 0.3 N*m*s/rad; larger values slow the swing
   legs and their reaction on the body limits the top speed) and joint damping 0.005 N*m*s/rad.
@@ -40,7 +42,7 @@
     </default>
     <default class="foot">
       <geom type="sphere" size="0.005" contype="1" conaffinity="0" material="foot" mass="0.0001"
-            solref="0.004 1" solimp="0.95 0.99 0.001"/>
+            priority="1" solref="0.004 1" solimp="0.95 0.99 0.001"/>
     </default>
   </default>
   <worldbody>

@@ -24,8 +24,10 @@ max_step)``. The swing tripod is put down when the supporting tripod's lag reach
 ``D - lead`` with ``lead = min(D / 2, |foot speed| * touchdown_lead)`` (the Down state and
 the load transfer take time, during which the support keeps lagging), and its feet are
 aimed as far ahead as the support will be behind then (mirroring it). In the Down state
-the foot targets move with the ground, so the feet land without speed relative to it.
-The lift threshold is ``lift_fraction * D``.
+the foot targets move with the ground and the feet are ``landing`` (the swing controller's
+damper acts on their velocity over the ground), so they slow down over it before they
+touch; a foot that is down is handed to the stance controller at once (its tripod has no
+load share yet). The lift threshold is ``lift_fraction * D``.
 """
 
 from __future__ import annotations
@@ -118,6 +120,8 @@ class GaitPlan:
         pods_B: (2, 3) current virtual pod positions of tripods A and B in {B} [m].
         lag: (2,) lags of tripods A and B [m]. thresholds: (lift, down) [m].
         cycles: completed steps. timeouts: state timeouts so far.
+        landing: (6,) swing feet coming to rest over the ground (the swing controller's
+            damper acts on their velocity over it); None: no foot.
     """
 
     time: float
@@ -135,6 +139,7 @@ class GaitPlan:
     thresholds: tuple
     cycles: int
     timeouts: int
+    landing: np.ndarray | None = None
 
 
 @kernel
@@ -341,6 +346,7 @@ class GaitPlanner:
         # Desired foot positions: nominal for stance legs, pod-driven for swing legs.
         p_des = self.p_nom.copy()
         stance = np.ones(6, dtype=bool)
+        landing = np.zeros(6, dtype=bool)
         swing = state.swing_tripod
         if swing is not None:
             idx = self.tripods[swing]
@@ -356,14 +362,20 @@ class GaitPlanner:
                                      p.max_foot_offset, p.step_height, p_des)
                 self.down_B = p_des.copy()
             else:
-                # Down: the target moves with the ground (backward relative to the body),
-                # so the feet land with no speed relative to the ground.
+                # Down: the target moves with the ground (backward relative to the body)
+                # and the feet's dampers act on their velocity over it (landing), so the
+                # feet slow down over the ground before they touch it.
                 if state != previous:
                     self.down_B = self.down_B.copy()
                 else:
                     self.down_B[idx, :2] += foot_vel[idx] * dt
                 p_des[idx, :2] = self.down_B[idx, :2]
                 p_des[idx, 2] = self.p_nom[idx, 2] - p.down_depth
+                landing[idx] = True
+                # A foot that is down is handed to the stance distribution at once: its
+                # tripod has no load share until double support, so it carries nothing
+                # instead of being pressed down by its swing spring.
+                stance[idx] = np.asarray(meas.contact, dtype=bool)[idx]
         share_a = self.machine.share_a(t)
         if state == WalkState.DOUBLE_SUPPORT:
             # Stability guard: a tripod whose triangle barely holds the body centre cannot
@@ -377,4 +389,4 @@ class GaitPlanner:
             v_xy=(float(self.v_xy[0]), float(self.v_xy[1])), yaw_rate=float(self.yaw_rate),
             height=p.body_height, roll=0.0, pitch=0.0, p_des_B=p_des, pods_B=pods,
             lag=(lags["A"], lags["B"]), thresholds=(lift, down),
-            cycles=self.machine.cycles, timeouts=self.machine.timeouts)
+            cycles=self.machine.cycles, timeouts=self.machine.timeouts, landing=landing)

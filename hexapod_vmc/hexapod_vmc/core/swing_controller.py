@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from hexapod_common.jit import kernel
 from hexapod_common.params import param, validate
 
@@ -21,25 +23,35 @@ class SwingGains:
 
     k_leg: float = param(300.0, "N/m", 0.0, 1e5, doc="swing foot spring k_leg")
     b_leg: float = param(6.0, "N*s/m", 0.0, 1e4, doc="swing foot damper b_leg")
+    b_land: float = param(2.0, "N*s/m", 0.0, 1e4,
+                          doc="damper of a landing swing foot, on its velocity over the ground")
 
 
 @kernel
-def swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, stiffness, damping, bias, leg,
-                            f_out):  # pragma: no cover - compiled
+def swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, stiffness, damping, bias, leg, ground,
+                            landing_damping, v_B, w_B, f_out):  # pragma: no cover - compiled
     """Evaluate eq. 5.2 at one swing foot.
 
     Eq. 5.2 at foot ``leg``: the foot component (stiffness, damping, bias per axis, desired rate 0)
-    at the foot velocity pdot = J_v qd, into f_out (3,) [N] in {B}.
+    at the foot velocity pdot = J_v qd, into f_out (3,) [N] in {B}. With ``ground`` (a landing
+    foot) the damper is ``landing_damping`` (3,) and acts on the foot's velocity relative to the
+    ground instead, pdot + v_B + w_B x p (body twist v_B, w_B in {B}), so the foot comes to rest
+    over it.
 
     j_v (m, 3, 3), qd (m, 3), p_BF and p_des_B (m, 3): all legs' Jacobians, joint rates,
     foot positions and targets.
     """
+    px, py, pz = p_BF[leg, 0], p_BF[leg, 1], p_BF[leg, 2]
+    carried = (w_B[1] * pz - w_B[2] * py, w_B[2] * px - w_B[0] * pz, w_B[0] * py - w_B[1] * px)
     for i in range(3):
         pdot = 0.0
         for j in range(3):
             pdot += j_v[leg, i, j] * qd[leg, j]
-        f_out[i] = (stiffness[i] * (p_des_B[leg, i] - p_BF[leg, i]) - damping[i] * pdot
-                    + bias[i])
+        b = damping[i]
+        if ground:
+            pdot += v_B[i] + carried[i]
+            b = landing_damping[i]
+        f_out[i] = stiffness[i] * (p_des_B[leg, i] - p_BF[leg, i]) - b * pdot + bias[i]
 
 
 class SwingController:
@@ -57,3 +69,5 @@ class SwingController:
         self.component = foot_components(gains.k_leg, gains.b_leg)
         #: (stiffness, damping, bias), each (3,), of the eq. 5.2 component.
         self.linear_terms = self.component.linear_terms()
+        #: (3,) damping of a landing foot (on its velocity over the ground).
+        self.landing_damping = np.full(3, float(gains.b_land))

@@ -25,6 +25,16 @@ from hexapod_common.jit import kernel
 from hexapod_common.kinematics import LegKinematics, foot_kinematics_kernel
 from hexapod_common.robot_config import RobotConfig
 
+from .admissible_distribution import (
+    EXACT,
+    AdmissibleDistribution,
+    DistributionParams,
+    apply_solution_kernel,
+    friction_use_kernel,
+    ground_frame_kernel,
+    reference_admissible_kernel,
+    solve_qp,
+)
 from .gait_planner import GaitPlan
 from .measurement import Measurement
 from .pendulum_balance import BalanceParams, PendulumBalancer, balance_force_kernel
@@ -35,7 +45,7 @@ from .stance_controller import (
     heading_frame_kernel,
     stance_forces_kernel,
 )
-from .stance_distribution import HexapodForceDistribution
+from .stance_distribution import HexapodForceDistribution, stance_kernel
 from .swing_controller import SwingController, SwingGains, swing_foot_force_kernel
 
 
@@ -48,12 +58,16 @@ class TickConstants(NamedTuple):
         p_BH: (m, 3) hip positions in {B} [m]. sides: (m,) +1 left, -1 right.
         thigh_length, shank_length: link lengths [m].
         body_stiffness, body_damping, body_bias: (6,) eq. 5.1 components in {H}.
-        foot_stiffness, foot_damping, foot_bias: (3,) eq. 5.2 component.
+        foot_stiffness, foot_damping, foot_bias: (3,) eq. 5.2 component; landing_damping
+            (3,) its damper for a landing foot.
         tripod_rows: (2, 3) legs of tripods A and B in (lone leg, leg 2, leg 3) order.
         max_condition: condition number beyond which a tripod takes the least-squares
             fallback. admissible_tol: relative residual of an admissible wrench.
         min_foot_force: least normal force of a stance foot [N] (unilateral limit).
         torque_limit: joint torque limit [N*m].
+        qp: the admissible distribution (admissible_distribution) is on; else the thesis'
+            tripod solution with the unilateral scale. mu: (1 - margin) friction
+            coefficient; max_foot_force [N]: the QP's bounds at full load share.
         balance: eq. 6.1 is on. balance_gains: (4,) LQR gains K.
         pendulum_length [m], max_position_error [m], max_balance_force [N]: eq. 6.1.
     """
@@ -68,11 +82,15 @@ class TickConstants(NamedTuple):
     foot_stiffness: np.ndarray
     foot_damping: np.ndarray
     foot_bias: np.ndarray
+    landing_damping: np.ndarray
     tripod_rows: np.ndarray
     max_condition: float
     admissible_tol: float
     min_foot_force: float
     torque_limit: float
+    qp: bool
+    mu: float
+    max_foot_force: float
     balance: bool
     balance_gains: np.ndarray
     pendulum_length: float
@@ -86,40 +104,50 @@ class ControlOutput:
 
     Attributes:
         torques: (18,) commanded joint torques after the limit [N*m], joint order.
-        wrench_B: (6,) commanded body wrench in {B} [N, N*m] (after the unilateral limit).
+        wrench_B: (6,) body wrench the stance legs' forces produce in {B} [N, N*m].
+        wrench_error: (6,) the eq. 5.1 wrench minus the produced one (zero when the whole
+            wrench was produced).
         leg_forces_B: (6, 3) distributed force of each stance leg on the body, or the
             swing controller's foot force for a swing leg, in {B} [N].
         saturated: (18,) the joint's torque was clipped to the limit.
-        admissible: the body wrench was produced by the stance legs.
+        admissible: the eq. 5.1 wrench was produced by the stance legs (qp method: within
+            every foot's limits).
         fallback: a tripod's distribution used its least-squares fallback (singular or
             badly conditioned feet).
         pulling: (6,) a stance foot would have to pull on the ground.
-        wrench_scale: fraction of the wrench beyond weight support that was applied
-            (below 1 when the full wrench would have needed a foot to pull).
+        wrench_scale: thesis method: fraction of the wrench beyond weight support that
+            was applied (below 1 when the full wrench would have needed a foot to pull);
+            qp method: 1.
+        friction_use: (6,) |f_t| / (mu' f_n) of each loaded foot (0 for the others).
+        qp_solved: the thesis' forces were not admissible and the QP chose them.
         balance_state: (4,) the eq. 6.1 state [e_x, e_v, x_pend, xdot_pend] (NaN when
             not balancing).
     """
 
     torques: np.ndarray
     wrench_B: np.ndarray
+    wrench_error: np.ndarray
     leg_forces_B: np.ndarray
     saturated: np.ndarray
     admissible: bool
     fallback: bool
     pulling: np.ndarray
     wrench_scale: float
+    friction_use: np.ndarray
+    qp_solved: bool
     balance_state: np.ndarray
 
 
 @kernel
-def joint_torques_kernel(j_v, stance, stance_forces, p_BF, qd, p_des_B, foot_stiffness,
-                         foot_damping, foot_bias, limit, tau_out, leg_forces_out,
-                         saturated_out):  # pragma: no cover - compiled
+def joint_torques_kernel(j_v, stance, stance_forces, p_BF, qd, p_des_B, ground_rate_B, v_B,
+                         w_B, foot_stiffness, foot_damping, foot_bias, landing_damping, limit,
+                         tau_out, leg_forces_out, saturated_out):  # pragma: no cover - compiled
     """Joint torques of all legs, clipped to +-limit (joint order, 3 per leg).
 
     Stance leg: tau = J_st^T F = -J_v^T f (f = stance_forces[leg, :3], the leg's force on
     the body, eq. 4.5 for a point foot). Swing leg: tau = J_v^T f with f the eq. 5.2 foot
-    force (eq. 4.1). leg_forces_out (m, 3) receives the force used for each leg.
+    force (eq. 4.1; its damper on the velocity relative to the ground where ground_rate_B, with
+    the body twist v_B, w_B). leg_forces_out (m, 3) receives the force used for each leg.
     """
     for leg in range(j_v.shape[0]):
         f = leg_forces_out[leg]
@@ -129,7 +157,8 @@ def joint_torques_kernel(j_v, stance, stance_forces, p_BF, qd, p_des_B, foot_sti
             sign = -1.0
         else:
             swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, foot_stiffness, foot_damping,
-                                    foot_bias, leg, f)
+                                    foot_bias, leg, ground_rate_B[leg], landing_damping, v_B,
+                                    w_B, f)
             sign = 1.0
         for j in range(3):
             t = sign * (j_v[leg, 0, j] * f[0] + j_v[leg, 1, j] * f[1] + j_v[leg, 2, j] * f[2])
@@ -141,27 +170,33 @@ def joint_torques_kernel(j_v, stance, stance_forces, p_BF, qd, p_des_B, foot_sti
 @kernel
 def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta, theta_rate,
                         v_x, v_y, yaw_rate, height_des, roll_des, pitch_des, stance, share_a,
-                        p_des_B, balance_memory, p_BF, j_v, wrench_B, forces, residual, tau,
-                        leg_forces, saturated, balance_state):  # pragma: no cover - compiled
+                        p_des_B, ground_rate_B, balance_memory, p_BF, j_v, wrench_B, forces,
+                        residual, tau, leg_forces, saturated, balance_state, share, frame,
+                        legs, friction_use):  # pragma: no cover - compiled
     """Run one walking-controller tick (module docstring).
 
-    One walking-controller tick (module docstring); returns (done, admissible, fallback,
-    wrench_scale).
+    Returns (status, admissible, fallback, wrench_scale, n): status 0 when the joint angles
+    are outside the legs' kinematics or the wrench is not finite (no torque is written); 1
+    when the tick is done; 2 when the thesis' forces are not admissible under the qp
+    method: then the caller solves the QP for the n feet legs[:n] (reference forces in
+    ``forces``) and finishes with finish_tick_kernel.
 
     c: TickConstants. State: q, qd (m, 3) joint angles [rad] and rates [rad/s]; R_WB (3, 3);
     v_B, w_B (3,) body twist in {B}; height [m]; body position p_x, p_y in the world [m];
     time [s]; pendulum angle theta [rad] and rate [rad/s] (NaN without one). Plan: desired
     velocity v_x, v_y [m/s] and yaw_rate [rad/s] in {H}, height_des [m], roll_des and
     pitch_des [rad], stance (m,) roles, tripod A's load share, p_des_B (m, 3) swing foot
-    targets in {B}. balance_memory (4,): the eq. 6.1 set point (balance_force_kernel).
-    Outputs are written into the remaining arrays. done is False when the joint angles
-    are outside the legs' kinematics or the wrench is not finite; no torque is then
-    written.
+    targets in {B}, ground_rate_B (m,) swing feet whose damper acts on their velocity
+    relative to the ground (landing). balance_memory (4,): the eq. 6.1 set point
+    (balance_force_kernel). Outputs are written into the remaining arrays: wrench_B the
+    eq. 5.1 wrench; share (m,) each foot's load share; frame (3, 3) ground normal and
+    tangents in {B}; friction_use (m,).
     """
     balance_state[:] = math.nan
+    friction_use[:] = 0.0
     if not foot_kinematics_kernel(c.p_BH, c.sides, c.thigh_length, c.shank_length, q, p_BF,
                                   j_v):
-        return False, False, False, 1.0
+        return 0, False, False, 1.0, 0
     R_HB = np.empty((3, 3))
     twist_H = np.empty((2, 3))
     roll, pitch, yaw = heading_frame_kernel(R_WB, v_B, w_B, R_HB, twist_H)
@@ -176,28 +211,98 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
                        wrench_B)
     for i in range(6):
         if not math.isfinite(wrench_B[i]):
-            return False, False, False, 1.0
-    admissible, fallback, scale = stance_forces_kernel(
-        p_BF, c.tripod_rows, wrench_B, share_a, c.max_condition, c.admissible_tol,
-        c.min_foot_force, forces, residual)
-    joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, c.foot_stiffness,
-                         c.foot_damping, c.foot_bias, c.torque_limit, tau, leg_forces,
-                         saturated)
-    return True, admissible, fallback, scale
+            return 0, False, False, 1.0, 0
+    ground_frame_kernel(R_WB, frame)
+    n = 0
+    consistent = True
+    for t in range(2):
+        s = share_a if t == 0 else 1.0 - share_a
+        for k in range(3):
+            leg = c.tripod_rows[t, k]
+            share[leg] = s if stance[leg] else 0.0
+            consistent = consistent and (stance[leg] or s <= 0.0)
+            if share[leg] > 0.0:
+                legs[n] = leg
+                n += 1
+    if not c.qp:
+        commanded = wrench_B.copy()
+        admissible, fallback, scale = stance_forces_kernel(
+            p_BF, c.tripod_rows, wrench_B, share_a, c.max_condition, c.admissible_tol,
+            c.min_foot_force, forces, residual)
+        wrench_B[:] = commanded
+        friction_use_kernel(forces, legs, n, frame, c.mu, friction_use)
+        joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+                             c.foot_stiffness, c.foot_damping, c.foot_bias, c.landing_damping,
+                             c.torque_limit, tau, leg_forces, saturated)
+        return 1, admissible, fallback, scale, n
+    forces[:] = 0.0
+    residual[:] = 0.0
+    _, admissible, fallback = stance_kernel(p_BF, c.tripod_rows, wrench_B, share_a,
+                                            c.max_condition, c.admissible_tol, forces, residual)
+    if n == 0:                  # no foot carries load: nothing to distribute
+        forces[:] = 0.0
+        joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+                             c.foot_stiffness, c.foot_damping, c.foot_bias, c.landing_damping,
+                             c.torque_limit, tau, leg_forces, saturated)
+        return 1, False, fallback, 1.0, 0
+    if not (consistent and admissible and not fallback and reference_admissible_kernel(
+            forces, legs, n, share, frame, max(c.min_foot_force, 0.0), c.max_foot_force, c.mu,
+            1e-9)):
+        return 2, False, fallback, 1.0, n
+    friction_use_kernel(forces, legs, n, frame, c.mu, friction_use)
+    joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+                         c.foot_stiffness, c.foot_damping, c.foot_bias, c.landing_damping,
+                         c.torque_limit, tau, leg_forces, saturated)
+    return 1, True, False, 1.0, n
+
+
+@kernel
+def finish_tick_kernel(c, x, legs, n, p_BF, frame, share, wrench_B, stance, j_v, qd, p_des_B,
+                       ground_rate_B, v_B, w_B, forces, residual, friction_use, tau, leg_forces,
+                       saturated):  # pragma: no cover - compiled
+    """Finish a tick whose forces came from the QP (x (3n,) the stacked foot forces).
+
+    Returns whether the forces are finite and within every foot's limits (apply_solution_kernel);
+    when not, nothing else is written.
+    """
+    if not apply_solution_kernel(x, legs, n, p_BF, frame, share, wrench_B,
+                                 max(c.min_foot_force, 0.0), c.max_foot_force, c.mu, 1e-6,
+                                 forces, residual, friction_use):
+        return False
+    joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+                         c.foot_stiffness, c.foot_damping, c.foot_bias, c.landing_damping,
+                         c.torque_limit, tau, leg_forces, saturated)
+    return True
+
+
+@kernel
+def produced_wrench_kernel(forces, legs, n, wrench, produced, error):  # pragma: no cover
+    """Sum the wrench of the feet legs[:n] (rows of forces) into produced; error = wrench - it."""
+    for i in range(6):
+        acc = 0.0
+        for k in range(n):
+            acc += forces[legs[k], i]
+        produced[i] = acc
+        error[i] = wrench[i] - acc
 
 
 class WalkingController:
     """Stance and swing controllers per the gait plan, one compiled call a tick.
 
+    Under the qp method a tick whose thesis forces are not admissible takes two more
+    calls: the DAQP solve and finish_tick_kernel.
+
     Args:
         robot: the robot description.
         stance_gains, swing_gains: eq. 5.1 and eq. 5.2 gains (defaults when None).
         balance: pendulum balancing (eq. 6.1) when given and enabled.
+        distribution: how the stance forces are chosen (defaults when None).
     """
 
     def __init__(self, robot: RobotConfig, stance_gains: StanceGains | None = None,
                  swing_gains: SwingGains | None = None,
-                 balance: BalanceParams | None = None) -> None:
+                 balance: BalanceParams | None = None,
+                 distribution: DistributionParams | None = None) -> None:
         self.robot = robot
         self.kin = LegKinematics.from_config(robot)
         self.distribution = HexapodForceDistribution(robot.sides, robot.tripod_indices("A"),
@@ -206,11 +311,18 @@ class WalkingController:
         self.swing = SwingController(swing_gains)
         self.balancer = (PendulumBalancer(balance) if balance is not None and balance.enabled
                          else None)
+        self.admissible = AdmissibleDistribution(distribution,
+                                                 self.stance.gains.min_foot_force,
+                                                 self.kin.m)
+        m = self.kin.m
+        self._share, self._frame = np.zeros(m), np.zeros((3, 3))
+        self._legs, self._use = np.zeros(m, dtype=np.int64), np.zeros(m)
         self._pack()
 
     def set_gains(self, stance_gains: StanceGains, swing_gains: SwingGains) -> None:
         self.stance.set_gains(stance_gains)
         self.swing.set_gains(swing_gains)
+        self.admissible.f_min = max(0.0, float(stance_gains.min_foot_force))
         self._pack()
 
     def reset(self) -> None:
@@ -221,14 +333,18 @@ class WalkingController:
     def _pack(self) -> None:
         b = self.balancer
         bp = b.params if b is not None else BalanceParams()
+        dp = self.admissible.params
         self.constants = TickConstants(
             self.kin.p_BH, self.kin.sides, float(self.kin.L1), float(self.kin.L2),
-            *self.stance.linear_terms, *self.swing.linear_terms,
+            *self.stance.linear_terms, *self.swing.linear_terms, self.swing.landing_damping,
             self.distribution.tripod_rows, float(self.distribution.max_condition),
             float(self.distribution.tol), float(self.stance.gains.min_foot_force),
-            float(self.robot.torque_limit), b is not None,
+            float(self.robot.torque_limit), dp.method == "qp", float(dp.mu),
+            float(dp.max_foot_force), b is not None,
             b.K if b is not None else np.zeros(4), float(bp.pendulum_length),
             float(bp.max_position_error), float(bp.max_force))
+        #: The same with the thesis method: the last resort when a QP solve fails.
+        self._thesis_constants = self.constants._replace(qp=False)
         self._memory = b.memory if b is not None else np.zeros(4)
 
     def update(self, meas: Measurement, plan: GaitPlan) -> ControlOutput:
@@ -243,23 +359,43 @@ class WalkingController:
         tau, leg_forces, saturated = np.empty(3 * m), np.empty((m, 3)), np.empty(3 * m, bool)
         balance_state = np.empty(4)
         stance = np.asarray(plan.stance, dtype=bool)
+        ground = (np.zeros(m, bool) if plan.landing is None
+                  else np.asarray(plan.landing, dtype=bool) & ~stance)
         theta, theta_rate = meas.pendulum
-        done, admissible, fallback, scale = control_tick_kernel(
-            self.constants, np.asarray(meas.q, dtype=float).reshape(-1, 3),
-            np.asarray(meas.qd, dtype=float).reshape(-1, 3), np.asarray(meas.R_WB, dtype=float),
-            np.asarray(meas.v_B, dtype=float), np.asarray(meas.w_B, dtype=float),
-            float(meas.height), float(meas.p_xy[0]), float(meas.p_xy[1]), float(meas.time),
-            float(theta), float(theta_rate), float(plan.v_xy[0]), float(plan.v_xy[1]),
-            float(plan.yaw_rate), float(plan.height), float(plan.roll), float(plan.pitch),
-            stance, float(plan.share_a), np.asarray(plan.p_des_B, dtype=float), self._memory,
-            p_BF, j_v, wrench, forces, residual, tau, leg_forces, saturated, balance_state)
-        if not done:
+        args = (np.asarray(meas.q, dtype=float).reshape(-1, 3),
+                np.asarray(meas.qd, dtype=float).reshape(-1, 3),
+                np.asarray(meas.R_WB, dtype=float), np.asarray(meas.v_B, dtype=float),
+                np.asarray(meas.w_B, dtype=float), float(meas.height), float(meas.p_xy[0]),
+                float(meas.p_xy[1]), float(meas.time), float(theta), float(theta_rate),
+                float(plan.v_xy[0]), float(plan.v_xy[1]), float(plan.yaw_rate),
+                float(plan.height), float(plan.roll), float(plan.pitch), stance,
+                float(plan.share_a), np.asarray(plan.p_des_B, dtype=float), ground,
+                self._memory, p_BF, j_v, wrench, forces, residual, tau, leg_forces, saturated,
+                balance_state, self._share, self._frame, self._legs, self._use)
+        status, admissible, fallback, scale, n = control_tick_kernel(self.constants, *args)
+        solved = False
+        if status == 2:
+            d = self.admissible
+            x, mode = solve_qp(d.workspace, p_BF, self._legs, n, self._share, forces, wrench,
+                                self._frame, d.f_min, d.params.max_foot_force, d.params.mu)
+            solved = finish_tick_kernel(self.constants, x, self._legs, n, p_BF, self._frame,
+                                        self._share, wrench, stance, j_v, args[1],
+                                        args[19], ground, args[3], args[4], forces, residual,
+                                        self._use, tau, leg_forces, saturated)
+            admissible = mode == EXACT and solved
+            if not solved:          # never seen: the thesis' forces with the unilateral scale
+                status, admissible, fallback, scale, n = control_tick_kernel(
+                    self._thesis_constants, *args)
+        if status == 0:
             nan = np.full(3 * m, np.nan)
-            return ControlOutput(nan, np.full(6, np.nan), np.full((m, 3), np.nan),
-                                 np.zeros(3 * m, bool), False, False, np.zeros(m, bool), 0.0,
-                                 balance_state)
-        return ControlOutput(tau, wrench, leg_forces, saturated, admissible, fallback,
-                             (forces[:, 2] < 0.0) & stance, scale, balance_state)
+            return ControlOutput(nan, np.full(6, np.nan), np.full(6, np.nan),
+                                 np.full((m, 3), np.nan), np.zeros(3 * m, bool), False, False,
+                                 np.zeros(m, bool), 0.0, np.zeros(m), False, balance_state)
+        produced, error = np.empty(6), np.empty(6)
+        produced_wrench_kernel(forces, self._legs, n, wrench, produced, error)
+        return ControlOutput(tau, produced, error, leg_forces, saturated,
+                             admissible, fallback, (forces[:, 2] < 0.0) & stance, scale,
+                             self._use.copy(), solved, balance_state)
 
 
 _kernels_warm = False       # warm_up_kernels has run in this process
@@ -272,8 +408,9 @@ def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.
     process also sets up numba itself (about 0.5 s in all): without this it happens in
     the first control tick. A throwaway planner and controller run ``seconds`` of a robot
     whose stance feet drift backward as in walking, with the foot switches following the
-    plan, so double support, lift and swing (stance and swing paths) are all called; the
-    one compiled tick serves pendulum balancing too (same argument types). Nothing of it
+    plan, so double support, lift and swing (stance and swing paths, the QP) are all called,
+    then one tick of the thesis method; the one compiled tick serves pendulum balancing too
+    (same argument types). Nothing of it
     is kept. Later calls in the same process return at once (the kernels stay loaded).
     """
     global _kernels_warm
@@ -297,4 +434,6 @@ def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.
         plan = planner.update(meas)
         ctl.update(meas, plan)
         contact = np.asarray(plan.stance, dtype=bool)
+    ctl.constants = ctl._thesis_constants       # the thesis method's path of the tick
+    ctl.update(meas, plan)
     _kernels_warm = True

@@ -45,6 +45,7 @@ from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
 from hexapod_msgs.msg import GaitCommand, JointTorques, VmcState
 
+from ..core.admissible_distribution import DistributionParams
 from ..core.pendulum_balance import BalanceParams
 from ..core.stance_controller import StanceGains
 from ..core.swing_controller import SwingGains
@@ -79,6 +80,8 @@ class ControllerNode(Node):
         self.stance_gains = declare_config(self, StanceGains, prefix="stance.")
         self.swing_gains = declare_config(self, SwingGains, prefix="swing.")
         self.balance = declare_config(self, BalanceParams, prefix="balance.", read_only=True)
+        self.distribution = declare_config(self, DistributionParams, prefix="distribution.",
+                                           read_only=True)
         try:
             self.declare_parameter("sync_tolerance", 0.0, ParameterDescriptor(
                 description="largest age difference of odometry accepted for a state [s, "
@@ -90,7 +93,7 @@ class ControllerNode(Node):
                              "[0, 1])") from None
         self.tolerance_ns = int(self.get_parameter("sync_tolerance").value * 1e9)
         self.controller = WalkingController(robot, self.stance_gains, self.swing_gains,
-                                            self.balance)
+                                            self.balance, self.distribution)
         warm_up_kernels(robot)
         self.robot = robot
         self.leg_names = list(robot.leg_names)

@@ -1,0 +1,86 @@
+"""Closed loop: what the stance feet are asked for stays within what the ground can give.
+
+Every scenario of config/scenarios runs once in-process (deterministic; two at a time),
+with each control tick's output recorded: the share of ticks whose eq. 5.1 wrench was
+produced, the feet's friction use, and MuJoCo's foot velocities at touchdown.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
+THESIS_SCENARIOS = sorted(p.stem for p in SCENARIOS.glob("*.yaml") if not p.stem.startswith("mu"))
+
+
+def observe(name: str) -> dict:
+    """Run a scenario in-process; per-tick admissibility and friction use, and touchdowns."""
+    from hexapod_bringup.scenario.inprocess import run_inprocess, touchdown_slip
+    from hexapod_bringup.scenario.spec import load_scenario
+    from hexapod_common.robot_config import RobotConfig
+    from hexapod_vmc.core import walking_controller
+
+    walking_controller.warm_up_kernels(RobotConfig())
+    ticks = {"admissible": [], "friction_use": [], "qp": []}
+    tick = walking_controller.WalkingController.update
+
+    def observed(self, meas, plan):
+        out = tick(self, meas, plan)
+        ticks["admissible"].append(out.admissible)
+        ticks["friction_use"].append(float(out.friction_use.max()))
+        ticks["qp"].append(out.qp_solved)
+        return out
+
+    walking_controller.WalkingController.update = observed
+    sc = load_scenario(SCENARIOS / f"{name}.yaml")
+    metrics, arrays = run_inprocess(sc, touchdowns=True)
+    return {"metrics": metrics, **{k: np.array(v) for k, v in ticks.items()},
+            "slip": touchdown_slip(arrays["touchdowns"], sc.settle_time)}
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict:
+    names = [*THESIS_SCENARIOS, "mu04_straight", "mu06_top_speed"]
+    with ProcessPoolExecutor(2) as pool:
+        return dict(zip(names, pool.map(observe, names)))
+
+
+def test_fig6_2_produces_the_commanded_wrench_in_98_percent_of_ticks(runs):
+    r = runs["fig6_2_straight_steps"]
+    assert not r["metrics"]["fell"]
+    assert r["admissible"].mean() >= 0.98, r["admissible"].mean()
+    assert r["qp"].any()            # the QP did act (double support), yet the wrench was made
+
+
+@pytest.mark.parametrize("name", THESIS_SCENARIOS)
+def test_no_stance_foot_is_asked_beyond_its_friction_cone(runs, name):
+    """In every thesis scenario, every loaded foot's |f_t| <= (1 - margin) mu f_n."""
+    r = runs[name]
+    assert not r["metrics"]["fell"]
+    assert r["friction_use"].max() <= 1.0 + 1e-6, r["friction_use"].max()
+
+
+@pytest.mark.parametrize(("name", "speed"), [("mu04_straight", 0.5), ("mu06_top_speed", 0.8)])
+def test_walks_fast_on_low_friction(runs, name, speed):
+    """Feet and floor at mu = 0.4 (0.5 m/s) and 0.6 (0.8 m/s): walked within 10 %, no fall."""
+    m = runs[name]["metrics"]
+    assert not m["fell"]
+    assert m["speed_mean"] == pytest.approx(speed, rel=0.10)
+    assert runs[name]["friction_use"].max() <= 1.0 + 1e-6
+
+
+def test_feet_land_slower_over_the_ground(runs):
+    """Touchdowns measured from MuJoCo, about 3 per step; slower with the landing damper.
+
+    Median speed over the ground at touchdown at top speed < 0.3 m/s (0.55 without the
+    landing damper and hand-over), and in Fig. 6-2 its 90th percentile < 1 m/s (1.55
+    without; the median stays at 0.37). Issue 12's 0.05 m/s is not reached.
+    """
+    fig = runs["fig6_2_straight_steps"]
+    assert fig["slip"]["count"] >= 3 * 0.9 * fig["metrics"]["gait_cycles"] * (10.5 / 12.0)
+    assert fig["slip"]["p90"] < 1.0, fig["slip"]
+    assert runs["top_speed"]["slip"]["median"] < 0.3, runs["top_speed"]["slip"]
