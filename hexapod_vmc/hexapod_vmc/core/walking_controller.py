@@ -7,10 +7,14 @@ A tick is one compiled call, ``control_tick_kernel``, for plain walking and for 
 balancing alike. It chains the kernels of the modules that own each equation: leg
 kinematics (``hexapod_common.kinematics``), the heading frame and eq. 5.1
 (``stance_controller``), eq. 6.1 (``pendulum_balance``, entering as the x force), the
-tripod distribution of eq. 4.13 with its flagged least-squares fallback and the
-unilateral limit (``stance_distribution``, ``stance_controller``), eq. 5.2
-(``swing_controller``), and the joint torque maps of eq. 4.1 and 4.5 with the limit.
-The gains and the geometry are packed once into a :class:`TickConstants`.
+tripod distribution of eq. 4.13 with its flagged least-squares fallback
+(``stance_distribution``), the check of its forces against the ground's limits
+(``admissible_distribution``; the thesis method: the unilateral limit of
+``stance_controller``), eq. 5.2 (``swing_controller``), and the joint torque maps of eq.
+4.1 and 4.5 with the limit. When the tripod forces are not admissible, the tick takes two
+more calls: the QP (``admissible_distribution.solve_qp``, DAQP) and
+``finish_tick_kernel``. The gains and the geometry are packed once into a
+:class:`TickConstants`.
 """
 
 from __future__ import annotations
@@ -168,6 +172,15 @@ def joint_torques_kernel(j_v, stance, stance_forces, p_BF, qd, p_des_B, ground_r
 
 
 @kernel
+def tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+                        tau, leg_forces, saturated):  # pragma: no cover - compiled
+    """Call joint_torques_kernel with the gains and the limit of the tick (c: TickConstants)."""
+    joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+                         c.foot_stiffness, c.foot_damping, c.foot_bias, c.landing_damping,
+                         c.torque_limit, tau, leg_forces, saturated)
+
+
+@kernel
 def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta, theta_rate,
                         v_x, v_y, yaw_rate, height_des, roll_des, pitch_des, stance, share_a,
                         p_des_B, ground_rate_B, balance_memory, p_BF, j_v, wrench_B, forces,
@@ -231,9 +244,8 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
             c.min_foot_force, forces, residual)
         wrench_B[:] = commanded
         friction_use_kernel(forces, legs, n, frame, c.mu, friction_use)
-        joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
-                             c.foot_stiffness, c.foot_damping, c.foot_bias, c.landing_damping,
-                             c.torque_limit, tau, leg_forces, saturated)
+        tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B,
+                            w_B, tau, leg_forces, saturated)
         return 1, admissible, fallback, scale, n
     forces[:] = 0.0
     residual[:] = 0.0
@@ -241,18 +253,16 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
                                             c.max_condition, c.admissible_tol, forces, residual)
     if n == 0:                  # no foot carries load: nothing to distribute
         forces[:] = 0.0
-        joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
-                             c.foot_stiffness, c.foot_damping, c.foot_bias, c.landing_damping,
-                             c.torque_limit, tau, leg_forces, saturated)
+        tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B,
+                            w_B, tau, leg_forces, saturated)
         return 1, False, fallback, 1.0, 0
     if not (consistent and admissible and not fallback and reference_admissible_kernel(
             forces, legs, n, share, frame, max(c.min_foot_force, 0.0), c.max_foot_force, c.mu,
             1e-9)):
         return 2, False, fallback, 1.0, n
     friction_use_kernel(forces, legs, n, frame, c.mu, friction_use)
-    joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
-                         c.foot_stiffness, c.foot_damping, c.foot_bias, c.landing_damping,
-                         c.torque_limit, tau, leg_forces, saturated)
+    tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+                        tau, leg_forces, saturated)
     return 1, True, False, 1.0, n
 
 
@@ -269,9 +279,8 @@ def finish_tick_kernel(c, x, legs, n, p_BF, frame, share, wrench_B, stance, j_v,
                                  max(c.min_foot_force, 0.0), c.max_foot_force, c.mu, 1e-6,
                                  forces, residual, friction_use):
         return False
-    joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
-                         c.foot_stiffness, c.foot_damping, c.foot_bias, c.landing_damping,
-                         c.torque_limit, tau, leg_forces, saturated)
+    tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+                        tau, leg_forces, saturated)
     return True
 
 
