@@ -84,3 +84,29 @@ def test_feet_land_slower_over_the_ground(runs):
     assert fig["slip"]["count"] >= 3 * 0.9 * fig["metrics"]["gait_cycles"] * (10.5 / 12.0)
     assert fig["slip"]["p90"] < 1.0, fig["slip"]
     assert runs["top_speed"]["slip"]["median"] < 0.3, runs["top_speed"]["slip"]
+
+
+def walk_with_lead(args: tuple[str, float]) -> tuple[bool, float]:
+    """Run a scenario with another touchdown_lead; (fell, speed_mean)."""
+    import dataclasses
+
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.spec import load_scenario
+
+    name, lead = args
+    sc = load_scenario(SCENARIOS / f"{name}.yaml")
+    sc = dataclasses.replace(sc, planner=dataclasses.replace(sc.planner, touchdown_lead=lead))
+    m, _ = run_inprocess(sc)
+    return m["fell"], m["speed_mean"]
+
+
+def test_the_0_8_m_s_walks_are_not_a_lucky_run():
+    """0.8 m/s on mu 1.0 and 0.6 also walks with touchdown_lead 0.06 and 0.08 s.
+
+    (0.07 s is the default, run above.) The edge these walks sit on is a band, not one
+    setting.
+    """
+    jobs = [(name, lead) for name in ("top_speed", "mu06_top_speed") for lead in (0.06, 0.08)]
+    with ProcessPoolExecutor(2) as pool:
+        for (name, lead), (fell, speed) in zip(jobs, pool.map(walk_with_lead, jobs)):
+            assert not fell and speed == pytest.approx(0.8, rel=0.10), (name, lead, speed)
