@@ -12,7 +12,7 @@ import textwrap
 
 import numpy as np
 import pytest
-from ros_helpers import executable, ros_args, spin_until, start
+from ros_helpers import executable, ros_args, spin_until, start, stop
 import yaml
 
 rclpy = pytest.importorskip("rclpy")
@@ -217,3 +217,38 @@ def test_sigkill_leaves_complete_chunks_readable(tmp_path, ros_node):
     values = [m.effort[0] for _, m in got]
     assert values == [float(i) for i in range(len(values))]   # what was published, in order
     assert all(list(m.name) == names for _, m in got)
+
+
+def test_an_output_the_bag_cannot_be_written_to_is_named_with_the_reason(tmp_path):
+    """A parent that is a file: exit 2 naming the path and why, no traceback."""
+    import subprocess
+
+    (tmp_path / "file").write_text("not a folder")
+    bag = tmp_path / "file" / "bag"
+    proc = subprocess.run([executable("recorder"), *ros_args({"output": bag})],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert (f"parameter 'output' = '{bag}': cannot create the bag there: Not a directory"
+            in proc.stderr), proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_topic_that_never_appears_is_reported(tmp_path):
+    """A requested topic of unknown type that nobody publishes: a warning, then the bag."""
+    import time
+
+    log = tmp_path / "recorder.log"
+    bag = tmp_path / "bag"
+    proc = start([executable("recorder"),
+                  *ros_args({"output": bag, "topics": '["/hexapod/walk_command", "/nope"]'})],
+                 log)
+    try:
+        deadline = time.monotonic() + 120
+        while "not recording /nope" not in log.read_text() and time.monotonic() < deadline:
+            assert proc.poll() is None, log.read_text()
+            time.sleep(0.2)
+        assert "not recording /nope: no such topic has appeared in 5 s" in log.read_text()
+    finally:
+        assert stop(proc) == 0
+    assert "never recorded (never appeared): /nope" in log.read_text(), log.read_text()
+    assert (bag / "metadata.yaml").is_file()

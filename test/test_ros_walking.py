@@ -290,17 +290,43 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
     compare(inp_m, ros_m)
 
 
-@pytest.mark.parametrize("params, message", [
-    ({"sync_tolerance": -1.0}, "parameter 'sync_tolerance'"),
-    ({"robot_config": "/nonexistent/robot.yaml"}, "robot.yaml: cannot read"),
+@pytest.mark.parametrize("node, params, message", [
+    ("controller", {"sync_tolerance": -1.0}, "parameter 'sync_tolerance'"),
+    ("controller", {"robot_config": "/nonexistent/robot.yaml"}, "robot.yaml: cannot read"),
+    ("controller", {"sched_priority": 150}, "parameter 'sched_priority'"),
+    ("simulator", {"sched_priority": 150}, "parameter 'sched_priority'"),
+    ("gait_planner", {"sched_priority": -1}, "parameter 'sched_priority'"),
 ])
-def test_bad_controller_parameter_stops_start_up_with_its_name(tmp_path, params, message):
+def test_bad_parameter_stops_start_up_with_its_name(tmp_path, node, params, message):
+    """Exit 2 with the parameter's name, no traceback, and never "ready" first."""
     import subprocess
 
-    proc = subprocess.run([executable("controller"), *ros_args(params)], capture_output=True,
+    proc = subprocess.run([executable(node), *ros_args(params)], capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert "ready" not in proc.stdout + proc.stderr
+
+
+def test_a_misspelt_parameter_is_named_with_the_one_meant(tmp_path):
+    """A parameter a node does not declare (rclpy ignores it) is named at start-up."""
+    import time
+
+    log = tmp_path / "gait_planner.log"
+    proc = start([executable("gait_planner"), *ros_args({"stance_tim": 0.3, "max_sped": 1.0})],
+                 log)
+    try:
+        deadline = time.monotonic() + 120
+        while "max_sped" not in log.read_text() and time.monotonic() < deadline:
+            assert proc.poll() is None, log.read_text()
+            time.sleep(0.2)
+        text = log.read_text()
+        assert ("parameter 'stance_tim' is not a parameter of gait_planner and is ignored; "
+                "did you mean 'stance_time'") in text, text
+        assert "parameter 'max_sped' is not a parameter of gait_planner" in text
+        assert "'max_speed'" in text
+    finally:
+        stop(proc)
 
 
 def test_a_node_started_from_a_real_time_process_starts_up_under_normal_scheduling(tmp_path):

@@ -10,6 +10,11 @@ Parameters:
   output    bag folder to create [path]; must not exist (default: rosbag2_<date-time>)
   topics    topics to record (default: all of this project's, see DEFAULT_TOPICS)
 
+An output that cannot be created (a parent that is a file, no permission) stops the node
+at start-up naming the path and the reason (exit 2). A requested topic of a type that is
+not this project's is recorded once somebody publishes it; if none has after 5 s, a
+warning names it, and the final log line lists the topics never recorded.
+
 On SIGINT or SIGTERM the messages already received are written (also those the executor
 had not handed out yet) and the bag is closed cleanly (message counts in metadata.yaml
 match the file). Written with the rosbags library (rosbag2 layout, MCAP storage); the MCAP file
@@ -28,7 +33,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from hexapod_common.ros.node_main import log_final, run_node
+from hexapod_common.ros.node_main import declare_sched_priority, log_final, run_node
 from hexapod_common.ros.params import READ_ONLY
 from hexapod_common.ros.typestore import make_typestore
 
@@ -48,6 +53,10 @@ DEFAULT_TOPICS = {
 }
 
 
+#: A requested topic whose type is unknown and that nobody publishes is reported after [s].
+PENDING_WARNING = 5.0
+
+
 def import_msg_class(msgtype: str):
     pkg, _, name = msgtype.split("/")
     module = __import__(f"{pkg}.msg", fromlist=[name])
@@ -65,7 +74,11 @@ class BagRecorder:
             raise ValueError(f"parameter 'output' = '{self.path}' already exists")
         self.store = make_typestore()
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
-        self.writer.open()
+        try:
+            self.writer.open()
+        except OSError as err:       # a parent that is a file, no permission, read-only
+            raise ValueError(f"parameter 'output' = '{self.path}': cannot create the bag "
+                             f"there: {err.strerror or err}") from None
         self.connections = {}
         self.counts: dict[str, int] = {}
         self.closed = False
@@ -94,6 +107,7 @@ class RecorderNode(Node):
     def __init__(self, **node_options) -> None:
         """``node_options`` go to rclpy's Node (e.g. parameter_overrides, context)."""
         super().__init__("recorder", **node_options)
+        declare_sched_priority(self)       # first: a bad value stops the node at once
         self.declare_parameter("output", "", ParameterDescriptor(
             description="bag folder to create (must not exist); default rosbag2_<date-time>"
                         + READ_ONLY, read_only=True))
@@ -108,6 +122,8 @@ class RecorderNode(Node):
         self.qos = QoSProfile(history=HistoryPolicy.KEEP_ALL,
                               reliability=ReliabilityPolicy.RELIABLE)
         self.pending = set(self.topics)
+        self.started = time.monotonic()
+        self.warned_pending = False
         self.subscribe_known()
         # Wall-clock timers: with use_sim_time they must not wait for /clock, which may
         # start only once this recorder has subscribed.
@@ -129,6 +145,13 @@ class RecorderNode(Node):
                 cls, topic, lambda data, t=topic: self.on_message(t, data),
                 self.qos, raw=True))
             self.pending.discard(topic)
+        if self.pending and not self.warned_pending and (
+                time.monotonic() - self.started > PENDING_WARNING):
+            self.warned_pending = True
+            self.get_logger().warning(
+                f"not recording {', '.join(sorted(self.pending))}: no such topic has appeared "
+                f"in {PENDING_WARNING:g} s (its type is not one of this project's); recorded "
+                "once it is published")
 
     def on_message(self, topic: str, data: bytes) -> None:
         self.bag.write(topic, self.get_clock().now().nanoseconds, data)
@@ -156,7 +179,12 @@ class RecorderNode(Node):
             self.get_logger().info(f"wrote {drained} messages received before the stop")
         self.bag.close()
         total = sum(self.bag.counts.values())
-        log_final(self, f"bag closed: {self.bag.path} ({total} messages)")
+        silent = sorted(t for t, n in self.bag.counts.items() if n == 0 and t in self.topics
+                        and t not in DEFAULT_TOPICS)
+        log_final(self, f"bag closed: {self.bag.path} ({total} messages)"
+                  + (f"; nothing was received on {', '.join(silent)}" if silent else "")
+                  + (f"; never recorded (never appeared): {', '.join(sorted(self.pending))}"
+                     if self.pending else ""))
 
 
 def main(args: list[str] | None = None) -> None:

@@ -48,7 +48,12 @@ from std_srvs.srv import Trigger
 from hexapod_common.conversions import ns_to_stamp, quat_wxyz_to_xyzw, stamp_to_ns
 from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
-from hexapod_common.ros.node_main import KeyedThrottle, log_final, run_node
+from hexapod_common.ros.node_main import (
+    KeyedThrottle,
+    declare_sched_priority,
+    log_final,
+    run_node,
+)
 from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
@@ -102,6 +107,7 @@ def _divider(name: str, rate: float, control_rate: float) -> int:
 class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("simulator")
+        declare_sched_priority(self)       # first: a bad value stops the node at once
         self.declare_parameter("robot_config", "", _desc("robot description YAML "
                                                          "(empty: built-in defaults)"))
         robot = load_robot_config(self.get_parameter("robot_config").value or None)

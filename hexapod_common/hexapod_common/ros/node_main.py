@@ -11,7 +11,12 @@ writes a cProfile of the node's run to ``DIR/<node>.prof``.
 Every node also declares ``sched_priority`` (int, [0, 99], default 0): above 0 its
 threads (the Python thread and the DDS middleware's) run under SCHED_FIFO with that
 priority, as real-time control loops do (ROS 2 real-time guidance); 0 keeps normal
-scheduling. It needs CAP_SYS_NICE (root); without it the node warns and goes on.
+scheduling. It needs CAP_SYS_NICE (root); without it the node warns and goes on. A
+value outside [0, 99] stops the node before anything else (each node declares it first).
+
+Parameters given to a node that it does not declare (a misspelt name in ``-p`` or a
+parameter file) are named in a warning at start-up with the closest declared names;
+rclpy itself ignores them silently.
 """
 
 from __future__ import annotations
@@ -69,7 +74,8 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
     code = 0
     try:
         node = factory()
-        declare_sched_priority(node)
+        warn_unknown_parameters(node)
+        start_sched_priority(node)
         # One executor for the node's life: rclpy.spin_once(node) would add and remove
         # the node (and rebuild its wait set) on every call.
         executor = make_executor()
@@ -127,15 +133,27 @@ def sched_fifo_permitted() -> bool:
 
 
 def declare_sched_priority(node: Node) -> int:
-    """Declare the node's ``sched_priority`` parameter and apply it (module docstring)."""
+    """Declare the node's ``sched_priority`` parameter and return it (module docstring).
+
+    Raises ValueError naming it when the value is not an integer in [0, 99]. A node calls
+    this first in its constructor, so a bad value stops it before anything else (before
+    "ready"); run_node calls it again (then it only reads the value) and applies it.
+    """
+    if node.has_parameter("sched_priority"):
+        return node.get_parameter("sched_priority").value
     try:
-        value = node.declare_parameter("sched_priority", 0, ParameterDescriptor(
+        return node.declare_parameter("sched_priority", 0, ParameterDescriptor(
             description="SCHED_FIFO priority of the node's threads [-, range [0, 99]]; "
                         "0 = normal scheduling; needs CAP_SYS_NICE" + READ_ONLY, read_only=True,
             integer_range=[IntegerRange(from_value=0, to_value=99, step=1)])).value
     except (InvalidParameterValueException, InvalidParameterTypeException) as err:
         raise ValueError(f"parameter 'sched_priority': {err} (an integer in [0, 99], "
                          "0: normal scheduling)") from None
+
+
+def start_sched_priority(node: Node) -> int:
+    """Apply the node's ``sched_priority`` once it has started; returns the one in force."""
+    value = declare_sched_priority(node)
     if value:
         try:
             apply_sched_priority(value)
@@ -145,6 +163,25 @@ def declare_sched_priority(node: Node) -> int:
             return 0
         node.get_logger().info(f"threads run under SCHED_FIFO, priority {value}")
     return value
+
+
+def warn_unknown_parameters(node: Node) -> list[str]:
+    """Warn about parameters given to the node that it does not declare (a misspelt name).
+
+    rclpy ignores them silently. Each is named with the closest declared names; returns
+    the unknown names. (use_sim_time is rclpy's own and always declared.)
+    """
+    import difflib
+
+    declared = set(node._parameters)                # rclpy: the declared parameters
+    given = set(getattr(node, "_parameter_overrides", {}))   # from -p and --params-file
+    unknown = sorted(given - declared)
+    for name in unknown:
+        close = difflib.get_close_matches(name, sorted(declared), n=3, cutoff=0.6)
+        hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+        node.get_logger().warning(f"parameter '{name}' is not a parameter of "
+                                  f"{node.get_name()} and is ignored{hint}")
+    return unknown
 
 
 def uses_events_executor() -> bool:

@@ -39,7 +39,7 @@ from sensor_msgs.msg import JointState
 
 from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.robot_config import load_robot_config
-from hexapod_common.ros.node_main import KeyedThrottle, run_node
+from hexapod_common.ros.node_main import KeyedThrottle, declare_sched_priority, run_node
 from hexapod_common.ros.params import READ_ONLY, declare_config, update_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
@@ -73,6 +73,7 @@ def _finite_state(js: JointState, od: Odometry) -> bool:
 class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__("controller")
+        declare_sched_priority(self)       # first: a bad value stops the node at once
         self.declare_parameter("robot_config", "", ParameterDescriptor(
             description="robot description YAML (empty: built-in defaults)" + READ_ONLY,
             read_only=True))

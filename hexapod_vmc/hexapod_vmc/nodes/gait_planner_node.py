@@ -37,7 +37,11 @@ from sensor_msgs.msg import JointState
 from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
-from hexapod_common.ros.node_main import run_node, uses_events_executor
+from hexapod_common.ros.node_main import (
+    declare_sched_priority,
+    run_node,
+    uses_events_executor,
+)
 from hexapod_common.ros.params import READ_ONLY, declare_config, update_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
@@ -64,6 +68,7 @@ class ScheduleParams:
 class GaitPlannerNode(Node):
     def __init__(self) -> None:
         super().__init__("gait_planner")
+        declare_sched_priority(self)       # first: a bad value stops the node at once
         self.declare_parameter("robot_config", "", ParameterDescriptor(
             description="robot description YAML (empty: built-in defaults)" + READ_ONLY,
             read_only=True))
