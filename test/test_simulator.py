@@ -312,3 +312,31 @@ def test_touchdowns_are_logged_with_the_speed_the_foot_arrived_with():
     assert sorted(first) == list(range(6))
     for t, speed in first.values():
         assert t == pytest.approx(np.sqrt(2 * 0.02 / 9.81), abs=0.02) and speed < 0.05
+
+
+def test_a_diverging_tick_is_undone_and_never_restarts_time():
+    """A 1e30 N force on the body: the tick is undone, time kept, the push cancelled.
+
+    MuJoCo would otherwise reset the simulation to t = 0 (its auto-reset); the divergence is
+    recorded, and the next ticks walk on from the restored state.
+    """
+    sim = HexapodSim(CFG)
+    q0 = sim.nominal_joint_angles()
+    for _ in range(50):
+        s = sim.state()
+        sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)
+    before = sim.state()
+    sim.push([1e30, 0.0, 0.0], [0.0, 0.0, 0.0], 1.0)
+    sim.step(np.zeros(18))
+    after = sim.state()
+    assert len(sim.divergences) == 1 and sim.divergences[0][0] == pytest.approx(before.time)
+    assert after.time == before.time and after.tick == before.tick
+    np.testing.assert_array_equal(after.q, before.q)
+    np.testing.assert_array_equal(after.p_WB, before.p_WB)
+    assert not sim.data.xfrc_applied.any()              # the push is over
+    for _ in range(50):
+        s = sim.state()
+        sim.step(60.0 * (q0 - s.q) - 0.15 * s.qd)
+    s = sim.state()
+    assert s.time == pytest.approx(before.time + 0.1) and len(sim.divergences) == 1
+    assert np.all(np.isfinite(s.q)) and s.p_WB[2] > 0.1

@@ -176,6 +176,9 @@ class HexapodSim:
         validate(self.config)
         self.model = build_model(self.config, model_path)
         check_model(self.model, self.robot)
+        # A diverging step must not silently restart the simulation at t = 0 (MuJoCo's
+        # auto-reset): step() detects it and restores the tick's start instead.
+        self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         self.data = mujoco.MjData(self.model)
         m = self.model
         names = self.robot.joint_names
@@ -206,6 +209,8 @@ class HexapodSim:
         self.kinematics = LegKinematics.from_config(self.robot)
         self._push_until = -1.0
         self._push_wrench = np.zeros(6)
+        #: (time [s], reason) of every control tick whose physics diverged (step()).
+        self.divergences: list[tuple[float, str]] = []
         #: (time [s], leg, horizontal foot speed [m/s]) of every touchdown, when logged
         #: (log_touchdowns); None otherwise.
         self.touchdowns: list[tuple[float, int, float]] | None = None
@@ -243,7 +248,10 @@ class HexapodSim:
 
         Torques beyond the actuator limit are saturated by the actuators (ctrlrange).
         Raises ValueError for a wrong length or non-finite values (the node rejects such
-        commands before they get here).
+        commands before they get here). A tick whose physics diverges (MuJoCo's unstable
+        acceleration warning, or a non-finite state) is undone: the state and time of its
+        start are restored, a push is cancelled, and ``divergences`` records it; MuJoCo's
+        own auto-reset to t = 0 is off.
         """
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (len(self.actuator_ids),):
@@ -251,6 +259,8 @@ class HexapodSim:
         if not np.isfinite(tau).all():
             raise ValueError(f"tau holds non-finite values: {tau.tolist()}")
         m, d = self.model, self.data
+        t0, q0, v0 = d.time, d.qpos.copy(), d.qvel.copy()
+        bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
         d.ctrl[self._act_index] = tau
         for _ in range(self.config.substeps):
             if d.time < self._push_until:
@@ -263,10 +273,30 @@ class HexapodSim:
             mujoco.mj_step(m, d)
             if self.touchdowns is not None:
                 self._log_touchdowns()
+        if (d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number != bad_qacc
+                or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())):
+            self._recover(t0, q0, v0)
+            return
         # mj_step leaves the positions derived from qpos (xmat, site_xpos) at the state
         # before its last integration; bring them up to the new qpos for state().
         mujoco.mj_kinematics(m, d)
         self.tick += 1
+
+    def _recover(self, t0: float, q0: np.ndarray, v0: np.ndarray) -> None:
+        """Undo a diverged control tick: back to its start, time kept, the push cancelled.
+
+        The divergence is recorded in ``divergences`` (the node reports it at ERROR). A
+        push is the usual cause (the only unbounded input a model can get); it ends here.
+        """
+        m, d = self.model, self.data
+        reason = ("non-finite state" if not np.isfinite(d.qpos).all()
+                  else "MuJoCo: unstable acceleration (mjWARN_BADQACC)")
+        d.qpos[:], d.qvel[:], d.time = q0, v0, t0
+        d.qacc_warmstart[:] = 0.0
+        d.xfrc_applied[:] = 0.0
+        self._push_until, self._pushing = -1.0, False
+        mujoco.mj_forward(m, d)
+        self.divergences.append((float(t0), reason))
 
     def log_touchdowns(self) -> None:
         """Record each foot's speed over the ground at the start of every contact from now on.

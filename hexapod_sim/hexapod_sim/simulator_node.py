@@ -24,6 +24,9 @@ Watchdog: with no valid command for ``watchdog_timeout`` the joints get zero tor
 damping (``-watchdog_damping * qdot``) and a warning is logged; in lockstep mode the
 simulation then advances at the timer rate so it never freezes. A command of the wrong
 length or with NaN / inf is rejected with a throttled error and never applied.
+A tick whose physics diverges is undone (HexapodSim.step: state and time of its start
+restored, a push cancelled), logged at ERROR and counted (``divergences``); /diagnostics
+then reports level ERROR for DIVERGENCE_ERROR_TIME.
 """
 
 from __future__ import annotations
@@ -104,6 +107,10 @@ def _divider(name: str, rate: float, control_rate: float) -> int:
     return int(round(div))
 
 
+#: /diagnostics reports ERROR for this long after a numerical divergence [s, wall time].
+DIVERGENCE_ERROR_TIME = 10.0
+
+
 class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("simulator")
@@ -153,7 +160,8 @@ class SimulatorNode(Node):
         self.create_service(Trigger, "/hexapod/reset", self.reset_callback)
 
         self.counts = dict(ticks=0, commands=0, rejected=0, late=0, missing=0, stale=0,
-                           watchdog_ticks=0, rejected_pushes=0)
+                           watchdog_ticks=0, rejected_pushes=0, divergences=0)
+        self.last_divergence_wall = -math.inf
         self.watchdog_engaged = False
         self.latest_cmd: np.ndarray | None = None
         self.latest_cmd_stamp = -1
@@ -251,6 +259,13 @@ class SimulatorNode(Node):
     def advance(self, tau: np.ndarray) -> None:
         self.start_due_pushes()
         self.sim.step(tau)
+        if len(self.sim.divergences) > self.counts["divergences"]:
+            t, reason = self.sim.divergences[-1]
+            self.counts["divergences"] = len(self.sim.divergences)
+            self.last_divergence_wall = time.monotonic()
+            self.get_logger().error(f"numerical divergence at t = {t:.3f} s ({reason}): the "
+                                    "tick is undone, time kept, any push cancelled",
+                                    throttle_duration_sec=1.0)
         self.counts["ticks"] += 1
         if self.watchdog_engaged:
             self.counts["watchdog_ticks"] += 1
@@ -411,6 +426,9 @@ class SimulatorNode(Node):
         status.hardware_id = "mujoco"
         status.level = DiagnosticStatus.WARN if self.watchdog_engaged else DiagnosticStatus.OK
         status.message = "watchdog engaged" if self.watchdog_engaged else "ok"
+        if time.monotonic() - self.last_divergence_wall < DIVERGENCE_ERROR_TIME:
+            status.level = DiagnosticStatus.ERROR
+            status.message = "numerical divergence (tick undone, push cancelled)"
         values = dict(self.counts, sim_time=f"{self.sim.data.time:.3f}",
                       pacing=self.cfg.pacing,
                       watchdog="engaged" if self.watchdog_engaged else "ok")
