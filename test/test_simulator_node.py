@@ -290,3 +290,24 @@ def test_reset_push_pendulum_and_target_over_ros(tmp_path, probe, ros_node):
                    "|torque| = 10000 N*m > max_push_torque = 100.0 N*m",
                    "> max_push_duration = 10.0 s", "more than max_push_ahead = 3600.0 s"):
         assert reason in text, text[-3000:]
+
+
+def test_a_second_simulator_on_the_domain_is_reported_by_both(tmp_path, probe, ros_node):
+    """Two simulators on one domain: each logs an ERROR and /diagnostics says so."""
+    import time
+
+    first = start([executable("simulator")], tmp_path / "first.log")
+    second = start([executable("simulator")], tmp_path / "second.log")
+    try:
+        deadline = time.monotonic() + 120
+        text = "other node(s) named /simulator on this domain"
+        while time.monotonic() < deadline and not all(
+                text in (tmp_path / f"{n}.log").read_text() for n in ("first", "second")):
+            assert first.poll() is None and second.poll() is None
+            rclpy.spin_once(ros_node, timeout_sec=0.2)
+        for n in ("first", "second"):
+            assert text in (tmp_path / f"{n}.log").read_text(), n
+        assert spin_until(ros_node, lambda: probe.diag.get("other_simulators") == "1", 60)
+    finally:
+        stop(first)
+        stop(second)

@@ -26,13 +26,16 @@ simulation then advances at the timer rate so it never freezes. A command of the
 length or with NaN / inf is rejected with a throttled error and never applied.
 A tick whose physics diverges is undone (HexapodSim.step: state and time of its start
 restored, a push cancelled), logged at ERROR and counted (``divergences``); /diagnostics
-then reports level ERROR for DIVERGENCE_ERROR_TIME.
+then reports level ERROR for DIVERGENCE_ERROR_TIME. Another node of the same name on the
+domain (a second simulator) is logged at ERROR and reported in /diagnostics (level ERROR,
+``other_simulators``; ``hardware_id`` and ``pid`` tell the two apart).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import os
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -420,16 +423,36 @@ class SimulatorNode(Node):
             clock.clock = stamp
             self.pub_clock.publish(clock)
 
+    def other_simulators(self) -> int:
+        """How many other nodes of this node's name and namespace are on the domain.
+
+        Another simulator would take the same torque commands and publish states of its own
+        under the same topics: both robots fall. The graph is checked once a second.
+        """
+        me = (self.get_name(), self.get_namespace())
+        return sum(1 for entry in self.get_node_names_and_namespaces() if entry == me) - 1
+
     def publish_diagnostics(self) -> None:
+        others = self.other_simulators()
+        if others > 0:
+            self.get_logger().error(
+                f"{others} other node(s) named {self.get_fully_qualified_name()} on this domain "
+                f"(ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}): a second simulator "
+                "takes the same torques and publishes on the same topics; run it on another "
+                "domain or namespace", throttle_duration_sec=5.0)
         status = DiagnosticStatus()
         status.name = "hexapod_sim: simulator"
-        status.hardware_id = "mujoco"
+        status.hardware_id = f"mujoco pid {os.getpid()}"      # tells two simulators apart
         status.level = DiagnosticStatus.WARN if self.watchdog_engaged else DiagnosticStatus.OK
         status.message = "watchdog engaged" if self.watchdog_engaged else "ok"
         if time.monotonic() - self.last_divergence_wall < DIVERGENCE_ERROR_TIME:
             status.level = DiagnosticStatus.ERROR
             status.message = "numerical divergence (tick undone, push cancelled)"
+        if others > 0:
+            status.level = DiagnosticStatus.ERROR
+            status.message = "another simulator on this domain"
         values = dict(self.counts, sim_time=f"{self.sim.data.time:.3f}",
+                      other_simulators=others, pid=os.getpid(),
                       pacing=self.cfg.pacing,
                       watchdog="engaged" if self.watchdog_engaged else "ok")
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
