@@ -36,6 +36,8 @@ class Probe:
         self.odom_stamps: list[int] = []
         self.contact_stamps: list[int] = []
         self.diag: dict[str, str] = {}
+        self.diag_level = None
+        self.diag_message = ""
         self.pub = node.create_publisher(JointTorques, "/hexapod/joint_torques", 100)
         # KEEP_ALL: a busy test process must not drop states (the rate test looks at gaps).
         keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL,
@@ -89,6 +91,7 @@ class Probe:
         for status in msg.status:
             if status.name.startswith("hexapod_sim"):
                 self.diag = {kv.key: kv.value for kv in status.values}
+                self.diag_level, self.diag_message = status.level, status.message
 
 
 
@@ -311,3 +314,23 @@ def test_a_second_simulator_on_the_domain_is_reported_by_both(tmp_path, probe, r
     finally:
         stop(first)
         stop(second)
+
+
+def test_realtime_ticks_without_commands_raise_the_diagnostics_level(tmp_path, probe, ros_node):
+    """Realtime: once the commands stop, /diagnostics goes to ERROR naming the share."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    proc, log = start_sim(tmp_path, pacing="realtime", watchdog_timeout=60.0)
+    try:
+        probe.answer = 10 ** 6
+        assert spin_until(ros_node, lambda: int(probe.diag.get("commands", 0)) > 500, 60), \
+            log.read_text()
+        probe.answer = 0                 # the controller is gone: every tick now misses
+        probe.answered.clear()
+        assert spin_until(ros_node, lambda: probe.diag_level == DiagnosticStatus.ERROR, 60), \
+            (probe.diag, probe.diag_message)
+        assert "late or missing command" in probe.diag_message
+        assert float(probe.diag["late_or_missing_rate"]) >= 0.2
+    finally:
+        probe.answer = 0
+        stop(proc)

@@ -28,11 +28,14 @@ A tick whose physics diverges is undone (HexapodSim.step: state and time of its 
 restored, a push cancelled), logged at ERROR and counted (``divergences``); /diagnostics
 then reports level ERROR for DIVERGENCE_ERROR_TIME. Another node of the same name on the
 domain (a second simulator) is logged at ERROR and reported in /diagnostics (level ERROR,
-``other_simulators``; ``hardware_id`` and ``pid`` tell the two apart).
+``other_simulators``; ``hardware_id`` and ``pid`` tell the two apart). In realtime
+pacing, a share of late or missing commands over the last LATE_WINDOW s of LATE_WARN or
+more gives level WARN, of LATE_ERROR or more ERROR (``late_or_missing_rate``).
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 import math
 import os
@@ -112,6 +115,9 @@ def _divider(name: str, rate: float, control_rate: float) -> int:
 
 #: /diagnostics reports ERROR for this long after a numerical divergence [s, wall time].
 DIVERGENCE_ERROR_TIME = 10.0
+#: Realtime: /diagnostics reports WARN / ERROR when this fraction of the control ticks of
+#: the last LATE_WINDOW seconds (wall time) had a late or missing command.
+LATE_WARN, LATE_ERROR, LATE_WINDOW = 0.05, 0.20, 5.0
 
 
 class SimulatorNode(Node):
@@ -165,6 +171,7 @@ class SimulatorNode(Node):
         self.counts = dict(ticks=0, commands=0, rejected=0, late=0, missing=0, stale=0,
                            watchdog_ticks=0, rejected_pushes=0, divergences=0)
         self.last_divergence_wall = -math.inf
+        self.tick_history: deque[tuple[float, int, int]] = deque()    # (wall, ticks, bad)
         self.watchdog_engaged = False
         self.latest_cmd: np.ndarray | None = None
         self.latest_cmd_stamp = -1
@@ -423,6 +430,17 @@ class SimulatorNode(Node):
             clock.clock = stamp
             self.pub_clock.publish(clock)
 
+    def late_rate(self) -> float:
+        """Return the share of the last LATE_WINDOW s of ticks with a late or missing command."""
+        now = time.monotonic()
+        self.tick_history.append((now, self.counts["ticks"],
+                                  self.counts["late"] + self.counts["missing"]))
+        while len(self.tick_history) > 1 and now - self.tick_history[1][0] >= LATE_WINDOW:
+            self.tick_history.popleft()
+        _, ticks0, bad0 = self.tick_history[0]
+        ticks = self.counts["ticks"] - ticks0
+        return (self.counts["late"] + self.counts["missing"] - bad0) / ticks if ticks else 0.0
+
     def other_simulators(self) -> int:
         """How many other nodes of this node's name and namespace are on the domain.
 
@@ -448,11 +466,19 @@ class SimulatorNode(Node):
         if time.monotonic() - self.last_divergence_wall < DIVERGENCE_ERROR_TIME:
             status.level = DiagnosticStatus.ERROR
             status.message = "numerical divergence (tick undone, push cancelled)"
+        late_rate = self.late_rate()
+        if late_rate >= LATE_WARN:
+            level = DiagnosticStatus.ERROR if late_rate >= LATE_ERROR else DiagnosticStatus.WARN
+            if level > status.level:
+                status.level = level
+                status.message = (f"{100 * late_rate:.0f} % of the ticks of the last "
+                                  f"{LATE_WINDOW:g} s had a late or missing command")
         if others > 0:
             status.level = DiagnosticStatus.ERROR
             status.message = "another simulator on this domain"
         values = dict(self.counts, sim_time=f"{self.sim.data.time:.3f}",
                       other_simulators=others, pid=os.getpid(),
+                      late_or_missing_rate=f"{late_rate:.3f}",
                       pacing=self.cfg.pacing,
                       watchdog="engaged" if self.watchdog_engaged else "ok")
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
