@@ -56,6 +56,19 @@ def wait_for_file(path: Path, timeout: float, proc: subprocess.Popen | None = No
     return False
 
 
+def wait_for_log(path: Path, text: str, proc: subprocess.Popen, timeout: float = 120) -> str:
+    """Wait until the log at ``path`` holds ``text``; return the log.
+
+    AssertionError (with the log) when ``proc`` ends first; ``timeout`` is a bound against
+    hangs, not a timing assertion.
+    """
+    deadline = time.monotonic() + timeout
+    while text not in path.read_text() and time.monotonic() < deadline:
+        assert proc.poll() is None, path.read_text()
+        time.sleep(0.2)
+    return path.read_text()
+
+
 def executable(name: str) -> str:
     """Path of a project executable in the environment running the tests."""
     return str(Path(sys.prefix) / "bin" / name)

@@ -12,7 +12,7 @@ import textwrap
 
 import numpy as np
 import pytest
-from ros_helpers import executable, ros_args, spin_until, start, stop
+from ros_helpers import executable, ros_args, spin_until, start, stop, wait_for_log
 import yaml
 
 rclpy = pytest.importorskip("rclpy")
@@ -235,19 +235,14 @@ def test_an_output_the_bag_cannot_be_written_to_is_named_with_the_reason(tmp_pat
 
 def test_a_topic_that_never_appears_is_reported(tmp_path):
     """A requested topic of unknown type that nobody publishes: a warning, then the bag."""
-    import time
-
     log = tmp_path / "recorder.log"
     bag = tmp_path / "bag"
     proc = start([executable("recorder"),
                   *ros_args({"output": bag, "topics": '["/hexapod/walk_command", "/nope"]'})],
                  log)
     try:
-        deadline = time.monotonic() + 120
-        while "not recording /nope" not in log.read_text() and time.monotonic() < deadline:
-            assert proc.poll() is None, log.read_text()
-            time.sleep(0.2)
-        assert "not recording /nope: no such topic has appeared in 5 s" in log.read_text()
+        text = wait_for_log(log, "not recording /nope", proc)
+        assert "not recording /nope: no such topic has appeared in 5 s" in text, text
     finally:
         assert stop(proc) == 0
     assert "never recorded (never appeared): /nope" in log.read_text(), log.read_text()

@@ -12,7 +12,7 @@ import math
 import textwrap
 
 import pytest
-from ros_helpers import executable, ros_args, spin_until, start, stop
+from ros_helpers import executable, ros_args, spin_until, start, stop, wait_for_log
 
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
@@ -310,17 +310,11 @@ def test_bad_parameter_stops_start_up_with_its_name(tmp_path, node, params, mess
 
 def test_a_misspelt_parameter_is_named_with_the_one_meant(tmp_path):
     """A parameter a node does not declare (rclpy ignores it) is named at start-up."""
-    import time
-
     log = tmp_path / "gait_planner.log"
     proc = start([executable("gait_planner"), *ros_args({"stance_tim": 0.3, "max_sped": 1.0})],
                  log)
     try:
-        deadline = time.monotonic() + 120
-        while "max_sped" not in log.read_text() and time.monotonic() < deadline:
-            assert proc.poll() is None, log.read_text()
-            time.sleep(0.2)
-        text = log.read_text()
+        text = wait_for_log(log, "max_sped", proc)
         assert ("parameter 'stance_tim' is not a parameter of gait_planner and is ignored; "
                 "did you mean 'stance_time'") in text, text
         assert "parameter 'max_sped' is not a parameter of gait_planner" in text
