@@ -179,8 +179,9 @@ class RecorderNode(Node):
             self.get_logger().info(f"wrote {drained} messages received before the stop")
         self.bag.close()
         total = sum(self.bag.counts.values())
-        silent = sorted(t for t, n in self.bag.counts.items() if n == 0 and t in self.topics
-                        and t not in DEFAULT_TOPICS)
+        # Only requested topics are ever subscribed: counts holds nothing else.
+        silent = sorted(t for t, n in self.bag.counts.items()
+                        if n == 0 and t not in DEFAULT_TOPICS)
         log_final(self, f"bag closed: {self.bag.path} ({total} messages)"
                   + (f"; nothing was received on {', '.join(silent)}" if silent else "")
                   + (f"; never recorded (never appeared): {', '.join(sorted(self.pending))}"
