@@ -3,7 +3,7 @@
 # pendulum balancing of eq. 6.1 (BalanceParams, under balance.*; LQR weights, gains computed) and
 # the force distribution (DistributionParams, under distribution.*);
 # test/test_config_files.py checks them.
-controller:
+/**/controller:
   ros__parameters:
     robot_config: ""   # robot description YAML; empty = built-in (= config/robot.yaml)
     sched_priority: 0  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling (needs CAP_SYS_NICE)

@@ -1,7 +1,7 @@
 # Gait planner node parameters (ros2 run hexapod_vmc gait_planner --ros-args --params-file config/gait_planner.yaml).
 # Mirrors hexapod_vmc.core.gait_planner.GaitParams and TrackingParams (tracking.*);
 # test/test_config_files.py checks that they agree.
-gait_planner:
+/**/gait_planner:
   ros__parameters:
     robot_config: ""   # robot description YAML; empty = built-in (= config/robot.yaml)
     sched_priority: 0  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling (needs CAP_SYS_NICE)

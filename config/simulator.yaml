@@ -1,7 +1,7 @@
 # Simulator node parameters (ros2 run hexapod_sim simulator --ros-args --params-file config/simulator.yaml).
 # Physics ones mirror hexapod_sim.simulator.SimConfig, node ones SimulatorNode's SimNodeConfig;
 # test/test_config_files.py checks that this file matches the declared defaults.
-simulator:
+/**/simulator:
   ros__parameters:
     # --- physics (SimConfig) ---
     timestep: 0.001            # physics timestep [s, range [1e-05, 0.01]]
@@ -28,6 +28,7 @@ simulator:
     republish_period: 0.05     # lockstep: re-send the waiting state this often [s]
     odom_rate_hz: 500.0        # /odom rate [Hz]; divides the control rate
     contacts_rate_hz: 500.0    # /hexapod/foot_contacts rate [Hz]; divides the control rate
+    tf_rate_hz: 50.0           # /tf rate [Hz]; divides the control rate
     max_sim_time: 0.0          # stop after this much simulated time [s]; 0 = never
     start_subscribers: []      # hold the first state until e.g. ["/odom:2"] are matched
     max_push_force: 500.0      # a /hexapod/push with a larger force is refused [N]

@@ -8,6 +8,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>hexapod_common</exec_depend>
   <exec_depend>hexapod_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

@@ -128,6 +128,86 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
     with AnyReader([bag]) as reader:
         rb_counts = {c.topic: c.msgcount for c in reader.connections if c.msgcount}
     assert rb_counts == counts
+    check_metadata_and_compression(bag)
+    check_robot_description_and_tf(msgs)
+
+
+def check_metadata_and_compression(bag: Path) -> None:
+    """metadata.yaml: the distro, each topic's offered QoS; the MCAP chunks zstd-compressed."""
+    from mcap.reader import make_reader
+
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["ros_distro"] == "jazzy"
+    assert meta["custom_data"] == {"mcap_chunk_compression": "zstd"}
+    assert meta["compression_mode"] == ""        # no rosbag2 file / message compression
+    qos = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"]
+           for t in meta["topics_with_message_count"]}
+    assert all(len(profiles) >= 1 for profiles in qos.values()), qos
+    assert qos["/odom"][0]["reliability"] == "reliable"
+    assert qos["/odom"][0]["durability"] == "volatile"
+    for latched in ("/robot_description", "/tf_static"):
+        assert qos[latched][0]["durability"] == "transient_local", latched
+    with open(next(bag.glob("*.mcap")), "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert chunks and {c.compression for c in chunks} == {"zstd"}
+    ratio = (sum(c.uncompressed_size for c in chunks)
+             / sum(c.compressed_size for c in chunks))
+    assert ratio > 2.5, ratio           # 3.05 measured for this 2 s walk
+
+
+def quat_matrix(q) -> np.ndarray:
+    x, y, z, w = q.x, q.y, q.z, q.w
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def check_robot_description_and_tf(msgs) -> None:
+    """Check that the bag shows the robot in 3D: its URDF, and /tf + /tf_static place every link.
+
+    Composing the recorded transforms from odom to each foot gives the foot positions
+    the simulator reports on /hexapod/foot_contacts (MuJoCo's foot sites) at that stamp.
+    """
+    import xml.etree.ElementTree as ET
+
+    urdf = [m.data for topic, _, m in msgs if topic == "/robot_description"]
+    assert len(urdf) == 1
+    robot = ET.fromstring(urdf[0])
+    links = {link.get("name") for link in robot.iter("link")}
+    joints = [j.get("name") for j in robot.iter("joint") if j.get("type") == "revolute"]
+    names = next(m.name for topic, _, m in msgs if topic == "/joint_states")
+    assert joints == list(names)          # the URDF's joints are /joint_states' joints
+    static = [t for topic, _, m in msgs if topic == "/tf_static" for t in m.transforms]
+    assert {t.child_frame_id for t in static} == {f"{leg}_foot" for leg in
+                                                  ("LF", "LM", "LR", "RF", "RM", "RR")}
+
+    def stamp(header) -> int:
+        return header.stamp.sec * 10**9 + header.stamp.nanosec
+
+    tf = {}
+    for topic, _, m in msgs:
+        if topic == "/tf":
+            tf.setdefault(stamp(m.transforms[0].header), []).extend(m.transforms)
+    contacts = {stamp(m.header): m for topic, _, m in msgs if topic == "/hexapod/foot_contacts"}
+    common = sorted(set(tf) & set(contacts))
+    assert len(common) >= 90            # /tf at 50 Hz over the 2 s
+    frames = {t.child_frame_id for t in tf[common[0]]} | {t.child_frame_id for t in static}
+    assert frames | {"base_link"} == links
+    for ns in common[::10]:
+        edges = {t.child_frame_id: t for t in tf[ns] + static}
+        contact = contacts[ns]
+        for i, leg in enumerate(contact.leg_names):
+            frame, pos, rot = f"{leg}_foot", np.zeros(3), np.eye(3)
+            chain = []
+            while frame != "odom":
+                chain.append(edges[frame])
+                frame = edges[frame].header.frame_id
+            for t in reversed(chain):       # odom -> base_link -> ... -> foot
+                tr = t.transform.translation
+                pos = pos + rot @ np.array([tr.x, tr.y, tr.z])
+                rot = rot @ quat_matrix(t.transform.rotation)
+            p = contact.position[i]
+            assert np.allclose(pos, [p.x, p.y, p.z], atol=1e-9), (leg, ns)
 
 
 

@@ -23,7 +23,7 @@ def test_robot_yaml_mirrors_declared_defaults():
 
 
 def ros_params(file: str, node: str) -> dict:
-    return yaml.safe_load((CONFIG / file).read_text())[node]["ros__parameters"]
+    return yaml.safe_load((CONFIG / file).read_text())["/**/" + node]["ros__parameters"]
 
 
 def declared(cls, prefix: str = "") -> dict:
@@ -94,7 +94,7 @@ def test_simulator_yaml_mirrors_declared_defaults():
     from hexapod_sim.simulator_node import SimNodeConfig
 
     params = yaml.safe_load((CONFIG / "simulator.yaml").read_text())
-    params = params["simulator"]["ros__parameters"]
+    params = params["/**/simulator"]["ros__parameters"]
     declared = {}
     for cls in (SimConfig, SimNodeConfig):
         for f in dataclasses.fields(cls):

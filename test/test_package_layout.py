@@ -130,6 +130,46 @@ def test_package_xml_declares_the_project_packages_it_imports(pkg):
     assert not missing, f"{pkg}/package.xml lacks <exec_depend> for {sorted(missing)}"
 
 
+#: Third-party module -> its rosdep key (ROS packages under their own names; Python ones as
+#: in ros/rosdistro's rosdep/python.yaml, where mujoco and rosbags have only the pip keys).
+ROSDEP_KEYS = {
+    "numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
+    "matplotlib": "python3-matplotlib", "numba": "python3-numba",
+    "imageio": "python3-imageio", "mujoco": "python3-mujoco-pip",
+    "rosbags": "python3-rosbags-pip",
+}
+ROS_PACKAGES = {"rclpy", "rcl_interfaces", "ament_index_python", "launch", "launch_ros",
+                "builtin_interfaces", "std_msgs", "std_srvs", "geometry_msgs", "sensor_msgs",
+                "nav_msgs", "rosgraph_msgs", "diagnostic_msgs", "tf2_msgs"}
+#: Imported modules without a rosdep key: the README's full-install step installs them
+#: with pip (requirements.txt pins them).
+NO_ROSDEP_KEY = {"daqp"}
+
+
+@pytest.mark.parametrize("pkg", PYTHON_PACKAGES)
+def test_package_xml_declares_every_run_time_dependency(pkg):
+    """Every non-standard-library module a package imports is an <exec_depend> (rosdep key).
+
+    So ``rosdep install --from-paths .`` on a full ROS install installs what the nodes need;
+    the few modules without a rosdep key are named in the README's full-install step.
+    """
+    import sys
+
+    declared = set(re.findall(r"<exec_depend>([\w-]+)</exec_depend>",
+                              (REPO / pkg / "package.xml").read_text()))
+    used = {imported.split(".")[0] for name, path in modules().items()
+            if name.split(".")[0] == pkg for imported in imports_of(name, path)}
+    third_party = used - set(sys.stdlib_module_names) - PROJECT - {"__future__", ""}
+    unknown = third_party - set(ROSDEP_KEYS) - ROS_PACKAGES - NO_ROSDEP_KEY
+    assert not unknown, f"{pkg} imports {sorted(unknown)}: add them to ROSDEP_KEYS"
+    needed = {ROSDEP_KEYS.get(m, m) for m in third_party - NO_ROSDEP_KEY}
+    assert not needed - declared, (f"{pkg}/package.xml lacks <exec_depend> for "
+                                   f"{sorted(needed - declared)}")
+    readme = (REPO / "README.md").read_text()
+    for module in third_party & NO_ROSDEP_KEY:
+        assert f"pip install {module}" in readme, f"README's full install does not name {module}"
+
+
 def test_no_module_climbs_into_the_source_tree():
     """Installed code never walks up from its own file to the repository.
 

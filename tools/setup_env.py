@@ -7,7 +7,9 @@ in ``.venv/.hexapod-stamps/``):
 1. creates a virtual environment in ``.venv/`` with the interpreter that runs this script;
 2. installs ``requirements.txt`` (all pins live there) into it;
 3. builds the ``hexapod_msgs`` interface package with the rosidl toolchain from the
-   ROS 2 Jazzy wheels (CMake + Ninja) and installs it into the environment prefix;
+   ROS 2 Jazzy wheels (CMake + Ninja) and installs it into the environment prefix, and
+   likewise the standard ``tf2_msgs`` (tools/interfaces/: its TFMessage definition) when
+   the environment has no tf2_msgs (the wheels do not ship it);
 4. installs the Python packages ``hexapod_common``, ``hexapod_sim``, ``hexapod_vmc`` and
    ``hexapod_bringup`` (editable) so their executables are on the environment's PATH,
    and links each package's installed files (the ``data_files`` of its setup.py:
@@ -33,6 +35,8 @@ ROOT = Path(__file__).resolve().parent.parent
 SUPPORTED_PYTHON = ((3, 11), (3, 12))
 PYTHON_PACKAGES = ("hexapod_common", "hexapod_sim", "hexapod_vmc", "hexapod_bringup")
 INTERFACE_PACKAGE = "hexapod_msgs"
+#: Standard interface packages (tools/interfaces/) built where no such package is installed.
+STANDARD_INTERFACES = ("tf2_msgs",)
 
 
 def log(msg: str) -> None:
@@ -160,15 +164,31 @@ def build_interface_package(source: Path, build_dir: Path, install_prefix: Path,
     run(["cmake", "--install", str(build_dir)], env=env, logfile=logs / "install.log")
 
 
+def importable(venv: Path, module: str) -> bool:
+    """Whether the environment's Python imports ``module``."""
+    return subprocess.run([str(venv_python(venv)), "-c", f"import {module}"],
+                          capture_output=True).returncode == 0
+
+
 def ensure_interfaces(venv: Path, stamps: Stamps) -> None:
     source = ROOT / INTERFACE_PACKAGE
     key = tree_hash([source], extra=sys.version)
-    if stamps.fresh(INTERFACE_PACKAGE, key):
-        return
-    log(f"building {INTERFACE_PACKAGE} (rosidl, CMake)")
-    build_dir = venv / "build" / INTERFACE_PACKAGE
-    build_interface_package(source, build_dir, venv, venv)
-    stamps.write(INTERFACE_PACKAGE, key)
+    if not stamps.fresh(INTERFACE_PACKAGE, key):
+        log(f"building {INTERFACE_PACKAGE} (rosidl, CMake)")
+        build_dir = venv / "build" / INTERFACE_PACKAGE
+        build_interface_package(source, build_dir, venv, venv)
+        stamps.write(INTERFACE_PACKAGE, key)
+    # Standard interfaces the wheels lack, built from their standard definitions only
+    # where they are missing (a full ROS install has them; then nothing is built).
+    for name in STANDARD_INTERFACES:
+        source = ROOT / "tools" / "interfaces" / name
+        key = tree_hash([source], extra=sys.version)
+        if stamps.fresh(name, key) or (not (venv / "build" / name).exists()
+                                       and importable(venv, f"{name}.msg")):
+            continue
+        log(f"building the standard {name} definition (rosidl, CMake): none is installed")
+        build_interface_package(source, venv / "build" / name, venv, venv)
+        stamps.write(name, key)
 
 
 def ensure_python_packages(venv: Path, stamps: Stamps) -> None:

@@ -8,7 +8,15 @@ the node's clock (wall time; simulation time with ``use_sim_time:=true``).
 
 Parameters:
   output    bag folder to create [path]; must not exist (default: rosbag2_<date-time>)
-  topics    topics to record (default: all of this project's, see DEFAULT_TOPICS)
+  topics    topics to record (default: all of this project's, see DEFAULT_TOPICS);
+            relative names are resolved in the recorder's namespace
+
+metadata.yaml has ``ros_distro: jazzy``, each topic's offered QoS profiles (those of its
+publishers when its first message arrives) and ``custom_data: {mcap_chunk_compression:
+zstd}``: the MCAP chunks are zstd-compressed (the 12 s demo: 21.0 MB of messages in a
+7.8 MB file; README).
+/tf_static and /robot_description are subscribed transient local, so they are recorded
+also when the recorder starts after their publisher.
 
 An output that cannot be created (a parent that is a file, no permission) stops the node
 at start-up naming the path and the reason (exit 2). A requested topic of a type that is
@@ -31,26 +39,39 @@ import time
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from hexapod_common.ros import topics
 from hexapod_common.ros.node_main import declare_sched_priority, log_final, run_node
 from hexapod_common.ros.params import READ_ONLY
 from hexapod_common.ros.typestore import make_typestore
 
+#: This project's topics (hexapod_common.ros.topics: relative, so resolved in the recorder's
+#: namespace) and their types.
 DEFAULT_TOPICS = {
-    "/joint_states": "sensor_msgs/msg/JointState",
-    "/odom": "nav_msgs/msg/Odometry",
-    "/clock": "rosgraph_msgs/msg/Clock",
-    "/hexapod/foot_contacts": "hexapod_msgs/msg/FootContacts",
-    "/hexapod/joint_torques": "hexapod_msgs/msg/JointTorques",
-    "/hexapod/walk_command": "hexapod_msgs/msg/WalkCommand",
-    "/hexapod/gait_command": "hexapod_msgs/msg/GaitCommand",
-    "/hexapod/vmc_state": "hexapod_msgs/msg/VmcState",
-    "/hexapod/pendulum": "sensor_msgs/msg/JointState",
-    "/hexapod/target": "geometry_msgs/msg/PointStamped",
-    "/hexapod/push": "hexapod_msgs/msg/BodyPush",
-    "/cmd_vel": "geometry_msgs/msg/Twist",
+    topics.JOINT_STATES: "sensor_msgs/msg/JointState",
+    topics.ODOM: "nav_msgs/msg/Odometry",
+    topics.CLOCK: "rosgraph_msgs/msg/Clock",
+    topics.FOOT_CONTACTS: "hexapod_msgs/msg/FootContacts",
+    topics.JOINT_TORQUES: "hexapod_msgs/msg/JointTorques",
+    topics.WALK_COMMAND: "hexapod_msgs/msg/WalkCommand",
+    topics.GAIT_COMMAND: "hexapod_msgs/msg/GaitCommand",
+    topics.VMC_STATE: "hexapod_msgs/msg/VmcState",
+    topics.PENDULUM: "sensor_msgs/msg/JointState",
+    topics.TARGET: "geometry_msgs/msg/PointStamped",
+    topics.PUSH: "hexapod_msgs/msg/BodyPush",
+    topics.CMD_VEL: "geometry_msgs/msg/Twist",
+    topics.TF: "tf2_msgs/msg/TFMessage",
+    topics.TF_STATIC: "tf2_msgs/msg/TFMessage",
+    topics.ROBOT_DESCRIPTION: "std_msgs/msg/String",
 }
+
+#: Topics published once and kept (transient local): recorded with a transient-local
+#: subscription, so the recorder gets them also when it starts after their publisher.
+LATCHED_TOPICS = {topics.TF_STATIC, topics.ROBOT_DESCRIPTION}
+
+#: The distro written into metadata.yaml (rosbag2 writes the distro it was built for).
+ROS_DISTRO = "jazzy"
 
 
 #: A requested topic whose type is unknown and that nobody publishes is reported after [s].
@@ -63,17 +84,55 @@ def import_msg_class(msgtype: str):
     return getattr(module, name)
 
 
-class BagRecorder:
-    """A rosbag2 (MCAP) writer for serialized messages; ROS-free apart from the types."""
+def rosbags_qos(profile):
+    """Convert an rclpy QoSProfile to rosbags' Qos, for a topic's ``offered_qos_profiles``.
 
-    def __init__(self, output: Path) -> None:
-        from rosbags.rosbag2 import StoragePlugin, Writer
+    The policies' numbering is the rmw one in both; durations in seconds and nanoseconds
+    (rclpy's "infinite", INT64_MAX ns, as rosbag2 writes it: 9223372036 s 854775807 ns).
+    """
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+
+    def duration(d) -> QosTime:
+        sec, nsec = divmod(int(d.nanoseconds), 1_000_000_000)
+        return QosTime(sec, nsec)
+
+    return Qos(QosHistory(int(profile.history)), int(profile.depth),
+               QosReliability(int(profile.reliability)), QosDurability(int(profile.durability)),
+               duration(profile.deadline), duration(profile.lifespan),
+               QosLiveliness(int(profile.liveliness)),
+               duration(profile.liveliness_lease_duration),
+               bool(profile.avoid_ros_namespace_conventions))
+
+
+class BagRecorder:
+    """A rosbag2 (MCAP) writer for serialized messages; ROS-free apart from the types.
+
+    The MCAP chunks are zstd-compressed (the storage's own compression, as rosbag2's MCAP
+    storage does by default; readers decompress transparently). metadata.yaml gets the
+    distro (``distro``), each topic's offered QoS profiles (given to ``add``) and, in
+    ``custom_data``, ``mcap_chunk_compression: zstd`` (its ``compression_mode`` stays empty:
+    that field is for rosbag2's own file and message compression, which a reader would
+    otherwise try to undo).
+    """
+
+    def __init__(self, output: Path, distro: str = ROS_DISTRO) -> None:
+        from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 
         self.path = Path(output)
         if self.path.exists():
             raise ValueError(f"parameter 'output' = '{self.path}' already exists")
+        self.distro = distro
         self.store = make_typestore()
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        self.writer.set_custom_data("mcap_chunk_compression", "zstd")
         try:
             self.writer.open()
         except OSError as err:       # a parent that is a file, no permission, read-only
@@ -83,9 +142,11 @@ class BagRecorder:
         self.counts: dict[str, int] = {}
         self.closed = False
 
-    def add(self, topic: str, msgtype: str):
-        self.connections[topic] = self.writer.add_connection(topic, msgtype, typestore=self.store)
-        self.counts[topic] = 0
+    def add(self, topic: str, msgtype: str, offered_qos=()) -> None:
+        """Add a topic (absolute name) with the QoS profiles its publishers offer (rosbags Qos)."""
+        self.connections[topic] = self.writer.add_connection(
+            topic, msgtype, typestore=self.store, offered_qos_profiles=list(offered_qos))
+        self.counts.setdefault(topic, 0)
 
     def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
         if not self.closed:
@@ -101,6 +162,18 @@ class BagRecorder:
         if not self.closed:
             self.closed = True
             self.writer.close()
+            self._write_distro()
+
+    def _write_distro(self) -> None:
+        """Put the distro into metadata.yaml (rosbags writes its own name there)."""
+        import yaml
+
+        meta = self.path / "metadata.yaml"
+        data = yaml.safe_load(meta.read_text())
+        data["rosbag2_bagfile_information"]["ros_distro"] = self.distro
+        tmp = meta.with_suffix(".yaml.tmp")
+        tmp.write_text(yaml.safe_dump(data, sort_keys=False))
+        tmp.replace(meta)
 
 
 class RecorderNode(Node):
@@ -115,12 +188,25 @@ class RecorderNode(Node):
             description="topics to record; their types must be known (ours) or published"
                         + READ_ONLY, read_only=True))
         output = self.get_parameter("output").value or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
-        self.topics = list(self.get_parameter("topics").value)
+        # Names resolved in the recorder's namespace: /r1/odom under -r __ns:=/r1.
+        self.known = {self.resolve_topic_name(k): v for k, v in DEFAULT_TOPICS.items()}
+        self.latched = {self.resolve_topic_name(k) for k in LATCHED_TOPICS}
+        self.topics = []
+        for name in self.get_parameter("topics").value:
+            try:
+                self.topics.append(self.resolve_topic_name(name))
+            except Exception as err:  # noqa: BLE001 - rclpy raises several kinds
+                raise ValueError(f"parameter 'topics' entry {name!r} is not a valid topic "
+                                 f"name: {err}") from None
         self.bag = BagRecorder(Path(output))
         self.subs = []
         # KEEP_ALL, reliable: a busy recorder slows reliable publishers instead of dropping.
         self.qos = QoSProfile(history=HistoryPolicy.KEEP_ALL,
                               reliability=ReliabilityPolicy.RELIABLE)
+        self.latched_qos = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                                      reliability=ReliabilityPolicy.RELIABLE,
+                                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.types: dict[str, str] = {}
         self.pending = set(self.topics)
         self.started = time.monotonic()
         self.warned_pending = False
@@ -133,17 +219,23 @@ class RecorderNode(Node):
         self.get_logger().info(f"recording {len(self.topics)} topics to {self.bag.path}")
 
     def subscribe_known(self) -> None:
-        """Subscribe to every requested topic whose type is known or now published."""
+        """Subscribe to every requested topic whose type is known or now published.
+
+        The topic enters the bag with its first message, with the QoS profiles its
+        publishers offer then (metadata.yaml's ``offered_qos_profiles``, which playback
+        uses).
+        """
         published = dict(self.get_topic_names_and_types())
         for topic in sorted(self.pending):
-            msgtype = DEFAULT_TOPICS.get(topic) or (published.get(topic) or [None])[0]
+            msgtype = self.known.get(topic) or (published.get(topic) or [None])[0]
             if msgtype is None:
                 continue
-            self.bag.add(topic, msgtype)
+            self.types[topic] = msgtype
+            self.bag.counts[topic] = 0
             cls = import_msg_class(msgtype)
             self.subs.append(self.create_subscription(
                 cls, topic, lambda data, t=topic: self.on_message(t, data),
-                self.qos, raw=True))
+                self.latched_qos if topic in self.latched else self.qos, raw=True))
             self.pending.discard(topic)
         if self.pending and not self.warned_pending and (
                 time.monotonic() - self.started > PENDING_WARNING):
@@ -154,6 +246,10 @@ class RecorderNode(Node):
                 "once it is published")
 
     def on_message(self, topic: str, data: bytes) -> None:
+        if topic not in self.bag.connections:
+            offered = [rosbags_qos(info.qos_profile)
+                       for info in self.get_publishers_info_by_topic(topic)]
+            self.bag.add(topic, self.types[topic], offered)
         self.bag.write(topic, self.get_clock().now().nanoseconds, data)
 
     def drain(self) -> int:
@@ -181,7 +277,7 @@ class RecorderNode(Node):
         total = sum(self.bag.counts.values())
         # Only requested topics are ever subscribed: counts holds nothing else.
         silent = sorted(t for t, n in self.bag.counts.items()
-                        if n == 0 and t not in DEFAULT_TOPICS)
+                        if n == 0 and t not in self.known)
         log_final(self, f"bag closed: {self.bag.path} ({total} messages)"
                   + (f"; nothing was received on {', '.join(silent)}" if silent else "")
                   + (f"; never recorded (never appeared): {', '.join(sorted(self.pending))}"

@@ -18,6 +18,7 @@ import time
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
+from hexapod_common.ros import topics
 from hexapod_msgs.msg import WalkCommand
 
 
@@ -37,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--rate must be > 0 and --duration >= 0")
     rclpy.init(args=argv)
     node = rclpy.create_node("walk_command")
-    pub = node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
+    pub = node.create_publisher(WalkCommand, topics.WALK_COMMAND, 10)
     msg = WalkCommand(speed=args.speed, heading=args.heading, turn_rate=args.turn_rate)
     end = time.monotonic() + args.duration if args.duration > 0 else math.inf
     try:

@@ -1,12 +1,17 @@
 """Launch the three nodes with the project's configuration (full ROS 2 Jazzy installs).
 
     ros2 launch hexapod_bringup hexapod.launch.py [pacing:=realtime] [use_sim_time:=false]
+                                                  [namespace:=r1]
 
 Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml),
 hexapod_vmc/gait_planner (share/hexapod_vmc/config/gait_planner.yaml) and
 hexapod_vmc/controller (share/hexapod_vmc/config/controller.yaml, gains under stance.* and
 swing.*). Then publish a hexapod_msgs/WalkCommand on /hexapod/walk_command or a Twist on
-/cmd_vel.
+/cmd_vel (in the namespace, if one is given: /r1/hexapod/walk_command).
+
+With ``namespace``, every topic of the robot is under it (hexapod_common.ros.topics), so
+several robots run side by side in one ROS domain; each simulator's clock is then
+<namespace>/clock, and the nodes' /clock is remapped to it.
 """
 
 import os
@@ -23,6 +28,9 @@ def generate_launch_description() -> LaunchDescription:
     sim_config = os.path.join(get_package_share_directory("hexapod_sim"), "config")
     vmc_config = os.path.join(get_package_share_directory("hexapod_vmc"), "config")
     pacing = LaunchConfiguration("pacing")
+    namespace = LaunchConfiguration("namespace")
+    # Each simulator's clock is relative (<namespace>/clock): sim-time nodes follow it.
+    clock = [("/clock", "clock")]
     sim_time = {"use_sim_time": ParameterValue(LaunchConfiguration("use_sim_time"),
                                                value_type=bool)}
     return LaunchDescription([
@@ -30,13 +38,17 @@ def generate_launch_description() -> LaunchDescription:
                               description="simulator pacing: lockstep or realtime"),
         DeclareLaunchArgument("use_sim_time", default_value="false",
                               description="nodes follow /clock (the simulator drives it)"),
+        DeclareLaunchArgument("namespace", default_value="",
+                              description="the robot's namespace (empty: topics as in "
+                                          "the contract, /joint_states ...)"),
         Node(package="hexapod_sim", executable="simulator", name="simulator", output="screen",
+             namespace=namespace, remappings=clock,
              parameters=[os.path.join(sim_config, "simulator.yaml"), {"pacing": pacing},
                          sim_time]),
         Node(package="hexapod_vmc", executable="gait_planner", name="gait_planner",
-             output="screen", parameters=[os.path.join(vmc_config, "gait_planner.yaml"),
-                                          sim_time]),
+             output="screen", namespace=namespace, remappings=clock,
+             parameters=[os.path.join(vmc_config, "gait_planner.yaml"), sim_time]),
         Node(package="hexapod_vmc", executable="controller", name="controller",
-             output="screen", parameters=[os.path.join(vmc_config, "controller.yaml"),
-                                          sim_time]),
+             output="screen", namespace=namespace, remappings=clock,
+             parameters=[os.path.join(vmc_config, "controller.yaml"), sim_time]),
     ])

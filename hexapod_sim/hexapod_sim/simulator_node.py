@@ -1,6 +1,7 @@
 """ROS 2 simulator node: ``ros2 run hexapod_sim simulator``.
 
-Publishes (stamps are simulation time):
+Topic names are relative to the node's namespace (hexapod_common.ros.topics): shown here
+without one. Publishes (stamps are simulation time):
   /joint_states            sensor_msgs/JointState       every control tick
   /odom                    nav_msgs/Odometry            pose in "odom", twist in "base_link"
   /hexapod/foot_contacts   hexapod_msgs/FootContacts    foot switches, positions, forces
@@ -8,6 +9,11 @@ Publishes (stamps are simulation time):
                                                         subscribers)
   /hexapod/pendulum        sensor_msgs/JointState       with the pendulum option
   /hexapod/target          geometry_msgs/PointStamped   with a target path
+  /tf                      tf2_msgs/TFMessage           odom -> base_link and every moving
+                                                        link, at tf_rate_hz
+  /tf_static               tf2_msgs/TFMessage           the feet frames (transient local)
+  /robot_description       std_msgs/String              the URDF (hexapod_sim.urdf, from the
+                                                        compiled model; transient local)
   /diagnostics             diagnostic_msgs/DiagnosticArray  counters, once a second
 Subscribes:
   /hexapod/joint_torques   hexapod_msgs/JointTorques    18 torques, joint order of config
@@ -42,7 +48,7 @@ import os
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PointStamped, Vector3
+from geometry_msgs.msg import Point, PointStamped, TransformStamped, Vector3
 from nav_msgs.msg import Odometry
 import numpy as np
 import rclpy
@@ -50,13 +56,17 @@ from rclpy.clock import Clock as TimerClock
 from rclpy.clock import ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
+from tf2_msgs.msg import TFMessage
 
 from hexapod_common.conversions import ns_to_stamp, quat_wxyz_to_xyzw, stamp_to_ns
 from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
+from hexapod_common.ros import topics
 from hexapod_common.ros.node_main import (
     KeyedThrottle,
     declare_sched_priority,
@@ -68,6 +78,7 @@ from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
 
 from .simulator import HexapodSim, SimConfig
+from .urdf import fixed_transforms, link_transforms, robot_urdf, subtree_bodies
 
 
 @dataclass(frozen=True)
@@ -87,6 +98,9 @@ class SimNodeConfig:
     contacts_rate_hz: float = param(500.0, "Hz", 1.0, 10000.0,
                                     doc="/hexapod/foot_contacts rate; a divisor of the "
                                         "control rate")
+    tf_rate_hz: float = param(50.0, "Hz", 1.0, 10000.0,
+                              doc="/tf rate (odom -> base_link and every moving link); a "
+                                  "divisor of the control rate")
     max_sim_time: float = param(0.0, "s", 0.0, 1e7,
                                 doc="stop the node after this much simulated time (0: never)")
     start_subscribers: tuple = param((), "-",
@@ -138,14 +152,15 @@ class SimulatorNode(Node):
         control_rate = 1.0 / sim_cfg.control_period
         self.odom_div = _divider("odom_rate_hz", self.cfg.odom_rate_hz, control_rate)
         self.contacts_div = _divider("contacts_rate_hz", self.cfg.contacts_rate_hz, control_rate)
+        self.tf_div = _divider("tf_rate_hz", self.cfg.tf_rate_hz, control_rate)
         self.joint_names = list(robot.joint_names)
         self.leg_names = list(robot.leg_names)
         self.n = len(self.joint_names)
 
         depth = LOOP_PUBLISHER_DEPTH
-        self.pub_joints = self.create_publisher(JointState, "/joint_states", depth)
-        self.pub_odom = self.create_publisher(Odometry, "/odom", depth)
-        self.pub_contacts = self.create_publisher(FootContacts, "/hexapod/foot_contacts", depth)
+        self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES, depth)
+        self.pub_odom = self.create_publisher(Odometry, topics.ODOM, depth)
+        self.pub_contacts = self.create_publisher(FootContacts, topics.FOOT_CONTACTS, depth)
         # One message object per state topic, refilled every tick (publish serializes at
         # once, so nothing published is changed afterwards).
         self.msg_odom = Odometry()
@@ -158,15 +173,16 @@ class SimulatorNode(Node):
         self.msg_contacts.leg_names = list(self.leg_names)
         self.msg_contacts.position = [Point() for _ in self.leg_names]
         self.msg_contacts.force = [Vector3() for _ in self.leg_names]
-        self.pub_clock = self.create_publisher(Clock, "/clock", depth)
-        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.pub_pend = (self.create_publisher(JointState, "/hexapod/pendulum", depth)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, depth)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self.pub_pend = (self.create_publisher(JointState, topics.PENDULUM, depth)
                          if sim_cfg.pendulum else None)
-        self.pub_target = (self.create_publisher(PointStamped, "/hexapod/target", depth)
+        self.pub_target = (self.create_publisher(PointStamped, topics.TARGET, depth)
                            if sim_cfg.target_path != "none" else None)
-        self.create_subscription(JointTorques, "/hexapod/joint_torques", self.torques_callback, 10)
-        self.create_subscription(BodyPush, "/hexapod/push", self.push_callback, 10)
-        self.create_service(Trigger, "/hexapod/reset", self.reset_callback)
+        self._publish_description()
+        self.create_subscription(JointTorques, topics.JOINT_TORQUES, self.torques_callback, 10)
+        self.create_subscription(BodyPush, topics.PUSH, self.push_callback, 10)
+        self.create_service(Trigger, topics.RESET, self.reset_callback)
 
         self.counts = dict(ticks=0, commands=0, rejected=0, late=0, missing=0, stale=0,
                            watchdog_ticks=0, rejected_pushes=0, divergences=0)
@@ -187,19 +203,21 @@ class SimulatorNode(Node):
         self.waits = []
         # The state topics, by name: what start_subscribers may wait for, and what
         # reliable readers must have acknowledged before the node exits.
-        topics = {"/joint_states": self.pub_joints, "/odom": self.pub_odom,
-                  "/hexapod/foot_contacts": self.pub_contacts, "/clock": self.pub_clock}
-        if self.pub_pend is not None:
-            topics["/hexapod/pendulum"] = self.pub_pend
-        if self.pub_target is not None:
-            topics["/hexapod/target"] = self.pub_target
-        self.state_publishers = topics
+        # Names as resolved in this node's namespace (/r1/odom under -r __ns:=/r1).
+        state = {pub.topic_name: pub for pub in (
+            self.pub_joints, self.pub_odom, self.pub_contacts, self.pub_clock,
+            self.pub_pend, self.pub_target) if pub is not None}
+        self.state_publishers = state
         for item in self.cfg.start_subscribers:
             topic, _, count = item.rpartition(":")
-            if topic not in topics or not count.isdigit():
+            try:
+                resolved = self.resolve_topic_name(topic) if topic else ""
+            except Exception:  # noqa: BLE001 - rclpy raises several kinds for a bad name
+                resolved = ""
+            if resolved not in state or not count.isdigit():
                 raise ValueError(f"parameter 'start_subscribers' entry {item!r} must be "
-                                 f"'topic:count' with topic one of {sorted(topics)}")
-            self.waits.append((topics[topic], topic, int(count)))
+                                 f"'topic:count' with topic one of {sorted(state)}")
+            self.waits.append((state[resolved], resolved, int(count)))
         self.started = not self.waits
         # The simulator drives /clock: its timers run on the steady wall clock, also with
         # use_sim_time (they would otherwise wait for the clock they drive).
@@ -369,6 +387,41 @@ class SimulatorNode(Node):
         return response
 
     # Publishing --------------------------------------------------------------------------
+    def _publish_description(self) -> None:
+        """Publish the URDF and the fixed frames once (transient local), and set up /tf.
+
+        Both are generated from the compiled model (hexapod_sim.urdf), so what RViz and
+        Foxglove show is what is simulated.
+        """
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        model = self.sim.model
+        self.tf_bodies = subtree_bodies(model)
+        self.pub_description = self.create_publisher(String, topics.ROBOT_DESCRIPTION, latched)
+        self.pub_description.publish(String(data=robot_urdf(model)))
+        self.pub_tf_static = self.create_publisher(TFMessage, topics.TF_STATIC, latched)
+        fixed = TFMessage()
+        fixed.transforms = [_transform_msg(t) for t in fixed_transforms(model, self.tf_bodies)]
+        for t in fixed.transforms:
+            ns_to_stamp(int(round(self.sim.data.time * 1e9)), t.header.stamp)
+        self.pub_tf_static.publish(fixed)
+        self.pub_tf = self.create_publisher(TFMessage, topics.TF, 100)
+
+    def publish_tf(self, s, stamp) -> None:
+        """Publish odom -> base_link (the body pose) and each moving link on its parent."""
+        msg = TFMessage()
+        body = TransformStamped()
+        body.header.frame_id, body.child_frame_id = "odom", "base_link"
+        tr, rot = body.transform.translation, body.transform.rotation
+        tr.x, tr.y, tr.z = s.p_WB.tolist()
+        rot.x, rot.y, rot.z, rot.w = quat_wxyz_to_xyzw(s.quat_WB)
+        links = [_transform_msg(t)
+                 for t in link_transforms(self.sim.model, self.sim.data, self.tf_bodies)]
+        msg.transforms = [body, *links]
+        for t in msg.transforms:
+            t.header.stamp = stamp
+        self.pub_tf.publish(msg)
+
     def publish_state(self) -> None:
         """Publish the current state on all topics.
 
@@ -425,6 +478,8 @@ class SimulatorNode(Node):
             for force, (x, y, z) in zip(fc.force, s.f_contact_W.tolist()):
                 force.x, force.y, force.z = x, y, z
             self.pub_contacts.publish(fc)
+        if tick % self.tf_div == 0:
+            self.publish_tf(s, stamp)
         if self.pub_clock.get_subscription_count():     # nodes with use_sim_time, bags
             clock = Clock()
             clock.clock = stamp
@@ -459,7 +514,7 @@ class SimulatorNode(Node):
                 "takes the same torques and publishes on the same topics; run it on another "
                 "domain or namespace", throttle_duration_sec=5.0)
         status = DiagnosticStatus()
-        status.name = "hexapod_sim: simulator"
+        status.name = f"hexapod_sim: {self.get_fully_qualified_name()}"
         status.hardware_id = f"mujoco pid {os.getpid()}"      # tells two simulators apart
         status.level = DiagnosticStatus.WARN if self.watchdog_engaged else DiagnosticStatus.OK
         status.message = "watchdog engaged" if self.watchdog_engaged else "ok"
@@ -495,6 +550,16 @@ class SimulatorNode(Node):
                 pub.wait_for_all_acked(Duration(seconds=2.0))
         counts = ", ".join(f"{k}={v}" for k, v in self.counts.items())
         log_final(self, f"simulator stopped at t = {self.sim.data.time:.3f} s: {counts}")
+
+
+def _transform_msg(t) -> TransformStamped:
+    """Convert a hexapod_sim.urdf.Transform to a TransformStamped (no stamp)."""
+    msg = TransformStamped()
+    msg.header.frame_id, msg.child_frame_id = t.parent, t.child
+    tr, rot = msg.transform.translation, msg.transform.rotation
+    tr.x, tr.y, tr.z = t.translation
+    rot.x, rot.y, rot.z, rot.w = t.rotation_xyzw
+    return msg
 
 
 def _desc(text: str):

@@ -29,6 +29,7 @@ import time
 
 import yaml
 
+from hexapod_common.ros import topics
 from hexapod_common.ros.params import to_parameters
 
 from .metrics import Recorder, compute_metrics
@@ -193,8 +194,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
 
     def spin() -> None:
         executor.spin_once(timeout_sec=0.05)
-    pub_cmd = node.create_publisher(WalkCommand, "/hexapod/walk_command", 1000)
-    pub_push = node.create_publisher(BodyPush, "/hexapod/push", 10)
+    pub_cmd = node.create_publisher(WalkCommand, topics.WALK_COMMAND, 1000)
+    pub_push = node.create_publisher(BodyPush, topics.PUSH, 10)
     # Serialized messages by stamp [ns], deserialized after the run.
     odoms: dict[int, bytes] = {}
     gaits: dict[int, bytes] = {}
@@ -247,14 +248,14 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     # KEEP_ALL (reliable): lockstep does not wait for this driver, so a bounded queue could
     # drop samples when the machine is busy; with KEEP_ALL none is lost.
     keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(Odometry, "/odom", on_odom, keep_all, raw=True)
-    node.create_subscription(GaitCommand, "/hexapod/gait_command", on_gait, keep_all, raw=True)
-    node.create_subscription(JointState, "/hexapod/pendulum", on_pend, keep_all, raw=True)
+    node.create_subscription(Odometry, topics.ODOM, on_odom, keep_all, raw=True)
+    node.create_subscription(GaitCommand, topics.GAIT_COMMAND, on_gait, keep_all, raw=True)
+    node.create_subscription(JointState, topics.PENDULUM, on_pend, keep_all, raw=True)
 
     def on_target(msg: bytes) -> None:
         targets[raw_stamp_ns(msg)] = msg
 
-    node.create_subscription(PointStamped, "/hexapod/target", on_target, keep_all, raw=True)
+    node.create_subscription(PointStamped, topics.TARGET, on_target, keep_all, raw=True)
 
     procs = []
     try:

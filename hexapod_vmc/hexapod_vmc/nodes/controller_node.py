@@ -39,6 +39,7 @@ from sensor_msgs.msg import JointState
 
 from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.robot_config import load_robot_config
+from hexapod_common.ros import topics
 from hexapod_common.ros.node_main import KeyedThrottle, declare_sched_priority, run_node
 from hexapod_common.ros.params import READ_ONLY, declare_config, update_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
@@ -105,16 +106,16 @@ class ControllerNode(Node):
         self.gaits = StampBuffer(keep)
         self.pendulums = StampBuffer(keep)
         depth = LOOP_PUBLISHER_DEPTH
-        self.pub_tau = self.create_publisher(JointTorques, "/hexapod/joint_torques", depth)
-        self.pub_state = self.create_publisher(VmcState, "/hexapod/vmc_state", depth)
-        self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
+        self.pub_tau = self.create_publisher(JointTorques, topics.JOINT_TORQUES, depth)
+        self.pub_state = self.create_publisher(VmcState, topics.VMC_STATE, depth)
+        self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
         # Odometry and the gait command are nested messages: decoded by rosbags, faster
         # than rclpy's Python classes (typestore.CdrDecoder).
         decoder = CdrDecoder()
-        decoder.subscribe(self, Odometry, "/odom", self.odom_callback, 10)
-        decoder.subscribe(self, GaitCommand, "/hexapod/gait_command", self.gait_callback, 10)
+        decoder.subscribe(self, Odometry, topics.ODOM, self.odom_callback, 10)
+        decoder.subscribe(self, GaitCommand, topics.GAIT_COMMAND, self.gait_callback, 10)
         if self.balance.enabled:
-            self.create_subscription(JointState, "/hexapod/pendulum", self.pendulum_callback, 10)
+            self.create_subscription(JointState, topics.PENDULUM, self.pendulum_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)
         self.ticks = 0
         self.rejected_gaits = 0

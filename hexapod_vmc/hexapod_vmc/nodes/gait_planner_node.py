@@ -37,6 +37,7 @@ from sensor_msgs.msg import JointState
 from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
+from hexapod_common.ros import topics
 from hexapod_common.ros.node_main import (
     declare_sched_priority,
     run_node,
@@ -79,16 +80,16 @@ class GaitPlannerNode(Node):
         self.planner = GaitPlanner(robot, params, tracking)
         warm_up_kernels(robot)      # compiled kernels loaded now, not in the first tick
         self.leg_names = list(robot.leg_names)
-        self.pub = self.create_publisher(GaitCommand, "/hexapod/gait_command",
+        self.pub = self.create_publisher(GaitCommand, topics.GAIT_COMMAND,
                                          LOOP_PUBLISHER_DEPTH)
-        self.create_subscription(JointState, "/joint_states", self.joint_callback, 10)
+        self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
         # FootContacts is a nested message: decoded by rosbags, faster than rclpy's classes.
-        CdrDecoder().subscribe(self, FootContacts, "/hexapod/foot_contacts",
+        CdrDecoder().subscribe(self, FootContacts, topics.FOOT_CONTACTS,
                                self.contacts_callback, 10)
         # Deep queue: scheduled commands may be sent up to a second ahead (scenario playback).
-        self.walk_sub = self.create_subscription(WalkCommand, "/hexapod/walk_command",
+        self.walk_sub = self.create_subscription(WalkCommand, topics.WALK_COMMAND,
                                                  self.walk_callback, 1000)
-        self.twist_sub = self.create_subscription(Twist, "/cmd_vel", self.twist_callback, 10)
+        self.twist_sub = self.create_subscription(Twist, topics.CMD_VEL, self.twist_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)
         self.odoms = StampBuffer(50_000_000)
         self.targets = StampBuffer(50_000_000)
@@ -182,8 +183,8 @@ class GaitPlannerNode(Node):
         """Tracking needs the body pose and the target of the same stamp."""
         if not self.tracking_subs:
             self.tracking_subs = [
-                self.create_subscription(Odometry, "/odom", self.odom_callback, 10),
-                self.create_subscription(PointStamped, "/hexapod/target",
+                self.create_subscription(Odometry, topics.ODOM, self.odom_callback, 10),
+                self.create_subscription(PointStamped, topics.TARGET,
                                          self.target_callback, 10)]
 
     def _complete(self, ns: int) -> bool:
@@ -191,7 +192,7 @@ class GaitPlannerNode(Node):
             return False
         if not self.planner.tracking.enabled:
             return True
-        if not self.targets and self.count_publishers("/hexapod/target") == 0:
+        if not self.targets and self.count_publishers(topics.TARGET) == 0:
             return True                 # nothing publishes a target: plan without tracking
         return ns in self.odoms and ns in self.targets
 
