@@ -1,0 +1,68 @@
+"""The nodes on separate hosts: each in its own network namespace, the same walk as on one.
+
+tools/netns_walk.py runs the simulator, planner, controller and a driver as four
+processes, lockstep, once on this host and once in four network namespaces joined only by
+veth links to a bridge (DDS over UDPv4, discovery range SUBNET). The walk is
+deterministic, so the two runs must give the same /odom at every stamp; the links'
+packet counters show the traffic went over them. Needs root and ``ip`` (skipped with the
+reason otherwise).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+SCRIPT = Path(__file__).resolve().parent.parent / "tools" / "netns_walk.py"
+DURATION = 3.0      # s of simulated time
+
+
+def netns_available() -> str | None:
+    """Why network namespaces cannot be made here, or None."""
+    if shutil.which("ip") is None:
+        return "no 'ip' command (iproute2)"
+    if os.geteuid() != 0:
+        return "network namespaces need root (or CAP_NET_ADMIN)"
+    probe = f"hxprobe{os.getpid()}"
+    made = subprocess.run(["ip", "netns", "add", probe], capture_output=True, text=True)
+    if made.returncode != 0:
+        return f"'ip netns add' fails here: {made.stderr.strip()}"
+    subprocess.run(["ip", "netns", "del", probe], capture_output=True)
+    return None
+
+
+def run(out: Path, *flags: str) -> list:
+    done = subprocess.run([sys.executable, str(SCRIPT), "--out", str(out), "--duration",
+                           str(DURATION), *flags], capture_output=True, text=True, timeout=900)
+    logs = "\n".join(p.read_text()[-1500:] for p in sorted(out.glob("*.log")))
+    assert done.returncode == 0, done.stdout + done.stderr + logs
+    return json.loads((out / "odom.json").read_text())
+
+
+@pytest.mark.skipif(netns_available() is not None, reason=str(netns_available()))
+def test_nodes_in_separate_network_namespaces_walk_as_on_one_host(tmp_path):
+    one_host = run(tmp_path / "one_host")
+    separate = run(tmp_path / "netns", "--netns")
+    # Every control tick's odometry arrived (500 Hz), and it is the same walk to the bit.
+    assert len(separate) == len(one_host) >= int(DURATION * 500) - 1
+    assert separate == one_host
+    assert separate[-1][1] - separate[0][1] >= 0.5          # walked forward, > 0.5 m
+    assert 0.12 <= separate[-1][3] <= 0.18                  # standing tall
+    # The traffic crossed the links: each node sent and received over its veth (the
+    # simulator one state message a topic a tick, more than 1500 packets).
+    links = json.loads((tmp_path / "netns" / "links.json").read_text())
+    packets = links["packets"]
+    for role, counts in packets.items():
+        assert counts["tx_packets"] > 100 and counts["rx_packets"] > 100, (role, counts)
+    assert packets["simulator"]["tx_packets"] > 1500
+    # Nothing is left behind.
+    names = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
+    assert not any(ns in names.split() for ns in links["namespaces"]), names
