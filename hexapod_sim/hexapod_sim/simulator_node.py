@@ -78,7 +78,7 @@ from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
 
 from .simulator import HexapodSim, SimConfig
-from .urdf import fixed_transforms, link_transforms, robot_urdf, subtree_bodies
+from .urdf import LinkFrames, fixed_transforms, robot_urdf, subtree_bodies
 
 
 @dataclass(frozen=True)
@@ -406,20 +406,34 @@ class SimulatorNode(Node):
             ns_to_stamp(int(round(self.sim.data.time * 1e9)), t.header.stamp)
         self.pub_tf_static.publish(fixed)
         self.pub_tf = self.create_publisher(TFMessage, topics.TF, 100)
-
-    def publish_tf(self, s, stamp) -> None:
-        """Publish odom -> base_link (the body pose) and each moving link on its parent."""
-        msg = TFMessage()
+        self.link_frames = LinkFrames(model, self.tf_bodies)
+        self.msg_tf = TFMessage()
         body = TransformStamped()
         body.header.frame_id, body.child_frame_id = "odom", "base_link"
+        self.msg_tf.transforms = [body]
+        for parent, child in zip(self.link_frames.parents, self.link_frames.children):
+            t = TransformStamped()
+            t.header.frame_id, t.child_frame_id = parent, child
+            self.msg_tf.transforms.append(t)
+
+    def publish_tf(self, s, stamp) -> None:
+        """Publish odom -> base_link (the body pose) and each moving link on its parent.
+
+        One message, built at start-up and refilled (frame names never change).
+        """
+        msg = self.msg_tf
+        body = msg.transforms[0]
+        body.header.stamp = stamp
         tr, rot = body.transform.translation, body.transform.rotation
         tr.x, tr.y, tr.z = s.p_WB.tolist()
         rot.x, rot.y, rot.z, rot.w = quat_wxyz_to_xyzw(s.quat_WB)
-        links = [_transform_msg(t)
-                 for t in link_transforms(self.sim.model, self.sim.data, self.tf_bodies)]
-        msg.transforms = [body, *links]
-        for t in msg.transforms:
+        pos, quat = self.link_frames.compute(self.sim.data)
+        for t, (x, y, z), (qx, qy, qz, qw) in zip(msg.transforms[1:], pos.tolist(),
+                                                  quat.tolist()):
             t.header.stamp = stamp
+            tr, rot = t.transform.translation, t.transform.rotation
+            tr.x, tr.y, tr.z = x, y, z
+            rot.x, rot.y, rot.z, rot.w = qx, qy, qz, qw
         self.pub_tf.publish(msg)
 
     def publish_state(self) -> None:

@@ -172,27 +172,41 @@ def _xyzw(quat_wxyz) -> tuple:
     return (x, y, z, w)
 
 
-def link_transforms(model: mujoco.MjModel, data: mujoco.MjData,
-                    bodies: list[int]) -> list[Transform]:
+class LinkFrames:
     """Each moving link relative to its parent link at the current state (for /tf).
 
     From MuJoCo's body poses in the world (xpos, xquat: current after mj_kinematics), so
-    composing them along a chain gives the world poses back.
+    composing them along a chain gives the world poses back. ``parents``/``children``:
+    frame names; ``compute(data)`` returns (translations (n, 3) [m], quaternions (n, 4)
+    x, y, z, w), vectorised over the links.
     """
-    out = []
-    for b in bodies[1:]:
-        if model.body_jntnum[b] == 0:
-            continue
-        p = model.body_parentid[b]
-        inv = np.empty(4)
-        mujoco.mju_negQuat(inv, data.xquat[p])
-        rel_pos = np.empty(3)
-        mujoco.mju_rotVecQuat(rel_pos, data.xpos[b] - data.xpos[p], inv)
-        rel_quat = np.empty(4)
-        mujoco.mju_mulQuat(rel_quat, inv, data.xquat[b])
-        out.append(Transform(model.body(p).name, model.body(b).name,
-                             tuple(float(v) for v in rel_pos), _xyzw(rel_quat)))
-    return out
+
+    def __init__(self, model: mujoco.MjModel, bodies: list[int]) -> None:
+        moving = [b for b in bodies[1:] if model.body_jntnum[b] > 0]
+        self.child_ids = np.array(moving, dtype=int)
+        self.parent_ids = np.array([model.body_parentid[b] for b in moving], dtype=int)
+        self.children = [model.body(b).name for b in moving]
+        self.parents = [model.body(b).name for b in self.parent_ids]
+
+    def compute(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        p, c = self.parent_ids, self.child_ids
+        rot_p = data.xmat[p].reshape(-1, 3, 3)
+        pos = np.einsum("nji,nj->ni", rot_p, data.xpos[c] - data.xpos[p])  # R_p^T (x_c - x_p)
+        qp, qc = data.xquat[p], data.xquat[c]
+        w1, v1 = qp[:, 0], -qp[:, 1:]               # conj(q_p) * q_c
+        w2, v2 = qc[:, 0], qc[:, 1:]
+        w = w1 * w2 - np.einsum("ni,ni->n", v1, v2)
+        v = w1[:, None] * v2 + w2[:, None] * v1 + np.cross(v1, v2)
+        return pos, np.column_stack([v, w])
+
+
+def link_transforms(model: mujoco.MjModel, data: mujoco.MjData,
+                    bodies: list[int]) -> list[Transform]:
+    """Each moving link relative to its parent link at the current state (LinkFrames)."""
+    frames = LinkFrames(model, bodies)
+    pos, quat = frames.compute(data)
+    return [Transform(a, b, tuple(map(float, t)), tuple(map(float, q)))
+            for a, b, t, q in zip(frames.parents, frames.children, pos, quat)]
 
 
 def fixed_transforms(model: mujoco.MjModel, bodies: list[int]) -> list[Transform]:
