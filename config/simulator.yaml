@@ -24,7 +24,11 @@
     # --- node (SimNodeConfig) ---
     pacing: lockstep           # lockstep or realtime
     watchdog_timeout: 0.5      # no valid command this long engages the watchdog [s]
-    watchdog_damping: 0.05     # joint damping while the watchdog is engaged [N*m*s/rad]
+    watchdog_kp: 10.0          # watchdog stand hold: joint stiffness [N*m/rad]
+    watchdog_damping: 0.1      # watchdog stand hold: joint damping [N*m*s/rad]
+    watchdog_hold_time: 5.0    # watchdog: stand this long, then lower the body [s]
+    watchdog_lower_time: 3.0   # watchdog: lower the body over this long [s]
+    watchdog_sit_height: 0.05  # watchdog: body height the lowering ends at [m]
     republish_period: 0.05     # lockstep: re-send the waiting state this often [s]
     odom_rate_hz: 500.0        # /odom rate [Hz]; divides the control rate
     contacts_rate_hz: 500.0    # /hexapod/foot_contacts rate [Hz]; divides the control rate

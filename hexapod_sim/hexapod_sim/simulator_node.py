@@ -26,8 +26,12 @@ Pacing (parameter ``pacing``):
             the latest published state: deterministic, as fast as the graph allows;
   realtime  a wall-clock timer steps every control period with the latest command,
             counting late commands (computed from an older state) and missing ones.
-Watchdog: with no valid command for ``watchdog_timeout`` the joints get zero torque plus
-damping (``-watchdog_damping * qdot``) and a warning is logged; in lockstep mode the
+Watchdog (hexapod_sim.watchdog, standing in for a motor driver's): with no valid command
+for ``watchdog_timeout`` a joint PD (``watchdog_kp``, ``watchdog_damping``) brings the legs to
+the nominal stance and holds the robot standing; if the silence lasts
+``watchdog_hold_time`` it lowers the body over ``watchdog_lower_time`` to
+``watchdog_sit_height``. Before the first command (a controller still starting) it holds
+the stance without lowering. A warning is logged; in lockstep mode the
 simulation then advances at the timer rate so it never freezes. A command of the wrong
 length or with NaN / inf is rejected with a throttled error and never applied.
 A tick whose physics diverges is undone (HexapodSim.step: state and time of its start
@@ -79,6 +83,7 @@ from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
 
 from .simulator import HexapodSim, SimConfig
 from .urdf import LinkFrames, fixed_transforms, robot_urdf, subtree_bodies
+from .watchdog import HoldParams, StandHold
 
 
 @dataclass(frozen=True)
@@ -89,8 +94,17 @@ class SimNodeConfig:
     watchdog_timeout: float = param(0.5, "s", 0.01, 60.0,
                                     doc="no valid command for this long engages the watchdog "
                                         "(wall time in lockstep, sim time in realtime)")
-    watchdog_damping: float = param(0.05, "N*m*s/rad", 0.0, 10.0,
-                                    doc="joint damping applied while the watchdog is engaged")
+    watchdog_kp: float = param(10.0, "N*m/rad", 0.0, 100.0,
+                               doc="watchdog: joint stiffness of the stand hold")
+    watchdog_damping: float = param(0.1, "N*m*s/rad", 0.0, 0.3,
+                                    doc="watchdog: joint damping of the stand hold (below "
+                                        "2 I / dt = 0.3 for a stable 500 Hz loop)")
+    watchdog_hold_time: float = param(5.0, "s", 0.0, 1e6,
+                                      doc="watchdog: stand this long, then lower the body")
+    watchdog_lower_time: float = param(3.0, "s", 0.0, 1e3,
+                                       doc="watchdog: lower the body over this long")
+    watchdog_sit_height: float = param(0.05, "m", 0.02, 0.15,
+                                       doc="watchdog: body height the lowering ends at")
     republish_period: float = param(0.05, "s", 0.001, 10.0,
                                     doc="lockstep: re-send the waiting state this often")
     odom_rate_hz: float = param(500.0, "Hz", 1.0, 10000.0,
@@ -149,6 +163,10 @@ class SimulatorNode(Node):
                              f"or realtime")
         self.declare_parameter("model_path", "", _desc("MJCF file (empty: packaged model)"))
         self.sim = HexapodSim(robot, sim_cfg, self.get_parameter("model_path").value or None)
+        c = self.cfg
+        self.hold = StandHold(robot, HoldParams(
+            kp=c.watchdog_kp, kd=c.watchdog_damping, hold_time=c.watchdog_hold_time,
+            lower_time=c.watchdog_lower_time, sit_height=c.watchdog_sit_height))
         control_rate = 1.0 / sim_cfg.control_period
         self.odom_div = _divider("odom_rate_hz", self.cfg.odom_rate_hz, control_rate)
         self.contacts_div = _divider("contacts_rate_hz", self.cfg.contacts_rate_hz, control_rate)
@@ -189,6 +207,7 @@ class SimulatorNode(Node):
         self.last_divergence_wall = -math.inf
         self.tick_history: deque[tuple[float, int, int]] = deque()    # (wall, ticks, bad)
         self.watchdog_engaged = False
+        self.watchdog_wall = time.monotonic()      # lockstep: wall time the hold has run to
         self.latest_cmd: np.ndarray | None = None
         self.latest_cmd_stamp = -1
         self.latest_cmd_sim_time = -math.inf
@@ -275,14 +294,22 @@ class SimulatorNode(Node):
             self.cmd_since_tick = True
 
     def safe_torques(self) -> np.ndarray:
-        return -self.cfg.watchdog_damping * self.sim.data.qvel[self.sim.qvel_adr]
+        d = self.sim.data
+        return self.hold.torques(d.time, d.qpos[self.sim.qpos_adr], d.qvel[self.sim.qvel_adr])
 
     def engage_watchdog(self) -> None:
         if not self.watchdog_engaged:
             self.watchdog_engaged = True
+            self.watchdog_wall = time.monotonic()
+            d = self.sim.data
+            # Before the first command the controller is still starting: stand, never sit.
+            self.hold.engage(d.time, d.qpos[self.sim.qpos_adr],
+                             lower=self.counts["commands"] > 0)
             self.get_logger().warning(
                 f"watchdog engaged: no valid torque command for {self.cfg.watchdog_timeout} s;"
-                f" applying zero torque plus damping")
+                " holding the robot standing (joint PD to the nominal stance)"
+                + (f", lowering it after {self.cfg.watchdog_hold_time:g} s"
+                   if self.counts["commands"] else ", until the controller is ready"))
 
     def advance(self, tau: np.ndarray) -> None:
         self.start_due_pushes()
@@ -316,7 +343,14 @@ class SimulatorNode(Node):
         now = time.monotonic()
         if now - self.last_valid_wall > self.cfg.watchdog_timeout:
             self.engage_watchdog()
-            self.advance(self.safe_torques())
+            # At the pace of the wall clock (a timer period of ticks at a time, at most 50):
+            # the hold's timing is in simulated seconds.
+            wall_ahead = now - self.watchdog_wall
+            ticks = max(1, min(50, int(wall_ahead / self.sim.config.control_period)))
+            for _ in range(ticks):
+                self.advance(self.safe_torques())
+            self.watchdog_wall += ticks * self.sim.config.control_period
+            self.watchdog_wall = max(self.watchdog_wall, now - 0.1)
         elif now - self.last_publish_wall > self.cfg.republish_period:
             self.publish_state()
 

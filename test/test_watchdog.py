@@ -1,0 +1,166 @@
+"""The simulator's watchdog holds the robot standing when the torque commands stop.
+
+In-process (deterministic): the controller walks the robot at 0.4 and 0.8 m/s and is cut
+at two moments of the gait each; the stand hold (hexapod_sim.watchdog) brings the legs to
+the nominal stance and holds the body up, then lowers it gently to its sitting height.
+As processes (lockstep): the simulator alone holds the stance while the controller is still
+starting; a controller killed with SIGKILL mid-walk leaves the robot standing, and a new
+controller walks it on.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import numpy as np
+import pytest
+from ros_helpers import executable, ros_args, spin_until, start, stop
+
+from hexapod_common.conversions import quat_wxyz_to_xyzw, roll_pitch_yaw
+from hexapod_common.robot_config import RobotConfig
+from hexapod_sim.simulator import HexapodSim, SimConfig
+from hexapod_sim.watchdog import HoldParams, StandHold
+from hexapod_vmc.core.gait_planner import GaitPlanner
+from hexapod_vmc.core.measurement import measurement_from_state
+from hexapod_vmc.core.walking_controller import WalkingController
+
+PERIOD = 0.002
+
+
+def walk_then_hold(speed: float, cut: float, lower: bool = True) -> np.ndarray:
+    """Walk at ``speed`` until ``cut`` [s], then the stand hold; rows (t, z, vz, roll, pitch)."""
+    robot = RobotConfig()
+    sim = HexapodSim(robot, SimConfig())
+    planner, controller = GaitPlanner(robot), WalkingController(robot)
+    hold = StandHold(robot)
+    p = hold.params
+    previous, rows = None, []
+    for _ in range(int(round((cut + p.engage_ramp + p.hold_time + p.lower_time + 1.0)
+                             / PERIOD))):
+        s = sim.state()
+        if s.time < cut - 1e-9:
+            meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
+                                          quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B,
+                                          s.contact, s.p_WB[:2],
+                                          (s.pendulum_angle, s.pendulum_rate),
+                                          s.p_W_target[:2])
+            planner.set_command(speed, 0.0, 0.0, s.time)
+            plan = planner.update(meas)
+            tau = controller.update(meas, plan if previous is None else previous).torques
+            previous = plan
+        else:
+            if hold.engaged_at is None:
+                hold.engage(s.time, s.q, lower=lower)
+            tau = hold.torques(s.time, s.q, s.qd)
+        sim.step(tau)
+        s = sim.state()
+        w, x, y, z = s.quat_WB
+        R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        roll, pitch, _ = roll_pitch_yaw(R)
+        rows.append((s.time, s.p_WB[2], sim.data.qvel[2], roll, pitch))
+    return np.array(rows)
+
+
+def window(rows, t0, t1):
+    return rows[(rows[:, 0] >= t0) & (rows[:, 0] < t1)]
+
+
+@pytest.mark.parametrize("speed,cut", [(0.4, 2.0), (0.4, 2.13), (0.8, 2.0), (0.8, 2.07)])
+def test_the_hold_stands_the_robot_then_lowers_it_gently(speed, cut):
+    rows = walk_then_hold(speed, cut)
+    p = HoldParams()
+    settle = window(rows, cut, cut + 0.5)
+    held = window(rows, cut + 0.5, cut + p.hold_time)
+    lowering = window(rows, cut + p.hold_time, cut + p.hold_time + p.lower_time)
+    sat = window(rows, cut + p.hold_time + p.lower_time + 0.5, 1e9)
+    # Legs settle into the stance: the body stays up (measured 0.139-0.167 m).
+    assert 0.13 <= settle[:, 1].min() and settle[:, 1].max() <= 0.175
+    assert np.abs(settle[:, 3:]).max() < 0.15                # no tipping (rad)
+    # Holds standing, still.
+    assert 0.145 <= held[:, 1].min() and held[:, 1].max() <= 0.16
+    assert np.abs(held[-250:, 2]).max() < 0.01
+    # Lowers gently (measured 0.060 m/s at most) to the sitting height, level.
+    assert np.abs(lowering[:, 2]).max() < 0.07
+    assert np.abs(lowering[:, 3:]).max() < 0.05
+    assert abs(sat[:, 1].mean() - p.sit_height) < 0.01
+
+
+def test_before_the_first_command_the_hold_never_lowers():
+    rows = walk_then_hold(0.0, 0.0, lower=False)
+    p = HoldParams()
+    late = window(rows, p.hold_time + p.lower_time, 1e9)
+    assert 0.145 <= late[:, 1].min() and late[:, 1].max() <= 0.16
+
+
+@pytest.mark.ros
+def test_a_killed_controller_leaves_the_robot_standing_and_a_new_one_walks_it(tmp_path):
+    """Hold the stance without a controller, after a SIGKILLed one; a new one walks on.
+
+    The simulator alone holds the stance (a controller still starting), a SIGKILLed
+    controller leaves the robot standing, and a restarted one walks it on.
+    """
+    rclpy = pytest.importorskip("rclpy")
+    from nav_msgs.msg import Odometry
+
+    from hexapod_msgs.msg import WalkCommand
+
+    rclpy.init()
+    node = rclpy.create_node("watchdog_probe")
+    odom = []
+    node.create_subscription(Odometry, "/odom", odom.append, 100)
+    pub = node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
+    procs = {"simulator": start([executable("simulator"), *ros_args(
+        {"watchdog_timeout": 0.3, "watchdog_hold_time": 600.0})], tmp_path / "sim.log")}
+
+    def t():
+        s = odom[-1].header.stamp if odom else None
+        return -1.0 if s is None else s.sec + s.nanosec * 1e-9
+
+    def z_since(t0):
+        return [m.pose.pose.position.z for m in odom
+                if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 >= t0]
+
+    def x():
+        return odom[-1].pose.pose.position.x
+
+    def walk_until(predicate, timeout):
+        last = [-1.0]
+
+        def check():
+            if t() - last[0] >= 0.1 or last[0] < 0:
+                pub.publish(WalkCommand(speed=0.3))
+                last[0] = max(t(), 0.0)
+            return predicate()
+        return spin_until(node, check, timeout)
+
+    try:
+        # No controller yet: the watchdog steps the simulation and holds the stance.
+        assert spin_until(node, lambda: t() >= 1.5, 120), (tmp_path / "sim.log").read_text()
+        assert min(z_since(0.0)) >= 0.14
+        procs["gait_planner"] = start([executable("gait_planner"), *ros_args(
+            {"command_timeout": 60.0})], tmp_path / "planner.log")
+        procs["controller"] = start([executable("controller")], tmp_path / "controller.log")
+        x0 = x()
+        assert walk_until(lambda: x() - x0 >= 0.3, 300), (tmp_path / "controller.log").read_text()
+        # Kill the controller mid-walk: the robot stays standing.
+        os.killpg(procs["controller"].pid, signal.SIGKILL)
+        procs["controller"].wait()
+        t_kill = t()
+        assert spin_until(node, lambda: t() >= t_kill + 2.5, 120)
+        assert min(z_since(t_kill)) >= 0.13, min(z_since(t_kill))
+        x_held = x()
+        assert spin_until(node, lambda: t() >= t_kill + 3.5, 120)
+        assert abs(x() - x_held) < 0.02                     # standing still
+        # A new controller takes over and walks it on.
+        procs["controller"] = start([executable("controller")], tmp_path / "controller2.log")
+        assert walk_until(lambda: x() - x_held >= 0.3, 300), \
+            (tmp_path / "controller2.log").read_text()
+        assert min(z_since(t() - 0.5)) >= 0.12
+    finally:
+        for proc in procs.values():
+            stop(proc)
+        node.destroy_node()
+        rclpy.try_shutdown()
