@@ -327,3 +327,77 @@ def test_a_topic_that_never_appears_is_reported(tmp_path):
         assert stop(proc) == 0
     assert "never recorded (never appeared): /nope" in log.read_text(), log.read_text()
     assert (bag / "metadata.yaml").is_file()
+
+
+def full_disk(tmp_path, size: str):
+    """Mount a tmpfs of ``size`` at tmp_path/disk (root only; skips otherwise)."""
+    import os
+    import subprocess
+
+    if os.geteuid() != 0:
+        pytest.skip("mounting a small tmpfs needs root")
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(disk)],
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
+    return disk
+
+
+def flood(ros_node, proc, seconds_cap: float = 120.0) -> int:
+    """Publish random joint states (~0.7 kB each, incompressible) until ``proc`` ends."""
+    import time
+
+    from sensor_msgs.msg import JointState
+
+    pub = ros_node.create_publisher(JointState, "/joint_states", 1000)
+    rng = np.random.default_rng(3)
+    msg = JointState()
+    msg.name = [f"joint_{i}" for i in range(18)]
+    sent, deadline = 0, time.monotonic() + seconds_cap
+    while proc.poll() is None and time.monotonic() < deadline:
+        msg.position, msg.velocity, msg.effort = (rng.normal(size=18).tolist()
+                                                  for _ in range(3))
+        pub.publish(msg)
+        sent += 1
+        if sent % 50 == 0:
+            rclpy.spin_once(ros_node, timeout_sec=0.0)
+    ros_node.destroy_publisher(pub)
+    return sent
+
+
+@pytest.mark.parametrize("min_free", [4.0, 0.0], ids=["stops_before_full", "write_fails"])
+def test_a_full_disk_ends_the_recording_with_a_message_and_a_readable_bag(tmp_path, ros_node,
+                                                                          min_free):
+    """An 8 MB filesystem: the recorder stops on its own (exit 1), naming the bag and why.
+
+    With min_free_space (4 MiB, the default) it stops before the disk is full and closes
+    the bag with its metadata: the counts match the file. With 0 it records until a write
+    fails: the error names the bag and the reason, and every message of the complete
+    chunks reads back.
+    """
+    disk = full_disk(tmp_path, "8m")
+    bag = disk / "bag"
+    try:
+        proc = start([executable("recorder"), *ros_args(
+            {"output": bag, "topics": '["/joint_states"]', "min_free_space": min_free})],
+            tmp_path / "recorder.log")
+        wait_for_log(tmp_path / "recorder.log", "recording", proc)
+        sent = flood(ros_node, proc)
+        assert proc.wait(timeout=60) == 1, (tmp_path / "recorder.log").read_text()
+        log = (tmp_path / "recorder.log").read_text()
+        assert "Traceback" not in log, log
+        if min_free:
+            assert f"free on the filesystem of {bag}" in log and "stopped recording" in log
+            counts = metadata_counts(bag)
+            msgs = mcap_messages(bag)
+            assert counts == {"/joint_states": len(msgs)} and len(msgs) > 500, (counts, sent)
+        else:
+            assert f"cannot write to the bag {bag}: No space left on device" in log, log
+            msgs = mcap_stream_messages(bag)
+            assert len(msgs) > 500 and {topic for topic, _ in msgs} == {"/joint_states"}
+    finally:
+        import subprocess
+
+        subprocess.run(["umount", str(disk)], capture_output=True)

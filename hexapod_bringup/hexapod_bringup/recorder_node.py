@@ -10,6 +10,8 @@ Parameters:
   output    bag folder to create [path]; must not exist (default: rosbag2_<date-time>)
   topics    topics to record (default: all of this project's, see DEFAULT_TOPICS);
             relative names are resolved in the recorder's namespace
+  min_free_space  [MiB] stop before the filesystem has less free space (default 4; 0:
+            until a write fails)
 
 metadata.yaml has ``ros_distro: jazzy``, each topic's offered QoS profiles (those of its
 publishers when its first message arrives) and ``custom_data: {mcap_chunk_compression:
@@ -23,6 +25,12 @@ at start-up naming the path and the reason (exit 2). A requested topic of a type
 not this project's is recorded once somebody publishes it; if none has after 5 s, a
 warning names it, and the final log line lists the topics never recorded.
 
+A write that fails (a full disk, an I/O error), or less than ``min_free_space`` (4 MiB) free
+on the bag's filesystem, ends the recording: an error names the bag and the reason, the
+bag is closed with what it holds (its summary and metadata.yaml, when the filesystem still
+takes them; otherwise the error says so and how to recover it) and the node exits with
+status 1.
+
 On SIGINT or SIGTERM the messages already received are written (also those the executor
 had not handed out yet) and the bag is closed cleanly (message counts in metadata.yaml
 match the file). Written with the rosbags library (rosbag2 layout, MCAP storage); the MCAP file
@@ -34,9 +42,10 @@ is written in chunks of about 1 MiB and flushed twice a second, so after a hard 
 from __future__ import annotations
 
 from pathlib import Path
+import shutil
 import time
 
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -73,6 +82,9 @@ LATCHED_TOPICS = {topics.TF_STATIC, topics.ROBOT_DESCRIPTION}
 #: The distro written into metadata.yaml (rosbag2 writes the distro it was built for).
 ROS_DISTRO = "jazzy"
 
+
+#: The recorder checks its filesystem's free space after this many bytes of messages.
+FREE_SPACE_CHECK = 128 * 1024
 
 #: A requested topic whose type is unknown and that nobody publishes is reported after [s].
 PENDING_WARNING = 5.0
@@ -159,6 +171,7 @@ class BagRecorder:
             self.writer.storage.bio.flush()
 
     def close(self) -> None:
+        """Close the bag: the MCAP summary, then metadata.yaml (OSError if they fail)."""
         if not self.closed:
             self.closed = True
             self.writer.close()
@@ -187,6 +200,11 @@ class RecorderNode(Node):
         self.declare_parameter("topics", list(DEFAULT_TOPICS), ParameterDescriptor(
             description="topics to record; their types must be known (ours) or published"
                         + READ_ONLY, read_only=True))
+        self.declare_parameter("min_free_space", 4.0, ParameterDescriptor(
+            description="[MiB] stop and close the bag when its filesystem has less free "
+                        "space than this (0: record until a write fails)" + READ_ONLY,
+            read_only=True, floating_point_range=[FloatingPointRange(
+                from_value=0.0, to_value=1e6)]))
         output = self.get_parameter("output").value or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
         # Names resolved in the recorder's namespace: /r1/odom under -r __ns:=/r1.
         self.known = {self.resolve_topic_name(k): v for k, v in DEFAULT_TOPICS.items()}
@@ -215,7 +233,12 @@ class RecorderNode(Node):
         # start only once this recorder has subscribed.
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.5, self.subscribe_known, clock=wall)
-        self.create_timer(0.5, self.bag.flush, clock=wall)
+        self.create_timer(0.5, self.flush, clock=wall)
+        self.min_free = int(self.get_parameter("min_free_space").value * 2**20)
+        self.done = False           # the spin loop ends (a file error, a full disk)
+        self.close_error: str | None = None
+        self.unchecked = 0          # bytes of messages since the last free-space check
+        self.exit_code = 0
         self.get_logger().info(f"recording {len(self.topics)} topics to {self.bag.path}")
 
     def subscribe_known(self) -> None:
@@ -245,12 +268,68 @@ class RecorderNode(Node):
                 f"in {PENDING_WARNING:g} s (its type is not one of this project's); recorded "
                 "once it is published")
 
-    def on_message(self, topic: str, data: bytes) -> None:
-        if topic not in self.bag.connections:
-            offered = [rosbags_qos(info.qos_profile)
-                       for info in self.get_publishers_info_by_topic(topic)]
-            self.bag.add(topic, self.types[topic], offered)
-        self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+    def on_message(self, topic: str, data: bytes) -> bool:
+        """Write one message; False once the bag is closed (after a failure)."""
+        if self.bag.closed:
+            return False
+        try:
+            if topic not in self.bag.connections:
+                offered = [rosbags_qos(info.qos_profile)
+                           for info in self.get_publishers_info_by_topic(topic)]
+                self.bag.add(topic, self.types[topic], offered)
+            self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+        except OSError as err:
+            self.fail(f"cannot write to the bag {self.bag.path}: {err.strerror or err}")
+            return False
+        self.unchecked += len(data)
+        if self.unchecked >= FREE_SPACE_CHECK:
+            self.check_free_space()
+        return True
+
+    def flush(self) -> None:
+        """Flush the written chunks (so a hard kill loses at most the open one)."""
+        if self.bag.closed:
+            return
+        try:
+            self.bag.flush()
+        except OSError as err:
+            self.fail(f"cannot write to the bag {self.bag.path}: {err.strerror or err}")
+            return
+        self.check_free_space()
+
+    def check_free_space(self) -> None:
+        """Stop before the bag's filesystem is full (min_free_space).
+
+        Checked every FREE_SPACE_CHECK bytes of messages: the file grows a chunk (about
+        1 MiB) at a time, and closing needs room for the open chunk and the summary, so
+        the default margin leaves room for two chunks.
+        """
+        self.unchecked = 0
+        try:
+            free = shutil.disk_usage(self.bag.path).free
+        except OSError as err:
+            self.fail(f"cannot check the free space of {self.bag.path}: {err.strerror or err}")
+            return
+        if free < self.min_free:
+            self.fail(f"only {free / 2**20:.1f} MiB free on the filesystem of {self.bag.path} "
+                      f"(min_free_space = {self.min_free / 2**20:g} MiB): stopped recording "
+                      "before the disk is full")
+
+    def fail(self, reason: str) -> None:
+        """Stop recording: close the bag with what it holds, end the node (exit status 1)."""
+        self.get_logger().error(f"{reason}; closing the bag")
+        self.done, self.exit_code = True, 1
+        self.close_bag()
+
+    def close_bag(self) -> None:
+        try:
+            self.bag.close()
+        except OSError as err:
+            self.close_error = err.strerror or str(err)
+            self.get_logger().error(
+                f"the bag {self.bag.path} could not be closed ({err.strerror or err}): "
+                "metadata.yaml is missing; its complete chunks are readable, and "
+                "'mcap recover' or 'ros2 bag reindex' rebuild the rest")
 
     def drain(self) -> int:
         """Write what DDS has received but the executor has not handed out; return the count.
@@ -265,20 +344,22 @@ class RecorderNode(Node):
                     taken = sub.handle.take_message(sub.msg_type, True)
                 if taken is None:
                     break
-                self.on_message(sub.topic_name, taken[0])
-                n += 1
+                n += self.on_message(sub.topic_name, taken[0])
         return n
 
     def on_shutdown(self) -> None:
         drained = self.drain()
         if drained:
             self.get_logger().info(f"wrote {drained} messages received before the stop")
-        self.bag.close()
+        if not self.bag.closed:
+            self.close_bag()
         total = sum(self.bag.counts.values())
         # Only requested topics are ever subscribed: counts holds nothing else.
         silent = sorted(t for t, n in self.bag.counts.items()
                         if n == 0 and t not in self.known)
-        log_final(self, f"bag closed: {self.bag.path} ({total} messages)"
+        state = ("bag closed" if self.close_error is None else
+                 f"bag left without its summary and metadata ({self.close_error})")
+        log_final(self, f"{state}: {self.bag.path} ({total} messages)"
                   + (f"; nothing was received on {', '.join(silent)}" if silent else "")
                   + (f"; never recorded (never appeared): {', '.join(sorted(self.pending))}"
                      if self.pending else ""))

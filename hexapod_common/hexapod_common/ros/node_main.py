@@ -100,6 +100,8 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
         rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    if not code and node is not None:
+        code = getattr(node, "exit_code", 0)      # a node that stopped itself on a failure
     if code:
         raise SystemExit(code)
 
