@@ -245,11 +245,8 @@ class GaitPlannerNode(Node):
             # A re-sent state: the planner is stateful, so send the same plan again.
             self.pub.publish(self.last_msg)
             return
-        if ns < self.last_ns:
-            self.planner.reset(ns * 1e-9)       # the simulation was reset
-            # Commands scheduled for the old run's future; the ones to apply now stay.
-            self.queue = [c for c in self.queue if c[0] == 0]
-        self.last_ns = ns
+        # Checked first: a state that cannot be planned (a malformed message) neither
+        # resets the planner nor moves its time.
         if len(js.position) != 3 * len(self.leg_names) or len(contact) != len(self.leg_names):
             self.get_logger().error(f"state with {len(js.position)} joints / {len(contact)} "
                                     "contacts does not match the robot; skipped",
@@ -258,6 +255,11 @@ class GaitPlannerNode(Node):
         if not all(math.isfinite(v) for v in js.position):
             self.get_logger().error("non-finite joint state; skipped", throttle_duration_sec=1.0)
             return
+        if ns < self.last_ns:
+            self.planner.reset(ns * 1e-9)       # the simulation was reset
+            # Commands scheduled for the old run's future; the ones to apply now stay.
+            self.queue = [c for c in self.queue if c[0] == 0]
+        self.last_ns = ns
         # The planner uses joint angles, foot switches and time; tracking also the body
         # pose and the target.
         od, tg = self.odoms.get(ns), self.targets.get(ns)
