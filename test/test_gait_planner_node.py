@@ -73,3 +73,23 @@ def test_the_schedule_is_bounded_and_a_reset_drops_the_old_run(planner_node):
     assert len(node.queue) == 5                          # the bound holds for it too
     node.plan(state(0.0), [True] * 6)                    # time went back: a reset
     assert node.queue == []
+
+
+@pytest.mark.parametrize("field,value", [("velocity", [0.0] * 19), ("position", [0.0] * 17),
+                                         ("velocity", [float("nan")] * 18)])
+def test_a_malformed_state_is_skipped_without_moving_or_resetting_the_planner(planner_node,
+                                                                              field, value):
+    """Found by test_fuzz: 18 positions with 19 velocities crashed the planner (exit 2)."""
+    node = planner_node
+    node.plan(state(2.0), [True] * 6)
+    planned = node.last_msg
+    bad = state(1.0)                    # older, and malformed: must not reset the planner
+    setattr(bad, field, value)
+    node.plan(bad, [True] * 6)
+    assert node.last_ns == 2_000_000_000 and node.last_msg is planned
+    bad = state(3.0)                    # newer, malformed: must not move its time
+    setattr(bad, field, value)
+    node.plan(bad, [True] * 6)
+    assert node.last_ns == 2_000_000_000
+    node.plan(state(2.002), [True] * 6)           # the stream goes on
+    assert node.last_ns == 2_002_000_000

@@ -247,12 +247,16 @@ class GaitPlannerNode(Node):
             return
         # Checked first: a state that cannot be planned (a malformed message) neither
         # resets the planner nor moves its time.
-        if len(js.position) != 3 * len(self.leg_names) or len(contact) != len(self.leg_names):
-            self.get_logger().error(f"state with {len(js.position)} joints / {len(contact)} "
-                                    "contacts does not match the robot; skipped",
+        n = 3 * len(self.leg_names)
+        if (len(js.position) != n or len(js.velocity) != n
+                or len(contact) != len(self.leg_names)):
+            self.get_logger().error(f"state with {len(js.position)} joint positions / "
+                                    f"{len(js.velocity)} velocities / {len(contact)} contacts "
+                                    f"does not match the robot ({n} joints, "
+                                    f"{len(self.leg_names)} legs); skipped",
                                     throttle_duration_sec=1.0)
             return
-        if not all(math.isfinite(v) for v in js.position):
+        if not all(math.isfinite(v) for v in (*js.position, *js.velocity)):
             self.get_logger().error("non-finite joint state; skipped", throttle_duration_sec=1.0)
             return
         if ns < self.last_ns:
