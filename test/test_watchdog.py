@@ -164,3 +164,75 @@ def test_a_killed_controller_leaves_the_robot_standing_and_a_new_one_walks_it(tm
             stop(proc)
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("victim", ["gait_planner", "simulator"])
+def test_a_killed_planner_or_simulator_restarted_and_the_robot_walks_on(tmp_path, victim):
+    """Kill the planner or the simulator with SIGKILL, restart it: the robot walks on.
+
+    Without the planner the robot stands (the controller has no plans; the simulator's
+    watchdog holds it). A new simulator starts at t = 0: the planner and the controller
+    take it as a reset.
+    """
+    rclpy = pytest.importorskip("rclpy")
+    from nav_msgs.msg import Odometry
+
+    from hexapod_msgs.msg import WalkCommand
+
+    rclpy.init()
+    node = rclpy.create_node("restart_probe")
+    odom = []
+    node.create_subscription(Odometry, "/odom", odom.append, 100)
+    pub = node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
+    commands = {
+        "simulator": [executable("simulator"), *ros_args({"watchdog_timeout": 0.5,
+                                                          "watchdog_hold_time": 600.0})],
+        "gait_planner": [executable("gait_planner"), *ros_args({"command_timeout": 60.0})],
+        "controller": [executable("controller")],
+    }
+    procs = {name: start(cmd, tmp_path / f"{name}.log") for name, cmd in commands.items()}
+
+    def t():
+        s = odom[-1].header.stamp if odom else None
+        return -1.0 if s is None else s.sec + s.nanosec * 1e-9
+
+    def x():
+        return odom[-1].pose.pose.position.x
+
+    def walk_until(predicate, timeout):
+        last = [-1.0]
+
+        def check():
+            if abs(t() - last[0]) >= 0.1 or last[0] < 0:
+                pub.publish(WalkCommand(speed=0.3))
+                last[0] = max(t(), 0.0)
+            return predicate()
+        return spin_until(node, check, timeout)
+
+    try:
+        assert spin_until(node, lambda: t() >= 0.0, 120)
+        x0 = x()
+        assert walk_until(lambda: x() - x0 >= 0.3, 300), (tmp_path / "simulator.log").read_text()
+        os.killpg(procs[victim].pid, signal.SIGKILL)
+        procs[victim].wait()
+        if victim == "gait_planner":
+            t_kill = t()
+            assert spin_until(node, lambda: t() >= t_kill + 2.0, 120)
+            held = [m.pose.pose.position.z for m in odom
+                    if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 >= t_kill]
+            assert min(held) >= 0.13, min(held)             # standing, held by the watchdog
+        odom.clear()
+        procs[victim] = start(commands[victim], tmp_path / f"{victim}_2.log")
+        assert spin_until(node, lambda: bool(odom), 120)
+        x1 = x()
+        assert walk_until(lambda: x() - x1 >= 0.3, 300), \
+            (tmp_path / f"{victim}_2.log").read_text()[-3000:]
+        assert odom[-1].pose.pose.position.z >= 0.12
+        if victim == "simulator":
+            assert t() < 10.0                               # the new run's time, from 0
+    finally:
+        for proc in procs.values():
+            stop(proc)
+        node.destroy_node()
+        rclpy.try_shutdown()
