@@ -95,6 +95,55 @@ def test_before_the_first_command_the_hold_never_lowers():
     assert 0.145 <= late[:, 1].min() and late[:, 1].max() <= 0.16
 
 
+class Probe:
+    """The test's node: the robot's odometry, and 0.3 m/s walk commands while it waits."""
+
+    def __init__(self, name: str) -> None:
+        from nav_msgs.msg import Odometry
+        import rclpy
+
+        from hexapod_msgs.msg import WalkCommand
+
+        rclpy.init()
+        self.node = rclpy.create_node(name)
+        self.odom: list = []
+        self.node.create_subscription(Odometry, "/odom", self.odom.append, 100)
+        self.pub = self.node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
+        self.command = WalkCommand(speed=0.3)
+
+    def t(self) -> float:
+        """Return the simulated time of the newest odometry [s] (-1 before the first)."""
+        s = self.odom[-1].header.stamp if self.odom else None
+        return -1.0 if s is None else s.sec + s.nanosec * 1e-9
+
+    def x(self) -> float:
+        return self.odom[-1].pose.pose.position.x
+
+    def z_since(self, t0: float) -> list[float]:
+        return [m.pose.pose.position.z for m in self.odom
+                if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 >= t0]
+
+    def wait(self, predicate, timeout: float) -> bool:
+        return spin_until(self.node, predicate, timeout)
+
+    def walk_until(self, predicate, timeout: float) -> bool:
+        """Publish the walk command every 0.1 s of simulated time until ``predicate()``."""
+        last = [-1.0]
+
+        def check():
+            if abs(self.t() - last[0]) >= 0.1 or last[0] < 0:
+                self.pub.publish(self.command)
+                last[0] = max(self.t(), 0.0)
+            return predicate()
+        return spin_until(self.node, check, timeout)
+
+    def close(self) -> None:
+        import rclpy
+
+        self.node.destroy_node()
+        rclpy.try_shutdown()
+
+
 @pytest.mark.ros
 def test_a_killed_controller_leaves_the_robot_standing_and_a_new_one_walks_it(tmp_path):
     """Hold the stance without a controller, after a SIGKILLed one; a new one walks on.
@@ -102,68 +151,39 @@ def test_a_killed_controller_leaves_the_robot_standing_and_a_new_one_walks_it(tm
     The simulator alone holds the stance (a controller still starting), a SIGKILLed
     controller leaves the robot standing, and a restarted one walks it on.
     """
-    rclpy = pytest.importorskip("rclpy")
-    from nav_msgs.msg import Odometry
-
-    from hexapod_msgs.msg import WalkCommand
-
-    rclpy.init()
-    node = rclpy.create_node("watchdog_probe")
-    odom = []
-    node.create_subscription(Odometry, "/odom", odom.append, 100)
-    pub = node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
+    pytest.importorskip("rclpy")
+    probe = Probe("watchdog_probe")
     procs = {"simulator": start([executable("simulator"), *ros_args(
         {"watchdog_timeout": 0.3, "watchdog_hold_time": 600.0})], tmp_path / "sim.log")}
-
-    def t():
-        s = odom[-1].header.stamp if odom else None
-        return -1.0 if s is None else s.sec + s.nanosec * 1e-9
-
-    def z_since(t0):
-        return [m.pose.pose.position.z for m in odom
-                if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 >= t0]
-
-    def x():
-        return odom[-1].pose.pose.position.x
-
-    def walk_until(predicate, timeout):
-        last = [-1.0]
-
-        def check():
-            if t() - last[0] >= 0.1 or last[0] < 0:
-                pub.publish(WalkCommand(speed=0.3))
-                last[0] = max(t(), 0.0)
-            return predicate()
-        return spin_until(node, check, timeout)
-
+    t, x = probe.t, probe.x
     try:
         # No controller yet: the watchdog steps the simulation and holds the stance.
-        assert spin_until(node, lambda: t() >= 1.5, 120), (tmp_path / "sim.log").read_text()
-        assert min(z_since(0.0)) >= 0.14
+        assert probe.wait(lambda: t() >= 1.5, 120), (tmp_path / "sim.log").read_text()
+        assert min(probe.z_since(0.0)) >= 0.14
         procs["gait_planner"] = start([executable("gait_planner"), *ros_args(
             {"command_timeout": 60.0})], tmp_path / "planner.log")
         procs["controller"] = start([executable("controller")], tmp_path / "controller.log")
         x0 = x()
-        assert walk_until(lambda: x() - x0 >= 0.3, 300), (tmp_path / "controller.log").read_text()
+        assert probe.walk_until(lambda: x() - x0 >= 0.3, 300), \
+            (tmp_path / "controller.log").read_text()
         # Kill the controller mid-walk: the robot stays standing.
         os.killpg(procs["controller"].pid, signal.SIGKILL)
         procs["controller"].wait()
         t_kill = t()
-        assert spin_until(node, lambda: t() >= t_kill + 2.5, 120)
-        assert min(z_since(t_kill)) >= 0.13, min(z_since(t_kill))
+        assert probe.wait(lambda: t() >= t_kill + 2.5, 120)
+        assert min(probe.z_since(t_kill)) >= 0.13, min(probe.z_since(t_kill))
         x_held = x()
-        assert spin_until(node, lambda: t() >= t_kill + 3.5, 120)
+        assert probe.wait(lambda: t() >= t_kill + 3.5, 120)
         assert abs(x() - x_held) < 0.02                     # standing still
         # A new controller takes over and walks it on.
         procs["controller"] = start([executable("controller")], tmp_path / "controller2.log")
-        assert walk_until(lambda: x() - x_held >= 0.3, 300), \
+        assert probe.walk_until(lambda: x() - x_held >= 0.3, 300), \
             (tmp_path / "controller2.log").read_text()
-        assert min(z_since(t() - 0.5)) >= 0.12
+        assert min(probe.z_since(t() - 0.5)) >= 0.12
     finally:
         for proc in procs.values():
             stop(proc)
-        node.destroy_node()
-        rclpy.try_shutdown()
+        probe.close()
 
 
 @pytest.mark.ros
@@ -175,16 +195,8 @@ def test_a_killed_planner_or_simulator_restarted_and_the_robot_walks_on(tmp_path
     watchdog holds it). A new simulator starts at t = 0: the planner and the controller
     take it as a reset.
     """
-    rclpy = pytest.importorskip("rclpy")
-    from nav_msgs.msg import Odometry
-
-    from hexapod_msgs.msg import WalkCommand
-
-    rclpy.init()
-    node = rclpy.create_node("restart_probe")
-    odom = []
-    node.create_subscription(Odometry, "/odom", odom.append, 100)
-    pub = node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
+    pytest.importorskip("rclpy")
+    probe = Probe("restart_probe")
     commands = {
         "simulator": [executable("simulator"), *ros_args({"watchdog_timeout": 0.5,
                                                           "watchdog_hold_time": 600.0})],
@@ -192,47 +204,29 @@ def test_a_killed_planner_or_simulator_restarted_and_the_robot_walks_on(tmp_path
         "controller": [executable("controller")],
     }
     procs = {name: start(cmd, tmp_path / f"{name}.log") for name, cmd in commands.items()}
-
-    def t():
-        s = odom[-1].header.stamp if odom else None
-        return -1.0 if s is None else s.sec + s.nanosec * 1e-9
-
-    def x():
-        return odom[-1].pose.pose.position.x
-
-    def walk_until(predicate, timeout):
-        last = [-1.0]
-
-        def check():
-            if abs(t() - last[0]) >= 0.1 or last[0] < 0:
-                pub.publish(WalkCommand(speed=0.3))
-                last[0] = max(t(), 0.0)
-            return predicate()
-        return spin_until(node, check, timeout)
-
+    t, x = probe.t, probe.x
     try:
-        assert spin_until(node, lambda: t() >= 0.0, 120)
+        assert probe.wait(lambda: t() >= 0.0, 120)
         x0 = x()
-        assert walk_until(lambda: x() - x0 >= 0.3, 300), (tmp_path / "simulator.log").read_text()
+        assert probe.walk_until(lambda: x() - x0 >= 0.3, 300), \
+            (tmp_path / "simulator.log").read_text()
         os.killpg(procs[victim].pid, signal.SIGKILL)
         procs[victim].wait()
         if victim == "gait_planner":
             t_kill = t()
-            assert spin_until(node, lambda: t() >= t_kill + 2.0, 120)
-            held = [m.pose.pose.position.z for m in odom
-                    if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 >= t_kill]
+            assert probe.wait(lambda: t() >= t_kill + 2.0, 120)
+            held = probe.z_since(t_kill)
             assert min(held) >= 0.13, min(held)             # standing, held by the watchdog
-        odom.clear()
+        probe.odom.clear()
         procs[victim] = start(commands[victim], tmp_path / f"{victim}_2.log")
-        assert spin_until(node, lambda: bool(odom), 120)
+        assert probe.wait(lambda: bool(probe.odom), 120)
         x1 = x()
-        assert walk_until(lambda: x() - x1 >= 0.3, 300), \
+        assert probe.walk_until(lambda: x() - x1 >= 0.3, 300), \
             (tmp_path / f"{victim}_2.log").read_text()[-3000:]
-        assert odom[-1].pose.pose.position.z >= 0.12
+        assert probe.odom[-1].pose.pose.position.z >= 0.12
         if victim == "simulator":
             assert t() < 10.0                               # the new run's time, from 0
     finally:
         for proc in procs.values():
             stop(proc)
-        node.destroy_node()
-        rclpy.try_shutdown()
+        probe.close()
