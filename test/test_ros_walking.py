@@ -153,26 +153,30 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
         # The controller and this test's own watcher must have matched it first: samples
         # published before discovery completes reach nobody.
         assert spin_until(ros_node, lambda: impostor.get_subscription_count() >= 2, 60)
-        for _ in range(50):
-            for change in ("walk_state", "foot_target", "stamp"):
-                msg = copy.deepcopy(w.gait)
-                if change == "walk_state":
-                    msg.walk_state = 42
-                elif change == "foot_target":
-                    msg.foot_targets[0].x = float("nan")
-                else:
-                    msg.header.stamp.sec, msg.header.stamp.nanosec = 0, 0
-                impostor.publish(msg)
-            rclpy.spin_once(ros_node, timeout_sec=0.005)
+        # Each kind is sent (a burst at a time, its subscriber keeps only the last 10)
+        # until the controller has logged it: on a busy machine a burst can be dropped
+        # from the controller's queue before its executor takes it.
+        reasons = {"walk_state": "walk_state = 42 is not a state",
+                   "foot_target": "foot_targets[0] = (nan",
+                   "stamp": "header.stamp = 0.000000 s is not within"}
+        for change, reason in reasons.items():
+            def burst(change=change, reason=reason):
+                for _ in range(5):
+                    msg = copy.deepcopy(w.gait)
+                    if change == "walk_state":
+                        msg.walk_state = 42
+                    elif change == "foot_target":
+                        msg.foot_targets[0].x = float("nan")
+                    else:
+                        msg.header.stamp.sec, msg.header.stamp.nanosec = 0, 0
+                    impostor.publish(msg)
+                return reason in (logs / "controller.log").read_text()
+            assert spin_until(ros_node, burst, 120), (logs / "controller.log").read_text()[-3000:]
         assert impostor.wait_for_all_acked(Duration(seconds=60))   # delivered, then gone
         ros_node.destroy_publisher(impostor)
         assert w.walk(0.3, 0.0, 0.0, duration=1.0, timeout=120)
         assert procs["controller"].poll() is None
         assert w.odom.pose.pose.position.z >= 0.12
-        log = (logs / "controller.log").read_text()
-        for reason in ("walk_state = 42 is not a state", "foot_targets[0] = (nan",
-                       "header.stamp = 0.000000 s is not within"):
-            assert reason in log, log[-3000:]
 
         # A NaN command is rejected (the last good one stays); an out-of-range speed is
         # limited to max_speed.
