@@ -11,9 +11,9 @@ compiled model this module writes
   site. Visuals from the geoms: capsules as cylinders, spheres, and the body ellipsoid
   as a box of its size (URDF has no ellipsoid). test/test_robot_description.py loads it
   with MuJoCo's own URDF parser and compares kinematics, limits and masses with the MJCF.
-- ``link_transforms(model, data)``: the transform of every link relative to its parent
-  link at the current state (for /tf), and ``fixed_transforms(model)`` of the foot
-  frames (for /tf_static).
+- ``LinkFrames``: the transform of every moving link relative to its parent link at the
+  current state (for /tf), and ``fixed_transforms(model, bodies)`` of the foot frames
+  (for /tf_static).
 
 Frame names: ``base_link`` and the MuJoCo body names (``LF_hip``, ``LF_thigh``,
 ``LF_shank``, ...), ``<leg>_foot`` for the feet; joints keep the MJCF joint names
@@ -198,15 +198,6 @@ class LinkFrames:
         w = w1 * w2 - np.einsum("ni,ni->n", v1, v2)
         v = w1[:, None] * v2 + w2[:, None] * v1 + np.cross(v1, v2)
         return pos, np.column_stack([v, w])
-
-
-def link_transforms(model: mujoco.MjModel, data: mujoco.MjData,
-                    bodies: list[int]) -> list[Transform]:
-    """Each moving link relative to its parent link at the current state (LinkFrames)."""
-    frames = LinkFrames(model, bodies)
-    pos, quat = frames.compute(data)
-    return [Transform(a, b, tuple(map(float, t)), tuple(map(float, q)))
-            for a, b, t, q in zip(frames.parents, frames.children, pos, quat)]
 
 
 def fixed_transforms(model: mujoco.MjModel, bodies: list[int]) -> list[Transform]:
