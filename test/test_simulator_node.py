@@ -296,24 +296,31 @@ def test_reset_push_pendulum_and_target_over_ros(tmp_path, probe, ros_node):
 
 
 def test_a_second_simulator_on_the_domain_is_reported_by_both(tmp_path, probe, ros_node):
-    """Two simulators on one domain: each logs an ERROR and /diagnostics says so."""
+    """Two simulators on one domain: each logs an ERROR and /diagnostics says so.
+
+    The controller, which would feed both, logs an ERROR naming the publishers too.
+    """
     import time
 
     first = start([executable("simulator")], tmp_path / "first.log")
     second = start([executable("simulator")], tmp_path / "second.log")
+    controller = start([executable("controller")], tmp_path / "controller.log")
     try:
         deadline = time.monotonic() + 120
-        text = "other node(s) named /simulator on this domain"
+        texts = {"first": "other node(s) named /simulator on this domain",
+                 "second": "other node(s) named /simulator on this domain",
+                 "controller": "2 publishers on /joint_states"}
         while time.monotonic() < deadline and not all(
-                text in (tmp_path / f"{n}.log").read_text() for n in ("first", "second")):
+                text in (tmp_path / f"{n}.log").read_text() for n, text in texts.items()):
             assert first.poll() is None and second.poll() is None
             rclpy.spin_once(ros_node, timeout_sec=0.2)
-        for n in ("first", "second"):
+        for n, text in texts.items():
             assert text in (tmp_path / f"{n}.log").read_text(), n
         assert spin_until(ros_node, lambda: probe.diag.get("other_simulators") == "1", 60)
     finally:
         stop(first)
         stop(second)
+        stop(controller)
 
 
 def test_realtime_ticks_without_commands_raise_the_diagnostics_level(tmp_path, probe, ros_node):

@@ -18,7 +18,8 @@ while running (``ros2 param set /controller stance.k_z 1200.0``); out-of-range v
 refused with the reason. ``sync_tolerance`` [s]: 0 matches stamps exactly (lockstep); in
 real-time mode a larger value lets the controller use slightly older odometry.
 Non-finite state messages are logged and skipped (no torque is sent; the simulator's
-watchdog then applies zero torque plus joint damping).
+watchdog then holds the robot standing). More than one publisher of the joint states (a
+second simulator) is logged at ERROR once every 5 s.
 
 Plan latency: the torques for the state at t_k use the gait command planned from the
 state at t_(k-1) (from t_k itself for the first state, and the first after a reset);
@@ -33,6 +34,7 @@ import math
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -117,6 +119,10 @@ class ControllerNode(Node):
         if self.balance.enabled:
             self.create_subscription(JointState, topics.PENDULUM, self.pendulum_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)
+        # Once a second (wall clock, also with use_sim_time): more than one publisher of
+        # the joint states means a second simulator (or another node) on this namespace.
+        self.create_timer(1.0, self.check_state_publishers,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.ticks = 0
         self.rejected_gaits = 0
         self.unmatched_gaits: OrderedDict[int, object] = OrderedDict()
@@ -170,6 +176,18 @@ class ControllerNode(Node):
 
     def pendulum_callback(self, msg: JointState) -> None:
         self.try_tick(self._store(self.pendulums, msg))
+
+    def check_state_publishers(self) -> int:
+        """Log an ERROR when the joint states have more than one publisher; return how many."""
+        topic = self.resolve_topic_name(topics.JOINT_STATES)
+        n = self.count_publishers(topic)
+        if n > 1:
+            self.get_logger().error(
+                f"{n} publishers on {topic}: the states of several simulators (or of a "
+                "simulator and another node) arrive mixed and these torques go to all of "
+                "them; run each robot in its own namespace or ROS domain",
+                throttle_duration_sec=5.0)
+        return n
 
     def plan_stamp(self, ns: int) -> int:
         """Return the stamp of the plan for the state at ``ns``.
