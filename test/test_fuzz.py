@@ -253,8 +253,9 @@ def test_malformed_messages_on_every_topic_leave_the_robot_walking(graph, ros_no
     assert spin_until(ros_node, lambda: (command(), t() >= t1 + 3.0)[1], 300)
     x2, _, z2 = position()
     assert x2 - x1 >= 0.5 * 0.3 * 3.0 and z2 >= 0.12, (x1, x2, z2)
-    # Not asserted: while fuzzed it walks much slower than commanded (0.26-0.36 m in about
-    # 8.7 s in three runs: stray foot contacts and stamps still reach the planner; the
-    # messages are seeded, their interleaving with the loop is not).
+    # Not asserted: while fuzzed it walks much slower than commanded (0.20-0.50 m in about
+    # 8.6 s in three runs: a stamp far back still starts a node's buffers afresh, and stray
+    # foot contacts reach the planner; the messages are seeded, their interleaving with
+    # the loop is not).
     print("fuzz sent", fuzz.sent, f"over {t1 - t0:.2f} s of simulated time; walked "
           f"{x1 - x0:.2f} m meanwhile")

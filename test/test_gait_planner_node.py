@@ -93,3 +93,14 @@ def test_a_malformed_state_is_skipped_without_moving_or_resetting_the_planner(pl
     assert node.last_ns == 2_000_000_000
     node.plan(state(2.002), [True] * 6)           # the stream goes on
     assert node.last_ns == 2_002_000_000
+
+
+def test_a_stray_older_state_within_the_window_does_not_reset_the_planner(planner_node):
+    node = planner_node
+    node.plan(state(2.0), [True] * 6)
+    node.plan(state(2.002), [True] * 6)
+    cycles_state = node.planner.machine.state
+    node.plan(state(2.001), [True] * 6)          # between two ticks, older: skipped
+    assert node.last_ns == 2_002_000_000 and node.planner.machine.state == cycles_state
+    node.plan(state(0.0), [True] * 6)            # a reset (beyond the window): taken
+    assert node.last_ns == 0

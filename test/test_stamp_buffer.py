@@ -32,3 +32,14 @@ def test_latest_within_tolerance():
     assert buf.latest_within(24 * MS, 5 * MS) == "b"
     assert buf.latest_within(24 * MS, 3 * MS) is None
     assert buf.latest_within(24 * MS, 0) is None
+
+
+def test_an_older_stamp_within_the_window_is_kept_beside_the_others():
+    """A late or stray message between two ticks neither wipes nor moves the buffer."""
+    buf = StampBuffer(10 * MS)
+    for k in range(100, 120, 2):
+        buf.put(k * MS, k)
+    before = dict(buf)
+    buf.put(113 * MS + 1, "stray")
+    assert buf.newest == 118 * MS and dict(buf) == {**before, 113 * MS + 1: "stray"}
+    assert not buf.went_back(109 * MS) and buf.went_back(107 * MS)

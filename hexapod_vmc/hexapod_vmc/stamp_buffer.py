@@ -2,8 +2,10 @@
 
 A node that needs /joint_states, /odom, ... of the same header.stamp keeps each topic's
 recent messages in a StampBuffer. Entries older than ``keep_ns`` behind the newest are
-dropped; when time goes backwards (a simulator reset) the buffer starts afresh, so old
-stamps can neither be joined with new ones nor push the new ones out.
+dropped; when time goes back by more than that (a simulator reset) the buffer starts
+afresh, so old stamps can neither be joined with new ones nor push the new ones out. An
+older stamp within the window (a late or stray message) is kept beside the others and
+disturbs none of them.
 """
 
 from __future__ import annotations
@@ -22,12 +24,18 @@ class StampBuffer(dict):
         self.newest = -1
 
     def put(self, ns: int, value: Any) -> None:
-        if ns < self.newest:
-            self.clear()                    # time went backwards: a reset
-        self.newest = ns
+        if ns < self.newest - self.keep_ns:
+            self.clear()                    # time went back beyond the window: a reset
+            self.newest = -1
         self[ns] = value
-        for old in [k for k in self if k < ns - self.keep_ns]:
-            del self[old]
+        if ns > self.newest:
+            self.newest = ns
+            for old in [k for k in self if k < ns - self.keep_ns]:
+                del self[old]
+
+    def went_back(self, ns: int) -> bool:
+        """Whether a message at ``ns`` would start the buffer afresh (a reset, put())."""
+        return self.newest >= 0 and ns < self.newest - self.keep_ns
 
     def latest_within(self, ns: int, tolerance_ns: int) -> Any | None:
         """Return the entry at ``ns``, else the newest one at most ``tolerance_ns`` older."""

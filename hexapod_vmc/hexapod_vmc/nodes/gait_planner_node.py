@@ -232,8 +232,9 @@ class GaitPlannerNode(Node):
 
     def joint_callback(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        if ns < self.pending.newest or ns < self.last_ns:
-            # Time went back (a reset): inputs stamped after it are from the old run.
+        if self.pending.went_back(ns) or ns < self.last_ns - self.pending.keep_ns:
+            # Time went back beyond the window (a reset): inputs stamped after it are from
+            # the old run. An older stamp within it (late or stray) changes nothing.
             for table in (self.contacts, self.odoms, self.targets):
                 table.drop_newer(ns)
         self.pending.put(ns, msg)
@@ -260,6 +261,13 @@ class GaitPlannerNode(Node):
             self.get_logger().error("non-finite joint state; skipped", throttle_duration_sec=1.0)
             return
         if ns < self.last_ns:
+            if ns >= self.last_ns - self.pending.keep_ns:
+                # Late or stray, within the window: planning it would take the stateful
+                # planner back in time.
+                self.get_logger().warning(f"joint state stamped {ns * 1e-9:.6f} s, before the "
+                                          f"last planned one ({self.last_ns * 1e-9:.6f} s): "
+                                          "skipped", throttle_duration_sec=2.0)
+                return
             self.planner.reset(ns * 1e-9)       # the simulation was reset
             # Commands scheduled for the old run's future; the ones to apply now stay.
             self.queue = [c for c in self.queue if c[0] == 0]
