@@ -32,7 +32,7 @@ the nominal stance and holds the robot standing; if the silence lasts
 ``watchdog_hold_time`` it lowers the body over ``watchdog_lower_time`` to
 ``watchdog_sit_height``. Before the first command (a controller still starting) it holds
 the stance without lowering. A warning is logged; in lockstep mode the
-simulation then advances at the timer rate so it never freezes. A command of the wrong
+simulation then advances at the wall clock's pace so it never freezes. A command of the wrong
 length or with NaN / inf is rejected with a throttled error and never applied.
 A tick whose physics diverges is undone (HexapodSim.step: state and time of its start
 restored, a push cancelled), logged at ERROR and counted (``divergences``); /diagnostics
@@ -436,8 +436,9 @@ class SimulatorNode(Node):
         self.pub_tf_static = self.create_publisher(TFMessage, topics.TF_STATIC, latched)
         fixed = TFMessage()
         fixed.transforms = [_transform_msg(t) for t in fixed_transforms(model, self.tf_bodies)]
+        start_ns = int(round(self.sim.data.time * 1e9))
         for t in fixed.transforms:
-            ns_to_stamp(int(round(self.sim.data.time * 1e9)), t.header.stamp)
+            ns_to_stamp(start_ns, t.header.stamp)
         self.pub_tf_static.publish(fixed)
         self.pub_tf = self.create_publisher(TFMessage, topics.TF, 100)
         self.link_frames = LinkFrames(model, self.tf_bodies)

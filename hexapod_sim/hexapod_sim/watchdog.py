@@ -11,8 +11,9 @@ target that moves smoothly (a cosine ramp):
 
 Before the first command ever arrives (the controller is still starting) it only holds
 the stance, however long that takes. ROS-free; the simulator node calls it, times in
-simulated seconds. Measured from 0.4 and 0.8 m/s walks (test/test_watchdog.py): the body
-stays between 0.139 and 0.167 m high while the legs settle, and lowers at under 0.07 m/s.
+simulated seconds. Cut from 0.4 and 0.8 m/s walks (test/test_watchdog.py's loop, which
+asserts 0.13-0.175 m and under 0.07 m/s) the body stayed between 0.139 and 0.167 m high
+while the legs settled, and lowered at 0.060 m/s at most.
 """
 
 from __future__ import annotations

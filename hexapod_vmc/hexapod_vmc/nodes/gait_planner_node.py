@@ -232,13 +232,21 @@ class GaitPlannerNode(Node):
 
     def joint_callback(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        if self.pending.went_back(ns) or ns < self.last_ns - self.pending.keep_ns:
+        if self.pending.went_back(ns) or self.before_window(ns):
             # Time went back beyond the window (a reset): inputs stamped after it are from
             # the old run. An older stamp within it (late or stray) changes nothing.
             for table in (self.contacts, self.odoms, self.targets):
                 table.drop_newer(ns)
         self.pending.put(ns, msg)
         self._retry_pending()
+
+    def before_window(self, ns: int) -> bool:
+        """Whether ``ns`` lies further back than the window before the last planned state.
+
+        Such a stamp is a reset (time went back); a smaller step back is a late or stray
+        message.
+        """
+        return ns < self.last_ns - self.pending.keep_ns
 
     def plan(self, js: JointState, contact: list[bool]) -> None:
         ns = stamp_to_ns(js.header.stamp)
@@ -261,7 +269,7 @@ class GaitPlannerNode(Node):
             self.get_logger().error("non-finite joint state; skipped", throttle_duration_sec=1.0)
             return
         if ns < self.last_ns:
-            if ns >= self.last_ns - self.pending.keep_ns:
+            if not self.before_window(ns):
                 # Late or stray, within the window: planning it would take the stateful
                 # planner back in time.
                 self.get_logger().warning(f"joint state stamped {ns * 1e-9:.6f} s, before the "
