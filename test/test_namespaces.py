@@ -59,7 +59,7 @@ def get_param(node, fqn: str, name: str):
     client = node.create_client(GetParameters, f"{fqn}/get_parameters")
     assert client.wait_for_service(timeout_sec=60), fqn
     future = client.call_async(GetParameters.Request(names=[name]))
-    spin_until(node, future.done, 60)
+    assert spin_until(node, future.done, 60), f"{fqn}/get_parameters did not answer"
     node.destroy_client(client)
     return future.result().values[0]
 
@@ -71,8 +71,6 @@ def test_two_namespaced_robots_walk_side_by_side(two_robots, ros_node):
             for ns in odom]
     pubs = {ns: ros_node.create_publisher(WalkCommand, f"/{ns}/hexapod/walk_command", 10)
             for ns in odom}
-    assert get_param(ros_node, "/r2/gait_planner", "max_speed").double_value == R2_MAX_SPEED
-    assert get_param(ros_node, "/r1/gait_planner", "max_speed").double_value == 0.8
     commands = {"r1": WalkCommand(speed=0.3, heading=0.0),
                 "r2": WalkCommand(speed=0.3, heading=math.pi)}
 
@@ -93,6 +91,10 @@ def test_two_namespaced_robots_walk_side_by_side(two_robots, ros_node):
         return now >= 1.0 + WALK_TIME
 
     assert spin_until(ros_node, walked, 900), (two_robots / "simulator_r1.log").read_text()[-2000:]
+    # Asked once the robots walk: a planner answers its parameter service only once it
+    # spins, after loading (on a fresh clone: compiling) its kernels.
+    assert get_param(ros_node, "/r2/gait_planner", "max_speed").double_value == R2_MAX_SPEED
+    assert get_param(ros_node, "/r1/gait_planner", "max_speed").double_value == 0.8
 
     def travel(ns):
         # From t = 1 s to 1 + WALK_TIME s of simulated time (one robot's loop may run
