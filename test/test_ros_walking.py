@@ -318,7 +318,9 @@ def test_a_misspelt_parameter_is_named_with_the_one_meant(tmp_path):
     proc = start([executable("gait_planner"), *ros_args({"stance_tim": 0.3, "max_sped": 1.0})],
                  log)
     try:
-        text = wait_for_log(log, "max_sped", proc)
+        # The warnings come in name order: wait for the last one (CI once read the log
+        # between the two lines).
+        text = wait_for_log(log, "parameter 'stance_tim'", proc)
         assert ("parameter 'stance_tim' is not a parameter of gait_planner and is ignored; "
                 "did you mean 'stance_time'") in text, text
         assert "parameter 'max_sped' is not a parameter of gait_planner" in text
