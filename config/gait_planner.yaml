@@ -4,8 +4,10 @@
 /**/gait_planner:
   ros__parameters:
     robot_config: ""   # robot description YAML; empty = built-in (= config/robot.yaml)
-    sched_priority: 0  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling (needs CAP_SYS_NICE)
-    max_speed: 0.8   # speed command limit (the tested top speed) [m/s, range [0.0, 3.0]]
+    sched_priority: 45  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling; where not permitted (needs CAP_SYS_NICE) the node warns and runs normally
+    max_speed: 0.8   # speed command limit walking forward or backward (the tested top speed); the command envelope's long axis [m/s, range [0.0, 3.0]]
+    max_speed_sideways: 0.45   # speed command limit walking sideways (heading +-90 deg); between, the limit is an ellipse [m/s, range [0.0, 3.0]]
+    turn_speed_reduction: 0.15   # the speed limit shrinks by this fraction per rad/s of commanded turn rate [s/rad, range [0.0, 10.0]]
     max_turn_rate: 1.5   # turn rate command limit [rad/s, range [0.0, 6.0]]
     accel_limit: 1.0   # rate limit of the desired body velocity [m/s^2, range [0.01, 50.0]]
     yaw_accel_limit: 3.0   # rate limit of the desired yaw rate [rad/s^2, range [0.01, 100.0]]

@@ -42,4 +42,4 @@
     max_pending_pushes: 1000   # most pushes waiting for their time; more are refused
     robot_config: ""           # robot description YAML; empty = built-in (= config/robot.yaml)
     model_path: ""             # MJCF file; empty = hexapod_common's packaged models/hexapod.xml
-    sched_priority: 0  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling (needs CAP_SYS_NICE)
+    sched_priority: 50  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling; where not permitted (needs CAP_SYS_NICE) the node warns and runs normally

@@ -39,7 +39,8 @@ def test_controller_yaml_mirrors_declared_gains():
     expected = {**declared(StanceGains, "stance."), **declared(SwingGains, "swing."),
                 **declared(BalanceParams, "balance."),
                 **declared(DistributionParams, "distribution."), "robot_config": "",
-                "sync_tolerance": 0.0, "sched_priority": 0}
+                "sync_tolerance": 0.0,
+                "sched_priority": 50}
     assert params == expected
 
 
@@ -49,7 +50,8 @@ def test_gait_planner_yaml_mirrors_declared_params():
 
     assert ros_params("gait_planner.yaml", "gait_planner") == {
         **declared(GaitParams), **declared(TrackingParams, "tracking."),
-        **declared(ScheduleParams, "schedule."), "robot_config": "", "sched_priority": 0}
+        **declared(ScheduleParams, "schedule."), "robot_config": "",
+        "sched_priority": 45}
 
 
 def test_robot_config_matches_thesis_numbers():
@@ -100,5 +102,6 @@ def test_simulator_yaml_mirrors_declared_defaults():
         for f in dataclasses.fields(cls):
             value = f.default
             declared[f.name] = list(value) if isinstance(value, tuple) else value
-    extra = {"robot_config": "", "model_path": "", "sched_priority": 0}
+    extra = {"robot_config": "", "model_path": "",
+             "sched_priority": 50}
     assert params == {**declared, **extra}

@@ -253,9 +253,9 @@ def test_malformed_messages_on_every_topic_leave_the_robot_walking(graph, ros_no
     assert spin_until(ros_node, lambda: (command(), t() >= t1 + 3.0)[1], 300)
     x2, _, z2 = position()
     assert x2 - x1 >= 0.5 * 0.3 * 3.0 and z2 >= 0.12, (x1, x2, z2)
-    # Not asserted: while fuzzed it walks much slower than commanded (0.20-0.50 m in about
-    # 8.6 s in three runs: a stamp far back still starts a node's buffers afresh, and stray
-    # foot contacts reach the planner; the messages are seeded, their interleaving with
-    # the loop is not).
+    # And while it was fuzzed it walked too, near the commanded 0.3 m/s: 0.267-0.288 m/s
+    # in four runs (before the clock was the time base and a /cmd_vel with a NaN in an
+    # unused field was refused, 0.03-0.06 m/s).
     print("fuzz sent", fuzz.sent, f"over {t1 - t0:.2f} s of simulated time; walked "
           f"{x1 - x0:.2f} m meanwhile")
+    assert x1 - x0 >= 0.8 * 0.3 * (t1 - t0), (x0, x1, t0, t1)

@@ -67,7 +67,9 @@ def standing_measurement(t: float) -> Measurement:
 
 def test_commands_are_limited_and_non_finite_rejected():
     planner = GaitPlanner(CFG, GaitParams(max_speed=1.0, max_turn_rate=1.5))
-    assert planner.set_command(5.0, 0.0, 9.0, 0.0) == (1.0, 0.0, 1.5)
+    # Forward at the turn limit: max_speed shrunk by 0.15 per rad/s, 1.0 (1 - 0.15 1.5).
+    assert planner.set_command(5.0, 0.0, 9.0, 0.0) == pytest.approx((0.775, 0.0, 1.5))
+    assert planner.set_command(5.0, 0.0, 0.0, 0.0) == (1.0, 0.0, 0.0)
     speed, heading, turn = planner.set_command(0.3, 3 * math.pi, -0.2, 0.0)
     assert (speed, turn) == (0.3, -0.2) and heading == pytest.approx(math.pi)
     speed, heading, _ = planner.set_command(-0.2, 0.0, 0.0, 0.0)   # negative: opposite way
@@ -78,6 +80,26 @@ def test_commands_are_limited_and_non_finite_rejected():
         with pytest.raises(ValueError, match="turn_rate = .* is not finite"):
             planner.set_command(0.1, 0.0, bad, 0.0)
     assert planner.command == (0.2, planner.command[1], 0.0)       # the last good one stays
+
+
+def test_the_command_envelope_is_an_ellipse_shrinking_with_the_turn_rate():
+    """Sideways max_speed_sideways; between, (v cos h / a)^2 + (v sin h / b)^2 = 1."""
+    planner = GaitPlanner(CFG, GaitParams(max_speed=0.8, max_speed_sideways=0.45,
+                                          turn_speed_reduction=0.15, max_turn_rate=1.5))
+    speed, heading, _ = planner.set_command(100.0, math.pi / 2, 0.0, 0.0)
+    assert speed == pytest.approx(0.45) and heading == pytest.approx(math.pi / 2)
+    speed, _, _ = planner.set_command(-100.0, math.pi / 2, 0.0, 0.0)     # to the right
+    assert speed == pytest.approx(0.45)
+    for h in (math.pi / 4, 3 * math.pi / 4, -math.pi / 3):
+        v, _, _ = planner.set_command(10.0, h, 0.0, 0.0)
+        assert (v * math.cos(h) / 0.8) ** 2 + (v * math.sin(h) / 0.45) ** 2 == pytest.approx(1.0)
+        v, _, w = planner.set_command(10.0, h, -1.0, 0.0)
+        assert w == -1.0
+        assert ((v * math.cos(h) / 0.8) ** 2 + (v * math.sin(h) / 0.45) ** 2
+                == pytest.approx(0.85 ** 2))
+    # Inside the envelope nothing changes.
+    assert planner.set_command(0.3, math.pi / 2, 0.5, 0.0) == pytest.approx((0.3, math.pi / 2,
+                                                                               0.5))
 
 
 def test_silence_stops_the_robot():

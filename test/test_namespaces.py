@@ -25,6 +25,10 @@ pytestmark = pytest.mark.ros
 
 WALK_TIME = 3.0         # s of simulated time each robot walks
 R2_MAX_SPEED = 0.15     # m/s, /r2's planner limit from its parameter file
+#: Normal scheduling (after the parameter files, which set the real-time default): two
+#: robots' SCHED_FIFO loops fill both cores of this machine, and a simulator stepping under
+#: its watchdog starved the other nodes' start-up for 50 s (README, "Real-time scheduling").
+NORMAL = ["-p", "sched_priority:=0"]
 
 
 @pytest.fixture
@@ -41,14 +45,16 @@ def two_robots(tmp_path, repo_root):
     for ns in ("r1", "r2"):
         ros = ["--ros-args", "-r", f"__ns:=/{ns}"]
         procs.append(start([executable("gait_planner"), *ros, "--params-file",
-                            str(tmp_path / f"planner_{ns}.yaml")], tmp_path / f"planner_{ns}.log"))
+                            str(tmp_path / f"planner_{ns}.yaml"), *NORMAL],
+                           tmp_path / f"planner_{ns}.log"))
         procs.append(start([executable("controller"), *ros, "--params-file",
-                            str(config / "controller.yaml")], tmp_path / f"controller_{ns}.log"))
+                            str(config / "controller.yaml"), *NORMAL],
+                           tmp_path / f"controller_{ns}.log"))
         procs.append(start([executable("simulator"), *ros, "--params-file",
                             str(config / "simulator.yaml"), "-p", "watchdog_timeout:=60.0",
                             # relative names: this robot's controller, planner and the test
                             "-p", 'start_subscribers:=["joint_states:2", "odom:2", '
-                                  '"hexapod/foot_contacts:1"]'],
+                                  '"hexapod/foot_contacts:1"]', *NORMAL],
                            tmp_path / f"simulator_{ns}.log"))
     yield tmp_path
     for p in procs:

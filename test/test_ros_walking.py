@@ -158,7 +158,8 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
         # from the controller's queue before its executor takes it.
         reasons = {"walk_state": "walk_state = 42 is not a state",
                    "foot_target": "foot_targets[0] = (nan",
-                   "stamp": "header.stamp = 0.000000 s is not within"}
+                   "stamp": "header.stamp = 0.000000 s is more than 0.1 s before the "
+                            "simulation clock"}
         for change, reason in reasons.items():
             def burst(change=change, reason=reason):
                 for _ in range(5):
@@ -343,18 +344,29 @@ def test_a_node_started_from_a_real_time_process_starts_up_under_normal_scheduli
 
     if not sched_fifo_permitted():
         pytest.skip("SCHED_FIFO is not permitted here (needs CAP_SYS_NICE)")
-    log = tmp_path / "controller.log"
-    with open(log, "w") as out:
-        proc = subprocess.Popen(
-            [executable("controller"), *ros_args({"balance.enabled": "true"})],
-            stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
-            preexec_fn=lambda: os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10)))
-    try:
-        deadline = time.monotonic() + 120
-        while "controller ready" not in log.read_text() and time.monotonic() < deadline:
-            assert proc.poll() is None, log.read_text()
-            time.sleep(0.2)
-        assert "controller ready" in log.read_text(), log.read_text()
-        assert os.sched_getscheduler(proc.pid) == os.SCHED_OTHER
-    finally:
-        stop(proc)
+    for priority, ready in ((0, "controller ready"),
+                            (None, "threads run under SCHED_FIFO, priority 50")):
+        log = tmp_path / f"controller_{priority}.log"
+        params = {"balance.enabled": "true"}
+        if priority is not None:
+            params["sched_priority"] = priority     # normal scheduling once it runs too
+        with open(log, "w") as out:
+            proc = subprocess.Popen(
+                [executable("controller"), *ros_args(params)],
+                stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
+                preexec_fn=lambda: os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10)))
+        try:
+            deadline = time.monotonic() + 120
+            while ready not in log.read_text() and time.monotonic() < deadline:
+                assert proc.poll() is None, log.read_text()
+                time.sleep(0.2)
+            assert ready in log.read_text(), log.read_text()
+            if priority == 0:
+                assert os.sched_getscheduler(proc.pid) == os.SCHED_OTHER
+            else:
+                # By default, once started, the controller runs real-time (ros2_control's
+                # practice), at its default priority 50.
+                assert os.sched_getscheduler(proc.pid) == os.SCHED_FIFO
+                assert os.sched_getparam(proc.pid).sched_priority == 50
+        finally:
+            stop(proc)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from hexapod_vmc.stamp_buffer import StampBuffer
+import pytest
+
+from hexapod_vmc.stamp_buffer import StampBuffer, TimeBase
 
 MS = 1_000_000
 
@@ -43,3 +45,27 @@ def test_an_older_stamp_within_the_window_is_kept_beside_the_others():
     buf.put(113 * MS + 1, "stray")
     assert buf.newest == 118 * MS and dict(buf) == {**before, 113 * MS + 1: "stray"}
     assert not buf.went_back(109 * MS) and buf.went_back(107 * MS)
+
+
+def test_the_clock_refuses_stamps_of_other_runs_and_only_it_resets():
+    """Stamps 0, far back or far ahead of the clock are refused; a clock going back resets."""
+    tb = TimeBase(behind_ns=100 * MS, ahead_ns=20 * MS, hold=3)
+    assert tb.problem(0) is None                    # no clock yet: nothing is refused
+    assert tb.update(5000 * MS) is None
+    assert tb.problem(4950 * MS) is None and tb.problem(5018 * MS) is None
+    assert "before the simulation clock (5.000000 s)" in tb.problem(0)
+    assert "0.1 s before" in tb.problem(4899 * MS)
+    assert "after the simulation clock" in tb.problem(5021 * MS)
+    # An older clock reading within the window is no reset and does not move the time.
+    assert tb.update(4950 * MS) is None and tb.now_ns == 5000 * MS
+    # Refused old messages are held aside, the newest 3; future ones are not.
+    for ns, name in ((0, "a"), (2 * MS, "b"), (1000 * MS, "c"), (4 * MS, "d"),
+                     (9000 * MS, "future")):
+        tb.refuse(ns, "joint state", name)
+    assert [m[2] for m in tb.held] == ["b", "c", "d"]
+    # The clock goes back to 2 ms: a reset; the held ones of the new window come back.
+    back = tb.update(2 * MS)
+    assert back is not None and [(m[0], m[2]) for m in back] == [(2 * MS, "b"), (4 * MS, "d")]
+    assert tb.now_ns == 2 * MS and tb.held == []
+    with pytest.raises(ValueError, match="behind_ns"):
+        TimeBase(-1, 0)

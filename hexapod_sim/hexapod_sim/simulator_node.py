@@ -6,7 +6,8 @@ without one. Publishes (stamps are simulation time):
   /odom                    nav_msgs/Odometry            pose in "odom", twist in "base_link"
   /hexapod/foot_contacts   hexapod_msgs/FootContacts    foot switches, positions, forces
   /clock                   rosgraph_msgs/Clock          every control tick (while it has
-                                                        subscribers)
+                                                        subscribers: the controller and the
+                                                        planner, whose time base it is)
   /hexapod/pendulum        sensor_msgs/JointState       with the pendulum option
   /hexapod/target          geometry_msgs/PointStamped   with a target path
   /tf                      tf2_msgs/TFMessage           odom -> base_link and every moving
@@ -72,6 +73,7 @@ from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros import topics
 from hexapod_common.ros.node_main import (
+    DEFAULT_SCHED_PRIORITY,
     KeyedThrottle,
     declare_sched_priority,
     log_final,
@@ -151,7 +153,8 @@ LATE_WARN, LATE_ERROR, LATE_WINDOW = 0.05, 0.20, 5.0
 class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("simulator")
-        declare_sched_priority(self)       # first: a bad value stops the node at once
+        # First: a bad value stops the node at once.
+        declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["simulator"])
         self.declare_parameter("robot_config", "", _desc("robot description YAML "
                                                          "(empty: built-in defaults)"))
         robot = load_robot_config(self.get_parameter("robot_config").value or None)

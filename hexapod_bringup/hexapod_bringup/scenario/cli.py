@@ -109,9 +109,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="ros backend: record a bag (DIR/<name>/bag) and plot it")
     r.add_argument("--video", action="store_true", help="also render DIR/<name>/video.mp4")
     r.add_argument("--fps", type=float, default=30.0, help="video frames per second of sim time")
-    r.add_argument("--sched-priority", type=int, default=0, metavar="N",
-                   help="ros backend: run the nodes under SCHED_FIFO priority N (1-99; needs "
-                        "root / CAP_SYS_NICE); 0 = normal scheduling")
+    r.add_argument("--sched-priority", type=int, default=None, metavar="N",
+                   help="ros backend: run the simulator and controller under SCHED_FIFO "
+                        "priority N, the others at N - 5 (1-99; needs root / CAP_SYS_NICE); "
+                        "0 = normal scheduling; default: 50 where permitted, else 0")
     rp = sub.add_parser("report", help="run the scenarios and write report.md")
     rp.add_argument("files", nargs="*", help="scenario files (default: all)")
     rp.add_argument("--out", required=True, help="report folder")

@@ -139,12 +139,14 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
 
 def run_ros(scenario: Scenario, out: Path, progress=None,
             extra_args: dict[str, list[str]] | None = None,
-            bag: Path | None = None, sched_priority: int = 0) -> tuple[dict, dict]:
+            bag: Path | None = None, sched_priority: int | None = None) -> tuple[dict, dict]:
     """Run ``scenario`` through the three nodes; returns (metrics, recorded arrays).
 
-    ``sched_priority`` > 0 runs the nodes under SCHED_FIFO with that priority (their
-    ``sched_priority`` parameter) and this driver, which records the metrics, one below,
-    so it keeps up with them; it needs CAP_SYS_NICE (root).
+    ``sched_priority`` > 0 runs the simulator and the controller under SCHED_FIFO with that
+    priority (their ``sched_priority`` parameter) and the planner, the recorder and this
+    driver, which records the metrics, five below, so they keep up with them; it needs
+    CAP_SYS_NICE (root). 0 runs everything under normal scheduling; None (the default) is
+    the nodes' default, DEFAULT_SCHED_PRIORITY, where the system permits it, else 0.
 
     With ``bag``, the recorder node records all of the project's topics there (rosbag2,
     MCAP); it is started first and stopped last, so the bag holds the whole run.
@@ -158,18 +160,24 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
-    from hexapod_common.ros.node_main import apply_sched_priority, make_executor
+    from hexapod_common.ros.node_main import (
+        DEFAULT_SCHED_PRIORITY,
+        apply_sched_priority,
+        make_executor,
+        sched_fifo_permitted,
+    )
     from hexapod_msgs.msg import BodyPush, GaitCommand, WalkCommand
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     extra_args = {k: list(v) for k, v in (extra_args or {}).items()}
-    if sched_priority:
-        # The simulator and the controller are the loop's critical path; the planner's
-        # plan is needed one tick later; the recorder and this driver must keep up with it.
-        for name, prio in (("simulator", sched_priority), ("controller", sched_priority),
-                           ("gait_planner", max(1, sched_priority - 5)),
-                           ("recorder", max(1, sched_priority - 5))):
-            extra_args.setdefault(name, []).extend(["-p", f"sched_priority:={prio}"])
+    if sched_priority is None:
+        sched_priority = DEFAULT_SCHED_PRIORITY["simulator"] if sched_fifo_permitted() else 0
+    # The simulator and the controller are the loop's critical path; the planner's plan is
+    # needed one tick later; the recorder and this driver must keep up with it.
+    lower = max(1, sched_priority - 5) if sched_priority else 0
+    for name, prio in (("simulator", sched_priority), ("controller", sched_priority),
+                       ("gait_planner", lower), ("recorder", lower)):
+        extra_args.setdefault(name, []).extend(["-p", f"sched_priority:={prio}"])
     # The controller keeps the feet inside the friction cone of the simulated ground.
     extra_args.setdefault("controller", []).extend(
         ["-p", f"distribution.friction_coefficient:={float(scenario.simulator.friction)!r}"])
@@ -189,7 +197,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     node = rclpy.create_node("scenario_driver", context=context)
     executor = make_executor(context)
     if sched_priority:
-        apply_sched_priority(max(1, sched_priority - 5))    # raises without CAP_SYS_NICE
+        apply_sched_priority(lower)         # raises without CAP_SYS_NICE
     executor.add_node(node)
 
     def spin() -> None:

@@ -28,7 +28,7 @@ def write_results(out: Path, metrics: dict, arrays: dict, timeseries: bool = Tru
 
 
 def run_one(sc, out: Path, backend: str, bag: bool, video: bool, fps: float, show,
-            timeseries: bool = True, sched_priority: int = 0) -> dict:
+            timeseries: bool = True, sched_priority: int | None = None) -> dict:
     from .plots import plot_bag, plot_series, series_from_arrays
     first = sc.description.split(": ", 1)[-1].split("\n")[0][:90]
     title = f"{sc.name}: {first}"

@@ -55,7 +55,7 @@ import yaml
 from hexapod_common import read_text
 from hexapod_common.params import from_mapping
 from hexapod_sim.simulator import SimConfig
-from hexapod_vmc.core.gait_planner import GaitParams
+from hexapod_vmc.core.gait_planner import GaitParams, envelope_speed_limit
 
 INPUTS = ("speed", "heading", "turn_rate")
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
@@ -396,8 +396,30 @@ def load_scenario(path: str | Path) -> Scenario:
     if "expect" in top:
         em = _mapping(path, top["expect"][1], "expect")
         expect = {k: _scalar(path, v, f"expect.{k}") for k, (_, v) in em.items()}
-    return Scenario(name=name, description=desc, duration=duration, settle_time=settle,
-                    segments=tuple(segments), expect=expect, path=path, **sections, **opts)
+    scenario = Scenario(name=name, description=desc, duration=duration, settle_time=settle,
+                        segments=tuple(segments), expect=expect, path=path, **sections, **opts)
+    _check_envelope(path, scenario, tl_node)
+    return scenario
+
+
+def _check_envelope(path: str, scenario: Scenario, tl_node) -> None:
+    """Refuse a timeline whose commands leave the planner's command envelope (sampled 10 ms).
+
+    The planner would limit them, and the metrics would compare against the limited value.
+    """
+    timeline = scenario.timeline()
+    for k in range(int(scenario.duration / 0.01) + 1):
+        t = min(k * 0.01, scenario.duration)
+        speed, heading, turn = timeline.command(t)
+        limit = envelope_speed_limit(scenario.planner, heading, turn)
+        if speed > limit + 1e-9:
+            i = max(j for j, seg in enumerate(scenario.segments) if seg.t <= t + 1e-12)
+            raise _err(path, tl_node.value[i], f"timeline[{i}]",
+                       f"speed {speed:.3f} m/s at t = {t:.2f} s (heading {heading:.3f} rad, "
+                       f"turn rate {turn:.3f} rad/s) is beyond the planner's command envelope "
+                       f"there, {limit:.3f} m/s (planner.max_speed, max_speed_sideways, "
+                       "turn_speed_reduction); the metrics would compare against the limited "
+                       "value")
 
 
 def _parameters(path: str, top: dict, name: str, cls):

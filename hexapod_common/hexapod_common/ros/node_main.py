@@ -8,11 +8,14 @@ define ``done`` (stop spinning when true) and ``on_shutdown()`` (called once at 
 also after Ctrl-C, while the ROS context is still valid). ``HEXAPOD_PROFILE_DIR=DIR``
 writes a cProfile of the node's run to ``DIR/<node>.prof``.
 
-Every node also declares ``sched_priority`` (int, [0, 99], default 0): above 0 its
-threads (the Python thread and the DDS middleware's) run under SCHED_FIFO with that
-priority, as real-time control loops do (ROS 2 real-time guidance); 0 keeps normal
-scheduling. It needs CAP_SYS_NICE (root); without it the node warns and goes on. A
-value outside [0, 99] stops the node before anything else (each node declares it first).
+Every node also declares ``sched_priority`` (int, [0, 99]): above 0 its threads (the
+Python thread and the DDS middleware's) run under SCHED_FIFO with that priority, as
+real-time control loops do (ROS 2 real-time guidance; ros2_control's controller manager
+does the same by default); 0 keeps normal scheduling. The control loop's nodes default to
+real-time scheduling (DEFAULT_SCHED_PRIORITY: simulator and controller 50, gait planner
+45); the recorder to 0. It needs CAP_SYS_NICE (root) or an rtprio limit; without it the
+node warns and goes on under normal scheduling. A value outside [0, 99] stops the node
+before anything else (each node declares it first).
 
 Parameters given to a node that it does not declare (a misspelt name in ``-p`` or a
 parameter file) are named in a warning at start-up with the closest declared names;
@@ -37,6 +40,12 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .params import READ_ONLY
+
+#: Default ``sched_priority`` of the control loop's nodes (SCHED_FIFO where permitted):
+#: the simulator and the controller are the loop's critical path; the planner's plan is
+#: needed one tick later. Measured (bench/soak_realtime.py, README "Benchmarks"): with two
+#: busy loops on the two cores, normal scheduling fell 17 times in a minute, these none.
+DEFAULT_SCHED_PRIORITY = {"simulator": 50, "controller": 50, "gait_planner": 45}
 
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
@@ -134,7 +143,7 @@ def sched_fifo_permitted() -> bool:
     return True
 
 
-def declare_sched_priority(node: Node) -> int:
+def declare_sched_priority(node: Node, default: int = 0) -> int:
     """Declare the node's ``sched_priority`` parameter and return it (module docstring).
 
     Raises ValueError naming it when the value is not an integer in [0, 99]. A node calls
@@ -144,7 +153,7 @@ def declare_sched_priority(node: Node) -> int:
     if node.has_parameter("sched_priority"):
         return node.get_parameter("sched_priority").value
     try:
-        return node.declare_parameter("sched_priority", 0, ParameterDescriptor(
+        return node.declare_parameter("sched_priority", default, ParameterDescriptor(
             description="SCHED_FIFO priority of the node's threads [-, range [0, 99]]; "
                         "0 = normal scheduling; needs CAP_SYS_NICE" + READ_ONLY, read_only=True,
             integer_range=[IntegerRange(from_value=0, to_value=99, step=1)])).value
@@ -160,8 +169,10 @@ def start_sched_priority(node: Node) -> int:
         try:
             apply_sched_priority(value)
         except PermissionError:
-            node.get_logger().warning(f"sched_priority {value} refused by the system (needs "
-                                      "CAP_SYS_NICE); normal scheduling")
+            node.get_logger().warning(f"sched_priority {value}: SCHED_FIFO refused by the "
+                                      "system (needs CAP_SYS_NICE or an rtprio limit, e.g. "
+                                      "in /etc/security/limits.conf); running under normal "
+                                      "scheduling, where a busy CPU delays the control loop")
             return 0
         node.get_logger().info(f"threads run under SCHED_FIFO, priority {value}")
     return value

@@ -47,12 +47,33 @@ from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
 
 
+def envelope_speed_limit(p: GaitParams, heading: float, turn_rate: float) -> float:
+    """Return the largest speed [m/s] of the command envelope at a heading and turn rate.
+
+    An ellipse in the body frame, ``max_speed`` along x (forward, backward) and
+    ``max_speed_sideways`` along y, shrunk by ``turn_speed_reduction`` per rad/s of turn
+    rate. Its numbers come from bench/command_envelope.py (README, "Command envelope"):
+    the largest speeds walked without a fall, with a margin.
+    """
+    c, s = math.cos(heading) * p.max_speed_sideways, math.sin(heading) * p.max_speed
+    ellipse = (p.max_speed * p.max_speed_sideways / math.hypot(c, s)
+               if p.max_speed > 0 and p.max_speed_sideways > 0 else 0.0)
+    return ellipse * max(0.0, 1.0 - p.turn_speed_reduction * abs(turn_rate))
+
+
 @dataclass(frozen=True)
 class GaitParams:
     """Gait planner parameters (mirrored in config/gait_planner.yaml)."""
 
     max_speed: float = param(0.8, "m/s", 0.0, 3.0,
-                             doc="speed command limit (the tested top speed)")
+                             doc="speed command limit walking forward or backward (the "
+                                 "tested top speed); the command envelope's long axis")
+    max_speed_sideways: float = param(0.45, "m/s", 0.0, 3.0,
+                                      doc="speed command limit walking sideways (heading "
+                                          "+-90 deg); between, the limit is an ellipse")
+    turn_speed_reduction: float = param(0.15, "s/rad", 0.0, 10.0,
+                                        doc="the speed limit shrinks by this fraction per "
+                                            "rad/s of commanded turn rate")
     max_turn_rate: float = param(1.5, "rad/s", 0.0, 6.0, doc="turn rate command limit")
     accel_limit: float = param(1.0, "m/s^2", 0.01, 50.0,
                                doc="rate limit of the desired body velocity")
@@ -255,18 +276,27 @@ class GaitPlanner:
         m.transfer_time, m.lift_timeout = params.transfer_time, params.lift_timeout
         m.swing_timeout, m.down_timeout = params.swing_timeout, params.down_timeout
 
+    def speed_limit(self, heading: float, turn_rate: float) -> float:
+        """Return the command envelope's speed limit [m/s] (envelope_speed_limit)."""
+        return envelope_speed_limit(self.params, heading, turn_rate)
+
     def limit_command(self, speed: float, heading: float, turn_rate: float
                       ) -> tuple[float, float, float]:
-        """Validate and limit a user command; raises ValueError for non-finite values."""
+        """Validate and limit a user command to the envelope; ValueError if non-finite.
+
+        The one place commands are limited: the turn rate to ``max_turn_rate``, then the
+        speed to the envelope at that heading and turn rate (speed_limit); the heading is
+        kept. A negative speed walks the opposite way.
+        """
         for name, v in (("speed", speed), ("heading", heading), ("turn_rate", turn_rate)):
             if not math.isfinite(v):
                 raise ValueError(f"walk command {name} = {v!r} is not finite")
         p = self.params
         if speed < 0:              # a negative speed walks the opposite way
             speed, heading = -speed, heading + math.pi
-        speed = min(speed, p.max_speed)
         heading = math.atan2(math.sin(heading), math.cos(heading))
         turn_rate = max(-p.max_turn_rate, min(p.max_turn_rate, turn_rate))
+        speed = min(speed, self.speed_limit(heading, turn_rate))
         return speed, heading, turn_rate
 
     def set_command(self, speed: float, heading: float, turn_rate: float, time: float

@@ -18,31 +18,41 @@ while running (``ros2 param set /controller stance.k_z 1200.0``); out-of-range v
 refused with the reason. ``sync_tolerance`` [s]: 0 matches stamps exactly (lockstep); in
 real-time mode a larger value lets the controller use slightly older odometry.
 Non-finite state messages are logged and skipped (no torque is sent; the simulator's
-watchdog then holds the robot standing). More than one publisher of the joint states (a
-second simulator) is logged at ERROR once every 5 s.
+watchdog then holds the robot standing). Every stamp is checked against the simulation
+clock (/clock, the time base: stamp_buffer.TimeBase): a message stamped more than 0.1 s
+before or after it (0, an old run, the wall clock) is skipped with a warning and cannot
+reset the controller; only the clock going back is a reset. More than one publisher of
+the joint states (a second simulator) is logged at ERROR once every 5 s.
 
 Plan latency: the torques for the state at t_k use the gait command planned from the
 state at t_(k-1) (from t_k itself for the first state, and the first after a reset);
-README, "Virtual model control, as built".
+README, "Virtual model control, as built". When that plan never came but a later one did
+(lost from a full queue), the newest plan up to t_k is used, with a warning.
 """
 
 from __future__ import annotations
 
-from collections import OrderedDict
 import math
 
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock as TimerClock
+from rclpy.clock import ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros import topics
-from hexapod_common.ros.node_main import KeyedThrottle, declare_sched_priority, run_node
+from hexapod_common.ros.node_main import (
+    DEFAULT_SCHED_PRIORITY,
+    KeyedThrottle,
+    declare_sched_priority,
+    run_node,
+)
 from hexapod_common.ros.params import READ_ONLY, declare_config, update_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
@@ -59,10 +69,7 @@ from ..msg_conversions import (
     msg_to_plan,
     output_to_vmc_state,
 )
-from ..stamp_buffer import StampBuffer
-
-#: Plans held aside for a state not seen yet (gait_callback) [messages].
-UNMATCHED_GAITS = 16
+from ..stamp_buffer import CLOCK_AHEAD_NS, StampBuffer, TimeBase
 
 
 def _finite_state(js: JointState, od: Odometry) -> bool:
@@ -76,7 +83,8 @@ def _finite_state(js: JointState, od: Odometry) -> bool:
 class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__("controller")
-        declare_sched_priority(self)       # first: a bad value stops the node at once
+        # First: a bad value stops the node at once.
+        declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["controller"])
         self.declare_parameter("robot_config", "", ParameterDescriptor(
             description="robot description YAML (empty: built-in defaults)" + READ_ONLY,
             read_only=True))
@@ -107,6 +115,10 @@ class ControllerNode(Node):
         self.odoms = StampBuffer(keep)
         self.gaits = StampBuffer(keep)
         self.pendulums = StampBuffer(keep)
+        self.answered = StampBuffer(keep)       # stamps of the states answered
+        # The simulation clock is the time base the stamps are checked against (TimeBase).
+        self.time_base = TimeBase(keep, CLOCK_AHEAD_NS)
+        self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         depth = LOOP_PUBLISHER_DEPTH
         self.pub_tau = self.create_publisher(JointTorques, topics.JOINT_TORQUES, depth)
         self.pub_state = self.create_publisher(VmcState, topics.VMC_STATE, depth)
@@ -122,46 +134,72 @@ class ControllerNode(Node):
         # Once a second (wall clock, also with use_sim_time): more than one publisher of
         # the joint states means a second simulator (or another node) on this namespace.
         self.create_timer(1.0, self.check_state_publishers,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+                          clock=TimerClock(clock_type=ClockType.STEADY_TIME))
         self.ticks = 0
         self.rejected_gaits = 0
-        self.unmatched_gaits: OrderedDict[int, object] = OrderedDict()
+        self.plan_substitutes = 0
+        self.skipped_states = 0
+        self.refused = dict.fromkeys(("joint state", "odometry", "gait command", "pendulum"), 0)
         self.gait_warned = KeyedThrottle(1.0)
+        self.stamp_warned = KeyedThrottle(1.0)
         self.answered_ns = -1
         self.get_logger().info("controller ready")
 
-    @staticmethod
-    def _store(table: StampBuffer, msg) -> int:
-        ns = stamp_to_ns(msg.header.stamp)
-        table.put(ns, msg)
-        return ns
+    def clock_callback(self, msg: Clock) -> None:
+        """Take the simulation clock, the time base (TimeBase); on a reset start afresh."""
+        back = self.time_base.update(stamp_to_ns(msg.clock))
+        if back is None:
+            return
+        for table in (self.joints, self.odoms, self.gaits, self.pendulums, self.answered):
+            table.clear()
+            table.newest = -1
+        self.answered_ns = -1
+        for ns, key, value in back:         # the new run's states that came before its clock
+            self.take(key, ns, value)
 
-    def joint_callback(self, msg: JointState) -> None:
-        ns = self._store(self.joints, msg)
-        plan = self.unmatched_gaits.pop(ns, None)   # came before its state (after a reset)
-        if plan is not None:
-            self.gaits.put(ns, plan)
+    def admit(self, key: str, ns: int, value) -> bool:
+        """Whether a message of ``key`` stamped ``ns`` belongs to this run (TimeBase)."""
+        problem = self.time_base.problem(ns)
+        if problem is None:
+            return True
+        self.time_base.refuse(ns, key, value)
+        self.refused[key] += 1
+        if self.stamp_warned.ready(key):
+            self.get_logger().warning(f"{key} message skipped: {problem} "
+                                      f"({self.refused[key]} skipped so far)")
+        return False
+
+    def take(self, key: str, ns: int, value) -> None:
+        """Store an admitted message and tick the state it completes."""
+        if key == "gait command":
+            self.gaits.put(ns, value)
+            # The newest state waiting for a plan, if any: complete (its odometry is in)
+            # and not answered yet. (A stray joint state, with no odometry of its stamp,
+            # is never one.)
+            waiting = [k for k in self.joints if k > self.answered_ns and k in self.odoms]
+            if not waiting:
+                return
+            ns = max(waiting)
+        else:
+            {"joint state": self.joints, "odometry": self.odoms,
+             "pendulum": self.pendulums}[key].put(ns, value)
         self.try_tick(ns)
 
+    def joint_callback(self, msg: JointState) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        if self.admit("joint state", ns, msg):
+            self.take("joint state", ns, msg)
+
     def odom_callback(self, msg: Odometry) -> None:
-        self.try_tick(self._store(self.odoms, msg))
+        ns = stamp_to_ns(msg.header.stamp)
+        if self.admit("odometry", ns, msg):
+            self.take("odometry", ns, msg)
 
     def gait_callback(self, msg: GaitCommand) -> None:
         # Checked and converted on arrival, while the controller waits for the next state.
-        # A plan is for a state the controller has (or is about to get): a stamp outside
-        # the joint-state window (an old one, 0, the wall clock) is held aside, bounded,
-        # until a joint state of that stamp comes (time went back: a reset), so it cannot
-        # reset the stored plans.
+        # A plan stamped outside the clock's window (an old one, 0, the wall clock) is
+        # refused (admit), so it cannot reset the stored plans.
         problem = gait_command_problem(msg, len(self.leg_names))
-        ns = stamp_to_ns(msg.header.stamp)
-        newest = self.joints.newest
-        if problem is None and newest >= 0 and abs(ns - newest) > self.joints.keep_ns:
-            self.unmatched_gaits[ns] = msg_to_plan(msg)
-            while len(self.unmatched_gaits) > UNMATCHED_GAITS:
-                self.unmatched_gaits.popitem(last=False)
-            problem = (f"header.stamp = {ns * 1e-9:.6f} s is not within "
-                       f"{self.joints.keep_ns * 1e-9:g} s of the newest joint state "
-                       f"({newest * 1e-9:.6f} s); held until a state of that stamp")
         if problem is not None:
             self.rejected_gaits += 1
             # Throttled per field (the problem's first word), so each kind is reported.
@@ -169,13 +207,15 @@ class ControllerNode(Node):
                 self.get_logger().warning(f"gait command skipped: {problem} "
                                           f"({self.rejected_gaits} skipped so far)")
             return
-        self.gaits.put(ns, msg_to_plan(msg))
-        newest = self.joints.newest         # the state waiting for this plan, if any
-        if newest >= 0 and newest != self.answered_ns:
-            self.try_tick(newest)
+        ns = stamp_to_ns(msg.header.stamp)
+        plan = msg_to_plan(msg)
+        if self.admit("gait command", ns, plan):
+            self.take("gait command", ns, plan)
 
     def pendulum_callback(self, msg: JointState) -> None:
-        self.try_tick(self._store(self.pendulums, msg))
+        ns = stamp_to_ns(msg.header.stamp)
+        if self.admit("pendulum", ns, msg):
+            self.take("pendulum", ns, msg)
 
     def check_state_publishers(self) -> int:
         """Log an ERROR when the joint states have more than one publisher; return how many."""
@@ -192,10 +232,11 @@ class ControllerNode(Node):
     def plan_stamp(self, ns: int) -> int:
         """Return the stamp of the plan for the state at ``ns``.
 
-        Stamp of the plan for the state at ``ns``: the previous state's (plan latency, module
-        docstring), or ``ns`` when there is none (first state, after a reset).
+        Stamp of the plan for the state at ``ns``: the previous answered state's (plan
+        latency, module docstring), or ``ns`` when there is none (first state, after a
+        reset). Answered states only: a stray joint state between two ticks is no plan's.
         """
-        older = [k for k in self.joints if k < ns]
+        older = [k for k in self.answered if k < ns]
         return max(older) if older else ns
 
     def try_tick(self, ns: int) -> None:
@@ -207,8 +248,24 @@ class ControllerNode(Node):
         js = self.joints.get(ns)
         if js is None:
             return
+        if any(k > ns and k in self.odoms for k in self.joints):
+            # A newer state is complete already (realtime: the controller fell behind):
+            # serve the newest; torques for this one would come too late anyway. (Never in
+            # lockstep, where the next state waits for this one's torques.)
+            self.skipped_states += 1
+            return
         gait = self.gaits.latest_within(self.plan_stamp(ns), self.tolerance_ns)
         od = self.odoms.latest_within(ns, self.tolerance_ns)
+        if gait is None and od is not None and self.gaits.newest > self.plan_stamp(ns):
+            # The previous state's plan never came, but a later one did (the planner sends
+            # them in order: it was lost from a full queue): the newest plan up to this
+            # state instead, so one lost message cannot stall the loop.
+            gait = self.gaits.latest_within(ns, self.gaits.keep_ns)
+            if gait is not None:
+                self.plan_substitutes += 1
+                self.get_logger().warning(
+                    f"no plan for the state before t = {ns * 1e-9:.3f} s; used the newest "
+                    f"one ({self.plan_substitutes} so far)", throttle_duration_sec=2.0)
         if gait is None or od is None:
             return
         pendulum = (float("nan"), float("nan"))
@@ -237,6 +294,7 @@ class ControllerNode(Node):
         cmd.effort = out.torques.tolist()
         self.pub_tau.publish(cmd)
         self.answered_ns = ns
+        self.answered.put(ns, True)
         if self.pub_state.get_subscription_count():
             self.pub_state.publish(output_to_vmc_state(out, plan, js.header.stamp,
                                                        self.leg_names))

@@ -6,6 +6,10 @@ Subscribes:
                           speed = |(linear.x, linear.y)|, heading = atan2(linear.y,
                           linear.x), turn_rate = angular.z (teleop tools work)
   /joint_states, /hexapod/foot_contacts (same stamp)   the robot state
+  /clock                  rosgraph_msgs/Clock        the time base the stamps are checked
+                          against (stamp_buffer.TimeBase): a state stamped more than
+                          0.05 s before or 0.1 s after it is skipped with a warning; only
+                          the clock going back resets the planner
 Publishes:
   /hexapod/gait_command   hexapod_msgs/GaitCommand   one per state, same stamp
 
@@ -16,7 +20,9 @@ already past takes effect at the next state, with a warning; one more than
 ``schedule.max_ahead`` beyond the newest state (e.g. a wall-clock stamp) is refused with a
 warning, as is a command beyond ``schedule.max_queued`` waiting ones; a simulator reset
 drops the waiting commands of the old run.
-Commands are limited to the documented ranges (a warning says so); a non-finite command
+Commands are limited to the command envelope (GaitPlanner.limit_command: an ellipse of
+``max_speed`` forward and ``max_speed_sideways`` sideways, shrinking with the turn rate,
+measured by bench/command_envelope.py; a warning says so); a non-finite command
 is rejected with a warning; with no command for ``command_timeout`` the robot stops and
 stands. Every GaitParams field is a parameter (``ros2 param set`` works; out-of-range
 values are refused with the reason).
@@ -32,6 +38,7 @@ from geometry_msgs.msg import PointStamped, Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from hexapod_common.conversions import stamp_to_ns
@@ -39,6 +46,8 @@ from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros import topics
 from hexapod_common.ros.node_main import (
+    DEFAULT_SCHED_PRIORITY,
+    KeyedThrottle,
     declare_sched_priority,
     run_node,
     uses_events_executor,
@@ -52,7 +61,7 @@ from ..core.gait_planner import GaitParams, GaitPlanner, TrackingParams
 from ..core.measurement import measurement_from_state
 from ..core.walking_controller import warm_up_kernels
 from ..msg_conversions import measurement_from_msgs, plan_to_msg
-from ..stamp_buffer import StampBuffer
+from ..stamp_buffer import CLOCK_AHEAD_NS, StampBuffer, TimeBase
 
 
 @dataclass(frozen=True)
@@ -69,7 +78,8 @@ class ScheduleParams:
 class GaitPlannerNode(Node):
     def __init__(self) -> None:
         super().__init__("gait_planner")
-        declare_sched_priority(self)       # first: a bad value stops the node at once
+        # First: a bad value stops the node at once.
+        declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["gait_planner"])
         self.declare_parameter("robot_config", "", ParameterDescriptor(
             description="robot description YAML (empty: built-in defaults)" + READ_ONLY,
             read_only=True))
@@ -100,6 +110,11 @@ class GaitPlannerNode(Node):
         # States waiting for their foot contacts (the simulator may be one tick ahead:
         # the controller needs this tick's plan only for the next state).
         self.pending = StampBuffer(50_000_000)
+        # The simulation clock is the time base the stamps are checked against (TimeBase).
+        self.time_base = TimeBase(50_000_000, CLOCK_AHEAD_NS)
+        self.refused: dict[str, int] = {}
+        self.stamp_warned = KeyedThrottle(1.0)
+        self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
         self.seq = 0
         self.last_ns = -1
@@ -115,10 +130,13 @@ class GaitPlannerNode(Node):
             return
         if (abs(limited[0] - abs(speed)) > 1e-12
                 or abs(limited[2] - turn) > 1e-12):
+            p = self.planner.params
             self.get_logger().warning(
                 f"{src} limited to speed {limited[0]:.3f} m/s, turn rate {limited[2]:.3f} "
-                f"rad/s (max_speed {self.planner.params.max_speed}, max_turn_rate "
-                f"{self.planner.params.max_turn_rate})", throttle_duration_sec=2.0)
+                f"rad/s (the command envelope at heading {limited[1]:.3f} rad: max_speed "
+                f"{p.max_speed}, max_speed_sideways {p.max_speed_sideways}, "
+                f"turn_speed_reduction {p.turn_speed_reduction}, max_turn_rate "
+                f"{p.max_turn_rate})", throttle_duration_sec=2.0)
         newest = max(self.last_ns, self.pending.newest)
         if stamp_ns > 0 and newest >= 0:
             if stamp_ns <= self.last_ns:
@@ -149,6 +167,16 @@ class GaitPlannerNode(Node):
                      "walk command")
 
     def twist_callback(self, msg: Twist) -> None:
+        # Every field checked, also the ones a walking robot does not use (linear.z,
+        # angular.x / y): a non-finite one marks the whole message malformed.
+        for part in ("linear", "angular"):
+            vec = getattr(msg, part)
+            for axis in ("x", "y", "z"):
+                if not math.isfinite(getattr(vec, axis)):
+                    self.get_logger().warning(
+                        f"rejected /cmd_vel: {part}.{axis} = {getattr(vec, axis)!r} is not "
+                        "finite", throttle_duration_sec=1.0)
+                    return
         vx, vy = msg.linear.x, msg.linear.y
         self.enqueue(0, math.hypot(vx, vy), math.atan2(vy, vx), msg.angular.z, "/cmd_vel")
 
@@ -208,37 +236,93 @@ class GaitPlannerNode(Node):
             ns = min(self.pending)
             if self._complete(ns):
                 contact = self.contacts[ns]
-            elif self.contacts and self.contacts.newest > ns:
+            elif any(k > ns and k in self.contacts for k in self.pending):
+                # A later state has its contacts, so this one's were skipped (a decimated
+                # topic): the newest older ones. (A stray contact message, of no state,
+                # proves nothing and is not used for it.)
                 older = [k for k in self.contacts if k < ns]
-                contact = self.contacts[max(older) if older else self.contacts.newest]
+                if not older:
+                    self.pending.pop(ns)
+                    continue
+                contact = self.contacts[max(older)]
             else:
                 return
             self.plan(self.pending.pop(ns), contact)
 
+    def clock_callback(self, msg: Clock) -> None:
+        """Take the simulation clock, the time base (TimeBase); on a reset start afresh."""
+        back = self.time_base.update(stamp_to_ns(msg.clock))
+        if back is None:
+            return
+        for table in (self.pending, self.contacts, self.odoms, self.targets):
+            table.clear()
+            table.newest = -1
+        self.reset_planner(self.time_base.now_ns)
+        for ns, key, value in back:         # the new run's states that came before its clock
+            self.take(key, ns, value)
+
+    def reset_planner(self, ns: int) -> None:
+        """Start the stateful planner afresh at ``ns`` (the simulation was reset)."""
+        self.planner.reset(ns * 1e-9)
+        # Commands scheduled for the old run's future; the ones to apply now stay.
+        self.queue = [c for c in self.queue if c[0] == 0]
+        self.last_ns = -1
+
+    def admit(self, key: str, ns: int, value) -> bool:
+        """Whether a message of ``key`` stamped ``ns`` belongs to this run (TimeBase)."""
+        problem = self.time_base.problem(ns)
+        if problem is None:
+            return True
+        self.time_base.refuse(ns, key, value)
+        self.refused[key] = self.refused.get(key, 0) + 1
+        if self.stamp_warned.ready(key):
+            self.get_logger().warning(f"{key} message skipped: {problem} "
+                                      f"({self.refused[key]} skipped so far)")
+        return False
+
+    def take(self, key: str, ns: int, value) -> None:
+        """Store an admitted message and plan the states it completes."""
+        if key == "joint state":
+            self.store_state(ns, value)
+        else:
+            {"foot contacts": self.contacts, "odometry": self.odoms,
+             "target": self.targets}[key].put(ns, value)
+        self._retry_pending()
+
     def contacts_callback(self, msg: FootContacts) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        self.contacts.put(ns, list(msg.in_contact))
-        self._retry_pending()
+        contact = list(msg.in_contact)
+        if len(contact) != len(self.leg_names):
+            self.get_logger().error(f"foot contacts with {len(contact)} legs, expected "
+                                    f"{len(self.leg_names)}; skipped", throttle_duration_sec=1.0)
+            return
+        if self.admit("foot contacts", ns, contact):
+            self.take("foot contacts", ns, contact)
 
     def odom_callback(self, msg: Odometry) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        self.odoms.put(ns, msg)
-        self._retry_pending()
+        if self.admit("odometry", ns, msg):
+            self.take("odometry", ns, msg)
 
     def target_callback(self, msg: PointStamped) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        self.targets.put(ns, msg)
-        self._retry_pending()
+        if self.admit("target", ns, msg):
+            self.take("target", ns, msg)
 
     def joint_callback(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        if self.pending.went_back(ns) or self.before_window(ns):
+        if self.admit("joint state", ns, msg):
+            self.take("joint state", ns, msg)
+
+    def store_state(self, ns: int, msg: JointState) -> None:
+        """Keep a state until its foot contacts are in."""
+        if self.time_base.now_ns < 0 and (self.pending.went_back(ns) or self.before_window(ns)):
             # Time went back beyond the window (a reset): inputs stamped after it are from
             # the old run. An older stamp within it (late or stray) changes nothing.
+            # (Without a clock only: with one, only the clock resets.)
             for table in (self.contacts, self.odoms, self.targets):
                 table.drop_newer(ns)
         self.pending.put(ns, msg)
-        self._retry_pending()
 
     def before_window(self, ns: int) -> bool:
         """Whether ``ns`` lies further back than the window before the last planned state.
@@ -269,16 +353,14 @@ class GaitPlannerNode(Node):
             self.get_logger().error("non-finite joint state; skipped", throttle_duration_sec=1.0)
             return
         if ns < self.last_ns:
-            if not self.before_window(ns):
+            if self.time_base.now_ns >= 0 or not self.before_window(ns):
                 # Late or stray, within the window: planning it would take the stateful
                 # planner back in time.
                 self.get_logger().warning(f"joint state stamped {ns * 1e-9:.6f} s, before the "
                                           f"last planned one ({self.last_ns * 1e-9:.6f} s): "
                                           "skipped", throttle_duration_sec=2.0)
                 return
-            self.planner.reset(ns * 1e-9)       # the simulation was reset
-            # Commands scheduled for the old run's future; the ones to apply now stay.
-            self.queue = [c for c in self.queue if c[0] == 0]
+            self.reset_planner(ns)          # the simulation was reset (no clock: by the stamp)
         self.last_ns = ns
         # The planner uses joint angles, foot switches and time; tracking also the body
         # pose and the target.

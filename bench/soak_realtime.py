@@ -1,0 +1,181 @@
+#!/usr/bin/env python3
+"""Realtime soak: ./dev bench soak_realtime [--minutes 10] [--busy 0 2] [--sched-priority P].
+
+Runs the simulator (``pacing:=realtime``), the gait planner and the controller as three
+processes for ``--minutes`` of wall time while this script walks the robot through a
+repeating command pattern (forward, turning, sideways, backward, standing; 60 s a round),
+once per value of ``--busy``: with that many busy loops (``while True: pass`` processes at
+normal priority) competing for the cores. The nodes run with their own default
+scheduling unless ``--sched-priority`` is given (0: normal scheduling).
+
+Printed per run: falls (the body below FALL_HEIGHT or tilted more than FALL_TILT, from
+odom -> base_link on /tf), the share of control ticks whose torques were late (computed
+from an older state) or missing (none arrived in time), from the simulator's final
+counts, the /diagnostics levels seen, and each node's RSS growth from the end of the
+warm-up (WARMUP s) to the end. A fall ends nothing: the simulator is reset through its
+service and the run goes on, so every fall of the run is counted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+FALL_HEIGHT = 0.08      # [m] body origin above the floor
+FALL_TILT = 0.7         # [rad] roll or pitch
+WARMUP = 30.0           # [s] wall time before the first RSS sample
+#: (duration [s], speed [m/s], heading [rad], turn rate [rad/s]); repeated
+PATTERN = [(12.0, 0.3, 0.0, 0.0), (12.0, 0.3, 0.0, 0.3), (12.0, 0.2, math.pi / 2, 0.0),
+           (12.0, 0.2, math.pi, 0.0), (12.0, 0.0, 0.0, 0.0)]
+ROUND = sum(p[0] for p in PATTERN)
+
+
+def command_at(t: float) -> tuple[float, float, float]:
+    t = t % ROUND
+    for dur, speed, heading, turn in PATTERN:
+        if t < dur:
+            return speed, heading, turn
+        t -= dur
+    return 0.0, 0.0, 0.0
+
+
+def rss_kib(pid: int) -> int:
+    text = Path(f"/proc/{pid}/status").read_text()
+    return int(re.search(r"VmRSS:\s+(\d+)", text).group(1))
+
+
+def busy_loops(n: int) -> list[subprocess.Popen]:
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+
+
+def soak(minutes: float, busy: int, prio: int | None) -> dict:
+    from diagnostic_msgs.msg import DiagnosticArray
+    import rclpy
+    from std_srvs.srv import Trigger
+    from tf2_msgs.msg import TFMessage
+
+    from hexapod_msgs.msg import WalkCommand
+
+    exe = lambda n: str(Path(sys.prefix) / "bin" / n)  # noqa: E731
+    sched = lambda p: [] if prio is None else ["-p", f"sched_priority:={p}"]  # noqa: E731
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    result: dict = dict(busy=busy, falls=0, levels=set(), fall_times=[])
+    with tempfile.TemporaryDirectory() as tmp:
+        logs = {n: open(Path(tmp) / f"{n}.log", "w") for n in ("planner", "controller", "sim")}
+        procs = {
+            "gait_planner": subprocess.Popen(
+                [exe("gait_planner"), "--ros-args",
+                 *sched(None if prio is None else max(0, prio - 5))],
+                stdout=logs["planner"], stderr=subprocess.STDOUT, env=env),
+            "controller": subprocess.Popen(
+                [exe("controller"), "--ros-args", "-p", "sync_tolerance:=0.01", *sched(prio)],
+                stdout=logs["controller"], stderr=subprocess.STDOUT, env=env),
+            "simulator": subprocess.Popen(
+                [exe("simulator"), "--ros-args", "-p", "pacing:=realtime", *sched(prio)],
+                stdout=logs["sim"], stderr=subprocess.STDOUT, env=env),
+        }
+        rclpy.init()
+        node = rclpy.create_node("soak_driver")
+        pub = node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
+        reset = node.create_client(Trigger, "/hexapod/reset")
+        state = dict(fallen=False, last_tf=0.0)
+
+        def on_tf(msg: TFMessage) -> None:
+            for tr in msg.transforms:
+                if tr.child_frame_id != "base_link":
+                    continue
+                q, z = tr.transform.rotation, tr.transform.translation.z
+                # The body's up axis in the world: z component = cos(roll) cos(pitch).
+                up_z = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
+                state["last_tf"] = time.monotonic()
+                if (z < FALL_HEIGHT or up_z < math.cos(FALL_TILT)) and not state["fallen"]:
+                    state["fallen"] = True
+                    result["falls"] += 1
+                    result["fall_times"].append(round(time.monotonic() - t0, 1))
+                    reset.call_async(Trigger.Request())
+
+        def on_diag(msg: DiagnosticArray) -> None:
+            for st in msg.status:
+                if st.name.startswith("hexapod_sim"):
+                    lvl = st.level if isinstance(st.level, int) else st.level[0]
+                    result["levels"].add({0: "OK", 1: "WARN", 2: "ERROR"}.get(lvl, str(lvl)))
+
+        node.create_subscription(TFMessage, "/tf", on_tf, 10)
+        node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+        loops = []
+        t0 = time.monotonic()
+        rss0: dict[str, int] = {}
+        try:
+            # Wait for the robot, then load the machine.
+            while time.monotonic() - t0 < 120 and state["last_tf"] == 0.0:
+                rclpy.spin_once(node, timeout_sec=0.1)
+            loops = busy_loops(busy)
+            t0 = time.monotonic()
+            end = t0 + 60.0 * minutes
+            last_pub = 0.0
+            while time.monotonic() < end:
+                now = time.monotonic()
+                if now - last_pub >= 0.1:
+                    speed, heading, turn = command_at(now - t0)
+                    pub.publish(WalkCommand(speed=speed, heading=heading, turn_rate=turn))
+                    last_pub = now
+                if not rss0 and now - t0 > WARMUP:
+                    rss0 = {n: rss_kib(p.pid) for n, p in procs.items()}
+                rclpy.spin_once(node, timeout_sec=0.02)
+                if state["fallen"] and now - t0 > (result["fall_times"][-1] + 3.0):
+                    state["fallen"] = False         # reset done; count the next fall anew
+            rss1 = {n: rss_kib(p.pid) for n, p in procs.items()}
+        finally:
+            for p in loops:
+                p.kill()
+            node.destroy_node()
+            rclpy.try_shutdown()
+            for p in procs.values():
+                p.terminate()
+            for p in procs.values():
+                try:
+                    p.wait(timeout=20)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+            for f in logs.values():
+                f.close()
+        text = (Path(tmp) / "sim.log").read_text()
+    m = re.search(r"ticks=(\d+), commands=\d+, rejected=\d+, late=(\d+), missing=(\d+)", text)
+    ticks, late, missing = (int(g) for g in m.groups()) if m else (0, 0, 0)
+    result.update(ticks=ticks, late=late, missing=missing,
+                  rss_growth_kib={n: rss1[n] - rss0.get(n, rss1[n]) for n in rss1})
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--minutes", type=float, default=10.0)
+    parser.add_argument("--busy", type=int, nargs="+", default=[0, 2],
+                        help="busy loops per run (one run per value)")
+    parser.add_argument("--sched-priority", type=int, default=None,
+                        help="every node's sched_priority (default: the nodes' own default)")
+    args = parser.parse_args()
+    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    sched = "nodes' default" if args.sched_priority is None else str(args.sched_priority)
+    rows = []
+    for busy in args.busy:
+        r = soak(args.minutes, busy, args.sched_priority)
+        rows.append(r)
+        n = max(r["ticks"], 1)
+        rss = ", ".join(f"{k} {v / 1024:+.2f} MB" for k, v in r["rss_growth_kib"].items())
+        print(f"{args.minutes:g} min realtime walking, {busy} busy loops, scheduling "
+              f"{sched}: falls {r['falls']} {r['fall_times']}; ticks {r['ticks']}, late "
+              f"{100 * r['late'] / n:.2f} %, missing {100 * r['missing'] / n:.2f} %; "
+              f"diagnostics {sorted(r['levels'])}; RSS growth {rss}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
