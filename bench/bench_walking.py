@@ -86,7 +86,8 @@ def realtime_lateness(seconds: float, prio: int = 0) -> tuple[int, int, int]:
     """
     exe = lambda n: str(Path(sys.prefix) / "bin" / n)  # noqa: E731
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    sched = lambda p: ["-p", f"sched_priority:={p}"] if prio else []  # noqa: E731
+    # Always explicit: the nodes' own default is SCHED_FIFO where permitted.
+    sched = lambda p: ["-p", f"sched_priority:={p if prio else 0}"]  # noqa: E731
     with tempfile.TemporaryDirectory() as tmp:
         logs = [open(Path(tmp) / f"{n}.log", "w") for n in ("p", "c", "s")]
         procs = [subprocess.Popen([exe("gait_planner"), "--ros-args", *sched(max(1, prio - 5))],
@@ -126,7 +127,7 @@ def main() -> None:
         rtf_bare = max(bare(args.seconds) for _ in range(REPEATS))
         m_in = max((run_inprocess(sc)[0] for _ in range(REPEATS)),
                    key=lambda m: m["real_time_factor"])
-        m_ros, _ = run_ros(sc, Path(tmp) / "ros")
+        m_ros, _ = run_ros(sc, Path(tmp) / "ros", sched_priority=0)    # normal scheduling
         m_fifo = run_ros(sc, Path(tmp) / "ros_fifo", sched_priority=prio)[0] if prio else None
     ticks = controller_tick_times()
     print(f"{args.seconds:.0f} s straight walking at 0.3 m/s; real-time factor (sim / wall; "

@@ -11,6 +11,7 @@
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>hexapod_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>

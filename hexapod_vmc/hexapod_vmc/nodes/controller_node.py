@@ -47,6 +47,7 @@ from sensor_msgs.msg import JointState
 from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros import topics
+from hexapod_common.ros.diagnostics import SkippedMessages
 from hexapod_common.ros.node_main import (
     DEFAULT_SCHED_PRIORITY,
     KeyedThrottle,
@@ -136,10 +137,12 @@ class ControllerNode(Node):
         self.create_timer(1.0, self.check_state_publishers,
                           clock=TimerClock(clock_type=ClockType.STEADY_TIME))
         self.ticks = 0
-        self.rejected_gaits = 0
         self.plan_substitutes = 0
         self.skipped_states = 0
-        self.refused = dict.fromkeys(("joint state", "odometry", "gait command", "pendulum"), 0)
+        # What it could not use, counted on /diagnostics (hexapod_common.ros.diagnostics).
+        self.skipped = SkippedMessages(self, "hexapod_vmc", extra=lambda: {
+            "ticks": self.ticks, "plans substituted": self.plan_substitutes,
+            "older states skipped": self.skipped_states})
         self.gait_warned = KeyedThrottle(1.0)
         self.stamp_warned = KeyedThrottle(1.0)
         self.answered_ns = -1
@@ -163,10 +166,10 @@ class ControllerNode(Node):
         if problem is None:
             return True
         self.time_base.refuse(ns, key, value)
-        self.refused[key] += 1
+        n = self.skipped.count(f"{key} stamp")
         if self.stamp_warned.ready(key):
             self.get_logger().warning(f"{key} message skipped: {problem} "
-                                      f"({self.refused[key]} skipped so far)")
+                                      f"({n} skipped so far)")
         return False
 
     def take(self, key: str, ns: int, value) -> None:
@@ -201,11 +204,13 @@ class ControllerNode(Node):
         # refused (admit), so it cannot reset the stored plans.
         problem = gait_command_problem(msg, len(self.leg_names))
         if problem is not None:
-            self.rejected_gaits += 1
-            # Throttled per field (the problem's first word), so each kind is reported.
-            if self.gait_warned.ready(problem.split(" ", 1)[0]):
+            # Counted and throttled per field (the problem's first word), so each kind is
+            # reported.
+            field = problem.split(" ", 1)[0]
+            n = self.skipped.count(f"gait command {field}")
+            if self.gait_warned.ready(field):
                 self.get_logger().warning(f"gait command skipped: {problem} "
-                                          f"({self.rejected_gaits} skipped so far)")
+                                          f"({n} of this kind so far)")
             return
         ns = stamp_to_ns(msg.header.stamp)
         plan = msg_to_plan(msg)
@@ -275,10 +280,12 @@ class ControllerNode(Node):
                 return                      # wait for the pendulum state of this stamp
             pendulum = (pm.position[0], pm.velocity[0])
         if len(js.position) != len(self.joint_names) or len(js.velocity) != len(self.joint_names):
+            self.skipped.count("joint state size")
             self.get_logger().error(f"joint state with {len(js.position)} positions, expected "
                                     f"{len(self.joint_names)}; skipped", throttle_duration_sec=1.0)
             return
         if not _finite_state(js, od):
+            self.skipped.count("non-finite state")
             self.get_logger().error("non-finite joint state or odometry; no torques sent",
                                     throttle_duration_sec=1.0)
             return

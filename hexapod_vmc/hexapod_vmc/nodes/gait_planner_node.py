@@ -45,6 +45,7 @@ from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros import topics
+from hexapod_common.ros.diagnostics import SkippedMessages
 from hexapod_common.ros.node_main import (
     DEFAULT_SCHED_PRIORITY,
     KeyedThrottle,
@@ -112,7 +113,10 @@ class GaitPlannerNode(Node):
         self.pending = StampBuffer(50_000_000)
         # The simulation clock is the time base the stamps are checked against (TimeBase).
         self.time_base = TimeBase(50_000_000, CLOCK_AHEAD_NS)
-        self.refused: dict[str, int] = {}
+        # What it could not use, counted on /diagnostics (hexapod_common.ros.diagnostics).
+        self.limited = 0
+        self.skipped = SkippedMessages(self, "hexapod_vmc",
+                                       extra=lambda: {"commands limited": self.limited})
         self.stamp_warned = KeyedThrottle(1.0)
         self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
@@ -126,11 +130,13 @@ class GaitPlannerNode(Node):
         try:
             limited = self.planner.limit_command(speed, heading, turn)
         except ValueError as err:
+            self.skipped.count(f"{src} value")
             self.get_logger().warning(f"rejected {src}: {err}", throttle_duration_sec=1.0)
             return
         if (abs(limited[0] - abs(speed)) > 1e-12
                 or abs(limited[2] - turn) > 1e-12):
             p = self.planner.params
+            self.limited += 1
             self.get_logger().warning(
                 f"{src} limited to speed {limited[0]:.3f} m/s, turn rate {limited[2]:.3f} "
                 f"rad/s (the command envelope at heading {limited[1]:.3f} rad: max_speed "
@@ -149,6 +155,7 @@ class GaitPlannerNode(Node):
                         f"state: applied at the next state", throttle_duration_sec=2.0)
                 stamp_ns = self.last_ns + 1
             elif stamp_ns - newest > self.schedule.max_ahead * 1e9:
+                self.skipped.count(f"{src} stamp")
                 self.get_logger().warning(
                     f"rejected {src}: header.stamp = {stamp_ns * 1e-9:.3f} s is more than "
                     f"schedule.max_ahead = {self.schedule.max_ahead} s after the newest state "
@@ -156,6 +163,7 @@ class GaitPlannerNode(Node):
                     throttle_duration_sec=2.0)
                 return
         if len(self.queue) >= self.schedule.max_queued:
+            self.skipped.count(f"{src} queue full")
             self.get_logger().warning(f"rejected {src}: {len(self.queue)} commands wait already "
                                       f"(schedule.max_queued)", throttle_duration_sec=2.0)
             return
@@ -173,6 +181,7 @@ class GaitPlannerNode(Node):
             vec = getattr(msg, part)
             for axis in ("x", "y", "z"):
                 if not math.isfinite(getattr(vec, axis)):
+                    self.skipped.count("/cmd_vel value")
                     self.get_logger().warning(
                         f"rejected /cmd_vel: {part}.{axis} = {getattr(vec, axis)!r} is not "
                         "finite", throttle_duration_sec=1.0)
@@ -274,10 +283,10 @@ class GaitPlannerNode(Node):
         if problem is None:
             return True
         self.time_base.refuse(ns, key, value)
-        self.refused[key] = self.refused.get(key, 0) + 1
+        n = self.skipped.count(f"{key} stamp")
         if self.stamp_warned.ready(key):
             self.get_logger().warning(f"{key} message skipped: {problem} "
-                                      f"({self.refused[key]} skipped so far)")
+                                      f"({n} skipped so far)")
         return False
 
     def take(self, key: str, ns: int, value) -> None:
@@ -293,6 +302,7 @@ class GaitPlannerNode(Node):
         ns = stamp_to_ns(msg.header.stamp)
         contact = list(msg.in_contact)
         if len(contact) != len(self.leg_names):
+            self.skipped.count("foot contacts size")
             self.get_logger().error(f"foot contacts with {len(contact)} legs, expected "
                                     f"{len(self.leg_names)}; skipped", throttle_duration_sec=1.0)
             return
@@ -343,6 +353,7 @@ class GaitPlannerNode(Node):
         n = 3 * len(self.leg_names)
         if (len(js.position) != n or len(js.velocity) != n
                 or len(contact) != len(self.leg_names)):
+            self.skipped.count("joint state size")
             self.get_logger().error(f"state with {len(js.position)} joint positions / "
                                     f"{len(js.velocity)} velocities / {len(contact)} contacts "
                                     f"does not match the robot ({n} joints, "
@@ -350,12 +361,14 @@ class GaitPlannerNode(Node):
                                     throttle_duration_sec=1.0)
             return
         if not all(math.isfinite(v) for v in (*js.position, *js.velocity)):
+            self.skipped.count("non-finite joint state")
             self.get_logger().error("non-finite joint state; skipped", throttle_duration_sec=1.0)
             return
         if ns < self.last_ns:
             if self.time_base.now_ns >= 0 or not self.before_window(ns):
                 # Late or stray, within the window: planning it would take the stateful
                 # planner back in time.
+                self.skipped.count("joint state late")
                 self.get_logger().warning(f"joint state stamped {ns * 1e-9:.6f} s, before the "
                                           f"last planned one ({self.last_ns * 1e-9:.6f} s): "
                                           "skipped", throttle_duration_sec=2.0)
