@@ -70,7 +70,8 @@ from ..msg_conversions import (
     msg_to_plan,
     output_to_vmc_state,
 )
-from ..stamp_buffer import CLOCK_AHEAD_NS, StampBuffer, TimeBase
+from ..stamp_buffer import StampBuffer
+from .stamp_gate import StampGate
 
 
 def _finite_state(js: JointState, od: Odometry) -> bool:
@@ -118,7 +119,8 @@ class ControllerNode(Node):
         self.pendulums = StampBuffer(keep)
         self.answered = StampBuffer(keep)       # stamps of the states answered
         # The simulation clock is the time base the stamps are checked against (TimeBase).
-        self.time_base = TimeBase(keep, CLOCK_AHEAD_NS)
+        self.gate = StampGate(self, keep)
+        self.time_base = self.gate.time_base
         self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         depth = LOOP_PUBLISHER_DEPTH
         self.pub_tau = self.create_publisher(JointTorques, topics.JOINT_TORQUES, depth)
@@ -144,7 +146,6 @@ class ControllerNode(Node):
             "ticks": self.ticks, "plans substituted": self.plan_substitutes,
             "older states skipped": self.skipped_states})
         self.gait_warned = KeyedThrottle(1.0)
-        self.stamp_warned = KeyedThrottle(1.0)
         self.answered_ns = -1
         self.get_logger().info("controller ready")
 
@@ -161,16 +162,8 @@ class ControllerNode(Node):
             self.take(key, ns, value)
 
     def admit(self, key: str, ns: int, value) -> bool:
-        """Whether a message of ``key`` stamped ``ns`` belongs to this run (TimeBase)."""
-        problem = self.time_base.problem(ns)
-        if problem is None:
-            return True
-        self.time_base.refuse(ns, key, value)
-        n = self.skipped.count(f"{key} stamp")
-        if self.stamp_warned.ready(key):
-            self.get_logger().warning(f"{key} message skipped: {problem} "
-                                      f"({n} skipped so far)")
-        return False
+        """Whether a message of ``key`` stamped ``ns`` belongs to this run (StampGate)."""
+        return self.gate.admit(key, ns, value)
 
     def take(self, key: str, ns: int, value) -> None:
         """Store an admitted message and tick the state it completes."""

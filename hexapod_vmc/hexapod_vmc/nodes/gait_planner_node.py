@@ -48,7 +48,6 @@ from hexapod_common.ros import topics
 from hexapod_common.ros.diagnostics import SkippedMessages
 from hexapod_common.ros.node_main import (
     DEFAULT_SCHED_PRIORITY,
-    KeyedThrottle,
     declare_sched_priority,
     run_node,
     uses_events_executor,
@@ -62,7 +61,8 @@ from ..core.gait_planner import GaitParams, GaitPlanner, TrackingParams
 from ..core.measurement import measurement_from_state
 from ..core.walking_controller import warm_up_kernels
 from ..msg_conversions import measurement_from_msgs, plan_to_msg
-from ..stamp_buffer import CLOCK_AHEAD_NS, StampBuffer, TimeBase
+from ..stamp_buffer import StampBuffer
+from .stamp_gate import StampGate
 
 
 @dataclass(frozen=True)
@@ -112,12 +112,12 @@ class GaitPlannerNode(Node):
         # the controller needs this tick's plan only for the next state).
         self.pending = StampBuffer(50_000_000)
         # The simulation clock is the time base the stamps are checked against (TimeBase).
-        self.time_base = TimeBase(50_000_000, CLOCK_AHEAD_NS)
+        self.gate = StampGate(self, 50_000_000)
+        self.time_base = self.gate.time_base
         # What it could not use, counted on /diagnostics (hexapod_common.ros.diagnostics).
         self.limited = 0
         self.skipped = SkippedMessages(self, "hexapod_vmc",
                                        extra=lambda: {"commands limited": self.limited})
-        self.stamp_warned = KeyedThrottle(1.0)
         self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
         self.seq = 0
@@ -278,16 +278,8 @@ class GaitPlannerNode(Node):
         self.last_ns = -1
 
     def admit(self, key: str, ns: int, value) -> bool:
-        """Whether a message of ``key`` stamped ``ns`` belongs to this run (TimeBase)."""
-        problem = self.time_base.problem(ns)
-        if problem is None:
-            return True
-        self.time_base.refuse(ns, key, value)
-        n = self.skipped.count(f"{key} stamp")
-        if self.stamp_warned.ready(key):
-            self.get_logger().warning(f"{key} message skipped: {problem} "
-                                      f"({n} skipped so far)")
-        return False
+        """Whether a message of ``key`` stamped ``ns`` belongs to this run (StampGate)."""
+        return self.gate.admit(key, ns, value)
 
     def take(self, key: str, ns: int, value) -> None:
         """Store an admitted message and plan the states it completes."""
