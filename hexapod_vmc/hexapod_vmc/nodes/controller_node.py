@@ -172,10 +172,12 @@ class ControllerNode(Node):
             # The newest state waiting for a plan, if any: complete (its odometry is in)
             # and not answered yet. (A stray joint state, with no odometry of its stamp,
             # is never one.)
-            waiting = [k for k in self.joints if k > self.answered_ns and k in self.odoms]
-            if not waiting:
-                return
-            ns = max(waiting)
+            ns = self.joints.newest         # the usual one: no scan of the buffer
+            if ns <= self.answered_ns or ns not in self.odoms:
+                waiting = [k for k in self.joints if k > self.answered_ns and k in self.odoms]
+                if not waiting:
+                    return
+                ns = max(waiting)
         else:
             {"joint state": self.joints, "odometry": self.odoms,
              "pendulum": self.pendulums}[key].put(ns, value)
@@ -246,7 +248,7 @@ class ControllerNode(Node):
         js = self.joints.get(ns)
         if js is None:
             return
-        if any(k > ns and k in self.odoms for k in self.joints):
+        if self.joints.newest > ns and any(k > ns and k in self.odoms for k in self.joints):
             # A newer state is complete already (realtime: the controller fell behind):
             # serve the newest; torques for this one would come too late anyway. (Never in
             # lockstep, where the next state waits for this one's torques.)
