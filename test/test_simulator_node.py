@@ -121,7 +121,11 @@ def test_lockstep_steps_exactly_once_per_command(tmp_path, probe, ros_node):
         assert len(stamps) == 301
         assert stamps == [k * CONTROL_PERIOD_NS for k in range(301)]
         assert spin_until(ros_node, lambda: probe.diag.get("ticks") == "300", 5), probe.diag
-        assert probe.diag["commands"] == "300" and probe.diag["rejected"] == "0"
+        # Every command stepped once, except answers to a re-sent state that came after its
+        # step (the probe answers re-sends too, as a controller does): counted stale, not
+        # applied. (Seen once in CI with the simulator under SCHED_FIFO: 301 commands.)
+        assert int(probe.diag["commands"]) - int(probe.diag["stale"]) == 300
+        assert probe.diag["rejected"] == "0"
     finally:
         assert stop(proc) == 0, log.read_text()
 
