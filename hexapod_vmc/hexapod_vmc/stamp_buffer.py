@@ -31,13 +31,17 @@ class StampBuffer(dict):
 
     def put(self, ns: int, value: Any) -> None:
         if ns < self.newest - self.keep_ns:
-            self.clear()                    # time went back beyond the window: a reset
-            self.newest = -1
+            self.reset()                    # time went back beyond the window: a reset
         self[ns] = value
         if ns > self.newest:
             self.newest = ns
             for old in [k for k in self if k < ns - self.keep_ns]:
                 del self[old]
+
+    def reset(self) -> None:
+        """Forget every entry (a reset: time starts afresh)."""
+        self.clear()
+        self.newest = -1
 
     def went_back(self, ns: int) -> bool:
         """Whether a message at ``ns`` would start the buffer afresh (a reset, put())."""

@@ -276,16 +276,12 @@ class GaitPlanner:
         m.transfer_time, m.lift_timeout = params.transfer_time, params.lift_timeout
         m.swing_timeout, m.down_timeout = params.swing_timeout, params.down_timeout
 
-    def speed_limit(self, heading: float, turn_rate: float) -> float:
-        """Return the command envelope's speed limit [m/s] (envelope_speed_limit)."""
-        return envelope_speed_limit(self.params, heading, turn_rate)
-
     def limit_command(self, speed: float, heading: float, turn_rate: float
                       ) -> tuple[float, float, float]:
         """Validate and limit a user command to the envelope; ValueError if non-finite.
 
         The one place commands are limited: the turn rate to ``max_turn_rate``, then the
-        speed to the envelope at that heading and turn rate (speed_limit); the heading is
+        speed to the envelope at that heading and turn rate (envelope_speed_limit); the heading is
         kept. A negative speed walks the opposite way.
         """
         for name, v in (("speed", speed), ("heading", heading), ("turn_rate", turn_rate)):
@@ -296,7 +292,7 @@ class GaitPlanner:
             speed, heading = -speed, heading + math.pi
         heading = math.atan2(math.sin(heading), math.cos(heading))
         turn_rate = max(-p.max_turn_rate, min(p.max_turn_rate, turn_rate))
-        speed = min(speed, self.speed_limit(heading, turn_rate))
+        speed = min(speed, envelope_speed_limit(p, heading, turn_rate))
         return speed, heading, turn_rate
 
     def set_command(self, speed: float, heading: float, turn_rate: float, time: float

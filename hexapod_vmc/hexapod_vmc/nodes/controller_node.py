@@ -155,8 +155,7 @@ class ControllerNode(Node):
         if back is None:
             return
         for table in (self.joints, self.odoms, self.gaits, self.pendulums, self.answered):
-            table.clear()
-            table.newest = -1
+            table.reset()
         self.answered_ns = -1
         for ns, key, value in back:         # the new run's states that came before its clock
             self.take(key, ns, value)

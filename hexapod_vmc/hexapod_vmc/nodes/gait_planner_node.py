@@ -264,8 +264,7 @@ class GaitPlannerNode(Node):
         if back is None:
             return
         for table in (self.pending, self.contacts, self.odoms, self.targets):
-            table.clear()
-            table.newest = -1
+            table.reset()
         self.reset_planner(self.time_base.now_ns)
         for ns, key, value in back:         # the new run's states that came before its clock
             self.take(key, ns, value)
