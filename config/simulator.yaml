@@ -20,6 +20,7 @@
     target_speed: 0.1          # [m/s] along the path
     target_heading: 0.0        # direction of a line path [rad]
     target_height: 0.15        # [m]
+    runaway_speed: 300.0       # a joint or body rate above this counts as diverged physics [rad/s or m/s, range [1, 1e9]]; walking stays below 50
     terrain_boxes: []          # boxes (x, y, z, half_x, half_y, half_z) [m], flat list; empty = flat
     # --- node (SimNodeConfig) ---
     pacing: lockstep           # lockstep or realtime

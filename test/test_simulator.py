@@ -340,3 +340,60 @@ def test_a_diverging_tick_is_undone_and_never_restarts_time():
     s = sim.state()
     assert s.time == pytest.approx(before.time + 0.1) and len(sim.divergences) == 1
     assert np.all(np.isfinite(s.q)) and s.p_WB[2] > 0.1
+
+
+def test_a_runaway_keeps_diverging_yet_time_goes_on():
+    """Ticks that diverge in a row: the start, then the start at rest, then the initial pose.
+
+    With ``runaway_speed`` at 1 rad/s and full torque on every joint, every tick diverges:
+    time stays put at each one and never goes back, and the third in a row puts the robot
+    back at its initial pose (standing, at rest), so a runaway can never freeze the state.
+    """
+    sim = HexapodSim(CFG, SimConfig(runaway_speed=1.0))
+    start = sim.state()
+    q0 = sim.nominal_joint_angles()
+    sim.data.qpos[sim.qpos_adr] = q0 + 0.3          # away from the initial pose
+    mujoco.mj_forward(sim.model, sim.data)
+    moved = sim.state()
+    for _ in range(3):
+        sim.step(np.full(18, 6.0))      # spins the light legs beyond 1 rad/s in one tick
+    reasons = [r for _, r in sim.divergences]
+    assert len(reasons) == 3 and all(t == start.time for t, _ in sim.divergences)
+    assert "at rest" in reasons[1] and "initial pose" in reasons[2], reasons
+    assert all("runaway_speed" in r for r in reasons)
+    s = sim.state()
+    assert s.time == start.time
+    np.testing.assert_allclose(s.q, start.q)
+    np.testing.assert_allclose(s.p_WB, start.p_WB)
+    assert not np.allclose(moved.q, s.q)
+    assert np.all(sim.data.qvel == 0.0)
+
+
+def test_a_tumbling_robot_never_freezes_the_simulation(tmp_path):
+    """A 15 N*m roll push for 0.3 s while walking: the robot tumbles and MuJoCo diverges.
+
+    Its unloaded legs spin; each diverged tick is undone, yet the run reaches its end
+    (before, the same diverging tick was retried for the rest of the run) and the body
+    never leaves the room.
+    """
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.spec import load_scenario
+
+    path = tmp_path / "tumble.yaml"
+    path.write_text("name: tumble\nduration: 8.0\nsettle_time: 1.0\ntimeline:\n"
+                    "  - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}\noptions:\n"
+                    "  pushes: [{t: 3.0, force: [0, 0, 0], torque: [15, 0, 0], "
+                    "duration: 0.3}]\n")
+    sims: list = []
+    metrics, arrays = run_inprocess(load_scenario(path), sim_out=sims)
+    sim = sims[0]
+    assert metrics["fell"]
+    assert sim.divergences, "the push no longer makes MuJoCo diverge: pick a harder one"
+    assert len(sim.divergences) <= 5, sim.divergences
+    assert sim.data.time == pytest.approx(8.0, abs=0.01)
+    assert np.all(np.diff(arrays["t"]) >= 0)
+    for key in ("x", "y", "z", "vx", "wx"):
+        assert np.all(np.isfinite(arrays[key])), key
+    # With runaway_speed 1000 the runaway went undetected for 1.9 s: the body flew 1.4 m
+    # up and 5 m away before MuJoCo flagged it; at 300 it is caught during the push.
+    assert np.abs(arrays["z"]).max() < 0.5 and np.abs(arrays["x"]).max() < 2.0

@@ -345,3 +345,35 @@ def test_realtime_ticks_without_commands_raise_the_diagnostics_level(tmp_path, p
     finally:
         probe.answer = 0
         stop(proc)
+
+
+def test_realtime_never_applies_a_command_of_another_run(tmp_path, probe, ros_node):
+    """Realtime: torques of another run are counted as stale and never applied.
+
+    Stamped after the latest state (the run before a reset) or older than the watchdog
+    timeout: they neither count as commands nor release the watchdog.
+    """
+    proc, log = start_sim(tmp_path, pacing="realtime", watchdog_timeout=0.5)
+    try:
+        probe.answer = 10 ** 6
+        assert spin_until(ros_node, lambda: int(probe.diag.get("commands", 0)) > 300, 60), \
+            log.read_text()
+        probe.answer = 0                 # the controller is gone ...
+        probe.answered.clear()
+        assert spin_until(ros_node, lambda: "watchdog engaged" in log.read_text(), 30)
+        spin_until(ros_node, lambda: False, 2.5)        # /diagnostics comes once a second
+        commands = int(probe.diag["commands"])
+        stale = int(probe.diag["stale"])
+        latest = max(probe.joint_stamps)
+        for k in range(20):              # ... and only commands of other runs arrive
+            for when in (latest + 5_000_000_000 + k, max(0, latest - 2_000_000_000 - k)):
+                stamp = JointTorques().header.stamp
+                stamp.sec, stamp.nanosec = divmod(when, 1_000_000_000)
+                probe.send(stamp, [6.0] * 18)
+            spin_until(ros_node, lambda: False, 0.05)   # paced: the simulator keeps 10
+        assert spin_until(ros_node, lambda: int(probe.diag.get("stale", 0)) >= stale + 40, 30), \
+            (stale, latest, probe.diag.get("stale"))
+        assert int(probe.diag["commands"]) == commands
+        assert "watchdog released" not in log.read_text().split("watchdog engaged")[-1]
+    finally:
+        stop(proc)

@@ -90,6 +90,9 @@ class SimConfig:
     target_speed: float = param(0.1, "m/s", -10.0, 10.0, doc="speed along the path")
     target_heading: float = param(0.0, "rad", -7.0, 7.0, doc="direction of a line path")
     target_height: float = param(0.15, "m", 0.0, 10.0, doc="target height")
+    runaway_speed: float = param(300.0, "rad/s", 1.0, 1e9,
+                                 doc="a joint rate or body rate [rad/s, m/s] above this "
+                                     "counts as diverged physics (walking: below 50)")
     terrain_boxes: tuple = param((), "m", -100.0, 100.0,
                                  doc="static boxes (x, y, z, half_x, half_y, half_z); "
                                      "flat ground when empty", inner=6)
@@ -236,6 +239,7 @@ class HexapodSim:
         if self.pendulum_joint is not None:
             d.qpos[m.jnt_qposadr[self.pendulum_joint]] = self.config.pendulum_initial_angle
         self.tick = 0
+        self._diverged_in_a_row = 0
         self._push_until = -1.0
         self._pushing = False           # mj_resetData cleared xfrc_applied
         self._update_target()
@@ -274,24 +278,47 @@ class HexapodSim:
             if self.touchdowns is not None:
                 self._log_touchdowns()
         if (d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number != bad_qacc
-                or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())):
+                or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
+                or np.abs(d.qvel).max() > self.config.runaway_speed):
             self._recover(t0, q0, v0)
             return
+        self._diverged_in_a_row = 0
         # mj_step leaves the positions derived from qpos (xmat, site_xpos) at the state
         # before its last integration; bring them up to the new qpos for state().
         mujoco.mj_kinematics(m, d)
         self.tick += 1
 
     def _recover(self, t0: float, q0: np.ndarray, v0: np.ndarray) -> None:
-        """Undo a diverged control tick: back to its start, time kept, the push cancelled.
+        """Undo a diverged control tick; time is kept and a push cancelled.
 
-        The divergence is recorded in ``divergences`` (the node reports it at ERROR). A
-        push is the usual cause (the only unbounded input a model can get); it ends here.
+        Diverged: MuJoCo's unstable-acceleration warning, a non-finite state, or a rate above
+        ``runaway_speed``. The divergence is recorded in ``divergences`` (the node reports it
+        at ERROR). A push is the usual cause (the only unbounded input a model can get); it
+        ends here. What is restored depends on how many ticks in a row diverged: the first,
+        the tick's start (positions and velocities); the second, its positions at rest (the
+        start was already running away, e.g. a robot tumbling with its legs spinning, and
+        its velocities would diverge again on every retry, freezing the simulation at that
+        time); a third and later, the initial pose (``reset``) at the current time.
         """
         m, d = self.model, self.data
-        reason = ("non-finite state" if not np.isfinite(d.qpos).all()
-                  else "MuJoCo: unstable acceleration (mjWARN_BADQACC)")
-        d.qpos[:], d.qvel[:], d.time = q0, v0, t0
+        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+            reason = "non-finite state"
+        elif np.abs(d.qvel).max() > self.config.runaway_speed:
+            reason = f"a rate above runaway_speed = {self.config.runaway_speed:g}"
+        else:
+            reason = "MuJoCo: unstable acceleration (mjWARN_BADQACC)"
+        self._diverged_in_a_row += 1
+        if self._diverged_in_a_row >= 3:
+            tick = self.tick
+            self.reset()
+            self.tick = tick
+            d.time = t0
+            reason += "; back to the initial pose"
+        else:
+            d.qpos[:], d.time = q0, t0
+            d.qvel[:] = v0 if self._diverged_in_a_row == 1 else 0.0
+            if self._diverged_in_a_row == 2:
+                reason += "; at rest"
         d.qacc_warmstart[:] = 0.0
         d.xfrc_applied[:] = 0.0
         self._push_until, self._pushing = -1.0, False

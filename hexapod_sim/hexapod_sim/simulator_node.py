@@ -26,7 +26,11 @@ Pacing (parameter ``pacing``):
   lockstep  one control tick per torque command whose header.stamp equals the stamp of
             the latest published state: deterministic, as fast as the graph allows;
   realtime  a wall-clock timer steps every control period with the latest command,
-            counting late commands (computed from an older state) and missing ones.
+            counting late commands (computed from an older state) and missing ones; a
+            command stamped after the latest state (the run before a reset) or more than
+            ``watchdog_timeout`` before it is never applied (counted as ``stale``). Runs
+            of ticks without a new command, and ticks that came late, of GAP_WARN periods
+            or more are logged (WARN, throttled); the longest of each is in the final counts.
 Watchdog (hexapod_sim.watchdog, standing in for a motor driver's): with no valid command
 for ``watchdog_timeout`` a joint PD (``watchdog_kp``, ``watchdog_damping``) brings the legs to
 the nominal stance and holds the robot standing; if the silence lasts
@@ -135,6 +139,11 @@ class SimNodeConfig:
                                     doc="most pushes waiting for their time; more are refused")
 
 
+#: Realtime: a run of this many control periods without a new command, or between two
+#: ticks, is logged (WARN, throttled) and its length kept in the final counts.
+GAP_WARN = 5
+
+
 def _divider(name: str, rate: float, control_rate: float) -> int:
     div = control_rate / rate
     if abs(div - round(div)) > 1e-6 or round(div) < 1:
@@ -206,7 +215,10 @@ class SimulatorNode(Node):
         self.create_service(Trigger, topics.RESET, self.reset_callback)
 
         self.counts = dict(ticks=0, commands=0, rejected=0, late=0, missing=0, stale=0,
-                           watchdog_ticks=0, rejected_pushes=0, divergences=0)
+                           watchdog_ticks=0, rejected_pushes=0, divergences=0,
+                           longest_missing_run=0, longest_tick_gap_ms=0)
+        self.missing_run = 0                        # realtime: ticks since the last command
+        self.last_tick_wall = -math.inf             # realtime: wall time of the last tick
         self.last_divergence_wall = -math.inf
         self.tick_history: deque[tuple[float, int, int]] = deque()    # (wall, ticks, bad)
         self.watchdog_engaged = False
@@ -214,6 +226,7 @@ class SimulatorNode(Node):
         self.latest_cmd: np.ndarray | None = None
         self.latest_cmd_stamp = -1
         self.latest_cmd_sim_time = -math.inf
+        self.watchdog_ns = int(self.cfg.watchdog_timeout * 1e9)
         self.cmd_since_tick = False
         self.last_valid_wall = time.monotonic()
         self.last_publish_wall = time.monotonic()
@@ -280,6 +293,12 @@ class SimulatorNode(Node):
                                     throttle_duration_sec=1.0)
             return
         stamp = stamp_to_ns(msg.header.stamp)
+        if self.cfg.pacing == "realtime" and not (
+                self.state_stamp_ns - self.watchdog_ns <= stamp <= self.state_stamp_ns):
+            # Not computed from a state of this run: from a state not yet published (the
+            # run before a reset), or older than the watchdog's timeout. Never applied.
+            self.counts["stale"] += 1
+            return
         self.counts["commands"] += 1
         self.last_valid_wall = time.monotonic()
         if self.watchdog_engaged:
@@ -373,8 +392,33 @@ class SimulatorNode(Node):
                 self.counts["missing"] += 1
             elif self.latest_cmd_stamp != self.state_stamp_ns:
                 self.counts["late"] += 1
+        self.note_gaps()
         self.cmd_since_tick = False
         self.advance(tau)
+
+    def note_gaps(self) -> None:
+        """Realtime: count and log runs of ticks without a new command, and late ticks."""
+        now = time.monotonic()
+        period = self.sim.config.control_period
+        if self.last_tick_wall > -math.inf and now - self.last_tick_wall > GAP_WARN * period:
+            gap_ms = round(1e3 * (now - self.last_tick_wall))
+            self.counts["longest_tick_gap_ms"] = max(self.counts["longest_tick_gap_ms"], gap_ms)
+            self.get_logger().warning(f"simulator tick {gap_ms} ms after the previous one "
+                                      f"(period {1e3 * period:g} ms) at t = "
+                                      f"{self.sim.data.time:.3f} s", throttle_duration_sec=1.0)
+        self.last_tick_wall = now
+        if self.latest_cmd is None or self.cmd_since_tick:
+            if self.missing_run >= GAP_WARN:
+                self.get_logger().warning(
+                    f"no new torque command for {self.missing_run} ticks "
+                    f"({1e3 * self.missing_run * period:g} ms) before t = "
+                    f"{self.sim.data.time:.3f} s: the last one was applied meanwhile",
+                    throttle_duration_sec=1.0)
+            self.missing_run = 0
+        else:
+            self.missing_run += 1
+            self.counts["longest_missing_run"] = max(self.counts["longest_missing_run"],
+                                                     self.missing_run)
 
     def push_callback(self, msg: BodyPush) -> None:
         """Queue a push; it starts at header.stamp (simulation time), or now if zero."""
