@@ -11,9 +11,14 @@ scheduling unless ``--sched-priority`` is given (0: normal scheduling).
 Printed per run: falls (the body below FALL_HEIGHT or tilted more than FALL_TILT, from
 odom -> base_link on /tf), the share of control ticks whose torques were late (computed
 from an older state) or missing (none arrived in time), from the simulator's final
-counts, the /diagnostics levels seen, and each node's RSS growth from the end of the
-warm-up (WARMUP s) to the end. A fall ends nothing: the simulator is reset through its
-service and the run goes on, so every fall of the run is counted.
+counts, the longest run of ticks without a new command and the longest gap between two
+ticks, the /diagnostics levels seen, each node's RSS growth from the end of the warm-up
+(WARMUP s) to the end, and how often the loop degraded (from /diagnostics: states the
+planner or the controller skipped because newer ones were complete, plans the controller
+substituted). The run starts once the controller's first torques are seen. A fall ends
+nothing: the simulator is reset through its service and the run goes on, so every fall
+of the run is counted (once: the next one counts after the body has stood again for
+UP_TIME).
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import math
 import os
 from pathlib import Path
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -30,6 +36,8 @@ import time
 
 FALL_HEIGHT = 0.08      # [m] body origin above the floor
 FALL_TILT = 0.7         # [rad] roll or pitch
+UP_HEIGHT = 0.12        # [m] standing again after a reset: above this ...
+UP_TIME = 1.0           # [s] ... upright for this long (late /tf of the fall do not count)
 WARMUP = 30.0           # [s] wall time before the first RSS sample
 #: (duration [s], speed [m/s], heading [rad], turn rate [rad/s]); repeated
 PATTERN = [(12.0, 0.3, 0.0, 0.0), (12.0, 0.3, 0.0, 0.3), (12.0, 0.2, math.pi / 2, 0.0),
@@ -46,6 +54,11 @@ def command_at(t: float) -> tuple[float, float, float]:
     return 0.0, 0.0, 0.0
 
 
+def now_up(z: float, up_z: float) -> bool:
+    """Whether the body stands again after a reset (a fall counts once, however long)."""
+    return z > UP_HEIGHT and up_z > math.cos(0.2)
+
+
 def rss_kib(pid: int) -> int:
     text = Path(f"/proc/{pid}/status").read_text()
     return int(re.search(r"VmRSS:\s+(\d+)", text).group(1))
@@ -55,18 +68,19 @@ def busy_loops(n: int) -> list[subprocess.Popen]:
     return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
 
 
-def soak(minutes: float, busy: int, prio: int | None) -> dict:
+def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
+         sync_tolerance: float = 0.01) -> dict:
     from diagnostic_msgs.msg import DiagnosticArray
     import rclpy
     from std_srvs.srv import Trigger
     from tf2_msgs.msg import TFMessage
 
-    from hexapod_msgs.msg import WalkCommand
+    from hexapod_msgs.msg import JointTorques, WalkCommand
 
     exe = lambda n: str(Path(sys.prefix) / "bin" / n)  # noqa: E731
     sched = lambda p: [] if prio is None else ["-p", f"sched_priority:={p}"]  # noqa: E731
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    result: dict = dict(busy=busy, falls=0, levels=set(), fall_times=[])
+    result: dict = dict(busy=busy, falls=0, levels=set(), fall_times=[], degraded={})
     with tempfile.TemporaryDirectory() as tmp:
         logs = {n: open(Path(tmp) / f"{n}.log", "w") for n in ("planner", "controller", "sim")}
         procs = {
@@ -75,7 +89,8 @@ def soak(minutes: float, busy: int, prio: int | None) -> dict:
                  *sched(None if prio is None else max(0, prio - 5))],
                 stdout=logs["planner"], stderr=subprocess.STDOUT, env=env),
             "controller": subprocess.Popen(
-                [exe("controller"), "--ros-args", "-p", "sync_tolerance:=0.01", *sched(prio)],
+                [exe("controller"), "--ros-args", "-p", f"sync_tolerance:={sync_tolerance}",
+                 *sched(prio)],
                 stdout=logs["controller"], stderr=subprocess.STDOUT, env=env),
             "simulator": subprocess.Popen(
                 [exe("simulator"), "--ros-args", "-p", "pacing:=realtime", *sched(prio)],
@@ -85,7 +100,7 @@ def soak(minutes: float, busy: int, prio: int | None) -> dict:
         node = rclpy.create_node("soak_driver")
         pub = node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
         reset = node.create_client(Trigger, "/hexapod/reset")
-        state = dict(fallen=False, last_tf=0.0)
+        state = dict(fallen=False, last_tf=0.0, up_since=math.inf, torques=False)
 
         def on_tf(msg: TFMessage) -> None:
             for tr in msg.transforms:
@@ -95,6 +110,12 @@ def soak(minutes: float, busy: int, prio: int | None) -> dict:
                 # The body's up axis in the world: z component = cos(roll) cos(pitch).
                 up_z = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
                 state["last_tf"] = time.monotonic()
+                if not now_up(z, up_z):
+                    state["up_since"] = math.inf
+                elif state["fallen"]:
+                    state["up_since"] = min(state["up_since"], time.monotonic())
+                    if time.monotonic() - state["up_since"] > UP_TIME:
+                        state["fallen"] = False     # standing again after the reset
                 if (z < FALL_HEIGHT or up_z < math.cos(FALL_TILT)) and not state["fallen"]:
                     state["fallen"] = True
                     result["falls"] += 1
@@ -103,19 +124,28 @@ def soak(minutes: float, busy: int, prio: int | None) -> dict:
 
         def on_diag(msg: DiagnosticArray) -> None:
             for st in msg.status:
+                if st.name.startswith("hexapod_vmc"):
+                    node_name = st.name.rsplit("/", 1)[-1]
+                    for kv in st.values:
+                        if kv.key in ("older states skipped", "plans substituted"):
+                            result["degraded"][f"{node_name}: {kv.key}"] = int(kv.value)
                 if st.name.startswith("hexapod_sim"):
                     lvl = st.level if isinstance(st.level, int) else st.level[0]
                     result["levels"].add({0: "OK", 1: "WARN", 2: "ERROR"}.get(lvl, str(lvl)))
 
         node.create_subscription(TFMessage, "/tf", on_tf, 10)
+        torque_sub = node.create_subscription(
+            JointTorques, "/hexapod/joint_torques", lambda _: state.update(torques=True), 10)
         node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
         loops = []
         t0 = time.monotonic()
         rss0: dict[str, int] = {}
         try:
-            # Wait for the robot, then load the machine.
-            while time.monotonic() - t0 < 120 and state["last_tf"] == 0.0:
+            # Wait for the control loop (the controller's first torques), then load the
+            # machine.
+            while time.monotonic() - t0 < 180 and not (state["last_tf"] and state["torques"]):
                 rclpy.spin_once(node, timeout_sec=0.1)
+            node.destroy_subscription(torque_sub)   # 500 Hz: not for this process to read
             loops = busy_loops(busy)
             t0 = time.monotonic()
             end = t0 + 60.0 * minutes
@@ -129,8 +159,6 @@ def soak(minutes: float, busy: int, prio: int | None) -> dict:
                 if not rss0 and now - t0 > WARMUP:
                     rss0 = {n: rss_kib(p.pid) for n, p in procs.items()}
                 rclpy.spin_once(node, timeout_sec=0.02)
-                if state["fallen"] and now - t0 > (result["fall_times"][-1] + 3.0):
-                    state["fallen"] = False         # reset done; count the next fall anew
             rss1 = {n: rss_kib(p.pid) for n, p in procs.items()}
         finally:
             for p in loops:
@@ -147,8 +175,14 @@ def soak(minutes: float, busy: int, prio: int | None) -> dict:
             for f in logs.values():
                 f.close()
         text = (Path(tmp) / "sim.log").read_text()
+        if keep is not None:
+            keep.mkdir(parents=True, exist_ok=True)
+            for n in logs:
+                shutil.copy(Path(tmp) / f"{n}.log", keep / f"busy{busy}_{n}.log")
     m = re.search(r"ticks=(\d+), commands=\d+, rejected=\d+, late=(\d+), missing=(\d+)", text)
     ticks, late, missing = (int(g) for g in m.groups()) if m else (0, 0, 0)
+    gaps = re.search(r"longest_missing_run=(\d+), longest_tick_gap_ms=(\d+)", text)
+    result.update(gaps=[int(g) for g in gaps.groups()] if gaps else None)
     result.update(ticks=ticks, late=late, missing=missing,
                   rss_growth_kib={n: rss1[n] - rss0.get(n, rss1[n]) for n in rss1})
     return result
@@ -161,20 +195,26 @@ def main() -> None:
                         help="busy loops per run (one run per value)")
     parser.add_argument("--sched-priority", type=int, default=None,
                         help="every node's sched_priority (default: the nodes' own default)")
+    parser.add_argument("--sync-tolerance", type=float, default=0.01,
+                        help="the controller's sync_tolerance [s]")
+    parser.add_argument("--logs", type=Path, default=None,
+                        help="keep the nodes' logs in this folder")
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     sched = "nodes' default" if args.sched_priority is None else str(args.sched_priority)
     rows = []
     for busy in args.busy:
-        r = soak(args.minutes, busy, args.sched_priority)
+        r = soak(args.minutes, busy, args.sched_priority, args.logs, args.sync_tolerance)
         rows.append(r)
         n = max(r["ticks"], 1)
         rss = ", ".join(f"{k} {v / 1024:+.2f} MB" for k, v in r["rss_growth_kib"].items())
         print(f"{args.minutes:g} min realtime walking, {busy} busy loops, scheduling "
               f"{sched}: falls {r['falls']} {r['fall_times']}; ticks {r['ticks']}, late "
-              f"{100 * r['late'] / n:.2f} %, missing {100 * r['missing'] / n:.2f} %; "
-              f"diagnostics {sorted(r['levels'])}; RSS growth {rss}", flush=True)
+              f"{100 * r['late'] / n:.2f} %, missing {100 * r['missing'] / n:.2f} %; longest run "
+              f"without a new command / tick gap {r['gaps']} ticks / ms; "
+              f"diagnostics {sorted(r['levels'])}; RSS growth {rss}; degraded ticks "
+              f"{r['degraded']}", flush=True)
 
 
 if __name__ == "__main__":

@@ -104,3 +104,30 @@ def test_a_stray_older_state_within_the_window_does_not_reset_the_planner(planne
     assert node.last_ns == 2_002_000_000 and node.planner.machine.state == cycles_state
     node.plan(state(0.0), [True] * 6)            # a reset (beyond the window): taken
     assert node.last_ns == 0
+
+
+def test_a_planner_that_fell_behind_plans_the_newest_states(planner_node):
+    """Realtime: with BEHIND newer states complete, the oldest is skipped, not planned late.
+
+    Two waiting states (the most lockstep ever has: the simulator publishes the next state
+    only after the torques that need this plan) are both planned, in order.
+    """
+    from hexapod_vmc.nodes.gait_planner_node import BEHIND
+
+    node = planner_node
+    planned: list[int] = []
+    plan = node.plan
+    node.plan = lambda js, contact: (planned.append(js.header.stamp.nanosec), plan(js, contact))
+    for k in (2, 4):                                  # lockstep's worst case: two waiting
+        node.pending.put(k * 1_000_000, state(k * 1e-3))
+        node.contacts.put(k * 1_000_000, [True] * 6)
+    node._retry_pending()
+    assert planned == [2_000_000, 4_000_000] and node.skipped_states == 0
+    planned.clear()
+    for k in range(6, 16, 2):                         # five states came while it was busy
+        node.pending.put(k * 1_000_000, state(k * 1e-3))
+        node.contacts.put(k * 1_000_000, [True] * 6)
+    node._retry_pending()
+    assert BEHIND == 2
+    assert planned == [12_000_000, 14_000_000] and node.skipped_states == 3
+    assert node.last_ns == 14_000_000

@@ -11,7 +11,10 @@ Subscribes:
                           0.05 s before or 0.1 s after it is skipped with a warning; only
                           the clock going back resets the planner
 Publishes:
-  /hexapod/gait_command   hexapod_msgs/GaitCommand   one per state, same stamp
+  /hexapod/gait_command   hexapod_msgs/GaitCommand   one per state, same stamp; a planner
+                          that has fallen behind (realtime, BEHIND newer states complete)
+                          plans the newest and skips the older ones (counted on
+                          /diagnostics, "older states skipped")
 
 Command timing: a WalkCommand with a non-zero header.stamp takes effect at that
 simulation time (commands may be sent ahead; scenario playback uses this to be
@@ -76,6 +79,12 @@ class ScheduleParams:
                             doc="most commands waiting for their time; more are refused")
 
 
+#: Realtime: with this many newer complete states waiting, the oldest is not planned (the
+#: planner fell behind; its plan would come too late). In lockstep at most two states wait
+#: (the simulator publishes the next state only after the torques that need this plan).
+BEHIND = 2
+
+
 class GaitPlannerNode(Node):
     def __init__(self) -> None:
         super().__init__("gait_planner")
@@ -116,8 +125,9 @@ class GaitPlannerNode(Node):
         self.time_base = self.gate.time_base
         # What it could not use, counted on /diagnostics (hexapod_common.ros.diagnostics).
         self.limited = 0
-        self.skipped = SkippedMessages(self, "hexapod_vmc",
-                                       extra=lambda: {"commands limited": self.limited})
+        self.skipped_states = 0
+        self.skipped = SkippedMessages(self, "hexapod_vmc", extra=lambda: {
+            "commands limited": self.limited, "older states skipped": self.skipped_states})
         self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
         self.seq = 0
@@ -243,6 +253,14 @@ class GaitPlannerNode(Node):
         """
         while self.pending:
             ns = min(self.pending)
+            if len(self.pending) > BEHIND and self._complete(ns) and sum(
+                    1 for k in self.pending if k > ns and self._complete(k)) >= BEHIND:
+                # BEHIND newer states are complete: the planner has fallen behind (realtime,
+                # a busy machine); plan the newest instead of this one, whose plan would come
+                # too late. Never in lockstep, where at most two states wait.
+                self.pending.pop(ns)
+                self.skipped_states += 1
+                continue
             if self._complete(ns):
                 contact = self.contacts[ns]
             elif any(k > ns and k in self.contacts for k in self.pending):
