@@ -218,6 +218,8 @@ class SimulatorNode(Node):
                            watchdog_ticks=0, rejected_pushes=0, divergences=0,
                            longest_missing_run=0, longest_tick_gap_ms=0)
         self.missing_run = 0                        # realtime: ticks since the last command
+        # Cheaper than rclpy's throttle (which inspects the caller's frame on every call).
+        self.gap_warned = KeyedThrottle(1.0)
         self.last_tick_wall = -math.inf             # realtime: wall time of the last tick
         self.last_divergence_wall = -math.inf
         self.tick_history: deque[tuple[float, int, int]] = deque()    # (wall, ticks, bad)
@@ -403,17 +405,17 @@ class SimulatorNode(Node):
         if self.last_tick_wall > -math.inf and now - self.last_tick_wall > GAP_WARN * period:
             gap_ms = round(1e3 * (now - self.last_tick_wall))
             self.counts["longest_tick_gap_ms"] = max(self.counts["longest_tick_gap_ms"], gap_ms)
-            self.get_logger().warning(f"simulator tick {gap_ms} ms after the previous one "
-                                      f"(period {1e3 * period:g} ms) at t = "
-                                      f"{self.sim.data.time:.3f} s", throttle_duration_sec=1.0)
+            if self.gap_warned.ready("tick"):
+                self.get_logger().warning(f"simulator tick {gap_ms} ms after the previous one "
+                                          f"(period {1e3 * period:g} ms) at t = "
+                                          f"{self.sim.data.time:.3f} s")
         self.last_tick_wall = now
         if self.latest_cmd is None or self.cmd_since_tick:
-            if self.missing_run >= GAP_WARN:
+            if self.missing_run >= GAP_WARN and self.gap_warned.ready("command"):
                 self.get_logger().warning(
                     f"no new torque command for {self.missing_run} ticks "
                     f"({1e3 * self.missing_run * period:g} ms) before t = "
-                    f"{self.sim.data.time:.3f} s: the last one was applied meanwhile",
-                    throttle_duration_sec=1.0)
+                    f"{self.sim.data.time:.3f} s: the last one was applied meanwhile")
             self.missing_run = 0
         else:
             self.missing_run += 1

@@ -146,6 +146,7 @@ class ControllerNode(Node):
             "ticks": self.ticks, "plans substituted": self.plan_substitutes,
             "older states skipped": self.skipped_states})
         self.gait_warned = KeyedThrottle(1.0)
+        self.tick_warned = KeyedThrottle(2.0)       # per-tick conditions, each once in 2 s
         self.answered_ns = -1
         self.get_logger().info("controller ready")
 
@@ -262,9 +263,10 @@ class ControllerNode(Node):
             gait = self.gaits.latest_within(ns, self.gaits.keep_ns)
             if gait is not None:
                 self.plan_substitutes += 1
-                self.get_logger().warning(
-                    f"no plan for the state before t = {ns * 1e-9:.3f} s; used the newest "
-                    f"one ({self.plan_substitutes} so far)", throttle_duration_sec=2.0)
+                if self.tick_warned.ready("substitute"):
+                    self.get_logger().warning(
+                        f"no plan for the state before t = {ns * 1e-9:.3f} s; used the "
+                        f"newest one ({self.plan_substitutes} so far)")
         if gait is None or od is None:
             return
         pendulum = (float("nan"), float("nan"))
@@ -300,12 +302,15 @@ class ControllerNode(Node):
             self.pub_state.publish(output_to_vmc_state(out, plan, js.header.stamp,
                                                        self.leg_names))
         self.ticks += 1
-        if out.saturated.any():
+        # Per-tick conditions: checked against a KeyedThrottle first, because a throttled
+        # rclpy log call costs ~0.2-0.4 ms even when it logs nothing (it inspects the
+        # caller's frame), a fifth of the control period, on most walking ticks.
+        if out.saturated.any() and self.tick_warned.ready("saturated"):
             self.get_logger().warning(f"torque limit reached on {int(out.saturated.sum())} "
-                                      "joints", throttle_duration_sec=2.0)
-        if not out.admissible:
+                                      "joints")
+        if not out.admissible and self.tick_warned.ready("admissible"):
             self.get_logger().warning("body wrench not admissible for the stance legs "
-                                      f"(fallback={out.fallback})", throttle_duration_sec=2.0)
+                                      f"(fallback={out.fallback})")
 
     def on_parameters(self, params) -> SetParametersResult:
         try:
