@@ -47,13 +47,29 @@ def run(out: Path, *flags: str) -> list:
     return json.loads((out / "odom.json").read_text())
 
 
+def by_stamp(odom: list) -> dict:
+    """Key the odometry by stamp; a lockstep re-send of a waiting state must repeat it exactly.
+
+    The simulator re-sends the state it waits on every ``republish_period`` (50 ms) when
+    no command for it came (documented, for late subscribers): a controller slower than
+    that once, at start-up or on a loaded machine, adds a copy to the driver's record
+    (CI saw one at t = 0 in one run and at 1.96 s in the other, the walks identical).
+    """
+    out: dict = {}
+    for entry in odom:
+        stamp = entry[0]
+        assert out.setdefault(stamp, entry) == entry, (out[stamp], entry)
+    return out
+
+
 @pytest.mark.skipif(netns_available() is not None, reason=str(netns_available()))
 def test_nodes_in_separate_network_namespaces_walk_as_on_one_host(tmp_path):
-    one_host = run(tmp_path / "one_host")
-    separate = run(tmp_path / "netns", "--netns")
+    one_host = by_stamp(run(tmp_path / "one_host"))
+    separate = by_stamp(run(tmp_path / "netns", "--netns"))
     # Every control tick's odometry arrived (500 Hz), and it is the same walk to the bit.
     assert len(separate) == len(one_host) >= int(DURATION * 500) - 1
     assert separate == one_host
+    separate = list(separate.values())
     assert separate[-1][1] - separate[0][1] >= 0.5          # walked forward, > 0.5 m
     assert 0.12 <= separate[-1][3] <= 0.18                  # standing tall
     # The traffic crossed the links: each node sent and received over its veth (the
