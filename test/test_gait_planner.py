@@ -118,3 +118,49 @@ def test_silence_stops_the_robot():
 def test_bad_gait_params_are_refused_by_name():
     with pytest.raises(ValueError, match="parameter 'step_height' = -0.01 is outside"):
         GaitPlanner(CFG, GaitParams(step_height=-0.01))
+
+
+def test_the_swing_path_is_the_minimum_jerk_segment_to_its_goal():
+    """One call of swing_path_kernel is the quintic with the given ends, evaluated at dt.
+
+    Reference: the quintic solved for independently (numpy, the 6 x 6 boundary system at
+    0 and T: position, velocity, acceleration); then, re-planned tick after tick as the
+    planner does, the path arrives at the goal moving at the goal's rate.
+    """
+    from hexapod_vmc.core.gait_planner import swing_path_kernel
+
+    rng = np.random.default_rng(7)
+    legs = np.array([0, 3, 5])
+    target, goal = rng.uniform(-0.1, 0.1, (6, 3)), rng.uniform(-0.1, 0.1, (6, 3))
+    rate, accel, goal_rate = (rng.uniform(-1, 1, (6, 2)), rng.uniform(-5, 5, (6, 2)),
+                              rng.uniform(-1, 1, (6, 2)))
+    T, dt = 0.15, 0.002
+
+    def rows(t):
+        return [[t ** k for k in range(6)],
+                [k * t ** (k - 1) if k else 0.0 for k in range(6)],
+                [k * (k - 1) * t ** (k - 2) if k > 1 else 0.0 for k in range(6)]]
+
+    A = np.array(rows(0.0) + rows(T))
+    expect = {}
+    for leg in legs:
+        for c in range(2):
+            coef = np.linalg.solve(A, [target[leg, c], rate[leg, c], accel[leg, c],
+                                       goal[leg, c], goal_rate[leg, c], 0.0])
+            expect[leg, c] = np.array(rows(dt)) @ coef
+    t0, r0, a0 = target.copy(), rate.copy(), accel.copy()
+    swing_path_kernel(legs, target, rate, accel, goal, goal_rate, dt, T)
+    for (leg, c), (p, v, a) in expect.items():
+        assert (target[leg, c], rate[leg, c], accel[leg, c]) == pytest.approx((p, v, a),
+                                                                              rel=1e-9, abs=1e-9)
+    untouched = [i for i in range(6) if i not in legs]
+    np.testing.assert_array_equal(target[untouched], t0[untouched])
+    np.testing.assert_array_equal(rate[untouched], r0[untouched])
+    np.testing.assert_array_equal(accel[untouched], a0[untouched])
+    # Re-planned every tick while the goal moves at its rate, as in a swing.
+    for k in range(1, int(round(T / dt)) + 1):
+        goal[:, :2] += goal_rate * dt
+        swing_path_kernel(legs, target, rate, accel, goal, goal_rate, dt, T - k * dt)
+    np.testing.assert_allclose(target[legs, :2], goal[legs, :2], atol=1e-9)
+    np.testing.assert_allclose(rate[legs], goal_rate[legs], atol=1e-9)
+

@@ -74,16 +74,36 @@ def test_walks_fast_on_low_friction(runs, name, speed):
 
 
 def test_feet_land_slower_over_the_ground(runs):
-    """Touchdowns measured from MuJoCo, about 3 per step; slower with the landing damper.
+    """Touchdowns measured from MuJoCo, about 3 per step; slower with the careful landing.
 
     Median speed over the ground at touchdown at top speed < 0.3 m/s (0.55 without the
-    landing damper and hand-over), and in Fig. 6-2 its 90th percentile < 1 m/s (1.55
-    without; the median stays at 0.37). Issue 12's 0.05 m/s is not reached.
+    landing damper and hand-over; the careful landing has faded out there), and in Fig. 6-2
+    (0.36 m/s, the careful landing at 70 %) the median < 0.2 m/s (0.375 with the thesis'
+    swing targets) and the 90th percentile < 1 m/s. Issue 12's 0.05 m/s is not reached in
+    either.
     """
     fig = runs["fig6_2_straight_steps"]
     assert fig["slip"]["count"] >= 3 * 0.9 * fig["metrics"]["gait_cycles"] * (10.5 / 12.0)
+    assert fig["slip"]["median"] < 0.2, fig["slip"]
     assert fig["slip"]["p90"] < 1.0, fig["slip"]
     assert runs["top_speed"]["slip"]["median"] < 0.3, runs["top_speed"]["slip"]
+
+
+SLOW = [n for n in THESIS_SCENARIOS if n.startswith(("fig6_1", "fig6_3", "fig6_5", "fig6_6",
+                                                     "tracking"))]
+
+
+@pytest.mark.parametrize("name", SLOW)
+def test_at_the_thesis_walking_speed_feet_land_almost_at_rest(runs, name):
+    """0.2 m/s scenarios: touchdown speed over the ground median <= 0.07, p90 <= 0.12 m/s.
+
+    The swing path ends moving with the ground, comes down near its end, descends at 0.5
+    m/s in Down and is damped over the ground at 10 N*s/m along x, y (the careful landing,
+    in full below 0.3 m/s). With the thesis' targets these medians were 0.24-0.41 m/s.
+    """
+    slip = runs[name]["slip"]
+    assert not runs[name]["metrics"]["fell"]
+    assert slip["median"] <= 0.07 and slip["p90"] <= 0.12, slip
 
 
 def walk_with_lead(args: tuple[str, float]) -> tuple[bool, float]:

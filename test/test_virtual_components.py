@@ -247,7 +247,7 @@ def reference_tick(ctl, meas, plan, wrench_B):
 
     Independent numpy torques for a tick whose applied wrench is ``wrench_B``: each tripod's share
     by the general partitioned solver (A.11-A.18), tau = J_st^T F for stance legs and J_v^T of eq.
-    5.2 (Composite.force) for swing legs (landing feet: their damper b_land on the velocity over
+    5.2 (Composite.force) for swing legs (landing feet: their landing damper on the velocity over
     the ground), clipped.
     """
     p = KIN.foot_positions(meas.q)
@@ -261,10 +261,15 @@ def reference_tick(ctl, meas, plan, wrench_B):
     pdot = np.einsum("mij,mj->mi", jv, meas.qd)
     f_swing = ctl.swing.component.force(p, pdot, plan.p_des_B, np.zeros_like(pdot))
     if plan.landing is not None:
-        # Landing feet: the damper b_land on the foot's velocity over the ground.
+        # Landing feet: the damper on the foot's velocity over the ground, b_land along z and
+        # along x, y b_land_xy up to careful_landing_start of desired body speed, b_land
+        # from careful_landing_end, linear between.
+        g = ctl.swing.gains
         over_ground = pdot + meas.v_B + np.cross(meas.w_B, p)
-        landing_f = (ctl.swing.gains.k_leg * (plan.p_des_B - p)
-                     - ctl.swing.gains.b_land * over_ground)
+        speed = np.hypot(*plan.v_xy)
+        share = np.interp(speed, [g.careful_landing_start, g.careful_landing_end], [1.0, 0.0])
+        b = np.array([g.b_land + share * (g.b_land_xy - g.b_land)] * 2 + [g.b_land])
+        landing_f = g.k_leg * (plan.p_des_B - p) - b * over_ground
         f_swing = np.where(np.asarray(plan.landing)[:, None], landing_f, f_swing)
     tau = np.where(np.asarray(plan.stance)[:, None], KIN.stance_torques(meas.q, F),
                    np.einsum("mij,mi->mj", jv, f_swing))

@@ -28,6 +28,14 @@ the foot targets move with the ground and the feet are ``landing`` (the swing co
 damper acts on their velocity over the ground), so they slow down over it before they
 touch; a foot that is down is handed to the stance controller at once (its tripod has no
 load share yet). The lift threshold is ``lift_fraction * D``.
+
+Swing path (``swing_path``, not in the thesis): instead of jumping to the mirror place,
+the swing targets follow a minimum-jerk path there (swing_path_kernel), from rest to
+moving with the ground at the predicted end of the swing, faded into the thesis' target
+between ``swing_path_start`` and ``swing_path_end`` of the feet's mean speed. Careful
+landing, in full up to ``careful_landing_start`` of desired body speed and faded out by
+``careful_landing_end``: the path comes down to ``landing_height`` of the step height
+near its end and the Down target descends at most ``landing_speed``.
 """
 
 from __future__ import annotations
@@ -90,6 +98,34 @@ class GaitParams:
     touchdown_lead: float = param(0.07, "s", 0.0, 1.0,
                                   doc="put the swing tripod down this early, so the "
                                       "Down state and the load transfer fit in the stride")
+    swing_path: bool = param(True, "-",
+                             doc="swing feet follow a minimum-jerk path to their touchdown "
+                                 "place, from rest to moving with the ground (up to "
+                                 "swing_path_end), with a careful landing (path_lead, "
+                                 "landing_height, landing_speed) below "
+                                 "careful_landing_end; false: the target jumps there "
+                                 "(thesis eq. 5.2)")
+    swing_path_start: float = param(0.5, "m/s", 0.0, 3.0,
+                                    doc="feet's mean speed (relative to the body) above "
+                                        "which the swing path fades into the thesis' target")
+    swing_path_end: float = param(0.7, "m/s", 0.0, 3.0,
+                                  doc="feet's mean speed from which the thesis' target holds")
+    path_lead: float = param(0.02, "s", 0.0, 1.0,
+                             doc="the swing target leads the path by this times the path's "
+                                 "velocity (feed-forward for the foot spring's lag; "
+                                 "swing.b_leg / swing.k_leg)")
+    landing_height: float = param(0.5, "-", 0.0, 1.0,
+                                  doc="the swing path comes down to this fraction of "
+                                      "step_height over the last 40 % of the swing")
+    landing_speed: float = param(0.5, "m/s", 0.0, 10.0,
+                                 doc="Down: the foot target descends at most this fast "
+                                     "(0: it jumps to down_depth, the thesis)")
+    careful_landing_start: float = param(0.3, "m/s", 0.0, 3.0,
+                                         doc="walking speed above which the careful "
+                                             "landing fades out (also swing.b_land_xy)")
+    careful_landing_end: float = param(0.5, "m/s", 0.0, 3.0,
+                                       doc="walking speed from which the thesis' landing "
+                                           "holds")
     lift_fraction: float = param(0.5, "-", 0.0, 1.0,
                                  doc="lift threshold as a fraction of the down threshold")
     max_foot_offset: float = param(0.07, "m", 0.0, 0.2,
@@ -223,6 +259,46 @@ def lag_kernel(feet_B, p_nom, vx, vy, w, tripods, foot_vel, dirs, lags,
     return mean_speed
 
 
+def careful_landing(speed: float, start: float, end: float) -> float:
+    """Share of the careful landing at a walking speed [m/s]: 1 up to start, 0 from end."""
+    if speed <= start:
+        return 1.0
+    if speed >= end:
+        return 0.0
+    return (end - speed) / (end - start)
+
+
+@kernel
+def swing_path_kernel(legs, target, rate, accel, goal, goal_rate, dt, remaining
+                      ):  # pragma: no cover - compiled
+    """Advance the swing feet's path points by ``dt`` toward ``goal`` (x and y, in {B}).
+
+    For each leg, the minimum-jerk (quintic) segment from its path point ``target`` (m, 3)
+    [m], moving at ``rate`` (m, 2) [m/s] with ``accel`` (m, 2) [m/s^2], to ``goal`` (m, 3)
+    moving at ``goal_rate`` (m, 2) with no acceleration, ``remaining`` [s] from now, is
+    evaluated at ``dt`` [s]; target, rate and accel are updated in place. Re-planned every
+    tick, the path reaches the goal at its rate when the time runs out; with
+    ``remaining <= dt`` it is there at once.
+    """
+    T = remaining
+    for leg in legs:
+        for c in range(2):
+            p0, v0, a0 = target[leg, c], rate[leg, c], accel[leg, c]
+            p1, v1 = goal[leg, c], goal_rate[leg, c]
+            if T <= dt:
+                target[leg, c], rate[leg, c], accel[leg, c] = p1, v1, 0.0
+                continue
+            d = p1 - p0
+            c3 = (20.0 * d - (8.0 * v1 + 12.0 * v0) * T - 3.0 * a0 * T * T) / (2.0 * T ** 3)
+            c4 = (-30.0 * d + (14.0 * v1 + 16.0 * v0) * T + 3.0 * a0 * T * T) / (2.0 * T ** 4)
+            c5 = (12.0 * d - 6.0 * (v1 + v0) * T - a0 * T * T) / (2.0 * T ** 5)
+            t = dt
+            target[leg, c] = (p0 + v0 * t + 0.5 * a0 * t * t + c3 * t ** 3 + c4 * t ** 4
+                              + c5 * t ** 5)
+            rate[leg, c] = v0 + a0 * t + 3.0 * c3 * t * t + 4.0 * c4 * t ** 3 + 5.0 * c5 * t ** 4
+            accel[leg, c] = a0 + 6.0 * c3 * t + 12.0 * c4 * t * t + 20.0 * c5 * t ** 3
+
+
 @kernel
 def swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height,
                          p_des):  # pragma: no cover - compiled
@@ -267,6 +343,10 @@ class GaitPlanner:
         self.last_time: float | None = None
         self.liftoff_B = self.p_nom.copy()
         self.down_B = self.p_nom.copy()
+        self.path_B = self.p_nom.copy()         # swing path points [m] in {B} (swing_path)
+        self.path_rate = np.zeros((6, 2))       # their velocities [m/s]
+        self.path_accel = np.zeros((6, 2))      # and accelerations [m/s^2]
+        self.landing_start_height = 0.0         # Down: where the descent starts [m]
         self.plan_time: float | None = None
 
     def set_params(self, params: GaitParams) -> None:
@@ -331,6 +411,40 @@ class GaitPlanner:
         speed = max(0.0, min(tr.max_speed, tr.k_speed * (distance - tr.follow_distance)))
         self.set_command(speed, 0.0, tr.k_turn * bearing, meas.time)
 
+    def _swing_path(self, idx, p_des, dirs, foot_vel, support_lag, down, lead, mean_speed,
+                    care, t, dt, entered) -> None:
+        """Swing targets on the path (swing_path): x, y along it, z coming down near its end.
+
+        The path starts where Lift held the feet, at rest, and ends at the place the thesis'
+        mirror rule gives at touchdown (``p_nom - dirs * (down + lead)``: the support's lag
+        then equals the down threshold) moving with the ground (foot_vel). The swing is
+        predicted to end when the support's lag, growing at about the feet's mean speed,
+        reaches ``down`` (or at the swing timeout).
+        """
+        p = self.params
+        if entered:
+            self.path_B[idx, :2] = self.liftoff_B[idx, :2]
+            self.path_rate[idx] = 0.0
+            self.path_accel[idx] = 0.0
+        elapsed = t - self.machine.entered
+        remaining = self.machine.swing_timeout - elapsed
+        if mean_speed > 1e-9:
+            remaining = min(remaining, (down - support_lag) / mean_speed)
+        goal = self.p_nom.copy()
+        swing_targets_kernel(idx, self.p_nom, dirs, down + lead, p.max_foot_offset,
+                             p.step_height, goal)
+        swing_path_kernel(idx, self.path_B, self.path_rate, self.path_accel, goal, foot_vel,
+                          dt, remaining)
+        # Faded out with the feet's speed: at 0.62 m/s and 1.5 rad/s, or 0.8 m/s on friction
+        # 0.6 with the thesis' distribution, the robot fell on the path alone.
+        share = careful_landing(mean_speed, p.swing_path_start, p.swing_path_end)
+        p_des[idx, :2] = share * self.path_B[idx, :2] + (1.0 - share) * p_des[idx, :2]
+        # Over the last 40 % of the predicted swing the path comes down to landing_height.
+        phase = elapsed / max(elapsed + max(remaining, 0.0), 1e-9)
+        low = 1.0 - care * (1.0 - p.landing_height)
+        frac = 1.0 if phase < 0.6 else 1.0 - (1.0 - low) * min(1.0, (phase - 0.6) / 0.4)
+        p_des[idx, 2] = self.p_nom[idx, 2] + p.step_height * frac
+
     def update(self, meas: Measurement) -> GaitPlan:
         """One planning tick."""
         p = self.params
@@ -369,6 +483,8 @@ class GaitPlanner:
             self.liftoff_B = feet_B.copy()
         dt = 0.0 if self.plan_time is None else t - self.plan_time
         self.plan_time = t
+        care = careful_landing(float(np.hypot(*self.v_xy)), p.careful_landing_start,
+                               p.careful_landing_end)
         # Desired foot positions: nominal for stance legs, pod-driven for swing legs.
         p_des = self.p_nom.copy()
         stance = np.ones(6, dtype=bool)
@@ -386,7 +502,13 @@ class GaitPlanner:
                 # touchdown (its lag now plus the lead).
                 swing_targets_kernel(idx, self.p_nom, dirs, lags[support] + lead,
                                      p.max_foot_offset, p.step_height, p_des)
+                if p.swing_path:
+                    self._swing_path(idx, p_des, dirs, foot_vel, lags[support], down, lead,
+                                     mean_speed, care, t, dt, state != previous)
                 self.down_B = p_des.copy()
+                self.landing_start_height = float(p_des[idx[0], 2] - self.p_nom[idx[0], 2])
+                if p.swing_path:
+                    p_des[idx, :2] += care * p.path_lead * self.path_rate[idx]
             else:
                 # Down: the target moves with the ground (backward relative to the body)
                 # and the feet's dampers act on their velocity over it (landing), so the
@@ -397,6 +519,11 @@ class GaitPlanner:
                     self.down_B[idx, :2] += foot_vel[idx] * dt
                 p_des[idx, :2] = self.down_B[idx, :2]
                 p_des[idx, 2] = self.p_nom[idx, 2] - p.down_depth
+                if p.swing_path and care > 0 and p.landing_speed > 0:
+                    # Careful landing: from the swing's end, at most landing_speed / care.
+                    descent = p.landing_speed / care * (t - self.machine.entered)
+                    p_des[idx, 2] = np.maximum(
+                        p_des[idx, 2], self.p_nom[idx, 2] + self.landing_start_height - descent)
                 landing[idx] = True
                 # A foot that is down is handed to the stance distribution at once: its
                 # tripod has no load share until double support, so it carries nothing

@@ -25,6 +25,16 @@ class SwingGains:
     b_leg: float = param(6.0, "N*s/m", 0.0, 1e4, doc="swing foot damper b_leg")
     b_land: float = param(2.0, "N*s/m", 0.0, 1e4,
                           doc="damper of a landing swing foot, on its velocity over the ground")
+    b_land_xy: float = param(10.0, "N*s/m", 0.0, 1e4,
+                             doc="the same damper along x and y when walking at most "
+                                 "careful_landing_start; it fades to b_land at "
+                                 "careful_landing_end")
+    careful_landing_start: float = param(0.3, "m/s", 0.0, 3.0,
+                                         doc="desired body speed above which b_land_xy fades "
+                                             "(as the gait planner's parameter)")
+    careful_landing_end: float = param(0.5, "m/s", 0.0, 3.0,
+                                       doc="desired body speed from which b_land holds "
+                                           "along x and y too")
 
 
 @kernel
@@ -69,5 +79,23 @@ class SwingController:
         self.component = foot_components(gains.k_leg, gains.b_leg)
         #: (stiffness, damping, bias), each (3,), of the eq. 5.2 component.
         self.linear_terms = self.component.linear_terms()
-        #: (3,) damping of a landing foot (on its velocity over the ground).
+        #: (3,) damping of a landing foot (on its velocity over the ground), set for the
+        #: tick's desired body speed by set_landing_speed; the control tick reads it.
         self.landing_damping = np.full(3, float(gains.b_land))
+        self.set_landing_speed(0.0)
+
+    def set_landing_speed(self, speed: float) -> None:
+        """Set the landing damper for a desired body speed [m/s], in place.
+
+        x and y: b_land_xy up to careful_landing_start, b_land from careful_landing_end,
+        linear between; z: b_land.
+        """
+        g = self.gains
+        if speed <= g.careful_landing_start:
+            share = 1.0
+        elif speed >= g.careful_landing_end:
+            share = 0.0
+        else:
+            share = (g.careful_landing_end - speed) / (g.careful_landing_end
+                                                        - g.careful_landing_start)
+        self.landing_damping[:2] = g.b_land + share * (g.b_land_xy - g.b_land)

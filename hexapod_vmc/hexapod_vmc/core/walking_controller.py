@@ -370,6 +370,8 @@ class WalkingController:
         stance = np.asarray(plan.stance, dtype=bool)
         ground = (np.zeros(m, bool) if plan.landing is None
                   else np.asarray(plan.landing, dtype=bool) & ~stance)
+        if ground.any():        # the landing damper for the desired speed (in the constants)
+            self.swing.set_landing_speed(math.hypot(float(plan.v_xy[0]), float(plan.v_xy[1])))
         theta, theta_rate = meas.pendulum
         args = (np.asarray(meas.q, dtype=float).reshape(-1, 3),
                 np.asarray(meas.qd, dtype=float).reshape(-1, 3),
