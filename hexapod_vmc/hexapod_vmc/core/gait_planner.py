@@ -53,6 +53,7 @@ from hexapod_common.robot_config import RobotConfig
 
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
+from .swing_controller import careful_landing
 
 
 def envelope_speed_limit(p: GaitParams, heading: float, turn_rate: float) -> float:
@@ -257,15 +258,6 @@ def lag_kernel(feet_B, p_nom, vx, vy, w, tripods, foot_vel, dirs, lags,
                 pods[t, c] += feet_B[leg, c] / tripods.shape[1]
         lags[t] = lag / tripods.shape[1]
     return mean_speed
-
-
-def careful_landing(speed: float, start: float, end: float) -> float:
-    """Share of the careful landing at a walking speed [m/s]: 1 up to start, 0 from end."""
-    if speed <= start:
-        return 1.0
-    if speed >= end:
-        return 0.0
-    return (end - speed) / (end - start)
 
 
 @kernel

@@ -17,6 +17,19 @@ from hexapod_common.params import param, validate
 from .virtual_components import foot_components
 
 
+def careful_landing(speed: float, start: float, end: float) -> float:
+    """Share of the careful landing at a speed [m/s]: 1 up to start, 0 from end, linear between.
+
+    The gait planner's swing path and careful landing and this module's landing damper
+    fade with it.
+    """
+    if speed <= start:
+        return 1.0
+    if speed >= end:
+        return 0.0
+    return (end - speed) / (end - start)
+
+
 @dataclass(frozen=True)
 class SwingGains:
     """Foot virtual components of eq. 5.2."""
@@ -91,11 +104,5 @@ class SwingController:
         linear between; z: b_land.
         """
         g = self.gains
-        if speed <= g.careful_landing_start:
-            share = 1.0
-        elif speed >= g.careful_landing_end:
-            share = 0.0
-        else:
-            share = (g.careful_landing_end - speed) / (g.careful_landing_end
-                                                        - g.careful_landing_start)
+        share = careful_landing(speed, g.careful_landing_start, g.careful_landing_end)
         self.landing_damping[:2] = g.b_land + share * (g.b_land_xy - g.b_land)
