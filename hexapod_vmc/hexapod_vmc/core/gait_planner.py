@@ -338,7 +338,6 @@ class GaitPlanner:
         self.path_B = self.p_nom.copy()         # swing path points [m] in {B} (swing_path)
         self.path_rate = np.zeros((6, 2))       # their velocities [m/s]
         self.path_accel = np.zeros((6, 2))      # and accelerations [m/s^2]
-        self.landing_start_height = 0.0         # Down: where the descent starts [m]
         self.plan_time: float | None = None
 
     def set_params(self, params: GaitParams) -> None:
@@ -498,7 +497,6 @@ class GaitPlanner:
                     self._swing_path(idx, p_des, dirs, foot_vel, lags[support], down, lead,
                                      mean_speed, care, t, dt, state != previous)
                 self.down_B = p_des.copy()
-                self.landing_start_height = float(p_des[idx[0], 2] - self.p_nom[idx[0], 2])
                 if p.swing_path:
                     p_des[idx, :2] += care * p.path_lead * self.path_rate[idx]
             else:
@@ -512,10 +510,10 @@ class GaitPlanner:
                 p_des[idx, :2] = self.down_B[idx, :2]
                 p_des[idx, 2] = self.p_nom[idx, 2] - p.down_depth
                 if p.swing_path and care > 0 and p.landing_speed > 0:
-                    # Careful landing: from the swing's end, at most landing_speed / care.
+                    # Careful landing: from the swing's end height (down_B), at most
+                    # landing_speed / care.
                     descent = p.landing_speed / care * (t - self.machine.entered)
-                    p_des[idx, 2] = np.maximum(
-                        p_des[idx, 2], self.p_nom[idx, 2] + self.landing_start_height - descent)
+                    p_des[idx, 2] = np.maximum(p_des[idx, 2], self.down_B[idx, 2] - descent)
                 landing[idx] = True
                 # A foot that is down is handed to the stance distribution at once: its
                 # tripod has no load share until double support, so it carries nothing
