@@ -1,5 +1,6 @@
 # Controller node parameters (ros2 run hexapod_vmc controller --ros-args --params-file config/controller.yaml).
-# Gains of thesis eq. 5.1 (StanceGains, under stance.*), eq. 5.2 (SwingGains, under swing.*), the
+# Gains of thesis eq. 5.1 (StanceGains, under stance.*), eq. 5.2 (SwingGains, under swing.*), the heading
+# hold and path spring (HoldGains, under hold.*; not in the thesis), the
 # pendulum balancing of eq. 6.1 (BalanceParams, under balance.*; LQR weights, gains computed) and
 # the force distribution (DistributionParams, under distribution.*);
 # test/test_config_files.py checks them.
@@ -25,6 +26,10 @@
     swing.b_land_xy: 10.0   # the same damper along x and y when walking at most careful_landing_start; it fades to b_land at careful_landing_end [N*s/m, range [0.0, 10000.0]]
     swing.careful_landing_start: 0.3   # desired body speed above which b_land_xy fades (as the gait planner's parameter) [m/s, range [0.0, 3.0]]
     swing.careful_landing_end: 0.5   # desired body speed from which b_land holds along x and y too [m/s, range [0.0, 3.0]]
+    hold.k_heading: 20.0   # yaw spring toward the integrated heading set point (0: none, the thesis) [N*m/rad, range [0.0, 10000.0]]
+    hold.max_heading_error: 0.25   # the heading set point stays this close to the body's yaw [rad, range [0.0, 3.0]]
+    hold.k_path: 300.0   # horizontal spring toward the set point moving with the desired velocity (0: none, the thesis) [N/m, range [0.0, 100000.0]]
+    hold.max_path_error: 0.04   # the path set point stays this close to the body [m, range [0.0, 1.0]]
     distribution.method: "qp"   # qp: the thesis' tripod solution where it is admissible, else the closest admissible forces over all feet in contact; thesis: the tripod solution with the unilateral scale [-]
     distribution.friction_coefficient: 1.0   # friction coefficient mu of the feet on the ground (default: the simulator's; the scenarios pass theirs) [-, range [0.01, 5.0]]
     distribution.friction_margin: 0.2   # feet are asked for at most (1 - margin) mu [-, range [0.0, 0.95]]

@@ -14,11 +14,13 @@
     pendulum_length: 0.3       # [m] (thesis: 30 cm)
     pendulum_mass: 0.18        # [kg] (thesis: 0.18 kg)
     pendulum_initial_angle: 0.0  # [rad] about body y
-    target_path: none          # none, static, circle or line
-    target_center: [1.0, 0.0]  # circle centre or line start (x, y) in the world [m]
-    target_radius: 0.5         # [m]
+    target_path: none          # none, static, circle, line, figure_eight or stop_go
+    target_center: [1.0, 0.0]  # circle or figure-eight centre, or line start (x, y) in the world [m]
+    target_radius: 0.5         # circle or figure-eight radius [m]
     target_speed: 0.1          # [m/s] along the path
-    target_heading: 0.0        # direction of a line path [rad]
+    target_heading: 0.0        # direction of a line or stop_go path [rad]
+    target_move_time: 4.0      # stop_go: how long the target moves each time [s]
+    target_stop_time: 3.0      # stop_go: how long it then stands [s]
     target_height: 0.15        # [m]
     runaway_speed: 300.0       # a joint or body rate above this counts as diverged physics [rad/s or m/s, range [1, 1e9]]; walking stays below 50
     terrain_boxes: []          # boxes (x, y, z, half_x, half_y, half_z) [m], flat list; empty = flat

@@ -81,6 +81,12 @@ def write(tmp_path, text: str) -> Path:
     ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n"
      "  pushes: [{t: 9, force: [0, 20, 0], duration: 0.1}]\n",
      r"'options.pushes\[0\].t': 9.0 s is not before the end"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n"
+     "  pushes: [{t: 1, force: [0, 20, 0], duration: 0.1, walk_state: 7}]\n",
+     r"'options.pushes\[0\].walk_state': must be <= 6.0, got 7.0"),
+    ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n"
+     "  pushes: [{t: 1, force: [0, 20, 0], duration: 0.1, walk_state: 2.5}]\n",
+     r"'options.pushes\[0\].walk_state': 2.5 is not a walk state number"),
 ])
 def test_bad_scenario_names_line_and_key(tmp_path, text, message):
     with pytest.raises(ScenarioError, match=message):
@@ -163,3 +169,17 @@ timeline:
     assert tl.command(2.0) == (pytest.approx(0.2), 0.0, 0.75)
     assert tl.command(6.0) == (pytest.approx(0.4), 0.0, 0.75)
     assert not tl.is_constant(1)
+
+
+def test_a_push_at_a_gait_phase_is_refused_by_the_ros_backend(tmp_path):
+    """The driver would stamp it from a gait command after the simulator may have passed it."""
+    from hexapod_bringup.scenario.ros_backend import run_ros
+
+    sc = load_scenario(write(tmp_path, "duration: 5\ntimeline:\n  - {t: 0}\noptions:\n"
+                             "  pushes: [{t: 1, force: [0, 20, 0], duration: 0.1, "
+                             "walk_state: 2}]\n"))
+    assert sc.pushes[0].walk_state == 2
+    with pytest.raises(ValueError, match=r"pushes\[0\] has a walk_state; pushes at a gait "
+                                         r"phase run in-process only"):
+        run_ros(sc, tmp_path / "out")
+    assert not (tmp_path / "out").exists()          # refused before anything started

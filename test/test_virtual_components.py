@@ -276,15 +276,45 @@ def reference_tick(ctl, meas, plan, wrench_B):
     return np.clip(tau, -CFG.torque_limit, CFG.torque_limit).reshape(-1), F
 
 
+class HoldReference:
+    """The heading hold and path spring (core.body_hold), from its docstring, in numpy.
+
+    Set points start at the body; the path set point moves in the world with the desired
+    velocity (given in {H}) and the heading set point with the desired yaw rate; each is
+    pulled back to within its limit of the body. Returns (f_x, f_y, n_z) in {H}.
+    """
+
+    def __init__(self, gains) -> None:
+        self.g, self.t = gains, None
+
+    def __call__(self, t, p_xy, yaw, v_des_H, yaw_rate_des) -> np.ndarray:
+        c, s = np.cos(yaw), np.sin(yaw)
+        R_WH = np.array([[c, -s], [s, c]])
+        if self.t is None:
+            self.p, self.yaw = np.array(p_xy, dtype=float), yaw
+        else:
+            self.p = self.p + R_WH @ np.asarray(v_des_H) * (t - self.t)
+            self.yaw += yaw_rate_des * (t - self.t)
+        self.t = t
+        e = self.p - p_xy
+        if np.linalg.norm(e) > self.g.max_path_error:
+            e *= self.g.max_path_error / np.linalg.norm(e)
+        self.p = p_xy + e
+        e_yaw = np.clip(np.angle(np.exp(1j * (self.yaw - yaw))), -self.g.max_heading_error,
+                        self.g.max_heading_error)
+        self.yaw = yaw + e_yaw
+        return np.array([*(self.g.k_path * (R_WH.T @ e)), self.g.k_heading * e_yaw])
+
+
 def test_the_tick_along_a_walk_equals_the_numpy_references():
     """Along a walk, every tick equals the numpy references.
 
     Along a walk with a turn and a sideways component (single and double support, ticks where the
-    unilateral limit scales the wrench): the wrench is eq. 5.1 by the components in {H}, scaled
-    only as far as the unilateral limit needs, and the torques are those of the general solver and
-    the Jacobians (reference_tick).
+    unilateral limit scales the wrench): the wrench is eq. 5.1 by the components in {H} plus the
+    heading hold and path spring (HoldReference), scaled only as far as the unilateral limit
+    needs, and the torques are those of the general solver and the Jacobians (reference_tick).
     """
-    from hexapod_common.conversions import quat_wxyz_to_xyzw
+    from hexapod_common.conversions import quat_wxyz_to_xyzw, roll_pitch_yaw
     from hexapod_sim.simulator import HexapodSim
     from hexapod_vmc.core.gait_planner import GaitPlanner
     from hexapod_vmc.core.measurement import measurement_from_state
@@ -292,17 +322,23 @@ def test_the_tick_along_a_walk_equals_the_numpy_references():
     sim = HexapodSim(CFG)
     planner, ctl = GaitPlanner(CFG), WalkingController(CFG, distribution=THESIS)
     gains = ctl.stance.gains
+    hold = HoldReference(ctl.hold.gains)
     planner.set_command(0.4, 0.5, 0.3, 0.0)
-    scaled = double = 0
+    scaled = double = held = 0
     for _ in range(1500):
         s = sim.state()
         meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
-                                      quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B, s.contact)
+                                      quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B, s.contact,
+                                      s.p_WB[:2])
         plan = planner.update(meas)
         out = ctl.update(meas, plan)
+        hold_H = hold(meas.time, np.asarray(meas.p_xy), roll_pitch_yaw(meas.R_WB)[2],
+                      plan.v_xy, plan.yaw_rate)
+        held += np.abs(hold_H).max() > 0.1
         full = ctl.stance.body_wrench(
             BodyState(meas.height, meas.R_WB, meas.v_B, meas.w_B),
-            BodyTarget(plan.v_xy, plan.yaw_rate, plan.height, plan.roll, plan.pitch))
+            BodyTarget(plan.v_xy, plan.yaw_rate, plan.height, plan.roll, plan.pitch),
+            hold_H=hold_H)
         base = np.array([0, 0, full[2], 0, 0, 0])
         np.testing.assert_allclose(out.wrench_B, base + out.wrench_scale * (full - base),
                                    atol=1e-12)
@@ -321,7 +357,7 @@ def test_the_tick_along_a_walk_equals_the_numpy_references():
         assert out.admissible and not out.fallback
         double += 0.0 < plan.share_a < 1.0
         sim.step(out.torques)
-    assert scaled > 20 and double > 50
+    assert scaled > 20 and double > 50 and held > 100
 
 
 def test_balancing_enters_the_tick_as_the_x_force_of_eq_6_1():

@@ -64,6 +64,9 @@ def foot_forces_kernel(geom1, geom2, efc_address, dim, friction, frame, efc_forc
     return True
 
 
+TARGET_PATHS = ("none", "static", "circle", "line", "figure_eight", "stop_go")
+
+
 @dataclass(frozen=True)
 class SimConfig:
     """Simulator parameters (mirrored in config/simulator.yaml)."""
@@ -83,12 +86,24 @@ class SimConfig:
     pendulum_mass: float = param(0.18, "kg", 0.001, 5.0, doc="pendulum mass (thesis: 0.18 kg)")
     pendulum_initial_angle: float = param(0.0, "rad", -1.0, 1.0,
                                           doc="initial pendulum angle about body y")
-    target_path: str = param("none", "-", doc="target object path: none, static, circle, line")
+    target_path: str = param("none", "-",
+                             doc="target object path: none, static, circle, line, "
+                                 "figure_eight (a lemniscate of Gerono, target_radius wide "
+                                 "each side, its phase advancing target_speed / "
+                                 "target_radius rad/s) or stop_go (a line, moving "
+                                 "target_move_time then standing target_stop_time, "
+                                 "repeated)")
     target_center: tuple = param((1.0, 0.0), "m", -100.0, 100.0,
-                                 doc="circle centre or start point (x, y) in the world")
-    target_radius: float = param(0.5, "m", 0.0, 100.0, doc="circle radius")
+                                 doc="circle or figure-eight centre, or line start (x, y) "
+                                     "in the world")
+    target_radius: float = param(0.5, "m", 0.0, 100.0, doc="circle or figure-eight radius")
     target_speed: float = param(0.1, "m/s", -10.0, 10.0, doc="speed along the path")
-    target_heading: float = param(0.0, "rad", -7.0, 7.0, doc="direction of a line path")
+    target_heading: float = param(0.0, "rad", -7.0, 7.0,
+                                  doc="direction of a line or stop_go path")
+    target_move_time: float = param(4.0, "s", 0.01, 1000.0,
+                                    doc="stop_go: how long the target moves each time")
+    target_stop_time: float = param(3.0, "s", 0.0, 1000.0,
+                                    doc="stop_go: how long it then stands")
     target_height: float = param(0.15, "m", 0.0, 10.0, doc="target height")
     runaway_speed: float = param(300.0, "rad/s", 1.0, 1e9,
                                  doc="a joint rate or body rate [rad/s, m/s] above this "
@@ -102,9 +117,9 @@ class SimConfig:
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError(f"parameter 'control_period' = {self.control_period} must be a "
                              f"whole multiple of 'timestep' = {self.timestep}")
-        if self.target_path not in ("none", "static", "circle", "line"):
+        if self.target_path not in TARGET_PATHS:
             raise ValueError(f"parameter 'target_path' = {self.target_path!r} must be one of "
-                             f"none, static, circle, line")
+                             + ", ".join(TARGET_PATHS))
         for i, box in enumerate(self.terrain_boxes):
             if len(box) != 6:
                 raise ValueError(f"parameter 'terrain_boxes[{i}]' = {box!r} needs 6 values")
@@ -382,9 +397,18 @@ class HexapodSim:
         if c.target_path == "circle" and c.target_radius > 0:
             phase = c.target_speed * t / c.target_radius
             pos = [cx + c.target_radius * math.cos(phase), cy + c.target_radius * math.sin(phase)]
-        elif c.target_path == "line":
-            pos = [cx + c.target_speed * t * math.cos(c.target_heading),
-                   cy + c.target_speed * t * math.sin(c.target_heading)]
+        elif c.target_path == "figure_eight" and c.target_radius > 0:
+            phase = c.target_speed * t / c.target_radius
+            pos = [cx + c.target_radius * math.sin(phase),
+                   cy + 0.5 * c.target_radius * math.sin(2.0 * phase)]
+        elif c.target_path in ("line", "stop_go"):
+            moved = t
+            if c.target_path == "stop_go":      # time spent moving so far
+                cycle = c.target_move_time + c.target_stop_time
+                n, rest = divmod(t, cycle)
+                moved = n * c.target_move_time + min(rest, c.target_move_time)
+            pos = [cx + c.target_speed * moved * math.cos(c.target_heading),
+                   cy + c.target_speed * moved * math.sin(c.target_heading)]
         else:
             pos = [cx, cy]
         self.data.mocap_pos[self.target_mocap] = [*pos, c.target_height]

@@ -15,6 +15,7 @@ from hexapod_common.conversions import quat_wxyz_to_xyzw
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.simulator import HexapodSim
 from hexapod_vmc.core.admissible_distribution import DistributionParams
+from hexapod_vmc.core.body_hold import HoldGains
 from hexapod_vmc.core.gait_planner import GaitPlanner, TrackingParams
 from hexapod_vmc.core.measurement import measurement_from_state
 from hexapod_vmc.core.pendulum_balance import BalanceParams
@@ -37,12 +38,14 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                   progress=None, frames: list | None = None, fps: float = 30.0,
                   sim_out: list | None = None,
                   distribution: DistributionParams | None = None,
-                  touchdowns: bool = False) -> tuple[dict, dict]:
+                  touchdowns: bool = False,
+                  hold: HoldGains | None = None) -> tuple[dict, dict]:
     """Run a scenario; returns (metrics, recorded arrays).
 
     The simulator and the planner take the scenario's ``simulator`` and ``planner``
     sections; ``stance`` and ``swing`` gains default to the declared ones. The controller is
-    told the simulator's friction coefficient (``distribution`` overrides its parameters).
+    told the simulator's friction coefficient (``distribution`` overrides its parameters);
+    ``hold``: the heading hold and path spring gains (declared defaults when None).
 
     With ``touchdowns``, the feet's speeds over the ground at touchdown are logged
     (HexapodSim.log_touchdowns; a cost per physics step) into arrays["touchdowns"].
@@ -56,9 +59,14 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     balance = BalanceParams(enabled=scenario.balance) if scenario.balance else None
     distribution = distribution or DistributionParams(
         friction_coefficient=scenario.simulator.friction)
-    controller = WalkingController(robot, stance, swing, balance, distribution)
+    controller = WalkingController(robot, stance, swing, balance, distribution, hold)
     timeline = scenario.timeline()
-    pushes = sorted(scenario.pushes, key=lambda p: p.t)
+    pushes = sorted((p for p in scenario.pushes if p.walk_state is None), key=lambda p: p.t)
+    # Pushes at a gait phase: applied from the first tick from their t whose plan is in
+    # their walk state (before that tick's physics step).
+    phased = sorted((p for p in scenario.pushes if p.walk_state is not None),
+                    key=lambda p: p.t)
+    push_log = []
     period = sim.config.control_period
     ticks = int(round(scenario.duration / period))
     rec = Recorder()
@@ -76,12 +84,17 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         while pushes and pushes[0].t <= t + 1e-12:
             push = pushes.pop(0)
             sim.push(push.force, push.torque, push.duration)
+            push_log.append((t, push.duration))
         quat = quat_wxyz_to_xyzw(s.quat_WB)
         meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat, s.v_B, s.w_B, s.contact,
                                       s.p_WB[:2], (s.pendulum_angle, s.pendulum_rate),
                                       s.p_W_target[:2])
         planner.set_command(*timeline.command(t), t)
         plan = planner.update(meas)
+        while phased and phased[0].t <= t + 1e-12 and int(plan.walk_state) == phased[0].walk_state:
+            push = phased.pop(0)
+            sim.push(push.force, push.torque, push.duration)
+            push_log.append((t, push.duration))
         # Plan latency as in the ROS graph (controller_node): the controller applies the
         # plan made from the previous state (this one's on the first tick).
         out = controller.update(meas, plan if previous_plan is None else previous_plan)
@@ -95,6 +108,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
             progress(k / ticks)
     wall = time.perf_counter() - wall0
     arrays = rec.arrays()
+    # (start [s], duration [s]) of every push applied.
+    arrays["pushes"] = np.array(push_log, dtype=float).reshape(-1, 2)
     # In-process only (MuJoCo's foot velocities; not in metrics.json, which both backends
     # write alike): (time [s], leg, speed over the ground [m/s]) of every touchdown.
     if touchdowns:

@@ -13,7 +13,9 @@ Definitions (actual values from odometry):
 - facing_error_rms: angle between the body x axis and the direction to that circle's
   centre [rad] (for "facing the centre" paths);
 - bearing_error_rms: angle between the body x axis and the direction to the target
-  (object tracking) [rad], after the settle time.
+  (object tracking) [rad], after the settle time;
+- target_distance_min / _mean / _max: horizontal distance from the body to the target
+  [m], after the settle time (object tracking: the follow distance kept).
 """
 
 from __future__ import annotations
@@ -142,10 +144,12 @@ def compute_metrics(rec: dict[str, np.ndarray], scenario, wall_time: float,
         facing = _rms(wrap(d["yaw"][windows] - to_c))
     pend = rec["pendulum"]
     bearing = None
+    distance = np.empty(0)
     if np.isfinite(rec["target_x"]).any():
         to_t = np.arctan2(rec["target_y"] - rec["y"], rec["target_x"] - rec["x"])
         sel = windows & np.isfinite(rec["target_x"])
         bearing = _rms(wrap(to_t[sel] - d["yaw"][sel]))
+        distance = np.hypot(rec["target_x"] - rec["x"], rec["target_y"] - rec["y"])[sel]
     metrics = {
         "scenario": scenario.name,
         "fell": bool(fell_mask.any()),
@@ -166,6 +170,9 @@ def compute_metrics(rec: dict[str, np.ndarray], scenario, wall_time: float,
         "facing_error_rms": facing,
         "pendulum_peak": float(np.nanmax(np.abs(pend))) if np.isfinite(pend).any() else None,
         "bearing_error_rms": bearing,
+        "target_distance_min": float(distance.min()) if distance.size else None,
+        "target_distance_mean": float(distance.mean()) if distance.size else None,
+        "target_distance_max": float(distance.max()) if distance.size else None,
         "segments": segments,
     }
     return metrics

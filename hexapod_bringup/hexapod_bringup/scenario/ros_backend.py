@@ -168,6 +168,13 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     )
     from hexapod_msgs.msg import BodyPush, GaitCommand, WalkCommand
 
+    phased = [j for j, p in enumerate(scenario.pushes) if p.walk_state is not None]
+    if phased:
+        # The push would have to be stamped from a gait command this driver receives
+        # after the simulator may have stepped past it: not deterministic.
+        raise ValueError(f"{scenario.path or scenario.name}: options.pushes[{phased[0]}] "
+                         "has a walk_state; pushes at a gait phase run in-process only "
+                         "(--backend inprocess)")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     extra_args = {k: list(v) for k, v in (extra_args or {}).items()}
     if sched_priority is None:

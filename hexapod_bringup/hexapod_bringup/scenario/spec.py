@@ -25,6 +25,10 @@ Format (every key documented; unknown keys are errors)::
       balance: false                   # balance the pendulum (eq. 6.1, LQR gains)
       track: false                     # follow the target (turn rate and speed from it)
       pushes: []                       # [{t: 3.0, force: [0, 20, 0], duration: 0.1}]
+                                       #   torque: [0, 0, 0] too; walk_state: 2 starts
+                                       #   the push at the first tick from t whose plan
+                                       #   is in that state (GaitCommand numbering 0-6:
+                                       #   a chosen gait phase; in-process backend only)
 
 Inputs: speed [m/s], heading [rad, body frame, CCW+], turn_rate [rad/s, CCW+]. A value
 is a number (a :class:`Step`), ``{ramp_to: v, over: T}`` (a :class:`Ramp` from the value
@@ -119,10 +123,17 @@ class Segment:
 
 @dataclass(frozen=True)
 class Push:
+    """A push on the body: force [N] and torque [N*m] in the world frame for duration [s].
+
+    It starts at t [s], or, with walk_state (0-6, GaitCommand.walk_state), at the first tick
+    from t whose gait plan is in that state (a chosen gait phase).
+    """
+
     t: float
     force: tuple
     torque: tuple
     duration: float
+    walk_state: int | None = None
 
 
 @dataclass(frozen=True)
@@ -235,6 +246,14 @@ def _number(path: str, node, key: str, lo: float | None = None, hi: float | None
     if hi is not None and value > hi:
         raise _err(path, node, key, f"must be <= {hi}, got {value!r}")
     return value
+
+
+def _walk_state(path, node, key) -> int:
+    v = _number(path, node, key, lo=0.0, hi=6.0)
+    if v != int(v):
+        raise _err(path, node, key, f"{v} is not a walk state number (0-6, "
+                   "GaitCommand.walk_state)")
+    return int(v)
 
 
 def _bool(path, node, key) -> bool:
@@ -360,11 +379,11 @@ def load_scenario(path: str | Path) -> Scenario:
                 for j, pn in enumerate(vnode.value):
                     pk = f"{key}[{j}]"
                     pm = _mapping(path, pn, pk)
-                    unknown = set(pm) - {"t", "force", "torque", "duration"}
+                    unknown = set(pm) - {"t", "force", "torque", "duration", "walk_state"}
                     if unknown:
                         u = sorted(unknown)[0]
                         raise _err(path, pm[u][0], f"{pk}.{u}", "unknown key; known: t, force, "
-                                   "torque, duration")
+                                   "torque, duration, walk_state")
                     for req in ("t", "force", "duration"):
                         if req not in pm:
                             raise _err(path, pn, f"{pk}.{req}", "is required")
@@ -374,7 +393,9 @@ def load_scenario(path: str | Path) -> Scenario:
                         _vector(path, pm["torque"][1], f"{pk}.torque", 3) if "torque" in pm
                         else (0.0, 0.0, 0.0),
                         _number(path, pm["duration"][1], f"{pk}.duration", lo=0.0,
-                                strict_lo=True)))
+                                strict_lo=True),
+                        _walk_state(path, pm["walk_state"][1], f"{pk}.walk_state")
+                        if "walk_state" in pm else None))
                 opts[k] = tuple(pushes)
     sections = {name: _parameters(path, top, name, cls)
                 for name, cls in (("simulator", SimConfig), ("planner", GaitParams))}

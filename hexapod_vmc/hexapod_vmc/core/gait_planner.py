@@ -90,6 +90,17 @@ class GaitParams:
                                    doc="rate limit of the desired yaw rate")
     body_height: float = param(0.15, "m", 0.05, 0.19, doc="desired body height z_d")
     step_height: float = param(0.03, "m", 0.0, 0.1, doc="swing pod height above the stance")
+    fast_step_height: float = param(0.045, "m", 0.0, 0.1,
+                                    doc="step height from fast_step_end of the envelope "
+                                        "(near it, feet scuff the ground at 0.03 m)")
+    fast_step_start: float = param(0.6, "-", 0.0, 10.0,
+                                   doc="fraction of the command envelope's speed at the "
+                                       "desired heading (its ellipse, without the turn "
+                                       "rate's reduction) above which the step height "
+                                       "grows toward fast_step_height")
+    fast_step_end: float = param(1.0, "-", 0.0, 10.0,
+                                 doc="fraction of the envelope's speed from which "
+                                     "fast_step_height holds")
     down_depth: float = param(0.02, "m", 0.0, 0.1,
                               doc="Down state: pod target below the stance height")
     stance_time: float = param(0.3, "s", 0.05, 5.0,
@@ -163,6 +174,14 @@ class TrackingParams:
                            doc="speed per metre beyond the follow distance [m/s / m]")
     follow_distance: float = param(0.5, "m", 0.0, 10.0, doc="distance kept to the target")
     max_speed: float = param(0.25, "m/s", 0.0, 3.0, doc="speed limit while tracking")
+    feed_forward: bool = param(True, "-",
+                               doc="add the target's estimated motion: its speed along the "
+                                   "line of sight to the speed, and the line of sight's "
+                                   "turn rate to the turn rate (not in the thesis; false: "
+                                   "the linear law alone)")
+    target_filter_time: float = param(0.3, "s", 0.0, 10.0,
+                                      doc="time constant of the target velocity estimate "
+                                          "(first-order filter of its position differences)")
 
 
 @dataclass(frozen=True)
@@ -339,6 +358,8 @@ class GaitPlanner:
         self.path_rate = np.zeros((6, 2))       # their velocities [m/s]
         self.path_accel = np.zeros((6, 2))      # and accelerations [m/s^2]
         self.plan_time: float | None = None
+        self._target_prev: tuple | None = None  # (time, x, y) of the last target seen
+        self._target_vel = np.zeros(2)          # its estimated velocity in {W} [m/s]
 
     def set_params(self, params: GaitParams) -> None:
         validate(params)
@@ -390,20 +411,46 @@ class GaitPlanner:
         self.yaw_rate += max(-p.yaw_accel_limit * dt, min(p.yaw_accel_limit * dt, dw))
 
     def track(self, meas: Measurement) -> None:
-        """Object tracking: command the turn rate (and speed) from the target's bearing."""
+        """Object tracking: command the turn rate (and speed) from the target's bearing.
+
+        The thesis' linear law: turn rate ``k_turn * bearing``, speed ``k_speed * (distance -
+        follow_distance)``, limited to [0, max_speed]. With ``feed_forward`` the target's
+        velocity (estimated from its positions) adds its component along the line of sight
+        to the speed and the line of sight's rate of turn (from the target's and the body's
+        velocities) to the turn rate, so a moving target is followed without the law's
+        steady lag.
+        """
         tr = self.tracking
         tx, ty = meas.target_xy
         if not (math.isfinite(tx) and math.isfinite(ty)):
             return
+        t = meas.time
+        prev = self._target_prev
+        if prev is None or t < prev[0]:
+            self._target_vel[:] = 0.0
+        elif t > prev[0]:
+            dt = t - prev[0]
+            a = dt / (tr.target_filter_time + dt)
+            self._target_vel += a * (np.array(((tx - prev[1]) / dt, (ty - prev[2]) / dt))
+                                     - self._target_vel)
+        self._target_prev = (t, tx, ty)
         yaw = roll_pitch_yaw(meas.R_WB)[2]
         dx, dy = tx - meas.p_xy[0], ty - meas.p_xy[1]
         bearing = math.remainder(math.atan2(dy, dx) - yaw, 2 * math.pi)
         distance = math.hypot(dx, dy)
-        speed = max(0.0, min(tr.max_speed, tr.k_speed * (distance - tr.follow_distance)))
-        self.set_command(speed, 0.0, tr.k_turn * bearing, meas.time)
+        speed = tr.k_speed * (distance - tr.follow_distance)
+        turn = tr.k_turn * bearing
+        if tr.feed_forward and distance > 1e-6:
+            ux, uy = dx / distance, dy / distance
+            vt = self._target_vel
+            v_W = np.asarray(meas.R_WB, dtype=float) @ np.asarray(meas.v_B, dtype=float)
+            speed += ux * vt[0] + uy * vt[1]
+            turn += (ux * (vt[1] - v_W[1]) - uy * (vt[0] - v_W[0])) / distance
+        speed = max(0.0, min(tr.max_speed, speed))
+        self.set_command(speed, 0.0, turn, t)
 
     def _swing_path(self, idx, p_des, dirs, foot_vel, support_lag, down, lead, mean_speed,
-                    care, t, dt, entered) -> None:
+                    care, step_height, t, dt, entered) -> None:
         """Swing targets on the path (swing_path): x, y along it, z coming down near its end.
 
         The path starts where Lift held the feet, at rest, and ends at the place the thesis'
@@ -423,7 +470,7 @@ class GaitPlanner:
             remaining = min(remaining, (down - support_lag) / mean_speed)
         goal = self.p_nom.copy()
         swing_targets_kernel(idx, self.p_nom, dirs, down + lead, p.max_foot_offset,
-                             p.step_height, goal)
+                             step_height, goal)
         swing_path_kernel(idx, self.path_B, self.path_rate, self.path_accel, goal, foot_vel,
                           dt, remaining)
         # Faded out with the feet's speed: at 0.62 m/s and 1.5 rad/s, or 0.8 m/s on friction
@@ -434,7 +481,7 @@ class GaitPlanner:
         phase = elapsed / max(elapsed + max(remaining, 0.0), 1e-9)
         low = 1.0 - care * (1.0 - p.landing_height)
         frac = 1.0 if phase < 0.6 else 1.0 - (1.0 - low) * min(1.0, (phase - 0.6) / 0.4)
-        p_des[idx, 2] = self.p_nom[idx, 2] + p.step_height * frac
+        p_des[idx, 2] = self.p_nom[idx, 2] + step_height * frac
 
     def update(self, meas: Measurement) -> GaitPlan:
         """One planning tick."""
@@ -474,8 +521,15 @@ class GaitPlanner:
             self.liftoff_B = feet_B.copy()
         dt = 0.0 if self.plan_time is None else t - self.plan_time
         self.plan_time = t
-        care = careful_landing(float(np.hypot(*self.v_xy)), p.careful_landing_start,
-                               p.careful_landing_end)
+        body_speed = float(np.hypot(*self.v_xy))
+        care = careful_landing(body_speed, p.careful_landing_start, p.careful_landing_end)
+        # Higher steps near the envelope (not in the thesis): the same fade, from
+        # step_height to fast_step_height, over the fraction of the envelope's ellipse
+        # (with the turn rate's reduction too, the highest steps at 1.5 rad/s fell).
+        limit = envelope_speed_limit(p, math.atan2(self.v_xy[1], self.v_xy[0]), 0.0)
+        slow = careful_landing(body_speed / limit if limit > 0 else 0.0, p.fast_step_start,
+                               p.fast_step_end)
+        step_height = slow * p.step_height + (1.0 - slow) * p.fast_step_height
         # Desired foot positions: nominal for stance legs, pod-driven for swing legs.
         p_des = self.p_nom.copy()
         stance = np.ones(6, dtype=bool)
@@ -487,15 +541,15 @@ class GaitPlanner:
             stance[idx] = False
             if state.phase == "lift":
                 p_des[idx, :2] = self.liftoff_B[idx, :2]
-                p_des[idx, 2] = self.p_nom[idx, 2] + p.step_height
+                p_des[idx, 2] = self.p_nom[idx, 2] + step_height
             elif state.phase == "swing":
                 # Mirror the supporting tripod: as far ahead as it will be behind at
                 # touchdown (its lag now plus the lead).
                 swing_targets_kernel(idx, self.p_nom, dirs, lags[support] + lead,
-                                     p.max_foot_offset, p.step_height, p_des)
+                                     p.max_foot_offset, step_height, p_des)
                 if p.swing_path:
                     self._swing_path(idx, p_des, dirs, foot_vel, lags[support], down, lead,
-                                     mean_speed, care, t, dt, state != previous)
+                                     mean_speed, care, step_height, t, dt, state != previous)
                 self.down_B = p_des.copy()
                 if p.swing_path:
                     p_des[idx, :2] += care * p.path_lead * self.path_rate[idx]

@@ -106,14 +106,15 @@ def heading_frame_kernel(R_WB, v_B, w_B, R_HB, twist_H):  # pragma: no cover - c
 
 @kernel
 def body_wrench_kernel(height, roll, pitch, twist_H, height_des, roll_des, pitch_des, v_x_des,
-                       v_y_des, yaw_rate_des, stiffness, damping, bias, fx_H, R_HB,
+                       v_y_des, yaw_rate_des, stiffness, damping, bias, hold, fx_H, R_HB,
                        wrench_B):  # pragma: no cover - compiled
     """Evaluate eq. 5.1 in the heading frame {H} and rotate the wrench into {B}.
 
     Eq. 5.1 in {H}, ``stiffness (x_des - x) + damping (xdot_des - xdot) + bias`` with x = (0, 0,
     height, roll, pitch, 0), x_des = (0, 0, height_des, roll_des, pitch_des, 0), xdot = twist_H (2,
-    3) and xdot_des = (v_x_des, v_y_des, 0, 0, 0, yaw_rate_des); f_x is replaced by fx_H unless it
-    is NaN (eq. 6.1). Rotated into {B}: wrench_B (6,).
+    3) and xdot_des = (v_x_des, v_y_des, 0, 0, 0, yaw_rate_des); plus hold (3,), the (f_x, f_y,
+    n_z) of the heading hold and path spring (body_hold; zeros: the thesis); f_x is replaced by
+    fx_H unless it is NaN (eq. 6.1). Rotated into {B}: wrench_B (6,).
     """
     x = (0.0, 0.0, height, roll, pitch, 0.0)
     x_des = (0.0, 0.0, height_des, roll_des, pitch_des, 0.0)
@@ -122,6 +123,9 @@ def body_wrench_kernel(height, roll, pitch, twist_H, height_des, roll_des, pitch
     for i in range(6):
         w[i] = (stiffness[i] * (x_des[i] - x[i])
                 + damping[i] * (xdot_des[i] - twist_H[i // 3, i % 3]) + bias[i])
+    w[0] += hold[0]
+    w[1] += hold[1]
+    w[5] += hold[2]
     if not math.isnan(fx_H):
         w[0] = fx_H
     for j in range(3):
@@ -216,11 +220,12 @@ class StanceController:
         self.linear_terms = self.components.linear_terms()
 
     def body_wrench(self, state: BodyState, target: BodyTarget,
-                    fx_H: float | None = None) -> np.ndarray:
+                    fx_H: float | None = None, hold_H=(0.0, 0.0, 0.0)) -> np.ndarray:
         """Return the eq. 5.1 wrench of a body state and target, in {B}.
 
         Eq. 5.1 in {H}, returned in {B}: (6,) [f_x, f_y, f_z, n_x, n_y, n_z], with the control
-        tick's kernels. ``fx_H`` replaces the x damper's force (eq. 6.1).
+        tick's kernels. ``fx_H`` replaces the x damper's force (eq. 6.1); ``hold_H`` (f_x, f_y,
+        n_z) in {H} is added (body_hold).
         """
         R_HB, twist_H = np.empty((3, 3)), np.empty((2, 3))
         roll, pitch, _ = heading_frame_kernel(np.asarray(state.R_WB, dtype=float),
@@ -231,5 +236,6 @@ class StanceController:
         body_wrench_kernel(float(state.height), roll, pitch, twist_H, float(target.height),
                            float(target.roll), float(target.pitch), float(target.v_xy[0]),
                            float(target.v_xy[1]), float(target.yaw_rate), *self.linear_terms,
+                           np.asarray(hold_H, dtype=float),
                            math.nan if fx_H is None else float(fx_H), R_HB, wrench_B)
         return wrench_B

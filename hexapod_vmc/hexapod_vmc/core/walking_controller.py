@@ -39,6 +39,7 @@ from .admissible_distribution import (
     reference_admissible_kernel,
     solve_qp,
 )
+from .body_hold import BodyHold, HoldGains, hold_kernel
 from .gait_planner import GaitPlan
 from .measurement import Measurement
 from .pendulum_balance import BalanceParams, PendulumBalancer, balance_force_kernel
@@ -74,6 +75,8 @@ class TickConstants(NamedTuple):
             coefficient; max_foot_force [N]: the QP's bounds at full load share.
         balance: eq. 6.1 is on. balance_gains: (4,) LQR gains K.
         pendulum_length [m], max_position_error [m], max_balance_force [N]: eq. 6.1.
+        k_heading [N*m/rad], max_heading_error [rad], k_path [N/m], max_path_error [m]: the
+            heading hold and path spring (body_hold).
     """
 
     p_BH: np.ndarray
@@ -100,6 +103,10 @@ class TickConstants(NamedTuple):
     pendulum_length: float
     max_position_error: float
     max_balance_force: float
+    k_heading: float
+    max_heading_error: float
+    k_path: float
+    max_path_error: float
 
 
 @dataclass(frozen=True)
@@ -183,7 +190,8 @@ def tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B
 @kernel
 def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta, theta_rate,
                         v_x, v_y, yaw_rate, height_des, roll_des, pitch_des, stance, share_a,
-                        p_des_B, ground_rate_B, balance_memory, p_BF, j_v, wrench_B, forces,
+                        p_des_B, ground_rate_B, balance_memory, hold_memory, p_BF, j_v,
+                        wrench_B, forces,
                         residual, tau, leg_forces, saturated, balance_state, share, frame,
                         legs, friction_use):  # pragma: no cover - compiled
     """Run one walking-controller tick (module docstring).
@@ -201,7 +209,8 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
     pitch_des [rad], stance (m,) roles, tripod A's load share, p_des_B (m, 3) swing foot
     targets in {B}, ground_rate_B (m,) swing feet whose damper acts on their velocity
     relative to the ground (landing). balance_memory (4,): the eq. 6.1 set point
-    (balance_force_kernel). Outputs are written into the remaining arrays: wrench_B the
+    (balance_force_kernel); hold_memory (5,): the heading hold's and path spring's set points
+    (body_hold.hold_kernel). Outputs are written into the remaining arrays: wrench_B the
     eq. 5.1 wrench; share (m,) each foot's load share; frame (3, 3) ground normal and
     tangents in {B}; friction_use (m,).
     """
@@ -219,8 +228,11 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
                                     c.max_balance_force, balance_memory, time, p_x, p_y, yaw,
                                     twist_H[0, 0], twist_H[0, 1], v_x, v_y, pitch,
                                     twist_H[1, 1], theta, theta_rate, balance_state)
+    hold = np.empty(3)
+    hold_kernel(c.k_heading, c.max_heading_error, c.k_path, c.max_path_error, hold_memory, time,
+                p_x, p_y, yaw, v_x, v_y, yaw_rate, hold)
     body_wrench_kernel(height, roll, pitch, twist_H, height_des, roll_des, pitch_des, v_x, v_y,
-                       yaw_rate, c.body_stiffness, c.body_damping, c.body_bias, fx_H, R_HB,
+                       yaw_rate, c.body_stiffness, c.body_damping, c.body_bias, hold, fx_H, R_HB,
                        wrench_B)
     for i in range(6):
         if not math.isfinite(wrench_B[i]):
@@ -306,18 +318,21 @@ class WalkingController:
         stance_gains, swing_gains: eq. 5.1 and eq. 5.2 gains (defaults when None).
         balance: pendulum balancing (eq. 6.1) when given and enabled.
         distribution: how the stance forces are chosen (defaults when None).
+        hold: heading hold and path spring gains (body_hold; defaults when None).
     """
 
     def __init__(self, robot: RobotConfig, stance_gains: StanceGains | None = None,
                  swing_gains: SwingGains | None = None,
                  balance: BalanceParams | None = None,
-                 distribution: DistributionParams | None = None) -> None:
+                 distribution: DistributionParams | None = None,
+                 hold: HoldGains | None = None) -> None:
         self.robot = robot
         self.kin = LegKinematics.from_config(robot)
         self.distribution = HexapodForceDistribution(robot.sides, robot.tripod_indices("A"),
                                                      robot.tripod_indices("B"))
         self.stance = StanceController(stance_gains)
         self.swing = SwingController(swing_gains)
+        self.hold = BodyHold(hold)
         self.balancer = (PendulumBalancer(balance) if balance is not None and balance.enabled
                          else None)
         self.admissible = AdmissibleDistribution(distribution,
@@ -328,14 +343,18 @@ class WalkingController:
         self._legs, self._use = np.zeros(m, dtype=np.int64), np.zeros(m)
         self._pack()
 
-    def set_gains(self, stance_gains: StanceGains, swing_gains: SwingGains) -> None:
+    def set_gains(self, stance_gains: StanceGains, swing_gains: SwingGains,
+                  hold: HoldGains | None = None) -> None:
         self.stance.set_gains(stance_gains)
         self.swing.set_gains(swing_gains)
+        if hold is not None:
+            self.hold.set_gains(hold)
         self.admissible.f_min = max(0.0, float(stance_gains.min_foot_force))
         self._pack()
 
     def reset(self) -> None:
-        """Forget the state kept between ticks (the pendulum balancer's set point)."""
+        """Forget the state kept between ticks (the set points of eq. 6.1 and body_hold)."""
+        self.hold.reset()
         if self.balancer is not None:
             self.balancer.reset()
 
@@ -351,7 +370,7 @@ class WalkingController:
             float(self.robot.torque_limit), dp.method == "qp", float(dp.mu),
             float(dp.max_foot_force), b is not None,
             b.K if b is not None else np.zeros(4), float(bp.pendulum_length),
-            float(bp.max_position_error), float(bp.max_force))
+            float(bp.max_position_error), float(bp.max_force), *self.hold.terms())
         #: The same with the thesis method: the last resort when a QP solve fails.
         self._thesis_constants = self.constants._replace(qp=False)
         self._memory = b.memory if b is not None else np.zeros(4)
@@ -381,8 +400,9 @@ class WalkingController:
                 float(plan.v_xy[0]), float(plan.v_xy[1]), float(plan.yaw_rate),
                 float(plan.height), float(plan.roll), float(plan.pitch), stance,
                 float(plan.share_a), np.asarray(plan.p_des_B, dtype=float), ground,
-                self._memory, p_BF, j_v, wrench, forces, residual, tau, leg_forces, saturated,
-                balance_state, self._share, self._frame, self._legs, self._use)
+                self._memory, self.hold.memory, p_BF, j_v, wrench, forces, residual, tau,
+                leg_forces, saturated, balance_state, self._share, self._frame, self._legs,
+                self._use)
         status, admissible, fallback, scale, n = control_tick_kernel(self.constants, *args)
         solved = False
         if status == 2:

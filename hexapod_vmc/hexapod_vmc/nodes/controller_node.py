@@ -12,10 +12,11 @@ saturation and admissibility flags), every tick while it has subscribers (a bag
 recorder, a plot; with none the message is not built).
 The compiled kernels are loaded at start-up (``warm_up_kernels``), not in the first tick.
 
-Parameters: every stance gain as ``stance.<name>`` and swing gain as ``swing.<name>``
-(units and ranges in the descriptions and config/controller.yaml); they can be changed
-while running (``ros2 param set /controller stance.k_z 1200.0``); out-of-range values are
-refused with the reason. ``sync_tolerance`` [s]: 0 matches stamps exactly (lockstep); in
+Parameters: every stance gain as ``stance.<name>``, swing gain as ``swing.<name>`` and
+heading hold / path spring gain as ``hold.<name>`` (core.body_hold; units and ranges in
+the descriptions and config/controller.yaml); they can be changed while running
+(``ros2 param set /controller stance.k_z 1200.0``); out-of-range values are refused with
+the reason. ``sync_tolerance`` [s]: 0 matches stamps exactly (lockstep); in
 real-time mode a larger value lets the controller use slightly older odometry.
 Non-finite state messages are logged and skipped (no torque is sent; the simulator's
 watchdog then holds the robot standing). Every stamp is checked against the simulation
@@ -60,6 +61,7 @@ from hexapod_common.ros.typestore import CdrDecoder
 from hexapod_msgs.msg import GaitCommand, JointTorques, VmcState
 
 from ..core.admissible_distribution import DistributionParams
+from ..core.body_hold import HoldGains
 from ..core.pendulum_balance import BalanceParams
 from ..core.stance_controller import StanceGains
 from ..core.swing_controller import SwingGains
@@ -93,6 +95,7 @@ class ControllerNode(Node):
         robot = load_robot_config(self.get_parameter("robot_config").value or None)
         self.stance_gains = declare_config(self, StanceGains, prefix="stance.")
         self.swing_gains = declare_config(self, SwingGains, prefix="swing.")
+        self.hold_gains = declare_config(self, HoldGains, prefix="hold.")
         self.balance = declare_config(self, BalanceParams, prefix="balance.", read_only=True)
         self.distribution = declare_config(self, DistributionParams, prefix="distribution.",
                                            read_only=True)
@@ -107,7 +110,7 @@ class ControllerNode(Node):
                              "[0, 1])") from None
         self.tolerance_ns = int(self.get_parameter("sync_tolerance").value * 1e9)
         self.controller = WalkingController(robot, self.stance_gains, self.swing_gains,
-                                            self.balance, self.distribution)
+                                            self.balance, self.distribution, self.hold_gains)
         warm_up_kernels(robot)
         self.robot = robot
         self.leg_names = list(robot.leg_names)
@@ -157,6 +160,7 @@ class ControllerNode(Node):
             return
         for table in (self.joints, self.odoms, self.gaits, self.pendulums, self.answered):
             table.reset()
+        self.controller.reset()     # the set points of eq. 6.1 and the heading hold
         self.answered_ns = -1
         for ns, key, value in back:         # the new run's states that came before its clock
             self.take(key, ns, value)
@@ -316,12 +320,14 @@ class ControllerNode(Node):
         try:
             stance = update_config(self.stance_gains, params, prefix="stance.")
             swing = update_config(self.swing_gains, params, prefix="swing.")
+            hold = update_config(self.hold_gains, params, prefix="hold.")
         except ValueError as err:
             return SetParametersResult(successful=False, reason=str(err))
-        if stance is not None or swing is not None:
+        if stance is not None or swing is not None or hold is not None:
             self.stance_gains = stance or self.stance_gains
             self.swing_gains = swing or self.swing_gains
-            self.controller.set_gains(self.stance_gains, self.swing_gains)
+            self.hold_gains = hold or self.hold_gains
+            self.controller.set_gains(self.stance_gains, self.swing_gains, self.hold_gains)
             self.get_logger().info("gains updated")
         return SetParametersResult(successful=True)
 

@@ -1,0 +1,164 @@
+"""Closed loop, in-process: steady speed and turn rate on command, pushes survived.
+
+Deterministic (in-process, fixed push times and gait phases), two runs at a time. The
+expected values are the commands and the pushes' sizes from issue 13, not outputs of the
+code: the steady speed along the commanded direction within 3 % of the command (the mean
+velocity over the measured window, from the body's positions), the steady turn rate within
+3 % (the slope of its yaw), and pushes of 4 N*s (20 N for 0.2 s) sideways and forward at
+0.3 m/s, at every walk state, survived with the heading back within 0.1 rad of its line.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+import math
+
+import numpy as np
+import pytest
+
+SETTLE = 3.0        # [s] ramp and settling before the measured window
+WINDOW = 4.0        # [s] measured
+
+# (speed [m/s], heading [rad], turn rate [rad/s]) as commanded.
+STEADY = [
+    (0.2, 0.0, 0.0), (0.5, 0.0, 0.0), (0.8, 0.0, 0.0),                 # forward
+    (0.2, math.pi / 2, 0.0), (0.4, -math.pi / 2, 0.0),                  # sideways
+    (0.2, math.pi, 0.0), (0.4, math.pi, 0.0),                           # backward
+    (0.2, math.pi / 4, 0.0), (0.4, -3 * math.pi / 4, 0.0),              # diagonal
+    (0.0, 0.0, 0.3), (0.0, 0.0, -0.8),                                  # on the spot
+    (0.3, 0.0, 0.5),                                                    # an arc
+]
+
+
+def _scenario(tmp_dir: str, text: str):
+    import os
+    import tempfile
+
+    from hexapod_bringup.scenario.spec import load_scenario
+
+    fd, path = tempfile.mkstemp(suffix=".yaml", dir=tmp_dir)
+    os.write(fd, text.encode())
+    os.close(fd)
+    return load_scenario(path)
+
+
+def steady_walk(args) -> dict:
+    """Walk a constant command; the measured window's mean velocity and turn rate."""
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.metrics import derived
+
+    tmp_dir, (v, h, w) = args
+    sc = _scenario(tmp_dir, f"""
+name: steady
+duration: {SETTLE + WINDOW}
+settle_time: {SETTLE}
+timeline:
+  - {{t: 0.0, speed: {v!r}, heading: {h!r}, turn_rate: {w!r}}}
+""")
+    m, a = run_inprocess(sc)
+    t = a["t"]
+    sel = t >= SETTLE
+    d = derived(a)
+    yaw = np.unwrap(d["yaw"][sel])
+    # The steady turn rate: the least-squares slope of the yaw over the window (the heading
+    # sways by a few hundredths of a radian with the steps).
+    # World velocity from positions, expressed in the heading frame tick by tick.
+    vx_w, vy_w = np.gradient(a["x"][sel], t[sel]), np.gradient(a["y"][sel], t[sel])
+    c, s = np.cos(d["yaw"][sel]), np.sin(d["yaw"][sel])
+    v_h = np.array([np.mean(c * vx_w + s * vy_w), np.mean(-s * vx_w + c * vy_w)])
+    return {"fell": m["fell"], "v_h": v_h,
+            "turn": float(np.polyfit(t[sel], yaw, 1)[0])}
+
+
+@pytest.fixture(scope="module")
+def steady(tmp_path_factory) -> dict:
+    tmp = str(tmp_path_factory.mktemp("steady"))
+    with ProcessPoolExecutor(2) as pool:
+        return dict(zip(STEADY, pool.map(steady_walk, [(tmp, c) for c in STEADY])))
+
+
+@pytest.mark.parametrize("command", STEADY, ids=lambda c: "v%.1f_h%.2f_w%.1f" % c)
+def test_steady_speed_and_turn_rate_within_3_percent_of_the_command(steady, command):
+    v, h, w = command
+    r = steady[command]
+    assert not r["fell"]
+    along = r["v_h"] @ (math.cos(h), math.sin(h))
+    across = r["v_h"] @ (-math.sin(h), math.cos(h))
+    if v > 0:
+        assert along == pytest.approx(v, rel=0.03), r
+        assert abs(across) <= 0.03 * v, r
+    else:
+        assert np.hypot(*r["v_h"]) <= 0.01, r
+    if w != 0:
+        assert r["turn"] == pytest.approx(w, rel=0.03), r
+    else:
+        assert abs(r["turn"]) <= 0.01, r
+
+
+PUSH_T = 3.0            # [s] the push starts at the first tick from here in its walk state
+PUSHES = [((0.0, 20.0, 0.0), s) for s in range(7)] + [((20.0, 0.0, 0.0), s) for s in range(7)]
+
+
+def pushed_walk(args) -> dict:
+    """Walk 0.3 m/s straight; push at a walk state; the heading against the line before it."""
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.metrics import derived
+
+    tmp_dir, force, state, torque, hold = args
+    sc = _scenario(tmp_dir, f"""
+name: push
+duration: 7.0
+settle_time: 1.0
+timeline:
+  - {{t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}}
+options:
+  pushes: [{{t: {PUSH_T}, force: {list(force)}, torque: {list(torque)}, duration: 0.2,
+             walk_state: {state}}}]
+""")
+    kw = {}
+    if hold is not None:
+        from hexapod_vmc.core.body_hold import HoldGains
+        kw["hold"] = HoldGains(**hold)
+    m, a = run_inprocess(sc, **kw)
+    t = a["t"]
+    yaw = np.unwrap(derived(a)["yaw"])
+    line = yaw[(t >= PUSH_T - 0.5) & (t < PUSH_T)].mean()
+    last = t >= t[-1] - 0.5
+    dx, dy = a["x"][-1] - a["x"][last][0], a["y"][-1] - a["y"][last][0]
+    return {"fell": m["fell"], "fell_at": m["fell_at"], "pushes": a["pushes"],
+            "state_at_push": [int(a["walk_state"][np.searchsorted(t, p)])
+                              for p in a["pushes"][:, 0]],
+            "heading_end": float(np.max(np.abs(yaw[last] - line))),
+            "speed_end": math.hypot(dx, dy) / (t[-1] - t[last][0])}
+
+
+@pytest.fixture(scope="module")
+def pushed(tmp_path_factory) -> dict:
+    tmp = str(tmp_path_factory.mktemp("pushed"))
+    jobs = [(tmp, f, s, (0.0, 0.0, 0.0), None) for f, s in PUSHES]
+    with ProcessPoolExecutor(2) as pool:
+        return dict(zip(PUSHES, pool.map(pushed_walk, jobs)))
+
+
+@pytest.mark.parametrize("force, state", PUSHES,
+                         ids=[f"{'sideways' if f[1] else 'forward'}-state{s}" for f, s in PUSHES])
+def test_a_4_Ns_push_at_any_walk_state_is_survived_on_its_line(pushed, force, state):
+    r = pushed[(force, state)]
+    assert not r["fell"], f"fell at t = {r['fell_at']}"
+    # The push was applied once, from PUSH_T, in the chosen walk state.
+    assert r["pushes"].shape == (1, 2) and r["pushes"][0, 0] >= PUSH_T
+    assert r["state_at_push"] == [state]
+    assert r["heading_end"] <= 0.1, r
+    assert r["speed_end"] == pytest.approx(0.3, rel=0.10), r
+
+
+def test_the_heading_hold_turns_the_body_back_after_a_yaw_push(tmp_path):
+    """3 N*m for 0.2 s about z at 0.3 m/s: back on the line with the hold, not without it."""
+    tmp = str(tmp_path)
+    jobs = [(tmp, (0.0, 0.0, 0.0), 0, (0.0, 0.0, 3.0), None),
+            (tmp, (0.0, 0.0, 0.0), 0, (0.0, 0.0, 3.0), {"k_heading": 0.0, "k_path": 0.0})]
+    with ProcessPoolExecutor(2) as pool:
+        held, thesis = pool.map(pushed_walk, jobs)
+    assert not held["fell"] and not thesis["fell"]
+    assert held["heading_end"] <= 0.02, held
+    assert thesis["heading_end"] >= 0.05, thesis     # eq. 5.1's yaw damper alone: a new line
