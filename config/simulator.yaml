@@ -24,6 +24,15 @@
     target_height: 0.15        # [m]
     runaway_speed: 300.0       # a joint or body rate above this counts as diverged physics [rad/s or m/s, range [1, 1e9]]; walking stays below 50
     terrain_boxes: []          # boxes (x, y, z, half_x, half_y, half_z) [m], flat list; empty = flat
+    terrain: flat              # a course ahead of the robot (hexapod_sim.terrain): flat, step_up, step_down, stairs, obstacle, slope or rough
+    terrain_start: 0.6         # x where the course begins [m]; the robot starts at 0
+    terrain_height: 0.04       # step, stair riser or obstacle height; rough ground's amplitude (+- about its mean level) [m]
+    terrain_length: 3.0        # step_up plateau, stair tread, obstacle depth, slope ramp (along it) or rough ground length [m]
+    terrain_width: 2.0         # course width, centred on y = 0 [m]
+    terrain_steps: 3           # stairs: number of steps
+    terrain_angle: 0.2618      # slope angle [rad] (15 deg)
+    terrain_correlation: 0.05  # rough ground: correlation length (the filter's sigma) [m]
+    terrain_seed: 0            # rough ground: random seed
     # --- node (SimNodeConfig) ---
     pacing: lockstep           # lockstep or realtime
     watchdog_timeout: 0.5      # no valid command this long engages the watchdog [s]

@@ -3,9 +3,10 @@
 The base model is hexapod_common's ``models/hexapod.xml``. Optional parts are added here
 with MuJoCo's model-editing API (``mujoco.MjSpec``) from the simulator configuration,
 never by editing the XML: the pendulum of thesis §6.1, a target object moved along a
-path (mocap body), and terrain boxes. :func:`check_model` compares the compiled model with
-the kinematics config (joint names and order, counts, link lengths, hip positions, axes,
-mass) and raises ``ModelMismatchError`` naming every mismatch.
+path (mocap body), terrain boxes and a terrain course (hexapod_sim.terrain).
+:func:`check_model` compares the compiled model with the kinematics config (joint names and
+order, counts, link lengths, hip positions, axes, mass) and raises ``ModelMismatchError``
+naming every mismatch.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ import mujoco
 import numpy as np
 
 from hexapod_common.robot_config import JOINT_TYPES, RobotConfig
+
+from .terrain import add_terrain
 
 #: The robot description (MJCF), package data of hexapod_common.
 DEFAULT_MODEL = Path(str(files("hexapod_common") / "models" / "hexapod.xml"))
@@ -54,6 +57,7 @@ def build_model(config, model_path: str | Path | None = None) -> mujoco.MjModel:
         spec.worldbody.add_geom(name=f"terrain_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
                                 pos=[x, y, z], size=[hx, hy, hz], contype=1, conaffinity=1,
                                 friction=friction, rgba=[0.5, 0.45, 0.4, 1])
+    add_terrain(spec, config, friction)
     return spec.compile()
 
 

@@ -26,6 +26,7 @@ from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
 
 from .model import BASE_BODY, build_model, check_model
+from .terrain import TERRAINS, start_height
 
 
 @kernel
@@ -111,6 +112,24 @@ class SimConfig:
     terrain_boxes: tuple = param((), "m", -100.0, 100.0,
                                  doc="static boxes (x, y, z, half_x, half_y, half_z); "
                                      "flat ground when empty", inner=6)
+    terrain: str = param("flat", "-",
+                         doc="a course ahead of the robot (hexapod_sim.terrain): flat, "
+                             "step_up, step_down, stairs, obstacle, slope or rough")
+    terrain_start: float = param(0.6, "m", -10.0, 100.0,
+                                 doc="x where the course begins (the robot starts at 0)")
+    terrain_height: float = param(0.04, "m", 0.0, 0.5,
+                                  doc="step, stair riser or obstacle height; rough ground's "
+                                      "amplitude (+- about its mean level)")
+    terrain_length: float = param(3.0, "m", 0.01, 100.0,
+                                  doc="step_up plateau, stair tread, obstacle depth, slope "
+                                      "ramp (along it) or rough ground length")
+    terrain_width: float = param(2.0, "m", 0.1, 100.0, doc="course width, centred on y = 0")
+    terrain_steps: int = param(3, "-", 1, 100, doc="stairs: number of steps")
+    terrain_angle: float = param(0.2618, "rad", 0.0, 0.8, doc="slope angle (15 deg)")
+    terrain_correlation: float = param(0.05, "m", 0.0, 10.0,
+                                       doc="rough ground: correlation length (the filter's "
+                                           "sigma)")
+    terrain_seed: int = param(0, "-", 0, 2 ** 31 - 1, doc="rough ground: random seed")
 
     def __post_init__(self) -> None:
         ratio = self.control_period / self.timestep
@@ -120,6 +139,9 @@ class SimConfig:
         if self.target_path not in TARGET_PATHS:
             raise ValueError(f"parameter 'target_path' = {self.target_path!r} must be one of "
                              + ", ".join(TARGET_PATHS))
+        if self.terrain not in TERRAINS:
+            raise ValueError(f"parameter 'terrain' = {self.terrain!r} must be one of "
+                             + ", ".join(TERRAINS))
         for i, box in enumerate(self.terrain_boxes):
             if len(box) != 6:
                 raise ValueError(f"parameter 'terrain_boxes[{i}]' = {box!r} needs 6 values")
@@ -248,7 +270,8 @@ class HexapodSim:
         if q0.shape != (len(self.qpos_adr),) or not np.all(np.isfinite(q0)):
             raise ValueError(f"q must be {len(self.qpos_adr)} finite joint angles, got {q0!r}")
         feet = self.kinematics.foot_positions(q0.reshape(-1, 3))
-        height = -feet[:, 2].min() + self.config.foot_radius + self.config.initial_drop
+        height = (-feet[:, 2].min() + self.config.foot_radius + self.config.initial_drop
+                  + start_height(self.config))
         d.qpos[self.root_qpos:self.root_qpos + 7] = [0, 0, height, 1, 0, 0, 0]
         d.qpos[self.qpos_adr] = q0
         if self.pendulum_joint is not None:

@@ -19,6 +19,8 @@ Format (every key documented; unknown keys are errors)::
       pendulum: true                   #   config/simulator.yaml): the §6.1 pendulum,
       target_path: circle              #   a target object (none, static, circle, line),
       terrain_boxes: [[1, 0, 0, 0.1, 0.5, 0.01]]   # boxes (x, y, z, half_x, half_y, half_z)
+      terrain: rough                   #   a course (hexapod_sim.terrain: step_up, stairs,
+      terrain_height: 0.02             #   slope, rough, ...) and its terrain_* numbers
     planner: {accel_limit: 0.2}        # optional gait planner parameters (GaitParams,
                                        #   config/gait_planner.yaml)
     options:

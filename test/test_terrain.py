@@ -1,0 +1,130 @@
+"""Terrain courses (hexapod_sim.terrain): their shape in MuJoCo, and walks over them.
+
+The shapes are checked by casting rays down onto the compiled model (mj_ray) and comparing
+with the courses' geometry (heights, tan(angle) slopes); the walks run in-process at 0.3
+m/s (deterministic, seeded rough ground).
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from hexapod_common.robot_config import RobotConfig
+from hexapod_sim.simulator import HexapodSim, SimConfig
+from hexapod_sim.terrain import MIN_THICKNESS
+
+
+def ground(sim: HexapodSim, x: float, y: float = 0.0) -> float:
+    """Height [m] of the first solid below (x, y) (the robot's own geoms excluded)."""
+    m, d = sim.model, sim.data
+    robot = m.body("base_link").id
+    hit = np.zeros(1, np.int32)
+    dist = mujoco.mj_ray(m, d, np.array([x, y, 2.0]), np.array([0.0, 0.0, -1.0]), None, 1,
+                         robot, hit)
+    assert dist >= 0, (x, y)
+    return 2.0 - dist
+
+
+def course(**kw) -> HexapodSim:
+    return HexapodSim(RobotConfig(), SimConfig(**kw))
+
+
+@pytest.mark.parametrize("kind, kw, profile", [
+    ("step_up", {"terrain_height": 0.04}, [(0.55, 0.0), (0.65, 0.04), (3.5, 0.04), (3.7, 0.0)]),
+    ("obstacle", {"terrain_height": 0.03, "terrain_length": 0.1},
+     [(0.58, 0.0), (0.62, 0.03), (0.68, 0.03), (0.72, 0.0)]),
+    ("stairs", {"terrain_height": 0.03, "terrain_length": 0.3},
+     [(0.55, 0.0), (0.7, 0.03), (1.0, 0.06), (1.3, 0.09), (3.0, 0.09)]),
+    ("slope", {"terrain_angle": math.radians(15), "terrain_length": 1.0},
+     [(0.55, 0.0), (0.8, 0.2 * math.tan(math.radians(15))),
+      (1.2, 0.6 * math.tan(math.radians(15))), (2.0, math.sin(math.radians(15))),
+      (3.0, math.sin(math.radians(15)) - (3.0 - 0.6 - math.cos(math.radians(15)) - 1.0)
+       * math.tan(math.radians(15)))]),
+])
+def test_a_course_has_the_shape_its_parameters_give(kind, kw, profile):
+    sim = course(terrain=kind, **kw)
+    for x, z in profile:
+        assert ground(sim, x) == pytest.approx(z, abs=1e-6), (kind, x)
+        assert ground(sim, x, 0.9) == pytest.approx(z, abs=1e-6), (kind, x)     # 2 m wide
+
+
+def test_a_step_down_starts_on_its_platform():
+    sim = course(terrain="step_down", terrain_height=0.04)
+    assert ground(sim, 0.0) == pytest.approx(0.04) and ground(sim, 0.7) == pytest.approx(0.0)
+    assert sim.state().p_WB[2] == pytest.approx(course().state().p_WB[2] + 0.04)
+
+
+def test_every_solid_of_a_course_is_thick():
+    """Fast feet meet faces and tops at least MIN_THICKNESS deep, never a thin shell."""
+    for kind in ("step_up", "step_down", "stairs", "obstacle", "slope"):
+        m = course(terrain=kind).model
+        boxes = [g for g in range(m.ngeom) if m.geom(g).name.startswith("course_")]
+        assert boxes, kind
+        for g in boxes:
+            assert 2 * m.geom_size[g, 2] >= MIN_THICKNESS - 1e-12, (kind, m.geom(g).name)
+    assert MIN_THICKNESS >= 0.1
+
+
+def test_rough_ground_is_seeded_and_within_its_amplitude():
+    def heights(seed):
+        sim = course(terrain="rough", terrain_height=0.02, terrain_length=2.0,
+                     terrain_seed=seed)
+        return np.array([ground(sim, x, y) for x in np.linspace(0.9, 2.3, 15)
+                         for y in np.linspace(-0.5, 0.5, 5)])
+
+    a, b, c = heights(3), heights(3), heights(4)
+    np.testing.assert_array_equal(a, b)
+    assert np.abs(a - c).max() > 0.005                  # another seed, other ground
+    for h in (a, c):                                    # +-2 cm about a 2 cm mean level
+        assert h.min() >= -1e-9 and h.max() <= 0.04 + 1e-9
+        assert 0.01 <= h.mean() <= 0.03 and h.std() >= 0.003
+
+
+def test_a_bad_terrain_is_refused_with_its_name():
+    with pytest.raises(ValueError, match="parameter 'terrain' = 'moon' must be one of"):
+        SimConfig(terrain="moon")
+
+
+def walk(args):
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.spec import Scenario, Segment, Step
+
+    duration, sim_kw = args
+    sc = Scenario(name="terrain", description="", duration=duration, settle_time=2.0,
+                  segments=(Segment(0.0, {"speed": Step(0.3), "heading": Step(0.0),
+                                          "turn_rate": Step(0.0)}),),
+                  simulator=SimConfig(**sim_kw))
+    sims = []
+    m, a = run_inprocess(sc, sim_out=sims)
+    sim = sims[0]
+    feet = [sim.data.site_xpos[sim.model.site(f"{leg}_foot").id].copy()
+            for leg in sim.robot.leg_names]
+    return m, float(a["x"][-1]), np.array(feet)
+
+
+@pytest.fixture(scope="module")
+def walks() -> dict:
+    jobs = {"rough": (22.0, {"terrain": "rough", "terrain_height": 0.02,
+                             "terrain_length": 7.5, "terrain_seed": 0}),
+            "step_down": (12.0, {"terrain": "step_down", "terrain_height": 0.04})}
+    with ProcessPoolExecutor(2) as pool:
+        return dict(zip(jobs, pool.map(walk, jobs.values())))
+
+
+def test_20_s_of_rough_ground_of_2_cm_at_0_3_m_s(walks):
+    m, x_end, feet = walks["rough"]
+    assert not m["fell"], m["fell_at"]
+    assert x_end >= 0.6 + 20 * 0.3 * 0.95          # 20 s on the rough part, still on it
+    assert x_end <= 0.6 + 7.5 - 0.3
+    assert np.ptp(feet[:, 2]) >= 0.005              # the feet stand at different heights
+
+
+def test_a_4_cm_step_down_at_0_3_m_s(walks):
+    m, x_end, _ = walks["step_down"]
+    assert not m["fell"], m["fell_at"]
+    assert x_end >= 2.0                             # well past the edge at 0.6 m
