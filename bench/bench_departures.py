@@ -13,6 +13,10 @@ cores) it counts, per control tick:
   ``min_support_margin`` of the support triangle's edge, of all steps;
 - the torque limit: ticks with at least one joint saturated;
 - the least-squares fallback of a singular tripod: ticks that used it;
+- the heading hold and path spring (body_hold): ticks where the path spring pushes with
+  more than 1 N or the yaw spring with more than 0.1 N*m, and their largest force and
+  moment;
+- the higher steps near the envelope: ticks whose step height is above step_height;
 and, with ``--thesis``, the thesis method's unilateral limit instead (ticks whose wrench
 beyond weight support was scaled, of all and of double-support ticks, median scale).
 The README's "as built" section quotes these tables.
@@ -21,6 +25,7 @@ The README's "as built" section quotes these tables.
 from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor
+import math
 from pathlib import Path
 import sys
 
@@ -40,7 +45,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
 
     walking_controller.warm_up_kernels(RobotConfig())     # its ticks are not counted
     keys = ("scale", "double", "saturated", "fallback", "qp", "exact", "use", "landing",
-            "down", "handed")
+            "down", "handed", "hold_f", "hold_n", "high_step")
     ticks = {k: [] for k in keys}
     guards = []
     tick = walking_controller.WalkingController.update
@@ -62,6 +67,13 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         swing = plan.walk_state.swing_tripod
         idx = list(self.robot.tripod_indices(swing)) if swing else []
         ticks["handed"].append(down and bool(np.any(np.asarray(plan.stance)[idx])))
+        # The springs' pull, from their set points after the tick (body_hold).
+        g, mem = self.hold.gains, self.hold.memory
+        yaw = math.atan2(meas.R_WB[1][0], meas.R_WB[0][0])
+        ticks["hold_f"].append(g.k_path * math.hypot(mem[0] - meas.p_xy[0],
+                                                     mem[1] - meas.p_xy[1]))
+        ticks["hold_n"].append(g.k_heading * abs(math.remainder(mem[2] - yaw, 2 * math.pi)))
+        ticks["high_step"].append(plan.step_height > planner_step + 1e-12)
         return out
 
     def counted_step(self, x):
@@ -72,6 +84,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
     walking_controller.WalkingController.update = counted_tick
     gait_state_machine.GaitStateMachine.update = counted_step
     sc = load_scenario(path)
+    planner_step = sc.planner.step_height
     metrics, _ = run_inprocess(sc, distribution=DistributionParams(
         method=method, friction_coefficient=sc.simulator.friction))
     t = {k: np.array(v) for k, v in ticks.items()}
@@ -88,6 +101,9 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         "handed": t["handed"][t["down"]].mean() if t["down"].any() else 0.0,
         "guards": len(guards), "steps": metrics["gait_cycles"],
         "saturated": t["saturated"].mean(), "fallback": t["fallback"].mean(),
+        "hold": ((t["hold_f"] > 1.0) | (t["hold_n"] > 0.1)).mean(),
+        "hold_f": t["hold_f"].max(), "hold_n": t["hold_n"].max(),
+        "high_step": t["high_step"].mean(),
         "fell": metrics["fell"],
     }
 
@@ -105,13 +121,16 @@ def main() -> int:
                   f"{r['median_scale']:7.2f}" + ("  FELL" if r["fell"] else ""))
         return 0
     print(f"{'scenario':28s} {'QP':>6s} {'in dbl':>7s} {'not made':>8s} {'max use':>7s} "
-          f"{'landing':>7s} {'handed':>7s} {'guard/steps':>11s} {'sat.':>5s} {'fallb.':>6s}")
+          f"{'landing':>7s} {'handed':>7s} {'guard/steps':>11s} {'sat.':>5s} {'fallb.':>6s} "
+          f"{'hold':>6s} {'max N':>6s} {'max Nm':>6s} {'high step':>9s}")
     for name, r in rows:
         print(f"{name:28s} {100 * r['qp']:5.1f}% {100 * r['qp_double']:6.1f}% "
               f"{100 * r['not_produced']:7.2f}% {r['max_use']:7.2f} "
               f"{100 * r['landing']:6.1f}% {100 * r['handed']:6.1f}% "
               f"{r['guards']:4d} / {r['steps']:<4d} {100 * r['saturated']:4.1f}% "
-              f"{100 * r['fallback']:5.2f}%" + ("  FELL" if r["fell"] else ""))
+              f"{100 * r['fallback']:5.2f}% {100 * r['hold']:5.1f}% {r['hold_f']:6.1f} "
+              f"{r['hold_n']:6.2f} {100 * r['high_step']:8.1f}%"
+              + ("  FELL" if r["fell"] else ""))
     return 0
 
 

@@ -21,6 +21,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <!-- MuJoCo has no rosdep key on every platform: pip install mujoco (see README). -->
 
   <test_depend>python3-pytest</test_depend>

@@ -13,12 +13,12 @@ DT = 0.002
 
 
 def run(hold: BodyHold, ticks: int, pose=(0.0, 0.0, 0.0), v_des=(0.0, 0.0), w_des=0.0,
-        t0: float = 0.0) -> np.ndarray:
+        t0: float = 0.0, along_x: bool = True) -> np.ndarray:
     """Tick the kernel with the body fixed at pose (x, y, yaw); the last (f_x, f_y, n_z)."""
     out = np.empty(3)
     for k in range(ticks):
         hold_kernel(*hold.terms(), hold.memory, t0 + k * DT, pose[0], pose[1], pose[2],
-                    v_des[0], v_des[1], w_des, out)
+                    v_des[0], v_des[1], w_des, along_x, out)
     return out
 
 
@@ -62,6 +62,14 @@ def test_the_clock_going_back_or_a_reset_starts_afresh():
     run(hold, 101, v_des=(0.1, 0.0), t0=0.0)
     hold.reset()
     assert run(hold, 1, pose=(7.0, 1.0, 0.0), t0=9.0) == pytest.approx([0, 0, 0], abs=1e-12)
+
+
+def test_under_balancing_the_path_spring_acts_along_y_only():
+    # Eq. 6.1 sets the x force: the set point stays level with the body along {H} x, so
+    # 1 s of (0.1, 0.02) m/s asked for gives no x force and the whole y spring (0.02 m).
+    hold = BodyHold()
+    out = run(hold, 501, pose=(0.0, 0.0, math.pi / 2), v_des=(0.1, 0.02), along_x=False)
+    assert out[:2] == pytest.approx([0.0, 300.0 * 0.02], abs=1e-9)
 
 
 def test_zero_gains_are_the_thesis():

@@ -437,6 +437,23 @@ class HexapodSim:
         self.data.mocap_pos[self.target_mocap] = [*pos, c.target_height]
 
     # Reading ---------------------------------------------------------------------------
+    def ground_below_body(self) -> float:
+        """Height [m] of the ground under the body's centre: 0 on flat ground.
+
+        With a terrain course or boxes, a ray cast down from just below the body (its own
+        geom excluded; the legs are not below its centre while it stands).
+        """
+        c = self.config
+        if c.terrain == "flat" and not c.terrain_boxes:
+            return 0.0
+        m, d = self.model, self.data
+        base = m.body(BASE_BODY).id
+        p = d.xpos[base]
+        hit = np.zeros(1, np.int32)
+        dist = mujoco.mj_ray(m, d, np.array([p[0], p[1], p[2] - 0.02]),
+                             np.array([0.0, 0.0, -1.0]), None, 1, base, hit)
+        return float(p[2] - 0.02 - dist) if dist >= 0 else 0.0
+
     def foot_contacts(self) -> tuple[np.ndarray, np.ndarray]:
         """(6,) contact flags and (6, 3) ground reaction forces on the feet in {W} [N]."""
         d = self.data

@@ -100,7 +100,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         out = controller.update(meas, plan if previous_plan is None else previous_plan)
         previous_plan = plan
         rec.add(t, s.p_WB, quat, s.v_B, s.w_B, planner.command, int(plan.walk_state),
-                plan.cycles, s.pendulum_angle, s.p_W_target[:2])
+                plan.cycles, s.pendulum_angle, s.p_W_target[:2], sim.ground_below_body())
         if frames is not None and k % frame_every == 0:
             frames.append(sim.data.qpos.copy())
         sim.step(out.torques)

@@ -8,7 +8,9 @@ count and pendulum angle. Errors are measured in each segment's window, from
 Definitions (actual values from odometry):
 - speed: horizontal body speed |v| [m/s]; direction of travel: angle of v in the heading
   frame (body yaw removed) [rad]; turn rate: world z angular velocity [rad/s];
-- fell: at any time z < 0.08 m or z > 0.25 m, or |roll| or |pitch| > 0.6 rad;
+- fell: at any time the body's height above the ground under it (``ground``: 0 on flat
+  ground; in-process, the terrain's height there; the ros backend takes 0) is below
+  0.08 m or above 0.25 m, or |roll| or |pitch| > 0.6 rad;
 - path_radius: least-squares circle through the settled x-y path [m];
 - facing_error_rms: angle between the body x axis and the direction to that circle's
   centre [rad] (for "facing the centre" paths);
@@ -28,7 +30,7 @@ from hexapod_common.conversions import roll_pitch_yaw, rotation_from_quat_xyzw
 
 FIELDS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz",
           "cmd_speed", "cmd_heading", "cmd_turn", "walk_state", "cycles", "pendulum",
-          "target_x", "target_y")
+          "target_x", "target_y", "ground")
 FALL_Z = (0.08, 0.25)
 FALL_ANGLE = 0.6
 
@@ -40,9 +42,10 @@ class Recorder:
         self.rows: list[list[float]] = []
 
     def add(self, t, p_WB, quat_xyzw, v_B, w_B, command, walk_state, cycles,
-            pendulum=float("nan"), target_xy=(float("nan"), float("nan"))) -> None:
+            pendulum=float("nan"), target_xy=(float("nan"), float("nan")),
+            ground=0.0) -> None:
         self.rows.append([t, *p_WB, *quat_xyzw, *v_B, *w_B, *command, walk_state, cycles,
-                          pendulum, *target_xy])
+                          pendulum, *target_xy, ground])
 
     def arrays(self) -> dict[str, np.ndarray]:
         a = np.array(self.rows, dtype=float).reshape(-1, len(FIELDS))
@@ -120,7 +123,7 @@ def compute_metrics(rec: dict[str, np.ndarray], scenario, wall_time: float,
     """metrics.json content for a recorded run of ``scenario``."""
     d = derived(rec)
     t = rec["t"]
-    z = rec["z"]
+    z = rec["z"] - rec.get("ground", 0.0)
     fell_mask = ((z < FALL_Z[0]) | (z > FALL_Z[1]) | (np.abs(d["roll"]) > FALL_ANGLE)
                  | (np.abs(d["pitch"]) > FALL_ANGLE))
     segs = scenario.segments

@@ -16,7 +16,7 @@ Each set point is pulled along so that it stays within ``max_heading_error`` /
 ``max_path_error`` of the body (no wind-up: after a large push the springs pull back with
 at most ``k * max_error``). The set points start at the body on the first tick and after
 the clock goes back (a reset). Under pendulum balancing eq. 6.1 replaces the x force, so
-the path spring acts along y only there.
+the path spring acts along y only there (its set point kept level with the body along x).
 """
 
 from __future__ import annotations
@@ -49,13 +49,15 @@ class HoldGains:
 
 @kernel
 def hold_kernel(k_heading, max_heading_error, k_path, max_path_error, memory, time, p_x, p_y,
-                yaw, v_x_des, v_y_des, yaw_rate_des, out):  # pragma: no cover - compiled
+                yaw, v_x_des, v_y_des, yaw_rate_des, along_x, out):  # pragma: no cover
     """Evaluate the module docstring's springs: out (3,) = (f_x, f_y, n_z) in {H} [N, N*m].
 
     memory (5,): the path set point (x, y) in the world [m], the heading set point [rad],
     the time they were last moved [s], and 1 once they are set (0: the next call puts them
     at the body). Inputs: time [s]; body position p_x, p_y in the world [m] and yaw [rad];
-    desired velocity (v_x_des, v_y_des) in {H} [m/s] and yaw rate [rad/s].
+    desired velocity (v_x_des, v_y_des) in {H} [m/s] and yaw rate [rad/s]. With
+    ``along_x`` false (eq. 6.1 sets the x force) the path set point is kept level with the
+    body along {H} x, and f_x is 0.
     """
     c, s = math.cos(yaw), math.sin(yaw)
     if memory[4] == 0.0 or time < memory[3]:
@@ -67,18 +69,22 @@ def hold_kernel(k_heading, max_heading_error, k_path, max_path_error, memory, ti
         memory[1] += (s * v_x_des + c * v_y_des) * dt
         memory[2] += yaw_rate_des * dt
     memory[3] = time
-    ex, ey = memory[0] - p_x, memory[1] - p_y
-    n = math.hypot(ex, ey)
+    # The set point's offset from the body in {H}, limited, and the set point kept there.
+    hx = c * (memory[0] - p_x) + s * (memory[1] - p_y)
+    hy = -s * (memory[0] - p_x) + c * (memory[1] - p_y)
+    if not along_x:
+        hx = 0.0
+    n = math.hypot(hx, hy)
     if n > max_path_error:
-        ex, ey = ex * (max_path_error / n), ey * (max_path_error / n)
-        memory[0], memory[1] = p_x + ex, p_y + ey
+        hx, hy = hx * (max_path_error / n), hy * (max_path_error / n)
+    memory[0], memory[1] = p_x + c * hx - s * hy, p_y + s * hx + c * hy
     d = memory[2] - yaw
     eyaw = math.atan2(math.sin(d), math.cos(d))      # wrapped into (-pi, pi]
     if abs(eyaw) > max_heading_error:
         eyaw = math.copysign(max_heading_error, eyaw)
     memory[2] = yaw + eyaw              # kept next to the body's yaw (no wrap-around)
-    out[0] = k_path * (c * ex + s * ey)
-    out[1] = k_path * (-s * ex + c * ey)
+    out[0] = k_path * hx
+    out[1] = k_path * hy
     out[2] = k_heading * eyaw
 
 

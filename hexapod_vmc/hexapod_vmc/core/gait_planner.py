@@ -199,6 +199,8 @@ class GaitPlan:
         cycles: completed steps. timeouts: state timeouts so far.
         landing: (6,) swing feet coming to rest over the ground (the swing controller's
             damper acts on their velocity over it); None: no foot.
+        step_height: the step height of this tick [m] (fast_step_height near the
+            envelope); not in GaitCommand (0 when a plan comes from one).
     """
 
     time: float
@@ -217,6 +219,7 @@ class GaitPlan:
     cycles: int
     timeouts: int
     landing: np.ndarray | None = None
+    step_height: float = 0.0
 
 
 @kernel
@@ -586,4 +589,5 @@ class GaitPlanner:
             v_xy=(float(self.v_xy[0]), float(self.v_xy[1])), yaw_rate=float(self.yaw_rate),
             height=p.body_height, roll=0.0, pitch=0.0, p_des_B=p_des, pods_B=pods,
             lag=(lags["A"], lags["B"]), thresholds=(lift, down),
-            cycles=self.machine.cycles, timeouts=self.machine.timeouts, landing=landing)
+            cycles=self.machine.cycles, timeouts=self.machine.timeouts, landing=landing,
+            step_height=step_height)

@@ -230,7 +230,7 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
                                     twist_H[1, 1], theta, theta_rate, balance_state)
     hold = np.empty(3)
     hold_kernel(c.k_heading, c.max_heading_error, c.k_path, c.max_path_error, hold_memory, time,
-                p_x, p_y, yaw, v_x, v_y, yaw_rate, hold)
+                p_x, p_y, yaw, v_x, v_y, yaw_rate, math.isnan(fx_H), hold)
     body_wrench_kernel(height, roll, pitch, twist_H, height_des, roll_des, pitch_des, v_x, v_y,
                        yaw_rate, c.body_stiffness, c.body_damping, c.body_bias, hold, fx_H, R_HB,
                        wrench_B)

@@ -1,0 +1,158 @@
+#!/usr/bin/env python3
+"""The largest disturbance survived at 0.3 m/s: ./dev bench limits [--iterations N] [--out F].
+
+For each disturbance, a bisection between a value that is survived and one that is not
+(in-process, deterministic; independent bisections run in parallel on all cores):
+
+- push sideways / forward: the impulse [N*s] of a 0.2 s push on the body (world y / x),
+  started at t = 3 s in each walk state 1-6 (the six stepping phases of Fig. 5-3); the
+  worst phase counts. Survived: no fall;
+- step up, step down, obstacle (0.1 m deep), stairs (three steps, 0.3 m treads): the
+  height [m]; rough ground (3 m): the amplitude [m]; slope (1 m ramps up and down, a 1 m
+  plateau): the angle [deg]. Survived: no fall, and the body reached x = 0.3 m past the
+  course's end (the far side) within the run;
+- friction: the lowest coefficient of feet and floor [-] on which 10 s of 0.3 m/s walk
+  without a fall at a mean speed within 10 % of the command.
+
+Not built here: a cross slope. A bisection assumes survival is monotone in the value; the
+figure is the largest value it saw survived, to the resolution printed. Prints a table and
+writes it as JSON (``--out``, default results/limits.json).
+"""
+
+from __future__ import annotations
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+import json
+import math
+import os
+from pathlib import Path
+import sys
+import time
+
+SPEED = 0.3             # [m/s] walking speed of every trial
+PUSH_T, PUSH_DURATION = 3.0, 0.2
+
+# name -> (unit, low survived, high not survived, scale to the run's value)
+TERRAIN = {
+    "step up": ("m", 0.0, 0.12), "step down": ("m", 0.0, 0.15),
+    "obstacle": ("m", 0.0, 0.1), "stairs (3)": ("m", 0.0, 0.08),
+    "rough ground": ("m", 0.0, 0.08), "slope up and down": ("deg", 0.0, 30.0),
+}
+
+
+def _course(name: str, value: float) -> tuple[dict, float, float]:
+    """Return a terrain trial's simulator parameters, duration [s] and far side x [m]."""
+    start = 0.6
+    if name == "step up":
+        return {"terrain": "step_up", "terrain_height": value}, 10.0, start + 1.5
+    if name == "step down":
+        return {"terrain": "step_down", "terrain_height": value}, 10.0, start + 1.5
+    if name == "obstacle":
+        return ({"terrain": "obstacle", "terrain_height": value, "terrain_length": 0.1}, 10.0,
+                start + 0.1 + 0.8)
+    if name == "stairs (3)":
+        return ({"terrain": "stairs", "terrain_height": value, "terrain_length": 0.3,
+                 "terrain_steps": 3}, 12.0, start + 0.9 + 0.8)
+    if name == "rough ground":
+        return ({"terrain": "rough", "terrain_height": value, "terrain_length": 3.0}, 16.0,
+                start + 3.0 + 0.3)
+    a = math.radians(value)
+    end = start + 2 * math.cos(a) + 1.0
+    return ({"terrain": "slope", "terrain_angle": a, "terrain_length": 1.0}, 17.0, end + 0.3)
+
+
+def trial(kind: str, name: str, value: float, phase: int | None = None) -> bool:
+    """Whether the robot survives ``value`` of disturbance ``name`` (module docstring)."""
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.spec import Push, Scenario, Segment, Step
+    from hexapod_sim.simulator import SimConfig
+
+    command = {"speed": Step(SPEED), "heading": Step(0.0), "turn_rate": Step(0.0)}
+    pushes, sim, far = (), {}, None
+    duration = 7.0
+    if kind == "push":
+        force = value / PUSH_DURATION
+        f = (0.0, force, 0.0) if name == "push sideways" else (force, 0.0, 0.0)
+        pushes = (Push(PUSH_T, f, (0.0, 0.0, 0.0), PUSH_DURATION, walk_state=phase),)
+    elif kind == "terrain":
+        sim, duration, far = _course(name, value)
+    else:
+        sim, duration = {"friction": value}, 10.0
+    sc = Scenario(name="limits", description="", duration=duration, settle_time=2.0,
+                  segments=(Segment(0.0, command),), simulator=SimConfig(**sim),
+                  pushes=pushes)
+    m, a = run_inprocess(sc)
+    if m["fell"]:
+        return False
+    if kind == "push":
+        return bool(len(a["pushes"]))       # (a push that never came would not count)
+    if kind == "terrain":
+        return bool(a["x"].max() >= far)
+    return abs(m["speed_mean"] - SPEED) <= 0.1 * SPEED
+
+
+def bisect(job: tuple) -> tuple:
+    """Bisect one disturbance; returns (job, largest survived, smallest failed, trials)."""
+    kind, name, lo, hi, phase, iterations = job
+    if kind == "friction":          # the lowest friction: survived at hi, search downward
+        good, bad = hi, lo
+    else:
+        good, bad = lo, hi
+    runs = []
+    if not trial(kind, name, bad, phase):
+        for _ in range(iterations):
+            mid = 0.5 * (good + bad)
+            ok = trial(kind, name, mid, phase)
+            runs.append((mid, ok))
+            if ok:
+                good = mid
+            else:
+                bad = mid
+    else:
+        good = bad                  # even the bound is survived
+    return job, good, bad, runs
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--iterations", type=int, default=6, help="bisection steps per value")
+    ap.add_argument("--out", default="results/limits.json")
+    args = ap.parse_args(argv)
+    jobs = [("push", f"push {d}", 0.0, 16.0, s, args.iterations)
+            for d in ("sideways", "forward") for s in range(1, 7)]
+    jobs += [("terrain", name, lo, hi, None, args.iterations)
+             for name, (_, lo, hi) in TERRAIN.items()]
+    jobs.append(("friction", "friction", 0.01, 1.0, None, args.iterations))
+    wall = time.perf_counter()
+    with ProcessPoolExecutor(os.cpu_count()) as pool:
+        results = list(pool.map(bisect, jobs))
+    rows = {}
+    for (kind, name, lo, hi, phase, _), good, bad, runs in results:
+        unit = "-" if kind == "friction" else TERRAIN.get(name, ("N*s",))[0]
+        row = rows.setdefault(name, {"unit": unit, "phases": {}})
+        if kind == "push":
+            row["phases"][phase] = good
+            row["value"] = min(row["phases"].values())
+        else:
+            row["value"] = good
+        row["resolution"] = abs(bad - good) if good != bad else 0.0
+    print(f"largest disturbance survived at {SPEED} m/s ({args.iterations} bisection steps, "
+          f"{time.perf_counter() - wall:.0f} s on {os.cpu_count()} cores)")
+    print(f"{'disturbance':22s} {'limit':>8s}  unit   resolution  per walk state 1-6")
+    for name, row in rows.items():
+        per = ("  ".join(f"{row['phases'][s]:.2f}" for s in sorted(row["phases"]))
+               if row["phases"] else "")
+        label = "lowest friction" if name == "friction" else name
+        print(f"{label:22s} {row['value']:8.3f}  {row['unit']:5s}  "
+              f"{row['resolution']:9.3f}  {per}")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"speed": SPEED, "iterations": args.iterations, "limits": rows},
+                              indent=2))
+    print(f"written: {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
