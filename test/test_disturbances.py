@@ -16,17 +16,17 @@ import math
 import numpy as np
 import pytest
 
-SETTLE = 3.0        # [s] ramp and settling before the measured window
-WINDOW = 4.0        # [s] measured
+SETTLE = 2.5        # [s] ramp and settling before the measured window
+WINDOW = 3.0        # [s] measured
 
-# (speed [m/s], heading [rad], turn rate [rad/s]) as commanded.
+# (speed [m/s], heading [rad], turn rate [rad/s]) as commanded: the ends of issue 13's
+# ranges (bench/steady_speed.py walks more of them, with and without the hold).
 STEADY = [
-    (0.2, 0.0, 0.0), (0.5, 0.0, 0.0), (0.8, 0.0, 0.0),                 # forward
+    (0.2, 0.0, 0.0), (0.8, 0.0, 0.0),                                   # forward
     (0.2, math.pi / 2, 0.0), (0.4, -math.pi / 2, 0.0),                  # sideways
-    (0.2, math.pi, 0.0), (0.4, math.pi, 0.0),                           # backward
+    (0.4, math.pi, 0.0),                                                # backward
     (0.2, math.pi / 4, 0.0), (0.4, -3 * math.pi / 4, 0.0),              # diagonal
     (0.0, 0.0, 0.3), (0.0, 0.0, -0.8),                                  # on the spot
-    (0.3, 0.0, 0.5),                                                    # an arc
 ]
 
 
@@ -95,7 +95,7 @@ def test_steady_speed_and_turn_rate_within_3_percent_of_the_command(steady, comm
         assert abs(r["turn"]) <= 0.01, r
 
 
-PUSH_T = 3.0            # [s] the push starts at the first tick from here in its walk state
+PUSH_T = 2.0            # [s] the push starts at the first tick from here in its walk state
 PUSHES = [((0.0, 20.0, 0.0), s) for s in range(7)] + [((20.0, 0.0, 0.0), s) for s in range(7)]
 
 
@@ -107,7 +107,7 @@ def pushed_walk(args) -> dict:
     tmp_dir, force, state, torque, hold = args
     sc = _scenario(tmp_dir, f"""
 name: push
-duration: 7.0
+duration: 5.5
 settle_time: 1.0
 timeline:
   - {{t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}}

@@ -14,7 +14,11 @@ import numpy as np
 import pytest
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
-THESIS_SCENARIOS = sorted(p.stem for p in SCENARIOS.glob("*.yaml") if not p.stem.startswith("mu"))
+# The thesis' experiments (and its circle tracking); not the friction ones (mu*) nor the
+# tracking walks beyond the thesis (test_tracking).
+THESIS_SCENARIOS = sorted(p.stem for p in SCENARIOS.glob("*.yaml")
+                          if not p.stem.startswith(("mu", "tracking_"))
+                          or p.stem == "tracking_circle_pendulum")
 
 
 def observe(name: str) -> dict:
