@@ -39,6 +39,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
     path, method = args
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.spec import load_scenario
+    from hexapod_common.conversions import roll_pitch_yaw
     from hexapod_common.robot_config import RobotConfig
     from hexapod_vmc.core import gait_state_machine, walking_controller
     from hexapod_vmc.core.admissible_distribution import DistributionParams
@@ -69,7 +70,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         ticks["handed"].append(down and bool(np.any(np.asarray(plan.stance)[idx])))
         # The springs' pull, from their set points after the tick (body_hold).
         g, mem = self.hold.gains, self.hold.memory
-        yaw = math.atan2(meas.R_WB[1][0], meas.R_WB[0][0])
+        yaw = roll_pitch_yaw(np.asarray(meas.R_WB))[2]
         ticks["hold_f"].append(g.k_path * math.hypot(mem[0] - meas.p_xy[0],
                                                      mem[1] - meas.p_xy[1]))
         ticks["hold_n"].append(g.k_heading * abs(math.remainder(mem[2] - yaw, 2 * math.pi)))
