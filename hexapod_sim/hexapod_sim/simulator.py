@@ -446,12 +446,10 @@ class HexapodSim:
         c = self.config
         if c.terrain == "flat" and not c.terrain_boxes:
             return 0.0
-        m, d = self.model, self.data
-        base = m.body(BASE_BODY).id
-        p = d.xpos[base]
+        p = self.data.xpos[self.base_id]
         hit = np.zeros(1, np.int32)
-        dist = mujoco.mj_ray(m, d, np.array([p[0], p[1], p[2] - 0.02]),
-                             np.array([0.0, 0.0, -1.0]), None, 1, base, hit)
+        dist = mujoco.mj_ray(self.model, self.data, np.array([p[0], p[1], p[2] - 0.02]),
+                             np.array([0.0, 0.0, -1.0]), None, 1, self.base_id, hit)
         return float(p[2] - 0.02 - dist) if dist >= 0 else 0.0
 
     def foot_contacts(self) -> tuple[np.ndarray, np.ndarray]:

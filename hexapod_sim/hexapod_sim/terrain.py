@@ -71,7 +71,7 @@ def boxes(config) -> list[tuple[tuple, tuple, tuple]]:
             # The ramp's top face runs from (edge, 0) up to the plateau; the box hangs below
             # it by MIN_THICKNESS (and further below the floor at its low end).
             pitch = -sign * a               # about y: nose up for the way up
-            nx, nz = -math.sin(-pitch), math.cos(pitch)     # top face normal (x, z)
+            nx, nz = math.sin(pitch), math.cos(pitch)       # top face normal (x, z)
             cx = edge + sign * run / 2 - nx * MIN_THICKNESS / 2
             cz = rise / 2 - nz * MIN_THICKNESS / 2
             q = (math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0)

@@ -66,7 +66,11 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     # their walk state (before that tick's physics step).
     phased = sorted((p for p in scenario.pushes if p.walk_state is not None),
                     key=lambda p: p.t)
-    push_log = []
+    push_log = []       # (start [s], duration [s]) of every push applied
+
+    def apply(push, t: float) -> None:
+        sim.push(push.force, push.torque, push.duration)
+        push_log.append((t, push.duration))
     period = sim.config.control_period
     ticks = int(round(scenario.duration / period))
     rec = Recorder()
@@ -82,9 +86,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         s = sim.state()
         _, t = stamp_seconds(s.time)
         while pushes and pushes[0].t <= t + 1e-12:
-            push = pushes.pop(0)
-            sim.push(push.force, push.torque, push.duration)
-            push_log.append((t, push.duration))
+            apply(pushes.pop(0), t)
         quat = quat_wxyz_to_xyzw(s.quat_WB)
         meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat, s.v_B, s.w_B, s.contact,
                                       s.p_WB[:2], (s.pendulum_angle, s.pendulum_rate),
@@ -92,9 +94,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         planner.set_command(*timeline.command(t), t)
         plan = planner.update(meas)
         while phased and phased[0].t <= t + 1e-12 and int(plan.walk_state) == phased[0].walk_state:
-            push = phased.pop(0)
-            sim.push(push.force, push.torque, push.duration)
-            push_log.append((t, push.duration))
+            apply(phased.pop(0), t)
         # Plan latency as in the ROS graph (controller_node): the controller applies the
         # plan made from the previous state (this one's on the first tick).
         out = controller.update(meas, plan if previous_plan is None else previous_plan)
@@ -108,7 +108,6 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
             progress(k / ticks)
     wall = time.perf_counter() - wall0
     arrays = rec.arrays()
-    # (start [s], duration [s]) of every push applied.
     arrays["pushes"] = np.array(push_log, dtype=float).reshape(-1, 2)
     # In-process only (MuJoCo's foot velocities; not in metrics.json, which both backends
     # write alike): (time [s], leg, speed over the ground [m/s]) of every touchdown.
