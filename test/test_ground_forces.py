@@ -1,8 +1,9 @@
 """Closed loop: what the stance feet are asked for stays within what the ground can give.
 
-Every scenario of config/scenarios runs once in-process (deterministic; two at a time),
-with each control tick's output recorded: the share of ticks whose eq. 5.1 wrench was
-produced, the feet's friction use, and MuJoCo's foot velocities at touchdown.
+Every scenario of config/scenarios runs once in-process (deterministic; one per core,
+shared with test_walking and test_pendulum: scenario_runs), with each control tick's
+output recorded: the share of ticks whose eq. 5.1 wrench was produced, the feet's friction
+use, and MuJoCo's foot velocities at touchdown.
 """
 
 from __future__ import annotations
@@ -10,8 +11,8 @@ from __future__ import annotations
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
 import pytest
+from scenario_runs import need, run
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
 # The thesis' experiments (and its circle tracking); not the friction ones (mu*) nor the
@@ -21,36 +22,13 @@ THESIS_SCENARIOS = sorted(p.stem for p in SCENARIOS.glob("*.yaml")
                           or p.stem == "tracking_circle_pendulum")
 
 
-def observe(name: str) -> dict:
-    """Run a scenario in-process; per-tick admissibility and friction use, and touchdowns."""
-    from hexapod_bringup.scenario.inprocess import run_inprocess, touchdown_slip
-    from hexapod_bringup.scenario.spec import load_scenario
-    from hexapod_common.robot_config import RobotConfig
-    from hexapod_vmc.core import walking_controller
-
-    walking_controller.warm_up_kernels(RobotConfig())
-    ticks = {"admissible": [], "friction_use": [], "qp": []}
-    tick = walking_controller.WalkingController.update
-
-    def observed(self, meas, plan):
-        out = tick(self, meas, plan)
-        ticks["admissible"].append(out.admissible)
-        ticks["friction_use"].append(float(out.friction_use.max()))
-        ticks["qp"].append(out.qp_solved)
-        return out
-
-    walking_controller.WalkingController.update = observed
-    sc = load_scenario(SCENARIOS / f"{name}.yaml")
-    metrics, arrays = run_inprocess(sc, touchdowns=True)
-    return {"metrics": metrics, **{k: np.array(v) for k, v in ticks.items()},
-            "slip": touchdown_slip(arrays["touchdowns"], sc.settle_time)}
+need(*THESIS_SCENARIOS, "mu04_straight", "mu06_top_speed")
 
 
 @pytest.fixture(scope="module")
 def runs() -> dict:
-    names = [*THESIS_SCENARIOS, "mu04_straight", "mu06_top_speed"]
-    with ProcessPoolExecutor(2) as pool:
-        return dict(zip(names, pool.map(observe, names)))
+    """Return the scenarios' runs, shared with test_walking and test_pendulum (scenario_runs)."""
+    return {name: run(name) for name in (*THESIS_SCENARIOS, "mu04_straight", "mu06_top_speed")}
 
 
 def test_fig6_2_produces_the_commanded_wrench_in_98_percent_of_ticks(runs):

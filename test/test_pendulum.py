@@ -2,24 +2,26 @@
 
 from __future__ import annotations
 
-from functools import cache
 import math
-from pathlib import Path
 import textwrap
 
 import numpy as np
 import pytest
+from scenario_runs import need
+from scenario_runs import run as scenario_run
 
 from hexapod_bringup.scenario.inprocess import run_inprocess
 from hexapod_bringup.scenario.spec import load_scenario
 from hexapod_vmc.core.pendulum_balance import BalanceParams, linear_model, lqr_gains
 
-SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
+need("fig6_5_pendulum_straight", "fig6_6_pendulum_diamond", "fig6_7_pendulum_complex",
+     "tracking_circle_pendulum")
 
 
-@cache
 def run(name: str):
-    return run_inprocess(load_scenario(SCENARIOS / f"{name}.yaml"))
+    """Return (metrics, arrays) of the scenario's run of this session (scenario_runs)."""
+    r = scenario_run(name)
+    return r["metrics"], r["arrays"]
 
 
 def test_linear_model_and_lqr_gains():

@@ -7,22 +7,21 @@ measured after each segment's settle_time (scenario files, config/scenarios/).
 
 from __future__ import annotations
 
-from functools import cache
 import math
-from pathlib import Path
 
 import pytest
+from scenario_runs import SCENARIOS, need, run
 
 from hexapod_bringup.scenario.inprocess import run_inprocess
 from hexapod_bringup.scenario.spec import load_scenario
 
-SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
+need("fig6_2_straight_steps", "top_speed", "fig6_3_circle_facing_centre", "fig6_1_sideways",
+     "fig6_1_backward", "fig6_1_diagonal", "fig6_1_turn_on_spot", "fig6_1_arc")
 
 
-@cache
 def metrics_of(name: str) -> dict:
-    metrics, _ = run_inprocess(load_scenario(SCENARIOS / f"{name}.yaml"))
-    return metrics
+    """Return the scenario's metrics from its run of this session (scenario_runs)."""
+    return run(name)["metrics"]
 
 
 def assert_walked(m: dict) -> None:
@@ -87,9 +86,9 @@ def test_fig6_1_arc():
 
 
 def test_same_scenario_gives_the_same_numbers_twice():
-    sc = load_scenario(SCENARIOS / "fig6_1_diagonal.yaml")
-    a, _ = run_inprocess(sc)
-    b, _ = run_inprocess(sc)
+    """A fresh run in this process gives the numbers of the session's run (another process)."""
+    a = dict(metrics_of("fig6_1_diagonal"))
+    b, _ = run_inprocess(load_scenario(SCENARIOS / "fig6_1_diagonal.yaml"))
     for m in (a, b):
         m.pop("wall_time"), m.pop("real_time_factor")
     assert a == b

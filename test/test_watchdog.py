@@ -26,6 +26,13 @@ from hexapod_vmc.core.measurement import measurement_from_state
 from hexapod_vmc.core.walking_controller import WalkingController
 
 PERIOD = 0.002
+#: The environment of a node restarted into a running graph: rclpy's SingleThreadedExecutor.
+#: On the EventsExecutor (the nodes' default) a planner restarted while the simulator and
+#: the controller ran missed a subscription's messages for good in 6 of 38 restarts
+#: (its walk commands, or its joint states: the callback never ran, though the publisher
+#: had matched it); in 14 of 14 with the SingleThreadedExecutor it received them
+#: (README, "Running the nodes").
+RESTARTED = {"HEXAPOD_EXECUTOR": "single"}
 
 
 def walk_then_hold(speed: float, cut: float, lower: bool = True) -> np.ndarray:
@@ -175,8 +182,10 @@ def test_a_killed_controller_leaves_the_robot_standing_and_a_new_one_walks_it(tm
         x_held = x()
         assert probe.wait(lambda: t() >= t_kill + 3.5, 120)
         assert abs(x() - x_held) < 0.02                     # standing still
-        # A new controller takes over and walks it on.
-        procs["controller"] = start([executable("controller")], tmp_path / "controller2.log")
+        # A new controller takes over and walks it on (on the SingleThreadedExecutor:
+        # RESTARTED).
+        procs["controller"] = start([executable("controller")], tmp_path / "controller2.log",
+                                    **RESTARTED)
         assert probe.walk_until(lambda: x() - x_held >= 0.3, 300), \
             (tmp_path / "controller2.log").read_text()
         assert min(probe.z_since(t() - 0.5)) >= 0.12
@@ -218,7 +227,7 @@ def test_a_killed_planner_or_simulator_restarted_and_the_robot_walks_on(tmp_path
             held = probe.z_since(t_kill)
             assert min(held) >= 0.13, min(held)             # standing, held by the watchdog
         probe.odom.clear()
-        procs[victim] = start(commands[victim], tmp_path / f"{victim}_2.log")
+        procs[victim] = start(commands[victim], tmp_path / f"{victim}_2.log", **RESTARTED)
         assert probe.wait(lambda: bool(probe.odom), 120)
         x1 = x()
         assert probe.walk_until(lambda: x() - x1 >= 0.3, 300), \

@@ -1,0 +1,77 @@
+"""Each scenario file of config/scenarios run once per test session, in-process, on all cores.
+
+test_walking, test_pendulum and test_ground_forces assert on the same closed-loop runs;
+each module declares the scenarios it uses at import (``need``), and the first test that
+asks for one (``run``) runs every declared scenario not run yet, longest first, one per
+core. A run is deterministic (in-process, fixed inputs), so where it runs changes nothing
+(test_walking checks that a fresh run in the test process gives the same numbers).
+
+Each run records, beside run_inprocess's metrics and arrays, every control tick's
+admissibility, friction use and whether the QP solved it, and MuJoCo's foot speeds over
+the ground at touchdown (read-only: the physics is the same with them logged).
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+import os
+from pathlib import Path
+
+import numpy as np
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
+
+_needed: set[str] = set()
+_runs: dict[str, dict] = {}
+
+
+def need(*names: str) -> None:
+    """Declare scenarios (file stems) a test module will ask for."""
+    for name in names:
+        if not (SCENARIOS / f"{name}.yaml").is_file():
+            raise FileNotFoundError(f"no scenario {name!r} in {SCENARIOS}")
+    _needed.update(names)
+
+
+def observe(name: str) -> dict:
+    """Run one scenario in-process; its metrics and arrays, per-tick flags and touchdowns."""
+    from hexapod_bringup.scenario.inprocess import run_inprocess, touchdown_slip
+    from hexapod_bringup.scenario.spec import load_scenario
+    from hexapod_common.robot_config import RobotConfig
+    from hexapod_vmc.core import walking_controller
+
+    walking_controller.warm_up_kernels(RobotConfig())
+    ticks = {"admissible": [], "friction_use": [], "qp": []}
+    tick = walking_controller.WalkingController.update
+
+    def observed(self, meas, plan):
+        out = tick(self, meas, plan)
+        ticks["admissible"].append(out.admissible)
+        ticks["friction_use"].append(float(out.friction_use.max()))
+        ticks["qp"].append(out.qp_solved)
+        return out
+
+    walking_controller.WalkingController.update = observed
+    try:
+        sc = load_scenario(SCENARIOS / f"{name}.yaml")
+        metrics, arrays = run_inprocess(sc, touchdowns=True)
+    finally:
+        walking_controller.WalkingController.update = tick
+    return {"metrics": metrics, "arrays": arrays,
+            **{k: np.array(v) for k, v in ticks.items()},
+            "slip": touchdown_slip(arrays["touchdowns"], sc.settle_time)}
+
+
+def _duration(name: str) -> float:
+    from hexapod_bringup.scenario.spec import load_scenario
+
+    return load_scenario(SCENARIOS / f"{name}.yaml").duration
+
+
+def run(name: str) -> dict:
+    """Return the run of scenario ``name`` (observe's dict), running the pending ones first."""
+    if name not in _runs:
+        todo = sorted((_needed | {name}) - set(_runs), key=_duration, reverse=True)
+        with ProcessPoolExecutor(min(len(todo), os.cpu_count() or 1)) as pool:
+            _runs.update(zip(todo, pool.map(observe, todo)))
+    return _runs[name]
