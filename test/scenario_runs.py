@@ -7,8 +7,10 @@ core. A run is deterministic (in-process, fixed inputs), so where it runs change
 (test_walking checks that a fresh run in the test process gives the same numbers).
 
 Each run records, beside run_inprocess's metrics and arrays, every control tick's
-admissibility, friction use and whether the QP solved it, and MuJoCo's foot speeds over
-the ground at touchdown (read-only: the physics is the same with them logged).
+admissibility, friction use and whether the QP solved it, MuJoCo's foot speeds over the
+ground at touchdown, and how far a state estimator run beside the loop from encoders,
+foot switches and an ideal IMU is from the true state (scenario.estimation; all
+read-only: the physics is the same with them).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ def need(*names: str) -> None:
 
 def observe(name: str) -> dict:
     """Run one scenario in-process; its metrics and arrays, per-tick flags and touchdowns."""
+    from hexapod_bringup.scenario.estimation import EstimatorBeside
     from hexapod_bringup.scenario.inprocess import run_inprocess, touchdown_slip
     from hexapod_bringup.scenario.spec import load_scenario
     from hexapod_common.robot_config import RobotConfig
@@ -52,14 +55,16 @@ def observe(name: str) -> dict:
         return out
 
     walking_controller.WalkingController.update = observed
+    estimator = EstimatorBeside()
     try:
         sc = load_scenario(SCENARIOS / f"{name}.yaml")
-        metrics, arrays = run_inprocess(sc, touchdowns=True)
+        metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=estimator)
     finally:
         walking_controller.WalkingController.update = tick
     return {"metrics": metrics, "arrays": arrays,
             **{k: np.array(v) for k, v in ticks.items()},
-            "slip": touchdown_slip(arrays["touchdowns"], sc.settle_time)}
+            "slip": touchdown_slip(arrays["touchdowns"], sc.settle_time),
+            "estimation": estimator.figures(sc.settle_time)}
 
 
 def _duration(name: str) -> float:

@@ -7,13 +7,14 @@ in the messages), so the ``ros`` backend in lockstep gives the same behaviour.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 import time
 
 import numpy as np
 
 from hexapod_common.conversions import quat_wxyz_to_xyzw
 from hexapod_common.robot_config import RobotConfig
-from hexapod_sim.simulator import HexapodSim
+from hexapod_sim.simulator import HexapodSim, SimState
 from hexapod_vmc.core.admissible_distribution import DistributionParams
 from hexapod_vmc.core.body_hold import HoldGains
 from hexapod_vmc.core.gait_planner import GaitPlanner, TrackingParams
@@ -39,7 +40,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                   sim_out: list | None = None,
                   distribution: DistributionParams | None = None,
                   touchdowns: bool = False,
-                  hold: HoldGains | None = None) -> tuple[dict, dict]:
+                  hold: HoldGains | None = None,
+                  on_state: Callable[[SimState], None] | None = None) -> tuple[dict, dict]:
     """Run a scenario; returns (metrics, recorded arrays).
 
     The simulator and the planner take the scenario's ``simulator`` and ``planner``
@@ -52,6 +54,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
 
     With ``frames`` (a list), the robot's qpos is appended at ``fps`` frames per second of
     simulated time, for render_video; ``sim_out`` receives the simulator (its model).
+    ``on_state`` is called with every tick's simulator state before the control tick (an
+    observer, e.g. a state estimator run beside the loop; the loop uses the true state).
     """
     robot = robot or RobotConfig()
     sim = HexapodSim(robot, scenario.simulator)
@@ -84,6 +88,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     wall0 = time.perf_counter()
     for k in range(ticks):
         s = sim.state()
+        if on_state is not None:
+            on_state(s)
         _, t = stamp_seconds(s.time)
         while pushes and pushes[0].t <= t + 1e-12:
             apply(pushes.pop(0), t)
