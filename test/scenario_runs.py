@@ -9,8 +9,9 @@ core. A run is deterministic (in-process, fixed inputs), so where it runs change
 Each run records, beside run_inprocess's metrics and arrays, every control tick's
 admissibility, friction use and whether the QP solved it, MuJoCo's foot speeds over the
 ground at touchdown, and how far a state estimator run beside the loop from encoders,
-foot switches and an ideal IMU is from the true state (scenario.estimation; all
-read-only: the physics is the same with them).
+foot switches and an IMU (ideal, and with hexapod_sim.sensors' default noise and biases,
+seed 0) is from the true state (scenario.estimation; all read-only: the physics is the
+same with them).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ def observe(name: str) -> dict:
     from hexapod_bringup.scenario.inprocess import run_inprocess, touchdown_slip
     from hexapod_bringup.scenario.spec import load_scenario
     from hexapod_common.robot_config import RobotConfig
+    from hexapod_sim.sensors import Imu
     from hexapod_vmc.core import walking_controller
 
     walking_controller.warm_up_kernels(RobotConfig())
@@ -55,16 +57,21 @@ def observe(name: str) -> dict:
         return out
 
     walking_controller.WalkingController.update = observed
-    estimator = EstimatorBeside()
+    ideal, noisy = EstimatorBeside(), EstimatorBeside(imu=Imu())   # Imu: default noise
+
+    def estimate(state):
+        ideal(state)
+        noisy(state)
     try:
         sc = load_scenario(SCENARIOS / f"{name}.yaml")
-        metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=estimator)
+        metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=estimate)
     finally:
         walking_controller.WalkingController.update = tick
     return {"metrics": metrics, "arrays": arrays,
             **{k: np.array(v) for k, v in ticks.items()},
             "slip": touchdown_slip(arrays["touchdowns"], sc.settle_time),
-            "estimation": estimator.figures(sc.settle_time)}
+            "estimation": ideal.figures(sc.settle_time),
+            "estimation_noisy": noisy.figures(sc.settle_time)}
 
 
 def _duration(name: str) -> float:

@@ -16,6 +16,7 @@ from scenario_runs import need, run
 
 from hexapod_common.kinematics import LegKinematics
 from hexapod_common.robot_config import RobotConfig
+from hexapod_sim.sensors import Imu, ImuParams, imu_reading
 from hexapod_sim.simulator import HexapodSim, SimConfig
 from hexapod_vmc.core.state_estimator import (
     EstimatorParams,
@@ -103,6 +104,37 @@ def test_on_fig6_2_the_estimate_meets_the_issue_figures():
     assert f["velocity_rms"] <= 0.03, f
     assert f["drift_per_distance"] <= 0.05, f
     assert f["height_rms"] <= 0.005, f
+
+
+def test_on_fig6_2_with_imu_noise_and_biases_the_estimate_meets_the_issue_figures():
+    """The same with hexapod_sim.sensors.Imu's default noise and biases (seed 0).
+
+    Measured 0.0095 rad, 0.0062 m/s, 1.4 % (seeds 1-3: 0.0058-0.0117 rad; the
+    accelerometer's bias tilts the estimate by about bias / g).
+    """
+    f = run("fig6_2_straight_steps")["estimation_noisy"]
+    assert f["attitude_rms"] <= 0.01, f
+    assert f["velocity_rms"] <= 0.03, f
+    assert f["drift_per_distance"] <= 0.05, f
+    assert f["height_rms"] <= 0.005, f
+
+
+def test_the_imu_noise_is_seeded_and_of_the_declared_size():
+    """Same seed, same readings; the noise's spread and the biases as declared."""
+    sim = HexapodSim(RobotConfig(), SimConfig())
+    s = sim.state()
+    a, b = Imu(ImuParams(seed=7)), Imu(ImuParams(seed=7))
+    ra = np.array([np.concatenate(a.read(s, s)) for _ in range(20000)])
+    rb = np.array([np.concatenate(b.read(s, s)) for _ in range(20000)])
+    np.testing.assert_array_equal(ra, rb)
+    p = ImuParams()
+    ideal = np.concatenate(imu_reading(s, s))
+    np.testing.assert_allclose(ra.std(axis=0)[:3], p.gyro_noise, rtol=0.05)
+    np.testing.assert_allclose(ra.std(axis=0)[3:], p.accel_noise, rtol=0.05)
+    np.testing.assert_allclose(ra.mean(axis=0) - ideal,
+                               np.concatenate([a.gyro_bias_B, a.accel_bias_B]), atol=2e-3)
+    with pytest.raises(ValueError, match="gyro_noise"):
+        ImuParams(gyro_noise=-0.1)
 
 
 @pytest.mark.parametrize("name", THESIS_WALKS)
