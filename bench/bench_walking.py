@@ -6,7 +6,8 @@ The same straight-walking scenario (0.3 m/s) three ways, side by side in one run
   2. the in-process backend (simulator class + gait planner + controller, one loop),
      best of 3 runs;
   3. the ros backend in lockstep (simulator, planner, controller as three processes);
-plus the controller's per-tick compute time (planner + controller, median and p99) and,
+plus the controller's per-tick compute time (planner + controller, median and p99) beside
+the state estimator's (hexapod_vmc.core.state_estimator, fed a noisy IMU) and,
 in realtime mode, the fraction of control ticks whose torques arrived late. The ros
 runs are made twice: with normal scheduling and with the nodes under SCHED_FIFO
 (``--sched-priority``, default 20; needs root / CAP_SYS_NICE, skipped otherwise).
@@ -33,9 +34,11 @@ from hexapod_bringup.scenario.spec import load_scenario
 from hexapod_common.conversions import quat_wxyz_to_xyzw
 from hexapod_common.robot_config import RobotConfig
 from hexapod_common.ros.node_main import sched_fifo_permitted
+from hexapod_sim.sensors import Imu
 from hexapod_sim.simulator import HexapodSim, SimConfig
 from hexapod_vmc.core.gait_planner import GaitPlanner
 from hexapod_vmc.core.measurement import measurement_from_state
+from hexapod_vmc.core.state_estimator import StateEstimator
 from hexapod_vmc.core.walking_controller import WalkingController
 
 REPEATS = 3         # runs of the bare and in-process cases; the best is reported
@@ -59,12 +62,14 @@ def bare(seconds: float) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def controller_tick_times(seconds: float = 4.0) -> np.ndarray:
+def controller_tick_times(seconds: float = 4.0) -> tuple[np.ndarray, np.ndarray]:
+    """Per-tick compute times [s]: (planner + controller, the state estimator), same ticks."""
     robot = RobotConfig()
     sim = HexapodSim(robot, SimConfig())
     planner, ctl = GaitPlanner(robot), WalkingController(robot)
+    estimator, imu = StateEstimator(robot), Imu()
     planner.set_command(0.3, 0.0, 0.0, 0.0)
-    times = []
+    times, est_times, previous = [], [], None
     for _ in range(int(seconds / 0.002)):
         s = sim.state()
         _, t = stamp_seconds(s.time)
@@ -74,8 +79,13 @@ def controller_tick_times(seconds: float = 4.0) -> np.ndarray:
         plan = planner.update(meas)
         out = ctl.update(meas, plan)
         times.append(time.perf_counter() - t0)
+        gyro, accel = imu.read(previous, s)
+        previous = s
+        t0 = time.perf_counter()
+        estimator.update(t, s.q, s.qd, s.contact, gyro, accel)
+        est_times.append(time.perf_counter() - t0)
         sim.step(out.torques)
-    return np.array(times)
+    return np.array(times), np.array(est_times)
 
 
 def realtime_lateness(seconds: float, prio: int = 0) -> tuple[int, int, int]:
@@ -129,7 +139,7 @@ def main() -> None:
                    key=lambda m: m["real_time_factor"])
         m_ros, _ = run_ros(sc, Path(tmp) / "ros", sched_priority=0)    # normal scheduling
         m_fifo = run_ros(sc, Path(tmp) / "ros_fifo", sched_priority=prio)[0] if prio else None
-    ticks = controller_tick_times()
+    ticks, est_ticks = controller_tick_times()
     print(f"{args.seconds:.0f} s straight walking at 0.3 m/s; real-time factor (sim / wall; "
           f"bare and in-process: best of {REPEATS} runs):")
     print(f"  bare MuJoCo, zero torque      {rtf_bare:8.1f}")
@@ -148,6 +158,9 @@ def main() -> None:
     print(f"  same metrics all backends:    {same}")
     print(f"planner + controller per tick: median {np.median(ticks) * 1e6:.0f} us, "
           f"p99 {np.percentile(ticks, 99) * 1e6:.0f} us")
+    print(f"state estimator per tick (not in the loop yet): median "
+          f"{np.median(est_ticks) * 1e6:.0f} us, p99 {np.percentile(est_ticks, 99) * 1e6:.0f} us "
+          f"({np.median(est_ticks) / np.median(ticks):.2f} x planner + controller)")
     late_pct = {}
     for label, p in (("normal scheduling", 0), (f"SCHED_FIFO {prio}", prio)):
         if label != "normal scheduling" and not prio:

@@ -13,12 +13,14 @@ import math
 import numpy as np
 import pytest
 from scenario_runs import need, run
+from scipy.spatial.transform import Rotation
 
 from hexapod_common.kinematics import LegKinematics
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.sensors import Imu, ImuParams, imu_reading
 from hexapod_sim.simulator import HexapodSim, SimConfig
 from hexapod_vmc.core.state_estimator import (
+    Estimate,
     EstimatorParams,
     StateEstimator,
     kinematic_velocity,
@@ -40,6 +42,75 @@ def rot_x(a):
 def rot_y(a):
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+class ReferenceEstimator:
+    """The estimator in numpy (rotations by scipy): what the compiled tick is checked against."""
+
+    def __init__(self, robot: RobotConfig, params: EstimatorParams | None = None) -> None:
+        self.kinematics = LegKinematics.from_config(robot)
+        self.params = params or EstimatorParams()
+        self.reset()
+
+    def reset(self, R_WB: np.ndarray | None = None, height: float | None = None,
+              p_xy=(0.0, 0.0)) -> None:
+        """Start afresh: level (or ``R_WB``), at rest, at ``p_xy``; the height from the feet."""
+        self.R_WB = np.eye(3) if R_WB is None else np.array(R_WB, dtype=float)
+        self.v_B = np.zeros(3)
+        self.height = height
+        self.p_xy = np.array(p_xy, dtype=float)
+        self.time: float | None = None
+        self.started = False        # the first stance tick takes the kinematic velocity
+        self.body_accel_B = np.zeros(3)  # the body's acceleration in {B} (dv_B/dt + w_B x v_B)
+        self.gyro_B: np.ndarray | None = None   # the last gyro reading
+
+    def update(self, time: float, q, qd, contact, gyro_B, accel_B) -> Estimate:
+        """Advance the estimate to ``time`` with one tick's sensor readings (module docstring)."""
+        p = self.params
+        q = np.asarray(q, dtype=float).reshape(-1, 3)
+        qd = np.asarray(qd, dtype=float).reshape(-1, 3)
+        stance = np.asarray(contact, dtype=bool)
+        w_B = np.asarray(gyro_B, dtype=float)
+        f_B = np.asarray(accel_B, dtype=float)
+        dt = 0.0 if self.time is None else float(time) - self.time
+        if dt < 0.0:
+            raise ValueError(f"time went back from {self.time} to {time} s; reset() first")
+        self.time = float(time)
+        up_B = self.R_WB.T[:, 2]                    # world z seen in {B}
+        # Attitude: gyro, with roll and pitch pulled toward the measured gravity direction:
+        # the specific force less the body's own acceleration (from the last two velocity
+        # estimates), which leaves g along world up.
+        # Over the tick the body turned at about the mean of the last two gyro readings.
+        w = 0.5 * (w_B + self.gyro_B) if self.gyro_B is not None else w_B.copy()
+        self.gyro_B = w_B.copy()
+        g_B = f_B - self.body_accel_B
+        g_norm = math.sqrt(float(g_B @ g_B))
+        if p.attitude_gain > 0.0 and g_norm > 1e-6:
+            w += p.attitude_gain * np.cross(g_B / g_norm, up_B)
+        self.R_WB = self.R_WB @ Rotation.from_rotvec(w * dt).as_matrix()
+        up_B = self.R_WB.T[:, 2]
+        # Velocity: the IMU's prediction, pulled toward the stance feet's kinematics.
+        v_before, was_started = self.v_B, self.started
+        self.v_B = self.v_B + dt * (f_B - G * up_B - np.cross(w_B, self.v_B))
+        p_BF, j_v = self.kinematics.foot_positions_and_swing_jacobians(q)
+        v_kin = kinematic_velocity(p_BF, j_v, qd, w_B, stance)
+        if v_kin is not None:
+            gain = min(1.0, p.velocity_gain * dt) if self.started else 1.0
+            self.v_B = self.v_B + gain * (v_kin - self.v_B)
+            self.started = True
+        if dt > 0.0 and was_started:       # (not the jump to the first feet's velocity)
+            self.body_accel_B = (self.v_B - v_before) / dt + np.cross(w_B, self.v_B)
+        v_W = self.R_WB @ self.v_B
+        # Height above the stance feet's ground, else the vertical velocity integrated.
+        if stance.any():
+            depth = -(p_BF[stance] @ self.R_WB.T)[:, 2]
+            self.height = float(depth.mean()) + p.foot_radius
+        elif self.height is not None:
+            self.height += dt * float(v_W[2])
+        self.p_xy = self.p_xy + dt * v_W[:2]
+        return Estimate(time=self.time, R_WB=self.R_WB.copy(), v_B=self.v_B.copy(),
+                        w_B=w_B.copy(), height=float("nan") if self.height is None
+                        else self.height, p_xy=self.p_xy.copy())
 
 
 def nominal_q() -> np.ndarray:
@@ -79,6 +150,34 @@ def test_feet_at_rest_give_the_body_velocity():
         got = kinematic_velocity(p_BF, j_v, qd, w, np.array(stance))
         np.testing.assert_allclose(got, v, atol=1e-12)
     assert kinematic_velocity(p_BF, j_v, qd, w, np.zeros(6, dtype=bool)) is None
+
+
+def test_the_compiled_tick_matches_the_numpy_reference():
+    """2 s of a 0.3 m/s walk with a noisy IMU: the kernel's estimate equals numpy's."""
+    from hexapod_common.conversions import quat_wxyz_to_xyzw
+    from hexapod_vmc.core.gait_planner import GaitPlanner
+    from hexapod_vmc.core.measurement import measurement_from_state
+    from hexapod_vmc.core.walking_controller import WalkingController
+
+    robot = RobotConfig()
+    sim = HexapodSim(robot, SimConfig())
+    planner, ctl = GaitPlanner(robot), WalkingController(robot)
+    planner.set_command(0.3, 0.0, 0.0, 0.0)
+    est, ref, imu, previous = StateEstimator(robot), ReferenceEstimator(robot), Imu(), None
+    for _ in range(1000):
+        s = sim.state()
+        gyro, accel = imu.read(previous, s)
+        previous = s
+        a = est.update(s.time, s.q, s.qd, s.contact, gyro, accel)
+        b = ref.update(s.time, s.q, s.qd, s.contact, gyro, accel)
+        np.testing.assert_allclose(a.R_WB, b.R_WB, atol=1e-9)
+        np.testing.assert_allclose(a.v_B, b.v_B, atol=1e-9)
+        np.testing.assert_allclose(a.p_xy, b.p_xy, atol=1e-9)
+        assert (math.isnan(a.height) and math.isnan(b.height)) or abs(a.height - b.height) < 1e-9
+        meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2], quat_wxyz_to_xyzw(s.quat_WB),
+                                      s.v_B, s.w_B, s.contact)
+        sim.step(ctl.update(meas, planner.update(meas)).torques)
+    assert a.p_xy[0] > 0.2                              # it walked
 
 
 def test_bad_gains_and_time_going_back_are_refused():

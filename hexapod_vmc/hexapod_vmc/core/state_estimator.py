@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 
+from hexapod_common.jit import kernel
 from hexapod_common.kinematics import LegKinematics
 from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
@@ -67,21 +68,6 @@ class Estimate:
     p_xy: np.ndarray
 
 
-def _exp_so3(w: np.ndarray) -> np.ndarray:
-    """Rotation matrix of the rotation vector ``w`` [rad] (Rodrigues)."""
-    angle = math.sqrt(float(w @ w))
-    if angle < 1e-12:
-        return np.eye(3)
-    k = w / angle
-    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * kx + (1.0 - math.cos(angle)) * (kx @ kx)
-
-
-def _orthonormal(R: np.ndarray) -> np.ndarray:
-    u, _, vt = np.linalg.svd(R)
-    return u @ vt
-
-
 def kinematic_velocity(p_BF: np.ndarray, j_v: np.ndarray, qd: np.ndarray, w_B: np.ndarray,
                        stance: np.ndarray) -> np.ndarray | None:
     """Body velocity in {B} [m/s] from the feet in ``stance`` at rest, or None without one.
@@ -94,6 +80,113 @@ def kinematic_velocity(p_BF: np.ndarray, j_v: np.ndarray, qd: np.ndarray, w_B: n
         return None
     foot_rate = np.einsum("mij,mj->mi", j_v[idx], qd[idx])        # feet relative to the body
     return -(foot_rate + np.cross(w_B, p_BF[idx])).mean(axis=0)
+
+
+@kernel
+def estimator_kernel(R, v, gyro_prev, body_accel, flags, height, p_xy, p_BF, j_v, qd, stance,
+                     gyro, f, dt, attitude_gain, velocity_gain, foot_radius,
+                     gravity):  # pragma: no cover - compiled
+    """One tick of the module docstring's filter, in place (StateEstimator.update).
+
+    R (3, 3), v (3,), gyro_prev (3,), body_accel (3,), p_xy (2,): the estimate; flags (3,):
+    gyro_prev valid, velocity started, height valid; height (1,). p_BF (m, 3), j_v (m, 3, 3),
+    qd (m, 3), stance (m,) bool; gyro, f (3,) the IMU's readings; dt [s].
+    """
+    ux, uy, uz = R[2, 0], R[2, 1], R[2, 2]             # world up seen in {B}
+    if flags[0] > 0.0:
+        wx = 0.5 * (gyro[0] + gyro_prev[0])
+        wy = 0.5 * (gyro[1] + gyro_prev[1])
+        wz = 0.5 * (gyro[2] + gyro_prev[2])
+    else:
+        wx, wy, wz = gyro[0], gyro[1], gyro[2]
+    gyro_prev[0], gyro_prev[1], gyro_prev[2] = gyro[0], gyro[1], gyro[2]
+    flags[0] = 1.0
+    gx, gy, gz = f[0] - body_accel[0], f[1] - body_accel[1], f[2] - body_accel[2]
+    gn = math.sqrt(gx * gx + gy * gy + gz * gz)
+    if attitude_gain > 0.0 and gn > 1e-6:
+        gx, gy, gz = gx / gn, gy / gn, gz / gn
+        wx += attitude_gain * (gy * uz - gz * uy)
+        wy += attitude_gain * (gz * ux - gx * uz)
+        wz += attitude_gain * (gx * uy - gy * ux)
+    # R <- R exp([w] dt) (Rodrigues), then re-orthonormalised (Gram-Schmidt on columns).
+    px, py, pz = wx * dt, wy * dt, wz * dt
+    angle = math.sqrt(px * px + py * py + pz * pz)
+    e = np.eye(3)
+    if angle > 1e-12:
+        kx, ky, kz = px / angle, py / angle, pz / angle
+        sa, ca = math.sin(angle), 1.0 - math.cos(angle)
+        e[0, 0] = 1.0 - ca * (ky * ky + kz * kz)
+        e[1, 1] = 1.0 - ca * (kx * kx + kz * kz)
+        e[2, 2] = 1.0 - ca * (kx * kx + ky * ky)
+        e[0, 1] = -sa * kz + ca * kx * ky
+        e[1, 0] = sa * kz + ca * kx * ky
+        e[0, 2] = sa * ky + ca * kx * kz
+        e[2, 0] = -sa * ky + ca * kx * kz
+        e[1, 2] = -sa * kx + ca * ky * kz
+        e[2, 1] = sa * kx + ca * ky * kz
+    r = R @ e
+    n0 = math.sqrt(r[0, 0] ** 2 + r[1, 0] ** 2 + r[2, 0] ** 2)
+    for i in range(3):
+        r[i, 0] /= n0
+    d = r[0, 0] * r[0, 1] + r[1, 0] * r[1, 1] + r[2, 0] * r[2, 1]
+    for i in range(3):
+        r[i, 1] -= d * r[i, 0]
+    n1 = math.sqrt(r[0, 1] ** 2 + r[1, 1] ** 2 + r[2, 1] ** 2)
+    for i in range(3):
+        r[i, 1] /= n1
+    r[0, 2] = r[1, 0] * r[2, 1] - r[2, 0] * r[1, 1]
+    r[1, 2] = r[2, 0] * r[0, 1] - r[0, 0] * r[2, 1]
+    r[2, 2] = r[0, 0] * r[1, 1] - r[1, 0] * r[0, 1]
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = r[i, j]
+    ux, uy, uz = R[2, 0], R[2, 1], R[2, 2]
+    # Velocity: the IMU's prediction, pulled toward the stance feet's kinematics.
+    ox, oy, oz = gyro[0], gyro[1], gyro[2]
+    vbx, vby, vbz = v[0], v[1], v[2]
+    was_started = flags[1] > 0.0
+    v[0] = vbx + dt * (f[0] - gravity * ux - (oy * vbz - oz * vby))
+    v[1] = vby + dt * (f[1] - gravity * uy - (oz * vbx - ox * vbz))
+    v[2] = vbz + dt * (f[2] - gravity * uz - (ox * vby - oy * vbx))
+    n = 0
+    kx = ky = kz = 0.0
+    depth = 0.0
+    for leg in range(stance.shape[0]):
+        if not stance[leg]:
+            continue
+        n += 1
+        fr = np.zeros(3)
+        for i in range(3):
+            for j in range(3):
+                fr[i] += j_v[leg, i, j] * qd[leg, j]
+        x, y, z = p_BF[leg, 0], p_BF[leg, 1], p_BF[leg, 2]
+        kx -= fr[0] + (oy * z - oz * y)
+        ky -= fr[1] + (oz * x - ox * z)
+        kz -= fr[2] + (ox * y - oy * x)
+    if n > 0:
+        gain = min(1.0, velocity_gain * dt) if was_started else 1.0
+        v[0] += gain * (kx / n - v[0])
+        v[1] += gain * (ky / n - v[1])
+        v[2] += gain * (kz / n - v[2])
+        flags[1] = 1.0
+    if dt > 0.0 and was_started:       # (not the jump to the first feet's velocity)
+        body_accel[0] = (v[0] - vbx) / dt + (oy * v[2] - oz * v[1])
+        body_accel[1] = (v[1] - vby) / dt + (oz * v[0] - ox * v[2])
+        body_accel[2] = (v[2] - vbz) / dt + (ox * v[1] - oy * v[0])
+    vwx = R[0, 0] * v[0] + R[0, 1] * v[1] + R[0, 2] * v[2]
+    vwy = R[1, 0] * v[0] + R[1, 1] * v[1] + R[1, 2] * v[2]
+    vwz = R[2, 0] * v[0] + R[2, 1] * v[1] + R[2, 2] * v[2]
+    # Height above the stance feet's ground, else the vertical velocity integrated.
+    if n > 0:
+        for leg in range(stance.shape[0]):
+            if stance[leg]:
+                depth -= R[2, 0] * p_BF[leg, 0] + R[2, 1] * p_BF[leg, 1] + R[2, 2] * p_BF[leg, 2]
+        height[0] = depth / n + foot_radius
+        flags[2] = 1.0
+    elif flags[2] > 0.0:
+        height[0] += dt * vwz
+    p_xy[0] += dt * vwx
+    p_xy[1] += dt * vwy
 
 
 class StateEstimator:
@@ -109,57 +202,36 @@ class StateEstimator:
         """Start afresh: level (or ``R_WB``), at rest, at ``p_xy``; the height from the feet."""
         self.R_WB = np.eye(3) if R_WB is None else np.array(R_WB, dtype=float)
         self.v_B = np.zeros(3)
-        self.height = height
         self.p_xy = np.array(p_xy, dtype=float)
         self.time: float | None = None
-        self.started = False        # the first stance tick takes the kinematic velocity
-        self.body_accel_B = np.zeros(3)  # the body's acceleration in {B} (dv_B/dt + w_B x v_B)
-        self.gyro_B: np.ndarray | None = None   # the last gyro reading
+        self.gyro_prev = np.zeros(3)        # the last gyro reading
+        self.body_accel_B = np.zeros(3)     # the body's acceleration (dv_B/dt + w_B x v_B)
+        # gyro_prev valid, velocity started (the first stance tick takes the kinematic
+        # velocity), height valid
+        self.flags = np.array([0.0, 0.0, 0.0 if height is None else 1.0])
+        self.height = np.array([0.0 if height is None else float(height)])
 
     def update(self, time: float, q, qd, contact, gyro_B, accel_B) -> Estimate:
-        """Advance the estimate to ``time`` with one tick's sensor readings (module docstring)."""
+        """Advance the estimate to ``time`` with one tick's sensor readings (module docstring).
+
+        gyro_B: the gyro's angular rate [rad/s]; accel_B: the accelerometer's specific
+        force [m/s^2]; both (3,) in {B}.
+        """
         p = self.params
         q = np.asarray(q, dtype=float).reshape(-1, 3)
-        qd = np.asarray(qd, dtype=float).reshape(-1, 3)
-        stance = np.asarray(contact, dtype=bool)
-        w_B = np.asarray(gyro_B, dtype=float)
-        f_B = np.asarray(accel_B, dtype=float)
+        qd = np.ascontiguousarray(qd, dtype=float).reshape(-1, 3)
+        stance = np.ascontiguousarray(contact, dtype=np.bool_)
+        w_B = np.ascontiguousarray(gyro_B, dtype=float)
         dt = 0.0 if self.time is None else float(time) - self.time
         if dt < 0.0:
             raise ValueError(f"time went back from {self.time} to {time} s; reset() first")
         self.time = float(time)
-        up_B = self.R_WB.T[:, 2]                    # world z seen in {B}
-        # Attitude: gyro, with roll and pitch pulled toward the measured gravity direction:
-        # the specific force less the body's own acceleration (from the last two velocity
-        # estimates), which leaves g along world up.
-        # Over the tick the body turned at about the mean of the last two gyro readings.
-        w = 0.5 * (w_B + self.gyro_B) if self.gyro_B is not None else w_B.copy()
-        self.gyro_B = w_B.copy()
-        g_B = f_B - self.body_accel_B
-        g_norm = math.sqrt(float(g_B @ g_B))
-        if p.attitude_gain > 0.0 and g_norm > 1e-6:
-            w += p.attitude_gain * np.cross(g_B / g_norm, up_B)
-        self.R_WB = _orthonormal(self.R_WB @ _exp_so3(w * dt))
-        up_B = self.R_WB.T[:, 2]
-        # Velocity: the IMU's prediction, pulled toward the stance feet's kinematics.
-        v_before, was_started = self.v_B, self.started
-        self.v_B = self.v_B + dt * (f_B - GRAVITY * up_B - np.cross(w_B, self.v_B))
         p_BF, j_v = self.kinematics.foot_positions_and_swing_jacobians(q)
-        v_kin = kinematic_velocity(p_BF, j_v, qd, w_B, stance)
-        if v_kin is not None:
-            gain = min(1.0, p.velocity_gain * dt) if self.started else 1.0
-            self.v_B = self.v_B + gain * (v_kin - self.v_B)
-            self.started = True
-        if dt > 0.0 and was_started:       # (not the jump to the first feet's velocity)
-            self.body_accel_B = (self.v_B - v_before) / dt + np.cross(w_B, self.v_B)
-        v_W = self.R_WB @ self.v_B
-        # Height above the stance feet's ground, else the vertical velocity integrated.
-        if stance.any():
-            depth = -(p_BF[stance] @ self.R_WB.T)[:, 2]
-            self.height = float(depth.mean()) + p.foot_radius
-        elif self.height is not None:
-            self.height += dt * float(v_W[2])
-        self.p_xy = self.p_xy + dt * v_W[:2]
+        estimator_kernel(self.R_WB, self.v_B, self.gyro_prev, self.body_accel_B, self.flags,
+                         self.height, self.p_xy, p_BF, j_v, qd, stance, w_B,
+                         np.ascontiguousarray(accel_B, dtype=float), dt, p.attitude_gain,
+                         p.velocity_gain, p.foot_radius, GRAVITY)
         return Estimate(time=self.time, R_WB=self.R_WB.copy(), v_B=self.v_B.copy(),
-                        w_B=w_B.copy(), height=float("nan") if self.height is None
-                        else self.height, p_xy=self.p_xy.copy())
+                        w_B=w_B.copy(),
+                        height=float(self.height[0]) if self.flags[2] else float("nan"),
+                        p_xy=self.p_xy.copy())
