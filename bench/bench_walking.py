@@ -5,7 +5,9 @@ The same straight-walking scenario (0.3 m/s) three ways, side by side in one run
   1. bare MuJoCo stepping with zero torque (mj_step only), best of 3 runs;
   2. the in-process backend (simulator class + gait planner + controller, one loop),
      best of 3 runs;
-  3. the ros backend in lockstep (simulator, planner, controller as three processes);
+  3. the ros backend in lockstep (simulator, planner, controller as three processes), and
+     the same with the planner and controller driven from the state_estimator node
+     (options.estimator: four processes);
 plus the controller's per-tick compute time (planner + controller, median and p99) beside
 the state estimator's (hexapod_vmc.core.state_estimator, fed a noisy IMU) and,
 in realtime mode, the fraction of control ticks whose torques arrived late. The ros
@@ -138,6 +140,10 @@ def main() -> None:
         m_in = max((run_inprocess(sc)[0] for _ in range(REPEATS)),
                    key=lambda m: m["real_time_factor"])
         m_ros, _ = run_ros(sc, Path(tmp) / "ros", sched_priority=0)    # normal scheduling
+        est_path = Path(tmp) / "bench_walk_estimator.yaml"
+        est_path.write_text(SCENARIO.format(duration=args.seconds)
+                            + "options: {estimator: true}\n")
+        m_est, _ = run_ros(load_scenario(est_path), Path(tmp) / "ros_est", sched_priority=0)
         m_fifo = run_ros(sc, Path(tmp) / "ros_fifo", sched_priority=prio)[0] if prio else None
     ticks, est_ticks = controller_tick_times()
     print(f"{args.seconds:.0f} s straight walking at 0.3 m/s; real-time factor (sim / wall; "
@@ -147,6 +153,9 @@ def main() -> None:
           f"({m_in['real_time_factor'] / rtf_bare:.3f} x bare)")
     print(f"  ros backend, lockstep         {m_ros['real_time_factor']:8.2f}   "
           f"({m_ros['real_time_factor'] / m_in['real_time_factor']:.3f} x in-process)")
+    print(f"  ros lockstep, from estimator  {m_est['real_time_factor']:8.2f}   "
+          f"({m_est['real_time_factor'] / m_ros['real_time_factor']:.3f} x from the truth; "
+          "four nodes)")
     if m_fifo is not None:
         print(f"  ros lockstep, SCHED_FIFO {prio:2d}   {m_fifo['real_time_factor']:8.2f}   "
               f"({m_fifo['real_time_factor'] / m_ros['real_time_factor']:.2f} x normal "
@@ -158,7 +167,7 @@ def main() -> None:
     print(f"  same metrics all backends:    {same}")
     print(f"planner + controller per tick: median {np.median(ticks) * 1e6:.0f} us, "
           f"p99 {np.percentile(ticks, 99) * 1e6:.0f} us")
-    print(f"state estimator per tick (not in the loop yet): median "
+    print(f"state estimator per tick: median "
           f"{np.median(est_ticks) * 1e6:.0f} us, p99 {np.percentile(est_ticks, 99) * 1e6:.0f} us "
           f"({np.median(est_ticks) / np.median(ticks):.2f} x planner + controller)")
     late_pct = {}
@@ -176,7 +185,8 @@ def main() -> None:
     print("targets:")
     print(f"  in-process >= 15x real time{'':20s}{m_in['real_time_factor']:6.1f}      "
           f"{verdict(m_in['real_time_factor'] >= 15)}")
-    rows = [("normal scheduling", m_ros["real_time_factor"])]
+    rows = [("normal scheduling", m_ros["real_time_factor"]),
+            ("from the estimator", m_est["real_time_factor"])]
     if m_fifo is not None:
         rows.append((f"SCHED_FIFO {prio}", m_fifo["real_time_factor"]))
     for label, rtf in rows:

@@ -33,8 +33,12 @@
     terrain_angle: 0.2618      # slope angle [rad] (15 deg)
     terrain_correlation: 0.05  # rough ground: correlation length (the filter's sigma) [m]
     terrain_seed: 0            # rough ground: random seed
+    actuator_delay: 0.0        # transport delay of the torque commands [s]; a whole number of control periods; 0 = none
+    actuator_time_constant: 0.0   # first-order lag of the applied torque [s]; 0 = none
+    actuator_no_load_speed: 0.0   # torque-speed curve: driving torque <= torque_limit * (1 - |rate| / this) [rad/s]; 0 = no curve
     # --- node (SimNodeConfig) ---
     pacing: lockstep           # lockstep or realtime
+    state_source: truth        # who publishes /odom: truth (this node) or estimator (the state_estimator node); the truth is on /ground_truth/odom either way
     watchdog_timeout: 0.5      # no valid command this long engages the watchdog [s]
     watchdog_kp: 10.0          # watchdog stand hold: joint stiffness [N*m/rad]
     watchdog_damping: 0.1      # watchdog stand hold: joint damping [N*m*s/rad]
@@ -54,4 +58,10 @@
     max_pending_pushes: 1000   # most pushes waiting for their time; more are refused
     robot_config: ""           # robot description YAML; empty = built-in (= config/robot.yaml)
     model_path: ""             # MJCF file; empty = hexapod_common's packaged models/hexapod.xml
+    # --- /imu (hexapod_sim.sensors.ImuParams; per axis, standard deviations) ---
+    imu.gyro_noise: 0.0015     # white noise on each gyro axis [rad/s, range [0, 1]]
+    imu.gyro_bias: 0.001       # constant gyro bias, drawn once [rad/s, range [0, 1]]
+    imu.accel_noise: 0.06      # white noise on each accelerometer axis [m/s^2, range [0, 10]]
+    imu.accel_bias: 0.05       # constant accelerometer bias, drawn once [m/s^2, range [0, 10]]
+    imu.seed: 0                # seed of the noise and the biases
     sched_priority: 50  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling; where not permitted (needs CAP_SYS_NICE) the node warns and runs normally

@@ -5,7 +5,7 @@ from setuptools import find_packages, setup
 PACKAGE = "hexapod_vmc"
 # The files of the repository's config/ that this package installs into
 # share/hexapod_vmc/config (config/README.md: which package installs which file).
-CONFIG = ["controller.yaml", "gait_planner.yaml"]
+CONFIG = ["controller.yaml", "gait_planner.yaml", "state_estimator.yaml"]
 
 setup(
     name=PACKAGE,
@@ -26,6 +26,7 @@ setup(
         "console_scripts": [
             "controller = hexapod_vmc.nodes.controller_node:main",
             "gait_planner = hexapod_vmc.nodes.gait_planner_node:main",
+            "state_estimator = hexapod_vmc.nodes.state_estimator_node:main",
         ],
     },
 )

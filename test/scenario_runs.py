@@ -12,6 +12,11 @@ ground at touchdown, and how far a state estimator run beside the loop from enco
 foot switches and an IMU (ideal, and with hexapod_sim.sensors' default noise and biases,
 seed 0) is from the true state (scenario.estimation; all read-only: the physics is the
 same with them).
+
+``run(name, "estimator")`` is the same scenario with the planner and controller driven
+from that estimator (the noisy IMU, seed 0) instead of the simulator's true body state,
+as a physical robot would be (run_inprocess's ``estimate``); its estimation figures are
+of the estimator in the loop.
 """
 
 from __future__ import annotations
@@ -24,19 +29,24 @@ import numpy as np
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
 
-_needed: set[str] = set()
-_runs: dict[str, dict] = {}
+SOURCES = ("truth", "estimator")    # where the loop's body state comes from
+
+_needed: set[tuple[str, str]] = set()
+_runs: dict[tuple[str, str], dict] = {}
 
 
-def need(*names: str) -> None:
-    """Declare scenarios (file stems) a test module will ask for."""
+def need(*names: str, sources: tuple[str, ...] = ("truth",)) -> None:
+    """Declare scenarios (file stems) a test module will ask for, from these state sources."""
     for name in names:
         if not (SCENARIOS / f"{name}.yaml").is_file():
             raise FileNotFoundError(f"no scenario {name!r} in {SCENARIOS}")
-    _needed.update(names)
+    for source in sources:
+        if source not in SOURCES:
+            raise ValueError(f"state source {source!r} is not one of {SOURCES}")
+    _needed.update((name, source) for name in names for source in sources)
 
 
-def observe(name: str) -> dict:
+def observe(key: tuple[str, str]) -> dict:
     """Run one scenario in-process; its metrics and arrays, per-tick flags and touchdowns."""
     from hexapod_bringup.scenario.estimation import EstimatorBeside
     from hexapod_bringup.scenario.inprocess import run_inprocess, touchdown_slip
@@ -57,14 +67,19 @@ def observe(name: str) -> dict:
         return out
 
     walking_controller.WalkingController.update = observed
+    name, source = key
     ideal, noisy = EstimatorBeside(), EstimatorBeside(imu=Imu())   # Imu: default noise
 
-    def estimate(state):
+    def beside(state):
         ideal(state)
         noisy(state)
     try:
         sc = load_scenario(SCENARIOS / f"{name}.yaml")
-        metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=estimate)
+        if source == "truth":
+            metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=beside)
+        else:                   # the noisy estimator in the loop, the ideal one beside it
+            metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=ideal,
+                                            estimate=noisy)
     finally:
         walking_controller.WalkingController.update = tick
     return {"metrics": metrics, "arrays": arrays,
@@ -74,16 +89,20 @@ def observe(name: str) -> dict:
             "estimation_noisy": noisy.figures(sc.settle_time)}
 
 
-def _duration(name: str) -> float:
+def _duration(key: tuple[str, str]) -> float:
     from hexapod_bringup.scenario.spec import load_scenario
 
-    return load_scenario(SCENARIOS / f"{name}.yaml").duration
+    return load_scenario(SCENARIOS / f"{key[0]}.yaml").duration
 
 
-def run(name: str) -> dict:
-    """Return the run of scenario ``name`` (observe's dict), running the pending ones first."""
-    if name not in _runs:
-        todo = sorted((_needed | {name}) - set(_runs), key=_duration, reverse=True)
+def run(name: str, source: str = "truth") -> dict:
+    """Return the run of scenario ``name`` (observe's dict), running the pending ones first.
+
+    ``source``: "truth" (the simulator's body state drives the loop) or "estimator".
+    """
+    key = (name, source)
+    if key not in _runs:
+        todo = sorted((_needed | {key}) - set(_runs), key=_duration, reverse=True)
         with ProcessPoolExecutor(min(len(todo), os.cpu_count() or 1)) as pool:
             _runs.update(zip(todo, pool.map(observe, todo)))
-    return _runs[name]
+    return _runs[key]

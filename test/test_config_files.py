@@ -46,6 +46,13 @@ def test_controller_yaml_mirrors_declared_gains():
     assert params == expected
 
 
+def test_state_estimator_yaml_mirrors_declared_params():
+    from hexapod_vmc.core.state_estimator import EstimatorParams
+
+    assert ros_params("state_estimator.yaml", "state_estimator") == {
+        **declared(EstimatorParams, "estimator."), "robot_config": "", "sched_priority": 50}
+
+
 def test_gait_planner_yaml_mirrors_declared_params():
     from hexapod_vmc.core.gait_planner import GaitParams, TrackingParams
     from hexapod_vmc.nodes.gait_planner_node import ScheduleParams
@@ -94,16 +101,17 @@ def test_bad_robot_file_is_refused_naming_file_and_key(tmp_path, text, message):
 
 
 def test_simulator_yaml_mirrors_declared_defaults():
+    from hexapod_sim.sensors import ImuParams
     from hexapod_sim.simulator import SimConfig
     from hexapod_sim.simulator_node import SimNodeConfig
 
     params = yaml.safe_load((CONFIG / "simulator.yaml").read_text())
     params = params["/**/simulator"]["ros__parameters"]
     declared = {}
-    for cls in (SimConfig, SimNodeConfig):
+    for cls, prefix in ((SimConfig, ""), (SimNodeConfig, ""), (ImuParams, "imu.")):
         for f in dataclasses.fields(cls):
             value = f.default
-            declared[f.name] = list(value) if isinstance(value, tuple) else value
+            declared[prefix + f.name] = list(value) if isinstance(value, tuple) else value
     extra = {"robot_config": "", "model_path": "",
              "sched_priority": 50}
     assert params == {**declared, **extra}

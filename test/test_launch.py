@@ -14,7 +14,8 @@ LAUNCH = (Path(__file__).resolve().parent.parent / "hexapod_bringup" / "launch"
 def test_launch_file_is_valid_python_naming_the_three_nodes():
     source = LAUNCH.read_text()
     compile(source, str(LAUNCH), "exec")
-    for exe in ('executable="simulator"', 'executable="gait_planner"', 'executable="controller"'):
+    for exe in ('executable="simulator"', 'executable="gait_planner"', 'executable="controller"',
+                'executable="state_estimator"'):
         assert exe in source
 
 
@@ -40,4 +41,11 @@ def test_installed_launch_description_names_the_three_nodes():
     nodes = [e for e in description.entities if isinstance(e, Node)]
     assert sorted((n.node_package, n.node_executable) for n in nodes) == [
         ("hexapod_sim", "simulator"), ("hexapod_vmc", "controller"),
-        ("hexapod_vmc", "gait_planner")]
+        ("hexapod_vmc", "gait_planner"), ("hexapod_vmc", "state_estimator")]
+    # The estimator starts only with state_source:=estimator.
+    context = LaunchContext()
+    context.launch_configurations["state_source"] = "truth"
+    estimator = [n for n in nodes if n.node_executable == "state_estimator"][0]
+    assert not estimator.condition.evaluate(context)
+    context.launch_configurations["state_source"] = "estimator"
+    assert estimator.condition.evaluate(context)

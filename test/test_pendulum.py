@@ -7,7 +7,7 @@ import textwrap
 
 import numpy as np
 import pytest
-from scenario_runs import need
+from scenario_runs import SOURCES, need
 from scenario_runs import run as scenario_run
 
 from hexapod_bringup.scenario.inprocess import run_inprocess
@@ -15,12 +15,18 @@ from hexapod_bringup.scenario.spec import load_scenario
 from hexapod_vmc.core.pendulum_balance import BalanceParams, linear_model, lqr_gains
 
 need("fig6_5_pendulum_straight", "fig6_6_pendulum_diamond", "fig6_7_pendulum_complex",
-     "tracking_circle_pendulum")
+     "tracking_circle_pendulum", sources=SOURCES)
 
 
-def run(name: str):
+@pytest.fixture(params=SOURCES)
+def source(request) -> str:
+    """Return where the loop's body state came from: the truth, or the estimator."""
+    return request.param
+
+
+def run(name: str, source: str = "truth"):
     """Return (metrics, arrays) of the scenario's run of this session (scenario_runs)."""
-    r = scenario_run(name)
+    r = scenario_run(name, source)
     return r["metrics"], r["arrays"]
 
 
@@ -55,8 +61,8 @@ def test_bad_weights_are_refused():
         PendulumBalancer(BalanceParams(enabled=True, r_force=0.0))
 
 
-def test_fig6_5_straight_with_pendulum():
-    m, a = run("fig6_5_pendulum_straight")
+def test_fig6_5_straight_with_pendulum(source):
+    m, a = run("fig6_5_pendulum_straight", source)
     t, angle = a["t"], a["pendulum"]
     assert not m["fell"]
     assert np.abs(angle).max() < 0.3                        # never falls
@@ -67,8 +73,8 @@ def test_fig6_5_straight_with_pendulum():
     assert a["x"][t < 0.5].min() < 0.0 < a["x"][-1]
 
 
-def test_fig6_6_diamond_with_pendulum():
-    m, a = run("fig6_6_pendulum_diamond")
+def test_fig6_6_diamond_with_pendulum(source):
+    m, a = run("fig6_6_pendulum_diamond", source)
     assert not m["fell"] and np.abs(a["pendulum"]).max() < 0.3
     # Each leg of the diamond is walked in its direction (world frame; no turning).
     t = a["t"]
@@ -82,8 +88,8 @@ def test_fig6_6_diamond_with_pendulum():
     assert abs(m["final_yaw"]) <= 0.1
 
 
-def test_fig6_7_complex_path_with_pendulum():
-    m, a = run("fig6_7_pendulum_complex")
+def test_fig6_7_complex_path_with_pendulum(source):
+    m, a = run("fig6_7_pendulum_complex", source)
     assert not m["fell"] and np.abs(a["pendulum"]).max() < 0.3
     assert m["turn_rate_rmse"] <= 0.2                        # turn rate tracked
     loop = [s for s in m["segments"] if s["t_start"] == 0.5][0]
@@ -112,9 +118,9 @@ def test_balancing_through_the_ros_nodes_matches_inprocess(tmp_path):
     np.testing.assert_allclose(ros_a["x"], inp_a["x"], atol=1e-9)
 
 
-def test_tracking_a_target_on_a_circle_with_the_pendulum():
+def test_tracking_a_target_on_a_circle_with_the_pendulum(source):
     """Target on a 0.5 m circle at 0.1 m/s; the robot faces and follows it, pendulum on."""
-    m, a = run("tracking_circle_pendulum")
+    m, a = run("tracking_circle_pendulum", source)
     assert not m["fell"] and np.abs(a["pendulum"]).max() < 0.3
     assert m["bearing_error_rms"] <= 0.15                   # after the 5 s settle time
     # It follows: after settling, the target stays near the follow distance (0.5 m).

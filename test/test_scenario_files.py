@@ -46,7 +46,8 @@ def write(tmp_path, text: str) -> Path:
     ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n  balance: true\n",
      r"bad.yaml:5: 'options.balance': needs the pendulum: set simulator.pendulum: true"),
     ("duration: 5\ntimeline:\n  - {t: 0}\noptions:\n  pendulum: true\n",
-     r"bad.yaml:5: 'options.pendulum': unknown key; known: \['balance', 'pushes', 'track'\]"),
+     r"bad.yaml:5: 'options.pendulum': unknown key; known: "
+     r"\['balance', 'estimator', 'pushes', 'track'\]"),
     ("duration: 5\ntimeline:\n  - {t: 0}\nsimulator:\n  frictoin: 0.5\n",
      r"bad.yaml:5: 'simulator': simulator.: unknown key\(s\) \['frictoin'\]"),
     ("duration: 5\ntimeline:\n  - {t: 0}\nsimulator: {friction: 9.0}\n",

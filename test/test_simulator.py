@@ -397,3 +397,69 @@ def test_a_tumbling_robot_never_freezes_the_simulation(tmp_path):
     # With runaway_speed 1000 the runaway went undetected for 1.9 s: the body flew 1.4 m
     # up and 5 m away before MuJoCo flagged it; at 300 it is caught during the push.
     assert np.abs(arrays["z"]).max() < 0.5 and np.abs(arrays["x"]).max() < 2.0
+
+
+def _applied(sim) -> np.ndarray:
+    return sim.data.ctrl[sim.actuator_ids].copy()
+
+
+def test_actuator_delay_applies_the_command_of_n_ticks_before():
+    """actuator_delay 6 ms (3 ticks): tick k applies command k - 3 (the first stands in)."""
+    sim = HexapodSim(CFG, SimConfig(actuator_delay=0.006))
+    commands = [np.full(18, 0.1 * k) for k in range(8)]
+    applied = []
+    for tau in commands:
+        sim.step(tau)
+        applied.append(_applied(sim))
+    for k, a in enumerate(applied):
+        np.testing.assert_array_equal(a, commands[max(0, k - 3)])
+    with pytest.raises(ValueError, match="actuator_delay"):
+        SimConfig(actuator_delay=0.003)
+
+
+def test_actuator_lag_follows_a_torque_step_as_a_first_order_system():
+    """A 1 N*m step through a 5 ms lag: after t, 1 - exp(-t / 5 ms) of it, per physics step."""
+    sim = HexapodSim(CFG, SimConfig(actuator_time_constant=0.005))
+    sim.step(np.zeros(18))
+    dt = sim.model.opt.timestep
+    for k in range(1, 11):
+        sim.step(np.ones(18))
+        expected = 1.0 - np.exp(-k * sim.config.substeps * dt / 0.005)
+        np.testing.assert_allclose(_applied(sim), expected, rtol=1e-12)
+
+
+def test_torque_speed_curve_limits_driving_torque_only():
+    """At half the no-load speed a joint driven along its motion gets half the limit.
+
+    A torque against the motion (braking) keeps the full limit.
+    """
+    sim = HexapodSim(CFG, SimConfig(actuator_no_load_speed=20.0))
+    d = sim.data
+    qd = np.zeros(18)
+    qd[0], qd[1] = 10.0, 10.0                      # half the no-load speed
+    d.qvel[sim.qvel_adr] = qd
+    tau = np.zeros(18)
+    tau[0], tau[1] = 6.0, -6.0                     # driving, braking
+    sim._actuate(tau)
+    assert _applied(sim)[0] == pytest.approx(0.5 * CFG.torque_limit, rel=1e-12)
+    assert _applied(sim)[1] == -6.0
+
+
+def test_a_walk_with_a_plausible_actuator_still_walks(tmp_path):
+    """3 s at 0.2 m/s with a 4 ms delay, a 5 ms lag and a 30 rad/s torque-speed curve."""
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.spec import load_scenario
+
+    path = tmp_path / "actuated.yaml"
+    path.write_text("""
+name: actuated
+duration: 3.0
+settle_time: 1.0
+timeline:
+  - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
+simulator: {actuator_delay: 0.004, actuator_time_constant: 0.005,
+            actuator_no_load_speed: 30.0}
+""")
+    m, _ = run_inprocess(load_scenario(path))
+    assert not m["fell"], m["fell_at"]
+    assert m["speed_mean"] == pytest.approx(0.2, rel=0.15)

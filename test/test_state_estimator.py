@@ -3,7 +3,10 @@
 Hand-built cases (a still, tilted body; feet at rest under a moving body, their joint rates
 from the rigid-body relation) and every thesis walk with the estimator beside the loop
 (scenario_runs: the loop is driven by the true state, the estimator sees only encoders,
-foot switches and an ideal IMU), scored against the issue's figures for Fig. 6-2.
+foot switches and an ideal IMU), scored against the issue's figures for Fig. 6-2; then
+the estimator in the loop (the planner and controller driven from it, noisy IMU):
+test_walking and test_pendulum assert every thesis scenario's criteria on those runs,
+this module the estimate's figures and that the loop really uses it.
 """
 
 from __future__ import annotations
@@ -12,9 +15,11 @@ import math
 
 import numpy as np
 import pytest
-from scenario_runs import need, run
+from scenario_runs import SCENARIOS, need, run
 from scipy.spatial.transform import Rotation
 
+from hexapod_bringup.scenario.inprocess import run_inprocess
+from hexapod_bringup.scenario.spec import load_scenario
 from hexapod_common.kinematics import LegKinematics
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.sensors import Imu, ImuParams, imu_reading
@@ -32,6 +37,7 @@ THESIS_WALKS = ["fig6_1_sideways", "fig6_1_backward", "fig6_1_diagonal", "fig6_1
                 "top_speed", "fig6_5_pendulum_straight", "fig6_6_pendulum_diamond",
                 "fig6_7_pendulum_complex"]
 need(*THESIS_WALKS)
+need(*THESIS_WALKS, "tracking_circle_pendulum", sources=("estimator",))
 
 
 def rot_x(a):
@@ -247,3 +253,86 @@ def test_in_every_thesis_walk_the_estimate_stays_near_the_truth(name):
     assert f["attitude_rms"] <= 0.03, f
     assert f["velocity_rms"] <= 0.06, f
     assert f["height_rms"] <= 0.005, f
+
+
+def test_with_the_estimator_in_the_loop_fig6_2_meets_the_issue_figures():
+    """Fig. 6-2 driven from the estimator (noisy IMU, seed 0): its estimate, scored.
+
+    Attitude RMS <= 0.01 rad, velocity RMS <= 0.03 m/s, drift <= 5 % of the distance;
+    and the walk itself as from the truth (test_walking asserts its criteria).
+    """
+    r = run("fig6_2_straight_steps", "estimator")
+    f = r["estimation_noisy"]
+    assert f["distance"] > 3.0, f
+    assert f["attitude_rms"] <= 0.01, f
+    assert f["velocity_rms"] <= 0.03, f
+    assert f["drift_per_distance"] <= 0.05, f
+    assert f["height_rms"] <= 0.005, f
+    truth = run("fig6_2_straight_steps")["metrics"]
+    assert r["metrics"]["speed_mean"] == pytest.approx(truth["speed_mean"], rel=0.02)
+
+
+@pytest.mark.parametrize("name", THESIS_WALKS + ["tracking_circle_pendulum"])
+def test_with_the_estimator_in_the_loop_every_thesis_walk_estimates_well(name):
+    """Every thesis walk driven from the estimator: attitude 0.03 rad, velocity 0.08 m/s RMS.
+
+    (The loose bounds are for top speed, 0.8 m/s: measured 0.023 rad, 0.067 m/s; every
+    other walk stays within 0.011 rad and 0.011 m/s.)
+    """
+    r = run(name, "estimator")
+    f = r["estimation_noisy"]
+    assert not r["metrics"]["fell"], r["metrics"]["fell_at"]
+    assert f["attitude_rms"] <= 0.03, f
+    assert f["velocity_rms"] <= 0.08, f
+    assert f["height_rms"] <= 0.005, f
+
+
+def test_the_loop_runs_from_the_estimate_it_is_given():
+    """The truth passed as the estimate walks as the truth; a height 1 cm high lowers the body.
+
+    The truth as the estimate: x and z as the truth run's to 1e-9 m; y and the yaw, which
+    in this mirror-symmetric walk only rounding sets (the orientation goes through a
+    quaternion, as on /odom: 1e-18 apart), drift as far the other way (0.27 mm and 0.0026
+    rad each; asserted: 1 mm and 0.01 rad apart at most). The body height's spring acts
+    on the estimate, so an estimate that reads 1 cm high walks the body 1 cm lower
+    (within 2 mm).
+    """
+    sc = load_scenario(SCENARIOS / "fig6_1_backward.yaml")
+    _, base = run_inprocess(sc)
+
+    def truth(s, dz=0.0):
+        return Estimate(s.time, s.R_WB, s.v_B, s.w_B, float(s.p_WB[2]) + dz, s.p_WB[:2].copy())
+    _, same = run_inprocess(sc, estimate=truth)
+    for key in ("x", "z"):
+        np.testing.assert_allclose(same[key], base[key], atol=1e-9, err_msg=key)
+    assert np.abs(same["y"] - base["y"]).max() <= 0.001
+    assert np.abs(same["qz"] - base["qz"]).max() <= 0.005      # sin(yaw / 2)
+    m, high = run_inprocess(sc, estimate=lambda s: truth(s, 0.01))
+    t = high["t"]
+    assert not m["fell"]
+    lowered = np.mean(base["z"][t > 2.0]) - np.mean(high["z"][t > 2.0])
+    assert lowered == pytest.approx(0.01, abs=0.002), lowered
+    assert m["speed_mean"] == pytest.approx(0.2, rel=0.05)
+
+
+def test_the_quaternion_of_a_rotation_is_scipys_and_round_trips():
+    """quat_xyzw_from_rotation (the estimator node's /odom orientation) against scipy.
+
+    2000 random rotations and the four branches' edge cases (half turns about each axis):
+    the quaternion equals scipy's (sign chosen with w >= 0) to 1e-12, and
+    rotation_from_quat_xyzw of it gives the matrix back to 1e-12.
+    """
+    from hexapod_common.conversions import quat_xyzw_from_rotation, rotation_from_quat_xyzw
+
+    rs = list(Rotation.random(2000, random_state=3).as_matrix())
+    rs += [Rotation.from_rotvec(np.pi * np.eye(3)[i]).as_matrix() for i in range(3)]
+    rs += [np.eye(3)]
+    for R in rs:
+        q = np.array(quat_xyzw_from_rotation(R))
+        ref = Rotation.from_matrix(R).as_quat()
+        if q[3] < 1e-12:        # w = 0: q and -q are both valid; compare up to the sign
+            ref = ref if np.dot(ref, q) >= 0 else -ref
+        else:
+            ref = ref if ref[3] >= 0 else -ref
+        np.testing.assert_allclose(q, ref, atol=1e-12)
+        np.testing.assert_allclose(rotation_from_quat_xyzw(*q), R, atol=1e-12)

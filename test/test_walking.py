@@ -3,6 +3,10 @@
 Every scenario asserts no fall (z in [0.08, 0.25] m and |roll|, |pitch| < 0.6 rad for
 the whole run) and that the walk state cycles through both lobes of Fig. 5-3. Errors are
 measured after each segment's settle_time (scenario files, config/scenarios/).
+
+Each thesis scenario is asserted twice (``source``): with the loop driven from the
+simulator's true body state, and from the state estimator with the default IMU noise
+(scenario_runs), as a physical robot would be driven, with the same criteria.
 """
 
 from __future__ import annotations
@@ -10,18 +14,25 @@ from __future__ import annotations
 import math
 
 import pytest
-from scenario_runs import SCENARIOS, need, run
+from scenario_runs import SCENARIOS, SOURCES, need, run
 
 from hexapod_bringup.scenario.inprocess import run_inprocess
 from hexapod_bringup.scenario.spec import load_scenario
 
 need("fig6_2_straight_steps", "top_speed", "fig6_3_circle_facing_centre", "fig6_1_sideways",
-     "fig6_1_backward", "fig6_1_diagonal", "fig6_1_turn_on_spot", "fig6_1_arc")
+     "fig6_1_backward", "fig6_1_diagonal", "fig6_1_turn_on_spot", "fig6_1_arc",
+     sources=SOURCES)
 
 
-def metrics_of(name: str) -> dict:
+@pytest.fixture(params=SOURCES)
+def source(request) -> str:
+    """Return where the loop's body state came from: the truth, or the estimator."""
+    return request.param
+
+
+def metrics_of(name: str, source: str = "truth") -> dict:
     """Return the scenario's metrics from its run of this session (scenario_runs)."""
-    return run(name)["metrics"]
+    return run(name, source)["metrics"]
 
 
 def assert_walked(m: dict) -> None:
@@ -30,8 +41,8 @@ def assert_walked(m: dict) -> None:
     assert m["walk_states_visited"] == [0, 1, 2, 3, 4, 5, 6]
 
 
-def test_fig6_2_speed_steps():
-    m = metrics_of("fig6_2_straight_steps")
+def test_fig6_2_speed_steps(source):
+    m = metrics_of("fig6_2_straight_steps", source)
     assert_walked(m)
     for seg, commanded in zip(m["segments"], (0.2, 0.4, 0.5)):
         assert seg["command"][0] == commanded
@@ -42,15 +53,15 @@ def test_fig6_2_speed_steps():
     assert m["heading_rmse"] <= 0.1 and abs(m["turn_rate_mean"]) <= 0.02
 
 
-def test_top_speed_0_8_m_s():
-    m = metrics_of("top_speed")
+def test_top_speed_0_8_m_s(source):
+    m = metrics_of("top_speed", source)
     assert_walked(m)
     assert m["segments"][0]["t_end"] - m["segments"][0]["t_start"] - 2.0 >= 5.0  # 5 s measured
     assert m["speed_mean"] == pytest.approx(0.8, rel=0.10)
 
 
-def test_fig6_3_circle_facing_the_centre():
-    m = metrics_of("fig6_3_circle_facing_centre")
+def test_fig6_3_circle_facing_the_centre(source):
+    m = metrics_of("fig6_3_circle_facing_centre", source)
     assert_walked(m)
     assert m["turn_rate_mean"] == pytest.approx(0.3, rel=0.10)
     assert m["path_radius"] == pytest.approx(0.2 / 0.3, rel=0.15)
@@ -61,8 +72,8 @@ def test_fig6_3_circle_facing_the_centre():
     ("fig6_1_sideways", math.pi / 2), ("fig6_1_backward", math.pi),
     ("fig6_1_diagonal", math.pi / 4),
 ])
-def test_fig6_1_straight_paths(name, heading):
-    m = metrics_of(name)
+def test_fig6_1_straight_paths(name, heading, source):
+    m = metrics_of(name, source)
     assert_walked(m)
     assert m["speed_mean"] == pytest.approx(0.2, rel=0.15)
     x, y = m["final_position"]                    # started at the origin facing +x
@@ -71,15 +82,15 @@ def test_fig6_1_straight_paths(name, heading):
     assert abs(m["final_yaw"]) <= 0.1
 
 
-def test_fig6_1_turn_on_the_spot():
-    m = metrics_of("fig6_1_turn_on_spot")
+def test_fig6_1_turn_on_the_spot(source):
+    m = metrics_of("fig6_1_turn_on_spot", source)
     assert_walked(m)
     assert m["turn_rate_mean"] == pytest.approx(0.5, rel=0.15)
     assert m["displacement"] <= 0.1
 
 
-def test_fig6_1_arc():
-    m = metrics_of("fig6_1_arc")
+def test_fig6_1_arc(source):
+    m = metrics_of("fig6_1_arc", source)
     assert_walked(m)
     assert m["turn_rate_mean"] == pytest.approx(0.3, rel=0.15)
     assert m["path_radius"] == pytest.approx(0.2 / 0.3, rel=0.15)

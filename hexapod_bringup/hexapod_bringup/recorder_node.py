@@ -60,6 +60,8 @@ from hexapod_common.ros.typestore import make_typestore
 DEFAULT_TOPICS = {
     topics.JOINT_STATES: "sensor_msgs/msg/JointState",
     topics.ODOM: "nav_msgs/msg/Odometry",
+    topics.GROUND_TRUTH_ODOM: "nav_msgs/msg/Odometry",
+    topics.IMU: "sensor_msgs/msg/Imu",
     topics.CLOCK: "rosgraph_msgs/msg/Clock",
     topics.FOOT_CONTACTS: "hexapod_msgs/msg/FootContacts",
     topics.JOINT_TORQUES: "hexapod_msgs/msg/JointTorques",

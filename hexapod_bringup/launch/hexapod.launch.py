@@ -1,13 +1,18 @@
 """Launch the three nodes with the project's configuration (full ROS 2 Jazzy installs).
 
     ros2 launch hexapod_bringup hexapod.launch.py [pacing:=realtime] [use_sim_time:=false]
-                                                  [namespace:=r1]
+                                                  [namespace:=r1] [state_source:=truth]
 
 Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml),
 hexapod_vmc/gait_planner (share/hexapod_vmc/config/gait_planner.yaml) and
 hexapod_vmc/controller (share/hexapod_vmc/config/controller.yaml, gains under stance.* and
 swing.*). Then publish a hexapod_msgs/WalkCommand on /hexapod/walk_command or a Twist on
 /cmd_vel (in the namespace, if one is given: /r1/hexapod/walk_command).
+
+With ``state_source:=estimator`` a fourth node, hexapod_vmc/state_estimator
+(share/hexapod_vmc/config/state_estimator.yaml), publishes /odom from the simulator's /imu,
+joint states and foot switches, and the controller and planner run from it; the
+simulator's true state stays on /ground_truth/odom.
 
 With ``namespace``, every topic of the robot is under it (hexapod_common.ros.topics), so
 several robots run side by side in one ROS domain; each simulator's clock is then
@@ -19,7 +24,8 @@ import os
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
@@ -28,6 +34,8 @@ def generate_launch_description() -> LaunchDescription:
     sim_config = os.path.join(get_package_share_directory("hexapod_sim"), "config")
     vmc_config = os.path.join(get_package_share_directory("hexapod_vmc"), "config")
     pacing = LaunchConfiguration("pacing")
+    state_source = LaunchConfiguration("state_source")
+    estimator = IfCondition(PythonExpression(["'", state_source, "' == 'estimator'"]))
     namespace = LaunchConfiguration("namespace")
     # Each simulator's clock is relative (<namespace>/clock): sim-time nodes follow it.
     clock = [("/clock", "clock")]
@@ -38,13 +46,20 @@ def generate_launch_description() -> LaunchDescription:
                               description="simulator pacing: lockstep or realtime"),
         DeclareLaunchArgument("use_sim_time", default_value="false",
                               description="nodes follow /clock (the simulator drives it)"),
+        DeclareLaunchArgument("state_source", default_value="truth",
+                              description="the body state the controller and planner run "
+                                          "from: truth (the simulator's) or estimator (the "
+                                          "state_estimator node's)"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="the robot's namespace (empty: topics as in "
                                           "the contract, /joint_states ...)"),
         Node(package="hexapod_sim", executable="simulator", name="simulator", output="screen",
              namespace=namespace, remappings=clock,
              parameters=[os.path.join(sim_config, "simulator.yaml"), {"pacing": pacing},
-                         sim_time]),
+                         {"state_source": state_source}, sim_time]),
+        Node(package="hexapod_vmc", executable="state_estimator", name="state_estimator",
+             output="screen", namespace=namespace, remappings=clock, condition=estimator,
+             parameters=[os.path.join(vmc_config, "state_estimator.yaml"), sim_time]),
         Node(package="hexapod_vmc", executable="gait_planner", name="gait_planner",
              output="screen", namespace=namespace, remappings=clock,
              parameters=[os.path.join(vmc_config, "gait_planner.yaml"), sim_time]),

@@ -47,6 +47,35 @@ def rotation_from_quat_xyzw(x: float, y: float, z: float, w: float) -> np.ndarra
     ])
 
 
+def quat_xyzw_from_rotation(R: np.ndarray) -> tuple[float, float, float, float]:
+    """ROS quaternion (x, y, z, w), w >= 0, of a rotation matrix R (3, 3) (Shepperd's method).
+
+    The inverse of rotation_from_quat_xyzw (to rounding) for a proper rotation.
+    """
+    R = np.asarray(R, dtype=float)
+    m00, m11, m22 = float(R[0, 0]), float(R[1, 1]), float(R[2, 2])
+    trace = m00 + m11 + m22
+    if trace >= max(m00, m11, m22):
+        w = 0.5 * math.sqrt(max(0.0, 1.0 + trace))
+        f = 0.25 / w
+        x, y, z = (R[2, 1] - R[1, 2]) * f, (R[0, 2] - R[2, 0]) * f, (R[1, 0] - R[0, 1]) * f
+    elif m00 >= m11 and m00 >= m22:
+        x = 0.5 * math.sqrt(max(0.0, 1.0 + m00 - m11 - m22))
+        f = 0.25 / x
+        w, y, z = (R[2, 1] - R[1, 2]) * f, (R[0, 1] + R[1, 0]) * f, (R[0, 2] + R[2, 0]) * f
+    elif m11 >= m22:
+        y = 0.5 * math.sqrt(max(0.0, 1.0 - m00 + m11 - m22))
+        f = 0.25 / y
+        w, x, z = (R[0, 2] - R[2, 0]) * f, (R[0, 1] + R[1, 0]) * f, (R[1, 2] + R[2, 1]) * f
+    else:
+        z = 0.5 * math.sqrt(max(0.0, 1.0 - m00 - m11 + m22))
+        f = 0.25 / z
+        w, x, y = (R[1, 0] - R[0, 1]) * f, (R[0, 2] + R[2, 0]) * f, (R[1, 2] + R[2, 1]) * f
+    if w < 0.0:
+        x, y, z, w = -x, -y, -z, -w
+    return float(x), float(y), float(z), float(w)
+
+
 def stamp_to_ns(stamp) -> int:
     """builtin_interfaces/Time -> integer nanoseconds (exact, for stamp matching)."""
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)

@@ -14,6 +14,7 @@ the whole robot by that much.
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 import math
 
@@ -130,12 +131,28 @@ class SimConfig:
                                        doc="rough ground: correlation length (the filter's "
                                            "sigma)")
     terrain_seed: int = param(0, "-", 0, 2 ** 31 - 1, doc="rough ground: random seed")
+    actuator_delay: float = param(0.0, "s", 0.0, 1.0,
+                                  doc="transport delay of the torque commands (a whole "
+                                      "number of control periods; 0: none)")
+    actuator_time_constant: float = param(0.0, "s", 0.0, 1.0,
+                                          doc="first-order lag of the applied torque behind "
+                                              "the (delayed) command, per physics step (0: "
+                                              "none)")
+    actuator_no_load_speed: float = param(0.0, "rad/s", 0.0, 1e4,
+                                          doc="torque-speed curve: a joint driven in its "
+                                              "direction of motion gets at most torque_limit "
+                                              "* (1 - |rate| / this) (a DC motor's line; "
+                                              "braking keeps the full limit; 0: no curve)")
 
     def __post_init__(self) -> None:
         ratio = self.control_period / self.timestep
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError(f"parameter 'control_period' = {self.control_period} must be a "
                              f"whole multiple of 'timestep' = {self.timestep}")
+        delay = self.actuator_delay / self.control_period
+        if abs(delay - round(delay)) > 1e-9:
+            raise ValueError(f"parameter 'actuator_delay' = {self.actuator_delay} must be a "
+                             f"whole multiple of 'control_period' = {self.control_period}")
         if self.target_path not in TARGET_PATHS:
             raise ValueError(f"parameter 'target_path' = {self.target_path!r} must be one of "
                              + ", ".join(TARGET_PATHS))
@@ -149,6 +166,11 @@ class SimConfig:
     @property
     def substeps(self) -> int:
         return int(round(self.control_period / self.timestep))
+
+    @property
+    def delay_ticks(self) -> int:
+        """The actuator delay in control ticks."""
+        return int(round(self.actuator_delay / self.control_period))
 
 
 @dataclass(frozen=True)
@@ -277,6 +299,8 @@ class HexapodSim:
         if self.pendulum_joint is not None:
             d.qpos[m.jnt_qposadr[self.pendulum_joint]] = self.config.pendulum_initial_angle
         self.tick = 0
+        self._delayed: deque[np.ndarray] = deque()  # commands in transit (actuator_delay)
+        self._applied: np.ndarray | None = None     # the lagged torques (actuator_time_constant)
         self._diverged_in_a_row = 0
         self._push_until = -1.0
         self._pushing = False           # mj_resetData cleared xfrc_applied
@@ -289,6 +313,10 @@ class HexapodSim:
         """Hold joint torques ``tau`` (18,) [N*m] for one control tick.
 
         Torques beyond the actuator limit are saturated by the actuators (ctrlrange).
+        With the actuator options (SimConfig.actuator_*), what is applied is the command
+        of ``actuator_delay`` before (the first command stands in for the ones before it),
+        lagging behind it with ``actuator_time_constant`` and limited by the torque-speed
+        curve, each physics step.
         Raises ValueError for a wrong length or non-finite values (the node rejects such
         commands before they get here). A tick whose physics diverges (MuJoCo's unstable
         acceleration warning, or a non-finite state) is undone: the state and time of its
@@ -301,10 +329,23 @@ class HexapodSim:
         if not np.isfinite(tau).all():
             raise ValueError(f"tau holds non-finite values: {tau.tolist()}")
         m, d = self.model, self.data
+        c = self.config
         t0, q0, v0 = d.time, d.qpos.copy(), d.qvel.copy()
         bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
-        d.ctrl[self._act_index] = tau
+        if c.delay_ticks:           # the command of delay_ticks ticks ago
+            if not self._delayed:
+                self._delayed.extend([tau.copy()] * c.delay_ticks)
+            self._delayed.append(tau.copy())
+            tau = self._delayed.popleft()
+        lag = c.actuator_time_constant > 0.0
+        curve = c.actuator_no_load_speed > 0.0
+        if not (lag or curve):
+            d.ctrl[self._act_index] = tau
+        if lag and self._applied is None:
+            self._applied = tau.copy()
         for _ in range(self.config.substeps):
+            if lag or curve:
+                self._actuate(tau)
             if d.time < self._push_until:
                 d.xfrc_applied[self.base_id] = self._push_wrench
                 self._pushing = True
@@ -325,6 +366,23 @@ class HexapodSim:
         # before its last integration; bring them up to the new qpos for state().
         mujoco.mj_kinematics(m, d)
         self.tick += 1
+
+    def _actuate(self, command: np.ndarray) -> None:
+        """Write one physics step's applied torques: the lag, then the torque-speed curve."""
+        c, d = self.config, self.data
+        if c.actuator_time_constant > 0.0:
+            a = -math.expm1(-self.model.opt.timestep / c.actuator_time_constant)
+            self._applied += a * (command - self._applied)
+            tau = self._applied.copy()
+        else:
+            tau = command.copy()
+        if c.actuator_no_load_speed > 0.0:
+            qd = d.qvel[self._qd_index]
+            limit = self.robot.torque_limit * np.clip(
+                1.0 - np.abs(qd) / c.actuator_no_load_speed, 0.0, 1.0)
+            driving = tau * qd > 0.0
+            tau[driving] = np.clip(tau[driving], -limit[driving], limit[driving])
+        d.ctrl[self._act_index] = tau
 
     def _recover(self, t0: float, q0: np.ndarray, v0: np.ndarray) -> None:
         """Undo a diverged control tick; time is kept and a push cancelled.

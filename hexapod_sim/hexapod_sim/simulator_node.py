@@ -4,6 +4,14 @@ Topic names are relative to the node's namespace (hexapod_common.ros.topics): sh
 without one. Publishes (stamps are simulation time):
   /joint_states            sensor_msgs/JointState       every control tick
   /odom                    nav_msgs/Odometry            pose in "odom", twist in "base_link"
+                                                        (the true state; with
+                                                        state_source "estimator" the
+                                                        state_estimator node's instead)
+  /ground_truth/odom       nav_msgs/Odometry            the true state, for evaluation
+  /imu                     sensor_msgs/Imu              angular rate and specific force in
+                                                        "base_link" (hexapod_sim.sensors:
+                                                        imu.* noise and biases, seeded;
+                                                        no orientation), every tick
   /hexapod/foot_contacts   hexapod_msgs/FootContacts    foot switches, positions, forces
   /clock                   rosgraph_msgs/Clock          every control tick (while it has
                                                         subscribers: the controller and the
@@ -67,6 +75,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu as ImuMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
@@ -87,6 +96,7 @@ from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
 
+from .sensors import Imu, ImuParams
 from .simulator import HexapodSim, SimConfig
 from .urdf import LinkFrames, fixed_transforms, robot_urdf, subtree_bodies
 from .watchdog import HoldParams, StandHold
@@ -97,6 +107,12 @@ class SimNodeConfig:
     """Node-level parameters of the simulator (the physics ones are SimConfig)."""
 
     pacing: str = param("lockstep", "-", doc="lockstep or realtime")
+    state_source: str = param("truth", "-",
+                              doc="who publishes /odom, the body state the controller and "
+                                  "planner run from: truth (this node, the simulator's "
+                                  "state) or estimator (the state_estimator node, from "
+                                  "/imu, /joint_states and the foot switches); the true "
+                                  "state is on /ground_truth/odom either way")
     watchdog_timeout: float = param(0.5, "s", 0.01, 60.0,
                                     doc="no valid command for this long engages the watchdog "
                                         "(wall time in lockstep, sim time in realtime)")
@@ -170,6 +186,10 @@ class SimulatorNode(Node):
         # The simulator reads every parameter at start-up only.
         sim_cfg = declare_config(self, SimConfig, read_only=True)
         self.cfg = declare_config(self, SimNodeConfig, read_only=True)
+        if self.cfg.state_source not in ("truth", "estimator"):
+            raise ValueError(f"parameter 'state_source' = {self.cfg.state_source!r} must be "
+                             "truth or estimator")
+        imu_params = declare_config(self, ImuParams, prefix="imu.", read_only=True)
         if self.cfg.pacing not in ("lockstep", "realtime"):
             raise ValueError(f"parameter 'pacing' = {self.cfg.pacing!r} must be lockstep "
                              f"or realtime")
@@ -189,7 +209,22 @@ class SimulatorNode(Node):
 
         depth = LOOP_PUBLISHER_DEPTH
         self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES, depth)
-        self.pub_odom = self.create_publisher(Odometry, topics.ODOM, depth)
+        self.pub_odom = (self.create_publisher(Odometry, topics.ODOM, depth)
+                         if self.cfg.state_source == "truth" else None)
+        self.pub_truth = self.create_publisher(Odometry, topics.GROUND_TRUTH_ODOM, depth)
+        self.pub_imu = self.create_publisher(ImuMsg, topics.IMU, depth)
+        # The IMU reads each state once (its noise is drawn once per tick, also when a
+        # lockstep re-send publishes the state again): (tick, gyro, accel) of the last.
+        self.imu = Imu(imu_params)
+        self.imu_previous = None                # the state of the tick before
+        self.imu_last: tuple | None = None
+        self.msg_imu = ImuMsg()
+        self.msg_imu.header.frame_id = "base_link"
+        self.msg_imu.orientation_covariance[0] = -1.0     # no orientation (REP 145)
+        g2, a2 = imu_params.gyro_noise ** 2, imu_params.accel_noise ** 2
+        for i in (0, 4, 8):
+            self.msg_imu.angular_velocity_covariance[i] = g2
+            self.msg_imu.linear_acceleration_covariance[i] = a2
         self.pub_contacts = self.create_publisher(FootContacts, topics.FOOT_CONTACTS, depth)
         # One message object per state topic, refilled every tick (publish serializes at
         # once, so nothing published is changed afterwards).
@@ -242,8 +277,8 @@ class SimulatorNode(Node):
         # reliable readers must have acknowledged before the node exits.
         # Names as resolved in this node's namespace (/r1/odom under -r __ns:=/r1).
         state = {pub.topic_name: pub for pub in (
-            self.pub_joints, self.pub_odom, self.pub_contacts, self.pub_clock,
-            self.pub_pend, self.pub_target) if pub is not None}
+            self.pub_joints, self.pub_odom, self.pub_truth, self.pub_imu, self.pub_contacts,
+            self.pub_clock, self.pub_pend, self.pub_target) if pub is not None}
         self.state_publishers = state
         for item in self.cfg.start_subscribers:
             topic, _, count = item.rpartition(":")
@@ -462,6 +497,7 @@ class SimulatorNode(Node):
 
     def reset_callback(self, request, response):
         self.sim.reset()
+        self.imu_previous = self.imu_last = None     # no acceleration across the reset
         self.latest_cmd = None
         self.pushes.clear()             # scheduled in the run that ended
         self.publish_state()
@@ -539,6 +575,15 @@ class SimulatorNode(Node):
         ns_to_stamp(ns, js.header.stamp)
         stamp = js.header.stamp
         tick = s.tick
+        if self.imu_last is None or self.imu_last[0] != tick:
+            self.imu_last = (tick, *self.imu.read(self.imu_previous, s))
+            self.imu_previous = s
+        im = self.msg_imu
+        im.header.stamp = stamp
+        w, f = im.angular_velocity, im.linear_acceleration
+        w.x, w.y, w.z = self.imu_last[1].tolist()
+        f.x, f.y, f.z = self.imu_last[2].tolist()
+        self.pub_imu.publish(im)
         if tick % self.odom_div == 0:
             od = self.msg_odom
             od.header.stamp = stamp
@@ -549,7 +594,9 @@ class SimulatorNode(Node):
             lin, ang = od.twist.twist.linear, od.twist.twist.angular
             lin.x, lin.y, lin.z = s.v_B.tolist()
             ang.x, ang.y, ang.z = s.w_B.tolist()
-            self.pub_odom.publish(od)
+            self.pub_truth.publish(od)
+            if self.pub_odom is not None:
+                self.pub_odom.publish(od)
         if self.pub_pend is not None:
             pj = JointState()
             pj.header.stamp = stamp

@@ -1,7 +1,8 @@
 """A state estimator run beside a walk, scored against the simulator's ground truth.
 
-The in-process loop keeps driving the robot from the true state; ``EstimatorBeside`` (an
-``on_state`` observer of run_inprocess) feeds hexapod_vmc's StateEstimator what a robot
+As an ``on_state`` observer of run_inprocess the loop keeps driving the robot from the
+true state; as its ``estimate`` the planner and controller run from the estimate instead.
+Either way ``EstimatorBeside`` feeds hexapod_vmc's StateEstimator what a robot
 would sense (joint encoders, foot switches, an ideal IMU: hexapod_sim.sensors) and
 records, every tick, how far the estimate is from the truth.
 """
@@ -13,7 +14,7 @@ import numpy as np
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.sensors import Imu, imu_reading
 from hexapod_sim.simulator import SimState
-from hexapod_vmc.core.state_estimator import EstimatorParams, StateEstimator
+from hexapod_vmc.core.state_estimator import Estimate, EstimatorParams, StateEstimator
 
 
 class EstimatorBeside:
@@ -21,27 +22,28 @@ class EstimatorBeside:
 
     def __init__(self, robot: RobotConfig | None = None,
                  params: EstimatorParams | None = None, imu: Imu | None = None) -> None:
-        self.estimator = StateEstimator(robot or RobotConfig(), params)
+        self.robot = robot or RobotConfig()
+        self.estimator = StateEstimator(self.robot, params)
         self.read = imu.read if imu is not None else imu_reading   # None: an ideal IMU
         self.previous: SimState | None = None
         # time, attitude error [rad], velocity error (3,) [m/s], height error [m],
         # position error (2,) [m], true position (2,) [m], tilt error [rad], yaw error [rad]
         self.rows: list[tuple] = []
 
-    def __call__(self, s: SimState) -> None:
+    def __call__(self, s: SimState) -> Estimate:
+        """Estimate the body state at ``s`` from its sensor readings; record the errors."""
         if self.previous is None:
-            self.estimator.reset(s.R_WB, None, s.p_WB[:2])     # started where the robot is
+            # Started where the robot is, at its standing height until a foot switch reads
+            # contact (none does before the simulator's first step).
+            self.estimator.reset(s.R_WB, self.robot.nominal_height, s.p_WB[:2])
         gyro, accel = self.read(self.previous, s)
         self.previous = s
-        e = self.estimator.update(s.time, s.q, s.qd, s.contact, gyro, accel)
-        d = e.R_WB.T @ s.R_WB
-        angle = float(np.arccos(np.clip((np.trace(d) - 1.0) / 2.0, -1.0, 1.0)))
-        tilt = float(np.arccos(np.clip(e.R_WB[2] @ s.R_WB[2], -1.0, 1.0)))  # world up in {B}
-        yaw = float(np.arctan2(e.R_WB[1, 0], e.R_WB[0, 0])
-                    - np.arctan2(s.R_WB[1, 0], s.R_WB[0, 0]))
-        self.rows.append((s.time, angle, *(e.v_B - s.v_B), e.height - s.p_WB[2],
-                          *(e.p_xy - s.p_WB[:2]), *s.p_WB[:2], tilt,
-                          float(np.remainder(yaw + np.pi, 2 * np.pi) - np.pi)))
+        # The time as a message stamp carries it (whole nanoseconds), as the node sees it.
+        t = int(round(s.time * 1e9)) * 1e-9
+        e = self.estimator.update(t, s.q, s.qd, s.contact, gyro, accel)
+        self.rows.append(error_row(t, e.R_WB, e.v_B, e.height, e.p_xy, s.R_WB, s.v_B,
+                                   float(s.p_WB[2]), s.p_WB[:2]))
+        return e
 
     def figures(self, settle_time: float) -> dict:
         """RMS errors after ``settle_time`` [s] and the position drift per metre walked.
@@ -52,14 +54,37 @@ class EstimatorBeside:
         velocity_rms [m/s] (norm of the {B} velocity error), height_rms [m], and
         drift_per_distance: the final horizontal position error over the path length.
         """
-        r = np.array(self.rows)
-        sel = r[:, 0] >= settle_time
-        path = float(np.sum(np.hypot(np.diff(r[:, 8]), np.diff(r[:, 9]))))
-        drift = float(np.hypot(r[-1, 6], r[-1, 7]))
-        return {"attitude_rms": float(np.sqrt(np.mean(r[sel, 1] ** 2))),
-                "tilt_rms": float(np.sqrt(np.mean(r[sel, 10] ** 2))),
-                "yaw_rms": float(np.sqrt(np.mean(r[sel, 11] ** 2))),
-                "velocity_rms": float(np.sqrt(np.mean(np.sum(r[sel, 2:5] ** 2, axis=1)))),
-                "height_rms": float(np.sqrt(np.mean(r[sel, 5] ** 2))),
-                "drift": drift, "distance": path,
-                "drift_per_distance": drift / path if path > 0 else float("nan")}
+        return estimation_figures(self.rows, settle_time)
+
+
+def error_row(t: float, R_est, v_est, height_est: float, p_est, R_WB, v_B, height: float,
+              p_xy) -> tuple:
+    """One tick's errors of an estimate against the truth (estimation_figures' rows).
+
+    (time, attitude error [rad], velocity error (3,) [m/s] in {B}, height error [m],
+    position error (2,) [m], true position (2,) [m], tilt error [rad], yaw error [rad]).
+    """
+    R_est, R_WB = np.asarray(R_est, dtype=float), np.asarray(R_WB, dtype=float)
+    d = R_est.T @ R_WB
+    angle = float(np.arccos(np.clip((np.trace(d) - 1.0) / 2.0, -1.0, 1.0)))
+    tilt = float(np.arccos(np.clip(R_est[2] @ R_WB[2], -1.0, 1.0)))  # world up in {B}
+    yaw = float(np.arctan2(R_est[1, 0], R_est[0, 0]) - np.arctan2(R_WB[1, 0], R_WB[0, 0]))
+    p_est, p_xy = np.asarray(p_est, dtype=float), np.asarray(p_xy, dtype=float)
+    return (float(t), angle, *(np.asarray(v_est, dtype=float) - np.asarray(v_B, dtype=float)),
+            float(height_est) - float(height), *(p_est - p_xy), *p_xy, tilt,
+            float(np.remainder(yaw + np.pi, 2 * np.pi) - np.pi))
+
+
+def estimation_figures(rows: list[tuple], settle_time: float) -> dict:
+    """EstimatorBeside.figures of error_row rows."""
+    r = np.array(rows)
+    sel = r[:, 0] >= settle_time
+    path = float(np.sum(np.hypot(np.diff(r[:, 8]), np.diff(r[:, 9]))))
+    drift = float(np.hypot(r[-1, 6], r[-1, 7]))
+    return {"attitude_rms": float(np.sqrt(np.mean(r[sel, 1] ** 2))),
+            "tilt_rms": float(np.sqrt(np.mean(r[sel, 10] ** 2))),
+            "yaw_rms": float(np.sqrt(np.mean(r[sel, 11] ** 2))),
+            "velocity_rms": float(np.sqrt(np.mean(np.sum(r[sel, 2:5] ** 2, axis=1)))),
+            "height_rms": float(np.sqrt(np.mean(r[sel, 5] ** 2))),
+            "drift": drift, "distance": path,
+            "drift_per_distance": drift / path if path > 0 else float("nan")}

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from hexapod_common.conversions import quat_wxyz_to_xyzw
+from hexapod_common.conversions import quat_wxyz_to_xyzw, quat_xyzw_from_rotation
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.simulator import HexapodSim, SimState
 from hexapod_vmc.core.admissible_distribution import DistributionParams
@@ -21,6 +21,7 @@ from hexapod_vmc.core.gait_planner import GaitPlanner, TrackingParams
 from hexapod_vmc.core.measurement import measurement_from_state
 from hexapod_vmc.core.pendulum_balance import BalanceParams
 from hexapod_vmc.core.stance_controller import StanceGains
+from hexapod_vmc.core.state_estimator import Estimate
 from hexapod_vmc.core.swing_controller import SwingGains
 from hexapod_vmc.core.walking_controller import WalkingController, warm_up_kernels
 
@@ -41,7 +42,9 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                   distribution: DistributionParams | None = None,
                   touchdowns: bool = False,
                   hold: HoldGains | None = None,
-                  on_state: Callable[[SimState], None] | None = None) -> tuple[dict, dict]:
+                  on_state: Callable[[SimState], None] | None = None,
+                  estimate: Callable[[SimState], Estimate] | None = None
+                  ) -> tuple[dict, dict]:
     """Run a scenario; returns (metrics, recorded arrays).
 
     The simulator and the planner take the scenario's ``simulator`` and ``planner``
@@ -56,8 +59,23 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     simulated time, for render_video; ``sim_out`` receives the simulator (its model).
     ``on_state`` is called with every tick's simulator state before the control tick (an
     observer, e.g. a state estimator run beside the loop; the loop uses the true state).
+    With ``estimate`` (called with every tick's state, after ``on_state``; e.g.
+    scenario.estimation.EstimatorBeside) the planner and the controller measure the body
+    from what it returns, as a robot would: its attitude R_WB, twist v_B and w_B, height
+    and position p_xy replace the simulator's; the joint encoders, foot switches,
+    pendulum and target still come from the simulator. The recorded arrays and the
+    metrics stay the simulator's truth. A scenario with ``options.estimator`` and no
+    ``estimate`` given runs from an EstimatorBeside with the default IMU noise (seed 0, as
+    the simulator node's ``imu.*`` defaults); its figures are then in the metrics
+    (``estimation``: estimation.EstimatorBeside.figures).
     """
     robot = robot or RobotConfig()
+    in_loop = None
+    if estimate is None and scenario.estimator:
+        from hexapod_sim.sensors import Imu
+
+        from .estimation import EstimatorBeside
+        estimate = in_loop = EstimatorBeside(robot, imu=Imu())
     sim = HexapodSim(robot, scenario.simulator)
     planner = GaitPlanner(robot, scenario.planner, TrackingParams(enabled=scenario.track))
     balance = BalanceParams(enabled=scenario.balance) if scenario.balance else None
@@ -97,6 +115,13 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat, s.v_B, s.w_B, s.contact,
                                       s.p_WB[:2], (s.pendulum_angle, s.pendulum_rate),
                                       s.p_W_target[:2])
+        if estimate is not None:    # through the quaternion, as the estimator node's /odom
+            e = estimate(s)
+            meas = measurement_from_state(t, s.q, s.qd, e.height,
+                                          quat_xyzw_from_rotation(e.R_WB), e.v_B, e.w_B,
+                                          s.contact, e.p_xy, (s.pendulum_angle,
+                                                              s.pendulum_rate),
+                                          s.p_W_target[:2])
         planner.set_command(*timeline.command(t), t)
         plan = planner.update(meas)
         while phased and phased[0].t <= t + 1e-12 and int(plan.walk_state) == phased[0].walk_state:
@@ -119,7 +144,10 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     # write alike): (time [s], leg, speed over the ground [m/s]) of every touchdown.
     if touchdowns:
         arrays["touchdowns"] = np.array(sim.touchdowns, dtype=float).reshape(-1, 3)
-    return compute_metrics(arrays, scenario, wall, planner.params.body_height), arrays
+    metrics = compute_metrics(arrays, scenario, wall, planner.params.body_height)
+    if in_loop is not None:
+        metrics["estimation"] = in_loop.figures(scenario.settle_time)
+    return metrics, arrays
 
 
 def touchdown_slip(touchdowns: np.ndarray, settle_time: float) -> dict:

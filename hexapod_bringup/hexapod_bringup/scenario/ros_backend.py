@@ -1,10 +1,16 @@
 """The ``ros`` backend: the three nodes as separate processes (lockstep) over DDS.
 
+With the scenario's ``options.estimator`` a fourth, the state_estimator node, publishes
+/odom from /imu, /joint_states and the foot switches (the simulator's ``state_source``
+``estimator``); the driver records the truth from /ground_truth/odom either way, and then
+the estimate too, and scores it (metrics["estimation"], as the in-process backend).
+
 This process is the scenario driver: it publishes the timeline as WalkCommands stamped
 with the simulation time they apply at, ``LEAD_TICKS`` ticks ahead (so they are in the
 planner before it needs them: the run is deterministic; ``late_commands`` in the metrics
 counts any that were not), schedules pushes the same way,
-and records /odom, /hexapod/gait_command and /hexapod/pendulum by stamp. Node logs go to
+and records /ground_truth/odom, /hexapod/gait_command and /hexapod/pendulum by stamp. Node
+logs go to
 ``<out>/logs/``.
 
 A command goes out when it changes and otherwise every ``keepalive_ticks`` (well inside
@@ -118,16 +124,22 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
     backend uses it) and lockstep pacing until the scenario's end.
     """
     sim = scenario.simulator
+    est = int(scenario.estimator)       # the state estimator node hears the sensors
     params = {
         **to_parameters(sim),
         "pacing": "lockstep",
         "max_sim_time": float(scenario.duration),
         "watchdog_timeout": 30.0,
-        # controller + planner + this driver (+ the recorder) must hear the first state;
-        # with tracking the planner also needs the first odometry.
-        "start_subscribers": [f"/joint_states:{2 + record}",
-                              f"/odom:{2 + record + scenario.track}",
-                              f"/hexapod/foot_contacts:{1 + record}"]
+        "state_source": "estimator" if est else "truth",
+        # controller + planner (+ the estimator) (+ the recorder) must hear the first
+        # state, this driver the first true odometry; the controller, with tracking the
+        # planner too, the first odometry (the estimator's, when it runs: the driver waits
+        # for its subscribers).
+        "start_subscribers": [f"/joint_states:{2 + est + record}",
+                              f"/ground_truth/odom:{1 + record}",
+                              f"/hexapod/foot_contacts:{1 + est + record}",
+                              f"/imu:{est + record}"]
+                             + ([] if est else [f"/odom:{1 + record + scenario.track}"])
                              + ([f"/clock:{int(record)}"] if record else []),
     }
     if sim.pendulum:     # the driver, the recorder and the balancing controller
@@ -183,7 +195,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     # needed one tick later; the recorder and this driver must keep up with it.
     lower = max(1, sched_priority - 5) if sched_priority else 0
     for name, prio in (("simulator", sched_priority), ("controller", sched_priority),
-                       ("gait_planner", lower), ("recorder", lower)):
+                       ("state_estimator", sched_priority), ("gait_planner", lower),
+                       ("recorder", lower)):
         extra_args.setdefault(name, []).extend(["-p", f"sched_priority:={prio}"])
     # The controller keeps the feet inside the friction cone of the simulated ground.
     extra_args.setdefault("controller", []).extend(
@@ -212,7 +225,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     pub_cmd = node.create_publisher(WalkCommand, topics.WALK_COMMAND, 1000)
     pub_push = node.create_publisher(BodyPush, topics.PUSH, 10)
     # Serialized messages by stamp [ns], deserialized after the run.
-    odoms: dict[int, bytes] = {}
+    odoms: dict[int, bytes] = {}        # the truth (/ground_truth/odom)
+    estimates: dict[int, bytes] = {}    # the estimator's /odom (options.estimator)
     gaits: dict[int, bytes] = {}
     pends: dict[int, bytes] = {}
     targets: dict[int, bytes] = {}
@@ -257,13 +271,18 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     def on_gait(msg: bytes) -> None:
         gaits[raw_stamp_ns(msg)] = msg
 
+    def on_estimate(msg: bytes) -> None:
+        estimates[raw_stamp_ns(msg)] = msg
+
     def on_pend(msg: bytes) -> None:
         pends[raw_stamp_ns(msg)] = msg
 
     # KEEP_ALL (reliable): lockstep does not wait for this driver, so a bounded queue could
     # drop samples when the machine is busy; with KEEP_ALL none is lost.
     keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(Odometry, topics.ODOM, on_odom, keep_all, raw=True)
+    node.create_subscription(Odometry, topics.GROUND_TRUTH_ODOM, on_odom, keep_all, raw=True)
+    if scenario.estimator:
+        node.create_subscription(Odometry, topics.ODOM, on_estimate, keep_all, raw=True)
     node.create_subscription(GaitCommand, topics.GAIT_COMMAND, on_gait, keep_all, raw=True)
     node.create_subscription(JointState, topics.PENDULUM, on_pend, keep_all, raw=True)
 
@@ -281,8 +300,10 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         # The planner takes the scenario's GaitParams (every declared field).
         planner_file = node_params("gait_planner", to_parameters(scenario.planner),
                                    logs / "gait_planner_params.yaml")
-        for name, files in (("gait_planner", ["--params-file", str(planner_file)]),
-                            ("controller", [])):
+        nodes = [("gait_planner", ["--params-file", str(planner_file)]), ("controller", [])]
+        if scenario.estimator:
+            nodes.append(("state_estimator", []))
+        for name, files in nodes:
             procs.append((_start([_exe(name), "--ros-args", *files, *extra_args.get(name, [])],
                                  logs / f"{name}.log"), name))
         deadline = time.monotonic() + START_TIMEOUT
@@ -294,6 +315,17 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
             if time.monotonic() > deadline:
                 raise RuntimeError("gait_planner did not subscribe to /hexapod/walk_command; "
                                    f"see {logs}")
+        if scenario.estimator:
+            # The estimator's /odom: the controller, this driver, the recorder and a
+            # tracking planner must subscribe to it before the first state.
+            wanted = 2 + (bag is not None) + scenario.track
+            while (node.count_subscribers(node.resolve_topic_name(topics.ODOM)) < wanted
+                   or node.count_publishers(node.resolve_topic_name(topics.ODOM)) < 1):
+                spin()
+                _check_alive(procs, logs)
+                if time.monotonic() > deadline:
+                    raise RuntimeError("the state estimator's /odom did not reach its "
+                                       f"subscribers; see {logs}")
         send_until(LEAD_TICKS)
         # The planner must hold the first commands before it plans tick 0: wait until it
         # has acknowledged them (reliable QoS), only then start the simulator.
@@ -320,6 +352,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         last_progress = (time.monotonic(), -1)
         def have_last() -> bool:
             return (last_ns in odoms and last_ns in gaits
+                    and (not scenario.estimator or last_ns in estimates)
                     and (not scenario.simulator.pendulum or last_ns in pends)
                     and (scenario.simulator.target_path == "none" or last_ns in targets))
 
@@ -343,6 +376,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     wall = (state["last_wall"] or 0) - (state["first_wall"] or 0)
     rec = Recorder()
     missing = [k for k in range(ticks) if k * period_ns not in odoms or k * period_ns not in gaits
+               or (scenario.estimator and k * period_ns not in estimates)
                or (scenario.simulator.pendulum and k * period_ns not in pends)
                or (scenario.simulator.target_path != "none" and k * period_ns not in targets)]
     if missing:
@@ -367,7 +401,34 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                 gc.walk_state, gc.cycles, pendulum, target)
     arrays = rec.arrays()
     metrics = compute_metrics(arrays, scenario, wall)
+    if scenario.estimator:
+        metrics["estimation"] = _score_estimates(odoms, estimates, ticks, period_ns,
+                                                 scenario.settle_time)
     # Commands sent after their tick had started: the run may then differ from the
     # in-process one (it stays a valid run). 0 in a deterministic run.
     metrics["late_commands"] = state["late"]
     return metrics, arrays
+
+
+def _score_estimates(truths: dict, estimates: dict, ticks: int, period_ns: int,
+                     settle_time: float) -> dict:
+    """Score the estimator's /odom against /ground_truth/odom (serialized, by stamp)."""
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message
+
+    from hexapod_common.conversions import rotation_from_quat_xyzw
+
+    from .estimation import error_row, estimation_figures
+
+    def parts(raw: bytes):
+        od = deserialize_message(raw, Odometry)
+        p, o, v = od.pose.pose.position, od.pose.pose.orientation, od.twist.twist.linear
+        return (rotation_from_quat_xyzw(o.x, o.y, o.z, o.w), (v.x, v.y, v.z), p.z,
+                (p.x, p.y))
+    rows = []
+    for k in range(ticks):
+        ns = k * period_ns
+        R_e, v_e, h_e, p_e = parts(estimates[ns])
+        R, v, z, p = parts(truths[ns])
+        rows.append(error_row(ns * 1e-9, R_e, v_e, h_e, p_e, R, v, z, p))
+    return estimation_figures(rows, settle_time)

@@ -26,6 +26,10 @@ Format (every key documented; unknown keys are errors)::
     options:
       balance: false                   # balance the pendulum (eq. 6.1, LQR gains)
       track: false                     # follow the target (turn rate and speed from it)
+      estimator: false                 # the planner and controller run from the state
+                                       #   estimator (IMU with hexapod_sim.sensors' default
+                                       #   noise, encoders, foot switches), not the
+                                       #   simulator's true body state
       pushes: []                       # [{t: 3.0, force: [0, 20, 0], duration: 0.1}]
                                        #   torque: [0, 0, 0] too; walk_state: 2 starts
                                        #   the push at the first tick from t whose plan
@@ -68,7 +72,7 @@ _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 _YAML12_FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
 TOP_KEYS = {"name", "description", "duration", "settle_time", "timeline", "options",
             "expect", "simulator", "planner"}
-OPTION_KEYS = {"balance", "track", "pushes"}
+OPTION_KEYS = {"balance", "track", "pushes", "estimator"}
 
 
 class ScenarioError(ValueError):
@@ -149,6 +153,7 @@ class Scenario:
     planner: GaitParams = GaitParams()
     balance: bool = False
     track: bool = False
+    estimator: bool = False
     pushes: tuple = ()
     expect: dict = field(default_factory=dict)
     path: str = ""
@@ -372,7 +377,7 @@ def load_scenario(path: str | Path) -> Scenario:
             key = f"options.{k}"
             if k not in OPTION_KEYS:
                 raise _err(path, knode, key, f"unknown key; known: {sorted(OPTION_KEYS)}")
-            if k in ("balance", "track"):
+            if k in ("balance", "track", "estimator"):
                 opts[k] = _bool(path, vnode, key)
             elif k == "pushes":
                 if not isinstance(vnode, yaml.SequenceNode):

@@ -45,7 +45,8 @@ from .params import READ_ONLY
 #: the simulator and the controller are the loop's critical path; the planner's plan is
 #: needed one tick later. Measured (bench/soak_realtime.py, README "Benchmarks"): with two
 #: busy loops on the two cores, normal scheduling fell 17 times in a minute, these none.
-DEFAULT_SCHED_PRIORITY = {"simulator": 50, "controller": 50, "gait_planner": 45}
+DEFAULT_SCHED_PRIORITY = {"simulator": 50, "controller": 50, "gait_planner": 45,
+                          "state_estimator": 50}
 
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 JOINT_STATES = "joint_states"
 ODOM = "odom"
+GROUND_TRUTH_ODOM = "ground_truth/odom"
+IMU = "imu"
 CLOCK = "clock"
 FOOT_CONTACTS = "hexapod/foot_contacts"
 JOINT_TORQUES = "hexapod/joint_torques"

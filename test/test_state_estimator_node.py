@@ -1,0 +1,156 @@
+"""The state_estimator node (hexapod_vmc.nodes.state_estimator_node) as a process over DDS.
+
+The four nodes (simulator with ``state_source`` estimator, state estimator, gait planner,
+controller) walk the robot from the estimate and give the in-process loop's numbers (the
+same estimator, driven by the same seeded IMU readings); the node alone, fed by this test,
+answers each complete state with /odom and skips malformed ones, alive; a bad parameter
+stops it with its name.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import textwrap
+
+import numpy as np
+import pytest
+from ros_helpers import executable, ros_args, spin_until, start, stop
+
+rclpy = pytest.importorskip("rclpy")
+from nav_msgs.msg import Odometry  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import Imu, JointState  # noqa: E402
+
+from hexapod_common.kinematics import LegKinematics  # noqa: E402
+from hexapod_common.robot_config import RobotConfig  # noqa: E402
+from hexapod_msgs.msg import FootContacts  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(tmp_path):
+    """3 s at 0.3 m/s from the estimator: the ROS graph's run equals the in-process one.
+
+    The true trajectory to 1e-9 m, the estimation figures of metrics["estimation"] (the
+    driver's, from /odom against /ground_truth/odom) to 1e-9; it walked 0.3 m/s +-10 %.
+    """
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.ros_backend import run_ros
+    from hexapod_bringup.scenario.spec import load_scenario
+
+    path = tmp_path / "estimator_short.yaml"
+    path.write_text(textwrap.dedent("""
+        name: estimator_short
+        duration: 3.0
+        settle_time: 1.0
+        timeline:
+          - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}
+        options: {estimator: true}
+    """))
+    sc = load_scenario(path)
+    ros_m, ros_a = run_ros(sc, tmp_path / "ros")
+    inp_m, inp_a = run_inprocess(sc)
+    assert not ros_m["fell"]
+    assert ros_m["speed_mean"] == pytest.approx(0.3, rel=0.10)
+    for key in ("x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz"):
+        np.testing.assert_allclose(ros_a[key], inp_a[key], atol=1e-9, err_msg=key)
+    for key, value in inp_m["estimation"].items():
+        assert ros_m["estimation"][key] == pytest.approx(value, abs=1e-9), key
+    assert inp_m["estimation"]["attitude_rms"] <= 0.01
+    assert inp_m["estimation"]["velocity_rms"] <= 0.03
+
+
+@pytest.mark.parametrize("params, message", [
+    ({"estimator.attitude_gain": -1.0}, "estimator.attitude_gain"),
+    ({"sched_priority": 120}, "parameter 'sched_priority': Invalid parameter value (120)"),
+])
+def test_bad_parameter_stops_the_estimator_with_its_name(params, message):
+    out = subprocess.run([executable("state_estimator"), *ros_args(params)],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode != 0
+    assert message in out.stdout + out.stderr
+
+
+def test_bad_state_source_stops_the_simulator_with_its_name():
+    out = subprocess.run([executable("simulator"), *ros_args({"state_source": "model"})],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode != 0
+    assert "parameter 'state_source' = 'model' must be truth or estimator" in (out.stdout
+                                                                              + out.stderr)
+
+
+def test_the_node_answers_each_complete_state_and_skips_malformed_ones(tmp_path, ros_node):
+    """States fed by hand: a still robot on its feet, 2 ms apart, at the nominal pose.
+
+    Every complete state (joint state, foot switches and IMU of one stamp) gets one /odom of
+    its stamp, at rest and level, the height the feet's depth plus their radius; states
+    with a NaN IMU reading, a joint state of the wrong size or a NaN joint angle get none,
+    and the node stays alive.
+    """
+    robot = RobotConfig()
+    kin = LegKinematics.from_config(robot)
+    feet = np.array(robot.nominal_foot_positions, dtype=float)
+    q = kin.inverse(feet).reshape(-1)
+    standing = -feet[:, 2].mean() + 0.005     # the feet's depth below the body + their radius
+    proc = start([executable("state_estimator")], tmp_path / "state_estimator.log")
+    odoms: dict[int, Odometry] = {}
+
+    def on_odom(msg):
+        odoms[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = msg
+    ros_node.create_subscription(Odometry, "/odom", on_odom, 100)
+    pubs = {"clock": ros_node.create_publisher(Clock, "/clock", 10),
+            "joints": ros_node.create_publisher(JointState, "/joint_states", 100),
+            "contacts": ros_node.create_publisher(FootContacts, "/hexapod/foot_contacts", 100),
+            "imu": ros_node.create_publisher(Imu, "/imu", 100)}
+    try:
+        assert spin_until(ros_node, lambda: all(p.get_subscription_count() >= 1
+                                                for p in pubs.values()), 120)
+        bad = {10: "imu", 11: "size", 12: "angle"}
+
+        def send(k: int) -> None:
+            ns = k * 2_000_000
+            sec, nsec = divmod(ns, 10**9)
+            clock = Clock()
+            clock.clock.sec, clock.clock.nanosec = sec, nsec
+            pubs["clock"].publish(clock)
+            js = JointState()
+            js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
+            js.position = q.tolist()
+            js.velocity = [0.0] * q.size
+            if bad.get(k) == "size":
+                js.position = q.tolist()[:5]
+            if bad.get(k) == "angle":
+                js.position = [math.nan, *q.tolist()[1:]]
+            fc = FootContacts()
+            fc.header.stamp = js.header.stamp
+            fc.leg_names = list(robot.leg_names)
+            fc.in_contact = [True] * len(robot.leg_names)
+            im = Imu()
+            im.header.stamp = js.header.stamp
+            im.linear_acceleration.z = 9.81
+            if bad.get(k) == "imu":
+                im.angular_velocity.x = math.nan
+            pubs["imu"].publish(im)
+            pubs["contacts"].publish(fc)
+            pubs["joints"].publish(js)
+
+        for k in range(30):
+            send(k)
+            spin_until(ros_node, lambda k=k: k * 2_000_000 in odoms or k in bad, 2.0)
+        spin_until(ros_node, lambda: len(odoms) >= 30 - len(bad), 10.0)
+        assert proc.poll() is None, (tmp_path / "state_estimator.log").read_text()
+        good = {k * 2_000_000 for k in range(30) if k not in bad}
+        assert set(odoms) == good
+        for od in odoms.values():
+            p, o, v = od.pose.pose.position, od.pose.pose.orientation, od.twist.twist.linear
+            assert p.z == pytest.approx(standing, abs=1e-9)
+            assert abs(p.x) < 1e-6 and abs(p.y) < 1e-6
+            assert abs(o.w) == pytest.approx(1.0, abs=1e-9)
+            assert max(abs(v.x), abs(v.y), abs(v.z)) < 1e-6
+        log = (tmp_path / "state_estimator.log").read_text()
+        assert "imu reading with non-finite values" in log
+        assert "joint state with 5 positions" in log
+        assert "joint state with non-finite values" in log
+    finally:
+        assert stop(proc) == 0
