@@ -336,3 +336,56 @@ def test_the_quaternion_of_a_rotation_is_scipys_and_round_trips():
             ref = ref if ref[3] >= 0 else -ref
         np.testing.assert_allclose(q, ref, atol=1e-12)
         np.testing.assert_allclose(rotation_from_quat_xyzw(*q), R, atol=1e-12)
+
+
+def test_encoders_quantise_the_angles_and_difference_them_through_a_low_pass():
+    """Encoders: angles to whole counts; rates the differences, filtered first-order.
+
+    Checked against the formulas on a joint swept at 1 rad/s for 0.1 s: the read angle is
+    a whole number of 2 pi / 4096 and within half a count of the truth; the rate follows
+    1 - exp(-t / tau) of the sweep rate within the quantisation's share.
+    """
+    from hexapod_sim.sensors import EncoderParams, Encoders
+
+    sim = HexapodSim(RobotConfig(), SimConfig())
+    s = sim.state()
+    enc = Encoders(EncoderParams(counts_per_rev=4096, velocity_time_constant=0.004))
+    step = 2 * math.pi / 4096
+    q0 = s.q.copy()
+    for k in range(51):
+        t = 0.002 * k
+        state = type(s)(**{**s.__dict__, "time": t, "q": q0 + 1.0 * t})
+        q, qd = enc.read(state)
+        np.testing.assert_allclose(q / step, np.round(q / step), atol=1e-9)
+        assert np.abs(q - state.q).max() <= step / 2 + 1e-12
+        if k == 0:
+            assert not qd.any()                         # the first reading: at rest
+    expected = 1.0 - math.exp(-0.1 / 0.004)             # of the 1 rad/s sweep after 0.1 s
+    assert np.abs(qd - expected).max() <= step / 0.002 * 0.5 + 1e-9
+    exact = Encoders(EncoderParams(counts_per_rev=0, velocity_time_constant=0.0))
+    exact.read(s)
+    moved = type(s)(**{**s.__dict__, "time": 0.002, "q": s.q + 0.001})
+    q, qd = exact.read(moved)
+    np.testing.assert_array_equal(q, moved.q)
+    np.testing.assert_allclose(qd, 0.5, rtol=1e-9)
+    with pytest.raises(ValueError, match="counts_per_rev"):
+        EncoderParams(counts_per_rev=-1)
+
+
+def test_a_walk_from_the_estimator_with_encoders_walks():
+    """Fig. 6-1 backward (0.2 m/s) from the estimator fed the default Encoders and IMU.
+
+    The planner and the controller get the encoders' angles and rates too (run_inprocess
+    takes them from the estimate). At top speed the same readings make the walk fall
+    (README), so options.estimator uses exact angles and rates.
+    """
+    from hexapod_bringup.scenario.estimation import EstimatorBeside
+    from hexapod_sim.sensors import Encoders
+
+    sc = load_scenario(SCENARIOS / "fig6_1_backward.yaml")
+    est = EstimatorBeside(imu=Imu(), encoders=Encoders())
+    m, _ = run_inprocess(sc, estimate=est)
+    assert not m["fell"], m["fell_at"]
+    assert m["speed_mean"] == pytest.approx(0.2, rel=0.15)
+    f = est.figures(sc.settle_time)
+    assert f["attitude_rms"] <= 0.01 and f["velocity_rms"] <= 0.03, f

@@ -5,12 +5,15 @@ angular rate in {B}; the accelerometer reads the specific force in {B},
 f_B = R_WB^T (a_W + g e_z), with a_W the body origin's mean acceleration over the last
 control tick (its velocity change over the tick), so at rest it reads +g along world up.
 ``Imu`` adds seeded constant biases and white noise (ImuParams); no delay or quantisation
-yet.
+yet. ``Encoders``: joint angles quantised to the encoders' resolution and joint rates from
+their differences over each control tick, low-pass filtered (EncoderParams), as a small
+servo's driver reports them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -79,3 +82,55 @@ class Imu:
         gyro = gyro + self.gyro_bias_B + self.rng.normal(0.0, p.gyro_noise, 3)
         accel = accel + self.accel_bias_B + self.rng.normal(0.0, p.accel_noise, 3)
         return gyro, accel
+
+
+@dataclass(frozen=True)
+class EncoderParams:
+    """Joint encoders of a small robot's servos (e.g. a 12-bit magnetic encoder, 4096 counts)."""
+
+    counts_per_rev: int = param(4096, "-", 0, 2**30,
+                                doc="encoder resolution in counts per revolution (0: the "
+                                    "exact angle)")
+    velocity_time_constant: float = param(0.004, "s", 0.0, 1.0,
+                                          doc="joint rates: the read angles' differences "
+                                              "over each control tick, through a first-order "
+                                              "low-pass of this time constant (0: the raw "
+                                              "difference)")
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+class Encoders:
+    """Joint angles and rates as encoders give them (EncoderParams), one reading per tick."""
+
+    def __init__(self, params: EncoderParams | None = None) -> None:
+        self.params = params or EncoderParams()
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous reading (the next one's rates are zero)."""
+        self._time: float | None = None
+        self._q: np.ndarray | None = None
+        self._qd: np.ndarray | None = None
+
+    def read(self, state: SimState) -> tuple[np.ndarray, np.ndarray]:
+        """Return (angles [rad], rates [rad/s]), (18,) each, at ``state``."""
+        p = self.params
+        if p.counts_per_rev:
+            step = 2.0 * math.pi / p.counts_per_rev
+            q = np.round(state.q / step) * step
+        else:
+            q = np.array(state.q, dtype=float)
+        if self._q is None or state.time <= self._time:
+            qd = np.zeros_like(q)
+        else:
+            dt = state.time - self._time
+            raw = (q - self._q) / dt
+            if p.velocity_time_constant > 0.0:
+                a = -math.expm1(-dt / p.velocity_time_constant)
+                qd = self._qd + a * (raw - self._qd)
+            else:
+                qd = raw
+        self._time, self._q, self._qd = float(state.time), q, qd
+        return q.copy(), qd.copy()

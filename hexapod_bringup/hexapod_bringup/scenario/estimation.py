@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from hexapod_common.robot_config import RobotConfig
-from hexapod_sim.sensors import Imu, imu_reading
+from hexapod_sim.sensors import Encoders, Imu, imu_reading
 from hexapod_sim.simulator import SimState
 from hexapod_vmc.core.state_estimator import Estimate, EstimatorParams, StateEstimator
 
@@ -21,10 +21,12 @@ class EstimatorBeside:
     """Call with each tick's SimState; ``figures`` scores the estimate after a settle time."""
 
     def __init__(self, robot: RobotConfig | None = None,
-                 params: EstimatorParams | None = None, imu: Imu | None = None) -> None:
+                 params: EstimatorParams | None = None, imu: Imu | None = None,
+                 encoders: Encoders | None = None) -> None:
         self.robot = robot or RobotConfig()
         self.estimator = StateEstimator(self.robot, params)
         self.read = imu.read if imu is not None else imu_reading   # None: an ideal IMU
+        self.encoders = encoders            # None: the simulator's exact joint angles, rates
         self.previous: SimState | None = None
         # time, attitude error [rad], velocity error (3,) [m/s], height error [m],
         # position error (2,) [m], true position (2,) [m], tilt error [rad], yaw error [rad]
@@ -40,7 +42,8 @@ class EstimatorBeside:
         self.previous = s
         # The time as a message stamp carries it (whole nanoseconds), as the node sees it.
         t = int(round(s.time * 1e9)) * 1e-9
-        e = self.estimator.update(t, s.q, s.qd, s.contact, gyro, accel)
+        q, qd = self.encoders.read(s) if self.encoders is not None else (s.q, s.qd)
+        e = self.estimator.update(t, q, qd, s.contact, gyro, accel)
         self.rows.append(error_row(t, e.R_WB, e.v_B, e.height, e.p_xy, s.R_WB, s.v_B,
                                    float(s.p_WB[2]), s.p_WB[:2]))
         return e

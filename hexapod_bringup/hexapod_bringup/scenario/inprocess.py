@@ -62,8 +62,9 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     With ``estimate`` (called with every tick's state, after ``on_state``; e.g.
     scenario.estimation.EstimatorBeside) the planner and the controller measure the body
     from what it returns, as a robot would: its attitude R_WB, twist v_B and w_B, height
-    and position p_xy replace the simulator's; the joint encoders, foot switches,
-    pendulum and target still come from the simulator. The recorded arrays and the
+    and position p_xy replace the simulator's, and its joint angles and rates (``q``,
+    ``qd``: e.g. hexapod_sim.sensors.Encoders' readings) when it has them; the foot
+    switches, pendulum and target still come from the simulator. The recorded arrays and the
     metrics stay the simulator's truth. A scenario with ``options.estimator`` and no
     ``estimate`` given runs from an EstimatorBeside with the default IMU noise (seed 0, as
     the simulator node's ``imu.*`` defaults); its figures are then in the metrics
@@ -117,7 +118,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                                       s.p_W_target[:2])
         if estimate is not None:    # through the quaternion, as the estimator node's /odom
             e = estimate(s)
-            meas = measurement_from_state(t, s.q, s.qd, e.height,
+            q, qd = (s.q, s.qd) if e.q is None else (e.q, e.qd)     # the encoders' reading
+            meas = measurement_from_state(t, q, qd, e.height,
                                           quat_xyzw_from_rotation(e.R_WB), e.v_B, e.w_B,
                                           s.contact, e.p_xy, (s.pendulum_angle,
                                                               s.pendulum_rate),

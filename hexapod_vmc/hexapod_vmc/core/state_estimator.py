@@ -58,7 +58,11 @@ class EstimatorParams:
 
 @dataclass(frozen=True)
 class Estimate:
-    """One tick's estimate: R_WB (3, 3), v_B and w_B (3,) in {B}, height [m], p_xy (2,) [m]."""
+    """One tick's estimate: R_WB (3, 3), v_B and w_B (3,) in {B}, height [m], p_xy (2,) [m].
+
+    q, qd: (m, 3) the joint angles [rad] and rates [rad/s] it was made from (as read), or
+    None.
+    """
 
     time: float
     R_WB: np.ndarray
@@ -66,6 +70,8 @@ class Estimate:
     w_B: np.ndarray
     height: float
     p_xy: np.ndarray
+    q: np.ndarray | None = None
+    qd: np.ndarray | None = None
 
 
 def kinematic_velocity(p_BF: np.ndarray, j_v: np.ndarray, qd: np.ndarray, w_B: np.ndarray,
@@ -234,4 +240,4 @@ class StateEstimator:
         return Estimate(time=self.time, R_WB=self.R_WB.copy(), v_B=self.v_B.copy(),
                         w_B=w_B.copy(),
                         height=float(self.height[0]) if self.flags[2] else float("nan"),
-                        p_xy=self.p_xy.copy())
+                        p_xy=self.p_xy.copy(), q=q.copy(), qd=qd.copy())
