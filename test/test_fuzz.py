@@ -181,17 +181,18 @@ class Fuzzer:
 
 @pytest.fixture
 def graph(tmp_path):
-    procs = {
-        "gait_planner": start([executable("gait_planner"), *ros_args(
-            {"command_timeout": 60.0})], tmp_path / "gait_planner.log"),
-        "controller": start([executable("controller")], tmp_path / "controller.log"),
-        "simulator": start([executable("simulator"), *ros_args(
+    procs = {}
+    try:        # the nodes started are stopped also when a later one cannot start
+        procs["gait_planner"] = start([executable("gait_planner"), *ros_args(
+            {"command_timeout": 60.0})], tmp_path / "gait_planner.log")
+        procs["controller"] = start([executable("controller")], tmp_path / "controller.log")
+        procs["simulator"] = start([executable("simulator"), *ros_args(
             {"watchdog_timeout": 5.0, "start_subscribers":
              '["/joint_states:2", "/odom:1", "/hexapod/foot_contacts:1"]'})],
-            tmp_path / "simulator.log"),
-    }
-    yield procs, tmp_path
-    codes = {name: stop(p) for name, p in procs.items()}
+            tmp_path / "simulator.log")
+        yield procs, tmp_path
+    finally:
+        codes = {name: stop(p) for name, p in procs.items()}
     assert codes == dict.fromkeys(procs, 0), codes       # each was alive and stopped cleanly
 
 

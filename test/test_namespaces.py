@@ -42,23 +42,26 @@ def two_robots(tmp_path, repo_root):
     planner_r1["/**/gait_planner"]["ros__parameters"]["command_timeout"] = 60.0
     (tmp_path / "planner_r1.yaml").write_text(yaml.safe_dump(planner_r1))
     procs = []
-    for ns in ("r1", "r2"):
-        ros = ["--ros-args", "-r", f"__ns:=/{ns}"]
-        procs.append(start([executable("gait_planner"), *ros, "--params-file",
-                            str(tmp_path / f"planner_{ns}.yaml"), *NORMAL],
-                           tmp_path / f"planner_{ns}.log"))
-        procs.append(start([executable("controller"), *ros, "--params-file",
-                            str(config / "controller.yaml"), *NORMAL],
-                           tmp_path / f"controller_{ns}.log"))
-        procs.append(start([executable("simulator"), *ros, "--params-file",
-                            str(config / "simulator.yaml"), "-p", "watchdog_timeout:=60.0",
-                            # relative names: this robot's controller, planner and the test
-                            "-p", 'start_subscribers:=["joint_states:2", "odom:2", '
-                                  '"hexapod/foot_contacts:1"]', *NORMAL],
-                           tmp_path / f"simulator_{ns}.log"))
-    yield tmp_path
-    for p in procs:
-        stop(p)
+    try:        # the nodes started are stopped also when a later one cannot start
+        for ns in ("r1", "r2"):
+            ros = ["--ros-args", "-r", f"__ns:=/{ns}"]
+            procs.append(start([executable("gait_planner"), *ros, "--params-file",
+                                str(tmp_path / f"planner_{ns}.yaml"), *NORMAL],
+                               tmp_path / f"planner_{ns}.log"))
+            procs.append(start([executable("controller"), *ros, "--params-file",
+                                str(config / "controller.yaml"), *NORMAL],
+                               tmp_path / f"controller_{ns}.log"))
+            procs.append(start([executable("simulator"), *ros, "--params-file",
+                                str(config / "simulator.yaml"), "-p", "watchdog_timeout:=60.0",
+                                # relative names: this robot's controller, planner and the
+                                # test
+                                "-p", 'start_subscribers:=["joint_states:2", "odom:2", '
+                                      '"hexapod/foot_contacts:1"]', *NORMAL],
+                               tmp_path / f"simulator_{ns}.log"))
+        yield tmp_path
+    finally:
+        for p in procs:
+            stop(p)
 
 
 def get_param(node, fqn: str, name: str):
