@@ -20,6 +20,7 @@ import time
 import mujoco
 import numpy as np
 
+from hexapod_common.ros.transport import default_dds_transport
 from hexapod_sim.simulator import HexapodSim, SimConfig
 
 
@@ -53,6 +54,7 @@ def node_lockstep(ticks: int = 3000) -> tuple[float, float]:
 
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    default_dds_transport()         # as the nodes (hexapod_common.ros.transport)
     exe = str(Path(sys.prefix) / "bin" / "simulator")
     proc = subprocess.Popen([exe, "--ros-args", "-p", "watchdog_timeout:=60.0"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

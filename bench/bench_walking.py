@@ -36,6 +36,7 @@ from hexapod_bringup.scenario.spec import load_scenario
 from hexapod_common.conversions import quat_wxyz_to_xyzw
 from hexapod_common.robot_config import RobotConfig
 from hexapod_common.ros.node_main import sched_fifo_permitted
+from hexapod_common.ros.transport import default_dds_transport
 from hexapod_sim.sensors import Imu
 from hexapod_sim.simulator import HexapodSim, SimConfig
 from hexapod_vmc.core.gait_planner import GaitPlanner
@@ -129,6 +130,7 @@ def main() -> None:
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    default_dds_transport()         # as the nodes (hexapod_common.ros.transport)
     prio = args.sched_priority if args.sched_priority and sched_fifo_permitted() else 0
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench_walk.yaml"

@@ -202,6 +202,8 @@ def main() -> None:
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from hexapod_common.ros.transport import default_dds_transport
+    default_dds_transport()             # as the nodes (hexapod_common.ros.transport)
     sched = "nodes' default" if args.sched_priority is None else str(args.sched_priority)
     rows = []
     for busy in args.busy:

@@ -5,7 +5,7 @@ from setuptools import find_packages, setup
 PACKAGE = "hexapod_common"
 # The files of the repository's config/ that this package installs into
 # share/hexapod_common/config (config/README.md: which package installs which file).
-CONFIG = ["robot.yaml"]
+CONFIG = ["robot.yaml", "fastdds_localhost_udp.xml"]
 
 setup(
     name=PACKAGE,

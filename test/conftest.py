@@ -13,10 +13,15 @@ import sys
 
 import pytest
 
+from hexapod_common.ros.transport import default_dds_transport
+
 REPO_ROOT = Path(__file__).resolve().parent.parent
 # Domain ids 1..100 are valid for every DDS port mapping; 0 (the default) is left to users.
 os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+# The transport of the project's processes (hexapod_common.ros.transport), for the test
+# process's own nodes too.
+default_dds_transport()
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 sys.path.insert(0, str(REPO_ROOT / "test"))

@@ -48,9 +48,11 @@ def test_controller_yaml_mirrors_declared_gains():
 
 def test_state_estimator_yaml_mirrors_declared_params():
     from hexapod_vmc.core.state_estimator import EstimatorParams
+    from hexapod_vmc.nodes.state_estimator_node import EstimatorNodeParams
 
     assert ros_params("state_estimator.yaml", "state_estimator") == {
-        **declared(EstimatorParams, "estimator."), "robot_config": "", "sched_priority": 50}
+        **declared(EstimatorParams, "estimator."), **declared(EstimatorNodeParams),
+        "robot_config": "", "sched_priority": 50}
 
 
 def test_gait_planner_yaml_mirrors_declared_params():

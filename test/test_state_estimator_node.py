@@ -3,8 +3,9 @@
 The four nodes (simulator with ``state_source`` estimator, state estimator, gait planner,
 controller) walk the robot from the estimate and give the in-process loop's numbers (the
 same estimator, driven by the same seeded IMU readings); the node alone, fed by this test,
-answers each complete state with /odom and skips malformed ones, alive; a bad parameter
-stops it with its name.
+answers each complete state with /odom and skips malformed ones, alive, and puts its pose
+on /tf as odom -> base_link at tf_rate_hz; the simulator then leaves that transform out of
+its /tf; a bad parameter stops it with its name.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import Imu, JointState  # noqa: E402
+from tf2_msgs.msg import TFMessage  # noqa: E402
 
 from hexapod_common.kinematics import LegKinematics  # noqa: E402
 from hexapod_common.robot_config import RobotConfig  # noqa: E402
@@ -95,10 +97,16 @@ def test_the_node_answers_each_complete_state_and_skips_malformed_ones(tmp_path,
     standing = -feet[:, 2].mean() + 0.005     # the feet's depth below the body + their radius
     proc = start([executable("state_estimator")], tmp_path / "state_estimator.log")
     odoms: dict[int, Odometry] = {}
+    tfs: dict[int, list] = {}
 
     def on_odom(msg):
         odoms[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = msg
+
+    def on_tf(msg):
+        for t in msg.transforms:
+            tfs.setdefault(t.header.stamp.sec * 10**9 + t.header.stamp.nanosec, []).append(t)
     ros_node.create_subscription(Odometry, "/odom", on_odom, 100)
+    ros_node.create_subscription(TFMessage, "/tf", on_tf, 100)
     pubs = {"clock": ros_node.create_publisher(Clock, "/clock", 10),
             "joints": ros_node.create_publisher(JointState, "/joint_states", 100),
             "contacts": ros_node.create_publisher(FootContacts, "/hexapod/foot_contacts", 100),
@@ -148,9 +156,49 @@ def test_the_node_answers_each_complete_state_and_skips_malformed_ones(tmp_path,
             assert abs(p.x) < 1e-6 and abs(p.y) < 1e-6
             assert abs(o.w) == pytest.approx(1.0, abs=1e-9)
             assert max(abs(v.x), abs(v.y), abs(v.z)) < 1e-6
+        # /tf (tf_rate_hz 50: the first estimate, then the first one 20 ms or more after
+        # the last sent; 20-24 ms had none, their states were malformed): 0, 26, 46 ms.
+        spin_until(ros_node, lambda: len(tfs) >= 3, 10.0)
+        assert sorted(tfs) == [0, 26_000_000, 46_000_000]
+        for ns, transforms in tfs.items():
+            (t,) = transforms
+            assert (t.header.frame_id, t.child_frame_id) == ("odom", "base_link")
+            pose = odoms[ns].pose.pose
+            tr, rot = t.transform.translation, t.transform.rotation
+            assert (tr.x, tr.y, tr.z) == (pose.position.x, pose.position.y, pose.position.z)
+            assert (rot.x, rot.y, rot.z, rot.w) == (pose.orientation.x, pose.orientation.y,
+                                                    pose.orientation.z, pose.orientation.w)
         log = (tmp_path / "state_estimator.log").read_text()
         assert "imu reading with non-finite values" in log
         assert "joint state with 5 positions" in log
         assert "joint state with non-finite values" in log
+    finally:
+        assert stop(proc) == 0
+
+
+@pytest.mark.parametrize("source", ["truth", "estimator"])
+def test_the_simulator_leaves_odom_to_base_link_to_the_estimator(tmp_path, ros_node, source):
+    """With state_source estimator the simulator's /tf has the links but no base_link pose.
+
+    (The estimator publishes it: one publisher per frame.) The simulator alone, stepped
+    by its watchdog (no controller).
+    """
+    seen: dict[tuple[str, str], int] = {}
+
+    def on_tf(msg):
+        for t in msg.transforms:
+            key = (t.header.frame_id, t.child_frame_id)
+            seen[key] = seen.get(key, 0) + 1
+    ros_node.create_subscription(TFMessage, "/tf", on_tf, 100)
+    proc = start([executable("simulator"), *ros_args({"state_source": source,
+                                                      "watchdog_timeout": 0.05})],
+                 tmp_path / "simulator.log")
+    try:
+        assert spin_until(ros_node, lambda: sum(seen.values()) >= 200, 120), \
+            (tmp_path / "simulator.log").read_text()
+        links = [k for k in seen if k[0] != "odom"]
+        assert len(links) >= 18, links               # every moving link on its parent
+        assert (("odom", "base_link") in seen) == (source == "truth"), sorted(seen)
+        assert all(parent != "odom" or child == "base_link" for parent, child in seen)
     finally:
         assert stop(proc) == 0

@@ -31,7 +31,10 @@ PERIOD = 0.002
 #: the controller ran missed a subscription's messages for good in 6 of 38 restarts
 #: (its walk commands, or its joint states: the callback never ran, though the publisher
 #: had matched it); in 14 of 14 with the SingleThreadedExecutor it received them
-#: (README, "Running the nodes").
+#: (README, "Running the nodes"). Later, on the SingleThreadedExecutor too, 2 of 27
+#: restarts never heard a walk command: Fast DDS's shared memory (the restarted planner
+#: mapped its port's segment as deleted), which every process now leaves out
+#: (hexapod_common.ros.transport; test_dds_transport).
 RESTARTED = {"HEXAPOD_EXECUTOR": "single"}
 
 

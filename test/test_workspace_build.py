@@ -33,6 +33,7 @@ EXECUTABLES = {
 #: Which package installs which file of config/ (as config/README.md lists it).
 CONFIG_OWNERS = {
     "robot.yaml": "hexapod_common",
+    "fastdds_localhost_udp.xml": "hexapod_common",
     "simulator.yaml": "hexapod_sim",
     "controller.yaml": "hexapod_vmc",
     "gait_planner.yaml": "hexapod_vmc",
@@ -84,7 +85,8 @@ def assert_config_installed_once(config_dirs: dict) -> None:
     Every file of config/ is in exactly one package's share/<pkg>/config, the one CONFIG_OWNERS
     names where it names one.
     """
-    sources = sorted(p.relative_to(REPO / "config") for p in (REPO / "config").rglob("*.yaml"))
+    sources = sorted(p.relative_to(REPO / "config") for pattern in ("*.yaml", "*.xml")
+                     for p in (REPO / "config").rglob(pattern))
     assert len(sources) > 10
     for rel in sources:
         owners = [pkg for pkg, folder in config_dirs.items() if (folder / rel).is_file()]

@@ -134,9 +134,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, PYTHONUNBUFFERED="1", FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
     if args.netns:
-        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET"
+        # Over the network between the namespaces (UDP; shared memory would bypass it),
+        # not the one-host profile the tests' environment may name.
+        env = {k: v for k, v in os.environ.items() if k != "FASTRTPS_DEFAULT_PROFILES_FILE"}
+        env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET", FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
+    else:
+        from hexapod_common.ros.transport import default_dds_transport
+        default_dds_transport()     # UDP too, on one host (hexapod_common.ros.transport)
+        env = dict(os.environ)
+    env["PYTHONUNBUFFERED"] = "1"
     commands = {
         "simulator": [executable("simulator"), "--ros-args", "-p", "pacing:=lockstep",
                       "-p", f"max_sim_time:={args.duration}", "-p", "watchdog_timeout:=60.0",

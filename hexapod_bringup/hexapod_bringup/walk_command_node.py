@@ -19,6 +19,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 
 from hexapod_common.ros import topics
+from hexapod_common.ros.node_main import default_dds_transport
 from hexapod_msgs.msg import WalkCommand
 
 
@@ -36,6 +37,7 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"--{name.replace('_', '-')} = {getattr(args, name)} is not finite")
     if args.rate <= 0 or args.duration < 0:
         parser.error("--rate must be > 0 and --duration >= 0")
+    default_dds_transport()
     rclpy.init(args=argv)
     node = rclpy.create_node("walk_command")
     pub = node.create_publisher(WalkCommand, topics.WALK_COMMAND, 10)

@@ -18,8 +18,10 @@ without one. Publishes (stamps are simulation time):
                                                         planner, whose time base it is)
   /hexapod/pendulum        sensor_msgs/JointState       with the pendulum option
   /hexapod/target          geometry_msgs/PointStamped   with a target path
-  /tf                      tf2_msgs/TFMessage           odom -> base_link and every moving
-                                                        link, at tf_rate_hz
+  /tf                      tf2_msgs/TFMessage           odom -> base_link (with
+                                                        state_source "estimator" the
+                                                        state_estimator node's instead)
+                                                        and every moving link, at tf_rate_hz
   /tf_static               tf2_msgs/TFMessage           the feet frames (transient local)
   /robot_description       std_msgs/String              the URDF (hexapod_sim.urdf, from the
                                                         compiled model; transient local)
@@ -111,7 +113,8 @@ class SimNodeConfig:
                               doc="who publishes /odom, the body state the controller and "
                                   "planner run from: truth (this node, the simulator's "
                                   "state) or estimator (the state_estimator node, from "
-                                  "/imu, /joint_states and the foot switches); the true "
+                                  "/imu, /joint_states and the foot switches, which then "
+                                  "also publishes odom -> base_link on /tf); the true "
                                   "state is on /ground_truth/odom either way")
     watchdog_timeout: float = param(0.5, "s", 0.01, 60.0,
                                     doc="no valid command for this long engages the watchdog "
@@ -528,27 +531,36 @@ class SimulatorNode(Node):
         self.pub_tf = self.create_publisher(TFMessage, topics.TF, 100)
         self.link_frames = LinkFrames(model, self.tf_bodies)
         self.msg_tf = TFMessage()
-        body = TransformStamped()
-        body.header.frame_id, body.child_frame_id = "odom", "base_link"
-        self.msg_tf.transforms = [body]
+        # odom -> base_link is the odometry's (REP 105): the true pose here, else the
+        # state estimator's (one publisher per frame).
+        self.tf_body = self.cfg.state_source == "truth"
+        self.msg_tf.transforms = []
+        if self.tf_body:
+            body = TransformStamped()
+            body.header.frame_id, body.child_frame_id = "odom", "base_link"
+            self.msg_tf.transforms.append(body)
         for parent, child in zip(self.link_frames.parents, self.link_frames.children):
             t = TransformStamped()
             t.header.frame_id, t.child_frame_id = parent, child
             self.msg_tf.transforms.append(t)
 
     def publish_tf(self, s, stamp) -> None:
-        """Publish odom -> base_link (the body pose) and each moving link on its parent.
+        """Publish odom -> base_link and each moving link on its parent.
+
+        odom -> base_link is the true body pose; not with the estimator as the state source.
 
         One message, built at start-up and refilled (frame names never change).
         """
         msg = self.msg_tf
-        body = msg.transforms[0]
-        body.header.stamp = stamp
-        tr, rot = body.transform.translation, body.transform.rotation
-        tr.x, tr.y, tr.z = s.p_WB.tolist()
-        rot.x, rot.y, rot.z, rot.w = quat_wxyz_to_xyzw(s.quat_WB)
+        if self.tf_body:
+            body = msg.transforms[0]
+            body.header.stamp = stamp
+            tr, rot = body.transform.translation, body.transform.rotation
+            tr.x, tr.y, tr.z = s.p_WB.tolist()
+            rot.x, rot.y, rot.z, rot.w = quat_wxyz_to_xyzw(s.quat_WB)
         pos, quat = self.link_frames.compute(self.sim.data)
-        for t, (x, y, z), (qx, qy, qz, qw) in zip(msg.transforms[1:], pos.tolist(),
+        links = msg.transforms[1:] if self.tf_body else msg.transforms
+        for t, (x, y, z), (qx, qy, qz, qw) in zip(links, pos.tolist(),
                                                   quat.tolist()):
             t.header.stamp = stamp
             tr, rot = t.transform.translation, t.transform.rotation

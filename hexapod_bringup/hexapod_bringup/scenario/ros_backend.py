@@ -175,6 +175,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     from hexapod_common.ros.node_main import (
         DEFAULT_SCHED_PRIORITY,
         apply_sched_priority,
+        default_dds_transport,
         make_executor,
         sched_fifo_permitted,
     )
@@ -188,6 +189,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                          "has a walk_state; pushes at a gait phase run in-process only "
                          "(--backend inprocess)")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    default_dds_transport()             # this driver's and the nodes' (node_main)
     extra_args = {k: list(v) for k, v in (extra_args or {}).items()}
     if sched_priority is None:
         sched_priority = DEFAULT_SCHED_PRIORITY["simulator"] if sched_fifo_permitted() else 0

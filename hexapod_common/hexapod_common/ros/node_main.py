@@ -17,6 +17,10 @@ real-time scheduling (DEFAULT_SCHED_PRIORITY: simulator and controller 50, gait 
 node warns and goes on under normal scheduling. A value outside [0, 99] stops the node
 before anything else (each node declares it first).
 
+Every node leaves Fast DDS's shared-memory transport out (transport.default_dds_transport,
+before rclpy.init): with it a node killed with SIGKILL and restarted could stay deaf to a
+publisher for good.
+
 Parameters given to a node that it does not declare (a misspelt name in ``-p`` or a
 parameter file) are named in a warning at start-up with the closest declared names;
 rclpy itself ignores them silently.
@@ -40,6 +44,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .params import READ_ONLY
+from .transport import default_dds_transport  # noqa: F401 (part of this module's API)
 
 #: Default ``sched_priority`` of the control loop's nodes (SCHED_FIFO where permitted):
 #: the simulator and the controller are the loop's critical path; the planner's plan is
@@ -76,6 +81,7 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
     # SIGINT / SIGTERM end the spin loop here, between callbacks, with the ROS context
     # still valid: a callback never publishes into a context that Ctrl-C already shut
     # down, and on_shutdown() can still log and close files.
+    default_dds_transport()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
     previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))

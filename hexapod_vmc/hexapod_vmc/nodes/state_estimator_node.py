@@ -18,9 +18,13 @@ Publishes:
                                                         above the stance feet's ground, as the
                                                         controller takes it), twist in
                                                         "base_link" (REP 105)
+  /tf                      tf2_msgs/TFMessage           odom -> base_link, the same pose, at
+                                                        tf_rate_hz (the simulator then leaves
+                                                        it out of its /tf)
 
 Run the simulator with ``state_source:=estimator`` so this node is the only /odom
-publisher. Parameters: ``estimator.<gain>`` (EstimatorParams, read only), ``robot_config``,
+publisher. Parameters: ``estimator.<gain>`` (EstimatorParams, read only), ``tf_rate_hz``
+(EstimatorNodeParams), ``robot_config``,
 ``sched_priority`` (SCHED_FIFO where permitted, as the controller: it is on the loop's
 critical path).
 It starts level at (0, 0) at the robot's nominal height (config/robot.yaml) until a
@@ -31,16 +35,20 @@ non-finite values is logged, counted on /diagnostics and skipped: no /odom for t
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 
+from geometry_msgs.msg import TransformStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
+from tf2_msgs.msg import TFMessage
 
 from hexapod_common.conversions import ns_to_stamp, quat_xyzw_from_rotation, stamp_to_ns
+from hexapod_common.params import param
 from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros import topics
 from hexapod_common.ros.diagnostics import SkippedMessages
@@ -62,6 +70,15 @@ from .stamp_gate import StampGate
 KEEP_NS = 100_000_000       # messages kept waiting for the rest of their state [ns]
 
 
+@dataclass(frozen=True)
+class EstimatorNodeParams:
+    """Node-level parameters of the state estimator (the filter's are EstimatorParams)."""
+
+    tf_rate_hz: float = param(50.0, "Hz", 0.0, 10000.0,
+                              doc="odom -> base_link on /tf at most this often, from the "
+                                  "estimate (0: none)")
+
+
 class StateEstimatorNode(Node):
     def __init__(self) -> None:
         super().__init__("state_estimator")
@@ -73,6 +90,7 @@ class StateEstimatorNode(Node):
         self.robot = load_robot_config(self.get_parameter("robot_config").value or None)
         self.params = declare_config(self, EstimatorParams, prefix="estimator.",
                                      read_only=True)
+        self.node_params = declare_config(self, EstimatorNodeParams, read_only=True)
         self.estimator = StateEstimator(self.robot, self.params)
         self.n_joints = len(self.robot.joint_names)
         self.n_legs = len(self.robot.leg_names)
@@ -92,6 +110,14 @@ class StateEstimatorNode(Node):
         self.sent_ns = -1           # stamp of the last /odom sent
         self.start()
         self.pub = self.create_publisher(Odometry, topics.ODOM, LOOP_PUBLISHER_DEPTH)
+        rate = self.node_params.tf_rate_hz
+        self.tf_period_ns = int(round(1e9 / rate)) if rate > 0 else 0
+        self.tf_ns = -1             # stamp of the last odom -> base_link sent
+        if self.tf_period_ns:
+            self.pub_tf = self.create_publisher(TFMessage, topics.TF, 100)
+            body = TransformStamped()
+            body.header.frame_id, body.child_frame_id = "odom", "base_link"
+            self.msg_tf = TFMessage(transforms=[body])
         self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
         self.create_subscription(Imu, topics.IMU, self.imu_callback, 10)
@@ -103,6 +129,7 @@ class StateEstimatorNode(Node):
         """Start the estimate afresh: level, at rest, at (0, 0), at the nominal height."""
         self.estimator.reset(None, self.robot.nominal_height, (0.0, 0.0))
         self.last_ns = -1
+        self.tf_ns = -1
 
     def clock_callback(self, msg: Clock) -> None:
         back = self.time_base.update(stamp_to_ns(msg.clock))
@@ -193,6 +220,15 @@ class StateEstimatorNode(Node):
         self.pub.publish(od)
         self.sent_ns = ns
         self.count += 1
+        # /tf: the first estimate, then one each tf period (a tick's tolerance).
+        if self.tf_period_ns and (self.tf_ns < 0 or ns - self.tf_ns >= self.tf_period_ns):
+            body = self.msg_tf.transforms[0]
+            body.header.stamp = od.header.stamp
+            tr, rot = body.transform.translation, body.transform.rotation
+            tr.x, tr.y, tr.z = p.x, p.y, p.z
+            rot.x, rot.y, rot.z, rot.w = o.x, o.y, o.z, o.w
+            self.pub_tf.publish(self.msg_tf)
+            self.tf_ns = ns
 
 
 def main(args: list[str] | None = None) -> None:
