@@ -3,8 +3,8 @@
 
 The same straight-walking scenario (0.3 m/s) three ways, side by side in one run:
   1. bare MuJoCo stepping with zero torque (mj_step only), best of 3 runs;
-  2. the in-process backend (simulator class + gait planner + controller, one loop),
-     best of 3 runs;
+  2. the in-process backend (simulator class + gait planner + controller, one loop;
+     without the state estimator it scores beside a run from the truth), best of 3 runs;
   3. the ros backend in lockstep (simulator, planner, controller as three processes), and
      the same with the planner and controller driven from the state_estimator node
      (options.estimator: four processes);
@@ -139,7 +139,7 @@ def main() -> None:
         # The in-process rows are best of REPEATS runs (as timeit reports): on a shared
         # machine noise only ever slows a run down. The ros runs are made once each.
         rtf_bare = max(bare(args.seconds) for _ in range(REPEATS))
-        m_in = max((run_inprocess(sc)[0] for _ in range(REPEATS)),
+        m_in = max((run_inprocess(sc, score_estimator=False)[0] for _ in range(REPEATS)),
                    key=lambda m: m["real_time_factor"])
         m_ros, _ = run_ros(sc, Path(tmp) / "ros", sched_priority=0)    # normal scheduling
         est_path = Path(tmp) / "bench_walk_estimator.yaml"

@@ -82,7 +82,7 @@ def trial(kind: str, name: str, value: float, phase: int | None = None) -> bool:
     sc = Scenario(name="limits", description="", duration=duration, settle_time=2.0,
                   segments=(Segment(0.0, command),), simulator=SimConfig(**sim),
                   pushes=pushes)
-    m, a = run_inprocess(sc)
+    m, a = run_inprocess(sc, score_estimator=False)
     if m["fell"]:
         return False
     if kind == "push":

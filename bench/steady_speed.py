@@ -39,7 +39,8 @@ def walk(args) -> dict:
     sc = Scenario(name="steady", description="", duration=3.0 + window, settle_time=3.0,
                   segments=(Segment(0.0, {"speed": Step(v), "heading": Step(h),
                                           "turn_rate": Step(w)}),))
-    m, a = run_inprocess(sc, hold=None if hold else HoldGains(k_heading=0.0, k_path=0.0))
+    m, a = run_inprocess(sc, hold=None if hold else HoldGains(k_heading=0.0, k_path=0.0),
+                         score_estimator=False)
     t = a["t"]
     sel = t >= 3.0
     d = derived(a)

@@ -68,25 +68,25 @@ def observe(key: tuple[str, str]) -> dict:
 
     walking_controller.WalkingController.update = observed
     name, source = key
-    ideal, noisy = EstimatorBeside(), EstimatorBeside(imu=Imu())   # Imu: default noise
-
-    def beside(state):
-        ideal(state)
-        noisy(state)
+    ideal = EstimatorBeside()
     try:
         sc = load_scenario(SCENARIOS / f"{name}.yaml")
         if source == "truth":
-            metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=beside)
+            # run_inprocess scores the noisy one beside the loop (metrics["estimation"]).
+            metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=ideal)
+            noisy = metrics["estimation"]
         else:                   # the noisy estimator in the loop, the ideal one beside it
+            in_loop = EstimatorBeside(imu=Imu())                   # Imu: default noise
             metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=ideal,
-                                            estimate=noisy)
+                                            estimate=in_loop)
+            noisy = in_loop.figures(sc.settle_time)
     finally:
         walking_controller.WalkingController.update = tick
     return {"metrics": metrics, "arrays": arrays,
             **{k: np.array(v) for k, v in ticks.items()},
             "slip": touchdown_slip(arrays["touchdowns"], sc.settle_time),
             "estimation": ideal.figures(sc.settle_time),
-            "estimation_noisy": noisy.figures(sc.settle_time)}
+            "estimation_noisy": noisy}
 
 
 def _duration(key: tuple[str, str]) -> float:

@@ -214,8 +214,10 @@ def test_on_fig6_2_the_estimate_meets_the_issue_figures():
 def test_on_fig6_2_with_imu_noise_and_biases_the_estimate_meets_the_issue_figures():
     """The same with hexapod_sim.sensors.Imu's default noise and biases (seed 0).
 
-    Measured 0.0095 rad, 0.0062 m/s, 1.4 % (seeds 1-3: 0.0058-0.0117 rad; the
-    accelerometer's bias tilts the estimate by about bias / g).
+    These are the run's metrics["estimation"] (metrics.json): a run from the truth scores
+    this estimator beside the loop (run_inprocess; the ros backend the same, from the
+    recorded sensors, test_ros_walking). Measured 0.0095 rad, 0.0062 m/s, 1.4 % (seeds
+    1-3: 0.0058-0.0117 rad; the accelerometer's bias tilts the estimate by about bias / g).
     """
     f = run("fig6_2_straight_steps")["estimation_noisy"]
     assert f["attitude_rms"] <= 0.01, f

@@ -90,4 +90,4 @@ def estimation_figures(rows: list[tuple], settle_time: float) -> dict:
             "velocity_rms": float(np.sqrt(np.mean(np.sum(r[sel, 2:5] ** 2, axis=1)))),
             "height_rms": float(np.sqrt(np.mean(r[sel, 5] ** 2))),
             "drift": drift, "distance": path,
-            "drift_per_distance": drift / path if path > 0 else float("nan")}
+            "drift_per_distance": drift / path if path > 0 else None}

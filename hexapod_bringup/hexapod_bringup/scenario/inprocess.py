@@ -43,8 +43,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                   touchdowns: bool = False,
                   hold: HoldGains | None = None,
                   on_state: Callable[[SimState], None] | None = None,
-                  estimate: Callable[[SimState], Estimate] | None = None
-                  ) -> tuple[dict, dict]:
+                  estimate: Callable[[SimState], Estimate] | None = None,
+                  score_estimator: bool = True) -> tuple[dict, dict]:
     """Run a scenario; returns (metrics, recorded arrays).
 
     The simulator and the planner take the scenario's ``simulator`` and ``planner``
@@ -68,15 +68,20 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     metrics stay the simulator's truth. A scenario with ``options.estimator`` and no
     ``estimate`` given runs from an EstimatorBeside with the default IMU noise (seed 0, as
     the simulator node's ``imu.*`` defaults); its figures are then in the metrics
-    (``estimation``: estimation.EstimatorBeside.figures).
+    (``estimation``: estimation.EstimatorBeside.figures). A run from the truth (no
+    ``estimate`` given) scores the same estimator run beside the loop (read-only) into
+    ``estimation`` too, unless ``score_estimator`` is False.
     """
     robot = robot or RobotConfig()
-    in_loop = None
-    if estimate is None and scenario.estimator:
+    in_loop = beside = None
+    if estimate is None:
         from hexapod_sim.sensors import Imu
 
         from .estimation import EstimatorBeside
-        estimate = in_loop = EstimatorBeside(robot, imu=Imu())
+        if scenario.estimator:
+            estimate = in_loop = EstimatorBeside(robot, imu=Imu())
+        elif score_estimator:
+            beside = EstimatorBeside(robot, imu=Imu())
     sim = HexapodSim(robot, scenario.simulator)
     planner = GaitPlanner(robot, scenario.planner, TrackingParams(enabled=scenario.track))
     balance = BalanceParams(enabled=scenario.balance) if scenario.balance else None
@@ -109,6 +114,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         s = sim.state()
         if on_state is not None:
             on_state(s)
+        if beside is not None:
+            beside(s)
         _, t = stamp_seconds(s.time)
         while pushes and pushes[0].t <= t + 1e-12:
             apply(pushes.pop(0), t)
@@ -147,8 +154,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     if touchdowns:
         arrays["touchdowns"] = np.array(sim.touchdowns, dtype=float).reshape(-1, 3)
     metrics = compute_metrics(arrays, scenario, wall, planner.params.body_height)
-    if in_loop is not None:
-        metrics["estimation"] = in_loop.figures(scenario.settle_time)
+    if in_loop is not None or beside is not None:
+        metrics["estimation"] = (in_loop or beside).figures(scenario.settle_time)
     return metrics, arrays
 
 

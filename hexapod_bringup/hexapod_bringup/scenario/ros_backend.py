@@ -4,6 +4,10 @@ With the scenario's ``options.estimator`` a fourth, the state_estimator node, pu
 /odom from /imu, /joint_states and the foot switches (the simulator's ``state_source``
 ``estimator``); the driver records the truth from /ground_truth/odom either way, and then
 the estimate too, and scores it (metrics["estimation"], as the in-process backend).
+Without it the driver records the sensors (/imu, /joint_states, the foot switches) and,
+after the run, feeds them to the same estimator (core.state_estimator, started as the
+node starts it) and scores that: metrics["estimation"] of a run from the truth, the
+estimator beside the loop, as the in-process backend's.
 
 This process is the scenario driver: it publishes the timeline as WalkCommands stamped
 with the simulation time they apply at, ``LEAD_TICKS`` ticks ahead (so they are in the
@@ -135,10 +139,12 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
         # state, this driver the first true odometry; the controller, with tracking the
         # planner too, the first odometry (the estimator's, when it runs: the driver waits
         # for its subscribers).
-        "start_subscribers": [f"/joint_states:{2 + est + record}",
+        # The sensors: the estimator node, or without it this driver (it scores the
+        # estimator beside the loop).
+        "start_subscribers": [f"/joint_states:{3 + record}",
                               f"/ground_truth/odom:{1 + record}",
-                              f"/hexapod/foot_contacts:{1 + est + record}",
-                              f"/imu:{est + record}"]
+                              f"/hexapod/foot_contacts:{2 + record}",
+                              f"/imu:{1 + record}"]
                              + ([] if est else [f"/odom:{1 + record + scenario.track}"])
                              + ([f"/clock:{int(record)}"] if record else []),
     }
@@ -170,7 +176,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     from rclpy.duration import Duration
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.serialization import deserialize_message
-    from sensor_msgs.msg import JointState
+    from sensor_msgs.msg import Imu, JointState
 
     from hexapod_common.ros.node_main import (
         DEFAULT_SCHED_PRIORITY,
@@ -179,7 +185,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         make_executor,
         sched_fifo_permitted,
     )
-    from hexapod_msgs.msg import BodyPush, GaitCommand, WalkCommand
+    from hexapod_msgs.msg import BodyPush, FootContacts, GaitCommand, WalkCommand
 
     phased = [j for j, p in enumerate(scenario.pushes) if p.walk_state is not None]
     if phased:
@@ -232,6 +238,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     gaits: dict[int, bytes] = {}
     pends: dict[int, bytes] = {}
     targets: dict[int, bytes] = {}
+    # The sensors by stamp (a run from the truth: the estimator beside it is scored).
+    sensors: dict[str, dict[int, bytes]] = {"imu": {}, "joints": {}, "contacts": {}}
     sent = [-1]
     keepalive = keepalive_ticks(scenario, period_ns * 1e-9)
     last_cmd = {"command": None, "tick": -keepalive}
@@ -292,6 +300,14 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         targets[raw_stamp_ns(msg)] = msg
 
     node.create_subscription(PointStamped, topics.TARGET, on_target, keep_all, raw=True)
+    if not scenario.estimator:
+        for key, kind, topic in (("imu", Imu, topics.IMU),
+                                 ("joints", JointState, topics.JOINT_STATES),
+                                 ("contacts", FootContacts, topics.FOOT_CONTACTS)):
+            table = sensors[key]
+            node.create_subscription(kind, topic,
+                                     lambda msg, table=table: table.__setitem__(
+                                         raw_stamp_ns(msg), msg), keep_all, raw=True)
 
     procs = []
     try:
@@ -355,6 +371,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         def have_last() -> bool:
             return (last_ns in odoms and last_ns in gaits
                     and (not scenario.estimator or last_ns in estimates)
+                    and (scenario.estimator or all(last_ns in t for t in sensors.values()))
                     and (not scenario.simulator.pendulum or last_ns in pends)
                     and (scenario.simulator.target_path == "none" or last_ns in targets))
 
@@ -379,6 +396,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     rec = Recorder()
     missing = [k for k in range(ticks) if k * period_ns not in odoms or k * period_ns not in gaits
                or (scenario.estimator and k * period_ns not in estimates)
+               or (not scenario.estimator
+                   and any(k * period_ns not in t for t in sensors.values()))
                or (scenario.simulator.pendulum and k * period_ns not in pends)
                or (scenario.simulator.target_path != "none" and k * period_ns not in targets)]
     if missing:
@@ -406,15 +425,55 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     if scenario.estimator:
         metrics["estimation"] = _score_estimates(odoms, estimates, ticks, period_ns,
                                                  scenario.settle_time)
+    else:
+        metrics["estimation"] = _score_estimates(odoms, _estimate_beside(sensors, ticks,
+                                                                         period_ns),
+                                                 ticks, period_ns, scenario.settle_time)
     # Commands sent after their tick had started: the run may then differ from the
     # in-process one (it stays a valid run). 0 in a deterministic run.
     metrics["late_commands"] = state["late"]
     return metrics, arrays
 
 
+def _estimate_beside(sensors: dict, ticks: int, period_ns: int) -> dict:
+    """Run the state estimator over a run's recorded sensors, as the node would.
+
+    ``sensors``: serialized /imu, /joint_states, /hexapod/foot_contacts by stamp [ns].
+    Returns the estimates by stamp, as (R_WB, v_B, height, p_xy) (what _score_estimates
+    reads of an /odom); started as the node starts (level, at rest, at (0, 0), the
+    nominal height), with its default parameters and the built-in robot.
+    """
+    import numpy as np
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import Imu, JointState
+
+    from hexapod_common.robot_config import RobotConfig
+    from hexapod_msgs.msg import FootContacts
+    from hexapod_vmc.core.state_estimator import StateEstimator
+
+    robot = RobotConfig()
+    estimator = StateEstimator(robot)
+    estimator.reset(None, robot.nominal_height, (0.0, 0.0))
+    out = {}
+    for k in range(ticks):
+        ns = k * period_ns
+        js = deserialize_message(sensors["joints"][ns], JointState)
+        fc = deserialize_message(sensors["contacts"][ns], FootContacts)
+        im = deserialize_message(sensors["imu"][ns], Imu)
+        w, f = im.angular_velocity, im.linear_acceleration
+        e = estimator.update(ns * 1e-9, np.array(js.position), np.array(js.velocity),
+                             np.array(list(fc.in_contact), dtype=bool),
+                             np.array([w.x, w.y, w.z]), np.array([f.x, f.y, f.z]))
+        out[ns] = (e.R_WB, tuple(e.v_B), e.height, tuple(e.p_xy))
+    return out
+
+
 def _score_estimates(truths: dict, estimates: dict, ticks: int, period_ns: int,
                      settle_time: float) -> dict:
-    """Score the estimator's /odom against /ground_truth/odom (serialized, by stamp)."""
+    """Score estimates against /ground_truth/odom (serialized, by stamp).
+
+    ``estimates``: the estimator node's /odom (serialized) or _estimate_beside's tuples.
+    """
     from nav_msgs.msg import Odometry
     from rclpy.serialization import deserialize_message
 
@@ -430,7 +489,8 @@ def _score_estimates(truths: dict, estimates: dict, ticks: int, period_ns: int,
     rows = []
     for k in range(ticks):
         ns = k * period_ns
-        R_e, v_e, h_e, p_e = parts(estimates[ns])
+        estimate = estimates[ns]
+        R_e, v_e, h_e, p_e = estimate if isinstance(estimate, tuple) else parts(estimate)
         R, v, z, p = parts(truths[ns])
         rows.append(error_row(ns * 1e-9, R_e, v_e, h_e, p_e, R, v, z, p))
     return estimation_figures(rows, settle_time)
