@@ -16,6 +16,10 @@
       <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
       <!-- participants 0..31 of a domain on this host are found (as rmw_fastrtps's LOCALHOST) -->
       <maxInitialPeersRange>32</maxInitialPeersRange>
+      <!-- socket buffers of 4 MiB (Linux caps them at net.core.rmem_max / wmem_max): a
+           process that falls behind on a busy machine loses fewer datagrams -->
+      <sendBufferSize>4194304</sendBufferSize>
+      <receiveBufferSize>4194304</receiveBufferSize>
     </transport_descriptor>
   </transport_descriptors>
   <participant profile_name="hexapod_udp_localhost" is_default_profile="true">
@@ -29,4 +33,11 @@
       <useBuiltinTransports>false</useBuiltinTransports>
     </rtps>
   </participant>
+  <!-- A reliable writer announces what it sent every 0.1 s (Fast DDS: 3 s), so a lost
+       datagram is sent again within about that, not seconds later -->
+  <data_writer profile_name="hexapod_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>
