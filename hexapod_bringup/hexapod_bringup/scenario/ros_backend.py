@@ -422,13 +422,10 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                 gc.walk_state, gc.cycles, pendulum, target)
     arrays = rec.arrays()
     metrics = compute_metrics(arrays, scenario, wall)
-    if scenario.estimator:
-        metrics["estimation"] = _score_estimates(odoms, estimates, ticks, period_ns,
-                                                 scenario.settle_time)
-    else:
-        metrics["estimation"] = _score_estimates(odoms, _estimate_beside(sensors, ticks,
-                                                                         period_ns),
-                                                 ticks, period_ns, scenario.settle_time)
+    if not scenario.estimator:
+        estimates = _estimate_beside(sensors, ticks, period_ns)
+    metrics["estimation"] = _score_estimates(arrays, estimates, ticks, period_ns,
+                                             scenario.settle_time)
     # Commands sent after their tick had started: the run may then differ from the
     # in-process one (it stays a valid run). 0 in a deterministic run.
     metrics["late_commands"] = state["late"]
@@ -468,11 +465,12 @@ def _estimate_beside(sensors: dict, ticks: int, period_ns: int) -> dict:
     return out
 
 
-def _score_estimates(truths: dict, estimates: dict, ticks: int, period_ns: int,
+def _score_estimates(arrays: dict, estimates: dict, ticks: int, period_ns: int,
                      settle_time: float) -> dict:
-    """Score estimates against /ground_truth/odom (serialized, by stamp).
+    """Score estimates against the truth the run recorded from /ground_truth/odom.
 
-    ``estimates``: the estimator node's /odom (serialized) or _estimate_beside's tuples.
+    ``arrays``: the run's recorded arrays, one row per tick; ``estimates`` by stamp [ns]:
+    the estimator node's /odom (serialized) or _estimate_beside's tuples.
     """
     from nav_msgs.msg import Odometry
     from rclpy.serialization import deserialize_message
@@ -486,11 +484,14 @@ def _score_estimates(truths: dict, estimates: dict, ticks: int, period_ns: int,
         p, o, v = od.pose.pose.position, od.pose.pose.orientation, od.twist.twist.linear
         return (rotation_from_quat_xyzw(o.x, o.y, o.z, o.w), (v.x, v.y, v.z), p.z,
                 (p.x, p.y))
+    a = arrays
     rows = []
     for k in range(ticks):
         ns = k * period_ns
         estimate = estimates[ns]
         R_e, v_e, h_e, p_e = estimate if isinstance(estimate, tuple) else parts(estimate)
-        R, v, z, p = parts(truths[ns])
-        rows.append(error_row(ns * 1e-9, R_e, v_e, h_e, p_e, R, v, z, p))
+        R = rotation_from_quat_xyzw(a["qx"][k], a["qy"][k], a["qz"][k], a["qw"][k])
+        rows.append(error_row(ns * 1e-9, R_e, v_e, h_e, p_e, R,
+                              (a["vx"][k], a["vy"][k], a["vz"][k]), a["z"][k],
+                              (a["x"][k], a["y"][k])))
     return estimation_figures(rows, settle_time)
