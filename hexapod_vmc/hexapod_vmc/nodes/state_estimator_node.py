@@ -220,7 +220,7 @@ class StateEstimatorNode(Node):
         self.pub.publish(od)
         self.sent_ns = ns
         self.count += 1
-        # /tf: the first estimate, then one each tf period (a tick's tolerance).
+        # /tf: the first estimate, then the first one a tf period or more after the last sent.
         if self.tf_period_ns and (self.tf_ns < 0 or ns - self.tf_ns >= self.tf_period_ns):
             body = self.msg_tf.transforms[0]
             body.header.stamp = od.header.stamp
