@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The largest disturbance survived at 0.3 m/s: ./dev bench limits [--iterations N] [--out F].
+"""The largest disturbance survived at 0.3 m/s: ./dev bench limits [--planner K=V] [--only D].
 
 For each disturbance, a bisection between a value that is survived and one that is not
 (in-process, deterministic; independent bisections run in parallel on all cores):
@@ -9,12 +9,13 @@ For each disturbance, a bisection between a value that is survived and one that 
   worst phase counts. Survived: no fall;
 - step up, step down, obstacle (0.1 m deep), stairs (three steps, 0.3 m treads): the
   height [m]; rough ground (3 m): the amplitude [m]; slope (1 m ramps up and down, a 1 m
-  plateau): the angle [deg]. Survived: no fall, and the body reached x = 0.3 m past the
-  course's end (the far side) within the run;
+  plateau): the angle [deg]; cross slope (rising to the left, the robot starts on it):
+  the angle [deg]. Survived: no fall, and the body reached x = 0.3 m past the course's
+  end (the far side; the cross slope: x = 2.7 m, 10 s at 0.3 m/s) within the run;
 - friction: the lowest coefficient of feet and floor [-] on which 10 s of 0.3 m/s walk
   without a fall at a mean speed within 10 % of the command.
 
-Not built here: a cross slope. A bisection assumes survival is monotone in the value; the
+A bisection assumes survival is monotone in the value; the
 figure is the largest value it saw survived, to the resolution printed. Prints a table and
 writes it as JSON (``--out``, default results/limits.json).
 """
@@ -38,6 +39,7 @@ TERRAIN = {
     "step up": ("m", 0.0, 0.12), "step down": ("m", 0.0, 0.15),
     "obstacle": ("m", 0.0, 0.1), "stairs (3)": ("m", 0.0, 0.08),
     "rough ground": ("m", 0.0, 0.08), "slope up and down": ("deg", 0.0, 30.0),
+    "cross slope": ("deg", 0.0, 40.0),
 }
 
 
@@ -58,15 +60,25 @@ def _course(name: str, value: float) -> tuple[dict, float, float]:
         return ({"terrain": "rough", "terrain_height": value, "terrain_length": 3.0}, 16.0,
                 start + 3.0 + 0.3)
     a = math.radians(value)
+    if name == "cross slope":
+        return ({"terrain": "cross_slope", "terrain_angle": a, "terrain_length": 4.0}, 12.0,
+                2.7)
     end = start + 2 * math.cos(a) + 1.0
     return ({"terrain": "slope", "terrain_angle": a, "terrain_length": 1.0}, 17.0, end + 0.3)
 
 
-def trial(kind: str, name: str, value: float, phase: int | None = None) -> bool:
-    """Whether the robot survives ``value`` of disturbance ``name`` (module docstring)."""
+def trial(kind: str, name: str, value: float, phase: int | None = None,
+          planner: tuple = ()) -> bool:
+    """Whether the robot survives ``value`` of disturbance ``name`` (module docstring).
+
+    ``planner``: (name, value) pairs of gait planner parameters to set (``--planner``).
+    """
+    import dataclasses
+
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.spec import Push, Scenario, Segment, Step
     from hexapod_sim.simulator import SimConfig
+    from hexapod_vmc.core.gait_planner import GaitParams
 
     command = {"speed": Step(SPEED), "heading": Step(0.0), "turn_rate": Step(0.0)}
     pushes, sim, far = (), {}, None
@@ -81,7 +93,7 @@ def trial(kind: str, name: str, value: float, phase: int | None = None) -> bool:
         sim, duration = {"friction": value}, 10.0
     sc = Scenario(name="limits", description="", duration=duration, settle_time=2.0,
                   segments=(Segment(0.0, command),), simulator=SimConfig(**sim),
-                  pushes=pushes)
+                  planner=dataclasses.replace(GaitParams(), **dict(planner)), pushes=pushes)
     m, a = run_inprocess(sc, score_estimator=False)
     if m["fell"]:
         return False
@@ -92,18 +104,25 @@ def trial(kind: str, name: str, value: float, phase: int | None = None) -> bool:
     return abs(m["speed_mean"] - SPEED) <= 0.1 * SPEED
 
 
+def yaml_value(text: str):
+    """Read a command-line value as YAML does (true, 0.5, ...)."""
+    import yaml
+
+    return yaml.safe_load(text)
+
+
 def bisect(job: tuple) -> tuple:
     """Bisect one disturbance; returns (job, largest survived, smallest failed, trials)."""
-    kind, name, lo, hi, phase, iterations = job
+    kind, name, lo, hi, phase, iterations, planner = job
     if kind == "friction":          # the lowest friction: survived at hi, search downward
         good, bad = hi, lo
     else:
         good, bad = lo, hi
     runs = []
-    if not trial(kind, name, bad, phase):
+    if not trial(kind, name, bad, phase, planner):
         for _ in range(iterations):
             mid = 0.5 * (good + bad)
-            ok = trial(kind, name, mid, phase)
+            ok = trial(kind, name, mid, phase, planner)
             runs.append((mid, ok))
             if ok:
                 good = mid
@@ -118,17 +137,38 @@ def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--iterations", type=int, default=6, help="bisection steps per value")
     ap.add_argument("--out", default="results/limits.json")
+    ap.add_argument("--planner", action="append", default=[], metavar="NAME=VALUE",
+                    help="a gait planner parameter for every trial (e.g. "
+                         "ground_following=true); repeatable")
+    ap.add_argument("--only", action="append", default=[], metavar="DISTURBANCE",
+                    help="bisect only this row (e.g. 'cross slope'); repeatable")
     args = ap.parse_args(argv)
-    jobs = [("push", f"push {d}", 0.0, 16.0, s, args.iterations)
+    from hexapod_common.params import from_mapping
+    from hexapod_vmc.core.gait_planner import GaitParams
+
+    overrides = {}
+    for item in args.planner:
+        key, sep, text = item.partition("=")
+        if not sep:
+            ap.error(f"--planner {item!r}: expected NAME=VALUE")
+        overrides[key] = yaml_value(text)
+    from_mapping(GaitParams, overrides, "--planner")       # a bad name or value stops here
+    planner = tuple(sorted(overrides.items()))
+    jobs = [("push", f"push {d}", 0.0, 16.0, s, args.iterations, planner)
             for d in ("sideways", "forward") for s in range(1, 7)]
-    jobs += [("terrain", name, lo, hi, None, args.iterations)
+    jobs += [("terrain", name, lo, hi, None, args.iterations, planner)
              for name, (_, lo, hi) in TERRAIN.items()]
-    jobs.append(("friction", "friction", 0.01, 1.0, None, args.iterations))
+    jobs.append(("friction", "friction", 0.01, 1.0, None, args.iterations, planner))
+    if args.only:
+        jobs = [j for j in jobs if j[1] in args.only or (j[0] == "friction"
+                                                        and "lowest friction" in args.only)]
+        if not jobs:
+            ap.error(f"--only {args.only}: no such disturbance")
     wall = time.perf_counter()
     with ProcessPoolExecutor(os.cpu_count()) as pool:
         results = list(pool.map(bisect, jobs))
     rows = {}
-    for (kind, name, lo, hi, phase, _), good, bad, runs in results:
+    for (kind, name, lo, hi, phase, _, _), good, bad, runs in results:
         unit = "-" if kind == "friction" else TERRAIN.get(name, ("N*s",))[0]
         row = rows.setdefault(name, {"unit": unit, "phases": {}})
         if kind == "push":
@@ -138,7 +178,8 @@ def main(argv: list[str]) -> int:
             row["value"] = good
         row["resolution"] = abs(bad - good) if good != bad else 0.0
     print(f"largest disturbance survived at {SPEED} m/s ({args.iterations} bisection steps, "
-          f"{time.perf_counter() - wall:.0f} s on {os.cpu_count()} cores)")
+          f"{time.perf_counter() - wall:.0f} s on {os.cpu_count()} cores; planner "
+          f"{dict(planner) or 'defaults'})")
     print(f"{'disturbance':22s} {'limit':>8s}  unit   resolution  per walk state 1-6")
     for name, row in rows.items():
         per = ("  ".join(f"{row['phases'][s]:.2f}" for s in sorted(row["phases"]))
@@ -148,8 +189,8 @@ def main(argv: list[str]) -> int:
               f"{row['resolution']:9.3f}  {per}")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"speed": SPEED, "iterations": args.iterations, "limits": rows},
-                              indent=2))
+    out.write_text(json.dumps({"speed": SPEED, "iterations": args.iterations,
+                               "planner": dict(planner), "limits": rows}, indent=2))
     print(f"written: {out}")
     return 0
 

@@ -41,6 +41,17 @@ def state(stamp_s: float) -> JointState:
     return msg
 
 
+def odom(stamp_s: float):
+    from nav_msgs.msg import Odometry
+
+    msg = Odometry()
+    msg.pose.pose.position.z = RobotConfig().nominal_height
+    msg.pose.pose.orientation.w = 1.0
+    ns = int(round(stamp_s * 1e9))
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    return msg
+
+
 @pytest.fixture()
 def planner_node(ros_node):
     node = GaitPlannerNode()
@@ -121,13 +132,44 @@ def test_a_planner_that_fell_behind_plans_the_newest_states(planner_node):
     for k in (2, 4):                                  # lockstep's worst case: two waiting
         node.pending.put(k * 1_000_000, state(k * 1e-3))
         node.contacts.put(k * 1_000_000, [True] * 6)
+        node.odoms.put(k * 1_000_000, odom(k * 1e-3))
     node._retry_pending()
     assert planned == [2_000_000, 4_000_000] and node.skipped_states == 0
     planned.clear()
     for k in range(6, 16, 2):                         # five states came while it was busy
         node.pending.put(k * 1_000_000, state(k * 1e-3))
         node.contacts.put(k * 1_000_000, [True] * 6)
+        node.odoms.put(k * 1_000_000, odom(k * 1e-3))
     node._retry_pending()
     assert BEHIND == 2
     assert planned == [12_000_000, 14_000_000] and node.skipped_states == 3
     assert node.last_ns == 14_000_000
+
+
+def test_ground_following_plans_a_state_once_its_odometry_is_in(ros_node, request):
+    """The support plane needs the body pose of the state's own stamp (/odom)."""
+    from rclpy.parameter import Parameter
+
+    node = GaitPlannerNode(parameter_overrides=[Parameter("ground_following", value=True)])
+    request.addfinalizer(node.destroy_node)
+    assert node.odom_sub is not None
+    node.pending.put(2_000_000, state(2e-3))
+    node.contacts.put(2_000_000, [True] * 6)
+    node._retry_pending()
+    assert node.last_ns == -1                         # waiting for /odom
+    node.take("odometry", 2_000_000, odom(2e-3))
+    assert node.last_ns == 2_000_000
+    # The nominal stance 0.15 m below a body at z = 0.15: the feet's centres at z = 0, the
+    # ground a foot radius below; the plan holds body_height above that ground.
+    p = node.planner.params
+    assert node.last_msg.body_height == pytest.approx(p.body_height - p.foot_radius, abs=1e-9)
+
+
+def test_without_ground_following_the_planner_needs_no_odometry(planner_node):
+    node = planner_node
+    assert not node.planner.params.ground_following         # the default
+    assert node.odom_sub is None
+    node.pending.put(2_000_000, state(2e-3))
+    node.contacts.put(2_000_000, [True] * 6)
+    node._retry_pending()
+    assert node.last_ns == 2_000_000

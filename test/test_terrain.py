@@ -8,15 +8,18 @@ m/s (deterministic, seeded rough ground).
 from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor
+import dataclasses
 import math
 
 import mujoco
 import numpy as np
 import pytest
 
+from hexapod_bringup.scenario.metrics import derived
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.simulator import HexapodSim, SimConfig
 from hexapod_sim.terrain import MIN_THICKNESS
+from hexapod_vmc.core.gait_planner import GaitParams
 
 
 def ground(sim: HexapodSim, x: float, y: float = 0.0) -> float:
@@ -59,9 +62,23 @@ def test_a_step_down_starts_on_its_platform():
     assert sim.state().p_WB[2] == pytest.approx(course().state().p_WB[2] + 0.04)
 
 
+def test_a_cross_slope_rises_to_the_left_and_the_robot_starts_on_it_parallel():
+    a = math.radians(10)
+    sim = course(terrain="cross_slope", terrain_angle=a, terrain_length=2.0)
+    level = 1.0 * math.tan(a)                           # half of the 2 m width, on the floor
+    for x in (-0.9, 0.0, 1.5, 2.5):
+        for y in (-0.9, -0.3, 0.0, 0.4, 0.9):
+            assert ground(sim, x, y) == pytest.approx(level + y * math.tan(a), abs=1e-6)
+    assert ground(sim, 2.7) == pytest.approx(0.0)       # it ends at terrain_start + length
+    s = sim.state()
+    w, x, _, _ = s.quat_WB
+    assert 2 * math.atan2(x, w) == pytest.approx(a)     # rolled parallel to it
+    assert s.p_WB[2] > level + 0.15
+
+
 def test_every_solid_of_a_course_is_thick():
     """Fast feet meet faces and tops at least MIN_THICKNESS deep, never a thin shell."""
-    for kind in ("step_up", "step_down", "stairs", "obstacle", "slope"):
+    for kind in ("step_up", "step_down", "stairs", "obstacle", "slope", "cross_slope"):
         m = course(terrain=kind).model
         boxes = [g for g in range(m.ngeom) if m.geom(g).name.startswith("course_")]
         assert boxes, kind
@@ -94,30 +111,41 @@ def walk(args):
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.spec import Scenario, Segment, Step
 
-    duration, sim_kw = args
+    duration, sim_kw, plan_kw = args
     sc = Scenario(name="terrain", description="", duration=duration, settle_time=2.0,
                   segments=(Segment(0.0, {"speed": Step(0.3), "heading": Step(0.0),
                                           "turn_rate": Step(0.0)}),),
-                  simulator=SimConfig(**sim_kw))
+                  simulator=SimConfig(**sim_kw),
+                  planner=dataclasses.replace(GaitParams(), **plan_kw))
     sims = []
-    m, a = run_inprocess(sc, sim_out=sims)
+    m, a = run_inprocess(sc, sim_out=sims, score_estimator=False)
     sim = sims[0]
     feet = [sim.data.site_xpos[sim.model.site(f"{leg}_foot").id].copy()
             for leg in sim.robot.leg_names]
-    return m, float(a["x"][-1]), np.array(feet)
+    return m, a, np.array(feet)
+
+
+SLOPE = math.radians(15)
+CROSS = math.radians(10)
 
 
 @pytest.fixture(scope="module")
 def walks() -> dict:
+    terrain = {"ground_following": True}      # the planner's option for terrain
     jobs = {"rough": (22.0, {"terrain": "rough", "terrain_height": 0.02,
-                             "terrain_length": 7.5, "terrain_seed": 0}),
-            "step_down": (12.0, {"terrain": "step_down", "terrain_height": 0.04})}
+                             "terrain_length": 7.5, "terrain_seed": 0}, {}),
+            "step_down": (12.0, {"terrain": "step_down", "terrain_height": 0.04}, {}),
+            "slope": (17.0, {"terrain": "slope", "terrain_angle": SLOPE,
+                             "terrain_length": 1.0}, terrain),
+            "cross_slope": (12.0, {"terrain": "cross_slope", "terrain_angle": CROSS,
+                                   "terrain_length": 4.0}, terrain)}
     with ProcessPoolExecutor(2) as pool:
         return dict(zip(jobs, pool.map(walk, jobs.values())))
 
 
 def test_20_s_of_rough_ground_of_2_cm_at_0_3_m_s(walks):
-    m, x_end, feet = walks["rough"]
+    m, a, feet = walks["rough"]
+    x_end = float(a["x"][-1])
     assert not m["fell"], m["fell_at"]
     assert x_end >= 0.6 + 20 * 0.3 * 0.95          # 20 s on the rough part, still on it
     assert x_end <= 0.6 + 7.5 - 0.3
@@ -125,6 +153,40 @@ def test_20_s_of_rough_ground_of_2_cm_at_0_3_m_s(walks):
 
 
 def test_a_4_cm_step_down_at_0_3_m_s(walks):
-    m, x_end, _ = walks["step_down"]
+    m, a, _ = walks["step_down"]
     assert not m["fell"], m["fell_at"]
-    assert x_end >= 2.0                             # well past the edge at 0.6 m
+    assert a["x"][-1] >= 2.0                        # well past the edge at 0.6 m
+
+
+def test_a_15_degree_slope_up_and_down_at_0_3_m_s(walks):
+    """A 1 m ramp up, a 1 m plateau, a 1 m ramp down: no fall, the far side reached.
+
+    The body follows the slope (ground_following, slope_following 1): nose up on the way
+    up, level on the plateau, nose down on the way down.
+    """
+    m, a, _ = walks["slope"]
+    assert not m["fell"], m["fell_at"]
+    run = math.cos(SLOPE)
+    far = 0.6 + 2 * run + 1.0 + 0.3
+    assert a["x"].max() >= far
+    t, x, pitch = a["t"], a["x"], derived(a)["pitch"]
+    up = (x > 0.6 + 0.4) & (x < 0.6 + run - 0.3)
+    down = (x > 0.6 + run + 1.0 + 0.4) & (x < 0.6 + 2 * run + 1.0 - 0.3)
+    top = (x > 0.6 + run + 0.4) & (x < 0.6 + run + 0.6)
+    assert up.sum() > 100 and down.sum() > 100 and top.sum() > 50, t[-1]
+    band = GaitParams().slope_deadband
+    assert np.median(pitch[up]) == pytest.approx(-(SLOPE - band), abs=0.02)  # nose up < 0
+    assert np.median(pitch[down]) == pytest.approx(SLOPE - band, abs=0.02)
+    assert abs(np.median(pitch[top])) <= 0.04
+    assert m["speed_mean"] == pytest.approx(0.3, rel=0.1)
+
+
+def test_a_10_degree_cross_slope_at_0_3_m_s(walks):
+    """3 m along a slope rising to the left: no fall, the far side, on its line."""
+    m, a, _ = walks["cross_slope"]
+    assert not m["fell"], m["fell_at"]
+    assert a["x"].max() >= 2.7
+    assert np.abs(a["y"]).max() <= 0.15             # the heading hold keeps its line
+    after = a["t"] >= 2.0
+    band = GaitParams().slope_deadband
+    assert np.median(derived(a)["roll"][after]) == pytest.approx(CROSS - band, abs=0.02)

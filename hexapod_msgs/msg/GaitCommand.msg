@@ -27,7 +27,8 @@ bool[] landing
 float64 load_share_a
 
 # Desired body motion: x, y velocity [m/s] (z unused), yaw rate [rad/s],
-# height [m], roll and pitch [rad].
+# height [m] (odometry z: the planner's body_height above the support plane of the stance
+# feet, with ground_following), roll and pitch [rad].
 geometry_msgs/Vector3 body_velocity
 float64 yaw_rate
 float64 body_height

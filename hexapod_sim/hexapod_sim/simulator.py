@@ -27,7 +27,7 @@ from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
 
 from .model import BASE_BODY, build_model, check_model
-from .terrain import TERRAINS, start_height
+from .terrain import TERRAINS, start_attitude, start_height
 
 
 @kernel
@@ -115,7 +115,8 @@ class SimConfig:
                                      "flat ground when empty", inner=6)
     terrain: str = param("flat", "-",
                          doc="a course ahead of the robot (hexapod_sim.terrain): flat, "
-                             "step_up, step_down, stairs, obstacle, slope or rough")
+                             "step_up, step_down, stairs, obstacle, slope, cross_slope or "
+                             "rough")
     terrain_start: float = param(0.6, "m", -10.0, 100.0,
                                  doc="x where the course begins (the robot starts at 0)")
     terrain_height: float = param(0.04, "m", 0.0, 0.5,
@@ -123,10 +124,12 @@ class SimConfig:
                                       "amplitude (+- about its mean level)")
     terrain_length: float = param(3.0, "m", 0.01, 100.0,
                                   doc="step_up plateau, stair tread, obstacle depth, slope "
-                                      "ramp (along it) or rough ground length")
+                                      "ramp (along it), cross slope (from terrain_start) "
+                                      "or rough ground length")
     terrain_width: float = param(2.0, "m", 0.1, 100.0, doc="course width, centred on y = 0")
     terrain_steps: int = param(3, "-", 1, 100, doc="stairs: number of steps")
-    terrain_angle: float = param(0.2618, "rad", 0.0, 0.8, doc="slope angle (15 deg)")
+    terrain_angle: float = param(0.2618, "rad", 0.0, 0.8,
+                                 doc="slope or cross slope angle (15 deg)")
     terrain_correlation: float = param(0.05, "m", 0.0, 10.0,
                                        doc="rough ground: correlation length (the filter's "
                                            "sigma)")
@@ -292,9 +295,11 @@ class HexapodSim:
         if q0.shape != (len(self.qpos_adr),) or not np.all(np.isfinite(q0)):
             raise ValueError(f"q must be {len(self.qpos_adr)} finite joint angles, got {q0!r}")
         feet = self.kinematics.foot_positions(q0.reshape(-1, 3))
-        height = (-feet[:, 2].min() + self.config.foot_radius + self.config.initial_drop
-                  + start_height(self.config))
-        d.qpos[self.root_qpos:self.root_qpos + 7] = [0, 0, height, 1, 0, 0, 0]
+        quat = start_attitude(self.config)
+        tilt = 1.0 - 2.0 * (quat[1] ** 2 + quat[2] ** 2)        # cos of the tilt from level
+        height = ((-feet[:, 2].min() + self.config.foot_radius + self.config.initial_drop)
+                  / tilt + start_height(self.config))
+        d.qpos[self.root_qpos:self.root_qpos + 7] = [0, 0, height, *quat]
         d.qpos[self.qpos_adr] = q0
         if self.pendulum_joint is not None:
             d.qpos[m.jnt_qposadr[self.pendulum_joint]] = self.config.pendulum_initial_angle

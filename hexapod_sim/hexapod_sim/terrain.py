@@ -17,6 +17,10 @@ some thickness and cannot pass through a thin shell; rough ground is a MuJoCo he
   path at ``terrain_start``;
 - ``slope``: a ramp up at ``terrain_angle`` from ``terrain_start``, ``terrain_length``
   long (along the ramp), a 1 m plateau, and the same ramp down;
+- ``cross_slope``: ground tilted across the path by ``terrain_angle``, rising to the left
+  (+y), from x = -1 m to ``terrain_start`` + ``terrain_length``; its low edge (y =
+  -``terrain_width`` / 2) meets the floor, and the robot starts on it (the initial pose
+  is raised to the ground at y = 0 and rolled parallel to it);
 - ``rough``: from ``terrain_start``, ``terrain_length`` of random ground: Gaussian-filtered
   white noise (``scipy.ndimage.gaussian_filter``, sigma ``terrain_correlation``), seeded
   by ``terrain_seed``, scaled to +-``terrain_height`` about a mean level
@@ -31,15 +35,36 @@ import math
 import mujoco
 import numpy as np
 
-TERRAINS = ("flat", "step_up", "step_down", "stairs", "obstacle", "slope", "rough")
+TERRAINS = ("flat", "step_up", "step_down", "stairs", "obstacle", "slope", "cross_slope",
+            "rough")
 MIN_THICKNESS = 0.1     # [m] every box reaches this far below its top, or below the floor
 RAMP = 0.2              # [m] rough ground fades in and out over this length
 CELL = 0.01             # [m] rough ground's grid
 
 
+CROSS_SLOPE_BACK = 1.0    # [m] a cross slope begins this far behind the start (x = 0)
+
+
+def cross_slope_level(config) -> float:
+    """Height of a cross slope's ground at y = 0 [m] (its low edge is on the floor)."""
+    return config.terrain_width / 2 * math.tan(config.terrain_angle)
+
+
 def start_height(config) -> float:
-    """Ground height at the robot's start [m] (step_down starts on its platform)."""
-    return config.terrain_height if config.terrain == "step_down" else 0.0
+    """Ground height at the robot's start [m] (step_down and cross_slope start on them)."""
+    if config.terrain == "step_down":
+        return config.terrain_height
+    if config.terrain == "cross_slope":
+        return cross_slope_level(config)
+    return 0.0
+
+
+def start_attitude(config) -> tuple[float, float, float, float]:
+    """Return the robot's initial attitude (w, x, y, z): parallel to a cross slope, else level."""
+    if config.terrain == "cross_slope":
+        a = config.terrain_angle
+        return (math.cos(a / 2), math.sin(a / 2), 0.0, 0.0)
+    return (1.0, 0.0, 0.0, 0.0)
 
 
 def boxes(config) -> list[tuple[tuple, tuple, tuple]]:
@@ -77,6 +102,15 @@ def boxes(config) -> list[tuple[tuple, tuple, tuple]]:
             q = (math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0)
             out.append(((cx, 0.0, cz), (length / 2, hw, MIN_THICKNESS / 2), q))
         return out
+    if kind == "cross_slope":
+        a = config.terrain_angle
+        x_from, x_to = -CROSS_SLOPE_BACK, x0 + length
+        # Rolled about x by a: the top face z = level + y tan(a), the box below it.
+        nz, ny = math.cos(a), -math.sin(a)                  # top face normal (y, z)
+        centre = ((x_from + x_to) / 2, -ny * MIN_THICKNESS / 2,
+                  cross_slope_level(config) - nz * MIN_THICKNESS / 2)
+        half = ((x_to - x_from) / 2, hw / math.cos(a), MIN_THICKNESS / 2)
+        return [(centre, half, (math.cos(a / 2), math.sin(a / 2), 0.0, 0.0))]
     return []
 
 

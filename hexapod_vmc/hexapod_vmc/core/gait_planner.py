@@ -36,6 +36,11 @@ between ``swing_path_start`` and ``swing_path_end`` of the feet's mean speed. Ca
 landing, in full up to ``careful_landing_start`` of desired body speed and faded out by
 ``careful_landing_end``: the path comes down to ``landing_height`` of the step height
 near its end and the Down target descends at most ``landing_speed``.
+
+Ground following (``ground_following``, not in the thesis): the desired body height is
+``body_height`` above the support plane of the stance feet (support_plane), in the
+odometry frame, and the desired pitch and roll follow its slope by ``slope_following``
+(beyond ``slope_deadband``); the thesis holds the body at z_d above z = 0 and level.
 """
 
 from __future__ import annotations
@@ -53,6 +58,7 @@ from hexapod_common.robot_config import RobotConfig
 
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
+from .support_plane import SupportPlane, dead_band
 from .swing_controller import careful_landing
 
 
@@ -156,6 +162,28 @@ class GaitParams:
                                           "is closer than this to the support triangle's "
                                           "edge; in double support, shift the load share "
                                           "away from such a tripod")
+    ground_following: bool = param(False, "-",
+                                   doc="hold the body body_height above the support plane "
+                                       "of the stance feet (support_plane) and turn it to "
+                                       "the plane's slope, instead of level at body_height "
+                                       "above z = 0 (the thesis' flat ground); for terrain")
+    slope_following: float = param(1.0, "-", 0.0, 1.0,
+                                   doc="with ground_following, the desired pitch and roll "
+                                       "follow this fraction of the support plane's slope "
+                                       "(0: level, as the thesis)")
+    slope_deadband: float = param(0.02, "rad", 0.0, 0.5,
+                                  doc="support plane slopes below this angle count as level "
+                                      "and larger ones are followed less by it (on flat "
+                                      "ground the fit's slope is the feet's sinking, 1-2 "
+                                      "mrad)")
+    ground_filter_time: float = param(0.2, "s", 0.0, 10.0,
+                                      doc="time constant of the support plane's correction "
+                                          "toward each new fit of the feet")
+    max_ground_slope: float = param(0.5, "rad", 0.0, 1.2,
+                                    doc="the support plane's slope is limited to this "
+                                        "angle along each axis")
+    foot_radius: float = param(0.005, "m", 0.0, 0.05,
+                               doc="the feet's centres are this far above the ground")
 
 
 @dataclass(frozen=True)
@@ -192,7 +220,8 @@ class GaitPlan:
         time: [s]. walk_state: Fig. 5-3 state. stance: (6,) leg is under the stance
         controller. share_a: tripod A's share of the body wrench.
         v_xy: (2,) desired body velocity in the heading frame [m/s]. yaw_rate: [rad/s].
-        height, roll, pitch: desired body height [m] and attitude [rad].
+        height, roll, pitch: desired body height [m] (odometry z: body_height above the
+            support plane with ground_following) and attitude [rad].
         p_des_B: (6, 3) desired foot positions in {B} [m] (used for swing legs).
         pods_B: (2, 3) current virtual pod positions of tripods A and B in {B} [m].
         lag: (2,) lags of tripods A and B [m]. thresholds: (lift, down) [m].
@@ -361,6 +390,9 @@ class GaitPlanner:
         self.path_rate = np.zeros((6, 2))       # their velocities [m/s]
         self.path_accel = np.zeros((6, 2))      # and accelerations [m/s^2]
         self.plan_time: float | None = None
+        p = self.params
+        self.support_plane = SupportPlane(p.ground_filter_time, p.foot_radius,
+                                          p.max_ground_slope, p.slope_deadband)
         self._target_prev: tuple | None = None  # (time, x, y) of the last target seen
         self._target_vel = np.zeros(2)          # its estimated velocity in {W} [m/s]
 
@@ -370,6 +402,10 @@ class GaitPlanner:
         m = self.machine
         m.transfer_time, m.lift_timeout = params.transfer_time, params.lift_timeout
         m.swing_timeout, m.down_timeout = params.swing_timeout, params.down_timeout
+        sp = self.support_plane
+        sp.filter_time, sp.foot_radius = params.ground_filter_time, params.foot_radius
+        sp.max_gradient = math.tan(params.max_ground_slope)
+        sp.deadband = params.slope_deadband
 
     def limit_command(self, speed: float, heading: float, turn_rate: float
                       ) -> tuple[float, float, float]:
@@ -584,10 +620,19 @@ class GaitPlanner:
             m_b = support_margin_kernel(feet_B, self.tripods["B"])
             if min(m_a, m_b) < p.min_support_margin and max(m_a, m_b) > 0:
                 share_a = max(m_a, 0.0) / (max(m_a, 0.0) + max(m_b, 0.0))
+        height, roll, pitch = p.body_height, 0.0, 0.0
+        if p.ground_following:
+            # Body height and attitude over the support plane (support_plane).
+            level, slope_x, slope_y = self.support_plane.update(
+                t, meas.p_xy, meas.height, meas.R_WB, feet_B,
+                stance & np.asarray(meas.contact, dtype=bool))
+            height += level
+            pitch = -p.slope_following * dead_band(math.atan(slope_x), p.slope_deadband)
+            roll = p.slope_following * dead_band(math.atan(slope_y), p.slope_deadband)
         return GaitPlan(
             time=t, walk_state=state, stance=stance, share_a=share_a,
             v_xy=(float(self.v_xy[0]), float(self.v_xy[1])), yaw_rate=float(self.yaw_rate),
-            height=p.body_height, roll=0.0, pitch=0.0, p_des_B=p_des, pods_B=pods,
+            height=height, roll=roll, pitch=pitch, p_des_B=p_des, pods_B=pods,
             lag=(lags["A"], lags["B"]), thresholds=(lift, down),
             cycles=self.machine.cycles, timeouts=self.machine.timeouts, landing=landing,
             step_height=step_height)

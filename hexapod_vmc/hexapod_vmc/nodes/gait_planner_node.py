@@ -6,6 +6,9 @@ Subscribes:
                           speed = |(linear.x, linear.y)|, heading = atan2(linear.y,
                           linear.x), turn_rate = angular.z (teleop tools work)
   /joint_states, /hexapod/foot_contacts (same stamp)   the robot state
+  /odom                   nav_msgs/Odometry          the body pose of the same stamp, with
+                          ground_following (the support plane) or tracking
+  /hexapod/target         geometry_msgs/PointStamped the target, with tracking
   /clock                  rosgraph_msgs/Clock        the time base the stamps are checked
                           against (stamp_buffer.TimeBase): a state stamped more than
                           0.05 s before or 0.1 s after it is skipped with a warning; only
@@ -86,8 +89,8 @@ BEHIND = 2
 
 
 class GaitPlannerNode(Node):
-    def __init__(self) -> None:
-        super().__init__("gait_planner")
+    def __init__(self, **kwargs) -> None:
+        super().__init__("gait_planner", **kwargs)     # (rclpy Node options, e.g. tests')
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["gait_planner"])
         self.declare_parameter("robot_config", "", ParameterDescriptor(
@@ -113,9 +116,9 @@ class GaitPlannerNode(Node):
         self.add_on_set_parameters_callback(self.on_parameters)
         self.odoms = StampBuffer(50_000_000)
         self.targets = StampBuffer(50_000_000)
-        self.tracking_subs: list = []
-        if tracking.enabled:
-            self.subscribe_tracking()
+        self.odom_sub = None
+        self.target_sub = None
+        self.subscribe_inputs()
         self.contacts = StampBuffer(50_000_000)
         # States waiting for their foot contacts (the simulator may be one tick ahead:
         # the controller needs this tick's plan only for the next state).
@@ -226,22 +229,29 @@ class GaitPlannerNode(Node):
             self.planner.set_command(*cmd, when)
 
     # State ------------------------------------------------------------------------------
-    def subscribe_tracking(self) -> None:
-        """Tracking needs the body pose and the target of the same stamp."""
-        if not self.tracking_subs:
-            self.tracking_subs = [
-                self.create_subscription(Odometry, topics.ODOM, self.odom_callback, 10),
-                self.create_subscription(PointStamped, topics.TARGET,
-                                         self.target_callback, 10)]
+    def needs_odometry(self) -> bool:
+        """Ground following (the support plane) and tracking plan from the body pose."""
+        return self.planner.params.ground_following or self.planner.tracking.enabled
+
+    def subscribe_inputs(self) -> None:
+        """Subscribe /odom and /hexapod/target once the parameters need them."""
+        if self.odom_sub is None and self.needs_odometry():
+            self.odom_sub = self.create_subscription(Odometry, topics.ODOM,
+                                                     self.odom_callback, 10)
+        if self.target_sub is None and self.planner.tracking.enabled:
+            self.target_sub = self.create_subscription(PointStamped, topics.TARGET,
+                                                       self.target_callback, 10)
 
     def _complete(self, ns: int) -> bool:
         if ns not in self.contacts:
+            return False
+        if self.needs_odometry() and ns not in self.odoms:
             return False
         if not self.planner.tracking.enabled:
             return True
         if not self.targets and self.count_publishers(topics.TARGET) == 0:
             return True                 # nothing publishes a target: plan without tracking
-        return ns in self.odoms and ns in self.targets
+        return ns in self.targets
 
     def _retry_pending(self) -> None:
         """Plan the waiting states in stamp order.
@@ -384,11 +394,13 @@ class GaitPlannerNode(Node):
                 return
             self.reset_planner(ns)          # the simulation was reset (no clock: by the stamp)
         self.last_ns = ns
-        # The planner uses joint angles, foot switches and time; tracking also the body
-        # pose and the target.
+        # The planner uses joint angles, foot switches and time; ground following also the
+        # body pose (the support plane), tracking the body pose and the target.
         od, tg = self.odoms.get(ns), self.targets.get(ns)
-        if self.planner.tracking.enabled and od is not None and tg is not None:
-            meas = measurement_from_msgs(js, od, contact, target_xy=(tg.point.x, tg.point.y))
+        if od is not None and self.needs_odometry():
+            target = ((tg.point.x, tg.point.y) if self.planner.tracking.enabled
+                      and tg is not None else (math.nan, math.nan))
+            meas = measurement_from_msgs(js, od, contact, target_xy=target)
         else:
             meas = measurement_from_state(ns * 1e-9, js.position, js.velocity, 0.0,
                                           (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0),
@@ -412,8 +424,7 @@ class GaitPlannerNode(Node):
             self.planner.set_params(new)
         if tracking is not None:
             self.planner.tracking = tracking      # switched on or off while running
-            if tracking.enabled:
-                self.subscribe_tracking()
+        self.subscribe_inputs()
         return SetParametersResult(successful=True)
 
 
