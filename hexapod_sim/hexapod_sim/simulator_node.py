@@ -94,6 +94,7 @@ from hexapod_common.ros.node_main import (
     log_final,
     run_node,
 )
+from hexapod_common.ros.odometry import fill_body_transform, fill_odometry
 from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
@@ -553,11 +554,7 @@ class SimulatorNode(Node):
         """
         msg = self.msg_tf
         if self.tf_body:
-            body = msg.transforms[0]
-            body.header.stamp = stamp
-            tr, rot = body.transform.translation, body.transform.rotation
-            tr.x, tr.y, tr.z = s.p_WB.tolist()
-            rot.x, rot.y, rot.z, rot.w = quat_wxyz_to_xyzw(s.quat_WB)
+            fill_body_transform(msg.transforms[0], stamp, s.p_WB, quat_wxyz_to_xyzw(s.quat_WB))
         pos, quat = self.link_frames.compute(self.sim.data)
         links = msg.transforms[1:] if self.tf_body else msg.transforms
         for t, (x, y, z), (qx, qy, qz, qw) in zip(links, pos.tolist(),
@@ -599,13 +596,7 @@ class SimulatorNode(Node):
         if tick % self.odom_div == 0:
             od = self.msg_odom
             od.header.stamp = stamp
-            p = od.pose.pose.position
-            p.x, p.y, p.z = s.p_WB.tolist()
-            o = od.pose.pose.orientation
-            o.x, o.y, o.z, o.w = quat_wxyz_to_xyzw(s.quat_WB)
-            lin, ang = od.twist.twist.linear, od.twist.twist.angular
-            lin.x, lin.y, lin.z = s.v_B.tolist()
-            ang.x, ang.y, ang.z = s.w_B.tolist()
+            fill_odometry(od, s.p_WB, quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B)
             self.pub_truth.publish(od)
             if self.pub_odom is not None:
                 self.pub_odom.publish(od)

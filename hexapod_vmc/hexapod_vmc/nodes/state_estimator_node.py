@@ -58,6 +58,7 @@ from hexapod_common.ros.node_main import (
     declare_sched_priority,
     run_node,
 )
+from hexapod_common.ros.odometry import fill_body_transform, fill_odometry
 from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
@@ -210,23 +211,15 @@ class StateEstimatorNode(Node):
             return
         od = self.msg_odom
         ns_to_stamp(ns, od.header.stamp)
-        p = od.pose.pose.position
-        p.x, p.y, p.z = float(e.p_xy[0]), float(e.p_xy[1]), float(e.height)
-        o = od.pose.pose.orientation
-        o.x, o.y, o.z, o.w = quat_xyzw_from_rotation(e.R_WB)
-        lin, ang = od.twist.twist.linear, od.twist.twist.angular
-        lin.x, lin.y, lin.z = e.v_B.tolist()
-        ang.x, ang.y, ang.z = e.w_B.tolist()
+        position = (e.p_xy[0], e.p_xy[1], e.height)
+        quat = quat_xyzw_from_rotation(e.R_WB)
+        fill_odometry(od, position, quat, e.v_B, e.w_B)
         self.pub.publish(od)
         self.sent_ns = ns
         self.count += 1
         # /tf: the first estimate, then the first one a tf period or more after the last sent.
         if self.tf_period_ns and (self.tf_ns < 0 or ns - self.tf_ns >= self.tf_period_ns):
-            body = self.msg_tf.transforms[0]
-            body.header.stamp = od.header.stamp
-            tr, rot = body.transform.translation, body.transform.rotation
-            tr.x, tr.y, tr.z = p.x, p.y, p.z
-            rot.x, rot.y, rot.z, rot.w = o.x, o.y, o.z, o.w
+            fill_body_transform(self.msg_tf.transforms[0], od.header.stamp, position, quat)
             self.pub_tf.publish(self.msg_tf)
             self.tf_ns = ns
 
