@@ -110,7 +110,7 @@ def boxes(config) -> list[tuple[tuple, tuple, tuple]]:
         centre = ((x_from + x_to) / 2, -ny * MIN_THICKNESS / 2,
                   cross_slope_level(config) - nz * MIN_THICKNESS / 2)
         half = ((x_to - x_from) / 2, hw / math.cos(a), MIN_THICKNESS / 2)
-        return [(centre, half, (math.cos(a / 2), math.sin(a / 2), 0.0, 0.0))]
+        return [(centre, half, start_attitude(config))]     # the robot starts parallel
     return []
 
 
