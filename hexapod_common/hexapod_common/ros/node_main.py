@@ -84,8 +84,8 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
     default_dds_transport()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
-    previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
-                for sig in (signal.SIGINT, signal.SIGTERM)}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.append(signum))
     node = None
     code = 0
     try:
@@ -108,14 +108,20 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
         print(f"{name}: {err}", file=sys.stderr, flush=True)
         code = 2
     finally:
+        # From here to the process's end (run_node is a node executable's last step) SIGINT
+        # and SIGTERM are ignored: a second one while the node stops (a terminal's Ctrl-C
+        # signals the whole process group, and ros2 launch signals each node again) would
+        # otherwise raise KeyboardInterrupt inside rclpy's destructors (the simulator
+        # aborted in pybind11) or, once Python has restored the default handlers at exit,
+        # kill the process (status -2). SIG_IGN is the one handler Python keeps at exit.
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
         if node is not None:
             shutdown = getattr(node, "on_shutdown", None)
             if shutdown is not None:
                 shutdown()
             node.destroy_node()
         rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
     if not code and node is not None:
         code = getattr(node, "exit_code", 0)      # a node that stopped itself on a failure
     if code:
