@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""The largest disturbance survived at 0.3 m/s: ./dev bench limits [--planner K=V] [--only D].
+"""The largest disturbance survived at 0.3 m/s: ./dev bench limits [--params-file F] [...].
+
+Options: --params-file F (a gait planner parameter file), --planner K=V, --only D.
 
 For each disturbance, a bisection between a value that is survived and one that is not
 (in-process, deterministic; independent bisections run in parallel on all cores):
@@ -137,6 +139,10 @@ def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--iterations", type=int, default=6, help="bisection steps per value")
     ap.add_argument("--out", default="results/limits.json")
+    ap.add_argument("--params-file", default=None, metavar="YAML",
+                    help="gait planner parameters for every trial from a ROS parameter "
+                         "file's /**/gait_planner section (e.g. "
+                         "config/gait_planner_terrain.yaml); --planner overrides them")
     ap.add_argument("--planner", action="append", default=[], metavar="NAME=VALUE",
                     help="a gait planner parameter for every trial (e.g. "
                          "ground_following=true); repeatable")
@@ -147,6 +153,14 @@ def main(argv: list[str]) -> int:
     from hexapod_vmc.core.gait_planner import GaitParams
 
     overrides = {}
+    if args.params_file:
+        import yaml
+        data = yaml.safe_load(Path(args.params_file).read_text()) or {}
+        try:
+            overrides.update(data["/**/gait_planner"]["ros__parameters"])
+        except (KeyError, TypeError):
+            ap.error(f"--params-file {args.params_file}: no /**/gait_planner: "
+                     "ros__parameters: section")
     for item in args.planner:
         key, sep, text = item.partition("=")
         if not sep:

@@ -5,7 +5,8 @@ from setuptools import find_packages, setup
 PACKAGE = "hexapod_vmc"
 # The files of the repository's config/ that this package installs into
 # share/hexapod_vmc/config (config/README.md: which package installs which file).
-CONFIG = ["controller.yaml", "gait_planner.yaml", "state_estimator.yaml"]
+CONFIG = ["controller.yaml", "gait_planner.yaml", "gait_planner_terrain.yaml",
+          "state_estimator.yaml"]
 
 setup(
     name=PACKAGE,

@@ -162,3 +162,33 @@ def test_the_heading_hold_turns_the_body_back_after_a_yaw_push(tmp_path):
     assert not held["fell"] and not thesis["fell"]
     assert held["heading_end"] <= 0.02, held
     assert thesis["heading_end"] >= 0.05, thesis     # eq. 5.1's yaw damper alone: a new line
+
+
+def capture_walk(args) -> bool:
+    """Walk 0.3 m/s straight, push in a walk state; whether the robot fell."""
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+
+    tmp_dir, force, state, gain = args
+    sc = _scenario(tmp_dir, f"""
+name: capture
+duration: 5.5
+settle_time: 1.0
+timeline:
+  - {{t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}}
+planner: {{capture_gain: {gain}}}
+options:
+  pushes: [{{t: {PUSH_T}, force: {list(force)}, duration: 0.2, walk_state: {state}}}]
+""")
+    m, a = run_inprocess(sc, score_estimator=False)
+    assert a["pushes"].shape == (1, 2)
+    return bool(m["fell"])
+
+
+@pytest.mark.parametrize("force, state", [((32.5, 0.0, 0.0), 3), ((0.0, 35.0, 0.0), 5)],
+                         ids=["forward-6.5Ns-state3", "sideways-7Ns-state5"])
+def test_the_capture_step_catches_a_push_that_fells_the_thesis_walk(tmp_path, force, state):
+    """6.5 N*s forward and 7 N*s sideways (above ./dev bench limits' 5.5 and 6.0 there)."""
+    jobs = [(str(tmp_path), force, state, gain) for gain in (0.0, 1.0)]
+    with ProcessPoolExecutor(2) as pool:
+        fell_without, fell_with = pool.map(capture_walk, jobs)
+    assert fell_without and not fell_with

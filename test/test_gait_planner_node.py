@@ -146,6 +146,21 @@ def test_a_planner_that_fell_behind_plans_the_newest_states(planner_node):
     assert node.last_ns == 14_000_000
 
 
+def test_the_swing_reflexes_alone_also_wait_for_odometry(ros_node, request):
+    """The reflexes need the body's twist of the state's stamp (/odom) for ground speeds."""
+    from rclpy.parameter import Parameter
+
+    node = GaitPlannerNode(parameter_overrides=[Parameter("terrain_reflexes", value=True)])
+    request.addfinalizer(node.destroy_node)
+    assert node.odom_sub is not None
+    node.pending.put(2_000_000, state(2e-3))
+    node.contacts.put(2_000_000, [True] * 6)
+    node._retry_pending()
+    assert node.last_ns == -1                         # waiting for /odom
+    node.take("odometry", 2_000_000, odom(2e-3))
+    assert node.last_ns == 2_000_000
+
+
 def test_ground_following_plans_a_state_once_its_odometry_is_in(ros_node, request):
     """The support plane needs the body pose of the state's own stamp (/odom)."""
     from rclpy.parameter import Parameter

@@ -49,3 +49,19 @@ def test_installed_launch_description_names_the_three_nodes():
     assert not estimator.condition.evaluate(context)
     context.launch_configurations["state_source"] = "estimator"
     assert estimator.condition.evaluate(context)
+    # terrain:=true adds gait_planner_terrain.yaml after the planner's defaults.
+    # (launch_ros keeps a Node's parameters private and caches an evaluated file: one
+    # fresh description per value.)
+    from launch_ros.utilities import evaluate_parameters
+
+    files = []
+    for value in ("false", "true"):
+        context = LaunchContext()
+        context.launch_configurations.update(terrain=value, use_sim_time="false")
+        planner = [e for e in PythonLaunchDescriptionSource(str(installed))
+                   .get_launch_description(LaunchContext()).entities
+                   if isinstance(e, Node) and e.node_executable == "gait_planner"][0]
+        files.append([Path(p).name for p in evaluate_parameters(
+            context, planner._Node__parameters) if not isinstance(p, dict)])
+    assert files == [["gait_planner.yaml", "gait_planner.yaml"],
+                     ["gait_planner.yaml", "gait_planner_terrain.yaml"]]

@@ -2,7 +2,9 @@
 
 The shapes are checked by casting rays down onto the compiled model (mj_ray) and comparing
 with the courses' geometry (heights, tan(angle) slopes); the walks run in-process at 0.3
-m/s (deterministic, seeded rough ground).
+m/s (deterministic, seeded rough ground), over rough ground and a step down with the
+thesis' planner settings, and over the rest with config/gait_planner_terrain.yaml, the
+planner settings for terrain a user loads after the defaults.
 """
 
 from __future__ import annotations
@@ -10,10 +12,12 @@ from __future__ import annotations
 from concurrent.futures import ProcessPoolExecutor
 import dataclasses
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+import yaml
 
 from hexapod_bringup.scenario.metrics import derived
 from hexapod_common.robot_config import RobotConfig
@@ -112,17 +116,30 @@ def walk(args):
     from hexapod_bringup.scenario.spec import Scenario, Segment, Step
 
     duration, sim_kw, plan_kw = args
+    speed, heading = plan_kw.pop("speed", 0.3), plan_kw.pop("heading", 0.0)
     sc = Scenario(name="terrain", description="", duration=duration, settle_time=2.0,
-                  segments=(Segment(0.0, {"speed": Step(0.3), "heading": Step(0.0),
+                  segments=(Segment(0.0, {"speed": Step(speed), "heading": Step(heading),
                                           "turn_rate": Step(0.0)}),),
                   simulator=SimConfig(**sim_kw),
                   planner=dataclasses.replace(GaitParams(), **plan_kw))
     sims = []
     m, a = run_inprocess(sc, sim_out=sims, score_estimator=False)
-    sim = sims[0]
+    sim, planner = sims
     feet = [sim.data.site_xpos[sim.model.site(f"{leg}_foot").id].copy()
             for leg in sim.robot.leg_names]
+    r = planner.reflexes
+    m["reflexes"] = {"stubs": r.stubs, "early": r.early, "searching": r.searching_ticks}
     return m, a, np.array(feet)
+
+
+TERRAIN_FILE = Path(__file__).resolve().parent.parent / "config" / "gait_planner_terrain.yaml"
+
+
+def terrain_settings() -> dict:
+    """Return the planner settings of config/gait_planner_terrain.yaml (GaitParams names)."""
+    data = yaml.safe_load(TERRAIN_FILE.read_text())["/**/gait_planner"]["ros__parameters"]
+    dataclasses.replace(GaitParams(), **data)        # every name is a planner parameter
+    return data
 
 
 SLOPE = math.radians(15)
@@ -131,14 +148,24 @@ CROSS = math.radians(10)
 
 @pytest.fixture(scope="module")
 def walks() -> dict:
-    terrain = {"ground_following": True}      # the planner's option for terrain
+    terrain = terrain_settings()
     jobs = {"rough": (22.0, {"terrain": "rough", "terrain_height": 0.02,
                              "terrain_length": 7.5, "terrain_seed": 0}, {}),
             "step_down": (12.0, {"terrain": "step_down", "terrain_height": 0.04}, {}),
             "slope": (17.0, {"terrain": "slope", "terrain_angle": SLOPE,
                              "terrain_length": 1.0}, terrain),
             "cross_slope": (12.0, {"terrain": "cross_slope", "terrain_angle": CROSS,
-                                   "terrain_length": 4.0}, terrain)}
+                                   "terrain_length": 4.0}, terrain),
+            "step_up": (10.0, {"terrain": "step_up", "terrain_height": 0.04}, terrain),
+            "obstacle": (10.0, {"terrain": "obstacle", "terrain_height": 0.03,
+                                "terrain_length": 0.1}, terrain),
+            "stairs": (12.0, {"terrain": "stairs", "terrain_height": 0.03,
+                              "terrain_length": 0.3, "terrain_steps": 3}, terrain),
+            "step_down_terrain": (10.0, {"terrain": "step_down", "terrain_height": 0.04},
+                                  terrain),
+            "flat_terrain": (8.0, {}, terrain),
+            "flat_terrain_sideways": (8.0, {}, {**terrain, "speed": 0.2,
+                                                "heading": math.pi / 2})}
     with ProcessPoolExecutor(2) as pool:
         return dict(zip(jobs, pool.map(walk, jobs.values())))
 
@@ -190,3 +217,37 @@ def test_a_10_degree_cross_slope_at_0_3_m_s(walks):
     after = a["t"] >= 2.0
     band = GaitParams().slope_deadband
     assert np.median(derived(a)["roll"][after]) == pytest.approx(CROSS - band, abs=0.02)
+
+
+def test_the_terrain_file_sets_ground_following_reflexes_and_a_higher_step():
+    assert terrain_settings() == {"ground_following": True, "terrain_reflexes": True,
+                                  "step_height": 0.045}
+
+
+@pytest.mark.parametrize("course, far", [
+    ("step_up", 0.6 + 1.5),                      # 1.5 m onto the 4 cm step
+    ("obstacle", 0.6 + 0.1 + 0.8),               # 0.8 m past the 3 cm strip
+    ("stairs", 0.6 + 3 * 0.3 + 0.8),             # three 3 cm stairs, 0.8 m past the top
+    ("step_down_terrain", 0.6 + 1.5),            # 1.5 m below the 4 cm step
+])
+def test_steps_an_obstacle_and_stairs_at_0_3_m_s_with_the_terrain_file(walks, course, far):
+    """No fall and the far side reached (the 4 cm step, 3 cm strip and stairs: issue 13)."""
+    m, a, _ = walks[course]
+    assert not m["fell"], m["fell_at"]
+    assert a["x"].max() >= far
+
+
+def test_the_toe_stub_reflex_acts_on_the_step_and_never_on_flat_ground(walks):
+    assert walks["step_up"][0]["reflexes"]["stubs"] >= 1
+    for flat in ("flat_terrain", "flat_terrain_sideways"):
+        m = walks[flat][0]
+        assert m["reflexes"]["stubs"] == 0 and m["reflexes"]["early"] == 0, flat
+
+
+@pytest.mark.parametrize("flat, speed", [("flat_terrain", 0.3),
+                                         ("flat_terrain_sideways", 0.2)])
+def test_on_flat_ground_the_terrain_file_keeps_the_commanded_speed(walks, flat, speed):
+    """Lift first holds each swing foot for a moment: forward and sideways, within 3 %."""
+    m, _, _ = walks[flat]
+    assert not m["fell"], m["fell_at"]
+    assert m["speed_mean"] == pytest.approx(speed, rel=0.03)

@@ -37,6 +37,7 @@ CONFIG_OWNERS = {
     "simulator.yaml": "hexapod_sim",
     "controller.yaml": "hexapod_vmc",
     "gait_planner.yaml": "hexapod_vmc",
+    "gait_planner_terrain.yaml": "hexapod_vmc",
     "scenarios/fig6_2_straight_steps.yaml": "hexapod_bringup",
 }
 

@@ -2,6 +2,7 @@
 
     ros2 launch hexapod_bringup hexapod.launch.py [pacing:=realtime] [use_sim_time:=false]
                                                   [namespace:=r1] [state_source:=truth]
+                                                  [terrain:=false]
 
 Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml),
 hexapod_vmc/gait_planner (share/hexapod_vmc/config/gait_planner.yaml) and
@@ -13,6 +14,10 @@ With ``state_source:=estimator`` a fourth node, hexapod_vmc/state_estimator
 (share/hexapod_vmc/config/state_estimator.yaml), publishes /odom from the simulator's /imu,
 joint states and foot switches, and the controller and planner run from it; the
 simulator's true state stays on /ground_truth/odom.
+
+With ``terrain:=true`` the gait planner also loads share/hexapod_vmc/config/
+gait_planner_terrain.yaml after its defaults: ground following, the swing reflexes and a
+4.5 cm step, for steps, obstacles, stairs and slopes (README, "Walking on terrain").
 
 With ``namespace``, every topic of the robot is under it (hexapod_common.ros.topics), so
 several robots run side by side in one ROS domain; each simulator's clock is then
@@ -37,6 +42,12 @@ def generate_launch_description() -> LaunchDescription:
     state_source = LaunchConfiguration("state_source")
     estimator = IfCondition(PythonExpression(["'", state_source, "' == 'estimator'"]))
     namespace = LaunchConfiguration("namespace")
+    planner_defaults = os.path.join(vmc_config, "gait_planner.yaml")
+    # With terrain:=true the terrain file follows the defaults and overrides them; else the
+    # defaults are read a second time (no change).
+    planner_terrain = PythonExpression([
+        "'", os.path.join(vmc_config, "gait_planner_terrain.yaml"), "' if '",
+        LaunchConfiguration("terrain"), "'.lower() == 'true' else '", planner_defaults, "'"])
     # Each simulator's clock is relative (<namespace>/clock): sim-time nodes follow it.
     clock = [("/clock", "clock")]
     sim_time = {"use_sim_time": ParameterValue(LaunchConfiguration("use_sim_time"),
@@ -50,6 +61,10 @@ def generate_launch_description() -> LaunchDescription:
                               description="the body state the controller and planner run "
                                           "from: truth (the simulator's) or estimator (the "
                                           "state_estimator node's)"),
+        DeclareLaunchArgument("terrain", default_value="false",
+                              description="the gait planner loads gait_planner_terrain.yaml "
+                                          "after its defaults (steps, obstacles, stairs, "
+                                          "slopes)"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="the robot's namespace (empty: topics as in "
                                           "the contract, /joint_states ...)"),
@@ -62,7 +77,7 @@ def generate_launch_description() -> LaunchDescription:
              parameters=[os.path.join(vmc_config, "state_estimator.yaml"), sim_time]),
         Node(package="hexapod_vmc", executable="gait_planner", name="gait_planner",
              output="screen", namespace=namespace, remappings=clock,
-             parameters=[os.path.join(vmc_config, "gait_planner.yaml"), sim_time]),
+             parameters=[planner_defaults, planner_terrain, sim_time]),
         Node(package="hexapod_vmc", executable="controller", name="controller",
              output="screen", namespace=namespace, remappings=clock,
              parameters=[os.path.join(vmc_config, "controller.yaml"), sim_time]),

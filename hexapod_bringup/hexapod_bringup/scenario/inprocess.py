@@ -56,7 +56,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     (HexapodSim.log_touchdowns; a cost per physics step) into arrays["touchdowns"].
 
     With ``frames`` (a list), the robot's qpos is appended at ``fps`` frames per second of
-    simulated time, for render_video; ``sim_out`` receives the simulator (its model).
+    simulated time, for render_video; ``sim_out`` receives the simulator (its model) and then
+    the gait planner (e.g. its ``reflexes`` counters).
     ``on_state`` is called with every tick's simulator state before the control tick (an
     observer, e.g. a state estimator run beside the loop; the loop uses the true state).
     With ``estimate`` (called with every tick's state, after ``on_state``; e.g.
@@ -104,7 +105,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     rec = Recorder()
     frame_every = max(1, int(round(1.0 / (fps * period))))
     if sim_out is not None:
-        sim_out.append(sim)
+        sim_out.extend((sim, planner))
     if touchdowns:
         sim.log_touchdowns()
     previous_plan = None

@@ -60,6 +60,7 @@ from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
 from .support_plane import SupportPlane, dead_band
 from .swing_controller import careful_landing
+from .swing_reflexes import SwingReflexes
 
 
 def envelope_speed_limit(p: GaitParams, heading: float, turn_rate: float) -> float:
@@ -184,7 +185,55 @@ class GaitParams:
                                         "angle along each axis")
     foot_radius: float = param(0.005, "m", 0.0, 0.05,
                                doc="the feet's centres are this far above the ground")
-
+    terrain_reflexes: bool = param(False, "-",
+                                   doc="swing reflexes for terrain (core/swing_reflexes.py, "
+                                       "not in the thesis): lift first, toe stub, early and "
+                                       "late touchdown; false: the thesis' swing")
+    lift_clearance: float = param(0.3, "-", 0.0, 2.0,
+                                  doc="terrain_reflexes: a lifting foot is held over the "
+                                      "point it left until it has risen this fraction of "
+                                      "the step height")
+    lift_hold_time: float = param(0.12, "s", 0.0, 1.0,
+                                  doc="terrain_reflexes: a lifting foot is held for at "
+                                      "most this long into Swing")
+    stub_error: float = param(0.04, "m", 0.001, 0.5,
+                              doc="terrain_reflexes: a swing foot this far behind its path "
+                                  "point, moving toward it slower than stub_speed for "
+                                  "stub_delay, is stubbed")
+    stub_speed: float = param(0.1, "m/s", -10.0, 10.0,
+                              doc="terrain_reflexes: toe-stub speed threshold, the swing "
+                                  "foot's speed over the ground toward its path point")
+    stub_delay: float = param(0.02, "s", 0.0, 1.0,
+                              doc="terrain_reflexes: how long a foot must look stuck to be "
+                                  "stubbed (a free foot catches up with its path sooner)")
+    stub_retract: float = param(0.02, "m", 0.0, 0.2,
+                                doc="terrain_reflexes: a stubbed foot's target steps back "
+                                    "this far from it, away from its path point")
+    stub_lift: float = param(0.04, "m", 0.0, 0.2,
+                             doc="terrain_reflexes: a stubbed foot's target rises this far "
+                                 "above it, for the rest of the swing")
+    stub_time: float = param(0.08, "s", 0.0, 1.0,
+                             doc="terrain_reflexes: how long a stubbed foot retracts before "
+                                 "its path goes on from it")
+    max_swing_rise: float = param(0.08, "m", 0.0, 0.2,
+                                  doc="terrain_reflexes: a stub raises a swing target at "
+                                      "most this far above the foot's nominal place")
+    search_margin: float = param(0.005, "m", 0.0, 0.1,
+                                 doc="terrain_reflexes: a foot in the air this close to its "
+                                     "Down target reaches on downward (late touchdown)")
+    search_speed: float = param(0.2, "m/s", 0.0, 5.0,
+                                doc="terrain_reflexes: speed of the downward search")
+    search_depth: float = param(0.04, "m", 0.0, 0.2,
+                                doc="terrain_reflexes: the search goes at most this far "
+                                    "below the thesis' Down target")
+    capture_gain: float = param(0.0, "-", 0.0, 5.0,
+                                doc="push recovery (not in the thesis): the swing feet's "
+                                    "touchdown places move by this times the capture "
+                                    "point's offset, the body's velocity error over the "
+                                    "ground times sqrt(body_height / g); 0: off")
+    capture_max: float = param(0.05, "m", 0.0, 0.2,
+                               doc="the capture step moves a touchdown place at most this "
+                                   "far")
 
 @dataclass(frozen=True)
 class TrackingParams:
@@ -394,6 +443,8 @@ class GaitPlanner:
         self.support_plane = SupportPlane(p.ground_filter_time, p.foot_radius,
                                           p.max_ground_slope, p.slope_deadband)
         self._target_prev: tuple | None = None  # (time, x, y) of the last target seen
+        self.reflexes = SwingReflexes(p, self.p_nom)
+        self._swing_phase = 0.0                 # elapsed fraction of the predicted swing
         self._target_vel = np.zeros(2)          # its estimated velocity in {W} [m/s]
 
     def set_params(self, params: GaitParams) -> None:
@@ -406,6 +457,7 @@ class GaitPlanner:
         sp.filter_time, sp.foot_radius = params.ground_filter_time, params.foot_radius
         sp.max_gradient = math.tan(params.max_ground_slope)
         sp.deadband = params.slope_deadband
+        self.reflexes.params = params
 
     def limit_command(self, speed: float, heading: float, turn_rate: float
                       ) -> tuple[float, float, float]:
@@ -518,9 +570,36 @@ class GaitPlanner:
         p_des[idx, :2] = share * self.path_B[idx, :2] + (1.0 - share) * p_des[idx, :2]
         # Over the last 40 % of the predicted swing the path comes down to landing_height.
         phase = elapsed / max(elapsed + max(remaining, 0.0), 1e-9)
+        self._swing_phase = phase
         low = 1.0 - care * (1.0 - p.landing_height)
         frac = 1.0 if phase < 0.6 else 1.0 - (1.0 - low) * min(1.0, (phase - 0.6) / 0.4)
         p_des[idx, 2] = self.p_nom[idx, 2] + step_height * frac
+
+    def _capture_step(self, idx, p_des, meas: Measurement) -> None:
+        """Move the swing feet's touchdown places toward the capture point (capture_gain).
+
+        The body's velocity over the ground in the heading frame less the desired one,
+        times sqrt(body_height / g) (the capture point's offset from the body of a linear
+        inverted pendulum), times capture_gain, at most capture_max long, is added to the
+        swing targets' x, y: after a push the feet land where they stop the body.
+        """
+        p = self.params
+        R = meas.R_WB
+        v = meas.v_B
+        vx = R[0, 0] * v[0] + R[0, 1] * v[1] + R[0, 2] * v[2]
+        vy = R[1, 0] * v[0] + R[1, 1] * v[1] + R[1, 2] * v[2]
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        c, s = math.cos(yaw), math.sin(yaw)
+        ex = c * vx + s * vy - float(self.v_xy[0])
+        ey = -s * vx + c * vy - float(self.v_xy[1])
+        k = p.capture_gain * math.sqrt(p.body_height / 9.81)
+        ox, oy = k * ex, k * ey
+        n = math.hypot(ox, oy)
+        if n > p.capture_max:
+            ox, oy = ox * p.capture_max / n, oy * p.capture_max / n
+        for leg in idx:
+            p_des[leg, 0] += ox
+            p_des[leg, 1] += oy
 
     def update(self, meas: Measurement) -> GaitPlan:
         """One planning tick."""
@@ -529,7 +608,16 @@ class GaitPlanner:
         if self.tracking.enabled:
             self.track(meas)
         self._ramp(t)
-        feet_B = self.kin.foot_positions(meas.q)
+        reflexes = self.reflexes if p.terrain_reflexes else None
+        if reflexes is None:
+            feet_B = self.kin.foot_positions(meas.q)
+        else:
+            feet_B, jac = self.kin.foot_positions_and_swing_jacobians(meas.q)
+            # The feet's velocities over the ground in {B}: relative to the body, plus the
+            # body's twist carrying them.
+            feet_vel_W_B = np.einsum("mij,mj->mi", jac, np.asarray(meas.qd, dtype=float))
+            feet_vel_W_B += np.asarray(meas.v_B, dtype=float) + np.cross(
+                np.asarray(meas.w_B, dtype=float), feet_B)
         # Expected backward motion of each stance foot relative to the body, and the lags.
         foot_vel, dirs = np.zeros((6, 2)), np.zeros((6, 2))
         lag_ab, pods = np.empty(2), np.empty((2, 3))
@@ -551,13 +639,24 @@ class GaitPlanner:
             margin = support_margin_kernel(feet_B, self.tripods["A" if swing == "B" else "B"])
         else:
             feet_down, feet_up = True, False
-        inputs = TransitionInputs(t, lags["A"], lags["B"], lift,
-                                  down if moving else -math.inf, feet_down, feet_up, moving,
-                                  margin, p.min_support_margin)
+        down_threshold = down if moving else -math.inf
+        if (reflexes is not None and state.phase == "swing"
+                and reflexes.early_touchdown(self.tripods[swing], meas.contact,
+                                             self._swing_phase)):
+            down_threshold = -math.inf          # early touchdown ends the swing
+        elif (reflexes is not None and state.phase == "swing"
+                and reflexes.holding(self.tripods[swing])):
+            down_threshold = math.inf           # a lifting or stubbed foot is not down yet
+        inputs = TransitionInputs(t, lags["A"], lags["B"], lift, down_threshold, feet_down,
+                                  feet_up, moving, margin, p.min_support_margin)
         previous = state
         state = self.machine.update(inputs)
         if state != previous and state.phase == "lift":
             self.liftoff_B = feet_B.copy()
+            if reflexes is not None:
+                reflexes.lift(self.tripods[state.swing_tripod], feet_B)
+        if state != previous:
+            self._swing_phase = 0.0
         dt = 0.0 if self.plan_time is None else t - self.plan_time
         self.plan_time = t
         body_speed = float(np.hypot(*self.v_xy))
@@ -578,9 +677,13 @@ class GaitPlanner:
             idx = self.tripods[swing]
             support = "A" if swing == "B" else "B"
             stance[idx] = False
+            if reflexes is not None and state.phase != "down":
+                reflexes.carry(idx, foot_vel, dt)
             if state.phase == "lift":
                 p_des[idx, :2] = self.liftoff_B[idx, :2]
                 p_des[idx, 2] = self.p_nom[idx, 2] + step_height
+                if reflexes is not None:
+                    p_des[idx, :2] = reflexes.anchor_xy[idx]
             elif state.phase == "swing":
                 # Mirror the supporting tripod: as far ahead as it will be behind at
                 # touchdown (its lag now plus the lead).
@@ -589,9 +692,15 @@ class GaitPlanner:
                 if p.swing_path:
                     self._swing_path(idx, p_des, dirs, foot_vel, lags[support], down, lead,
                                      mean_speed, care, step_height, t, dt, state != previous)
+                if p.capture_gain > 0:
+                    self._capture_step(idx, p_des, meas)
                 self.down_B = p_des.copy()
                 if p.swing_path:
                     p_des[idx, :2] += care * p.path_lead * self.path_rate[idx]
+                if reflexes is not None:
+                    reflexes.swing(idx, t, t - self.machine.entered, p_des, self.down_B, feet_B,
+                                   feet_vel_W_B, foot_vel, step_height, self.path_B,
+                                   self.path_rate, self.path_accel)
             else:
                 # Down: the target moves with the ground (backward relative to the body)
                 # and the feet's dampers act on their velocity over it (landing), so the
@@ -607,6 +716,8 @@ class GaitPlanner:
                     # landing_speed / care.
                     descent = p.landing_speed / care * (t - self.machine.entered)
                     p_des[idx, 2] = np.maximum(p_des[idx, 2], self.down_B[idx, 2] - descent)
+                if reflexes is not None:
+                    reflexes.down(idx, t, p_des, feet_B, meas.contact)
                 landing[idx] = True
                 # A foot that is down is handed to the stance distribution at once: its
                 # tripod has no load share until double support, so it carries nothing

@@ -230,8 +230,14 @@ class GaitPlannerNode(Node):
 
     # State ------------------------------------------------------------------------------
     def needs_odometry(self) -> bool:
-        """Ground following (the support plane) and tracking plan from the body pose."""
-        return self.planner.params.ground_following or self.planner.tracking.enabled
+        """Whether a state is planned only with the /odom of its stamp.
+
+        Ground following (the support plane) and tracking plan from the body pose, and the
+        swing reflexes and the capture step from the body's twist.
+        """
+        p = self.planner.params
+        return (p.ground_following or p.terrain_reflexes or p.capture_gain > 0
+                or self.planner.tracking.enabled)
 
     def subscribe_inputs(self) -> None:
         """Subscribe /odom and /hexapod/target once the parameters need them."""
