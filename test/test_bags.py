@@ -81,13 +81,21 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
     """))
     bag = tmp_path / "run" / "bag"
     metrics, arrays = run_ros(load_scenario(path), tmp_path / "run", bag=bag)
-    # Recording does not disturb the lockstep run: it equals the in-process one.
+    # Recording does not disturb the lockstep run: it equals the in-process one, the walk
+    # states and commands exactly and the body's path to 1e-12 m. (Bit for bit it is not
+    # always: on a fresh clone, whose nodes compile their kernels on the first run, y
+    # differed in its last bits, at most 1.2e-18 m when read back from such a run's bag;
+    # with the kernels cached it was equal.
+    # A recording that disturbed the loop, a late or lost tick, moves the body by far more.)
     from hexapod_bringup.scenario.inprocess import run_inprocess
 
     _, inproc = run_inprocess(load_scenario(path))
     assert metrics["late_commands"] == 0
-    for key in ("x", "y", "z", "cmd_speed", "walk_state"):
+    for key in ("cmd_speed", "walk_state"):
         assert np.array_equal(arrays[key], inproc[key]), key
+    for key in ("x", "y", "z"):
+        assert arrays[key].shape == inproc[key].shape, key
+        assert np.max(np.abs(arrays[key] - inproc[key])) <= 1e-12, key
     msgs = mcap_messages(bag)
     types = {topic: schema for topic, schema, _ in msgs}
     assert types["/odom"] == "nav_msgs/msg/Odometry"

@@ -146,11 +146,16 @@ def test_a_planner_that_fell_behind_plans_the_newest_states(planner_node):
     assert node.last_ns == 14_000_000
 
 
-def test_the_swing_reflexes_alone_also_wait_for_odometry(ros_node, request):
-    """The reflexes need the body's twist of the state's stamp (/odom) for ground speeds."""
+@pytest.mark.parametrize("name, value", [("ground_following", True),
+                                         ("terrain_reflexes", True), ("capture_gain", 1.0)])
+def test_a_state_is_planned_once_its_odometry_is_in(ros_node, request, name, value):
+    """The support plane needs the body pose of the state's own stamp (/odom).
+
+    The swing reflexes and the capture step need its twist.
+    """
     from rclpy.parameter import Parameter
 
-    node = GaitPlannerNode(parameter_overrides=[Parameter("terrain_reflexes", value=True)])
+    node = GaitPlannerNode(parameter_overrides=[Parameter(name, value=value)])
     request.addfinalizer(node.destroy_node)
     assert node.odom_sub is not None
     node.pending.put(2_000_000, state(2e-3))
@@ -159,25 +164,12 @@ def test_the_swing_reflexes_alone_also_wait_for_odometry(ros_node, request):
     assert node.last_ns == -1                         # waiting for /odom
     node.take("odometry", 2_000_000, odom(2e-3))
     assert node.last_ns == 2_000_000
-
-
-def test_ground_following_plans_a_state_once_its_odometry_is_in(ros_node, request):
-    """The support plane needs the body pose of the state's own stamp (/odom)."""
-    from rclpy.parameter import Parameter
-
-    node = GaitPlannerNode(parameter_overrides=[Parameter("ground_following", value=True)])
-    request.addfinalizer(node.destroy_node)
-    assert node.odom_sub is not None
-    node.pending.put(2_000_000, state(2e-3))
-    node.contacts.put(2_000_000, [True] * 6)
-    node._retry_pending()
-    assert node.last_ns == -1                         # waiting for /odom
-    node.take("odometry", 2_000_000, odom(2e-3))
-    assert node.last_ns == 2_000_000
-    # The nominal stance 0.15 m below a body at z = 0.15: the feet's centres at z = 0, the
-    # ground a foot radius below; the plan holds body_height above that ground.
-    p = node.planner.params
-    assert node.last_msg.body_height == pytest.approx(p.body_height - p.foot_radius, abs=1e-9)
+    if name == "ground_following":
+        # The nominal stance 0.15 m below a body at z = 0.15: the feet's centres at z = 0,
+        # the ground a foot radius below; the plan holds body_height above that ground.
+        p = node.planner.params
+        assert node.last_msg.body_height == pytest.approx(p.body_height - p.foot_radius,
+                                                          abs=1e-9)
 
 
 def test_without_ground_following_the_planner_needs_no_odometry(planner_node):
