@@ -58,6 +58,7 @@ from hexapod_common.robot_config import RobotConfig
 
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
+from .state_estimator import GRAVITY
 from .support_plane import SupportPlane, dead_band
 from .swing_controller import careful_landing
 from .swing_reflexes import SwingReflexes
@@ -592,7 +593,7 @@ class GaitPlanner:
         c, s = math.cos(yaw), math.sin(yaw)
         ex = c * vx + s * vy - float(self.v_xy[0])
         ey = -s * vx + c * vy - float(self.v_xy[1])
-        k = p.capture_gain * math.sqrt(p.body_height / 9.81)
+        k = p.capture_gain * math.sqrt(p.body_height / GRAVITY)
         ox, oy = k * ex, k * ey
         n = math.hypot(ox, oy)
         if n > p.capture_max:
