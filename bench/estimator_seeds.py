@@ -14,6 +14,9 @@ attitude RMS error in the loop (scenario.estimation).
 for the rest (R: attitude, T: roll and pitch only, Y: heading only, v: velocity, w:
 angular rate, h: height, p: position), to find which estimate makes a walk fall.
 ``--planner KEY=VALUE`` overrides gait planner parameters (e.g. max_step=0.08).
+``--sensors FILE`` gives the walks a simulator parameter file's sensors (e.g.
+config/simulator_sensors.yaml: encoders, foot switches, the IMU's timing), the seed
+applied to the IMU, the encoders and the foot switches alike.
 """
 
 from __future__ import annotations
@@ -56,19 +59,26 @@ def substituted(inner, fields: str):
 
 
 def walk(job) -> tuple:
-    name, seed, fields, planner = job
+    name, seed, fields, planner, sensors = job
     from hexapod_bringup.scenario.estimation import EstimatorBeside
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.spec import load_scenario
-    from hexapod_sim.sensors import Imu, ImuParams
+    from hexapod_sim.sensors import RobotSensors, sensor_params
 
     sc = load_scenario(SCENARIOS / f"{name}.yaml")
     if planner:
         sc = dataclasses.replace(sc, planner=dataclasses.replace(sc.planner, **planner))
+    imu, encoders, switches = sensor_params(sensors, (sc.imu, sc.encoders, sc.foot_switches))
+    if seed is not None:
+        imu, encoders, switches = (dataclasses.replace(p, seed=seed)
+                                   for p in (imu, encoders, switches))
+    sc = dataclasses.replace(sc, imu=imu, encoders=encoders, foot_switches=switches)
     if seed is None:
         metrics, _ = run_inprocess(sc)
         return job, metrics, None
-    beside = EstimatorBeside(imu=Imu(ImuParams(seed=seed)))
+    # The loop's joint readings and switches are these sensors' too (run_inprocess).
+    beside = EstimatorBeside(sensors=RobotSensors(sc.simulator.control_period, imu, encoders,
+                                                  switches))
     metrics, _ = run_inprocess(sc, estimate=substituted(beside, fields) if fields else beside)
     return job, metrics, beside.figures(sc.settle_time)
 
@@ -82,20 +92,30 @@ def main() -> int:
                              "default: all)")
     parser.add_argument("--planner", action="append", default=[],
                         help="gait planner parameter KEY=VALUE (repeatable)")
+    parser.add_argument("--sensors", type=Path, default=None,
+                        help="a simulator parameter file whose imu.*, encoders.* and "
+                             "foot_switches.* the walks take")
     args = parser.parse_args()
+    sensors = {}
+    if args.sensors is not None:
+        import yaml
+
+        for node in yaml.safe_load(args.sensors.read_text()).values():
+            sensors.update(node.get("ros__parameters", {}))
     planner = {}
     for item in args.planner:
         key, _, value = item.partition("=")
         planner[key] = float(value)
     seeds = [None] + [int(s) for s in args.seeds.split(",") if s]
-    jobs = [(name, seed, args.substitute, planner) for name in args.scenarios
+    jobs = [(name, seed, args.substitute, planner, sensors) for name in args.scenarios
             for seed in seeds]
     print(f"{len(jobs)} runs on {os.cpu_count()} cores; planner overrides {planner or 'none'};"
-          f" estimate fields used: {args.substitute or 'all'}")
+          f" estimate fields used: {args.substitute or 'all'}; sensors "
+          f"{args.sensors or 'exact joints and switches'}")
     print(f"{'scenario':<18} {'source':<10} {'fell at [s]':>11} {'speed [m/s]':>11} "
           f"{'vel RMS [m/s]':>13} {'att RMS [rad]':>13}")
     with ProcessPoolExecutor() as pool:
-        for (name, seed, _, _), m, f in pool.map(walk, jobs):
+        for (name, seed, *_), m, f in pool.map(walk, jobs):
             fell = f"{m['fell_at']:.2f}" if m["fell"] else "-"
             source = "truth" if seed is None else f"seed {seed}"
             vel = f"{f['velocity_rms']:.4f}" if f else "-"

@@ -64,4 +64,24 @@
     imu.accel_noise: 0.06      # white noise on each accelerometer axis [m/s^2, range [0, 10]]
     imu.accel_bias: 0.05       # constant accelerometer bias, drawn once [m/s^2, range [0, 10]]
     imu.seed: 0                # seed of the noise and the biases
+    imu.rate_hz: 0.0           # sample rate [Hz]; divides the control rate; 0 = every control tick
+    imu.latency: 0.0           # age of the reading when available [s]; whole control periods
+    imu.gyro_resolution: 0.0   # gyro quantisation step, one LSB [rad/s, range [0, 1]]; 0 = none
+    imu.accel_resolution: 0.0  # accelerometer quantisation step [m/s^2, range [0, 10]]; 0 = none
+    # --- /joint_states from joint encoders (hexapod_sim.sensors.EncoderParams) ---
+    encoders.enabled: false    # report the encoders' readings; false = the exact joint state
+    encoders.counts_per_rev: 4096          # encoder resolution [counts/rev]; 0 = the exact angle
+    encoders.velocity_time_constant: 0.004 # rates: differences between readings, low-passed [s]
+    encoders.noise: 0.0        # white noise on each angle before quantisation [rad, range [0, 1]]
+    encoders.bias: 0.0         # constant zero offset of each joint, drawn once [rad, range [0, 1]]
+    encoders.seed: 0           # seed of the noise and the offsets
+    encoders.rate_hz: 0.0      # sample rate [Hz]; divides the control rate; 0 = every control tick
+    encoders.latency: 0.0      # age of the reading when available [s]; whole control periods
+    encoders.effort_resolution: 0.0        # quantisation step of the reported torques [N*m]; 0 = none
+    # --- /hexapod/foot_contacts in_contact from foot switches (FootSwitchParams) ---
+    foot_switches.enabled: false           # report the switches' model; false = the contact as is
+    foot_switches.error_probability: 0.0   # chance a switch's reading is wrong, per sample [-, [0, 1]]
+    foot_switches.seed: 0      # seed of the wrong readings
+    foot_switches.rate_hz: 0.0 # sample rate [Hz]; divides the control rate; 0 = every control tick
+    foot_switches.latency: 0.0 # age of the reading when available (debounce, bus) [s]; whole control periods
     sched_priority: 50  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling; where not permitted (needs CAP_SYS_NICE) the node warns and runs normally

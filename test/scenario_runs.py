@@ -16,7 +16,10 @@ same with them).
 ``run(name, "estimator")`` is the same scenario with the planner and controller driven
 from that estimator (the noisy IMU, seed 0) instead of the simulator's true body state,
 as a physical robot would be (run_inprocess's ``estimate``); its estimation figures are
-of the estimator in the loop.
+of the estimator in the loop. ``run(name, "robot_sensors")`` is the scenario with
+config/simulator_sensors.yaml's sensors (encoders, foot switches and the IMU's timing and
+resolution: its ``sensors`` section), from the truth; ``"robot_sensors_estimator"`` the
+same from the estimator fed by them (options.estimator).
 """
 
 from __future__ import annotations
@@ -29,7 +32,24 @@ import numpy as np
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
 
-SOURCES = ("truth", "estimator")    # where the loop's body state comes from
+# Where the loop's body state comes from (and, robot_sensors*, which sensors it has).
+SOURCES = ("truth", "estimator", "robot_sensors", "robot_sensors_estimator")
+SENSOR_FILE = SCENARIOS.parent / "simulator_sensors.yaml"
+
+
+def with_robot_sensors(sc, estimator: bool):
+    """Scenario ``sc`` with config/simulator_sensors.yaml as its sensors section."""
+    import dataclasses
+
+    import yaml
+
+    from hexapod_sim.sensors import sensor_params
+
+    params = yaml.safe_load(SENSOR_FILE.read_text())["/**/simulator"]["ros__parameters"]
+    imu, encoders, switches = sensor_params(params, (sc.imu, sc.encoders, sc.foot_switches))
+    return dataclasses.replace(sc, estimator=estimator, imu=imu, encoders=encoders,
+                               foot_switches=switches)
+
 
 _needed: set[tuple[str, str]] = set()
 _runs: dict[tuple[str, str], dict] = {}
@@ -71,8 +91,11 @@ def observe(key: tuple[str, str]) -> dict:
     ideal = EstimatorBeside()
     try:
         sc = load_scenario(SCENARIOS / f"{name}.yaml")
-        if source == "truth":
-            # run_inprocess scores the noisy one beside the loop (metrics["estimation"]).
+        if source.startswith("robot_sensors"):
+            sc = with_robot_sensors(sc, source.endswith("estimator"))
+        if source != "estimator":
+            # run_inprocess scores the noisy one beside the loop (metrics["estimation"]), or
+            # drives the loop from it (robot_sensors_estimator).
             metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=ideal)
             noisy = metrics["estimation"]
         else:                   # the noisy estimator in the loop, the ideal one beside it

@@ -103,17 +103,38 @@ def test_bad_robot_file_is_refused_naming_file_and_key(tmp_path, text, message):
 
 
 def test_simulator_yaml_mirrors_declared_defaults():
-    from hexapod_sim.sensors import ImuParams
+    from hexapod_sim.sensors import EncoderParams, FootSwitchParams, ImuParams
     from hexapod_sim.simulator import SimConfig
     from hexapod_sim.simulator_node import SimNodeConfig
 
     params = yaml.safe_load((CONFIG / "simulator.yaml").read_text())
     params = params["/**/simulator"]["ros__parameters"]
     declared = {}
-    for cls, prefix in ((SimConfig, ""), (SimNodeConfig, ""), (ImuParams, "imu.")):
+    for cls, prefix in ((SimConfig, ""), (SimNodeConfig, ""), (ImuParams, "imu."),
+                        (EncoderParams, "encoders."), (FootSwitchParams, "foot_switches.")):
         for f in dataclasses.fields(cls):
             value = f.default
             declared[prefix + f.name] = list(value) if isinstance(value, tuple) else value
     extra = {"robot_config": "", "model_path": "",
              "sched_priority": 50}
     assert params == {**declared, **extra}
+
+
+def test_simulator_sensors_yaml_sets_only_declared_sensor_parameters():
+    """config/simulator_sensors.yaml: declared sensor names, valid values, models enabled."""
+    from hexapod_sim.sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors
+    from hexapod_sim.simulator import SimConfig
+
+    params = yaml.safe_load((CONFIG / "simulator_sensors.yaml").read_text())
+    params = params["/**/simulator"]["ros__parameters"]
+    classes = {"imu": ImuParams, "encoders": EncoderParams, "foot_switches": FootSwitchParams}
+    groups = {k: {} for k in classes}
+    for name, value in params.items():
+        prefix, _, field = name.partition(".")
+        assert prefix in classes and field in {f.name for f in dataclasses.fields(
+            classes[prefix])}, name
+        groups[prefix][field] = value
+    built = {k: classes[k](**v) for k, v in groups.items()}     # the declared checks
+    RobotSensors(SimConfig().control_period, built["imu"], built["encoders"],
+                 built["foot_switches"])                       # rates and latencies
+    assert built["encoders"].enabled and built["foot_switches"].enabled

@@ -54,14 +54,19 @@ def test_installed_launch_description_names_the_three_nodes():
     # fresh description per value.)
     from launch_ros.utilities import evaluate_parameters
 
-    files = []
-    for value in ("false", "true"):
+    def parameter_files(executable: str, **arguments) -> list[str]:
         context = LaunchContext()
-        context.launch_configurations.update(terrain=value, use_sim_time="false")
-        planner = [e for e in PythonLaunchDescriptionSource(str(installed))
-                   .get_launch_description(LaunchContext()).entities
-                   if isinstance(e, Node) and e.node_executable == "gait_planner"][0]
-        files.append([Path(p).name for p in evaluate_parameters(
-            context, planner._Node__parameters) if not isinstance(p, dict)])
-    assert files == [["gait_planner.yaml", "gait_planner.yaml"],
-                     ["gait_planner.yaml", "gait_planner_terrain.yaml"]]
+        context.launch_configurations.update(use_sim_time="false", pacing="realtime",
+                                             state_source="truth", **arguments)
+        node = [e for e in PythonLaunchDescriptionSource(str(installed))
+                .get_launch_description(LaunchContext()).entities
+                if isinstance(e, Node) and e.node_executable == executable][0]
+        return [Path(p).name for p in evaluate_parameters(
+            context, node._Node__parameters) if not isinstance(p, dict)]
+
+    assert [parameter_files("gait_planner", terrain=v) for v in ("false", "true")] == [
+        ["gait_planner.yaml", "gait_planner.yaml"],
+        ["gait_planner.yaml", "gait_planner_terrain.yaml"]]
+    # sensors:=true adds simulator_sensors.yaml after the simulator's defaults.
+    assert [parameter_files("simulator", sensors=v) for v in ("false", "true")] == [
+        ["simulator.yaml", "simulator.yaml"], ["simulator.yaml", "simulator_sensors.yaml"]]

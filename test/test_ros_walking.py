@@ -300,6 +300,10 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
     ("controller", {"robot_config": "/nonexistent/robot.yaml"}, "robot.yaml: cannot read"),
     ("controller", {"sched_priority": 150}, "parameter 'sched_priority'"),
     ("simulator", {"sched_priority": 150}, "parameter 'sched_priority'"),
+    ("simulator", {"imu.latency": 0.003},
+     "parameter 'imu.latency' = 0.003 s must be a whole number of control periods"),
+    ("simulator", {"encoders.rate_hz": 300.0},
+     "parameter 'encoders.rate_hz' = 300.0 Hz must divide the control rate 500 Hz"),
     ("gait_planner", {"sched_priority": -1}, "parameter 'sched_priority'"),
 ])
 def test_bad_parameter_stops_start_up_with_its_name(tmp_path, node, params, message):

@@ -69,6 +69,7 @@ class ReferenceEstimator:
         self.started = False        # the first stance tick takes the kinematic velocity
         self.body_accel_B = np.zeros(3)  # the body's acceleration in {B} (dv_B/dt + w_B x v_B)
         self.gyro_B: np.ndarray | None = None   # the last gyro reading
+        self.f_B: np.ndarray | None = None      # the last accelerometer reading
 
     def update(self, time: float, q, qd, contact, gyro_B, accel_B) -> Estimate:
         """Advance the estimate to ``time`` with one tick's sensor readings (module docstring)."""
@@ -84,12 +85,14 @@ class ReferenceEstimator:
         self.time = float(time)
         up_B = self.R_WB.T[:, 2]                    # world z seen in {B}
         # Attitude: gyro, with roll and pitch pulled toward the measured gravity direction:
-        # the specific force less the body's own acceleration (from the last two velocity
-        # estimates), which leaves g along world up.
+        # the specific force less the body's own acceleration over the same tick (the last
+        # two velocity estimates, the tick before this one: so the last reading), which
+        # leaves g along world up.
         # Over the tick the body turned at about the mean of the last two gyro readings.
         w = 0.5 * (w_B + self.gyro_B) if self.gyro_B is not None else w_B.copy()
         self.gyro_B = w_B.copy()
-        g_B = f_B - self.body_accel_B
+        g_B = (self.f_B if self.f_B is not None else f_B) - self.body_accel_B
+        self.f_B = f_B.copy()
         g_norm = math.sqrt(float(g_B @ g_B))
         if p.attitude_gain > 0.0 and g_norm > 1e-6:
             w += p.attitude_gain * np.cross(g_B / g_norm, up_B)
@@ -216,8 +219,8 @@ def test_on_fig6_2_with_imu_noise_and_biases_the_estimate_meets_the_issue_figure
 
     These are the run's metrics["estimation"] (metrics.json): a run from the truth scores
     this estimator beside the loop (run_inprocess; the ros backend the same, from the
-    recorded sensors, test_ros_walking). Measured 0.0095 rad, 0.0062 m/s, 1.4 % (seeds
-    1-3: 0.0058-0.0117 rad; the accelerometer's bias tilts the estimate by about bias / g).
+    recorded sensors, test_ros_walking). Measured 0.0054 rad, 0.0035 m/s, 0.7 % (seeds
+    1-3: 0.0041-0.0158 rad; the accelerometer's bias tilts the estimate by about bias / g).
     """
     f = run("fig6_2_straight_steps")["estimation_noisy"]
     assert f["attitude_rms"] <= 0.01, f
@@ -246,14 +249,15 @@ def test_the_imu_noise_is_seeded_and_of_the_declared_size():
 
 @pytest.mark.parametrize("name", THESIS_WALKS)
 def test_in_every_thesis_walk_the_estimate_stays_near_the_truth(name):
-    """Every thesis walk: attitude RMS <= 0.03 rad, velocity RMS <= 0.06 m/s, height 5 mm.
+    """Every thesis walk: attitude RMS <= 0.015 rad, velocity RMS <= 0.04 m/s, height 5 mm.
 
-    (Measured: at most 0.0071 rad and 0.0089 m/s up to 0.5 m/s; 0.020 rad and 0.039 m/s at
-    top speed, 0.8 m/s.)
+    (Measured: at most 0.0009 rad and 0.0088 m/s up to 0.5 m/s; 0.012 rad and 0.028 m/s at
+    top speed, 0.8 m/s. Before the accelerometer was aligned with the body acceleration of
+    its own tick: 0.0071 rad and 0.0089 m/s; 0.020 rad and 0.039 m/s; bounds 0.03, 0.06.)
     """
     f = run(name)["estimation"]
-    assert f["attitude_rms"] <= 0.03, f
-    assert f["velocity_rms"] <= 0.06, f
+    assert f["attitude_rms"] <= 0.015, f
+    assert f["velocity_rms"] <= 0.04, f
     assert f["height_rms"] <= 0.005, f
 
 
@@ -276,16 +280,17 @@ def test_with_the_estimator_in_the_loop_fig6_2_meets_the_issue_figures():
 
 @pytest.mark.parametrize("name", THESIS_WALKS + ["tracking_circle_pendulum"])
 def test_with_the_estimator_in_the_loop_every_thesis_walk_estimates_well(name):
-    """Every thesis walk driven from the estimator: attitude 0.03 rad, velocity 0.08 m/s RMS.
+    """Every thesis walk driven from the estimator: attitude 0.015 rad, velocity 0.045 m/s RMS.
 
-    (The loose bounds are for top speed, 0.8 m/s: measured 0.023 rad, 0.067 m/s; every
-    other walk stays within 0.011 rad and 0.011 m/s.)
+    (Measured: top speed, 0.8 m/s, 0.0077 rad and 0.031 m/s; every other walk within 0.0095
+    rad and 0.009 m/s. Before the accelerometer alignment top speed read 0.023 rad and
+    0.067 m/s, and the bounds were 0.03 and 0.08.)
     """
     r = run(name, "estimator")
     f = r["estimation_noisy"]
     assert not r["metrics"]["fell"], r["metrics"]["fell_at"]
-    assert f["attitude_rms"] <= 0.03, f
-    assert f["velocity_rms"] <= 0.08, f
+    assert f["attitude_rms"] <= 0.015, f
+    assert f["velocity_rms"] <= 0.045, f
     assert f["height_rms"] <= 0.005, f
 
 
@@ -391,3 +396,42 @@ def test_a_walk_from_the_estimator_with_encoders_walks():
     assert m["speed_mean"] == pytest.approx(0.2, rel=0.15)
     f = est.figures(sc.settle_time)
     assert f["attitude_rms"] <= 0.01 and f["velocity_rms"] <= 0.03, f
+
+
+def _fast_walk_from_seed(job: tuple[str, int]) -> tuple[tuple[str, int], dict]:
+    from hexapod_bringup.scenario.estimation import EstimatorBeside
+
+    name, seed = job
+    sc = load_scenario(SCENARIOS / f"{name}.yaml")
+    beside = EstimatorBeside(imu=Imu(ImuParams(seed=seed)))
+    metrics, _ = run_inprocess(sc, estimate=beside)
+    return job, {"fell": metrics["fell"], "fell_at": metrics["fell_at"],
+                 "speed_mean": metrics["speed_mean"], **beside.figures(sc.settle_time)}
+
+
+@pytest.fixture(scope="module")
+def fast_walks_from_seeds():
+    """0.8 m/s on the thesis' floor and on friction 0.6, from the estimator, IMU seeds 0-3."""
+    from concurrent.futures import ProcessPoolExecutor
+    import os
+
+    jobs = [(name, seed) for name in ("top_speed", "mu06_top_speed") for seed in range(4)]
+    with ProcessPoolExecutor(min(len(jobs), os.cpu_count() or 1)) as pool:
+        return dict(pool.map(_fast_walk_from_seed, jobs))
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("name", ["top_speed", "mu06_top_speed"])
+def test_the_fast_walks_from_the_estimator_stand_on_every_imu_seed(fast_walks_from_seeds,
+                                                                   name, seed):
+    """0.8 m/s from the estimator, IMU seeds 0-3: no fall, 0.8 m/s +-5 %, a good estimate.
+
+    Before the accelerometer was aligned with the body acceleration of its own tick
+    (state_estimator's module docstring), top speed fell on seed 2 and friction 0.6 on
+    every seed (./dev bench estimator_seeds).
+    """
+    r = fast_walks_from_seeds[(name, seed)]
+    assert not r["fell"], r["fell_at"]
+    assert r["speed_mean"] == pytest.approx(0.8, rel=0.05)
+    assert r["attitude_rms"] <= 0.03, r
+    assert r["velocity_rms"] <= 0.05, r

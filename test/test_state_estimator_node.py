@@ -31,11 +31,24 @@ from hexapod_msgs.msg import FootContacts  # noqa: E402
 pytestmark = pytest.mark.ros
 
 
-def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(tmp_path):
+SMALL_ROBOT = """
+        sensors:
+          imu: {latency: 0.002, gyro_resolution: 0.00106, accel_resolution: 0.0048}
+          encoders: {enabled: true, counts_per_rev: 16384, velocity_time_constant: 0.002,
+                     latency: 0.002, effort_resolution: 0.01, bias: 0.002, noise: 0.0002}
+          foot_switches: {enabled: true, latency: 0.002, error_probability: 0.001}
+"""
+
+
+@pytest.mark.parametrize("sensors", ["", SMALL_ROBOT], ids=["exact", "small_robot"])
+def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(tmp_path, sensors):
     """3 s at 0.3 m/s from the estimator: the ROS graph's run equals the in-process one.
 
     The true trajectory to 1e-9 m, the estimation figures of metrics["estimation"] (the
     driver's, from /odom against /ground_truth/odom) to 1e-9; it walked 0.3 m/s +-10 %.
+    With a small robot's sensors (config/simulator_sensors.yaml's, with encoder noise and
+    offsets too) the simulator node publishes the models' readings (its imu.*,
+    encoders.* and foot_switches.* parameters) as the in-process loop reads them.
     """
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.ros_backend import run_ros
@@ -49,7 +62,7 @@ def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(tmp_path):
         timeline:
           - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}
         options: {estimator: true}
-    """))
+    """) + textwrap.dedent(sensors))
     sc = load_scenario(path)
     ros_m, ros_a = run_ros(sc, tmp_path / "ros")
     inp_m, inp_a = run_inprocess(sc)

@@ -35,6 +35,7 @@ CONFIG_OWNERS = {
     "robot.yaml": "hexapod_common",
     "fastdds_localhost_udp.xml": "hexapod_common",
     "simulator.yaml": "hexapod_sim",
+    "simulator_sensors.yaml": "hexapod_sim",
     "controller.yaml": "hexapod_vmc",
     "gait_planner.yaml": "hexapod_vmc",
     "gait_planner_terrain.yaml": "hexapod_vmc",

@@ -2,7 +2,7 @@
 
     ros2 launch hexapod_bringup hexapod.launch.py [pacing:=realtime] [use_sim_time:=false]
                                                   [namespace:=r1] [state_source:=truth]
-                                                  [terrain:=false]
+                                                  [terrain:=false] [sensors:=false]
 
 Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml),
 hexapod_vmc/gait_planner (share/hexapod_vmc/config/gait_planner.yaml) and
@@ -18,6 +18,11 @@ simulator's true state stays on /ground_truth/odom.
 With ``terrain:=true`` the gait planner also loads share/hexapod_vmc/config/
 gait_planner_terrain.yaml after its defaults: ground following, the swing reflexes and a
 4.5 cm step, for steps, obstacles, stairs and slopes (README, "Walking on terrain").
+
+With ``sensors:=true`` the simulator also loads share/hexapod_sim/config/
+simulator_sensors.yaml after its defaults: a small robot's joint encoders, foot switches
+and IMU timing and resolution in /joint_states, /hexapod/foot_contacts and /imu (README,
+"Sensors").
 
 With ``namespace``, every topic of the robot is under it (hexapod_common.ros.topics), so
 several robots run side by side in one ROS domain; each simulator's clock is then
@@ -48,6 +53,10 @@ def generate_launch_description() -> LaunchDescription:
     planner_terrain = PythonExpression([
         "'", os.path.join(vmc_config, "gait_planner_terrain.yaml"), "' if '",
         LaunchConfiguration("terrain"), "'.lower() == 'true' else '", planner_defaults, "'"])
+    sim_defaults = os.path.join(sim_config, "simulator.yaml")
+    sim_sensors = PythonExpression([
+        "'", os.path.join(sim_config, "simulator_sensors.yaml"), "' if '",
+        LaunchConfiguration("sensors"), "'.lower() == 'true' else '", sim_defaults, "'"])
     # Each simulator's clock is relative (<namespace>/clock): sim-time nodes follow it.
     clock = [("/clock", "clock")]
     sim_time = {"use_sim_time": ParameterValue(LaunchConfiguration("use_sim_time"),
@@ -65,12 +74,16 @@ def generate_launch_description() -> LaunchDescription:
                               description="the gait planner loads gait_planner_terrain.yaml "
                                           "after its defaults (steps, obstacles, stairs, "
                                           "slopes)"),
+        DeclareLaunchArgument("sensors", default_value="false",
+                              description="the simulator loads simulator_sensors.yaml after "
+                                          "its defaults (encoders, foot switches, IMU "
+                                          "timing of a small robot)"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="the robot's namespace (empty: topics as in "
                                           "the contract, /joint_states ...)"),
         Node(package="hexapod_sim", executable="simulator", name="simulator", output="screen",
              namespace=namespace, remappings=clock,
-             parameters=[os.path.join(sim_config, "simulator.yaml"), {"pacing": pacing},
+             parameters=[sim_defaults, sim_sensors, {"pacing": pacing},
                          {"state_source": state_source}, sim_time]),
         Node(package="hexapod_vmc", executable="state_estimator", name="state_estimator",
              output="screen", namespace=namespace, remappings=clock, condition=estimator,

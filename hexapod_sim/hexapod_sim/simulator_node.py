@@ -2,7 +2,9 @@
 
 Topic names are relative to the node's namespace (hexapod_common.ros.topics): shown here
 without one. Publishes (stamps are simulation time):
-  /joint_states            sensor_msgs/JointState       every control tick
+  /joint_states            sensor_msgs/JointState       every control tick: the exact joint
+                                                        state, or with encoders.enabled the
+                                                        encoders' (encoders.*)
   /odom                    nav_msgs/Odometry            pose in "odom", twist in "base_link"
                                                         (the true state; with
                                                         state_source "estimator" the
@@ -10,9 +12,12 @@ without one. Publishes (stamps are simulation time):
   /ground_truth/odom       nav_msgs/Odometry            the true state, for evaluation
   /imu                     sensor_msgs/Imu              angular rate and specific force in
                                                         "base_link" (hexapod_sim.sensors:
-                                                        imu.* noise and biases, seeded;
-                                                        no orientation), every tick
-  /hexapod/foot_contacts   hexapod_msgs/FootContacts    foot switches, positions, forces
+                                                        imu.* noise, biases, rate, latency
+                                                        and resolution, seeded; no
+                                                        orientation), every tick
+  /hexapod/foot_contacts   hexapod_msgs/FootContacts    foot switches (in_contact; with
+                                                        foot_switches.enabled their model's),
+                                                        the true positions and forces
   /clock                   rosgraph_msgs/Clock          every control tick (while it has
                                                         subscribers: the controller and the
                                                         planner, whose time base it is)
@@ -26,6 +31,9 @@ without one. Publishes (stamps are simulation time):
   /robot_description       std_msgs/String              the URDF (hexapod_sim.urdf, from the
                                                         compiled model; transient local)
   /diagnostics             diagnostic_msgs/DiagnosticArray  counters, once a second
+Sensor timing (hexapod_sim.sensors.RobotSensors): every message goes out every control
+tick, stamped with the tick's time; a sensor's reading changes at its rate_hz and is
+its latency old.
 Subscribes:
   /hexapod/joint_torques   hexapod_msgs/JointTorques    18 torques, joint order of config
   /hexapod/push            hexapod_msgs/BodyPush        external push on the body
@@ -99,7 +107,7 @@ from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
 
-from .sensors import Imu, ImuParams
+from .sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors
 from .simulator import HexapodSim, SimConfig
 from .urdf import LinkFrames, fixed_transforms, robot_urdf, subtree_bodies
 from .watchdog import HoldParams, StandHold
@@ -194,6 +202,10 @@ class SimulatorNode(Node):
             raise ValueError(f"parameter 'state_source' = {self.cfg.state_source!r} must be "
                              "truth or estimator")
         imu_params = declare_config(self, ImuParams, prefix="imu.", read_only=True)
+        encoder_params = declare_config(self, EncoderParams, prefix="encoders.",
+                                        read_only=True)
+        switch_params = declare_config(self, FootSwitchParams, prefix="foot_switches.",
+                                       read_only=True)
         if self.cfg.pacing not in ("lockstep", "realtime"):
             raise ValueError(f"parameter 'pacing' = {self.cfg.pacing!r} must be lockstep "
                              f"or realtime")
@@ -217,11 +229,10 @@ class SimulatorNode(Node):
                          if self.cfg.state_source == "truth" else None)
         self.pub_truth = self.create_publisher(Odometry, topics.GROUND_TRUTH_ODOM, depth)
         self.pub_imu = self.create_publisher(ImuMsg, topics.IMU, depth)
-        # The IMU reads each state once (its noise is drawn once per tick, also when a
-        # lockstep re-send publishes the state again): (tick, gyro, accel) of the last.
-        self.imu = Imu(imu_params)
-        self.imu_previous = None                # the state of the tick before
-        self.imu_last: tuple | None = None
+        # The sensors read each state once (their noise is drawn once per tick, also when a
+        # lockstep re-send publishes the state again). A bad rate or latency stops here.
+        self.sensors = RobotSensors(sim_cfg.control_period, imu_params, encoder_params,
+                                    switch_params)
         self.msg_imu = ImuMsg()
         self.msg_imu.header.frame_id = "base_link"
         self.msg_imu.orientation_covariance[0] = -1.0     # no orientation (REP 145)
@@ -501,7 +512,7 @@ class SimulatorNode(Node):
 
     def reset_callback(self, request, response):
         self.sim.reset()
-        self.imu_previous = self.imu_last = None     # no acceleration across the reset
+        self.sensors.reset()        # no acceleration across the reset, no older samples
         self.latest_cmd = None
         self.pushes.clear()             # scheduled in the run that ended
         self.publish_state()
@@ -584,14 +595,12 @@ class SimulatorNode(Node):
         ns_to_stamp(ns, js.header.stamp)
         stamp = js.header.stamp
         tick = s.tick
-        if self.imu_last is None or self.imu_last[0] != tick:
-            self.imu_last = (tick, *self.imu.read(self.imu_previous, s))
-            self.imu_previous = s
+        r = self.sensors.read(s)
         im = self.msg_imu
         im.header.stamp = stamp
         w, f = im.angular_velocity, im.linear_acceleration
-        w.x, w.y, w.z = self.imu_last[1].tolist()
-        f.x, f.y, f.z = self.imu_last[2].tolist()
+        w.x, w.y, w.z = r.gyro.tolist()
+        f.x, f.y, f.z = r.accel.tolist()
         self.pub_imu.publish(im)
         if tick % self.odom_div == 0:
             od = self.msg_odom
@@ -613,14 +622,14 @@ class SimulatorNode(Node):
             pt.header.frame_id = "odom"
             pt.point.x, pt.point.y, pt.point.z = s.p_W_target.tolist()
             self.pub_target.publish(pt)
-        js.position = s.q.tolist()
-        js.velocity = s.qd.tolist()
-        js.effort = s.tau.tolist()
+        js.position = r.q.tolist()
+        js.velocity = r.qd.tolist()
+        js.effort = r.tau.tolist()
         self.pub_joints.publish(js)
         if tick % self.contacts_div == 0:
             fc = self.msg_contacts
             fc.header.stamp = stamp
-            fc.in_contact = s.contact.tolist()
+            fc.in_contact = r.contact.tolist()
             for point, (x, y, z) in zip(fc.position, s.p_WF.tolist()):
                 point.x, point.y, point.z = x, y, z
             for force, (x, y, z) in zip(fc.force, s.f_contact_W.tolist()):

@@ -3,8 +3,9 @@
 As an ``on_state`` observer of run_inprocess the loop keeps driving the robot from the
 true state; as its ``estimate`` the planner and controller run from the estimate instead.
 Either way ``EstimatorBeside`` feeds hexapod_vmc's StateEstimator what a robot
-would sense (joint encoders, foot switches, an ideal IMU: hexapod_sim.sensors) and
-records, every tick, how far the estimate is from the truth.
+would sense (joint encoders, foot switches, an IMU: hexapod_sim.sensors, or the readings
+of a RobotSensors the loop shares) and records, every tick, how far the estimate is from
+the truth.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from hexapod_common.robot_config import RobotConfig
-from hexapod_sim.sensors import Encoders, Imu, imu_reading
+from hexapod_sim.sensors import Encoders, Imu, RobotSensors, imu_reading
 from hexapod_sim.simulator import SimState
 from hexapod_vmc.core.state_estimator import Estimate, EstimatorParams, StateEstimator
 
@@ -22,8 +23,11 @@ class EstimatorBeside:
 
     def __init__(self, robot: RobotConfig | None = None,
                  params: EstimatorParams | None = None, imu: Imu | None = None,
-                 encoders: Encoders | None = None) -> None:
+                 encoders: Encoders | None = None,
+                 sensors: RobotSensors | None = None) -> None:
+        """``sensors``: read every sensor from it (imu and encoders are then unused)."""
         self.robot = robot or RobotConfig()
+        self.sensors = sensors
         self.estimator = StateEstimator(self.robot, params)
         self.read = imu.read if imu is not None else imu_reading   # None: an ideal IMU
         self.encoders = encoders            # None: the simulator's exact joint angles, rates
@@ -38,12 +42,17 @@ class EstimatorBeside:
             # Started where the robot is, at its standing height until a foot switch reads
             # contact (none does before the simulator's first step).
             self.estimator.reset(s.R_WB, self.robot.nominal_height, s.p_WB[:2])
-        gyro, accel = self.read(self.previous, s)
-        self.previous = s
         # The time as a message stamp carries it (whole nanoseconds), as the node sees it.
         t = int(round(s.time * 1e9)) * 1e-9
-        q, qd = self.encoders.read(s) if self.encoders is not None else (s.q, s.qd)
-        e = self.estimator.update(t, q, qd, s.contact, gyro, accel)
+        if self.sensors is not None:
+            r = self.sensors.read(s)
+            q, qd, contact, gyro, accel = r.q, r.qd, r.contact, r.gyro, r.accel
+        else:
+            gyro, accel = self.read(self.previous, s)
+            q, qd = self.encoders.read(s) if self.encoders is not None else (s.q, s.qd)
+            contact = s.contact
+        self.previous = s
+        e = self.estimator.update(t, q, qd, contact, gyro, accel)
         self.rows.append(error_row(t, e.R_WB, e.v_B, e.height, e.p_xy, s.R_WB, s.v_B,
                                    float(s.p_WB[2]), s.p_WB[:2]))
         return e

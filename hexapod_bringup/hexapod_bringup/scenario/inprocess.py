@@ -14,6 +14,7 @@ import numpy as np
 
 from hexapod_common.conversions import quat_wxyz_to_xyzw, quat_xyzw_from_rotation
 from hexapod_common.robot_config import RobotConfig
+from hexapod_sim.sensors import RobotSensors
 from hexapod_sim.simulator import HexapodSim, SimState
 from hexapod_vmc.core.admissible_distribution import DistributionParams
 from hexapod_vmc.core.body_hold import HoldGains
@@ -60,29 +61,34 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     the gait planner (e.g. its ``reflexes`` counters).
     ``on_state`` is called with every tick's simulator state before the control tick (an
     observer, e.g. a state estimator run beside the loop; the loop uses the true state).
+    The scenario's ``sensors`` section (hexapod_sim.sensors.RobotSensors, as the simulator
+    node publishes them) gives the loop its joint readings and foot switches: the exact
+    ones unless its encoders or foot switches are enabled.
     With ``estimate`` (called with every tick's state, after ``on_state``; e.g.
     scenario.estimation.EstimatorBeside) the planner and the controller measure the body
     from what it returns, as a robot would: its attitude R_WB, twist v_B and w_B, height
     and position p_xy replace the simulator's, and its joint angles and rates (``q``,
-    ``qd``: e.g. hexapod_sim.sensors.Encoders' readings) when it has them; the foot
-    switches, pendulum and target still come from the simulator. The recorded arrays and the
-    metrics stay the simulator's truth. A scenario with ``options.estimator`` and no
-    ``estimate`` given runs from an EstimatorBeside with the default IMU noise (seed 0, as
-    the simulator node's ``imu.*`` defaults); its figures are then in the metrics
-    (``estimation``: estimation.EstimatorBeside.figures). A run from the truth (no
-    ``estimate`` given) scores the same estimator run beside the loop (read-only) into
-    ``estimation`` too, unless ``score_estimator`` is False.
+    ``qd``) when it has them; the pendulum and target still come from the simulator. The
+    recorded arrays and the metrics stay the simulator's truth. A scenario with
+    ``options.estimator`` and no ``estimate`` given runs from an EstimatorBeside fed by the
+    scenario's sensors (the IMU's default noise, seed 0, as the simulator node's ``imu.*``
+    defaults); its figures are then in the metrics (``estimation``:
+    estimation.EstimatorBeside.figures). A run from the truth (no ``estimate`` given) scores
+    the same estimator run beside the loop (read-only) into ``estimation`` too, unless
+    ``score_estimator`` is False.
     """
     robot = robot or RobotConfig()
     in_loop = beside = None
+    # The sensors as the simulator node publishes them (the scenario's sensors section).
+    sensors = RobotSensors(scenario.simulator.control_period, scenario.imu,
+                           scenario.encoders, scenario.foot_switches)
+    exact = sensors.exact_joints and sensors.exact_contact
     if estimate is None:
-        from hexapod_sim.sensors import Imu
-
         from .estimation import EstimatorBeside
         if scenario.estimator:
-            estimate = in_loop = EstimatorBeside(robot, imu=Imu())
+            estimate = in_loop = EstimatorBeside(robot, sensors=sensors)
         elif score_estimator:
-            beside = EstimatorBeside(robot, imu=Imu())
+            beside = EstimatorBeside(robot, sensors=sensors)
     sim = HexapodSim(robot, scenario.simulator)
     planner = GaitPlanner(robot, scenario.planner, TrackingParams(enabled=scenario.track))
     balance = BalanceParams(enabled=scenario.balance) if scenario.balance else None
@@ -121,15 +127,23 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         while pushes and pushes[0].t <= t + 1e-12:
             apply(pushes.pop(0), t)
         quat = quat_wxyz_to_xyzw(s.quat_WB)
-        meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat, s.v_B, s.w_B, s.contact,
+        # The joints and the foot switches as /joint_states and /hexapod/foot_contacts
+        # carry them (the exact ones unless the scenario enables their models).
+        if exact:
+            q, qd, contact = s.q, s.qd, s.contact
+        else:
+            r = sensors.read(s)
+            q, qd, contact = r.q, r.qd, r.contact
+        meas = measurement_from_state(t, q, qd, s.p_WB[2], quat, s.v_B, s.w_B, contact,
                                       s.p_WB[:2], (s.pendulum_angle, s.pendulum_rate),
                                       s.p_W_target[:2])
         if estimate is not None:    # through the quaternion, as the estimator node's /odom
             e = estimate(s)
-            q, qd = (s.q, s.qd) if e.q is None else (e.q, e.qd)     # the encoders' reading
+            if e.q is not None:     # the joint readings it was made from
+                q, qd = e.q, e.qd
             meas = measurement_from_state(t, q, qd, e.height,
                                           quat_xyzw_from_rotation(e.R_WB), e.v_B, e.w_B,
-                                          s.contact, e.p_xy, (s.pendulum_angle,
+                                          contact, e.p_xy, (s.pendulum_angle,
                                                               s.pendulum_rate),
                                           s.p_W_target[:2])
         planner.set_command(*timeline.command(t), t)

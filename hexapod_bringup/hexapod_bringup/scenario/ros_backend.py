@@ -124,13 +124,16 @@ def node_params(node: str, params: dict, path: Path) -> Path:
 def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Path:
     """Write the simulator's parameter file for a scenario; return its path.
 
-    The simulator's parameters: the scenario's SimConfig (every declared field, as the in-process
-    backend uses it) and lockstep pacing until the scenario's end.
+    The simulator's parameters: the scenario's SimConfig and sensors (every declared field, as
+    the in-process backend uses them) and lockstep pacing until the scenario's end.
     """
     sim = scenario.simulator
     est = int(scenario.estimator)       # the state estimator node hears the sensors
     params = {
         **to_parameters(sim),
+        **to_parameters(scenario.imu, "imu."),
+        **to_parameters(scenario.encoders, "encoders."),
+        **to_parameters(scenario.foot_switches, "foot_switches."),
         "pacing": "lockstep",
         "max_sim_time": float(scenario.duration),
         "watchdog_timeout": 30.0,

@@ -23,6 +23,10 @@ Format (every key documented; unknown keys are errors)::
       terrain_height: 0.02             #   slope, rough, ...) and its terrain_* numbers
     planner: {accel_limit: 0.2}        # optional gait planner parameters (GaitParams,
                                        #   config/gait_planner.yaml)
+    sensors:                           # optional sensor models (hexapod_sim.sensors; the
+      imu: {latency: 0.002}            #   simulator node's imu.*, encoders.* and
+      encoders: {enabled: true}        #   foot_switches.* parameters,
+      foot_switches: {enabled: true}   #   config/simulator_sensors.yaml)
     options:
       balance: false                   # balance the pendulum (eq. 6.1, LQR gains)
       track: false                     # follow the target (turn rate and speed from it)
@@ -46,9 +50,9 @@ segment does not set keeps following its last setting. Segments and pushes start
 ``max_turn_rate`` (no silent limiting); headings are radians within +-2 pi; a key may
 appear once.
 
-The ``simulator`` and ``planner`` sections are read by the parameters' own declarations
-(``hexapod_common.params.from_mapping``), the ones the nodes declare their ROS
-parameters from: the same names, units, ranges and checks. Errors name the file, the
+The ``simulator``, ``planner`` and ``sensors`` sections are read by the parameters' own
+declarations (``hexapod_common.params.from_mapping``), the ones the nodes declare their
+ROS parameters from: the same names, units, ranges and checks. Errors name the file, the
 line and the key.
 """
 
@@ -64,6 +68,7 @@ import yaml
 
 from hexapod_common import read_text
 from hexapod_common.params import from_mapping
+from hexapod_sim.sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors
 from hexapod_sim.simulator import SimConfig
 from hexapod_vmc.core.gait_planner import GaitParams, envelope_speed_limit
 
@@ -71,7 +76,9 @@ INPUTS = ("speed", "heading", "turn_rate")
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 _YAML12_FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
 TOP_KEYS = {"name", "description", "duration", "settle_time", "timeline", "options",
-            "expect", "simulator", "planner"}
+            "expect", "simulator", "planner", "sensors"}
+#: The sensors section's parts: (key, parameter class), as the simulator node's prefixes.
+SENSOR_KEYS = {"imu": ImuParams, "encoders": EncoderParams, "foot_switches": FootSwitchParams}
 OPTION_KEYS = {"balance", "track", "pushes", "estimator"}
 
 
@@ -151,6 +158,9 @@ class Scenario:
     segments: tuple
     simulator: SimConfig = SimConfig()
     planner: GaitParams = GaitParams()
+    imu: ImuParams = ImuParams()
+    encoders: EncoderParams = EncoderParams()
+    foot_switches: FootSwitchParams = FootSwitchParams()
     balance: bool = False
     track: bool = False
     estimator: bool = False
@@ -406,6 +416,17 @@ def load_scenario(path: str | Path) -> Scenario:
                 opts[k] = tuple(pushes)
     sections = {name: _parameters(path, top, name, cls)
                 for name, cls in (("simulator", SimConfig), ("planner", GaitParams))}
+    sensors = _mapping(path, top["sensors"][1], "sensors") if "sensors" in top else {}
+    for k, (knode, _) in sensors.items():
+        if k not in SENSOR_KEYS:
+            raise _err(path, knode, f"sensors.{k}", f"unknown key; known: {sorted(SENSOR_KEYS)}")
+    for k, cls in SENSOR_KEYS.items():
+        sections[k] = _parameters(path, sensors, k, cls, where=f"sensors.{k}")
+    try:        # rates and latencies against the control period, as the simulator node
+        RobotSensors(sections["simulator"].control_period, sections["imu"],
+                     sections["encoders"], sections["foot_switches"])
+    except ValueError as err:
+        raise _err(path, top["sensors"][1], "sensors", str(err)) from None
     limits = {"speed": sections["planner"].max_speed,
               "turn_rate": sections["planner"].max_turn_rate}
     for key, k, node, targets in steps:
@@ -450,18 +471,20 @@ def _check_envelope(path: str, scenario: Scenario, tl_node) -> None:
                        "value")
 
 
-def _parameters(path: str, top: dict, name: str, cls):
-    """Read the ``name`` section as a ``cls`` (SimConfig, GaitParams).
+def _parameters(path: str, top: dict, name: str, cls, where: str | None = None):
+    """Read the ``name`` section as a ``cls`` (SimConfig, GaitParams, a sensor's).
 
-    The ``name`` section as a ``cls`` (SimConfig, GaitParams), through the parameters'
-    declarations; the defaults when the section is absent.
+    The ``name`` section of the mapping ``top`` as a ``cls``, through the parameters'
+    declarations; the defaults when the section is absent. ``where``: the section's
+    full key for errors (default ``name``).
     """
     if name not in top:
         return cls()
+    where = where or name
     node = top[name][1]
     values = {k: yaml.safe_load(yaml.serialize(v))
-              for k, (_, v) in _mapping(path, node, name).items()}
+              for k, (_, v) in _mapping(path, node, where).items()}
     try:
-        return from_mapping(cls, values, where=f"{name}.")
+        return from_mapping(cls, values, where=f"{where}.")
     except (TypeError, ValueError) as err:
-        raise _err(path, node, name, str(err)) from None
+        raise _err(path, node, where, str(err)) from None

@@ -6,9 +6,13 @@ filter, in the body frame {B} and the world frame {W} (z up):
 - **Attitude** R_WB: the gyro's angular rate w_B (the mean of the tick's two readings)
   integrated on SO(3), with the roll and pitch pulled toward the gravity direction at
   ``attitude_gain`` [1/s] (Mahony's filter without its integral term): g_B = f_B - a_B,
-  the accelerometer's specific force less the body's own acceleration (from the last two
-  velocity estimates: a_B = dv_B/dt + w_B x v_B), e = g_B/|g_B| x R_WB^T e_z, w = w_B +
-  attitude_gain * e. The yaw is the gyro's alone (no compass).
+  the accelerometer's specific force less the body's own acceleration over the same tick:
+  the previous tick's reading (the mean over the tick before this one, as the
+  simulator's accelerometer reads) less a_B from the last two velocity estimates (a_B =
+  dv_B/dt + w_B x v_B, that tick's too), e = g_B/|g_B| x R_WB^T e_z, w = w_B +
+  attitude_gain * e. (Subtracting last tick's a_B from this tick's reading, as before,
+  misaligns the two by a tick: the feet's impacts then tilt the estimate, and 0.8 m/s on
+  friction 0.6 fell on every IMU seed tried.) The yaw is the gyro's alone (no compass).
 - **Velocity** v_B: predicted with the IMU, dv_B/dt = f_B - g R_WB^T e_z - w_B x v_B
   (f_B the specific force, what an accelerometer reads), and pulled at ``velocity_gain``
   [1/s] toward the stance feet's kinematic velocity: a foot at rest on the ground moves,
@@ -89,25 +93,31 @@ def kinematic_velocity(p_BF: np.ndarray, j_v: np.ndarray, qd: np.ndarray, w_B: n
 
 
 @kernel
-def estimator_kernel(R, v, gyro_prev, body_accel, flags, height, p_xy, p_BF, j_v, qd, stance,
-                     gyro, f, dt, attitude_gain, velocity_gain, foot_radius,
+def estimator_kernel(R, v, gyro_prev, accel_prev, body_accel, flags, height, p_xy, p_BF, j_v,
+                     qd, stance, gyro, f, dt, attitude_gain, velocity_gain, foot_radius,
                      gravity):  # pragma: no cover - compiled
     """One tick of the module docstring's filter, in place (StateEstimator.update).
 
-    R (3, 3), v (3,), gyro_prev (3,), body_accel (3,), p_xy (2,): the estimate; flags (3,):
-    gyro_prev valid, velocity started, height valid; height (1,). p_BF (m, 3), j_v (m, 3, 3),
-    qd (m, 3), stance (m,) bool; gyro, f (3,) the IMU's readings; dt [s].
+    R (3, 3), v (3,), gyro_prev and accel_prev (3,) (the last readings), body_accel (3,),
+    p_xy (2,): the estimate; flags (3,): last readings valid, velocity started, height valid;
+    height (1,). p_BF (m, 3), j_v (m, 3, 3), qd (m, 3), stance (m,) bool; gyro, f (3,) the
+    IMU's readings; dt [s].
     """
     ux, uy, uz = R[2, 0], R[2, 1], R[2, 2]             # world up seen in {B}
     if flags[0] > 0.0:
         wx = 0.5 * (gyro[0] + gyro_prev[0])
         wy = 0.5 * (gyro[1] + gyro_prev[1])
         wz = 0.5 * (gyro[2] + gyro_prev[2])
+        # The specific force of the tick body_accel is of: the previous reading.
+        gx = accel_prev[0] - body_accel[0]
+        gy = accel_prev[1] - body_accel[1]
+        gz = accel_prev[2] - body_accel[2]
     else:
         wx, wy, wz = gyro[0], gyro[1], gyro[2]
+        gx, gy, gz = f[0] - body_accel[0], f[1] - body_accel[1], f[2] - body_accel[2]
     gyro_prev[0], gyro_prev[1], gyro_prev[2] = gyro[0], gyro[1], gyro[2]
+    accel_prev[0], accel_prev[1], accel_prev[2] = f[0], f[1], f[2]
     flags[0] = 1.0
-    gx, gy, gz = f[0] - body_accel[0], f[1] - body_accel[1], f[2] - body_accel[2]
     gn = math.sqrt(gx * gx + gy * gy + gz * gz)
     if attitude_gain > 0.0 and gn > 1e-6:
         gx, gy, gz = gx / gn, gy / gn, gz / gn
@@ -211,6 +221,7 @@ class StateEstimator:
         self.p_xy = np.array(p_xy, dtype=float)
         self.time: float | None = None
         self.gyro_prev = np.zeros(3)        # the last gyro reading
+        self.accel_prev = np.zeros(3)       # the last accelerometer reading
         self.body_accel_B = np.zeros(3)     # the body's acceleration (dv_B/dt + w_B x v_B)
         # gyro_prev valid, velocity started (the first stance tick takes the kinematic
         # velocity), height valid
@@ -233,7 +244,8 @@ class StateEstimator:
             raise ValueError(f"time went back from {self.time} to {time} s; reset() first")
         self.time = float(time)
         p_BF, j_v = self.kinematics.foot_positions_and_swing_jacobians(q)
-        estimator_kernel(self.R_WB, self.v_B, self.gyro_prev, self.body_accel_B, self.flags,
+        estimator_kernel(self.R_WB, self.v_B, self.gyro_prev, self.accel_prev,
+                         self.body_accel_B, self.flags,
                          self.height, self.p_xy, p_BF, j_v, qd, stance, w_B,
                          np.ascontiguousarray(accel_B, dtype=float), dt, p.attitude_gain,
                          p.velocity_gain, p.foot_radius, GRAVITY)
