@@ -11,7 +11,9 @@ that tick:
 - double support: a stance foot touching again after leaving the ground (a bounce after
   landing, or a foot that slipped off).
 Printed per scenario: the count and median speed [m/s] of each, and all touchdowns'
-median and 90th percentile, as test_ground_forces and the README quote them.
+median and 90th percentile, as test_ground_forces and the README quote them; and each
+swing's first contact (swing_touchdown_slip: a swing foot's first contact start, in the air
+or as it lands; stance feet's contacts left out), the touchdown issue 12 is about.
 """
 
 from __future__ import annotations
@@ -27,19 +29,30 @@ KINDS = ("down", "swing", "lift", "double support")
 
 
 def measure(name: str) -> tuple[str, dict]:
-    from hexapod_bringup.scenario.inprocess import run_inprocess, touchdown_slip
+    from hexapod_bringup.scenario.inprocess import (
+        run_inprocess,
+        swing_touchdown_slip,
+        touchdown_slip,
+    )
     from hexapod_bringup.scenario.spec import load_scenario
-    from hexapod_vmc.core import gait_planner
+    from hexapod_vmc.core import gait_planner, walking_controller
 
     states: list[tuple[float, str]] = []
+    swinging = []       # (time, the legs the controller swung): as test/scenario_runs.py
     update = gait_planner.GaitPlanner.update
+    tick = walking_controller.WalkingController.update
 
     def recorded(self, meas):
         plan = update(self, meas)
         states.append((meas.time, plan.walk_state.phase))
         return plan
 
+    def controlled(self, meas, plan):
+        swinging.append((meas.time, ~np.asarray(plan.stance, dtype=bool)))
+        return tick(self, meas, plan)
+
     gait_planner.GaitPlanner.update = recorded
+    walking_controller.WalkingController.update = controlled
     sc = load_scenario(SCENARIOS / f"{name}.yaml")
     metrics, arrays = run_inprocess(sc, touchdowns=True)
     td = arrays["touchdowns"]
@@ -47,7 +60,10 @@ def measure(name: str) -> tuple[str, dict]:
     times = np.array([t for t, _ in states])
     at = np.searchsorted(times, td[:, 0], side="right") - 1
     phase = np.array([states[max(i, 0)][1].replace("_", " ") for i in at])
-    out = {"fell": metrics["fell"], "all": touchdown_slip(arrays["touchdowns"], sc.settle_time)}
+    out = {"fell": metrics["fell"], "all": touchdown_slip(arrays["touchdowns"], sc.settle_time),
+           "first": swing_touchdown_slip(arrays["touchdowns"],
+                                         np.array([t for t, _ in swinging]),
+                                         np.array([s for _, s in swinging]), sc.settle_time)}
     for kind in KINDS:
         v = td[phase == kind, 2]
         out[kind] = (int(v.size), float(np.median(v)) if v.size else float("nan"))
@@ -59,13 +75,17 @@ def main(argv: list[str]) -> int:
     with ProcessPoolExecutor() as pool:
         results = list(pool.map(measure, names))
     print(f"{'scenario':32s} {'all: n':>6s} {'median':>7s} {'p90':>6s}  "
-          + "  ".join(f"{k + ': n, median':>22s}" for k in KINDS))
+          + "  ".join(f"{k + ': n, median':>22s}" for k in KINDS)
+          + f"  {'swings first: n, median, p90':>30s}")
     for name, r in results:
         a = r["all"]
         med = f"{a['median']:7.3f}" if a["count"] else "      -"
         p90 = f"{a['p90']:6.2f}" if a["count"] else "     -"
         cells = "  ".join(f"{r[k][0]:>12d} {r[k][1]:9.3f}" for k in KINDS)
-        print(f"{name:32s} {a['count']:6d} {med} {p90}  {cells}"
+        w = r["first"]
+        first = (f"{w['count']:>12d} {w['median']:8.3f} {w['p90']:8.3f}" if w["count"]
+                 else f"{0:>12d} {'-':>8s} {'-':>8s}")
+        print(f"{name:32s} {a['count']:6d} {med} {p90}  {cells}  {first}"
               + ("  FELL" if r["fell"] else ""))
     return 0
 

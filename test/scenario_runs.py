@@ -8,7 +8,8 @@ core. A run is deterministic (in-process, fixed inputs), so where it runs change
 
 Each run records, beside run_inprocess's metrics and arrays, every control tick's
 admissibility, friction use and whether the QP solved it, MuJoCo's foot speeds over the
-ground at touchdown, and how far a state estimator run beside the loop from encoders,
+ground at touchdown (every contact start, and each swing's first contact), and how far a
+state estimator run beside the loop from encoders,
 foot switches and an IMU (ideal, and with hexapod_sim.sensors' default noise and biases,
 seed 0) is from the true state (scenario.estimation; all read-only: the physics is the
 same with them).
@@ -69,14 +70,18 @@ def need(*names: str, sources: tuple[str, ...] = ("truth",)) -> None:
 def observe(key: tuple[str, str]) -> dict:
     """Run one scenario in-process; its metrics and arrays, per-tick flags and touchdowns."""
     from hexapod_bringup.scenario.estimation import EstimatorBeside
-    from hexapod_bringup.scenario.inprocess import run_inprocess, touchdown_slip
+    from hexapod_bringup.scenario.inprocess import (
+        run_inprocess,
+        swing_touchdown_slip,
+        touchdown_slip,
+    )
     from hexapod_bringup.scenario.spec import load_scenario
     from hexapod_common.robot_config import RobotConfig
     from hexapod_sim.sensors import Imu
     from hexapod_vmc.core import walking_controller
 
     walking_controller.warm_up_kernels(RobotConfig())
-    ticks = {"admissible": [], "friction_use": [], "qp": []}
+    ticks = {"admissible": [], "friction_use": [], "qp": [], "time": [], "swinging": []}
     tick = walking_controller.WalkingController.update
 
     def observed(self, meas, plan):
@@ -84,6 +89,8 @@ def observe(key: tuple[str, str]) -> dict:
         ticks["admissible"].append(out.admissible)
         ticks["friction_use"].append(float(out.friction_use.max()))
         ticks["qp"].append(out.qp_solved)
+        ticks["time"].append(meas.time)
+        ticks["swinging"].append(~np.asarray(plan.stance, dtype=bool))  # the legs it swung
         return out
 
     walking_controller.WalkingController.update = observed
@@ -108,6 +115,8 @@ def observe(key: tuple[str, str]) -> dict:
     return {"metrics": metrics, "arrays": arrays,
             **{k: np.array(v) for k, v in ticks.items()},
             "slip": touchdown_slip(arrays["touchdowns"], sc.settle_time),
+            "swing_slip": swing_touchdown_slip(arrays["touchdowns"], np.array(ticks["time"]),
+                                               np.array(ticks["swinging"]), sc.settle_time),
             "estimation": ideal.figures(sc.settle_time),
             "estimation_noisy": noisy}
 

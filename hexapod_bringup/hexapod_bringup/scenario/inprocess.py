@@ -174,6 +174,42 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     return metrics, arrays
 
 
+def swing_touchdown_slip(touchdowns: np.ndarray, times: np.ndarray, swinging: np.ndarray,
+                         settle_time: float, grace: float = 0.004) -> dict:
+    """Median, 90th percentile and count of each swing's first contact speed over the ground.
+
+    ``touchdowns``: run_inprocess's (n, 3) array (time, leg, speed [m/s]: every contact
+    start, HexapodSim.log_touchdowns); ``times`` (k,) and ``swinging`` (k, legs) bool: the
+    control ticks and the legs the controller swung in each (not in stance). A swing is a
+    leg's run of swinging ticks from t0 to t1; its first contact is the leg's first contact
+    start after t0 and at most ``grace`` after t1 (a foot that is down is handed to the
+    stance distribution at the tick its switch reads contact). Swings that start before
+    ``settle_time`` are left out; a swing without a contact adds nothing. Contacts of stance
+    feet (a foot that slid off, a bounce, an unloaded foot's contact flicker) are not
+    touchdowns here: touchdown_slip counts every contact start.
+    """
+    times = np.asarray(times, dtype=float)
+    swinging = np.asarray(swinging, dtype=bool)
+    speeds = []
+    for leg in range(swinging.shape[1]):
+        s = swinging[:, leg]
+        starts = np.flatnonzero(s & ~np.r_[False, s[:-1]])
+        ends = np.flatnonzero(s & ~np.r_[s[1:], False])
+        ev = touchdowns[touchdowns[:, 1] == leg]
+        for a, b in zip(starts, ends):
+            t0, t1 = times[a], times[b] + grace
+            if t0 < settle_time:
+                continue
+            hit = ev[(ev[:, 0] > t0) & (ev[:, 0] <= t1)]
+            if len(hit):
+                speeds.append(hit[0, 2])
+    v = np.array(speeds)
+    if not v.size:
+        return {"median": None, "p90": None, "count": 0}
+    return {"median": float(np.median(v)), "p90": float(np.percentile(v, 90)),
+            "count": int(v.size)}
+
+
 def touchdown_slip(touchdowns: np.ndarray, settle_time: float) -> dict:
     """Median, 90th percentile and count of the feet's speeds over the ground at touchdown.
 
