@@ -20,7 +20,8 @@ as a physical robot would be (run_inprocess's ``estimate``); its estimation figu
 of the estimator in the loop. ``run(name, "robot_sensors")`` is the scenario with
 config/simulator_sensors.yaml's sensors (encoders, foot switches and the IMU's timing and
 resolution: its ``sensors`` section), from the truth; ``"robot_sensors_estimator"`` the
-same from the estimator fed by them (options.estimator).
+same from the estimator fed by them (options.estimator). ``run(name, "actuators")`` is
+the scenario from the truth with ACTUATORS' actuator models.
 """
 
 from __future__ import annotations
@@ -33,9 +34,14 @@ import numpy as np
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
 
-# Where the loop's body state comes from (and, robot_sensors*, which sensors it has).
-SOURCES = ("truth", "estimator", "robot_sensors", "robot_sensors_estimator")
+# Where the loop's body state comes from (and, robot_sensors*, which sensors it has;
+# actuators: from the truth, with ACTUATORS' models).
+SOURCES = ("truth", "estimator", "robot_sensors", "robot_sensors_estimator", "actuators")
 SENSOR_FILE = SCENARIOS.parent / "simulator_sensors.yaml"
+#: Actuator models (SimConfig): a 2 ms transport delay, a 1 ms torque lag, a 30 rad/s
+#: torque-speed line.
+ACTUATORS = {"actuator_delay": 0.002, "actuator_time_constant": 0.001,
+             "actuator_no_load_speed": 30.0}
 
 
 def with_robot_sensors(sc, estimator: bool):
@@ -100,6 +106,11 @@ def observe(key: tuple[str, str]) -> dict:
         sc = load_scenario(SCENARIOS / f"{name}.yaml")
         if source.startswith("robot_sensors"):
             sc = with_robot_sensors(sc, source.endswith("estimator"))
+        if source == "actuators":
+            import dataclasses
+
+            sc = dataclasses.replace(sc, simulator=dataclasses.replace(sc.simulator,
+                                                                       **ACTUATORS))
         if source != "estimator":
             # run_inprocess scores the noisy one beside the loop (metrics["estimation"]), or
             # drives the loop from it (robot_sensors_estimator).

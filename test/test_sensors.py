@@ -8,7 +8,8 @@ count against the binomial law of error_probability); disabled models report the
 simulator's exact state. Bad rates and latencies are refused naming the parameter, in
 RobotSensors and in scenario files. Then every thesis scenario walks with
 config/simulator_sensors.yaml, from the truth and from the state estimator fed by them,
-against its walk with exact sensors (README, "Sensors").
+and with actuator models (a 2 ms delay, a 1 ms lag, a 30 rad/s torque-speed line),
+against its walk with exact sensors and ideal actuators (README, "Sensors", "Actuators").
 """
 
 from __future__ import annotations
@@ -217,7 +218,8 @@ WALKING = ["fig6_1_sideways", "fig6_1_backward", "fig6_1_diagonal", "fig6_1_arc"
            "fig6_1_turn_on_spot", "fig6_2_straight_steps", "fig6_3_circle_facing_centre",
            "top_speed", "fig6_5_pendulum_straight", "fig6_6_pendulum_diamond",
            "fig6_7_pendulum_complex", "tracking_circle_pendulum"]
-scenario_runs.need(*WALKING, sources=("truth", "robot_sensors", "robot_sensors_estimator"))
+scenario_runs.need(*WALKING, sources=("truth", "robot_sensors", "robot_sensors_estimator",
+                                      "actuators"))
 
 
 @pytest.mark.parametrize("source", ["robot_sensors", "robot_sensors_estimator"])
@@ -262,3 +264,26 @@ def test_robot_sensors_file_reaches_the_scenario():
         group, _, field = name.partition(".")
         assert getattr(getattr(sc, group), field) == value, name
     assert sc.estimator and sc.imu.gyro_noise == ImuParams().gyro_noise
+
+
+@pytest.mark.parametrize("name", WALKING)
+def test_thesis_walks_with_actuator_models(name):
+    """Every thesis walk with a 2 ms torque delay, a 1 ms lag and a 30 rad/s speed line.
+
+    (scenario_runs.ACTUATORS, SimConfig's actuator options.) Against the walk without
+    them: no fall, speed within 10 % (0.01 m/s near zero), turn rate within 5 % (0.01
+    rad/s), pendulum peak <= 0.055 rad. Measured by hand on 2026-12-19: a 4 ms delay makes
+    Fig. 6-3 and top speed fall, a 5 ms lag top speed, and 4 ms, 5 ms and 30 rad/s together
+    eleven of the twelve (most after 3 s; test_simulator's walk with them lasts 3 s).
+    """
+    m = scenario_runs.run(name, "actuators")["metrics"]
+    ref = scenario_runs.run(name, "truth")["metrics"]
+    assert not m["fell"], m["fell_at"]
+    assert m["speed_mean"] == pytest.approx(ref["speed_mean"],
+                                            abs=max(0.01, 0.1 * ref["speed_mean"]))
+    assert m["turn_rate_mean"] == pytest.approx(
+        ref["turn_rate_mean"], abs=max(0.01, 0.05 * abs(ref["turn_rate_mean"])))
+    if ref["pendulum_peak"] is not None:
+        assert m["pendulum_peak"] <= 0.055
+    assert not np.array_equal(scenario_runs.run(name, "actuators")["arrays"]["x"],
+                              scenario_runs.run(name, "truth")["arrays"]["x"])

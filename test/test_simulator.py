@@ -446,7 +446,11 @@ def test_torque_speed_curve_limits_driving_torque_only():
 
 
 def test_a_walk_with_a_plausible_actuator_still_walks(tmp_path):
-    """3 s at 0.2 m/s with a 4 ms delay, a 5 ms lag and a 30 rad/s torque-speed curve."""
+    """3 s at 0.2 m/s with a 4 ms delay, a 5 ms lag and a 30 rad/s torque-speed curve.
+
+    Only the first 3 s: the full thesis walks with these fall, most after 3 s; with a 2 ms
+    delay and a 1 ms lag they walk (test_sensors.test_thesis_walks_with_actuator_models).
+    """
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.spec import load_scenario
 
