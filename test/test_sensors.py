@@ -222,6 +222,26 @@ scenario_runs.need(*WALKING, sources=("truth", "robot_sensors", "robot_sensors_e
                                       "actuators"))
 
 
+def assert_walks_as_the_exact_walk(name: str, source: str) -> dict:
+    """Assert run(name, source) walks as the exact sensors' and actuators' walk; its metrics.
+
+    No fall; mean speed within 10 % (0.01 m/s near zero) and mean turn rate within 5 %
+    (0.01 rad/s near zero) of run(name, "truth"); pendulum peak <= 0.055 rad; and not that
+    walk bit for bit (the models were in the loop).
+    """
+    run, ref = scenario_runs.run(name, source), scenario_runs.run(name, "truth")
+    m, r = run["metrics"], ref["metrics"]
+    assert not m["fell"], m["fell_at"]
+    assert m["speed_mean"] == pytest.approx(r["speed_mean"],
+                                            abs=max(0.01, 0.1 * r["speed_mean"]))
+    assert m["turn_rate_mean"] == pytest.approx(
+        r["turn_rate_mean"], abs=max(0.01, 0.05 * abs(r["turn_rate_mean"])))
+    if r["pendulum_peak"] is not None:
+        assert m["pendulum_peak"] <= 0.055
+    assert not np.array_equal(run["arrays"]["x"], ref["arrays"]["x"])
+    return m
+
+
 @pytest.mark.parametrize("source", ["robot_sensors", "robot_sensors_estimator"])
 @pytest.mark.parametrize("name", WALKING)
 def test_thesis_walks_with_a_small_robots_sensors(name, source):
@@ -233,15 +253,7 @@ def test_thesis_walks_with_a_small_robots_sensors(name, source):
     (measured at most 0.0102 rad and 0.049 m/s, at top speed), and Fig. 6-2 within issue
     16's figures.
     """
-    m = scenario_runs.run(name, source)["metrics"]
-    ref = scenario_runs.run(name, "truth")["metrics"]
-    assert not m["fell"], m["fell_at"]
-    assert m["speed_mean"] == pytest.approx(ref["speed_mean"],
-                                            abs=max(0.01, 0.1 * ref["speed_mean"]))
-    assert m["turn_rate_mean"] == pytest.approx(
-        ref["turn_rate_mean"], abs=max(0.01, 0.05 * abs(ref["turn_rate_mean"])))
-    if ref["pendulum_peak"] is not None:
-        assert m["pendulum_peak"] <= 0.055
+    m = assert_walks_as_the_exact_walk(name, source)
     if source.endswith("estimator"):
         assert m["estimation"]["attitude_rms"] <= 0.015
         assert m["estimation"]["velocity_rms"] <= 0.06
@@ -249,9 +261,6 @@ def test_thesis_walks_with_a_small_robots_sensors(name, source):
             e = m["estimation"]
             assert e["attitude_rms"] <= 0.01 and e["velocity_rms"] <= 0.03
             assert e["drift_per_distance"] <= 0.05
-    # The sensors were in the loop: the walk is not the exact sensors' one.
-    assert not np.array_equal(scenario_runs.run(name, source)["arrays"]["x"],
-                              scenario_runs.run(name, "truth")["arrays"]["x"])
 
 
 def test_robot_sensors_file_reaches_the_scenario():
@@ -276,14 +285,4 @@ def test_thesis_walks_with_actuator_models(name):
     Fig. 6-3 and top speed fall, a 5 ms lag top speed, and 4 ms, 5 ms and 30 rad/s together
     eleven of the twelve (most after 3 s; test_simulator's walk with them lasts 3 s).
     """
-    m = scenario_runs.run(name, "actuators")["metrics"]
-    ref = scenario_runs.run(name, "truth")["metrics"]
-    assert not m["fell"], m["fell_at"]
-    assert m["speed_mean"] == pytest.approx(ref["speed_mean"],
-                                            abs=max(0.01, 0.1 * ref["speed_mean"]))
-    assert m["turn_rate_mean"] == pytest.approx(
-        ref["turn_rate_mean"], abs=max(0.01, 0.05 * abs(ref["turn_rate_mean"])))
-    if ref["pendulum_peak"] is not None:
-        assert m["pendulum_peak"] <= 0.055
-    assert not np.array_equal(scenario_runs.run(name, "actuators")["arrays"]["x"],
-                              scenario_runs.run(name, "truth")["arrays"]["x"])
+    assert_walks_as_the_exact_walk(name, "actuators")
