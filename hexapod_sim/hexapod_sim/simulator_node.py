@@ -107,7 +107,7 @@ from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
 
-from .sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors
+from .sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors, sample_ticks
 from .simulator import HexapodSim, SimConfig
 from .urdf import LinkFrames, fixed_transforms, robot_urdf, subtree_bodies
 from .watchdog import HoldParams, StandHold
@@ -172,14 +172,6 @@ class SimNodeConfig:
 GAP_WARN = 5
 
 
-def _divider(name: str, rate: float, control_rate: float) -> int:
-    div = control_rate / rate
-    if abs(div - round(div)) > 1e-6 or round(div) < 1:
-        raise ValueError(f"parameter '{name}' = {rate} Hz must divide the control rate "
-                         f"{control_rate:g} Hz")
-    return int(round(div))
-
-
 #: /diagnostics reports ERROR for this long after a numerical divergence [s, wall time].
 DIVERGENCE_ERROR_TIME = 10.0
 #: Realtime: /diagnostics reports WARN / ERROR when this fraction of the control ticks of
@@ -216,9 +208,12 @@ class SimulatorNode(Node):
             kp=c.watchdog_kp, kd=c.watchdog_damping, hold_time=c.watchdog_hold_time,
             lower_time=c.watchdog_lower_time, sit_height=c.watchdog_sit_height))
         control_rate = 1.0 / sim_cfg.control_period
-        self.odom_div = _divider("odom_rate_hz", self.cfg.odom_rate_hz, control_rate)
-        self.contacts_div = _divider("contacts_rate_hz", self.cfg.contacts_rate_hz, control_rate)
-        self.tf_div = _divider("tf_rate_hz", self.cfg.tf_rate_hz, control_rate)
+        # Ticks between messages, as a sensor's samples (a rate that does not divide the
+        # control rate stops start-up, naming the parameter).
+        period = sim_cfg.control_period
+        self.odom_div = sample_ticks("odom_rate_hz", self.cfg.odom_rate_hz, period)
+        self.contacts_div = sample_ticks("contacts_rate_hz", self.cfg.contacts_rate_hz, period)
+        self.tf_div = sample_ticks("tf_rate_hz", self.cfg.tf_rate_hz, period)
         self.joint_names = list(robot.joint_names)
         self.leg_names = list(robot.leg_names)
         self.n = len(self.joint_names)
