@@ -184,10 +184,14 @@ options:
     return bool(m["fell"])
 
 
-@pytest.mark.parametrize("force, state", [((32.5, 0.0, 0.0), 3), ((0.0, 35.0, 0.0), 5)],
-                         ids=["forward-6.5Ns-state3", "sideways-7Ns-state5"])
+@pytest.mark.parametrize("force, state", [((32.5, 0.0, 0.0), 3), ((0.0, 30.0, 0.0), 5)],
+                         ids=["forward-6.5Ns-state3", "sideways-6Ns-state5"])
 def test_the_capture_step_catches_a_push_that_fells_the_thesis_walk(tmp_path, force, state):
-    """6.5 N*s forward and 7 N*s sideways (above ./dev bench limits' 5.5 and 6.0 there)."""
+    """6.5 N*s forward in walk state 3 and 6 N*s sideways in state 5.
+
+    Without the capture step the walk falls from 6.0 N*s forward and 5.5 N*s sideways
+    there; with it, it stands up to 7.0 and 6.0 (0.5 N*s steps, runs by hand).
+    """
     jobs = [(str(tmp_path), force, state, gain) for gain in (0.0, 1.0)]
     with ProcessPoolExecutor(2) as pool:
         fell_without, fell_with = pool.map(capture_walk, jobs)

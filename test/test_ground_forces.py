@@ -35,7 +35,10 @@ def test_fig6_2_produces_the_commanded_wrench_in_98_percent_of_ticks(runs):
     r = runs["fig6_2_straight_steps"]
     assert not r["metrics"]["fell"]
     assert r["admissible"].mean() >= 0.98, r["admissible"].mean()
-    assert r["qp"].any()            # the QP did act (double support), yet the wrench was made
+    # On friction 0.4 the thesis' forces leave the cone in double support: the QP acts,
+    # and the wrench is still made in 99 % of the ticks.
+    r = runs["mu04_straight"]
+    assert r["qp"].sum() >= 50 and r["admissible"].mean() >= 0.99, r["admissible"].mean()
 
 
 @pytest.mark.parametrize("name", THESIS_SCENARIOS)
@@ -56,18 +59,17 @@ def test_walks_fast_on_low_friction(runs, name, speed):
 
 
 def test_feet_land_slower_over_the_ground(runs):
-    """Touchdowns measured from MuJoCo, about 3 per step; slower with the careful landing.
+    """Every contact start measured from MuJoCo, about 3 per step; slow with the careful landing.
 
-    Median speed over the ground at touchdown at top speed < 0.3 m/s (0.55 without the
-    landing damper and hand-over; the careful landing has faded out there), and in Fig. 6-2
-    (0.36 m/s, the careful landing at 70 %) the median < 0.2 m/s (0.375 with the thesis'
-    swing targets) and the 90th percentile < 1 m/s. Issue 12's 0.05 m/s is not reached in
-    either.
+    Median speed over the ground at top speed < 0.3 m/s (0.55 without the landing damper
+    and hand-over; the careful landing has faded out there: 0.211 measured 2026-12-20), and
+    in Fig. 6-2 (up to 0.5 m/s, the careful landing in full) the median < 0.05 m/s (0.024;
+    0.375 with the thesis' swing targets) and the 90th percentile < 0.2 m/s (0.08).
     """
     fig = runs["fig6_2_straight_steps"]
     assert fig["slip"]["count"] >= 3 * 0.9 * fig["metrics"]["gait_cycles"] * (10.5 / 12.0)
-    assert fig["slip"]["median"] < 0.2, fig["slip"]
-    assert fig["slip"]["p90"] < 1.0, fig["slip"]
+    assert fig["slip"]["median"] < 0.05, fig["slip"]
+    assert fig["slip"]["p90"] < 0.2, fig["slip"]
     assert runs["top_speed"]["slip"]["median"] < 0.3, runs["top_speed"]["slip"]
 
 
@@ -101,20 +103,22 @@ def test_each_swings_first_contact_is_found_from_the_swing_roles():
 
 
 @pytest.mark.parametrize(("name", "bound"), [
-    ("fig6_1_arc", 0.06), ("fig6_1_backward", 0.06), ("fig6_1_diagonal", 0.06),
-    ("fig6_1_sideways", 0.06), ("fig6_1_turn_on_spot", 0.06),
-    ("fig6_3_circle_facing_centre", 0.06), ("fig6_5_pendulum_straight", 0.06),
-    ("fig6_6_pendulum_diamond", 0.06), ("tracking_circle_pendulum", 0.06),
-    ("fig6_2_straight_steps", 0.2), ("fig6_7_pendulum_complex", 0.2)])
+    ("fig6_1_arc", 0.035), ("fig6_1_backward", 0.035), ("fig6_1_diagonal", 0.035),
+    ("fig6_1_sideways", 0.035), ("fig6_1_turn_on_spot", 0.035),
+    ("fig6_3_circle_facing_centre", 0.035), ("fig6_5_pendulum_straight", 0.035),
+    ("fig6_6_pendulum_diamond", 0.035), ("tracking_circle_pendulum", 0.035),
+    ("fig6_2_straight_steps", 0.05), ("fig6_7_pendulum_complex", 0.06),
+    ("top_speed", 0.5), ("mu06_top_speed", 0.5)])
 def test_swing_feet_first_contacts(runs, name, bound):
     """Each swing's first contact over the ground (issue 12's touchdown), median <= bound.
 
-    About one per swing foot and step. Measured 2026-12-19: 0.037-0.052 m/s at 0.2 m/s
-    (the careful landing in full), Fig. 6-2 0.175 and Fig. 6-7 0.139 m/s. Issue 12 asks for
-    0.05 m/s in Fig. 6-2 and at top speed: not reached. At top speed (and on friction 0.6)
-    most swings' first contact is a scuff just after lift-off (median 2.4 m/s: the thesis'
-    target jumps ahead while the foot still drags), which the median over every contact
-    start (test_feet_land_slower_over_the_ground) hides among the stance feet's contacts.
+    About one per swing foot and step. Measured 2026-12-20: 0.012-0.026 m/s at 0.2 m/s
+    (the careful landing in full), Fig. 6-2 0.022 and Fig. 6-7 0.037 m/s; top speed 0.386
+    and friction 0.6 at 0.8 m/s 0.331 (before: 0.037-0.052, 0.175, 0.139, 2.42 and 2.33).
+    Issue 12 asks for 0.05 m/s in Fig. 6-2 and at top speed: top speed is not reached. At
+    0.8 m/s the careful landing has faded out, and 42 % of the swings' first contacts are
+    scuffs within 30 ms of lift-off (median 2.3 m/s: the thesis' target jumps ahead while
+    the foot still drags), the rest landings at 0.29 m/s.
     """
     from hexapod_bringup.scenario.spec import load_scenario
 
@@ -132,15 +136,17 @@ SLOW = [n for n in THESIS_SCENARIOS if n.startswith(("fig6_1", "fig6_3", "fig6_5
 
 @pytest.mark.parametrize("name", SLOW)
 def test_at_the_thesis_walking_speed_feet_land_almost_at_rest(runs, name):
-    """0.2 m/s scenarios: touchdown speed over the ground median <= 0.07, p90 <= 0.12 m/s.
+    """0.2 m/s scenarios: touchdown speed over the ground median <= 0.035, p90 <= 0.12 m/s.
 
-    The swing path ends moving with the ground, comes down near its end, descends at 0.5
+    The swing path ends moving with the ground, comes down near its end, descends at 0.3
     m/s in Down and is damped over the ground at 10 N*s/m along x, y (the careful landing,
-    in full below 0.3 m/s). With the thesis' targets these medians were 0.24-0.41 m/s.
+    in full up to 0.5 m/s, and up to 0.2 m/s across the heading). Measured 2026-12-20:
+    medians 0.010-0.027, p90 up to 0.10 (Fig. 6-3). With the thesis' targets these medians
+    were 0.24-0.41 m/s.
     """
     slip = runs[name]["slip"]
     assert not runs[name]["metrics"]["fell"]
-    assert slip["median"] <= 0.07 and slip["p90"] <= 0.12, slip
+    assert slip["median"] <= 0.035 and slip["p90"] <= 0.12, slip
 
 
 def walk_with_lead(args: tuple[str, float]) -> tuple[bool, float]:
@@ -158,12 +164,12 @@ def walk_with_lead(args: tuple[str, float]) -> tuple[bool, float]:
 
 
 def test_the_0_8_m_s_walks_are_not_a_lucky_run():
-    """0.8 m/s on mu 1.0 and 0.6 also walks with touchdown_lead 0.06 and 0.08 s.
+    """0.8 m/s on mu 1.0 and 0.6 also walks with touchdown_lead 0.04 and 0.07 s.
 
-    (0.07 s is the default, run above.) The edge these walks sit on is a band, not one
-    setting.
+    (0.05 s is the default, run above; 0.07 was the default before 2026-12-20.) The edge
+    these walks sit on is a band, not one setting.
     """
-    jobs = [(name, lead) for name in ("top_speed", "mu06_top_speed") for lead in (0.06, 0.08)]
+    jobs = [(name, lead) for name in ("top_speed", "mu06_top_speed") for lead in (0.04, 0.07)]
     with ProcessPoolExecutor(2) as pool:
         for (name, lead), (fell, speed) in zip(jobs, pool.map(walk_with_lead, jobs)):
             assert not fell and speed == pytest.approx(0.8, rel=0.10), (name, lead, speed)

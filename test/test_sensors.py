@@ -281,8 +281,9 @@ def test_thesis_walks_with_actuator_models(name):
 
     (scenario_runs.ACTUATORS, SimConfig's actuator options.) Against the walk without
     them: no fall, speed within 10 % (0.01 m/s near zero), turn rate within 5 % (0.01
-    rad/s), pendulum peak <= 0.055 rad. Measured by hand on 2026-12-19: a 4 ms delay makes
-    Fig. 6-3 and top speed fall, a 5 ms lag top speed, and 4 ms, 5 ms and 30 rad/s together
-    eleven of the twelve (most after 3 s; test_simulator's walk with them lasts 3 s).
+    rad/s), pendulum peak <= 0.055 rad. Measured by hand on 2026-12-20: a 4 ms delay makes
+    Fig. 6-1 sideways and Fig. 6-3 fall, a 5 ms lag none, 2 ms, 2 ms and 30 rad/s none, and
+    4 ms, 5 ms and 30 rad/s together all twelve (test_simulator walks 0.2 m/s with 4 ms,
+    2 ms and 30 rad/s).
     """
     assert_walks_as_the_exact_walk(name, "actuators")

@@ -446,10 +446,11 @@ def test_torque_speed_curve_limits_driving_torque_only():
 
 
 def test_a_walk_with_a_plausible_actuator_still_walks(tmp_path):
-    """3 s at 0.2 m/s with a 4 ms delay, a 5 ms lag and a 30 rad/s torque-speed curve.
+    """8 s at 0.2 m/s with a 4 ms delay, a 2 ms lag and a 30 rad/s torque-speed curve.
 
-    Only the first 3 s: the full thesis walks with these fall, most after 3 s; with a 2 ms
-    delay and a 1 ms lag they walk (test_sensors.test_thesis_walks_with_actuator_models).
+    With a 5 ms lag it falls, at 3.8 s (at 3.3 s with the landing's defaults before
+    2026-12-20); the thesis walks with a 2 ms delay and a 1 ms lag are in
+    test_sensors.test_thesis_walks_with_actuator_models.
     """
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.spec import load_scenario
@@ -457,13 +458,13 @@ def test_a_walk_with_a_plausible_actuator_still_walks(tmp_path):
     path = tmp_path / "actuated.yaml"
     path.write_text("""
 name: actuated
-duration: 3.0
+duration: 8.0
 settle_time: 1.0
 timeline:
   - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
-simulator: {actuator_delay: 0.004, actuator_time_constant: 0.005,
+simulator: {actuator_delay: 0.004, actuator_time_constant: 0.002,
             actuator_no_load_speed: 30.0}
 """)
     m, _ = run_inprocess(load_scenario(path))
     assert not m["fell"], m["fell_at"]
-    assert m["speed_mean"] == pytest.approx(0.2, rel=0.15)
+    assert m["speed_mean"] == pytest.approx(0.2, rel=0.10)

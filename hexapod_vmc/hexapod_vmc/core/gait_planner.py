@@ -33,9 +33,11 @@ Swing path (``swing_path``, not in the thesis): instead of jumping to the mirror
 the swing targets follow a minimum-jerk path there (swing_path_kernel), from rest to
 moving with the ground at the predicted end of the swing, faded into the thesis' target
 between ``swing_path_start`` and ``swing_path_end`` of the feet's mean speed. Careful
-landing, in full up to ``careful_landing_start`` of desired body speed and faded out by
-``careful_landing_end``: the path comes down to ``landing_height`` of the step height
-near its end and the Down target descends at most ``landing_speed``.
+landing, in full up to ``careful_landing_start`` of desired body speed and
+``sideways_landing_start`` of desired sideways speed, faded out by ``careful_landing_end``
+and ``sideways_landing_end`` (whichever is less): the path comes down to
+``landing_height`` of the step height near its end and the Down target descends at most
+``landing_speed``.
 
 Ground following (``ground_following``, not in the thesis): the desired body height is
 ``body_height`` above the support plane of the stance feet (support_plane), in the
@@ -115,7 +117,7 @@ class GaitParams:
                                doc="desired stance duration, sets the stride")
     min_step: float = param(0.012, "m", 0.0, 0.1, doc="least half stride (down threshold)")
     max_step: float = param(0.065, "m", 0.005, 0.15, doc="largest half stride")
-    touchdown_lead: float = param(0.07, "s", 0.0, 1.0,
+    touchdown_lead: float = param(0.05, "s", 0.0, 1.0,
                                   doc="put the swing tripod down this early, so the "
                                       "Down state and the load transfer fit in the stride")
     swing_path: bool = param(True, "-",
@@ -137,20 +139,28 @@ class GaitParams:
     landing_height: float = param(0.5, "-", 0.0, 1.0,
                                   doc="the swing path comes down to this fraction of "
                                       "step_height over the last 40 % of the swing")
-    landing_speed: float = param(0.5, "m/s", 0.0, 10.0,
+    landing_speed: float = param(0.3, "m/s", 0.0, 10.0,
                                  doc="Down: the foot target descends at most this fast "
                                      "(0: it jumps to down_depth, the thesis)")
-    careful_landing_start: float = param(0.3, "m/s", 0.0, 3.0,
+    careful_landing_start: float = param(0.5, "m/s", 0.0, 3.0,
                                          doc="walking speed above which the careful "
-                                             "landing fades out (also swing.b_land_xy)")
-    careful_landing_end: float = param(0.5, "m/s", 0.0, 3.0,
-                                       doc="walking speed from which the thesis' landing "
-                                           "holds")
+                                             "landing's lowered swing end and descent limit "
+                                             "fade out (also swing.b_land_xy)")
+    careful_landing_end: float = param(0.6, "m/s", 0.0, 3.0,
+                                       doc="walking speed from which the thesis' swing end "
+                                           "and descent hold")
+    sideways_landing_start: float = param(0.2, "m/s", 0.0, 3.0,
+                                          doc="sideways walking speed (the desired velocity "
+                                              "across the heading) above which the careful "
+                                              "landing fades out too")
+    sideways_landing_end: float = param(0.25, "m/s", 0.0, 3.0,
+                                        doc="sideways walking speed from which the thesis' "
+                                            "swing end and descent hold")
     lift_fraction: float = param(0.5, "-", 0.0, 1.0,
                                  doc="lift threshold as a fraction of the down threshold")
     max_foot_offset: float = param(0.07, "m", 0.0, 0.2,
                                    doc="swing targets stay this close to the nominal foot")
-    transfer_time: float = param(0.04, "s", 0.0, 2.0,
+    transfer_time: float = param(0.02, "s", 0.0, 2.0,
                                  doc="load transfer to an equal share in double support")
     lift_timeout: float = param(0.15, "s", 0.01, 5.0, doc="longest Lift state")
     swing_timeout: float = param(0.6, "s", 0.01, 10.0, doc="longest Swing state")
@@ -661,7 +671,12 @@ class GaitPlanner:
         dt = 0.0 if self.plan_time is None else t - self.plan_time
         self.plan_time = t
         body_speed = float(np.hypot(*self.v_xy))
-        care = careful_landing(body_speed, p.careful_landing_start, p.careful_landing_end)
+        # The careful landing costs stride time, which sideways, near the legs' lateral
+        # reach, the walk does not have (0.4 m/s sideways walked 0.245 with it in full),
+        # and at 0.8 m/s its descent with a 2 ms actuator delay fell.
+        care = min(careful_landing(body_speed, p.careful_landing_start, p.careful_landing_end),
+                   careful_landing(abs(float(self.v_xy[1])), p.sideways_landing_start,
+                                   p.sideways_landing_end))
         # Higher steps near the envelope (not in the thesis): the same fade, from
         # step_height to fast_step_height, over the fraction of the envelope's ellipse
         # (with the turn rate's reduction too, the highest steps at 1.5 rad/s fell).

@@ -42,10 +42,10 @@ class SwingGains:
                              doc="the same damper along x and y when walking at most "
                                  "careful_landing_start; it fades to b_land at "
                                  "careful_landing_end")
-    careful_landing_start: float = param(0.3, "m/s", 0.0, 3.0,
+    careful_landing_start: float = param(0.5, "m/s", 0.0, 3.0,
                                          doc="desired body speed above which b_land_xy fades "
                                              "(as the gait planner's parameter)")
-    careful_landing_end: float = param(0.5, "m/s", 0.0, 3.0,
+    careful_landing_end: float = param(0.6, "m/s", 0.0, 3.0,
                                        doc="desired body speed from which b_land holds "
                                            "along x and y too")
 
