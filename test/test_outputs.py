@@ -56,3 +56,29 @@ def test_video_has_the_expected_frame_count(short_run, tmp_path):
     assert count == 10
     first = next(iter(iio.imiter(path)))
     assert first.shape == (240, 320, 3) and float(np.std(first)) > 5.0   # not a blank frame
+
+
+def test_plot_titles_end_on_a_whole_sentence_or_a_whole_word():
+    """Every scenario's plot title: its name, then its description's first sentence.
+
+    A sentence longer than 100 characters is cut after a whole word and ends with "...";
+    "eq. 6.1" does not end a sentence. (Before, the title was cut at 90 characters
+    mid-word: "... heading 0, turn rate 0. The".)
+    """
+    from pathlib import Path
+
+    from hexapod_bringup.scenario.runner import plot_title
+
+    assert plot_title("s", "Thesis Fig. 1: walk by eq. 6.1 here. Then more.") == \
+        "s: walk by eq. 6.1 here."
+    assert plot_title("s", "a " * 80) == "s: " + "a " * 49 + "a ..."
+    for path in sorted((Path(__file__).parent.parent / "config" / "scenarios").glob("*.yaml")):
+        sc = load_scenario(path)
+        title = plot_title(sc.name, sc.description)
+        text = title[len(sc.name) + 2:]
+        words = " ".join(sc.description.split(": ", 1)[-1].split())
+        assert title.startswith(sc.name + ": ") and len(text) <= 104, title
+        if text.endswith(" ..."):
+            assert (words + " ").startswith(text[:-4] + " "), title     # whole words
+        else:
+            assert text.endswith(".") and words.startswith(text), title

@@ -27,11 +27,27 @@ def write_results(out: Path, metrics: dict, arrays: dict, timeseries: bool = Tru
             w.writerow([f"{arrays[k][i]:.9g}" for k in FIELDS])
 
 
+def plot_title(name: str, description: str, width: int = 100) -> str:
+    """Return a plot's title: the scenario name and its description's first sentence.
+
+    The part after the description's first ": " (its source, e.g. "Thesis Fig. 6-2: ..."),
+    up to the first sentence end (a full stop before a capital, a quote or a bracket, so
+    "eq. 6.1" stays whole); longer than ``width`` characters, it is cut at the last whole
+    word within them and ends with "...".
+    """
+    import re
+
+    text = " ".join(description.split(": ", 1)[-1].split())
+    first = re.split(r"(?<=\.)\s+(?=[A-Z\"(])", text, maxsplit=1)[0]
+    if len(first) > width:
+        first = first[:width].rsplit(" ", 1)[0].rstrip(",;:") + " ..."
+    return f"{name}: {first}"
+
+
 def run_one(sc, out: Path, backend: str, bag: bool, video: bool, fps: float, show,
             timeseries: bool = True, sched_priority: int | None = None) -> dict:
     from .plots import plot_bag, plot_series, series_from_arrays
-    first = sc.description.split(": ", 1)[-1].split("\n")[0][:90]
-    title = f"{sc.name}: {first}"
+    title = plot_title(sc.name, sc.description)
     if backend == "inprocess":
         from .inprocess import run_inprocess
         frames, sims = ([] if video else None), []
