@@ -164,3 +164,59 @@ def test_the_swing_path_is_the_minimum_jerk_segment_to_its_goal():
     np.testing.assert_allclose(target[legs, :2], goal[legs, :2], atol=1e-9)
     np.testing.assert_allclose(rate[legs], goal_rate[legs], atol=1e-9)
 
+
+
+def _down_targets(speed: float, heading: float) -> tuple[list, GaitPlanner]:
+    """Walk the robot in MuJoCo at a steady command; each Down tick's (time, leg, target z).
+
+    Only ticks at the command's full speed (past the acceleration ramp) are kept.
+    """
+    from hexapod_common.conversions import quat_wxyz_to_xyzw
+    from hexapod_sim.simulator import HexapodSim
+    from hexapod_vmc.core.measurement import measurement_from_state
+    from hexapod_vmc.core.walking_controller import WalkingController
+
+    sim, planner, ctl = HexapodSim(CFG), GaitPlanner(CFG), WalkingController(CFG)
+    rows = []
+    for _ in range(int((speed / planner.params.accel_limit + 4.0) / 0.002)):
+        s = sim.state()
+        planner.set_command(speed, heading, 0.0, s.time)        # a fresh command each tick
+        meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
+                                      quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B, s.contact,
+                                      s.p_WB[:2])
+        plan = planner.update(meas)
+        if plan.walk_state.phase == "down" and abs(np.hypot(*plan.v_xy) - speed) < 1e-9:
+            legs = np.flatnonzero(plan.landing)
+            rows += [(meas.time, int(leg), float(plan.p_des_B[leg, 2])) for leg in legs]
+        sim.step(ctl.update(meas, plan).torques)
+    return rows, planner
+
+
+@pytest.mark.parametrize("speed, heading, care", [
+    (0.2, 0.0, 1.0), (0.55, 0.0, 0.5), (0.2, math.pi / 2, 1.0), (0.225, math.pi / 2, 0.5),
+    (0.3, math.pi / 2, 0.0)])
+def test_the_careful_descent_fades_with_the_speed_and_the_sideways_speed(speed, heading,
+                                                                         care):
+    """Down: the target descends at most landing_speed / care toward down_depth.
+
+    care: 1 up to 0.5 m/s of desired speed and 0.2 m/s across the heading, 0 from 0.6 and
+    0.25 m/s, linear between, the smaller of the two; with care 0 the target is at
+    down_depth below the nominal foot from the first Down tick (the thesis).
+    """
+    rows, planner = _down_targets(speed, heading)
+    p = planner.params
+    floor = planner.p_nom[:, 2] - p.down_depth
+    limited = 0
+    by_leg: dict = {}
+    for t, leg, z in rows:
+        by_leg.setdefault(leg, []).append((t, z))
+    assert len(by_leg) == 6 and len(rows) > 100, len(rows)
+    for leg, ticks in by_leg.items():
+        for (t0, z0), (t1, z1) in zip(ticks, ticks[1:]):
+            if care == 0.0:
+                assert z1 == pytest.approx(floor[leg], abs=1e-12)
+            elif t1 - t0 < 0.003:                          # the same Down state
+                assert z1 == pytest.approx(max(floor[leg], z0 - p.landing_speed / care
+                                               * (t1 - t0)), abs=1e-9)
+                limited += z1 > floor[leg] + 1e-9
+    assert care == 0.0 or limited > 20, limited
