@@ -5,7 +5,7 @@ The tests run each thesis scenario from the estimator with one IMU (default nois
 biases, seed 0: test_walking, test_pendulum). A seed is one draw of the IMU's constant
 biases and its noise: a walk that stands on one seed may fall on another. This runs each
 scenario given (default: the fast walks, top_speed and mu06_top_speed, where it matters)
-in-process from the truth and from an EstimatorBeside(imu=Imu(ImuParams(seed=s))) for
+in-process from the truth and from an EstimatorBeside fed by ImuParams(seed=s) for
 each seed (default 0-3), independent runs on all cores, and prints per run: whether and
 when it fell, the mean speed over the scenario's window, and the estimator's velocity and
 attitude RMS error in the loop (scenario.estimation).

@@ -83,7 +83,7 @@ def observe(key: tuple[str, str]) -> dict:
     )
     from hexapod_bringup.scenario.spec import load_scenario
     from hexapod_common.robot_config import RobotConfig
-    from hexapod_sim.sensors import Imu
+    from hexapod_sim.sensors import ImuParams, RobotSensors
     from hexapod_vmc.core import walking_controller
 
     walking_controller.warm_up_kernels(RobotConfig())
@@ -117,7 +117,8 @@ def observe(key: tuple[str, str]) -> dict:
             metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=ideal)
             noisy = metrics["estimation"]
         else:                   # the noisy estimator in the loop, the ideal one beside it
-            in_loop = EstimatorBeside(imu=Imu())                   # Imu: default noise
+            in_loop = EstimatorBeside(sensors=RobotSensors(sc.simulator.control_period,
+                                                           ImuParams()))  # default noise
             metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=ideal,
                                             estimate=in_loop)
             noisy = in_loop.figures(sc.settle_time)

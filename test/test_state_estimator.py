@@ -22,7 +22,7 @@ from hexapod_bringup.scenario.inprocess import run_inprocess
 from hexapod_bringup.scenario.spec import load_scenario
 from hexapod_common.kinematics import LegKinematics
 from hexapod_common.robot_config import RobotConfig
-from hexapod_sim.sensors import Imu, ImuParams, imu_reading
+from hexapod_sim.sensors import Imu, ImuParams, RobotSensors, imu_reading
 from hexapod_sim.simulator import HexapodSim, SimConfig
 from hexapod_vmc.core.state_estimator import (
     Estimate,
@@ -387,10 +387,11 @@ def test_a_walk_from_the_estimator_with_encoders_walks():
     (README), so options.estimator uses exact angles and rates.
     """
     from hexapod_bringup.scenario.estimation import EstimatorBeside
-    from hexapod_sim.sensors import Encoders
+    from hexapod_sim.sensors import EncoderParams
 
     sc = load_scenario(SCENARIOS / "fig6_1_backward.yaml")
-    est = EstimatorBeside(imu=Imu(), encoders=Encoders())
+    est = EstimatorBeside(sensors=RobotSensors(sc.simulator.control_period, ImuParams(),
+                                               EncoderParams(enabled=True)))
     m, _ = run_inprocess(sc, estimate=est)
     assert not m["fell"], m["fell_at"]
     assert m["speed_mean"] == pytest.approx(0.2, rel=0.15)
@@ -403,7 +404,8 @@ def _fast_walk_from_seed(job: tuple[str, int]) -> tuple[tuple[str, int], dict]:
 
     name, seed = job
     sc = load_scenario(SCENARIOS / f"{name}.yaml")
-    beside = EstimatorBeside(imu=Imu(ImuParams(seed=seed)))
+    beside = EstimatorBeside(sensors=RobotSensors(sc.simulator.control_period,
+                                                  ImuParams(seed=seed)))
     metrics, _ = run_inprocess(sc, estimate=beside)
     return job, {"fell": metrics["fell"], "fell_at": metrics["fell_at"],
                  "speed_mean": metrics["speed_mean"], **beside.figures(sc.settle_time)}

@@ -3,9 +3,8 @@
 As an ``on_state`` observer of run_inprocess the loop keeps driving the robot from the
 true state; as its ``estimate`` the planner and controller run from the estimate instead.
 Either way ``EstimatorBeside`` feeds hexapod_vmc's StateEstimator what a robot
-would sense (joint encoders, foot switches, an IMU: hexapod_sim.sensors, or the readings
-of a RobotSensors the loop shares) and records, every tick, how far the estimate is from
-the truth.
+would sense (a hexapod_sim.sensors.RobotSensors' IMU, joint encoders and foot switches,
+which the loop may share) and records, every tick, how far the estimate is from the truth.
 """
 
 from __future__ import annotations
@@ -13,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from hexapod_common.robot_config import RobotConfig
-from hexapod_sim.sensors import Encoders, Imu, RobotSensors, imu_reading
-from hexapod_sim.simulator import SimState
+from hexapod_sim.sensors import RobotSensors
+from hexapod_sim.simulator import SimConfig, SimState
 from hexapod_vmc.core.state_estimator import Estimate, EstimatorParams, StateEstimator
 
 
@@ -22,37 +21,32 @@ class EstimatorBeside:
     """Call with each tick's SimState; ``figures`` scores the estimate after a settle time."""
 
     def __init__(self, robot: RobotConfig | None = None,
-                 params: EstimatorParams | None = None, imu: Imu | None = None,
-                 encoders: Encoders | None = None,
+                 params: EstimatorParams | None = None,
                  sensors: RobotSensors | None = None) -> None:
-        """``sensors``: read every sensor from it (imu and encoders are then unused)."""
+        """Read every sensor from ``sensors``.
+
+        None: an ideal IMU, the exact joints and contact (at SimConfig's default control
+        period).
+        """
         self.robot = robot or RobotConfig()
-        self.sensors = sensors
+        self.sensors = sensors or RobotSensors(SimConfig().control_period)
         self.estimator = StateEstimator(self.robot, params)
-        self.read = imu.read if imu is not None else imu_reading   # None: an ideal IMU
-        self.encoders = encoders            # None: the simulator's exact joint angles, rates
-        self.previous: SimState | None = None
+        self.started = False
         # time, attitude error [rad], velocity error (3,) [m/s], height error [m],
         # position error (2,) [m], true position (2,) [m], tilt error [rad], yaw error [rad]
         self.rows: list[tuple] = []
 
     def __call__(self, s: SimState) -> Estimate:
         """Estimate the body state at ``s`` from its sensor readings; record the errors."""
-        if self.previous is None:
+        if not self.started:
+            self.started = True
             # Started where the robot is, at its standing height until a foot switch reads
             # contact (none does before the simulator's first step).
             self.estimator.reset(s.R_WB, self.robot.nominal_height, s.p_WB[:2])
         # The time as a message stamp carries it (whole nanoseconds), as the node sees it.
         t = int(round(s.time * 1e9)) * 1e-9
-        if self.sensors is not None:
-            r = self.sensors.read(s)
-            q, qd, contact, gyro, accel = r.q, r.qd, r.contact, r.gyro, r.accel
-        else:
-            gyro, accel = self.read(self.previous, s)
-            q, qd = self.encoders.read(s) if self.encoders is not None else (s.q, s.qd)
-            contact = s.contact
-        self.previous = s
-        e = self.estimator.update(t, q, qd, contact, gyro, accel)
+        r = self.sensors.read(s)
+        e = self.estimator.update(t, r.q, r.qd, r.contact, r.gyro, r.accel)
         self.rows.append(error_row(t, e.R_WB, e.v_B, e.height, e.p_xy, s.R_WB, s.v_B,
                                    float(s.p_WB[2]), s.p_WB[:2]))
         return e
