@@ -35,24 +35,17 @@ def measure(name: str) -> tuple[str, dict]:
         touchdown_slip,
     )
     from hexapod_bringup.scenario.spec import load_scenario
-    from hexapod_vmc.core import gait_planner, walking_controller
+    from hexapod_vmc.core import gait_planner
 
     states: list[tuple[float, str]] = []
-    swinging = []       # (time, the legs the controller swung): as test/scenario_runs.py
     update = gait_planner.GaitPlanner.update
-    tick = walking_controller.WalkingController.update
 
     def recorded(self, meas):
         plan = update(self, meas)
         states.append((meas.time, plan.walk_state.phase))
         return plan
 
-    def controlled(self, meas, plan):
-        swinging.append((meas.time, ~np.asarray(plan.stance, dtype=bool)))
-        return tick(self, meas, plan)
-
     gait_planner.GaitPlanner.update = recorded
-    walking_controller.WalkingController.update = controlled
     sc = load_scenario(SCENARIOS / f"{name}.yaml")
     metrics, arrays = run_inprocess(sc, touchdowns=True)
     td = arrays["touchdowns"]
@@ -61,9 +54,8 @@ def measure(name: str) -> tuple[str, dict]:
     at = np.searchsorted(times, td[:, 0], side="right") - 1
     phase = np.array([states[max(i, 0)][1].replace("_", " ") for i in at])
     out = {"fell": metrics["fell"], "all": touchdown_slip(arrays["touchdowns"], sc.settle_time),
-           "first": swing_touchdown_slip(arrays["touchdowns"],
-                                         np.array([t for t, _ in swinging]),
-                                         np.array([s for _, s in swinging]), sc.settle_time)}
+           "first": swing_touchdown_slip(arrays["touchdowns"], arrays["t"], arrays["swinging"],
+                                         sc.settle_time)}
     for kind in KINDS:
         v = td[phase == kind, 2]
         out[kind] = (int(v.size), float(np.median(v)) if v.size else float("nan"))

@@ -87,7 +87,7 @@ def observe(key: tuple[str, str]) -> dict:
     from hexapod_vmc.core import walking_controller
 
     walking_controller.warm_up_kernels(RobotConfig())
-    ticks = {"admissible": [], "friction_use": [], "qp": [], "time": [], "swinging": []}
+    ticks = {"admissible": [], "friction_use": [], "qp": []}
     tick = walking_controller.WalkingController.update
 
     def observed(self, meas, plan):
@@ -95,8 +95,6 @@ def observe(key: tuple[str, str]) -> dict:
         ticks["admissible"].append(out.admissible)
         ticks["friction_use"].append(float(out.friction_use.max()))
         ticks["qp"].append(out.qp_solved)
-        ticks["time"].append(meas.time)
-        ticks["swinging"].append(~np.asarray(plan.stance, dtype=bool))  # the legs it swung
         return out
 
     walking_controller.WalkingController.update = observed
@@ -127,8 +125,8 @@ def observe(key: tuple[str, str]) -> dict:
     return {"metrics": metrics, "arrays": arrays,
             **{k: np.array(v) for k, v in ticks.items()},
             "slip": touchdown_slip(arrays["touchdowns"], sc.settle_time),
-            "swing_slip": swing_touchdown_slip(arrays["touchdowns"], np.array(ticks["time"]),
-                                               np.array(ticks["swinging"]), sc.settle_time),
+            "swing_slip": swing_touchdown_slip(arrays["touchdowns"], arrays["t"],
+                                               arrays["swinging"], sc.settle_time),
             "estimation": ideal.figures(sc.settle_time),
             "estimation_noisy": noisy}
 

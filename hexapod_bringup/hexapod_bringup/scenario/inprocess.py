@@ -54,7 +54,9 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     ``hold``: the heading hold and path spring gains (declared defaults when None).
 
     With ``touchdowns``, the feet's speeds over the ground at touchdown are logged
-    (HexapodSim.log_touchdowns; a cost per physics step) into arrays["touchdowns"].
+    (HexapodSim.log_touchdowns; a cost per physics step) into arrays["touchdowns"], and the
+    legs the controller swung each tick (not in stance in the plan it applied) into
+    arrays["swinging"] ((k, legs) bool, at arrays["t"]): swing_touchdown_slip's inputs.
 
     With ``frames`` (a list), the robot's qpos is appended at ``fps`` frames per second of
     simulated time, for render_video; ``sim_out`` receives the simulator (its model) and then
@@ -115,6 +117,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     if touchdowns:
         sim.log_touchdowns()
     previous_plan = None
+    swinging: list[np.ndarray] = []
     warm_up_kernels(robot)      # as the nodes do at start-up: not timed
     wall0 = time.perf_counter()
     for k in range(ticks):
@@ -152,8 +155,11 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
             apply(phased.pop(0), t)
         # Plan latency as in the ROS graph (controller_node): the controller applies the
         # plan made from the previous state (this one's on the first tick).
-        out = controller.update(meas, plan if previous_plan is None else previous_plan)
+        applied = plan if previous_plan is None else previous_plan
+        out = controller.update(meas, applied)
         previous_plan = plan
+        if touchdowns:
+            swinging.append(~np.asarray(applied.stance, dtype=bool))
         rec.add(t, s.p_WB, quat, s.v_B, s.w_B, planner.command, int(plan.walk_state),
                 plan.cycles, s.pendulum_angle, s.p_W_target[:2], sim.ground_below_body())
         if frames is not None and k % frame_every == 0:
@@ -168,6 +174,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     # write alike): (time [s], leg, speed over the ground [m/s]) of every touchdown.
     if touchdowns:
         arrays["touchdowns"] = np.array(sim.touchdowns, dtype=float).reshape(-1, 3)
+        arrays["swinging"] = np.array(swinging, dtype=bool).reshape(-1, robot.num_legs)
     metrics = compute_metrics(arrays, scenario, wall, planner.params.body_height)
     if in_loop is not None or beside is not None:
         metrics["estimation"] = (in_loop or beside).figures(scenario.settle_time)
