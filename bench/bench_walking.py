@@ -7,7 +7,8 @@ The same straight-walking scenario (0.3 m/s) three ways, side by side in one run
      without the state estimator it scores beside a run from the truth), best of 3 runs;
   3. the ros backend in lockstep (simulator, planner, controller as three processes), and
      the same with the planner and controller driven from the state_estimator node
-     (options.estimator: four processes);
+     (options.estimator: four processes), each with normal scheduling and under SCHED_FIFO,
+     interleaved, best of --ros-repeats runs each;
 plus the controller's per-tick compute time (planner + controller, median and p99) beside
 the state estimator's (hexapod_vmc.core.state_estimator, fed a noisy IMU) and,
 in realtime mode, the fraction of control ticks whose torques arrived late. The ros
@@ -125,6 +126,8 @@ def realtime_lateness(seconds: float, prio: int = 0) -> tuple[int, int, int]:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--ros-repeats", type=int, default=3,
+                        help="runs of each ros case, interleaved; the best is reported")
     parser.add_argument("--sched-priority", type=int, default=20,
                         help="SCHED_FIFO priority of the second ros runs (0: skip them)")
     args = parser.parse_args()
@@ -141,15 +144,27 @@ def main() -> None:
         rtf_bare = max(bare(args.seconds) for _ in range(REPEATS))
         m_in = max((run_inprocess(sc, score_estimator=False)[0] for _ in range(REPEATS)),
                    key=lambda m: m["real_time_factor"])
-        m_ros, _ = run_ros(sc, Path(tmp) / "ros", sched_priority=0)    # normal scheduling
         est_path = Path(tmp) / "bench_walk_estimator.yaml"
         est_path.write_text(SCENARIO.format(duration=args.seconds)
                             + "options: {estimator: true}\n")
-        m_est, _ = run_ros(load_scenario(est_path), Path(tmp) / "ros_est", sched_priority=0)
-        m_fifo = run_ros(sc, Path(tmp) / "ros_fifo", sched_priority=prio)[0] if prio else None
+        sc_est = load_scenario(est_path)
+        # The ros runs, interleaved (a slow spell of the machine then hits every kind alike),
+        # best of --ros-repeats each: the truth (three nodes) and the estimator (four), with
+        # normal scheduling and under SCHED_FIFO (the nodes' default where permitted).
+        kinds = [("ros", sc, 0), ("est", sc_est, 0)]
+        if prio:
+            kinds += [("fifo", sc, prio), ("est_fifo", sc_est, prio)]
+        runs: dict[str, list[dict]] = {k: [] for k, _, _ in kinds}
+        for r in range(args.ros_repeats):
+            for key, scen, p in kinds:
+                runs[key].append(run_ros(scen, Path(tmp) / f"{key}_{r}", sched_priority=p)[0])
+        best = {k: max(v, key=lambda m: m["real_time_factor"]) for k, v in runs.items()}
+        m_ros, m_est = best["ros"], best["est"]
+        m_fifo, m_est_fifo = best.get("fifo"), best.get("est_fifo")
     ticks, est_ticks = controller_tick_times()
     print(f"{args.seconds:.0f} s straight walking at 0.3 m/s; real-time factor (sim / wall; "
-          f"bare and in-process: best of {REPEATS} runs):")
+          f"bare and in-process: best of {REPEATS} runs; ros: best of {args.ros_repeats}, "
+          "interleaved):")
     print(f"  bare MuJoCo, zero torque      {rtf_bare:8.1f}")
     print(f"  in-process backend            {m_in['real_time_factor']:8.1f}   "
           f"({m_in['real_time_factor'] / rtf_bare:.3f} x bare)")
@@ -162,6 +177,12 @@ def main() -> None:
         print(f"  ros lockstep, SCHED_FIFO {prio:2d}   {m_fifo['real_time_factor']:8.2f}   "
               f"({m_fifo['real_time_factor'] / m_ros['real_time_factor']:.2f} x normal "
               f"scheduling)")
+        print(f"  ros lockstep, SCHED_FIFO, est. {m_est_fifo['real_time_factor']:8.2f}   "
+              f"({m_est_fifo['real_time_factor'] / m_fifo['real_time_factor']:.3f} x from the "
+              "truth under SCHED_FIFO; four nodes)")
+        each = "; ".join(f"{k} " + " ".join(f"{m['real_time_factor']:.2f}" for m in v)
+                         for k, v in runs.items())
+        print(f"  every run's real-time factor: {each}")
     else:
         print("  ros lockstep, SCHED_FIFO      (skipped: not permitted or --sched-priority 0)")
     same = m_in["displacement"] == m_ros["displacement"] and (
@@ -191,6 +212,7 @@ def main() -> None:
             ("from the estimator", m_est["real_time_factor"])]
     if m_fifo is not None:
         rows.append((f"SCHED_FIFO {prio}", m_fifo["real_time_factor"]))
+        rows.append((f"estimator, SCHED_FIFO {prio}", m_est_fifo["real_time_factor"]))
     for label, rtf in rows:
         print(f"  ros lockstep >= 1.5x, {label:25s} {rtf:6.2f}      {verdict(rtf >= 1.5)}")
     for label, pct in late_pct.items():

@@ -12,6 +12,9 @@ this module the estimate's figures and that the loop really uses it.
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
@@ -187,6 +190,51 @@ def test_the_compiled_tick_matches_the_numpy_reference():
                                       s.v_B, s.w_B, s.contact)
         sim.step(ctl.update(meas, planner.update(meas)).torques)
     assert a.p_xy[0] > 0.2                              # it walked
+
+
+def test_warm_up_loads_the_estimator_kernels_so_the_first_estimate_compiles_nothing():
+    """After warm_up_estimator (the node's start-up) a walk's first estimate loads nothing.
+
+    In a new process, warm_up_estimator leaves a compiled signature on each kernel the estimate
+    calls, and the first estimate of a real robot's readings (the simulator's, a different
+    robot pose) then compiles or loads no kernel: before, the node's first estimate took the
+    ~0.5-3 s of numba's set-up inside the control loop.
+    """
+    code = textwrap.dedent("""
+        from numba.core.dispatcher import Dispatcher
+        from hexapod_common import kinematics
+        from hexapod_common.robot_config import RobotConfig
+        from hexapod_sim.simulator import HexapodSim
+        from hexapod_sim.sensors import RobotSensors
+        from hexapod_vmc.core import state_estimator
+        robot = RobotConfig()
+        state_estimator.warm_up_estimator(robot)
+        print("estimator_kernel", len(state_estimator.estimator_kernel.signatures))
+        print("foot_kinematics_kernel", len(kinematics.foot_kinematics_kernel.signatures))
+        sim = HexapodSim(robot)
+        sensors = RobotSensors(sim.config.control_period)
+        for _ in range(20):
+            sim.step([0.0] * 18)
+        s = sim.state()
+        r = sensors.read(s)
+        compiled = []
+        original = Dispatcher._compile_for_args
+        def counting(self, *args, **kwargs):
+            compiled.append(self.py_func.__name__)
+            return original(self, *args, **kwargs)
+        Dispatcher._compile_for_args = counting
+        e = state_estimator.StateEstimator(robot).update(s.time, r.q, r.qd, r.contact, r.gyro,
+                                                         r.accel)
+        print("compiled_in_first_estimate", len(compiled))
+        print("height_finite", int(e.height == e.height))
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, timeout=300).stdout
+    counts = dict(line.split() for line in out.splitlines())
+    assert int(counts["estimator_kernel"]) >= 1, counts
+    assert int(counts["foot_kinematics_kernel"]) >= 1, counts
+    assert counts["compiled_in_first_estimate"] == "0", counts
+    assert counts["height_finite"] == "1", counts
 
 
 def test_bad_gains_and_time_going_back_are_refused():

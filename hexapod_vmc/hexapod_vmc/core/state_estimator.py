@@ -253,3 +253,20 @@ class StateEstimator:
                         w_B=w_B.copy(),
                         height=float(self.height[0]) if self.flags[2] else float("nan"),
                         p_xy=self.p_xy.copy(), q=q.copy(), qd=qd.copy())
+
+
+def warm_up_estimator(robot: RobotConfig) -> None:
+    """Load the estimator's compiled kernels before the first real reading arrives.
+
+    numba reads a kernel from its cache on the first call (with numba's own set-up, about
+    0.5 s in a fresh process): without this it happens in the first estimate, inside the
+    control loop. A throwaway estimator takes a few readings of the robot standing still
+    on all feet; nothing of it is kept.
+    """
+    estimator = StateEstimator(robot)
+    q = LegKinematics.from_config(robot).inverse(
+        np.array(robot.nominal_foot_positions, dtype=float))
+    contact = np.ones(len(robot.leg_names), dtype=bool)
+    for k in range(3):
+        estimator.update(k * 0.002, q, np.zeros_like(q), contact, np.zeros(3),
+                         np.array([0.0, 0.0, GRAVITY]))

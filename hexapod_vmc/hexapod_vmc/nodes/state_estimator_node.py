@@ -27,8 +27,10 @@ publisher. Parameters: ``estimator.<gain>`` (EstimatorParams, read only), ``tf_r
 (EstimatorNodeParams), ``robot_config``,
 ``sched_priority`` (SCHED_FIFO where permitted, as the controller: it is on the loop's
 critical path).
-It starts level at (0, 0) at the robot's nominal height (config/robot.yaml) until a
-foot switch reads contact; so does a reset. A state message of the wrong size or with
+The estimator's compiled kernels are loaded at start-up (``warm_up_estimator``), not in
+the first estimate (0.43 s in a fresh process, inside the loop). It starts level at
+(0, 0) at the robot's nominal height (config/robot.yaml) until a foot switch reads
+contact; so does a reset. A state message of the wrong size or with
 non-finite values is logged, counted on /diagnostics and skipped: no /odom for that stamp
 (the controller then sends no torques and the simulator's watchdog holds the robot).
 """
@@ -64,7 +66,7 @@ from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
 from hexapod_msgs.msg import FootContacts
 
-from ..core.state_estimator import EstimatorParams, StateEstimator
+from ..core.state_estimator import EstimatorParams, StateEstimator, warm_up_estimator
 from ..stamp_buffer import StampBuffer
 from .stamp_gate import StampGate
 
@@ -93,6 +95,7 @@ class StateEstimatorNode(Node):
                                      read_only=True)
         self.node_params = declare_config(self, EstimatorNodeParams, read_only=True)
         self.estimator = StateEstimator(self.robot, self.params)
+        warm_up_estimator(self.robot)   # compiled kernels loaded now, not in the first tick
         self.n_joints = len(self.robot.joint_names)
         self.n_legs = len(self.robot.leg_names)
         self.joints = StampBuffer(KEEP_NS)
