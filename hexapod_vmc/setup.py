@@ -28,6 +28,7 @@ setup(
             "controller = hexapod_vmc.nodes.controller_node:main",
             "gait_planner = hexapod_vmc.nodes.gait_planner_node:main",
             "state_estimator = hexapod_vmc.nodes.state_estimator_node:main",
+            "onboard = hexapod_vmc.nodes.onboard:main",
         ],
     },
 )

@@ -15,7 +15,7 @@ def test_launch_file_is_valid_python_naming_the_three_nodes():
     source = LAUNCH.read_text()
     compile(source, str(LAUNCH), "exec")
     for exe in ('executable="simulator"', 'executable="gait_planner"', 'executable="controller"',
-                'executable="state_estimator"'):
+                'executable="onboard"'):
         assert exe in source
 
 
@@ -41,14 +41,16 @@ def test_installed_launch_description_names_the_three_nodes():
     nodes = [e for e in description.entities if isinstance(e, Node)]
     assert sorted((n.node_package, n.node_executable) for n in nodes) == [
         ("hexapod_sim", "simulator"), ("hexapod_vmc", "controller"),
-        ("hexapod_vmc", "gait_planner"), ("hexapod_vmc", "state_estimator")]
-    # The estimator starts only with state_source:=estimator.
+        ("hexapod_vmc", "gait_planner"), ("hexapod_vmc", "onboard")]
+    # The estimator (with the controller, in the onboard process) starts only with
+    # state_source:=estimator, the controller alone only without it.
     context = LaunchContext()
     context.launch_configurations["state_source"] = "truth"
-    estimator = [n for n in nodes if n.node_executable == "state_estimator"][0]
-    assert not estimator.condition.evaluate(context)
+    onboard = [n for n in nodes if n.node_executable == "onboard"][0]
+    controller = [n for n in nodes if n.node_executable == "controller"][0]
+    assert not onboard.condition.evaluate(context) and controller.condition.evaluate(context)
     context.launch_configurations["state_source"] = "estimator"
-    assert estimator.condition.evaluate(context)
+    assert onboard.condition.evaluate(context) and not controller.condition.evaluate(context)
     # terrain:=true adds gait_planner_terrain.yaml after the planner's defaults.
     # (launch_ros keeps a Node's parameters private and caches an evaluated file: one
     # fresh description per value.)

@@ -16,7 +16,7 @@ import textwrap
 
 import numpy as np
 import pytest
-from ros_helpers import executable, ros_args, spin_until, start, stop
+from ros_helpers import executable, ros_args, spin_until, start, stop, wait_for_log
 
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
@@ -74,6 +74,36 @@ def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(tmp_path, senso
         assert ros_m["estimation"][key] == pytest.approx(value, abs=1e-9), key
     assert inp_m["estimation"]["attitude_rms"] <= 0.01
     assert inp_m["estimation"]["velocity_rms"] <= 0.03
+
+
+def test_the_onboard_process_runs_both_nodes_and_names_only_what_neither_declares(tmp_path,
+                                                                                  ros_node):
+    """hexapod_vmc's onboard: the state estimator and the controller in one process.
+
+    Both nodes are on the graph under their names; a ``-p`` given to the process that one of
+    them declares (the controller's distribution.friction_coefficient, the estimator's
+    estimator.attitude_gain) is not warned about, a name neither declares is, with its
+    closest names; Ctrl-C stops the process with status 0. (test_bags and
+    test_four_nodes_walk_... run it in the loop: the ros backend starts it for
+    options.estimator.)
+    """
+    log = tmp_path / "onboard.log"
+    proc = start([executable("onboard"), *ros_args({
+        "distribution.friction_coefficient": 0.8, "estimator.attitude_gain": 2.0,
+        "estimator.atitude_gain": 1.0})], log)
+    try:
+        wait_for_log(log, "controller ready", proc)
+        text = wait_for_log(log, "state estimator ready", proc)
+        assert spin_until(ros_node, lambda: {"controller", "state_estimator"} <= set(
+            ros_node.get_node_names()), 60)
+        # Warnings come before "ready" of the process's last node (run_node, at start-up).
+        text = wait_for_log(log, "estimator.atitude_gain", proc)
+        assert "parameter 'estimator.atitude_gain' is not a parameter" in text
+        assert "did you mean 'estimator.attitude_gain'" in text
+        assert "'distribution.friction_coefficient' is not" not in text
+        assert "'estimator.attitude_gain' is not" not in text
+    finally:
+        assert stop(proc) == 0, log.read_text()
 
 
 @pytest.mark.parametrize("params, message", [

@@ -13,7 +13,9 @@ swing.*). Then publish a hexapod_msgs/WalkCommand on /hexapod/walk_command or a 
 With ``state_source:=estimator`` a fourth node, hexapod_vmc/state_estimator
 (share/hexapod_vmc/config/state_estimator.yaml), publishes /odom from the simulator's /imu,
 joint states and foot switches, and the controller and planner run from it; the
-simulator's true state stays on /ground_truth/odom.
+simulator's true state stays on /ground_truth/odom. The estimator and the controller then
+run in one process, hexapod_vmc/onboard, as on a robot's computer (the controller takes
+the estimate there, not over DDS).
 
 With ``terrain:=true`` the gait planner also loads share/hexapod_vmc/config/
 gait_planner_terrain.yaml after its defaults: ground following, the swing reflexes and a
@@ -46,6 +48,7 @@ def generate_launch_description() -> LaunchDescription:
     pacing = LaunchConfiguration("pacing")
     state_source = LaunchConfiguration("state_source")
     estimator = IfCondition(PythonExpression(["'", state_source, "' == 'estimator'"]))
+    truth = IfCondition(PythonExpression(["'", state_source, "' != 'estimator'"]))
     namespace = LaunchConfiguration("namespace")
     planner_defaults = os.path.join(vmc_config, "gait_planner.yaml")
     # With terrain:=true the terrain file follows the defaults and overrides them; else the
@@ -85,13 +88,16 @@ def generate_launch_description() -> LaunchDescription:
              namespace=namespace, remappings=clock,
              parameters=[sim_defaults, sim_sensors, {"pacing": pacing},
                          {"state_source": state_source}, sim_time]),
-        Node(package="hexapod_vmc", executable="state_estimator", name="state_estimator",
-             output="screen", namespace=namespace, remappings=clock, condition=estimator,
-             parameters=[os.path.join(vmc_config, "state_estimator.yaml"), sim_time]),
+        # From the estimator: it and the controller in one process (each node keeps its
+        # name; the files are keyed /**/state_estimator and /**/controller).
+        Node(package="hexapod_vmc", executable="onboard", output="screen",
+             namespace=namespace, remappings=clock, condition=estimator,
+             parameters=[os.path.join(vmc_config, "state_estimator.yaml"),
+                         os.path.join(vmc_config, "controller.yaml"), sim_time]),
         Node(package="hexapod_vmc", executable="gait_planner", name="gait_planner",
              output="screen", namespace=namespace, remappings=clock,
              parameters=[planner_defaults, planner_terrain, sim_time]),
         Node(package="hexapod_vmc", executable="controller", name="controller",
-             output="screen", namespace=namespace, remappings=clock,
+             output="screen", namespace=namespace, remappings=clock, condition=truth,
              parameters=[os.path.join(vmc_config, "controller.yaml"), sim_time]),
     ])

@@ -2,8 +2,10 @@
 
 With the scenario's ``options.estimator`` a fourth, the state_estimator node, publishes
 /odom from /imu, /joint_states and the foot switches (the simulator's ``state_source``
-``estimator``); the driver records the truth from /ground_truth/odom either way, and then
-the estimate too, and scores it (metrics["estimation"], as the in-process backend).
+``estimator``); it runs in one process with the controller (hexapod_vmc's ``onboard``),
+which takes the estimate there, as on a robot's computer; the driver records the truth
+from /ground_truth/odom either way, and then the estimate too, and scores it
+(metrics["estimation"], as the in-process backend).
 Without it the driver records the sensors (/imu, /joint_states, the foot switches) and,
 after the run, feeds them to the same estimator (core.state_estimator, started as the
 node starts it) and scores that: metrics["estimation"] of a run from the truth, the
@@ -321,11 +323,17 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         # The planner takes the scenario's GaitParams (every declared field).
         planner_file = node_params("gait_planner", to_parameters(scenario.planner),
                                    logs / "gait_planner_params.yaml")
-        nodes = [("gait_planner", ["--params-file", str(planner_file)]), ("controller", [])]
+        nodes = [("gait_planner", ["--params-file", str(planner_file)],
+                  extra_args.get("gait_planner", []))]
         if scenario.estimator:
-            nodes.append(("state_estimator", []))
-        for name, files in nodes:
-            procs.append((_start([_exe(name), "--ros-args", *files, *extra_args.get(name, [])],
+            # The state estimator and the controller as one process, as on a robot's
+            # computer (hexapod_vmc/nodes/onboard.py); each node's arguments go to it.
+            nodes.append(("onboard", [], extra_args.get("state_estimator", [])
+                          + extra_args.get("controller", [])))
+        else:
+            nodes.append(("controller", [], extra_args.get("controller", [])))
+        for name, files, more in nodes:
+            procs.append((_start([_exe(name), "--ros-args", *files, *more],
                                  logs / f"{name}.log"), name))
         deadline = time.monotonic() + START_TIMEOUT
         # The planner, and the recorder when there is one, must hear every command.
@@ -337,9 +345,9 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                 raise RuntimeError("gait_planner did not subscribe to /hexapod/walk_command; "
                                    f"see {logs}")
         if scenario.estimator:
-            # The estimator's /odom: the controller, this driver, the recorder and a
-            # tracking planner must subscribe to it before the first state.
-            wanted = 2 + (bag is not None) + scenario.track
+            # The estimator's /odom: this driver, the recorder and a tracking planner must
+            # subscribe to it before the first state (the controller takes it in its process).
+            wanted = 1 + (bag is not None) + scenario.track
             while (node.count_subscribers(node.resolve_topic_name(topics.ODOM)) < wanted
                    or node.count_publishers(node.resolve_topic_name(topics.ODOM)) < 1):
                 spin()

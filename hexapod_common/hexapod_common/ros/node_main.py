@@ -54,7 +54,15 @@ DEFAULT_SCHED_PRIORITY = {"simulator": 50, "controller": 50, "gait_planner": 45,
                           "state_estimator": 50}
 
 
-def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
+def run_node(factory: Callable[[], Node | list[Node]], name: str,
+             args: list[str] | None = None) -> None:
+    """Run the node ``factory()`` makes until Ctrl-C (module docstring); ``name``: for messages.
+
+    A factory may make several nodes (a composed process, nodes/onboard.py): they spin on one
+    executor; a parameter given to the process is unknown only if none of them declares it;
+    the process runs under the highest of their ``sched_priority``; it stops when one of them
+    is ``done``, and each is shut down.
+    """
     prof_dir = os.environ.get("HEXAPOD_PROFILE_DIR")
     if prof_dir:
         import cProfile
@@ -69,7 +77,8 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
     _run_node(factory, name, args)
 
 
-def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> None:
+def _run_node(factory: Callable[[], Node | list[Node]], name: str,
+              args: list[str] | None = None) -> None:
     # Start up under normal scheduling even when started from a SCHED_FIFO process (a
     # child inherits it): a BLAS thread pool that spins while it waits (LQR gains, kernel
     # warm-up) would otherwise starve its own workers. The node's own sched_priority is
@@ -86,21 +95,26 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, frame: stop.append(signum))
-    node = None
+    nodes: list[Node] = []
     code = 0
     try:
-        node = factory()
-        warn_unknown_parameters(node)
-        start_sched_priority(node)
+        made = factory()
+        nodes = list(made) if isinstance(made, (list, tuple)) else [made]
+        declared = set().union(*(set(n._parameters) for n in nodes))
+        for node in nodes:
+            warn_unknown_parameters(node, declared)
+        # The scheduling is the process's: the highest priority of its nodes.
+        start_sched_priority(max(nodes, key=declare_sched_priority))
         # One executor for the node's life: rclpy.spin_once(node) would add and remove
         # the node (and rebuild its wait set) on every call.
         executor = make_executor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         # Everything made at start-up (modules, compiled kernels, the node) is long-lived:
         # keep it out of the garbage collector's full passes, which would otherwise walk
         # all of it in the middle of a control tick.
         gc.freeze()
-        while rclpy.ok() and not stop and not getattr(node, "done", False):
+        while rclpy.ok() and not stop and not any(getattr(n, "done", False) for n in nodes):
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -116,14 +130,15 @@ def _run_node(factory: Callable[[], Node], name: str, args: list[str] | None = N
         # kill the process (status -2). SIG_IGN is the one handler Python keeps at exit.
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
-        if node is not None:
+        for node in nodes:
             shutdown = getattr(node, "on_shutdown", None)
             if shutdown is not None:
                 shutdown()
             node.destroy_node()
         rclpy.try_shutdown()
-    if not code and node is not None:
-        code = getattr(node, "exit_code", 0)      # a node that stopped itself on a failure
+    for node in nodes:
+        if not code:
+            code = getattr(node, "exit_code", 0)  # a node that stopped itself on a failure
     if code:
         raise SystemExit(code)
 
@@ -191,15 +206,17 @@ def start_sched_priority(node: Node) -> int:
     return value
 
 
-def warn_unknown_parameters(node: Node) -> list[str]:
+def warn_unknown_parameters(node: Node, declared: set[str] | None = None) -> list[str]:
     """Warn about parameters given to the node that it does not declare (a misspelt name).
 
     rclpy ignores them silently. Each is named with the closest declared names; returns
-    the unknown names. (use_sim_time is rclpy's own and always declared.)
+    the unknown names. (use_sim_time is rclpy's own and always declared.) ``declared``: the
+    names known in the process (a composed process: every node's), default the node's.
     """
     import difflib
 
-    declared = set(node._parameters)                # rclpy: the declared parameters
+    if declared is None:
+        declared = set(node._parameters)            # rclpy: the declared parameters
     given = set(getattr(node, "_parameter_overrides", {}))   # from -p and --params-file
     unknown = sorted(given - declared)
     for name in unknown:

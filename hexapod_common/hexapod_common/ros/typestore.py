@@ -65,6 +65,17 @@ class CdrDecoder:
         node.create_subscription(msg_class, topic, ...) whose callback receives the decoded
         message.
         """
+        return node.create_subscription(msg_class, topic,
+                                        self.decoding(node, msg_class, topic, callback), qos,
+                                        raw=True)
+
+    def decoding(self, node, msg_class, topic: str, callback: Callable) -> Callable:
+        """Return a function of one serialized message that hands ``callback`` its decoding.
+
+        What ``subscribe`` calls for each message (a message that does not decode is logged,
+        throttled, and dropped), for messages that come another way: from a node in the same
+        process (nodes/onboard.py).
+        """
         name = type_name(msg_class)
         deserialize = self.store.deserialize_cdr
         logger = node.get_logger()
@@ -78,4 +89,4 @@ class CdrDecoder:
                 return
             callback(msg)
 
-        return node.create_subscription(msg_class, topic, on_raw, qos, raw=True)
+        return on_raw

@@ -1,6 +1,7 @@
 """VMC controller node: ``ros2 run hexapod_vmc controller``.
 
-Subscribes /joint_states, /odom and /hexapod/gait_command and, for every state whose
+Subscribes /joint_states, /odom (in the onboard process: from its state estimator, not
+over DDS; nodes/onboard.py) and /hexapod/gait_command and, for every state whose
 joint state and odometry (same header.stamp) are in, runs one control tick (thesis ch.
 3-5) with the gait command planned from the previous state (plan latency, below): the
 stance controller (eq. 5.1, force distribution, eq. 4.5) on the stance legs and the swing
@@ -85,7 +86,12 @@ def _finite_state(js: JointState, od: Odometry) -> bool:
 
 
 class ControllerNode(Node):
-    def __init__(self) -> None:
+    def __init__(self, odometry_in_process: bool = False) -> None:
+        """Start the node; ``odometry_in_process``: /odom comes from a node of this process.
+
+        With it the node does not subscribe to /odom: nodes/onboard.py hands it the state
+        estimator's messages through ``odometry_from_process`` (serialized /odom).
+        """
         super().__init__("controller")
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["controller"])
@@ -132,7 +138,13 @@ class ControllerNode(Node):
         # Odometry and the gait command are nested messages: decoded by rosbags, faster
         # than rclpy's Python classes (typestore.CdrDecoder).
         decoder = CdrDecoder()
-        decoder.subscribe(self, Odometry, topics.ODOM, self.odom_callback, 10)
+        if odometry_in_process:
+            # From the state estimator node of this process (nodes/onboard.py): serialized
+            # /odom messages, decoded as a subscription's.
+            self.odometry_from_process = decoder.decoding(self, Odometry, topics.ODOM,
+                                                          self.odom_callback)
+        else:
+            decoder.subscribe(self, Odometry, topics.ODOM, self.odom_callback, 10)
         decoder.subscribe(self, GaitCommand, topics.GAIT_COMMAND, self.gait_callback, 10)
         if self.balance.enabled:
             self.create_subscription(JointState, topics.PENDULUM, self.pendulum_callback, 10)

@@ -45,6 +45,7 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from tf2_msgs.msg import TFMessage
@@ -112,6 +113,9 @@ class StateEstimatorNode(Node):
         self.count = 0
         self.last_ns = -1
         self.sent_ns = -1           # stamp of the last /odom sent
+        # Functions of the serialized /odom, called with each one sent: the nodes of the same
+        # process that take the estimate directly (nodes/onboard.py).
+        self.estimate_listeners: list = []
         self.start()
         self.pub = self.create_publisher(Odometry, topics.ODOM, LOOP_PUBLISHER_DEPTH)
         rate = self.node_params.tf_rate_hz
@@ -191,7 +195,7 @@ class StateEstimatorNode(Node):
             # A lockstep re-send of the state estimated last: its estimate again (for a
             # subscriber that missed it), the filter not advanced twice.
             if key == "joint state" and self.sent_ns == ns:
-                self.pub.publish(self.msg_odom)
+                self.send(self.msg_odom)
             return
         if ns < self.last_ns or not (ns in self.joints and ns in self.contacts
                                       and ns in self.imus):
@@ -217,7 +221,7 @@ class StateEstimatorNode(Node):
         position = (e.p_xy[0], e.p_xy[1], e.height)
         quat = quat_xyzw_from_rotation(e.R_WB)
         fill_odometry(od, position, quat, e.v_B, e.w_B)
-        self.pub.publish(od)
+        self.send(od)
         self.sent_ns = ns
         self.count += 1
         # /tf: the first estimate, then the first one a tf period or more after the last sent.
@@ -225,6 +229,15 @@ class StateEstimatorNode(Node):
             fill_body_transform(self.msg_tf.transforms[0], od.header.stamp, position, quat)
             self.pub_tf.publish(self.msg_tf)
             self.tf_ns = ns
+
+
+    def send(self, od: Odometry) -> None:
+        """Publish /odom, and hand it serialized to the listeners in this process."""
+        self.pub.publish(od)
+        if self.estimate_listeners:
+            data = serialize_message(od)
+            for listener in self.estimate_listeners:
+                listener(data)
 
 
 def main(args: list[str] | None = None) -> None:
