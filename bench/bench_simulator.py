@@ -56,7 +56,9 @@ def node_lockstep(ticks: int = 3000) -> tuple[float, float]:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     default_dds_transport()         # as the nodes (hexapod_common.ros.transport)
     exe = str(Path(sys.prefix) / "bin" / "simulator")
-    proc = subprocess.Popen([exe, "--ros-args", "-p", "watchdog_timeout:=60.0"],
+    # From the truth (it publishes /odom itself, as before the estimator was the default).
+    proc = subprocess.Popen([exe, "--ros-args", "-p", "watchdog_timeout:=60.0",
+                             "-p", "state_source:=truth"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rclpy.init()
     node = rclpy.create_node("bench_simulator_driver")

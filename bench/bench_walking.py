@@ -111,6 +111,7 @@ def realtime_lateness(seconds: float, prio: int = 0) -> tuple[int, int, int]:
                                   stdout=logs[1], stderr=subprocess.STDOUT, env=env)]
         time.sleep(2.0)
         sim = subprocess.Popen([exe("simulator"), "--ros-args", "-p", "pacing:=realtime",
+                                "-p", "state_source:=truth",
                                 "-p", f"max_sim_time:={seconds}", "-p", "watchdog_timeout:=1.0",
                                 *sched(prio)],
                                stdout=logs[2], stderr=subprocess.STDOUT, env=env)

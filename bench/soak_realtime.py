@@ -93,7 +93,8 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
                  *sched(prio)],
                 stdout=logs["controller"], stderr=subprocess.STDOUT, env=env),
             "simulator": subprocess.Popen(
-                [exe("simulator"), "--ros-args", "-p", "pacing:=realtime", *sched(prio)],
+                [exe("simulator"), "--ros-args", "-p", "pacing:=realtime",
+                 "-p", "state_source:=truth", *sched(prio)],
                 stdout=logs["sim"], stderr=subprocess.STDOUT, env=env),
         }
         rclpy.init()

@@ -38,7 +38,7 @@
     actuator_no_load_speed: 0.0   # torque-speed curve: driving torque <= torque_limit * (1 - |rate| / this) [rad/s]; 0 = no curve
     # --- node (SimNodeConfig) ---
     pacing: lockstep           # lockstep or realtime
-    state_source: truth        # who publishes /odom: truth (this node) or estimator (the state_estimator node); the truth is on /ground_truth/odom either way
+    state_source: estimator    # who publishes /odom: estimator (the state_estimator node, as on a physical robot) or truth (this node, for comparison); the truth is on /ground_truth/odom either way
     watchdog_timeout: 0.5      # no valid command this long engages the watchdog [s]
     watchdog_kp: 10.0          # watchdog stand hold: joint stiffness [N*m/rad]
     watchdog_damping: 0.1      # watchdog stand hold: joint damping [N*m*s/rad]
@@ -58,6 +58,8 @@
     max_pending_pushes: 1000   # most pushes waiting for their time; more are refused
     robot_config: ""           # robot description YAML; empty = built-in (= config/robot.yaml)
     model_path: ""             # MJCF file; empty = hexapod_common's packaged models/hexapod.xml
+    # --- the sensors: a small robot's (hexapod_sim.sensors.SMALL_ROBOT_*; README, "Sensors");
+    #     simulator_exact_sensors.yaml, loaded after this file, gives the exact joint state and contact ---
     # --- /imu (hexapod_sim.sensors.ImuParams; per axis, standard deviations) ---
     imu.gyro_noise: 0.0015     # white noise on each gyro axis [rad/s, range [0, 1]]
     imu.gyro_bias: 0.001       # constant gyro bias, drawn once [rad/s, range [0, 1]]
@@ -65,22 +67,22 @@
     imu.accel_bias: 0.05       # constant accelerometer bias, drawn once [m/s^2, range [0, 10]]
     imu.seed: 0                # seed of the noise and the biases
     imu.rate_hz: 0.0           # sample rate [Hz]; divides the control rate; 0 = every control tick
-    imu.latency: 0.0           # age of the reading when available [s]; whole control periods
-    imu.gyro_resolution: 0.0   # gyro quantisation step, one LSB [rad/s, range [0, 1]]; 0 = none
-    imu.accel_resolution: 0.0  # accelerometer quantisation step [m/s^2, range [0, 10]]; 0 = none
+    imu.latency: 0.002         # age of the reading when available [s]; whole control periods (one tick: its digital low-pass and the bus)
+    imu.gyro_resolution: 0.00106  # gyro quantisation step, one LSB [rad/s, range [0, 1]]; 0 = none (16 bits over +-2000 deg/s)
+    imu.accel_resolution: 0.0048  # accelerometer quantisation step [m/s^2, range [0, 10]]; 0 = none (16 bits over +-16 g)
     # --- /joint_states from joint encoders (hexapod_sim.sensors.EncoderParams) ---
-    encoders.enabled: false    # report the encoders' readings; false = the exact joint state
-    encoders.counts_per_rev: 4096          # encoder resolution [counts/rev]; 0 = the exact angle
-    encoders.velocity_time_constant: 0.004 # rates: differences between readings, low-passed [s]
+    encoders.enabled: true     # report the encoders' readings; false = the exact joint state
+    encoders.counts_per_rev: 16384         # encoder resolution [counts/rev]; 0 = the exact angle (14-bit magnetic encoders)
+    encoders.velocity_time_constant: 0.002 # rates: differences between readings, low-passed [s]
     encoders.noise: 0.0        # white noise on each angle before quantisation [rad, range [0, 1]]
     encoders.bias: 0.0         # constant zero offset of each joint, drawn once [rad, range [0, 1]]
     encoders.seed: 0           # seed of the noise and the offsets
     encoders.rate_hz: 0.0      # sample rate [Hz]; divides the control rate; 0 = every control tick
     encoders.latency: 0.0      # age of the reading when available [s]; whole control periods
-    encoders.effort_resolution: 0.0        # quantisation step of the reported torques [N*m]; 0 = none
+    encoders.effort_resolution: 0.01       # quantisation step of the reported torques [N*m]; 0 = none (a current sense)
     # --- /hexapod/foot_contacts in_contact from foot switches (FootSwitchParams) ---
-    foot_switches.enabled: false           # report the switches' model; false = the contact as is
-    foot_switches.error_probability: 0.0   # chance a switch's reading is wrong, per sample [-, [0, 1]]
+    foot_switches.enabled: true            # report the switches' model; false = the contact as is
+    foot_switches.error_probability: 0.001 # chance a switch's reading is wrong, per sample [-, [0, 1]] (about 3 a second over six feet)
     foot_switches.seed: 0      # seed of the wrong readings
     foot_switches.rate_hz: 0.0 # sample rate [Hz]; divides the control rate; 0 = every control tick
     foot_switches.latency: 0.0 # age of the reading when available (debounce, bus) [s]; whole control periods

@@ -1,10 +1,9 @@
-# A small robot's sensors for the simulator (README, "Sensors"): load it after the
-# defaults, which it overrides:
-#   ros2 run hexapod_sim simulator --ros-args --params-file config/simulator.yaml \
-#       --params-file config/simulator_sensors.yaml
-# Scenario files take the same names under sensors: {imu: ..., encoders: ...,
-# foot_switches: ...}; test/test_sensors.py walks the thesis scenarios with this file.
-# The IMU's noise and biases are simulator.yaml's (on by default).
+# A small robot's sensors (README, "Sensors"): the simulator node's declared defaults
+# (hexapod_sim.sensors.SMALL_ROBOT_IMU, _ENCODERS, _FOOT_SWITCHES), as a file. Loading it
+# after simulator.yaml changes nothing; it is for what starts from the exact sensors:
+# scenario files (their sensors: {imu: ..., encoders: ..., foot_switches: ...} take the
+# same names), `bench/estimator_seeds.py --sensors`, and test/test_sensors.py, which walks
+# the thesis scenarios with this file. The IMU's noise and biases are simulator.yaml's.
 /**/simulator:
   ros__parameters:
     # IMU: an MPU-6000-class part read every control tick, one tick late (its digital

@@ -5,7 +5,7 @@ from setuptools import find_packages, setup
 PACKAGE = "hexapod_sim"
 # The files of the repository's config/ that this package installs into
 # share/hexapod_sim/config (config/README.md: which package installs which file).
-CONFIG = ["simulator.yaml", "simulator_sensors.yaml"]
+CONFIG = ["simulator.yaml", "simulator_sensors.yaml", "simulator_exact_sensors.yaml"]
 
 setup(
     name=PACKAGE,

@@ -69,6 +69,12 @@ def wait_for_log(path: Path, text: str, proc: subprocess.Popen, timeout: float =
     return path.read_text()
 
 
+#: The simulator's parameter for a graph of three nodes (simulator, planner, controller) run
+#: from the simulator's true state: the switch back from its default, the state estimator's
+#: /odom (with this, the simulator publishes /odom itself).
+TRUTH = {"state_source": "truth"}
+
+
 def executable(name: str) -> str:
     """Path of a project executable in the environment running the tests."""
     return str(Path(sys.prefix) / "bin" / name)

@@ -103,21 +103,56 @@ def test_bad_robot_file_is_refused_naming_file_and_key(tmp_path, text, message):
 
 
 def test_simulator_yaml_mirrors_declared_defaults():
-    from hexapod_sim.sensors import EncoderParams, FootSwitchParams, ImuParams
+    """simulator.yaml holds the node's declared defaults; the sensors' are a small robot's."""
+    from hexapod_sim import sensors
     from hexapod_sim.simulator import SimConfig
     from hexapod_sim.simulator_node import SimNodeConfig
 
     params = yaml.safe_load((CONFIG / "simulator.yaml").read_text())
     params = params["/**/simulator"]["ros__parameters"]
     declared = {}
-    for cls, prefix in ((SimConfig, ""), (SimNodeConfig, ""), (ImuParams, "imu."),
-                        (EncoderParams, "encoders."), (FootSwitchParams, "foot_switches.")):
-        for f in dataclasses.fields(cls):
-            value = f.default
+    for base, prefix in ((SimConfig(), ""), (SimNodeConfig(), ""),
+                         (sensors.SMALL_ROBOT_IMU, "imu."),
+                         (sensors.SMALL_ROBOT_ENCODERS, "encoders."),
+                         (sensors.SMALL_ROBOT_FOOT_SWITCHES, "foot_switches.")):
+        for f in dataclasses.fields(base):
+            value = getattr(base, f.name)
             declared[prefix + f.name] = list(value) if isinstance(value, tuple) else value
+    assert params["state_source"] == "estimator"
+    assert params["encoders.enabled"] and params["foot_switches.enabled"]
     extra = {"robot_config": "", "model_path": "",
              "sched_priority": 50}
     assert params == {**declared, **extra}
+
+
+def test_the_sensor_files_are_the_node_defaults_and_the_exact_sensors():
+    """simulator_sensors.yaml equals the node's sensor defaults; the exact file undoes them.
+
+    Over simulator.yaml (the node's defaults), simulator_sensors.yaml changes nothing, and
+    simulator_exact_sensors.yaml gives back every sensor class's own default (the exact joint
+    state and contact, the IMU at once and unquantised, its noise and biases kept), the
+    values scenario files start from.
+    """
+    from hexapod_sim.sensors import (
+        SMALL_ROBOT_ENCODERS,
+        SMALL_ROBOT_FOOT_SWITCHES,
+        SMALL_ROBOT_IMU,
+        EncoderParams,
+        FootSwitchParams,
+        ImuParams,
+        sensor_params,
+    )
+
+    def load(name):
+        return yaml.safe_load((CONFIG / name).read_text())["/**/simulator"]["ros__parameters"]
+
+    defaults = load("simulator.yaml")
+    small = (SMALL_ROBOT_IMU, SMALL_ROBOT_ENCODERS, SMALL_ROBOT_FOOT_SWITCHES)
+    assert sensor_params(defaults) == small
+    assert sensor_params({**defaults, **load("simulator_sensors.yaml")}) == small
+    assert sensor_params({**defaults, **load("simulator_exact_sensors.yaml")}) == (
+        ImuParams(), EncoderParams(), FootSwitchParams())
+    assert sensor_params(load("simulator_sensors.yaml")) == small
 
 
 def test_simulator_sensors_yaml_sets_only_declared_sensor_parameters():

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 import pytest
-from ros_helpers import executable, ros_args, spin_until, start, stop
+from ros_helpers import TRUTH, executable, ros_args, spin_until, start, stop
 
 rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import Point, Twist, Vector3  # noqa: E402
@@ -187,7 +187,7 @@ def graph(tmp_path):
             {"command_timeout": 60.0})], tmp_path / "gait_planner.log")
         procs["controller"] = start([executable("controller")], tmp_path / "controller.log")
         procs["simulator"] = start([executable("simulator"), *ros_args(
-            {"watchdog_timeout": 5.0, "start_subscribers":
+            {**TRUTH, "watchdog_timeout": 5.0, "start_subscribers":
              '["/joint_states:2", "/odom:1", "/hexapod/foot_contacts:1"]'})],
             tmp_path / "simulator.log")
         yield procs, tmp_path

@@ -1,4 +1,4 @@
-"""The launch file for full ROS 2 installs loads and starts the three nodes."""
+"""The launch file for full ROS 2 installs loads and starts the four nodes."""
 
 from __future__ import annotations
 
@@ -42,8 +42,11 @@ def test_installed_launch_description_names_the_three_nodes():
     assert sorted((n.node_package, n.node_executable) for n in nodes) == [
         ("hexapod_sim", "simulator"), ("hexapod_vmc", "controller"),
         ("hexapod_vmc", "gait_planner"), ("hexapod_vmc", "onboard")]
-    # The estimator (with the controller, in the onboard process) starts only with
-    # state_source:=estimator, the controller alone only without it.
+    # The estimator (with the controller, in the onboard process) starts with
+    # state_source:=estimator, the default; the controller alone with truth.
+    defaults = {a.name: a.default_value[0].text for a in description.entities
+                if type(a).__name__ == "DeclareLaunchArgument"}
+    assert defaults["state_source"] == "estimator" and defaults["sensors"] == "small_robot"
     context = LaunchContext()
     context.launch_configurations["state_source"] = "truth"
     onboard = [n for n in nodes if n.node_executable == "onboard"][0]
@@ -69,6 +72,7 @@ def test_installed_launch_description_names_the_three_nodes():
     assert [parameter_files("gait_planner", terrain=v) for v in ("false", "true")] == [
         ["gait_planner.yaml", "gait_planner.yaml"],
         ["gait_planner.yaml", "gait_planner_terrain.yaml"]]
-    # sensors:=true adds simulator_sensors.yaml after the simulator's defaults.
-    assert [parameter_files("simulator", sensors=v) for v in ("false", "true")] == [
-        ["simulator.yaml", "simulator.yaml"], ["simulator.yaml", "simulator_sensors.yaml"]]
+    # sensors:=exact adds simulator_exact_sensors.yaml after the simulator's defaults.
+    assert [parameter_files("simulator", sensors=v) for v in ("small_robot", "exact")] == [
+        ["simulator.yaml", "simulator.yaml"],
+        ["simulator.yaml", "simulator_exact_sensors.yaml"]]

@@ -52,7 +52,8 @@ def two_robots(tmp_path, repo_root):
                                 str(config / "controller.yaml"), *NORMAL],
                                tmp_path / f"controller_{ns}.log"))
             procs.append(start([executable("simulator"), *ros, "--params-file",
-                                str(config / "simulator.yaml"), "-p", "watchdog_timeout:=60.0",
+                                str(config / "simulator.yaml"), "-p", "state_source:=truth",
+                                "-p", "watchdog_timeout:=60.0",
                                 # relative names: this robot's controller, planner and the
                                 # test
                                 "-p", 'start_subscribers:=["joint_states:2", "odom:2", '

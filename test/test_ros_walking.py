@@ -12,7 +12,7 @@ import math
 import textwrap
 
 import pytest
-from ros_helpers import executable, ros_args, spin_until, start, stop, wait_for_log
+from ros_helpers import TRUTH, executable, ros_args, spin_until, start, stop, wait_for_log
 
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
@@ -39,7 +39,7 @@ def graph(tmp_path):
             {"command_timeout": LONG_TIMEOUT})], tmp_path / "gait_planner.log"),
         "controller": start([executable("controller")], tmp_path / "controller.log"),
         "simulator": start([executable("simulator"), *ros_args(
-            {"watchdog_timeout": 60.0, "start_subscribers":
+            {**TRUTH, "watchdog_timeout": 60.0, "start_subscribers":
              # The controller and the test's watcher: the run starts only once the test
              # hears the state (the loop runs faster than real time).
              '["/joint_states:2", "/odom:2", "/hexapod/foot_contacts:1"]'})],

@@ -9,7 +9,7 @@ from __future__ import annotations
 import subprocess
 
 import pytest
-from ros_helpers import executable, ros_args, spin_until, start, stop
+from ros_helpers import TRUTH, executable, ros_args, spin_until, start, stop
 
 rclpy = pytest.importorskip("rclpy")
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -104,7 +104,7 @@ def probe(ros_node):
 
 def start_sim(tmp_path, **params):
     log = tmp_path / "simulator.log"
-    proc = start([executable("simulator"), *ros_args(params)], log)
+    proc = start([executable("simulator"), *ros_args({**TRUTH, **params})], log)
     return proc, log
 
 
@@ -306,8 +306,8 @@ def test_a_second_simulator_on_the_domain_is_reported_by_both(tmp_path, probe, r
     """
     import time
 
-    first = start([executable("simulator")], tmp_path / "first.log")
-    second = start([executable("simulator")], tmp_path / "second.log")
+    first = start([executable("simulator"), *ros_args(TRUTH)], tmp_path / "first.log")
+    second = start([executable("simulator"), *ros_args(TRUTH)], tmp_path / "second.log")
     controller = start([executable("controller")], tmp_path / "controller.log")
     try:
         deadline = time.monotonic() + 120

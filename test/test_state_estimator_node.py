@@ -1,7 +1,8 @@
 """The state_estimator node (hexapod_vmc.nodes.state_estimator_node) as a process over DDS.
 
-The four nodes (simulator with ``state_source`` estimator, state estimator, gait planner,
-controller) walk the robot from the estimate and give the in-process loop's numbers (the
+The four nodes with their defaults walk the robot from the estimate and a small robot's
+sensors; the four nodes (simulator with ``state_source`` estimator, state estimator, gait
+planner, controller) walk the robot from the estimate and give the in-process loop's numbers (the
 same estimator, driven by the same seeded IMU readings); the node alone, fed by this test,
 answers each complete state with /odom and skips malformed ones, alive, and puts its pose
 on /tf as odom -> base_link at tf_rate_hz; the simulator then leaves that transform out of
@@ -104,6 +105,74 @@ def test_the_onboard_process_runs_both_nodes_and_names_only_what_neither_declare
         assert "'estimator.attitude_gain' is not" not in text
     finally:
         assert stop(proc) == 0, log.read_text()
+
+
+def test_the_default_graph_walks_from_the_estimator_and_a_small_robots_sensors(tmp_path,
+                                                                              ros_node):
+    """The four nodes with their defaults: the robot walks from the estimate, as a real one.
+
+    (The estimator and the controller in the onboard process, as the launch file starts
+    them.)
+
+    No state_source and no sensor parameter given: /odom has one publisher, the
+    state_estimator node; /joint_states holds 14-bit encoder readings (every angle a whole
+    number of 2 pi / 16384 steps); a 0.3 m/s command is walked for 3 s of simulated time at
+    0.3 m/s +-10 %, measured on /ground_truth/odom, without a fall (z >= 0.1 m).
+    """
+    from hexapod_msgs.msg import GaitCommand, WalkCommand
+
+    procs = {}
+    try:
+        # As the launch file starts them: the estimator and the controller in one process.
+        procs["onboard"] = start([executable("onboard")], tmp_path / "onboard.log")
+        procs["gait_planner"] = start([executable("gait_planner"), *ros_args(
+            {"command_timeout": 60.0})], tmp_path / "gait_planner.log")
+        # The state's subscribers: the controller, the planner, the estimator and this test.
+        procs["simulator"] = start([executable("simulator"), *ros_args(
+            {"watchdog_timeout": 60.0, "start_subscribers":
+             '["/joint_states:4", "/imu:1", "/hexapod/foot_contacts:2", '
+             '"/ground_truth/odom:1"]'})], tmp_path / "simulator.log")
+        truth, joints, gaits = [], [], []
+        subs = [ros_node.create_subscription(
+                    Odometry, "/ground_truth/odom",
+                    lambda m: truth.append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+                                            m.pose.pose.position.x, m.pose.pose.position.z)),
+                    100),
+                ros_node.create_subscription(JointState, "/joint_states",
+                                             lambda m: joints.append(list(m.position)), 10),
+                ros_node.create_subscription(GaitCommand, "/hexapod/gait_command",
+                                             lambda m: gaits.append(m.command.speed), 10)]
+        pub = ros_node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
+        go, last = [None], [-1.0]
+
+        def walked() -> bool:
+            t = truth[-1][0] if truth else -1.0
+            if t - last[0] >= 0.1 or last[0] < 0:
+                pub.publish(WalkCommand(speed=0.3, heading=0.0, turn_rate=0.0))
+                last[0] = max(t, 0.0)
+            if go[0] is None and gaits and gaits[-1] == pytest.approx(0.3):
+                go[0] = len(truth) - 1
+            return go[0] is not None and t >= truth[go[0]][0] + 4.0
+        assert spin_until(ros_node, walked, 600), [
+            (tmp_path / f"{n}.log").read_text()[-2000:] for n in procs]
+        publishers = ros_node.get_publishers_info_by_topic("/odom")
+        assert [i.node_name for i in publishers] == ["state_estimator"]
+        step = 2 * math.pi / 16384
+        q = np.array(joints[-1])
+        assert q.shape == (18,) and np.abs(q / step - np.round(q / step)).max() < 1e-6
+        t0, x0, _ = truth[go[0]]
+        # The last 3 s (the first second: the gait starting from a stand).
+        start_t = t0 + 1.0
+        run = [(t, x, z) for t, x, z in truth[go[0]:] if t >= start_t]
+        speed = (run[-1][1] - run[0][1]) / (run[-1][0] - run[0][0])
+        assert speed == pytest.approx(0.3, rel=0.10)
+        assert min(z for _, _, z in truth[go[0]:]) >= 0.1
+        for sub in subs:
+            ros_node.destroy_subscription(sub)
+        ros_node.destroy_publisher(pub)
+    finally:
+        for p in procs.values():
+            stop(p)
 
 
 @pytest.mark.parametrize("params, message", [

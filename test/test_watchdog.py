@@ -15,7 +15,7 @@ import signal
 
 import numpy as np
 import pytest
-from ros_helpers import executable, ros_args, spin_until, start, stop
+from ros_helpers import TRUTH, executable, ros_args, spin_until, start, stop
 
 from hexapod_common.conversions import quat_wxyz_to_xyzw, roll_pitch_yaw
 from hexapod_common.robot_config import RobotConfig
@@ -164,7 +164,8 @@ def test_a_killed_controller_leaves_the_robot_standing_and_a_new_one_walks_it(tm
     pytest.importorskip("rclpy")
     probe = Probe("watchdog_probe")
     procs = {"simulator": start([executable("simulator"), *ros_args(
-        {"watchdog_timeout": 0.3, "watchdog_hold_time": 600.0})], tmp_path / "sim.log")}
+        {**TRUTH, "watchdog_timeout": 0.3, "watchdog_hold_time": 600.0})],
+        tmp_path / "sim.log")}
     t, x = probe.t, probe.x
     try:
         # No controller yet: the watchdog steps the simulation and holds the stance.
@@ -210,7 +211,7 @@ def test_a_killed_planner_or_simulator_restarted_and_the_robot_walks_on(tmp_path
     pytest.importorskip("rclpy")
     probe = Probe("restart_probe")
     commands = {
-        "simulator": [executable("simulator"), *ros_args({"watchdog_timeout": 0.5,
+        "simulator": [executable("simulator"), *ros_args({**TRUTH, "watchdog_timeout": 0.5,
                                                           "watchdog_hold_time": 600.0})],
         "gait_planner": [executable("gait_planner"), *ros_args({"command_timeout": 60.0})],
         "controller": [executable("controller")],

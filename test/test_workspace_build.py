@@ -36,6 +36,7 @@ CONFIG_OWNERS = {
     "fastdds_localhost_udp.xml": "hexapod_common",
     "simulator.yaml": "hexapod_sim",
     "simulator_sensors.yaml": "hexapod_sim",
+    "simulator_exact_sensors.yaml": "hexapod_sim",
     "controller.yaml": "hexapod_vmc",
     "gait_planner.yaml": "hexapod_vmc",
     "gait_planner_terrain.yaml": "hexapod_vmc",

@@ -146,6 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     env["PYTHONUNBUFFERED"] = "1"
     commands = {
         "simulator": [executable("simulator"), "--ros-args", "-p", "pacing:=lockstep",
+                      "-p", "state_source:=truth",
                       "-p", f"max_sim_time:={args.duration}", "-p", "watchdog_timeout:=60.0",
                       "-p", 'start_subscribers:=["joint_states:2", "odom:2", '
                             '"hexapod/foot_contacts:1"]'],

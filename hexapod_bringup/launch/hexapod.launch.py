@@ -1,30 +1,34 @@
-"""Launch the three nodes with the project's configuration (full ROS 2 Jazzy installs).
+"""Launch the four nodes with the project's configuration (full ROS 2 Jazzy installs).
 
     ros2 launch hexapod_bringup hexapod.launch.py [pacing:=realtime] [use_sim_time:=false]
-                                                  [namespace:=r1] [state_source:=truth]
-                                                  [terrain:=false] [sensors:=false]
+                                                  [namespace:=r1] [state_source:=estimator]
+                                                  [terrain:=false] [sensors:=small_robot]
 
-Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml),
-hexapod_vmc/gait_planner (share/hexapod_vmc/config/gait_planner.yaml) and
-hexapod_vmc/controller (share/hexapod_vmc/config/controller.yaml, gains under stance.* and
-swing.*). Then publish a hexapod_msgs/WalkCommand on /hexapod/walk_command or a Twist on
+Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml), the
+state_estimator node (share/hexapod_vmc/config/state_estimator.yaml),
+hexapod_vmc/gait_planner (share/hexapod_vmc/config/gait_planner.yaml) and the controller
+node (share/hexapod_vmc/config/controller.yaml, gains under stance.* and swing.*). Then
+publish a hexapod_msgs/WalkCommand on /hexapod/walk_command or a Twist on
 /cmd_vel (in the namespace, if one is given: /r1/hexapod/walk_command).
 
-With ``state_source:=estimator`` a fourth node, hexapod_vmc/state_estimator
-(share/hexapod_vmc/config/state_estimator.yaml), publishes /odom from the simulator's /imu,
-joint states and foot switches, and the controller and planner run from it; the
-simulator's true state stays on /ground_truth/odom. The estimator and the controller then
-run in one process, hexapod_vmc/onboard, as on a robot's computer (the controller takes
-the estimate there, not over DDS).
+As on a physical robot, the controller and the planner run from the state estimator's
+/odom, which it makes from the simulator's /imu, joint encoders and foot switches (a small
+robot's, by default). The estimator and the controller run in one process,
+hexapod_vmc/onboard (share/hexapod_vmc/config/state_estimator.yaml and controller.yaml), as
+on a robot's computer: the controller takes the estimate there, not over DDS.
+``state_source:=truth`` switches them back to the simulator's true state for comparison
+(the simulator publishes /odom; hexapod_vmc/controller runs alone); the true state is on
+/ground_truth/odom either way.
 
 With ``terrain:=true`` the gait planner also loads share/hexapod_vmc/config/
 gait_planner_terrain.yaml after its defaults: ground following, the swing reflexes and a
 4.5 cm step, for steps, obstacles, stairs and slopes (README, "Walking on terrain").
 
-With ``sensors:=true`` the simulator also loads share/hexapod_sim/config/
-simulator_sensors.yaml after its defaults: a small robot's joint encoders, foot switches
-and IMU timing and resolution in /joint_states, /hexapod/foot_contacts and /imu (README,
-"Sensors").
+The simulator's sensors default to a small robot's joint encoders, foot switches and IMU
+timing and resolution in /joint_states, /hexapod/foot_contacts and /imu (README,
+"Sensors"). With ``sensors:=exact`` it also loads share/hexapod_sim/config/
+simulator_exact_sensors.yaml after its defaults: the exact joint state and contact, and the
+IMU at once and unquantised.
 
 With ``namespace``, every topic of the robot is under it (hexapod_common.ros.topics), so
 several robots run side by side in one ROS domain; each simulator's clock is then
@@ -58,8 +62,8 @@ def generate_launch_description() -> LaunchDescription:
         LaunchConfiguration("terrain"), "'.lower() == 'true' else '", planner_defaults, "'"])
     sim_defaults = os.path.join(sim_config, "simulator.yaml")
     sim_sensors = PythonExpression([
-        "'", os.path.join(sim_config, "simulator_sensors.yaml"), "' if '",
-        LaunchConfiguration("sensors"), "'.lower() == 'true' else '", sim_defaults, "'"])
+        "'", os.path.join(sim_config, "simulator_exact_sensors.yaml"), "' if '",
+        LaunchConfiguration("sensors"), "'.lower() == 'exact' else '", sim_defaults, "'"])
     # Each simulator's clock is relative (<namespace>/clock): sim-time nodes follow it.
     clock = [("/clock", "clock")]
     sim_time = {"use_sim_time": ParameterValue(LaunchConfiguration("use_sim_time"),
@@ -69,18 +73,19 @@ def generate_launch_description() -> LaunchDescription:
                               description="simulator pacing: lockstep or realtime"),
         DeclareLaunchArgument("use_sim_time", default_value="false",
                               description="nodes follow /clock (the simulator drives it)"),
-        DeclareLaunchArgument("state_source", default_value="truth",
+        DeclareLaunchArgument("state_source", default_value="estimator",
                               description="the body state the controller and planner run "
-                                          "from: truth (the simulator's) or estimator (the "
-                                          "state_estimator node's)"),
+                                          "from: estimator (the state_estimator node's, "
+                                          "from the sensors) or truth (the simulator's)"),
         DeclareLaunchArgument("terrain", default_value="false",
                               description="the gait planner loads gait_planner_terrain.yaml "
                                           "after its defaults (steps, obstacles, stairs, "
                                           "slopes)"),
-        DeclareLaunchArgument("sensors", default_value="false",
-                              description="the simulator loads simulator_sensors.yaml after "
-                                          "its defaults (encoders, foot switches, IMU "
-                                          "timing of a small robot)"),
+        DeclareLaunchArgument("sensors", default_value="small_robot",
+                              description="small_robot (the simulator's defaults: a small "
+                                          "robot's encoders, foot switches and IMU timing) "
+                                          "or exact (it loads simulator_exact_sensors.yaml "
+                                          "after its defaults)"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="the robot's namespace (empty: topics as in "
                                           "the contract, /joint_states ...)"),

@@ -58,7 +58,7 @@ class ImuParams:
     data sheet: gyro 0.005 deg/s/sqrt(Hz), accelerometer 400 ug/sqrt(Hz) noise density,
     over a 250 Hz bandwidth) after a start-up calibration that leaves a small bias. Its
     rate, latency and resolution default to an IMU read every control tick, at once and
-    unquantised; config/simulator_sensors.yaml has a small robot's values.
+    unquantised; SMALL_ROBOT_IMU (the simulator node's defaults) has a small robot's.
     """
 
     gyro_noise: float = param(0.0015, "rad/s", 0.0, 1.0,
@@ -117,9 +117,10 @@ class Imu:
 class EncoderParams:
     """Joint encoders of a small robot's servos (e.g. a 12-bit magnetic encoder, 4096 counts).
 
-    ``enabled`` chooses what RobotSensors (and so the simulator node's /joint_states)
-    reports: these encoders, or the simulator's exact joint angles and rates (the
-    default); ``Encoders`` itself always models them.
+    ``enabled`` chooses what RobotSensors reports: these encoders, or the simulator's
+    exact joint angles and rates (this class's default; the simulator node's
+    /joint_states defaults to SMALL_ROBOT_ENCODERS); ``Encoders`` itself always models
+    them.
     """
 
     enabled: bool = param(False, "-",
@@ -201,8 +202,9 @@ class Encoders:
 class FootSwitchParams:
     """Foot switches: the simulator's contact (normal force above SimConfig.contact_threshold).
 
-    ``enabled`` chooses what RobotSensors (and so /hexapod/foot_contacts' in_contact)
-    reports: these switches, or the simulator's contact as it is (the default).
+    ``enabled`` chooses what RobotSensors reports: these switches, or the simulator's
+    contact as it is (this class's default; the simulator node's
+    /hexapod/foot_contacts defaults to SMALL_ROBOT_FOOT_SWITCHES).
     """
 
     enabled: bool = param(False, "-",
@@ -382,6 +384,21 @@ class RobotSensors:
         self.last = SensorReadings(tick, q, qd, tau, contact, gyro, accel)
         return self.last
 
+
+#: A small robot's sensors: the simulator node's declared defaults (its imu.*, encoders.* and
+#: foot_switches.* parameters; README, "Sensors"); config/simulator_sensors.yaml holds the same
+#: values for scenario files and benches, whose own defaults are the classes' (the exact joint
+#: state and contact, the IMU at once and unquantised). The IMU: an MPU-6000-class part read
+#: every control tick, one tick late (its digital low-pass and the bus), at +-2000 deg/s and
+#: +-16 g full scale over 16 bits, with ImuParams' noise and biases. The joint encoders:
+#: 14-bit magnetic encoders on the servos read over SPI at the start of each control tick
+#: (no latency), rates from their differences through a 2 ms low-pass, torques from a
+#: current sense to 0.01 N*m. The foot switches: read every tick, each reading wrong once in
+#: 1000 (about 3 wrong readings a second over six feet).
+SMALL_ROBOT_IMU = ImuParams(latency=0.002, gyro_resolution=0.00106, accel_resolution=0.0048)
+SMALL_ROBOT_ENCODERS = EncoderParams(enabled=True, counts_per_rev=16384,
+                                     velocity_time_constant=0.002, effort_resolution=0.01)
+SMALL_ROBOT_FOOT_SWITCHES = FootSwitchParams(enabled=True, error_probability=0.001)
 
 #: The simulator node's parameter prefixes of the sensor models.
 SENSOR_PREFIXES = {"imu.": ImuParams, "encoders.": EncoderParams,

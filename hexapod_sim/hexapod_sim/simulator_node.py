@@ -2,38 +2,48 @@
 
 Topic names are relative to the node's namespace (hexapod_common.ros.topics): shown here
 without one. Publishes (stamps are simulation time):
-  /joint_states            sensor_msgs/JointState       every control tick: the exact joint
-                                                        state, or with encoders.enabled the
-                                                        encoders' (encoders.*)
-  /odom                    nav_msgs/Odometry            pose in "odom", twist in "base_link"
-                                                        (the true state; with
-                                                        state_source "estimator" the
-                                                        state_estimator node's instead)
+  /joint_states            sensor_msgs/JointState       every control tick: the joint
+                                                        encoders' readings (encoders.*; by
+                                                        default a small robot's), or with
+                                                        encoders.enabled false the exact
+                                                        joint state
+  /odom                    nav_msgs/Odometry            with state_source "truth" only: the
+                                                        true state, pose in "odom", twist in
+                                                        "base_link" (by default, state_source
+                                                        "estimator", the state_estimator
+                                                        node publishes /odom instead)
   /ground_truth/odom       nav_msgs/Odometry            the true state, for evaluation
   /imu                     sensor_msgs/Imu              angular rate and specific force in
                                                         "base_link" (hexapod_sim.sensors:
                                                         imu.* noise, biases, rate, latency
                                                         and resolution, seeded; no
                                                         orientation), every tick
-  /hexapod/foot_contacts   hexapod_msgs/FootContacts    foot switches (in_contact; with
-                                                        foot_switches.enabled their model's),
-                                                        the true positions and forces
+  /hexapod/foot_contacts   hexapod_msgs/FootContacts    foot switches (in_contact: their
+                                                        model's, foot_switches.*, by default
+                                                        a small robot's; with
+                                                        foot_switches.enabled false the
+                                                        contact as it is), the true
+                                                        positions and forces
   /clock                   rosgraph_msgs/Clock          every control tick (while it has
                                                         subscribers: the controller and the
                                                         planner, whose time base it is)
   /hexapod/pendulum        sensor_msgs/JointState       with the pendulum option
   /hexapod/target          geometry_msgs/PointStamped   with a target path
-  /tf                      tf2_msgs/TFMessage           odom -> base_link (with
-                                                        state_source "estimator" the
-                                                        state_estimator node's instead)
-                                                        and every moving link, at tf_rate_hz
+  /tf                      tf2_msgs/TFMessage           every moving link, and with
+                                                        state_source "truth" odom ->
+                                                        base_link (by default the
+                                                        state_estimator node's instead), at
+                                                        tf_rate_hz
   /tf_static               tf2_msgs/TFMessage           the feet frames (transient local)
   /robot_description       std_msgs/String              the URDF (hexapod_sim.urdf, from the
                                                         compiled model; transient local)
   /diagnostics             diagnostic_msgs/DiagnosticArray  counters, once a second
 Sensor timing (hexapod_sim.sensors.RobotSensors): every message goes out every control
 tick, stamped with the tick's time; a sensor's reading changes at its rate_hz and is
-its latency old.
+its latency old. The sensors' parameters default to a small robot's
+(hexapod_sim.sensors.SMALL_ROBOT_IMU, _ENCODERS, _FOOT_SWITCHES; README, "Sensors");
+config/simulator_exact_sensors.yaml gives the exact joint state and contact and the IMU at
+once and unquantised.
 Subscribes:
   /hexapod/joint_torques   hexapod_msgs/JointTorques    18 torques, joint order of config
   /hexapod/push            hexapod_msgs/BodyPush        external push on the body
@@ -107,7 +117,16 @@ from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_msgs.msg import BodyPush, FootContacts, JointTorques
 
-from .sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors, sample_ticks
+from .sensors import (
+    SMALL_ROBOT_ENCODERS,
+    SMALL_ROBOT_FOOT_SWITCHES,
+    SMALL_ROBOT_IMU,
+    EncoderParams,
+    FootSwitchParams,
+    ImuParams,
+    RobotSensors,
+    sample_ticks,
+)
 from .simulator import HexapodSim, SimConfig
 from .urdf import LinkFrames, fixed_transforms, robot_urdf, subtree_bodies
 from .watchdog import HoldParams, StandHold
@@ -118,13 +137,14 @@ class SimNodeConfig:
     """Node-level parameters of the simulator (the physics ones are SimConfig)."""
 
     pacing: str = param("lockstep", "-", doc="lockstep or realtime")
-    state_source: str = param("truth", "-",
+    state_source: str = param("estimator", "-",
                               doc="who publishes /odom, the body state the controller and "
-                                  "planner run from: truth (this node, the simulator's "
-                                  "state) or estimator (the state_estimator node, from "
-                                  "/imu, /joint_states and the foot switches, which then "
-                                  "also publishes odom -> base_link on /tf); the true "
-                                  "state is on /ground_truth/odom either way")
+                                  "planner run from: estimator (the state_estimator node, "
+                                  "from /imu, /joint_states and the foot switches, which "
+                                  "then also publishes odom -> base_link on /tf; as on a "
+                                  "physical robot) or truth (this node, the simulator's "
+                                  "state, for comparison); the true state is on "
+                                  "/ground_truth/odom either way")
     watchdog_timeout: float = param(0.5, "s", 0.01, 60.0,
                                     doc="no valid command for this long engages the watchdog "
                                         "(wall time in lockstep, sim time in realtime)")
@@ -193,11 +213,13 @@ class SimulatorNode(Node):
         if self.cfg.state_source not in ("truth", "estimator"):
             raise ValueError(f"parameter 'state_source' = {self.cfg.state_source!r} must be "
                              "truth or estimator")
-        imu_params = declare_config(self, ImuParams, prefix="imu.", read_only=True)
+        # The sensors default to a small robot's (hexapod_sim.sensors.SMALL_ROBOT_*).
+        imu_params = declare_config(self, ImuParams, prefix="imu.", read_only=True,
+                                    defaults=SMALL_ROBOT_IMU)
         encoder_params = declare_config(self, EncoderParams, prefix="encoders.",
-                                        read_only=True)
+                                        read_only=True, defaults=SMALL_ROBOT_ENCODERS)
         switch_params = declare_config(self, FootSwitchParams, prefix="foot_switches.",
-                                       read_only=True)
+                                       read_only=True, defaults=SMALL_ROBOT_FOOT_SWITCHES)
         if self.cfg.pacing not in ("lockstep", "realtime"):
             raise ValueError(f"parameter 'pacing' = {self.cfg.pacing!r} must be lockstep "
                              f"or realtime")
