@@ -43,10 +43,10 @@ def test_installed_launch_description_names_the_three_nodes():
         ("hexapod_sim", "simulator"), ("hexapod_vmc", "controller"),
         ("hexapod_vmc", "gait_planner"), ("hexapod_vmc", "onboard")]
     # The estimator (with the controller, in the onboard process) starts with
-    # state_source:=estimator, the default; the controller alone with truth.
+    # state_source:=estimator; the controller alone with truth, the default.
     defaults = {a.name: a.default_value[0].text for a in description.entities
                 if type(a).__name__ == "DeclareLaunchArgument"}
-    assert defaults["state_source"] == "estimator" and defaults["sensors"] == "small_robot"
+    assert defaults["state_source"] == "truth" and defaults["sensors"] == "small_robot"
     context = LaunchContext()
     context.launch_configurations["state_source"] = "truth"
     onboard = [n for n in nodes if n.node_executable == "onboard"][0]

@@ -1,12 +1,13 @@
 """The state_estimator node (hexapod_vmc.nodes.state_estimator_node) as a process over DDS.
 
-The four nodes with their defaults walk the robot from the estimate and a small robot's
-sensors; the four nodes (simulator with ``state_source`` estimator, state estimator, gait
-planner, controller) walk the robot from the estimate and give the in-process loop's numbers (the
-same estimator, driven by the same seeded IMU readings); the node alone, fed by this test,
-answers each complete state with /odom and skips malformed ones, alive, and puts its pose
-on /tf as odom -> base_link at tf_rate_hz; the simulator then leaves that transform out of
-its /tf; a bad parameter stops it with its name.
+The nodes with their defaults walk on a small robot's sensors, from the truth and, with
+state_source estimator, from the estimate; the four nodes (simulator with ``state_source``
+estimator, state estimator, gait planner, controller) walk the robot from the estimate and
+give the in-process loop's numbers (the same estimator, driven by the same seeded IMU
+readings); the node alone, fed by this test, answers each complete state with /odom and
+skips malformed ones, alive, and puts its pose on /tf as odom -> base_link at tf_rate_hz;
+the simulator then leaves that transform out of its /tf; a bad parameter stops it with its
+name.
 """
 
 from __future__ import annotations
@@ -107,31 +108,43 @@ def test_the_onboard_process_runs_both_nodes_and_names_only_what_neither_declare
         assert stop(proc) == 0, log.read_text()
 
 
-def test_the_default_graph_walks_from_the_estimator_and_a_small_robots_sensors(tmp_path,
-                                                                              ros_node):
-    """The four nodes with their defaults: the robot walks from the estimate, as a real one.
+@pytest.mark.parametrize("source", ["default", "estimator"])
+def test_the_graph_walks_on_a_small_robots_sensors_by_default_and_from_the_estimator(
+        tmp_path, ros_node, source):
+    """The nodes with their defaults walk on a small robot's sensors; so does the estimator graph.
 
-    (The estimator and the controller in the onboard process, as the launch file starts
-    them.)
-
-    No state_source and no sensor parameter given: /odom has one publisher, the
-    state_estimator node; /joint_states holds 14-bit encoder readings (every angle a whole
-    number of 2 pi / 16384 steps); a 0.3 m/s command is walked for 3 s of simulated time at
-    0.3 m/s +-10 %, measured on /ground_truth/odom, without a fall (z >= 0.1 m).
+    ``default``: the simulator, planner and controller with no state_source and no sensor
+    parameter given (the launch file's default graph): /odom has one publisher, the
+    simulator. ``estimator``: the simulator with state_source estimator and the onboard
+    process (the estimator and the controller in one process, as the launch file starts
+    them with state_source:=estimator): /odom has one publisher, the state_estimator node.
+    Either way /joint_states holds 14-bit encoder readings (every angle a whole number of
+    2 pi / 16384 steps), and a 0.3 m/s command is walked at 0.3 m/s +-10 % over the last 3 of
+    4 s of simulated time, measured on /ground_truth/odom, without a fall (z >= 0.1 m).
     """
     from hexapod_msgs.msg import GaitCommand, WalkCommand
 
     procs = {}
     try:
-        # As the launch file starts them: the estimator and the controller in one process.
-        procs["onboard"] = start([executable("onboard")], tmp_path / "onboard.log")
+        if source == "estimator":
+            # As the launch file starts them: the estimator and the controller in one process.
+            procs["onboard"] = start([executable("onboard")], tmp_path / "onboard.log")
+            sim = {"state_source": "estimator", "start_subscribers":
+                   # the controller, the planner, the estimator and this test
+                   '["/joint_states:4", "/imu:1", "/hexapod/foot_contacts:2", '
+                   '"/ground_truth/odom:1"]'}
+            publisher = "state_estimator"
+        else:
+            procs["controller"] = start([executable("controller")],
+                                        tmp_path / "controller.log")
+            # the controller, the planner and this test; the controller; the planner; this test
+            sim = {"start_subscribers": '["/joint_states:3", "/odom:1", '
+                                        '"/hexapod/foot_contacts:1", "/ground_truth/odom:1"]'}
+            publisher = "simulator"
         procs["gait_planner"] = start([executable("gait_planner"), *ros_args(
             {"command_timeout": 60.0})], tmp_path / "gait_planner.log")
-        # The state's subscribers: the controller, the planner, the estimator and this test.
         procs["simulator"] = start([executable("simulator"), *ros_args(
-            {"watchdog_timeout": 60.0, "start_subscribers":
-             '["/joint_states:4", "/imu:1", "/hexapod/foot_contacts:2", '
-             '"/ground_truth/odom:1"]'})], tmp_path / "simulator.log")
+            {"watchdog_timeout": 60.0, **sim})], tmp_path / "simulator.log")
         truth, joints, gaits = [], [], []
         subs = [ros_node.create_subscription(
                     Odometry, "/ground_truth/odom",
@@ -156,7 +169,7 @@ def test_the_default_graph_walks_from_the_estimator_and_a_small_robots_sensors(t
         assert spin_until(ros_node, walked, 600), [
             (tmp_path / f"{n}.log").read_text()[-2000:] for n in procs]
         publishers = ros_node.get_publishers_info_by_topic("/odom")
-        assert [i.node_name for i in publishers] == ["state_estimator"]
+        assert [i.node_name for i in publishers] == [publisher]
         step = 2 * math.pi / 16384
         q = np.array(joints[-1])
         assert q.shape == (18,) and np.abs(q / step - np.round(q / step)).max() < 1e-6

@@ -1,24 +1,24 @@
-"""Launch the four nodes with the project's configuration (full ROS 2 Jazzy installs).
+"""Launch the nodes with the project's configuration (full ROS 2 Jazzy installs).
 
     ros2 launch hexapod_bringup hexapod.launch.py [pacing:=realtime] [use_sim_time:=false]
-                                                  [namespace:=r1] [state_source:=estimator]
+                                                  [namespace:=r1] [state_source:=truth]
                                                   [terrain:=false] [sensors:=small_robot]
 
-Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml), the
-state_estimator node (share/hexapod_vmc/config/state_estimator.yaml),
+Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml),
 hexapod_vmc/gait_planner (share/hexapod_vmc/config/gait_planner.yaml) and the controller
-node (share/hexapod_vmc/config/controller.yaml, gains under stance.* and swing.*). Then
-publish a hexapod_msgs/WalkCommand on /hexapod/walk_command or a Twist on
-/cmd_vel (in the namespace, if one is given: /r1/hexapod/walk_command).
+node (share/hexapod_vmc/config/controller.yaml, gains under stance.* and swing.*), and
+with ``state_source:=estimator`` the state_estimator node
+(share/hexapod_vmc/config/state_estimator.yaml). Then publish a hexapod_msgs/WalkCommand
+on /hexapod/walk_command or a Twist on /cmd_vel (in the namespace, if one is given:
+/r1/hexapod/walk_command).
 
-As on a physical robot, the controller and the planner run from the state estimator's
-/odom, which it makes from the simulator's /imu, joint encoders and foot switches (a small
-robot's, by default). The estimator and the controller run in one process,
-hexapod_vmc/onboard (share/hexapod_vmc/config/state_estimator.yaml and controller.yaml), as
-on a robot's computer: the controller takes the estimate there, not over DDS.
-``state_source:=truth`` switches them back to the simulator's true state for comparison
-(the simulator publishes /odom; hexapod_vmc/controller runs alone); the true state is on
-/ground_truth/odom either way.
+By default the controller and the planner run from the simulator's true state (/odom;
+hexapod_vmc/controller alone). With ``state_source:=estimator`` they run, as on a physical
+robot, from the state estimator's /odom, which it makes from the simulator's /imu, joint
+encoders and foot switches (a small robot's, by default); the estimator and the controller
+then run in one process, hexapod_vmc/onboard (share/hexapod_vmc/config/
+state_estimator.yaml and controller.yaml), as on a robot's computer: the controller takes
+the estimate there, not over DDS. The true state is on /ground_truth/odom either way.
 
 With ``terrain:=true`` the gait planner also loads share/hexapod_vmc/config/
 gait_planner_terrain.yaml after its defaults: ground following, the swing reflexes and a
@@ -73,10 +73,10 @@ def generate_launch_description() -> LaunchDescription:
                               description="simulator pacing: lockstep or realtime"),
         DeclareLaunchArgument("use_sim_time", default_value="false",
                               description="nodes follow /clock (the simulator drives it)"),
-        DeclareLaunchArgument("state_source", default_value="estimator",
+        DeclareLaunchArgument("state_source", default_value="truth",
                               description="the body state the controller and planner run "
-                                          "from: estimator (the state_estimator node's, "
-                                          "from the sensors) or truth (the simulator's)"),
+                                          "from: truth (the simulator's) or estimator (the "
+                                          "state_estimator node's, from the sensors)"),
         DeclareLaunchArgument("terrain", default_value="false",
                               description="the gait planner loads gait_planner_terrain.yaml "
                                           "after its defaults (steps, obstacles, stairs, "
