@@ -412,7 +412,8 @@ def sensor_params(parameters: dict, base: tuple | None = None
     ``parameters``: names as the simulator node declares them (``imu.latency``, e.g. a
     parameter file's ``ros__parameters``); other names are ignored, an unknown name under a
     sensor's prefix is a ValueError naming it. ``base``: the values the names override
-    (default: the declared defaults).
+    (default: the sensor classes' own defaults, the exact sensors, as scenario files start
+    from; the simulator node declares SMALL_ROBOT_* instead).
     """
     base = base or tuple(cls() for cls in SENSOR_PREFIXES.values())
     out = []
