@@ -230,14 +230,19 @@ class StateEstimatorNode(Node):
             self.pub_tf.publish(self.msg_tf)
             self.tf_ns = ns
 
-
     def send(self, od: Odometry) -> None:
-        """Publish /odom, and hand it serialized to the listeners in this process."""
-        self.pub.publish(od)
-        if self.estimate_listeners:
-            data = serialize_message(od)
-            for listener in self.estimate_listeners:
-                listener(data)
+        """Publish /odom, and hand it serialized to the listeners in this process.
+
+        With listeners the message is serialized once, for both (rclpy publishes bytes as
+        they are).
+        """
+        if not self.estimate_listeners:
+            self.pub.publish(od)
+            return
+        data = serialize_message(od)
+        self.pub.publish(data)
+        for listener in self.estimate_listeners:
+            listener(data)
 
 
 def main(args: list[str] | None = None) -> None:
