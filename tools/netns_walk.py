@@ -39,6 +39,13 @@ from hexapod_msgs.msg import WalkCommand
 out, duration = sys.argv[1], float(sys.argv[2])
 rclpy.init()
 node = rclpy.create_node("netns_driver")
+# Keep up with the nodes (SCHED_FIFO 45-50 by default), as the scenario driver does: starved,
+# it fell more than the simulator's writer history (1000 states) behind and lost odometry.
+from hexapod_common.ros.node_main import apply_sched_priority
+try:
+    apply_sched_priority(40)
+except PermissionError:
+    pass                                # normal scheduling, as the nodes then run too
 pub = node.create_publisher(WalkCommand, "hexapod/walk_command", 10)
 deadline = time.monotonic() + 120
 while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
