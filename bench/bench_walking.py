@@ -7,7 +7,8 @@ The same straight-walking scenario (0.3 m/s) three ways, side by side in one run
      without the state estimator it scores beside a run from the truth), best of 3 runs;
   3. the ros backend in lockstep (simulator, planner, controller as three processes), and
      the same with the planner and controller driven from the state_estimator node
-     (options.estimator: four processes), each with normal scheduling and under SCHED_FIFO,
+     (options.estimator: the simulator and the onboard process, estimator + planner +
+     controller), each with normal scheduling and under SCHED_FIFO,
      interleaved, best of --ros-repeats runs each;
 plus the controller's per-tick compute time (planner + controller, median and p99) beside
 the state estimator's (hexapod_vmc.core.state_estimator, fed a noisy IMU) and,
@@ -150,7 +151,7 @@ def main() -> None:
                             + "options: {estimator: true}\n")
         sc_est = load_scenario(est_path)
         # The ros runs, interleaved (a slow spell of the machine then hits every kind alike),
-        # best of --ros-repeats each: the truth (three nodes) and the estimator (four), with
+        # best of --ros-repeats each: the truth (three processes) and the estimator (two), with
         # normal scheduling and under SCHED_FIFO (the nodes' default where permitted).
         kinds = [("ros", sc, 0), ("est", sc_est, 0)]
         if prio:
@@ -173,7 +174,7 @@ def main() -> None:
           f"({m_ros['real_time_factor'] / m_in['real_time_factor']:.3f} x in-process)")
     print(f"  ros lockstep, from estimator  {m_est['real_time_factor']:8.2f}   "
           f"({m_est['real_time_factor'] / m_ros['real_time_factor']:.3f} x from the truth; "
-          "four nodes)")
+          "four nodes, two processes)")
     if m_fifo is not None:
         print(f"  ros lockstep, SCHED_FIFO {prio:2d}   {m_fifo['real_time_factor']:8.2f}   "
               f"({m_fifo['real_time_factor'] / m_ros['real_time_factor']:.2f} x normal "

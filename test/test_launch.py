@@ -42,18 +42,21 @@ def test_installed_launch_description_names_the_three_nodes():
     assert sorted((n.node_package, n.node_executable) for n in nodes) == [
         ("hexapod_sim", "simulator"), ("hexapod_vmc", "controller"),
         ("hexapod_vmc", "gait_planner"), ("hexapod_vmc", "onboard")]
-    # The estimator (with the controller, in the onboard process) starts with
-    # state_source:=estimator; the controller alone with truth, the default.
+    # The estimator (with the planner and the controller, in the onboard process) starts
+    # with state_source:=estimator; the planner and the controller as processes of their own
+    # with truth, the default.
     defaults = {a.name: a.default_value[0].text for a in description.entities
                 if type(a).__name__ == "DeclareLaunchArgument"}
     assert defaults["state_source"] == "truth" and defaults["sensors"] == "small_robot"
     context = LaunchContext()
     context.launch_configurations["state_source"] = "truth"
     onboard = [n for n in nodes if n.node_executable == "onboard"][0]
-    controller = [n for n in nodes if n.node_executable == "controller"][0]
-    assert not onboard.condition.evaluate(context) and controller.condition.evaluate(context)
+    alone = [n for n in nodes if n.node_executable in ("controller", "gait_planner")]
+    assert not onboard.condition.evaluate(context)
+    assert all(n.condition.evaluate(context) for n in alone)
     context.launch_configurations["state_source"] = "estimator"
-    assert onboard.condition.evaluate(context) and not controller.condition.evaluate(context)
+    assert onboard.condition.evaluate(context)
+    assert not any(n.condition.evaluate(context) for n in alone)
     # terrain:=true adds gait_planner_terrain.yaml after the planner's defaults.
     # (launch_ros keeps a Node's parameters private and caches an evaluated file: one
     # fresh description per value.)
@@ -72,6 +75,11 @@ def test_installed_launch_description_names_the_three_nodes():
     assert [parameter_files("gait_planner", terrain=v) for v in ("false", "true")] == [
         ["gait_planner.yaml", "gait_planner.yaml"],
         ["gait_planner.yaml", "gait_planner_terrain.yaml"]]
+    # The onboard process: each of its nodes' files, the planner's terrain file too.
+    assert [parameter_files("onboard", terrain=v) for v in ("false", "true")] == [
+        ["state_estimator.yaml", "gait_planner.yaml", "gait_planner.yaml", "controller.yaml"],
+        ["state_estimator.yaml", "gait_planner.yaml", "gait_planner_terrain.yaml",
+         "controller.yaml"]]
     # sensors:=exact adds simulator_exact_sensors.yaml after the simulator's defaults.
     assert [parameter_files("simulator", sensors=v) for v in ("small_robot", "exact")] == [
         ["simulator.yaml", "simulator.yaml"],

@@ -78,32 +78,44 @@ def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(tmp_path, senso
     assert inp_m["estimation"]["velocity_rms"] <= 0.03
 
 
-def test_the_onboard_process_runs_both_nodes_and_names_only_what_neither_declares(tmp_path,
-                                                                                  ros_node):
-    """hexapod_vmc's onboard: the state estimator and the controller in one process.
+def test_the_onboard_process_runs_its_three_nodes_and_names_only_what_none_declares(
+        tmp_path, ros_node):
+    """hexapod_vmc's onboard: the state estimator, the planner and the controller in one process.
 
-    Both nodes are on the graph under their names; a ``-p`` given to the process that one of
-    them declares (the controller's distribution.friction_coefficient, the estimator's
-    estimator.attitude_gain) is not warned about, a name neither declares is, with its
-    closest names; Ctrl-C stops the process with status 0. (test_bags and
+    The three nodes are on the graph under their names; a ``-p`` given to the process that
+    one of them declares (the controller's distribution.friction_coefficient, the
+    estimator's estimator.attitude_gain, the planner's command_timeout) is not warned about,
+    a name none declares is, with its closest names. The simulator's state topics (/clock,
+    /joint_states, /imu, /hexapod/foot_contacts) have one reader, the estimator (it hands
+    them on); /odom and /hexapod/gait_command none (handed on in the process); the planner
+    still reads the walk commands. Ctrl-C stops the process with status 0. (test_bags and
     test_four_nodes_walk_... run it in the loop: the ros backend starts it for
     options.estimator.)
     """
     log = tmp_path / "onboard.log"
     proc = start([executable("onboard"), *ros_args({
         "distribution.friction_coefficient": 0.8, "estimator.attitude_gain": 2.0,
-        "estimator.atitude_gain": 1.0})], log)
+        "command_timeout": 5.0, "estimator.atitude_gain": 1.0})], log)
     try:
-        wait_for_log(log, "controller ready", proc)
-        text = wait_for_log(log, "state estimator ready", proc)
-        assert spin_until(ros_node, lambda: {"controller", "state_estimator"} <= set(
-            ros_node.get_node_names()), 60)
+        for ready in ("controller ready", "gait planner ready", "state estimator ready"):
+            wait_for_log(log, ready, proc)
+        assert spin_until(ros_node, lambda: {"controller", "gait_planner", "state_estimator"}
+                          <= set(ros_node.get_node_names()), 60)
+
+        def readers(topic):
+            return sorted(i.node_name for i in ros_node.get_subscriptions_info_by_topic(topic))
+        assert spin_until(ros_node, lambda: readers("/hexapod/walk_command") == ["gait_planner"],
+                          30)
+        for topic in ("/joint_states", "/clock", "/imu", "/hexapod/foot_contacts"):
+            assert readers(topic) == ["state_estimator"], (topic, readers(topic))
+        assert readers("/odom") == [] and readers("/hexapod/gait_command") == []
         # Warnings come before "ready" of the process's last node (run_node, at start-up).
         text = wait_for_log(log, "estimator.atitude_gain", proc)
         assert "parameter 'estimator.atitude_gain' is not a parameter" in text
         assert "did you mean 'estimator.attitude_gain'" in text
-        assert "'distribution.friction_coefficient' is not" not in text
-        assert "'estimator.attitude_gain' is not" not in text
+        for declared in ("distribution.friction_coefficient", "estimator.attitude_gain",
+                         "command_timeout"):
+            assert f"'{declared}' is not" not in text
     finally:
         assert stop(proc) == 0, log.read_text()
 
@@ -127,22 +139,24 @@ def test_the_graph_walks_on_a_small_robots_sensors_by_default_and_from_the_estim
     procs = {}
     try:
         if source == "estimator":
-            # As the launch file starts them: the estimator and the controller in one process.
-            procs["onboard"] = start([executable("onboard")], tmp_path / "onboard.log")
+            # As the launch file starts them: the estimator, the planner and the controller
+            # in one process (the estimator reads the sensors for all three).
+            procs["onboard"] = start([executable("onboard"), *ros_args(
+                {"command_timeout": 60.0})], tmp_path / "onboard.log")
+            # onboard and this test; onboard; onboard; this test
             sim = {"state_source": "estimator", "start_subscribers":
-                   # the controller, the planner, the estimator and this test
-                   '["/joint_states:4", "/imu:1", "/hexapod/foot_contacts:2", '
+                   '["/joint_states:2", "/imu:1", "/hexapod/foot_contacts:1", '
                    '"/ground_truth/odom:1"]'}
             publisher = "state_estimator"
         else:
             procs["controller"] = start([executable("controller")],
                                         tmp_path / "controller.log")
+            procs["gait_planner"] = start([executable("gait_planner"), *ros_args(
+                {"command_timeout": 60.0})], tmp_path / "gait_planner.log")
             # the controller, the planner and this test; the controller; the planner; this test
             sim = {"start_subscribers": '["/joint_states:3", "/odom:1", '
                                         '"/hexapod/foot_contacts:1", "/ground_truth/odom:1"]'}
             publisher = "simulator"
-        procs["gait_planner"] = start([executable("gait_planner"), *ros_args(
-            {"command_timeout": 60.0})], tmp_path / "gait_planner.log")
         procs["simulator"] = start([executable("simulator"), *ros_args(
             {"watchdog_timeout": 60.0, **sim})], tmp_path / "simulator.log")
         truth, joints, gaits = [], [], []

@@ -13,12 +13,13 @@ on /hexapod/walk_command or a Twist on /cmd_vel (in the namespace, if one is giv
 /r1/hexapod/walk_command).
 
 By default the controller and the planner run from the simulator's true state (/odom;
-hexapod_vmc/controller alone). With ``state_source:=estimator`` they run, as on a physical
-robot, from the state estimator's /odom, which it makes from the simulator's /imu, joint
-encoders and foot switches (a small robot's, by default); the estimator and the controller
-then run in one process, hexapod_vmc/onboard (share/hexapod_vmc/config/
-state_estimator.yaml and controller.yaml), as on a robot's computer: the controller takes
-the estimate there, not over DDS. The true state is on /ground_truth/odom either way.
+hexapod_vmc/gait_planner and hexapod_vmc/controller, each a process). With
+``state_source:=estimator`` they run, as on a physical robot, from the state estimator's
+/odom, which it makes from the simulator's /imu, joint encoders and foot switches (a small
+robot's, by default); the estimator, the planner and the controller then run in one
+process, hexapod_vmc/onboard (the three files), as on a robot's computer: the estimator
+hands its inputs and its estimate to the other two, the planner its plans to the
+controller, not over DDS. The true state is on /ground_truth/odom either way.
 
 With ``terrain:=true`` the gait planner also loads share/hexapod_vmc/config/
 gait_planner_terrain.yaml after its defaults: ground following, the swing reflexes and a
@@ -93,14 +94,16 @@ def generate_launch_description() -> LaunchDescription:
              namespace=namespace, remappings=clock,
              parameters=[sim_defaults, sim_sensors, {"pacing": pacing},
                          {"state_source": state_source}, sim_time]),
-        # From the estimator: it and the controller in one process (each node keeps its
-        # name; the files are keyed /**/state_estimator and /**/controller).
+        # From the estimator: it, the planner and the controller in one process, as on a
+        # robot's computer (each node keeps its name; the files are keyed
+        # /**/state_estimator, /**/gait_planner and /**/controller).
         Node(package="hexapod_vmc", executable="onboard", output="screen",
              namespace=namespace, remappings=clock, condition=estimator,
              parameters=[os.path.join(vmc_config, "state_estimator.yaml"),
+                         planner_defaults, planner_terrain,
                          os.path.join(vmc_config, "controller.yaml"), sim_time]),
         Node(package="hexapod_vmc", executable="gait_planner", name="gait_planner",
-             output="screen", namespace=namespace, remappings=clock,
+             output="screen", namespace=namespace, remappings=clock, condition=truth,
              parameters=[planner_defaults, planner_terrain, sim_time]),
         Node(package="hexapod_vmc", executable="controller", name="controller",
              output="screen", namespace=namespace, remappings=clock, condition=truth,

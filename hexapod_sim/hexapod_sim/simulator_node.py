@@ -597,10 +597,13 @@ class SimulatorNode(Node):
         A lockstep re-send of a waiting state goes out on all of them again, for late
         subscribers.
 
-        Order: what the controller joins with the joint state (odometry, pendulum) and
-        the planner's target first; then /joint_states, the controller's and planner's
-        trigger; then the foot contacts (the planner waits for them) and /clock, which
-        no node of the control loop needs, so they are off its critical path.
+        Order: what the loop's next node joins with the joint state first, then
+        /joint_states (the trigger of the controller, the planner and the state estimator),
+        then what no node of the loop waits for, so it is off the critical path. From the
+        truth: the odometry, the pendulum and the planner's target, /joint_states, then the
+        foot contacts (the planner's plan is needed one tick later) and /clock. From the
+        estimator (no /odom here): the IMU and the foot contacts, which it joins, before
+        /joint_states; the ground truth (evaluation only) after it.
         """
         s = self.sim.state()
         self.last_publish_wall = time.monotonic()
@@ -617,13 +620,11 @@ class SimulatorNode(Node):
         w.x, w.y, w.z = r.gyro.tolist()
         f.x, f.y, f.z = r.accel.tolist()
         self.pub_imu.publish(im)
-        if tick % self.odom_div == 0:
-            od = self.msg_odom
-            od.header.stamp = stamp
-            fill_odometry(od, s.p_WB, quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B)
-            self.pub_truth.publish(od)
-            if self.pub_odom is not None:
-                self.pub_odom.publish(od)
+        from_truth = self.pub_odom is not None
+        if from_truth:
+            self.publish_truth(s, stamp, tick)
+        else:
+            self.publish_contacts(s, r, stamp, tick)
         if self.pub_pend is not None:
             pj = JointState()
             pj.header.stamp = stamp
@@ -641,6 +642,29 @@ class SimulatorNode(Node):
         js.velocity = r.qd.tolist()
         js.effort = r.tau.tolist()
         self.pub_joints.publish(js)
+        if from_truth:
+            self.publish_contacts(s, r, stamp, tick)
+        else:
+            self.publish_truth(s, stamp, tick)
+        if tick % self.tf_div == 0:
+            self.publish_tf(s, stamp)
+        if self.pub_clock.get_subscription_count():     # nodes with use_sim_time, bags
+            clock = Clock()
+            clock.clock = stamp
+            self.pub_clock.publish(clock)
+
+    def publish_truth(self, s, stamp, tick: int) -> None:
+        """Publish the ground truth odometry (and /odom from the truth), at its rate."""
+        if tick % self.odom_div == 0:
+            od = self.msg_odom
+            od.header.stamp = stamp
+            fill_odometry(od, s.p_WB, quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B)
+            self.pub_truth.publish(od)
+            if self.pub_odom is not None:
+                self.pub_odom.publish(od)
+
+    def publish_contacts(self, s, r, stamp, tick: int) -> None:
+        """Publish the foot switches (with the true contact points and forces), at their rate."""
         if tick % self.contacts_div == 0:
             fc = self.msg_contacts
             fc.header.stamp = stamp
@@ -650,12 +674,6 @@ class SimulatorNode(Node):
             for force, (x, y, z) in zip(fc.force, s.f_contact_W.tolist()):
                 force.x, force.y, force.z = x, y, z
             self.pub_contacts.publish(fc)
-        if tick % self.tf_div == 0:
-            self.publish_tf(s, stamp)
-        if self.pub_clock.get_subscription_count():     # nodes with use_sim_time, bags
-            clock = Clock()
-            clock.clock = stamp
-            self.pub_clock.publish(clock)
 
     def late_rate(self) -> float:
         """Return the share of the last LATE_WINDOW s of ticks with a late or missing command."""

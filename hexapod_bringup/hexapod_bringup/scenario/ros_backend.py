@@ -2,8 +2,8 @@
 
 With the scenario's ``options.estimator`` a fourth, the state_estimator node, publishes
 /odom from /imu, /joint_states and the foot switches (the simulator's ``state_source``
-``estimator``); it runs in one process with the controller (hexapod_vmc's ``onboard``),
-which takes the estimate there, as on a robot's computer; the driver records the truth
+``estimator``); it runs in one process with the planner and the controller (hexapod_vmc's
+``onboard``), which take their state and the plan there, as on a robot's computer; the driver records the truth
 from /ground_truth/odom either way, and then the estimate too, and scores it
 (metrics["estimation"], as the in-process backend).
 Without it the driver records the sensors (/imu, /joint_states, the foot switches) and,
@@ -140,15 +140,16 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
         "max_sim_time": float(scenario.duration),
         "watchdog_timeout": 30.0,
         "state_source": "estimator" if est else "truth",
-        # controller + planner (+ the estimator) (+ the recorder) must hear the first
-        # state, this driver the first true odometry; the controller, with tracking the
-        # planner too, the first odometry (the estimator's, when it runs: the driver waits
-        # for its subscribers).
-        # The sensors: the estimator node, or without it this driver (it scores the
-        # estimator beside the loop).
-        "start_subscribers": [f"/joint_states:{3 + record}",
+        # From the truth: the controller, the planner and this driver (it scores the
+        # estimator beside the loop from the sensors) must hear the first joint state, the
+        # planner and this driver the first foot contacts, the controller (with tracking the
+        # planner too) the first odometry. From the estimator: the onboard process
+        # (estimator, planner and controller, nodes/onboard.py) reads the sensors once, for
+        # all three; this driver waits for the estimate's subscribers itself. This driver
+        # must hear the first true odometry; the recorder everything.
+        "start_subscribers": [f"/joint_states:{3 - 2 * est + record}",
                               f"/ground_truth/odom:{1 + record}",
-                              f"/hexapod/foot_contacts:{2 + record}",
+                              f"/hexapod/foot_contacts:{2 - est + record}",
                               f"/imu:{1 + record}"]
                              + ([] if est else [f"/odom:{1 + record + scenario.track}"])
                              + ([f"/clock:{int(record)}"] if record else []),
@@ -210,6 +211,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     for name, prio in (("simulator", sched_priority), ("controller", sched_priority),
                        ("state_estimator", sched_priority), ("gait_planner", lower),
                        ("recorder", lower)):
+        if name == "gait_planner" and scenario.estimator:
+            continue        # in the onboard process, which takes the controller's
         extra_args.setdefault(name, []).extend(["-p", f"sched_priority:={prio}"])
     # The controller keeps the feet inside the friction cone of the simulated ground.
     extra_args.setdefault("controller", []).extend(
@@ -323,15 +326,16 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         # The planner takes the scenario's GaitParams (every declared field).
         planner_file = node_params("gait_planner", to_parameters(scenario.planner),
                                    logs / "gait_planner_params.yaml")
-        nodes = [("gait_planner", ["--params-file", str(planner_file)],
-                  extra_args.get("gait_planner", []))]
+        planner_args = ["--params-file", str(planner_file)]
         if scenario.estimator:
-            # The state estimator and the controller as one process, as on a robot's
-            # computer (hexapod_vmc/nodes/onboard.py); each node's arguments go to it.
-            nodes.append(("onboard", [], extra_args.get("state_estimator", [])
-                          + extra_args.get("controller", [])))
+            # The state estimator, the planner and the controller as one process, as on a
+            # robot's computer (hexapod_vmc/nodes/onboard.py); each node's arguments go to
+            # it.
+            nodes = [("onboard", planner_args, extra_args.get("state_estimator", [])
+                      + extra_args.get("gait_planner", []) + extra_args.get("controller", []))]
         else:
-            nodes.append(("controller", [], extra_args.get("controller", [])))
+            nodes = [("gait_planner", planner_args, extra_args.get("gait_planner", [])),
+                     ("controller", [], extra_args.get("controller", []))]
         for name, files, more in nodes:
             procs.append((_start([_exe(name), "--ros-args", *files, *more],
                                  logs / f"{name}.log"), name))
@@ -345,9 +349,10 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                 raise RuntimeError("gait_planner did not subscribe to /hexapod/walk_command; "
                                    f"see {logs}")
         if scenario.estimator:
-            # The estimator's /odom: this driver, the recorder and a tracking planner must
-            # subscribe to it before the first state (the controller takes it in its process).
-            wanted = 1 + (bag is not None) + scenario.track
+            # The estimator's /odom: this driver and the recorder must subscribe to it
+            # before the first state (the controller and the planner take it in their
+            # process).
+            wanted = 1 + (bag is not None)
             while (node.count_subscribers(node.resolve_topic_name(topics.ODOM)) < wanted
                    or node.count_publishers(node.resolve_topic_name(topics.ODOM)) < 1):
                 spin()

@@ -1,9 +1,9 @@
 """VMC controller node: ``ros2 run hexapod_vmc controller``.
 
-Subscribes /joint_states, /odom (in the onboard process: from its state estimator, not
-over DDS; nodes/onboard.py) and /hexapod/gait_command and, for every state whose
-joint state and odometry (same header.stamp) are in, runs one control tick (thesis ch.
-3-5) with the gait command planned from the previous state (plan latency, below): the
+Subscribes /clock, /joint_states, /odom and /hexapod/gait_command (in the onboard process
+they come from its state estimator and gait planner instead, not over DDS;
+nodes/onboard.py) and, for every state whose joint state and odometry (same header.stamp)
+are in, runs one control tick (thesis ch. 3-5) with the gait command planned from the previous state (plan latency, below): the
 stance controller (eq. 5.1, force distribution, eq. 4.5) on the stance legs and the swing
 controller (eq. 5.2, eq. 4.1) on the swing legs, with torque limits.
 Publishes /hexapod/joint_torques (hexapod_msgs/JointTorques, stamp = the state's; its
@@ -86,11 +86,14 @@ def _finite_state(js: JointState, od: Odometry) -> bool:
 
 
 class ControllerNode(Node):
-    def __init__(self, odometry_in_process: bool = False) -> None:
-        """Start the node; ``odometry_in_process``: /odom comes from a node of this process.
+    def __init__(self, state_in_process: bool = False) -> None:
+        """Start the node; ``state_in_process``: its state comes from a node of this process.
 
-        With it the node does not subscribe to /odom: nodes/onboard.py hands it the state
-        estimator's messages through ``odometry_from_process`` (serialized /odom).
+        With it the node subscribes to none of /clock, /joint_states, /odom and
+        /hexapod/gait_command: in nodes/onboard.py the state estimator hands it the messages
+        it receives itself (``clock_callback``, ``joint_callback``) and each estimate it
+        sends (``odometry_from_process``, serialized /odom), and the gait planner each plan
+        (``plan_from_process``, serialized).
         """
         super().__init__("controller")
         # First: a bad value stops the node at once.
@@ -130,22 +133,29 @@ class ControllerNode(Node):
         # The simulation clock is the time base the stamps are checked against (TimeBase).
         self.gate = StampGate(self, keep)
         self.time_base = self.gate.time_base
-        self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
+        if not state_in_process:
+            self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         depth = LOOP_PUBLISHER_DEPTH
         self.pub_tau = self.create_publisher(JointTorques, topics.JOINT_TORQUES, depth)
         self.pub_state = self.create_publisher(VmcState, topics.VMC_STATE, depth)
-        self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
+        if not state_in_process:
+            self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
         # Odometry and the gait command are nested messages: decoded by rosbags, faster
         # than rclpy's Python classes (typestore.CdrDecoder).
         decoder = CdrDecoder()
-        if odometry_in_process:
+        if state_in_process:
             # From the state estimator node of this process (nodes/onboard.py): serialized
             # /odom messages, decoded as a subscription's.
             self.odometry_from_process = decoder.decoding(self, Odometry, topics.ODOM,
                                                           self.odom_callback)
         else:
             decoder.subscribe(self, Odometry, topics.ODOM, self.odom_callback, 10)
-        decoder.subscribe(self, GaitCommand, topics.GAIT_COMMAND, self.gait_callback, 10)
+        if state_in_process:
+            # From the gait planner node of this process: serialized plans.
+            self.plan_from_process = decoder.decoding(self, GaitCommand, topics.GAIT_COMMAND,
+                                                      self.gait_callback)
+        else:
+            decoder.subscribe(self, GaitCommand, topics.GAIT_COMMAND, self.gait_callback, 10)
         if self.balance.enabled:
             self.create_subscription(JointState, topics.PENDULUM, self.pendulum_callback, 10)
         self.add_on_set_parameters_callback(self.on_parameters)

@@ -44,6 +44,7 @@ from geometry_msgs.msg import PointStamped, Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -89,8 +90,17 @@ BEHIND = 2
 
 
 class GaitPlannerNode(Node):
-    def __init__(self, **kwargs) -> None:
-        super().__init__("gait_planner", **kwargs)     # (rclpy Node options, e.g. tests')
+    def __init__(self, state_in_process: bool = False, **kwargs) -> None:
+        """Start the node; ``state_in_process``: its state comes from a node of this process.
+
+        With it the node subscribes to none of /clock, /joint_states, /hexapod/foot_contacts
+        and /odom: the state estimator of nodes/onboard.py hands it the messages it receives
+        itself (``clock_callback``, ``joint_callback``, ``contacts_callback``) once it has
+        used them, and each estimate (``odometry_from_process``, serialized /odom); and it
+        hands each plan, serialized, to ``plan_listeners`` (the controller there) as well as
+        publishing it. ``kwargs``: rclpy Node options (tests').
+        """
+        super().__init__("gait_planner", **kwargs)
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["gait_planner"])
         self.declare_parameter("robot_config", "", ParameterDescriptor(
@@ -105,10 +115,23 @@ class GaitPlannerNode(Node):
         self.leg_names = list(robot.leg_names)
         self.pub = self.create_publisher(GaitCommand, topics.GAIT_COMMAND,
                                          LOOP_PUBLISHER_DEPTH)
-        self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
-        # FootContacts is a nested message: decoded by rosbags, faster than rclpy's classes.
-        CdrDecoder().subscribe(self, FootContacts, topics.FOOT_CONTACTS,
-                               self.contacts_callback, 10)
+        # Functions of each plan, serialized, besides its publication (nodes/onboard.py).
+        self.plan_listeners: list = []
+        self.state_in_process = state_in_process
+        decoder = CdrDecoder()
+        if state_in_process:
+            decode_odometry = decoder.decoding(self, Odometry, topics.ODOM, self.odom_callback)
+
+            def odometry_from_process(data: bytes) -> None:
+                if self.needs_odometry():       # decoded only when a state needs it
+                    decode_odometry(data)
+            self.odometry_from_process = odometry_from_process
+        else:
+            self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
+            # FootContacts is a nested message: decoded by rosbags, faster than rclpy's
+            # classes.
+            decoder.subscribe(self, FootContacts, topics.FOOT_CONTACTS,
+                              self.contacts_callback, 10)
         # Deep queue: scheduled commands may be sent up to a second ahead (scenario playback).
         self.walk_sub = self.create_subscription(WalkCommand, topics.WALK_COMMAND,
                                                  self.walk_callback, 1000)
@@ -131,7 +154,8 @@ class GaitPlannerNode(Node):
         self.skipped_states = 0
         self.skipped = SkippedMessages(self, "hexapod_vmc", extra=lambda: {
             "commands limited": self.limited, "older states skipped": self.skipped_states})
-        self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
+        if not state_in_process:
+            self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
         self.seq = 0
         self.last_ns = -1
@@ -241,7 +265,7 @@ class GaitPlannerNode(Node):
 
     def subscribe_inputs(self) -> None:
         """Subscribe /odom and /hexapod/target once the parameters need them."""
-        if self.odom_sub is None and self.needs_odometry():
+        if self.odom_sub is None and self.needs_odometry() and not self.state_in_process:
             self.odom_sub = self.create_subscription(Odometry, topics.ODOM,
                                                      self.odom_callback, 10)
         if self.target_sub is None and self.planner.tracking.enabled:
@@ -371,7 +395,7 @@ class GaitPlannerNode(Node):
         ns = stamp_to_ns(js.header.stamp)
         if ns == self.last_ns and self.last_msg is not None:
             # A re-sent state: the planner is stateful, so send the same plan again.
-            self.pub.publish(self.last_msg)
+            self.send(self.last_msg)
             return
         # Checked first: a state that cannot be planned (a malformed message) neither
         # resets the planner nor moves its time.
@@ -418,7 +442,17 @@ class GaitPlannerNode(Node):
         plan = self.planner.update(meas)
         self.last_msg = plan_to_msg(plan, js.header.stamp, self.leg_names, self.planner.command,
                                     self.last_msg)      # refilled, not rebuilt
-        self.pub.publish(self.last_msg)
+        self.send(self.last_msg)
+
+    def send(self, msg: GaitCommand) -> None:
+        """Publish a plan; with listeners in this process, serialize it once for both."""
+        if not self.plan_listeners:
+            self.pub.publish(msg)
+            return
+        data = serialize_message(msg)
+        for listener in self.plan_listeners:
+            listener(data)
+        self.pub.publish(data)
 
     def on_parameters(self, params) -> SetParametersResult:
         try:

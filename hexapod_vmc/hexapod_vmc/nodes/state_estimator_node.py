@@ -113,9 +113,17 @@ class StateEstimatorNode(Node):
         self.count = 0
         self.last_ns = -1
         self.sent_ns = -1           # stamp of the last /odom sent
-        # Functions of the serialized /odom, called with each one sent: the nodes of the same
-        # process that take the estimate directly (nodes/onboard.py).
+        # The nodes of the same process that take their state from this one's subscriptions
+        # (nodes/onboard.py): functions of each /clock and /joint_states message received,
+        # called with it before this node uses it (the controller, which then waits for the
+        # estimate); of each serialized /odom sent; and of each /joint_states and
+        # /hexapod/foot_contacts message once this node has used it (the planner: off the
+        # loop's critical path, after the estimate and the controller's torques).
+        self.clock_listeners: list = []
+        self.joint_listeners: list = []
         self.estimate_listeners: list = []
+        self.late_joint_listeners: list = []
+        self.late_contacts_listeners: list = []
         self.start()
         self.pub = self.create_publisher(Odometry, topics.ODOM, LOOP_PUBLISHER_DEPTH)
         rate = self.node_params.tf_rate_hz
@@ -140,6 +148,8 @@ class StateEstimatorNode(Node):
         self.tf_ns = -1
 
     def clock_callback(self, msg: Clock) -> None:
+        for listener in self.clock_listeners:
+            listener(msg)
         back = self.time_base.update(stamp_to_ns(msg.clock))
         if back is None:
             return
@@ -155,6 +165,13 @@ class StateEstimatorNode(Node):
             self.get_logger().error(f"{text}; skipped ({n} of this kind so far)")
 
     def joint_callback(self, msg: JointState) -> None:
+        for listener in self.joint_listeners:
+            listener(msg)
+        self.joint_state(msg)
+        for listener in self.late_joint_listeners:
+            listener(msg)
+
+    def joint_state(self, msg: JointState) -> None:
         q, qd = np.array(msg.position, dtype=float), np.array(msg.velocity, dtype=float)
         if q.size != self.n_joints or qd.size != self.n_joints:
             self.bad("joint state size", f"joint state with {q.size} positions and {qd.size} "
@@ -168,6 +185,11 @@ class StateEstimatorNode(Node):
             self.take("joint state", ns, (q, qd))
 
     def contacts_callback(self, msg: FootContacts) -> None:
+        self.foot_contacts(msg)
+        for listener in self.late_contacts_listeners:
+            listener(msg)
+
+    def foot_contacts(self, msg: FootContacts) -> None:
         contact = np.array(list(msg.in_contact), dtype=bool)
         if contact.size != self.n_legs:
             self.bad("foot contacts size", f"foot contacts with {contact.size} legs, expected "
@@ -231,18 +253,19 @@ class StateEstimatorNode(Node):
             self.tf_ns = ns
 
     def send(self, od: Odometry) -> None:
-        """Publish /odom, and hand it serialized to the listeners in this process.
+        """Hand /odom serialized to the listeners in this process, then publish it.
 
         With listeners the message is serialized once, for both (rclpy publishes bytes as
-        they are).
+        they are), and they have it first: the controller's torques go out before the
+        estimate's DDS send, which is off the loop's critical path.
         """
         if not self.estimate_listeners:
             self.pub.publish(od)
             return
         data = serialize_message(od)
-        self.pub.publish(data)
         for listener in self.estimate_listeners:
             listener(data)
+        self.pub.publish(data)
 
 
 def main(args: list[str] | None = None) -> None:
