@@ -3,9 +3,9 @@
 With the scenario's ``options.estimator`` a fourth, the state_estimator node, publishes
 /odom from /imu, /joint_states and the foot switches (the simulator's ``state_source``
 ``estimator``); it runs in one process with the planner and the controller (hexapod_vmc's
-``onboard``), which take their state and the plan there, as on a robot's computer; the driver records the truth
-from /ground_truth/odom either way, and then the estimate too, and scores it
-(metrics["estimation"], as the in-process backend).
+``onboard``), which take their state and the plan there, as on a robot's computer; the
+driver records the truth from /ground_truth/odom either way, and then the estimate too,
+and scores it (metrics["estimation"], as the in-process backend).
 Without it the driver records the sensors (/imu, /joint_states, the foot switches) and,
 after the run, feeds them to the same estimator (core.state_estimator, started as the
 node starts it) and scores that: metrics["estimation"] of a run from the truth, the

@@ -3,9 +3,10 @@
 Subscribes /clock, /joint_states, /odom and /hexapod/gait_command (in the onboard process
 they come from its state estimator and gait planner instead, not over DDS;
 nodes/onboard.py) and, for every state whose joint state and odometry (same header.stamp)
-are in, runs one control tick (thesis ch. 3-5) with the gait command planned from the previous state (plan latency, below): the
-stance controller (eq. 5.1, force distribution, eq. 4.5) on the stance legs and the swing
-controller (eq. 5.2, eq. 4.1) on the swing legs, with torque limits.
+are in, runs one control tick (thesis ch. 3-5) with the gait command planned from the
+previous state (plan latency, below): the stance controller (eq. 5.1, force distribution,
+eq. 4.5) on the stance legs and the swing controller (eq. 5.2, eq. 4.1) on the swing legs,
+with torque limits.
 Publishes /hexapod/joint_torques (hexapod_msgs/JointTorques, stamp = the state's; its
 optional ``name`` is left empty, the order is the fixed joint order) and
 /hexapod/vmc_state (hexapod_msgs/VmcState: body wrench, per-leg forces, torques,
