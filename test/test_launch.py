@@ -84,3 +84,16 @@ def test_installed_launch_description_names_the_three_nodes():
     assert [parameter_files("simulator", sensors=v) for v in ("small_robot", "exact")] == [
         ["simulator.yaml", "simulator.yaml"],
         ["simulator.yaml", "simulator_exact_sensors.yaml"]]
+    # A value outside an argument's choices stops the launch, naming the valid ones (the
+    # old sensors:=true once silently meant the defaults).
+    arguments = {a.name: a for a in description.entities
+                 if type(a).__name__ == "DeclareLaunchArgument"}
+    for name, bad in (("sensors", "true"), ("state_source", "estimate"),
+                      ("pacing", "fast"), ("terrain", "yes")):
+        context = LaunchContext()
+        context.launch_configurations[name] = bad
+        with pytest.raises(RuntimeError, match=f'Argument "{name}" provided value "{bad}" '
+                                               "is not valid. Valid options are"):
+            arguments[name].execute(context)
+        context.launch_configurations[name] = defaults[name]
+        arguments[name].execute(context)            # the default is one of them

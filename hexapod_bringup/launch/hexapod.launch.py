@@ -60,29 +60,34 @@ def generate_launch_description() -> LaunchDescription:
     # defaults are read a second time (no change).
     planner_terrain = PythonExpression([
         "'", os.path.join(vmc_config, "gait_planner_terrain.yaml"), "' if '",
-        LaunchConfiguration("terrain"), "'.lower() == 'true' else '", planner_defaults, "'"])
+        LaunchConfiguration("terrain"), "' == 'true' else '", planner_defaults, "'"])
     sim_defaults = os.path.join(sim_config, "simulator.yaml")
     sim_sensors = PythonExpression([
         "'", os.path.join(sim_config, "simulator_exact_sensors.yaml"), "' if '",
-        LaunchConfiguration("sensors"), "'.lower() == 'exact' else '", sim_defaults, "'"])
+        LaunchConfiguration("sensors"), "' == 'exact' else '", sim_defaults, "'"])
     # Each simulator's clock is relative (<namespace>/clock): sim-time nodes follow it.
     clock = [("/clock", "clock")]
     sim_time = {"use_sim_time": ParameterValue(LaunchConfiguration("use_sim_time"),
                                                value_type=bool)}
     return LaunchDescription([
+        # choices: launch refuses any other value, with the valid ones, before it starts
+        # anything (a misspelt value would otherwise silently mean the default).
         DeclareLaunchArgument("pacing", default_value="realtime",
+                              choices=["lockstep", "realtime"],
                               description="simulator pacing: lockstep or realtime"),
         DeclareLaunchArgument("use_sim_time", default_value="false",
                               description="nodes follow /clock (the simulator drives it)"),
         DeclareLaunchArgument("state_source", default_value="truth",
+                              choices=["truth", "estimator"],
                               description="the body state the controller and planner run "
                                           "from: truth (the simulator's) or estimator (the "
                                           "state_estimator node's, from the sensors)"),
-        DeclareLaunchArgument("terrain", default_value="false",
+        DeclareLaunchArgument("terrain", default_value="false", choices=["false", "true"],
                               description="the gait planner loads gait_planner_terrain.yaml "
                                           "after its defaults (steps, obstacles, stairs, "
                                           "slopes)"),
         DeclareLaunchArgument("sensors", default_value="small_robot",
+                              choices=["small_robot", "exact"],
                               description="small_robot (the simulator's defaults: a small "
                                           "robot's encoders, foot switches and IMU timing) "
                                           "or exact (it loads simulator_exact_sensors.yaml "
