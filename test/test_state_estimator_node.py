@@ -40,9 +40,15 @@ SMALL_ROBOT = """
                      latency: 0.002, effort_resolution: 0.01, bias: 0.002, noise: 0.0002}
           foot_switches: {enabled: true, latency: 0.002, error_probability: 0.001}
 """
+# A planner that plans from the body state too (the support plane and the swing reflexes,
+# the launch file's terrain:=true): it then takes each estimate in the onboard process.
+FROM_THE_ESTIMATE = """
+        planner: {ground_following: true, terrain_reflexes: true}
+"""
 
 
-@pytest.mark.parametrize("sensors", ["", SMALL_ROBOT], ids=["exact", "small_robot"])
+@pytest.mark.parametrize("sensors", ["", SMALL_ROBOT + FROM_THE_ESTIMATE],
+                         ids=["exact", "small_robot_planner_from_the_estimate"])
 def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(tmp_path, sensors):
     """3 s at 0.3 m/s from the estimator: the ROS graph's run equals the in-process one.
 
@@ -50,7 +56,9 @@ def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(tmp_path, senso
     driver's, from /odom against /ground_truth/odom) to 1e-9; it walked 0.3 m/s +-10 %.
     With a small robot's sensors (config/simulator_sensors.yaml's, with encoder noise and
     offsets too) the simulator node publishes the models' readings (its imu.*,
-    encoders.* and foot_switches.* parameters) as the in-process loop reads them.
+    encoders.* and foot_switches.* parameters) as the in-process loop reads them; that
+    case's planner also plans from the estimate (ground following, swing reflexes), which
+    it takes in the onboard process.
     """
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.ros_backend import run_ros
