@@ -64,7 +64,7 @@ from hexapod_common.ros.node_main import (
 from hexapod_common.ros.odometry import fill_body_transform, fill_odometry
 from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
-from hexapod_common.ros.typestore import CdrDecoder
+from hexapod_common.ros.typestore import CdrDecoder, type_name
 from hexapod_msgs.msg import FootContacts
 
 from ..core.state_estimator import EstimatorParams, StateEstimator, warm_up_estimator
@@ -102,9 +102,17 @@ class StateEstimatorNode(Node):
         self.joints = StampBuffer(KEEP_NS)
         self.contacts = StampBuffer(KEEP_NS)
         self.imus = StampBuffer(KEEP_NS)
-        # One /odom message, refilled each state (publish serializes at once).
-        self.msg_odom = Odometry()
-        self.msg_odom.header.frame_id, self.msg_odom.child_frame_id = "odom", "base_link"
+        # The per-state messages in and out go through rosbags (typestore.CdrDecoder): /imu
+        # and /clock decoded in 14 and 3 us instead of rclpy's 33 and 9, /odom encoded in 9
+        # instead of 35 (2026-12-20, by hand). One /odom message (rosbags'), refilled each
+        # state and serialized once for the publisher and the listeners.
+        self.decoder = CdrDecoder()
+        self.odom_type = type_name(Odometry)
+        self.serialize = self.decoder.store.serialize_cdr
+        first = Odometry()
+        first.header.frame_id, first.child_frame_id = "odom", "base_link"
+        self.msg_odom = self.decoder.store.deserialize_cdr(serialize_message(first),
+                                                           self.odom_type)
         self.skipped = SkippedMessages(self, "hexapod_vmc", extra=lambda: {
             "states estimated": self.count})
         self.gate = StampGate(self, KEEP_NS)
@@ -134,10 +142,10 @@ class StateEstimatorNode(Node):
             body = TransformStamped()
             body.header.frame_id, body.child_frame_id = "odom", "base_link"
             self.msg_tf = TFMessage(transforms=[body])
-        self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
+        self.decoder.subscribe(self, Clock, topics.CLOCK, self.clock_callback, 10)
         self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
-        self.create_subscription(Imu, topics.IMU, self.imu_callback, 10)
-        CdrDecoder().subscribe(self, FootContacts, topics.FOOT_CONTACTS,
+        self.decoder.subscribe(self, Imu, topics.IMU, self.imu_callback, 10)
+        self.decoder.subscribe(self, FootContacts, topics.FOOT_CONTACTS,
                                self.contacts_callback, 10)
         self.get_logger().info("state estimator ready")
 
@@ -248,21 +256,20 @@ class StateEstimatorNode(Node):
         self.count += 1
         # /tf: the first estimate, then the first one a tf period or more after the last sent.
         if self.tf_period_ns and (self.tf_ns < 0 or ns - self.tf_ns >= self.tf_period_ns):
-            fill_body_transform(self.msg_tf.transforms[0], od.header.stamp, position, quat)
+            body = self.msg_tf.transforms[0]
+            ns_to_stamp(ns, body.header.stamp)
+            fill_body_transform(body, body.header.stamp, position, quat)
             self.pub_tf.publish(self.msg_tf)
             self.tf_ns = ns
 
-    def send(self, od: Odometry) -> None:
+    def send(self, od) -> None:
         """Hand /odom serialized to the listeners in this process, then publish it.
 
-        With listeners the message is serialized once, for both (rclpy publishes bytes as
-        they are), and they have it first: the controller's torques go out before the
+        ``od``: the rosbags Odometry. Serialized once, for both (rclpy publishes bytes as
+        they are); the listeners have it first: the controller's torques go out before the
         estimate's DDS send, which is off the loop's critical path.
         """
-        if not self.estimate_listeners:
-            self.pub.publish(od)
-            return
-        data = serialize_message(od)
+        data = self.serialize(od, self.odom_type).tobytes()
         for listener in self.estimate_listeners:
             listener(data)
         self.pub.publish(data)
