@@ -25,8 +25,8 @@ plans as if it had one every tick (the in-process loop sets it every tick). The
 recorded topics are taken as serialized messages (only the stamp is read on arrival)
 and deserialized after the run, so recording costs the loop little.
 
-Start order: planner and controller first; once the planner's subscription to
-/hexapod/walk_command is matched, the first commands are sent and the simulator starts.
+Start order: planner and controller (or onboard) first; once the planner's subscription
+to /hexapod/walk_command is matched, the first commands are sent and the simulator starts.
 """
 
 from __future__ import annotations
