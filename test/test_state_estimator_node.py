@@ -2,7 +2,8 @@
 
 The nodes with their defaults walk on a small robot's sensors, from the truth and, with
 state_source estimator, from the estimate; the four nodes (simulator with ``state_source``
-estimator, state estimator, gait planner, controller) walk the robot from the estimate and
+estimator; state estimator, gait planner and controller in the onboard process) walk the
+robot from the estimate and
 give the in-process loop's numbers (the same estimator, driven by the same seeded IMU
 readings); the node alone, fed by this test, answers each complete state with /odom and
 skips malformed ones, alive, and puts its pose on /tf as odom -> base_link at tf_rate_hz;
@@ -136,8 +137,9 @@ def test_the_graph_walks_on_a_small_robots_sensors_by_default_and_from_the_estim
     ``default``: the simulator, planner and controller with no state_source and no sensor
     parameter given (the launch file's default graph): /odom has one publisher, the
     simulator. ``estimator``: the simulator with state_source estimator and the onboard
-    process (the estimator and the controller in one process, as the launch file starts
-    them with state_source:=estimator): /odom has one publisher, the state_estimator node.
+    process (the estimator, the planner and the controller in one process, as the launch
+    file starts them with state_source:=estimator): /odom has one publisher, the
+    state_estimator node.
     Either way /joint_states holds 14-bit encoder readings (every angle a whole number of
     2 pi / 16384 steps), and a 0.3 m/s command is walked at 0.3 m/s +-10 % over the last 3 of
     4 s of simulated time, measured on /ground_truth/odom, without a fall (z >= 0.1 m).
