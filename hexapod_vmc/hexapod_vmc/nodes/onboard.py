@@ -12,8 +12,8 @@ the planner; the planner each plan, serialized, to the controller: the same byte
 by the same code as a subscription's. /odom and /hexapod/gait_command are still published
 (bags, anyone else). The loop's critical path is then simulator -> this process ->
 simulator, one DDS hop each way as from the truth (simulator -> controller -> simulator),
-and the planner runs while the simulator steps. README, "Beyond the thesis: the body
-state from onboard sensors".
+and the planner plans after the torques are sent, off that path. README, "Beyond the
+thesis: the body state from onboard sensors".
 
 Run the simulator with ``state_source:=estimator`` (its default is ``truth``) and nothing
 else of the loop beside it. The nodes spin on one executor; the process runs under the
