@@ -134,28 +134,24 @@ class ControllerNode(Node):
         # The simulation clock is the time base the stamps are checked against (TimeBase).
         self.gate = StampGate(self, keep)
         self.time_base = self.gate.time_base
-        if not state_in_process:
-            self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         depth = LOOP_PUBLISHER_DEPTH
         self.pub_tau = self.create_publisher(JointTorques, topics.JOINT_TORQUES, depth)
         self.pub_state = self.create_publisher(VmcState, topics.VMC_STATE, depth)
-        if not state_in_process:
-            self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
         # Odometry and the gait command are nested messages: decoded by rosbags, faster
         # than rclpy's Python classes (typestore.CdrDecoder).
         decoder = CdrDecoder()
         if state_in_process:
-            # From the state estimator node of this process (nodes/onboard.py): serialized
-            # /odom messages, decoded as a subscription's.
+            # From the state estimator and the gait planner of this process
+            # (nodes/onboard.py): serialized /odom and plans, decoded as a subscription's;
+            # /clock and /joint_states through clock_callback and joint_callback.
             self.odometry_from_process = decoder.decoding(self, Odometry, topics.ODOM,
                                                           self.odom_callback)
-        else:
-            decoder.subscribe(self, Odometry, topics.ODOM, self.odom_callback, 10)
-        if state_in_process:
-            # From the gait planner node of this process: serialized plans.
             self.plan_from_process = decoder.decoding(self, GaitCommand, topics.GAIT_COMMAND,
                                                       self.gait_callback)
         else:
+            self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
+            self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
+            decoder.subscribe(self, Odometry, topics.ODOM, self.odom_callback, 10)
             decoder.subscribe(self, GaitCommand, topics.GAIT_COMMAND, self.gait_callback, 10)
         if self.balance.enabled:
             self.create_subscription(JointState, topics.PENDULUM, self.pendulum_callback, 10)
