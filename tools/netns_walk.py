@@ -72,6 +72,31 @@ print(f"driver: {len(odom)} odometry messages, last at {odom[-1][0] * 1e-9 if od
 """
 
 
+NETNS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>hexapod_udp_netns</transport_id>
+      <type>UDPv4</type>
+      <sendBufferSize>4194304</sendBufferSize>
+      <receiveBufferSize>4194304</receiveBufferSize>
+    </transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="hexapod_udp_netns" is_default_profile="true">
+    <rtps>
+      <userTransports><transport_id>hexapod_udp_netns</transport_id></userTransports>
+      <useBuiltinTransports>false</useBuiltinTransports>
+    </rtps>
+  </participant>
+  <data_writer profile_name="hexapod_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
+</profiles>
+"""
+
+
 def sh(*args: str) -> None:
     subprocess.run(args, check=True, capture_output=True)
 
@@ -144,8 +169,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.netns:
         # Over the network between the namespaces (UDP; shared memory would bypass it),
         # not the one-host profile the tests' environment may name.
-        env = {k: v for k, v in os.environ.items() if k != "FASTRTPS_DEFAULT_PROFILES_FILE"}
-        env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET", FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
+        # UDPv4 on every interface (the veth links), with the one-host profile's socket
+        # buffers and writer heartbeat (config/fastdds_localhost_udp.xml): with Fast DDS's
+        # defaults (the system's 208 KiB buffers, a heartbeat every 3 s) the driver lost
+        # blocks of 15-140 odometry messages in every run on 2026-12-22.
+        profile = args.out / "fastdds_netns.xml"
+        profile.write_text(NETNS_PROFILE)
+        env = {k: v for k, v in os.environ.items() if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE",
+                                                                "FASTDDS_BUILTIN_TRANSPORTS")}
+        env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET",
+                   FASTRTPS_DEFAULT_PROFILES_FILE=str(profile))
     else:
         from hexapod_common.ros.transport import default_dds_transport
         default_dds_transport()     # UDP too, on one host (hexapod_common.ros.transport)
