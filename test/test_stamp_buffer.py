@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import random
+
 import pytest
 
 from hexapod_vmc.stamp_buffer import StampBuffer, TimeBase
@@ -45,6 +47,30 @@ def test_an_older_stamp_within_the_window_is_kept_beside_the_others():
     buf.put(113 * MS + 1, "stray")
     assert buf.newest == 118 * MS and dict(buf) == {**before, 113 * MS + 1: "stray"}
     assert not buf.went_back(109 * MS) and buf.went_back(107 * MS)
+
+
+def test_a_late_stamp_is_dropped_once_it_leaves_the_window():
+    """Old entries go from the front; a late one sorted in goes when its turn comes."""
+    buf = StampBuffer(10 * MS)
+    for k in (100, 102, 104, 101, 106, 103, 108):
+        buf.put(k * MS, k)
+    assert list(buf) == [k * MS for k in (100, 101, 102, 103, 104, 106, 108)]
+    buf.put(112 * MS, 112)                      # window 102 .. 112 ms
+    assert list(buf) == [k * MS for k in (102, 103, 104, 106, 108, 112)]
+    buf.put(103 * MS, "again")                  # a stamp already in: replaced in place
+    buf.put(114 * MS, 114)                      # window 104 .. 114 ms
+    assert dict(buf) == {104 * MS: 104, 106 * MS: 106, 108 * MS: 108, 112 * MS: 112,
+                         114 * MS: 114}
+    # Against a plain scan of the window, for an irregular order of arrival.
+    rng = random.Random(3)
+    buf, ref = StampBuffer(10 * MS), {}
+    for k in range(2000):
+        ns = (k + rng.randint(-6, 0)) * MS // 2
+        buf.put(ns, k)
+        newest = max(ns, max(ref, default=-1))
+        ref[ns] = k
+        ref = {t: v for t, v in ref.items() if t >= newest - 10 * MS}
+        assert dict(buf) == ref and list(buf) == sorted(ref)
 
 
 def test_the_clock_refuses_stamps_of_other_runs_and_only_it_resets():

@@ -20,7 +20,11 @@ CLOCK_AHEAD_NS = 100_000_000
 
 
 class StampBuffer(dict):
-    """stamp [ns] -> message, holding the last ``keep_ns`` of simulated time."""
+    """stamp [ns] -> message, holding the last ``keep_ns`` of simulated time.
+
+    The entries are kept in stamp order (a late one is sorted in), so the old ones are
+    dropped from the front: a put costs the same however many entries the window holds.
+    """
 
     def __init__(self, keep_ns: int) -> None:
         super().__init__()
@@ -32,11 +36,19 @@ class StampBuffer(dict):
     def put(self, ns: int, value: Any) -> None:
         if ns < self.newest - self.keep_ns:
             self.reset()                    # time went back beyond the window: a reset
-        self[ns] = value
         if ns > self.newest:
+            self[ns] = value
             self.newest = ns
-            for old in [k for k in self if k < ns - self.keep_ns]:
-                del self[old]
+            cutoff = ns - self.keep_ns
+            while (oldest := next(iter(self))) < cutoff:      # ns itself stays
+                del self[oldest]
+        elif ns in self:
+            self[ns] = value
+        else:                               # a late stamp: sorted in among the others
+            self[ns] = value
+            entries = sorted(self.items())
+            self.clear()
+            self.update(entries)
 
     def reset(self) -> None:
         """Forget every entry (a reset: time starts afresh)."""
