@@ -90,3 +90,52 @@ class CdrDecoder:
             callback(msg)
 
         return on_raw
+
+
+class OdometryFactory:
+    """New nav_msgs/Odometry messages of a typestore's (rosbags') classes.
+
+    The objects a CdrDecoder subscription to /odom hands its callback, built directly
+    (about 5 us, against 22 us to encode one and decode it back; 2026-12-22, by hand):
+    for a node that hands its estimate to others in the same process. The covariances are
+    one shared read-only zero array (unknown, as REP 105's consumers read it).
+    """
+
+    def __init__(self, store, frame_id: str, child_frame_id: str) -> None:
+        import numpy as np
+
+        t = store.types
+        self.odometry, self.header, self.time = (
+            t["nav_msgs/msg/Odometry"], t["std_msgs/msg/Header"], t["builtin_interfaces/msg/Time"])
+        self.pose_cov, self.pose, self.point, self.quaternion = (
+            t["geometry_msgs/msg/PoseWithCovariance"], t["geometry_msgs/msg/Pose"],
+            t["geometry_msgs/msg/Point"], t["geometry_msgs/msg/Quaternion"])
+        self.twist_cov, self.twist, self.vector = (
+            t["geometry_msgs/msg/TwistWithCovariance"], t["geometry_msgs/msg/Twist"],
+            t["geometry_msgs/msg/Vector3"])
+        self.frame_id, self.child_frame_id = frame_id, child_frame_id
+        self.covariance = np.zeros(36)
+        self.covariance.setflags(write=False)
+
+    def __call__(self, stamp_ns: int, position, quat_xyzw, v, w):
+        """Return a new message stamped ``stamp_ns`` [ns].
+
+        Pose (position (3,) [m], quat_xyzw (4,)) in ``frame_id``; twist (v, w (3,) [m/s,
+        rad/s]) in ``child_frame_id``.
+        """
+        x, y, z = (float(c) for c in position)
+        qx, qy, qz, qw = (float(c) for c in quat_xyzw)
+        vx, vy, vz = (float(c) for c in v)
+        wx, wy, wz = (float(c) for c in w)
+        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        return self.odometry(
+            header=self.header(stamp=self.time(sec=sec, nanosec=nanosec),
+                               frame_id=self.frame_id),
+            child_frame_id=self.child_frame_id,
+            pose=self.pose_cov(pose=self.pose(position=self.point(x=x, y=y, z=z),
+                                              orientation=self.quaternion(x=qx, y=qy, z=qz,
+                                                                          w=qw)),
+                               covariance=self.covariance),
+            twist=self.twist_cov(twist=self.twist(linear=self.vector(x=vx, y=vy, z=vz),
+                                                  angular=self.vector(x=wx, y=wy, z=wz)),
+                                 covariance=self.covariance))

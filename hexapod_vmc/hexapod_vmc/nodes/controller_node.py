@@ -64,6 +64,7 @@ from hexapod_msgs.msg import GaitCommand, JointTorques, VmcState
 
 from ..core.admissible_distribution import DistributionParams
 from ..core.body_hold import HoldGains
+from ..core.gait_planner import GaitPlan
 from ..core.pendulum_balance import BalanceParams
 from ..core.stance_controller import StanceGains
 from ..core.swing_controller import SwingGains
@@ -93,8 +94,9 @@ class ControllerNode(Node):
         With it the node subscribes to none of /clock, /joint_states, /odom and
         /hexapod/gait_command: in nodes/onboard.py the state estimator hands it the messages
         it receives itself (``clock_callback``, ``joint_callback``) and each estimate it
-        sends (``odometry_from_process``, serialized /odom), and the gait planner each plan
-        (``plan_from_process``, serialized).
+        makes (``odometry_from_process``: the /odom message, as a subscription decodes it),
+        and the gait planner each plan (``plan_from_process``: its stamp and the planner's
+        GaitPlan, the object a GaitCommand decodes to, without the message in between).
         """
         super().__init__("controller")
         # First: a bad value stops the node at once.
@@ -137,18 +139,15 @@ class ControllerNode(Node):
         depth = LOOP_PUBLISHER_DEPTH
         self.pub_tau = self.create_publisher(JointTorques, topics.JOINT_TORQUES, depth)
         self.pub_state = self.create_publisher(VmcState, topics.VMC_STATE, depth)
-        # Odometry and the gait command are nested messages: decoded by rosbags, faster
-        # than rclpy's Python classes (typestore.CdrDecoder).
-        decoder = CdrDecoder()
         if state_in_process:
             # From the state estimator and the gait planner of this process
-            # (nodes/onboard.py): serialized /odom and plans, decoded as a subscription's;
-            # /clock and /joint_states through clock_callback and joint_callback.
-            self.odometry_from_process = decoder.decoding(self, Odometry, topics.ODOM,
-                                                          self.odom_callback)
-            self.plan_from_process = decoder.decoding(self, GaitCommand, topics.GAIT_COMMAND,
-                                                      self.gait_callback)
+            # (nodes/onboard.py): /clock, /joint_states and /odom as a subscription's
+            # messages, the plans as the planner made them (plan_from_process).
+            self.odometry_from_process = self.odom_callback
         else:
+            # Odometry and the gait command are nested messages: decoded by rosbags, faster
+            # than rclpy's Python classes (typestore.CdrDecoder).
+            decoder = CdrDecoder()
             self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
             self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
             decoder.subscribe(self, Odometry, topics.ODOM, self.odom_callback, 10)
@@ -232,6 +231,16 @@ class ControllerNode(Node):
             return
         ns = stamp_to_ns(msg.header.stamp)
         plan = msg_to_plan(msg)
+        if self.admit("gait command", ns, plan):
+            self.take("gait command", ns, plan)
+
+    def plan_from_process(self, ns: int, plan: GaitPlan) -> None:
+        """Take a plan of the gait planner in this process: stamp [ns], its GaitPlan.
+
+        The plan the planner made, as msg_to_plan would give it back from its GaitCommand
+        (the same numbers: the message's fields are float64), without building, encoding,
+        decoding and checking the message (nodes/onboard.py).
+        """
         if self.admit("gait command", ns, plan):
             self.take("gait command", ns, plan)
 

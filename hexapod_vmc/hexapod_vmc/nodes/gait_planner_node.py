@@ -44,7 +44,6 @@ from geometry_msgs.msg import PointStamped, Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
-from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -96,9 +95,11 @@ class GaitPlannerNode(Node):
         With it the node subscribes to none of /clock, /joint_states, /hexapod/foot_contacts
         and /odom: the state estimator of nodes/onboard.py hands it the messages it receives
         itself (``clock_callback``, ``joint_callback``, ``contacts_callback``) once it has
-        used them, and each estimate (``odometry_from_process``, serialized /odom); and it
-        hands each plan, serialized, to ``plan_listeners`` (the controller there) as well as
-        publishing it. ``kwargs``: rclpy Node options (tests').
+        used them, and each estimate (``odometry_from_process``: the /odom message, as a
+        subscription decodes it); and it hands each plan to ``plan_listeners`` (the
+        controller there: its stamp [ns] and the GaitPlan), publishing it as a GaitCommand
+        only while /hexapod/gait_command has a subscriber. ``kwargs``: rclpy Node options
+        (tests').
         """
         super().__init__("gait_planner", **kwargs)
         # First: a bad value stops the node at once.
@@ -115,23 +116,15 @@ class GaitPlannerNode(Node):
         self.leg_names = list(robot.leg_names)
         self.pub = self.create_publisher(GaitCommand, topics.GAIT_COMMAND,
                                          LOOP_PUBLISHER_DEPTH)
-        # Functions of each plan, serialized, besides its publication (nodes/onboard.py).
+        # Functions of each plan (stamp [ns], GaitPlan) in this process (nodes/onboard.py).
         self.plan_listeners: list = []
         self.state_in_process = state_in_process
-        decoder = CdrDecoder()
-        if state_in_process:
-            decode_odometry = decoder.decoding(self, Odometry, topics.ODOM, self.odom_callback)
-
-            def odometry_from_process(data: bytes) -> None:
-                if self.needs_odometry():       # decoded only when a state needs it
-                    decode_odometry(data)
-            self.odometry_from_process = odometry_from_process
-        else:
+        if not state_in_process:
             self.create_subscription(JointState, topics.JOINT_STATES, self.joint_callback, 10)
             # FootContacts is a nested message: decoded by rosbags, faster than rclpy's
             # classes.
-            decoder.subscribe(self, FootContacts, topics.FOOT_CONTACTS,
-                              self.contacts_callback, 10)
+            CdrDecoder().subscribe(self, FootContacts, topics.FOOT_CONTACTS,
+                                   self.contacts_callback, 10)
         # Deep queue: scheduled commands may be sent up to a second ahead (scenario playback).
         self.walk_sub = self.create_subscription(WalkCommand, topics.WALK_COMMAND,
                                                  self.walk_callback, 1000)
@@ -160,7 +153,16 @@ class GaitPlannerNode(Node):
         self.seq = 0
         self.last_ns = -1
         self.last_msg: GaitCommand | None = None
+        self.last_plan: tuple | None = None     # (GaitPlan, command) of the last state planned
         self.get_logger().info("gait planner ready")
+
+    def odometry_from_process(self, msg) -> None:
+        """Take an estimate of the state estimator in this process (nodes/onboard.py).
+
+        Kept only when the plan needs the body state (``needs_odometry``).
+        """
+        if self.needs_odometry():
+            self.odom_callback(msg)
 
     # Commands ---------------------------------------------------------------------------
     def enqueue(self, stamp_ns: int, speed: float, heading: float, turn: float, src: str):
@@ -393,9 +395,9 @@ class GaitPlannerNode(Node):
 
     def plan(self, js: JointState, contact: list[bool]) -> None:
         ns = stamp_to_ns(js.header.stamp)
-        if ns == self.last_ns and self.last_msg is not None:
+        if ns == self.last_ns and self.last_plan is not None:
             # A re-sent state: the planner is stateful, so send the same plan again.
-            self.send(self.last_msg)
+            self.send(ns, js.header.stamp, *self.last_plan)
             return
         # Checked first: a state that cannot be planned (a malformed message) neither
         # resets the planner nor moves its time.
@@ -440,19 +442,23 @@ class GaitPlannerNode(Node):
             self.get_logger().info(f"first state: {len(self.queue)} scheduled commands queued")
         self.apply_commands(ns)
         plan = self.planner.update(meas)
-        self.last_msg = plan_to_msg(plan, js.header.stamp, self.leg_names, self.planner.command,
-                                    self.last_msg)      # refilled, not rebuilt
-        self.send(self.last_msg)
+        self.last_plan = (plan, self.planner.command)
+        self.send(ns, js.header.stamp, plan, self.planner.command)
 
-    def send(self, msg: GaitCommand) -> None:
-        """Publish a plan; with listeners in this process, serialize it once for both."""
-        if not self.plan_listeners:
-            self.pub.publish(msg)
-            return
-        data = serialize_message(msg)
+    def send(self, ns: int, stamp, plan, command) -> None:
+        """Hand a plan to the listeners in this process, and publish it.
+
+        With listeners (nodes/onboard.py) the GaitCommand is built and published only while
+        /hexapod/gait_command has a subscriber (a bag, a tool): the controller there takes
+        the plan itself.
+        """
         for listener in self.plan_listeners:
-            listener(data)
-        self.pub.publish(data)
+            listener(ns, plan)
+        if self.plan_listeners and not self.pub.get_subscription_count():
+            return
+        self.last_msg = plan_to_msg(plan, stamp, self.leg_names, command,
+                                    self.last_msg)      # refilled, not rebuilt
+        self.pub.publish(self.last_msg)
 
     def on_parameters(self, params) -> SetParametersResult:
         try:

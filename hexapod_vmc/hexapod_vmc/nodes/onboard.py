@@ -7,10 +7,11 @@ topics and /diagnostics. The simulator's state topics (/clock, /joint_states, /i
 /hexapod/foot_contacts) have one reader here, the estimator, which hands each message on:
 to the controller first (it then waits for the estimate), and to the planner once the
 estimate and the controller's torques are out (its plan is for the next state: plan
-latency). The estimator hands each estimate, serialized as /odom, to the controller and
-the planner; the planner each plan, serialized, to the controller: the same bytes, decoded
-by the same code as a subscription's. /odom and /hexapod/gait_command are still published
-(bags, anyone else). The loop's critical path is then simulator -> this process ->
+latency). The estimator hands each estimate to the controller and the planner as the /odom
+message a subscription would decode (rosbags' classes), the planner each plan to the
+controller as its GaitPlan (what the GaitCommand decodes to): no message is encoded or
+decoded between them. /odom and /hexapod/gait_command are published while they have a
+subscriber (bags, anyone else). The loop's critical path is then simulator -> this process ->
 simulator, one DDS hop each way as from the truth (simulator -> controller -> simulator),
 and the planner plans after the torques are sent, off that path. README, "Beyond the
 thesis: the body state from onboard sensors".

@@ -45,7 +45,6 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from tf2_msgs.msg import TFMessage
@@ -61,10 +60,10 @@ from hexapod_common.ros.node_main import (
     declare_sched_priority,
     run_node,
 )
-from hexapod_common.ros.odometry import fill_body_transform, fill_odometry
+from hexapod_common.ros.odometry import fill_body_transform
 from hexapod_common.ros.params import READ_ONLY, declare_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
-from hexapod_common.ros.typestore import CdrDecoder, type_name
+from hexapod_common.ros.typestore import CdrDecoder, OdometryFactory, type_name
 from hexapod_msgs.msg import FootContacts
 
 from ..core.state_estimator import EstimatorParams, StateEstimator, warm_up_estimator
@@ -104,15 +103,14 @@ class StateEstimatorNode(Node):
         self.imus = StampBuffer(KEEP_NS)
         # The per-state messages in and out go through rosbags (typestore.CdrDecoder): /imu
         # and /clock decoded in 14 and 3 us instead of rclpy's 33 and 9, /odom encoded in 9
-        # instead of 35 (2026-12-20, by hand). One /odom message (rosbags'), refilled each
-        # state and serialized once for the publisher and the listeners.
+        # instead of 35 (2026-12-20, by hand). Each estimate is a new /odom message of
+        # rosbags' classes (5 us), the objects a subscription's decoding gives: handed as
+        # it is to the listeners in this process, serialized only for a subscriber.
         self.decoder = CdrDecoder()
         self.odom_type = type_name(Odometry)
         self.serialize = self.decoder.store.serialize_cdr
-        first = Odometry()
-        first.header.frame_id, first.child_frame_id = "odom", "base_link"
-        self.msg_odom = self.decoder.store.deserialize_cdr(serialize_message(first),
-                                                           self.odom_type)
+        self.new_odometry = OdometryFactory(self.decoder.store, "odom", "base_link")
+        self.msg_odom = None        # the last estimate's /odom
         self.skipped = SkippedMessages(self, "hexapod_vmc", extra=lambda: {
             "states estimated": self.count})
         self.gate = StampGate(self, KEEP_NS)
@@ -124,7 +122,7 @@ class StateEstimatorNode(Node):
         # The nodes of the same process that take their state from this one's subscriptions
         # (nodes/onboard.py): functions of each /clock and /joint_states message received,
         # called with it before this node uses it (the controller, which then waits for the
-        # estimate); of each serialized /odom sent; and of each /joint_states and
+        # estimate); of each /odom message made (rosbags' classes); and of each /joint_states and
         # /hexapod/foot_contacts message once this node has used it (the planner: off the
         # loop's critical path, after the estimate and the controller's torques).
         self.clock_listeners: list = []
@@ -246,11 +244,9 @@ class StateEstimatorNode(Node):
             self.bad("estimate value", f"non-finite estimate at t = {ns * 1e-9:.3f} s; "
                      "no /odom sent")
             return
-        od = self.msg_odom
-        ns_to_stamp(ns, od.header.stamp)
         position = (e.p_xy[0], e.p_xy[1], e.height)
         quat = quat_xyzw_from_rotation(e.R_WB)
-        fill_odometry(od, position, quat, e.v_B, e.w_B)
+        od = self.msg_odom = self.new_odometry(ns, position, quat, e.v_B, e.w_B)
         self.send(od)
         self.sent_ns = ns
         self.count += 1
@@ -263,16 +259,19 @@ class StateEstimatorNode(Node):
             self.tf_ns = ns
 
     def send(self, od) -> None:
-        """Hand /odom serialized to the listeners in this process, then publish it.
+        """Hand /odom to the listeners in this process, then publish it.
 
-        ``od``: the rosbags Odometry. Serialized once, for both (rclpy publishes bytes as
-        they are); the listeners have it first: the controller's torques go out before the
-        estimate's DDS send, which is off the loop's critical path.
+        ``od``: the rosbags Odometry, new for each estimate (a listener may keep it). The
+        listeners have it first: the controller's torques go out before the estimate's DDS
+        send, which is off the loop's critical path. Without listeners it is always
+        published; with them (nodes/onboard.py), serialized and published only while /odom
+        has a subscriber (a bag, a tool).
         """
-        data = self.serialize(od, self.odom_type).tobytes()
         for listener in self.estimate_listeners:
-            listener(data)
-        self.pub.publish(data)
+            listener(od)
+        if self.estimate_listeners and not self.pub.get_subscription_count():
+            return
+        self.pub.publish(self.serialize(od, self.odom_type).tobytes())
 
 
 def main(args: list[str] | None = None) -> None:
