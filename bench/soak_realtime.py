@@ -1,24 +1,31 @@
 #!/usr/bin/env python3
-"""Realtime soak: ./dev bench soak_realtime [--minutes 10] [--busy 0 2] [--sched-priority P].
+"""Realtime soak: ./dev bench soak_realtime [--minutes M] [--busy 0 2] [--state-source S ...].
 
-Runs the simulator (``pacing:=realtime``), the gait planner and the controller as three
-processes for ``--minutes`` of wall time while this script walks the robot through a
-repeating command pattern (forward, turning, sideways, backward, standing; 60 s a round),
-once per value of ``--busy``: with that many busy loops (``while True: pass`` processes at
-normal priority) competing for the cores. The nodes run with their own default
-scheduling unless ``--sched-priority`` is given (0: normal scheduling).
+Options also: ``--sched-priority P``, ``--repeat N``, ``--sync-tolerance S``, ``--logs DIR``.
+
+Runs the simulator (``pacing:=realtime``) and the loop for ``--minutes`` of wall time
+while this script walks the robot through a repeating command pattern (forward, turning,
+sideways, backward, standing; 60 s a round), once per value of ``--busy``: with that many
+busy loops (``while True: pass`` processes at normal priority) competing for the cores.
+The loop is, per value of ``--state-source``: ``truth``, the gait planner and the
+controller as two processes from the simulator's true state; ``estimator``, hexapod_vmc's
+onboard process (state estimator, planner and controller) from the simulator's sensors
+(the small robot's, the simulator's default). With several sources or ``--repeat`` the
+runs are interleaved (truth, estimator, truth, ...) so that both meet the same machine.
+The nodes run with their own default scheduling unless ``--sched-priority`` is given
+(0: normal scheduling).
 
 Printed per run: falls (the body below FALL_HEIGHT or tilted more than FALL_TILT, from
-odom -> base_link on /tf), the share of control ticks whose torques were late (computed
-from an older state) or missing (none arrived in time), from the simulator's final
-counts, the longest run of ticks without a new command and the longest gap between two
-ticks, the /diagnostics levels seen, each node's RSS growth from the end of the warm-up
-(WARMUP s) to the end, and how often the loop degraded (from /diagnostics: states the
-planner or the controller skipped because newer ones were complete, plans the controller
-substituted). The run starts once the controller's first torques are seen. A fall ends
-nothing: the simulator is reset through its service and the run goes on, so every fall
-of the run is counted (once: the next one counts after the body has stood again for
-UP_TIME).
+/ground_truth/odom, the same for either source), the share of control ticks whose torques
+were late (computed from an older state) or missing (none arrived in time), from the
+simulator's final counts, the longest run of ticks without a new command and the longest
+gap between two ticks, the /diagnostics levels seen, each node's RSS growth from the end
+of the warm-up (WARMUP s) to the end, and how often the loop degraded (from /diagnostics:
+states the planner or the controller skipped because newer ones were complete, plans the
+controller substituted). The run starts once the controller's first torques are seen. A
+fall ends nothing: the simulator is reset through its service and the run goes on, so
+every fall of the run is counted (once: the next one counts after the body has stood again
+for UP_TIME).
 """
 
 from __future__ import annotations
@@ -64,64 +71,65 @@ def rss_kib(pid: int) -> int:
     return int(re.search(r"VmRSS:\s+(\d+)", text).group(1))
 
 
+def cpu_s(pid: int) -> float:
+    """Return the CPU time [s] a process has used (user + system, /proc/PID/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def busy_loops(n: int) -> list[subprocess.Popen]:
     return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
 
 
 def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
-         sync_tolerance: float = 0.01) -> dict:
+         sync_tolerance: float = 0.01, source: str = "truth") -> dict:
     from diagnostic_msgs.msg import DiagnosticArray
+    from nav_msgs.msg import Odometry
     import rclpy
     from std_srvs.srv import Trigger
-    from tf2_msgs.msg import TFMessage
 
     from hexapod_msgs.msg import JointTorques, WalkCommand
 
     exe = lambda n: str(Path(sys.prefix) / "bin" / n)  # noqa: E731
     sched = lambda p: [] if prio is None else ["-p", f"sched_priority:={p}"]  # noqa: E731
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    result: dict = dict(busy=busy, falls=0, levels=set(), fall_times=[], degraded={})
+    result: dict = dict(busy=busy, source=source, falls=0, levels=set(), fall_times=[],
+                        degraded={})
+    controller_args = ["-p", f"sync_tolerance:={sync_tolerance}", *sched(prio)]
+    if source == "truth":
+        loop = {"gait_planner": [exe("gait_planner"), "--ros-args",
+                                 *sched(None if prio is None else max(0, prio - 5))],
+                "controller": [exe("controller"), "--ros-args", *controller_args]}
+    else:       # the three nodes in one process, at the controller's priority
+        loop = {"onboard": [exe("onboard"), "--ros-args", *controller_args]}
+    loop["simulator"] = [exe("simulator"), "--ros-args", "-p", "pacing:=realtime",
+                         "-p", f"state_source:={source}", *sched(prio)]
     with tempfile.TemporaryDirectory() as tmp:
-        logs = {n: open(Path(tmp) / f"{n}.log", "w") for n in ("planner", "controller", "sim")}
-        procs = {
-            "gait_planner": subprocess.Popen(
-                [exe("gait_planner"), "--ros-args",
-                 *sched(None if prio is None else max(0, prio - 5))],
-                stdout=logs["planner"], stderr=subprocess.STDOUT, env=env),
-            "controller": subprocess.Popen(
-                [exe("controller"), "--ros-args", "-p", f"sync_tolerance:={sync_tolerance}",
-                 *sched(prio)],
-                stdout=logs["controller"], stderr=subprocess.STDOUT, env=env),
-            "simulator": subprocess.Popen(
-                [exe("simulator"), "--ros-args", "-p", "pacing:=realtime",
-                 "-p", "state_source:=truth", *sched(prio)],
-                stdout=logs["sim"], stderr=subprocess.STDOUT, env=env),
-        }
+        logs = {n: open(Path(tmp) / f"{n}.log", "w") for n in loop}
+        procs = {n: subprocess.Popen(cmd, stdout=logs[n], stderr=subprocess.STDOUT, env=env)
+                 for n, cmd in loop.items()}
         rclpy.init()
         node = rclpy.create_node("soak_driver")
         pub = node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
         reset = node.create_client(Trigger, "/hexapod/reset")
         state = dict(fallen=False, last_tf=0.0, up_since=math.inf, torques=False)
 
-        def on_tf(msg: TFMessage) -> None:
-            for tr in msg.transforms:
-                if tr.child_frame_id != "base_link":
-                    continue
-                q, z = tr.transform.rotation, tr.transform.translation.z
-                # The body's up axis in the world: z component = cos(roll) cos(pitch).
-                up_z = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
-                state["last_tf"] = time.monotonic()
-                if not now_up(z, up_z):
-                    state["up_since"] = math.inf
-                elif state["fallen"]:
-                    state["up_since"] = min(state["up_since"], time.monotonic())
-                    if time.monotonic() - state["up_since"] > UP_TIME:
-                        state["fallen"] = False     # standing again after the reset
-                if (z < FALL_HEIGHT or up_z < math.cos(FALL_TILT)) and not state["fallen"]:
-                    state["fallen"] = True
-                    result["falls"] += 1
-                    result["fall_times"].append(round(time.monotonic() - t0, 1))
-                    reset.call_async(Trigger.Request())
+        def on_truth(msg: Odometry) -> None:
+            q, z = msg.pose.pose.orientation, msg.pose.pose.position.z
+            # The body's up axis in the world: z component = cos(roll) cos(pitch).
+            up_z = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
+            state["last_tf"] = time.monotonic()
+            if not now_up(z, up_z):
+                state["up_since"] = math.inf
+            elif state["fallen"]:
+                state["up_since"] = min(state["up_since"], time.monotonic())
+                if time.monotonic() - state["up_since"] > UP_TIME:
+                    state["fallen"] = False     # standing again after the reset
+            if (z < FALL_HEIGHT or up_z < math.cos(FALL_TILT)) and not state["fallen"]:
+                state["fallen"] = True
+                result["falls"] += 1
+                result["fall_times"].append(round(time.monotonic() - t0, 1))
+                reset.call_async(Trigger.Request())
 
         def on_diag(msg: DiagnosticArray) -> None:
             for st in msg.status:
@@ -134,7 +142,7 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
                     lvl = st.level if isinstance(st.level, int) else st.level[0]
                     result["levels"].add({0: "OK", 1: "WARN", 2: "ERROR"}.get(lvl, str(lvl)))
 
-        node.create_subscription(TFMessage, "/tf", on_tf, 10)
+        node.create_subscription(Odometry, "/ground_truth/odom", on_truth, 10)
         torque_sub = node.create_subscription(
             JointTorques, "/hexapod/joint_torques", lambda _: state.update(torques=True), 10)
         node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
@@ -149,6 +157,7 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
             node.destroy_subscription(torque_sub)   # 500 Hz: not for this process to read
             loops = busy_loops(busy)
             t0 = time.monotonic()
+            cpu0 = {n: cpu_s(p.pid) for n, p in procs.items()}
             end = t0 + 60.0 * minutes
             last_pub = 0.0
             while time.monotonic() < end:
@@ -161,6 +170,8 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
                     rss0 = {n: rss_kib(p.pid) for n, p in procs.items()}
                 rclpy.spin_once(node, timeout_sec=0.02)
             rss1 = {n: rss_kib(p.pid) for n, p in procs.items()}
+            cpu = {n: cpu_s(p.pid) - cpu0[n] for n, p in procs.items()}
+            wall = time.monotonic() - t0
         finally:
             for p in loops:
                 p.kill()
@@ -175,15 +186,18 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
                     p.kill()
             for f in logs.values():
                 f.close()
-        text = (Path(tmp) / "sim.log").read_text()
+        text = (Path(tmp) / "simulator.log").read_text()
         if keep is not None:
             keep.mkdir(parents=True, exist_ok=True)
             for n in logs:
-                shutil.copy(Path(tmp) / f"{n}.log", keep / f"busy{busy}_{n}.log")
+                shutil.copy(Path(tmp) / f"{n}.log", keep / f"{source}_busy{busy}_{n}.log")
     m = re.search(r"ticks=(\d+), commands=\d+, rejected=\d+, late=(\d+), missing=(\d+)", text)
     ticks, late, missing = (int(g) for g in m.groups()) if m else (0, 0, 0)
     gaps = re.search(r"longest_missing_run=(\d+), longest_tick_gap_ms=(\d+)", text)
     result.update(gaps=[int(g) for g in gaps.groups()] if gaps else None)
+    # CPU per wall second of the run: 1.0 is one core's worth (SCHED_FIFO nodes cannot
+    # take more than the cores give; near 1.0 a node is saturated).
+    result.update(cpu_share={n: round(c / wall, 2) for n, c in cpu.items()})
     result.update(ticks=ticks, late=late, missing=missing,
                   rss_growth_kib={n: rss1[n] - rss0.get(n, rss1[n]) for n in rss1})
     return result
@@ -198,6 +212,10 @@ def main() -> None:
                         help="every node's sched_priority (default: the nodes' own default)")
     parser.add_argument("--sync-tolerance", type=float, default=0.01,
                         help="the controller's sync_tolerance [s]")
+    parser.add_argument("--state-source", nargs="+", choices=("truth", "estimator"),
+                        default=["truth"], help="the loop's state (one run per value)")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="runs per busy value and source, interleaved")
     parser.add_argument("--logs", type=Path, default=None,
                         help="keep the nodes' logs in this folder")
     args = parser.parse_args()
@@ -206,19 +224,23 @@ def main() -> None:
     from hexapod_common.ros.transport import default_dds_transport
     default_dds_transport()             # as the nodes (hexapod_common.ros.transport)
     sched = "nodes' default" if args.sched_priority is None else str(args.sched_priority)
-    rows = []
     for busy in args.busy:
-        r = soak(args.minutes, busy, args.sched_priority, args.logs, args.sync_tolerance)
-        rows.append(r)
-        n = max(r["ticks"], 1)
-        rss = ", ".join(f"{k} {v / 1024:+.2f} MB" for k, v in r["rss_growth_kib"].items())
-        print(f"{args.minutes:g} min realtime walking, {busy} busy loops, scheduling "
-              f"{sched}: falls {r['falls']} {r['fall_times']}; ticks {r['ticks']}, late "
-              f"{100 * r['late'] / n:.2f} %, missing {100 * r['missing'] / n:.2f} %; longest run "
-              f"without a new command / tick gap {r['gaps']} ticks / ms; "
-              f"diagnostics {sorted(r['levels'])}; RSS growth {rss}; degraded ticks "
-              f"{r['degraded']}", flush=True)
+        for _ in range(args.repeat):
+            for source in args.state_source:
+                r = soak(args.minutes, busy, args.sched_priority, args.logs,
+                         args.sync_tolerance, source)
+                print(summary(r, args.minutes, sched), flush=True)
 
+
+def summary(r: dict, minutes: float, sched: str) -> str:
+    n = max(r["ticks"], 1)
+    rss = ", ".join(f"{k} {v / 1024:+.2f} MB" for k, v in r["rss_growth_kib"].items())
+    return (f"{minutes:g} min realtime walking from the {r['source']}, {r['busy']} busy "
+            f"loops, scheduling {sched}: falls {r['falls']} {r['fall_times']}; ticks "
+            f"{r['ticks']}, late {100 * r['late'] / n:.2f} %, missing "
+            f"{100 * r['missing'] / n:.2f} %; longest run without a new command / tick gap "
+            f"{r['gaps']} ticks / ms; diagnostics {sorted(r['levels'])}; RSS growth {rss}; "
+            f"degraded ticks {r['degraded']}; CPU share of a core {r['cpu_share']}")
 
 if __name__ == "__main__":
     main()
