@@ -38,7 +38,7 @@
     actuator_no_load_speed: 0.0   # torque-speed curve: driving torque <= torque_limit * (1 - |rate| / this) [rad/s]; 0 = no curve
     # --- node (SimNodeConfig) ---
     pacing: lockstep           # lockstep or realtime
-    state_source: truth        # who publishes /odom: truth (this node) or estimator (the state_estimator node, as on a physical robot; README: why not yet the default); the truth is on /ground_truth/odom either way
+    state_source: estimator    # who publishes /odom: estimator (the state_estimator node, as on a physical robot) or truth (this node, for comparison); the truth is on /ground_truth/odom either way
     watchdog_timeout: 0.5      # no valid command this long engages the watchdog [s]
     watchdog_kp: 10.0          # watchdog stand hold: joint stiffness [N*m/rad]
     watchdog_damping: 0.1      # watchdog stand hold: joint damping [N*m*s/rad]

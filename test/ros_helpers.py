@@ -70,8 +70,8 @@ def wait_for_log(path: Path, text: str, proc: subprocess.Popen, timeout: float =
 
 
 #: The simulator's parameter for a graph of three nodes (simulator, planner, controller) run
-#: from the simulator's true state (the simulator publishes /odom itself): its default, given
-#: explicitly, so these graphs stay what they test if the default becomes the estimator.
+#: from the simulator's true state: the switch back from its default, the state estimator's
+#: /odom (with this, the simulator publishes /odom itself).
 TRUTH = {"state_source": "truth"}
 
 

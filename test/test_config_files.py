@@ -118,7 +118,7 @@ def test_simulator_yaml_mirrors_declared_defaults():
         for f in dataclasses.fields(base):
             value = getattr(base, f.name)
             declared[prefix + f.name] = list(value) if isinstance(value, tuple) else value
-    assert params["state_source"] == "truth"
+    assert params["state_source"] == "estimator"
     assert params["encoders.enabled"] and params["foot_switches.enabled"]
     extra = {"robot_config": "", "model_path": "",
              "sched_priority": 50}

@@ -43,11 +43,11 @@ def test_installed_launch_description_names_the_three_nodes():
         ("hexapod_sim", "simulator"), ("hexapod_vmc", "controller"),
         ("hexapod_vmc", "gait_planner"), ("hexapod_vmc", "onboard")]
     # The estimator (with the planner and the controller, in the onboard process) starts
-    # with state_source:=estimator; the planner and the controller as processes of their own
-    # with truth, the default.
+    # with state_source:=estimator, the default; the planner and the controller as processes
+    # of their own with truth.
     defaults = {a.name: a.default_value[0].text for a in description.entities
                 if type(a).__name__ == "DeclareLaunchArgument"}
-    assert defaults["state_source"] == "truth" and defaults["sensors"] == "small_robot"
+    assert defaults["state_source"] == "estimator" and defaults["sensors"] == "small_robot"
     context = LaunchContext()
     context.launch_configurations["state_source"] = "truth"
     onboard = [n for n in nodes if n.node_executable == "onboard"][0]

@@ -1,7 +1,7 @@
 """The state_estimator node (hexapod_vmc.nodes.state_estimator_node) as a process over DDS.
 
-The nodes with their defaults walk on a small robot's sensors, from the truth and, with
-state_source estimator, from the estimate; the four nodes (simulator with ``state_source``
+The nodes with their defaults walk on a small robot's sensors from the estimate, and with
+state_source truth from the truth; the four nodes (simulator with ``state_source``
 estimator; state estimator, gait planner and controller in the onboard process) walk the
 robot from the estimate and
 give the in-process loop's numbers (the same estimator, driven by the same seeded IMU
@@ -129,17 +129,16 @@ def test_the_onboard_process_runs_its_three_nodes_and_names_only_what_none_decla
         assert stop(proc) == 0, log.read_text()
 
 
-@pytest.mark.parametrize("source", ["default", "estimator"])
-def test_the_graph_walks_on_a_small_robots_sensors_by_default_and_from_the_estimator(
+@pytest.mark.parametrize("source", ["default", "truth"])
+def test_the_graph_walks_on_a_small_robots_sensors_by_default_and_from_the_truth(
         tmp_path, ros_node, source):
-    """The nodes with their defaults walk on a small robot's sensors; so does the estimator graph.
+    """The nodes with their defaults walk from the estimate; so does the truth's graph.
 
-    ``default``: the simulator, planner and controller with no state_source and no sensor
-    parameter given (the launch file's default graph): /odom has one publisher, the
-    simulator. ``estimator``: the simulator with state_source estimator and the onboard
-    process (the estimator, the planner and the controller in one process, as the launch
-    file starts them with state_source:=estimator): /odom has one publisher, the
-    state_estimator node.
+    ``default``: the simulator with no state_source and no sensor parameter given, and the
+    onboard process (the estimator, the planner and the controller in one process, as the
+    launch file starts them by default): /odom has one publisher, the state_estimator node.
+    ``truth``: the simulator with state_source truth, the planner and the controller (the
+    launch file's state_source:=truth): /odom has one publisher, the simulator.
     Either way /joint_states holds 14-bit encoder readings (every angle a whole number of
     2 pi / 16384 steps), and a 0.3 m/s command is walked at 0.3 m/s +-10 % over the last 3 of
     4 s of simulated time, measured on /ground_truth/odom, without a fall (z >= 0.1 m).
@@ -148,13 +147,13 @@ def test_the_graph_walks_on_a_small_robots_sensors_by_default_and_from_the_estim
 
     procs = {}
     try:
-        if source == "estimator":
+        if source == "default":
             # As the launch file starts them: the estimator, the planner and the controller
             # in one process (the estimator reads the sensors for all three).
             procs["onboard"] = start([executable("onboard"), *ros_args(
                 {"command_timeout": 60.0})], tmp_path / "onboard.log")
             # onboard and this test; onboard; onboard; this test
-            sim = {"state_source": "estimator", "start_subscribers":
+            sim = {"start_subscribers":
                    '["/joint_states:2", "/imu:1", "/hexapod/foot_contacts:1", '
                    '"/ground_truth/odom:1"]'}
             publisher = "state_estimator"
@@ -164,7 +163,8 @@ def test_the_graph_walks_on_a_small_robots_sensors_by_default_and_from_the_estim
             procs["gait_planner"] = start([executable("gait_planner"), *ros_args(
                 {"command_timeout": 60.0})], tmp_path / "gait_planner.log")
             # the controller, the planner and this test; the controller; the planner; this test
-            sim = {"start_subscribers": '["/joint_states:3", "/odom:1", '
+            sim = {"state_source": "truth",
+                   "start_subscribers": '["/joint_states:3", "/odom:1", '
                                         '"/hexapod/foot_contacts:1", "/ground_truth/odom:1"]'}
             publisher = "simulator"
         procs["simulator"] = start([executable("simulator"), *ros_args(

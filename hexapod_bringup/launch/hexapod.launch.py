@@ -1,25 +1,25 @@
 """Launch the nodes with the project's configuration (full ROS 2 Jazzy installs).
 
     ros2 launch hexapod_bringup hexapod.launch.py [pacing:=realtime] [use_sim_time:=false]
-                                                  [namespace:=r1] [state_source:=truth]
+                                                  [namespace:=r1] [state_source:=estimator]
                                                   [terrain:=false] [sensors:=small_robot]
 
-Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml),
+Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml), the
+state_estimator node (share/hexapod_vmc/config/state_estimator.yaml),
 hexapod_vmc/gait_planner (share/hexapod_vmc/config/gait_planner.yaml) and the controller
-node (share/hexapod_vmc/config/controller.yaml, gains under stance.* and swing.*), and
-with ``state_source:=estimator`` the state_estimator node
-(share/hexapod_vmc/config/state_estimator.yaml). Then publish a hexapod_msgs/WalkCommand
-on /hexapod/walk_command or a Twist on /cmd_vel (in the namespace, if one is given:
-/r1/hexapod/walk_command).
+node (share/hexapod_vmc/config/controller.yaml, gains under stance.* and swing.*). Then
+publish a hexapod_msgs/WalkCommand on /hexapod/walk_command or a Twist on /cmd_vel (in the
+namespace, if one is given: /r1/hexapod/walk_command).
 
-By default the controller and the planner run from the simulator's true state (/odom;
-hexapod_vmc/gait_planner and hexapod_vmc/controller, each a process). With
-``state_source:=estimator`` they run, as on a physical robot, from the state estimator's
+As on a physical robot, the controller and the planner run from the state estimator's
 /odom, which it makes from the simulator's /imu, joint encoders and foot switches (a small
-robot's, by default); the estimator, the planner and the controller then run in one
-process, hexapod_vmc/onboard (the three files), as on a robot's computer: the estimator
-hands its inputs and its estimate to the other two, the planner its plans to the
-controller, not over DDS. The true state is on /ground_truth/odom either way.
+robot's, by default). The estimator, the planner and the controller run in one process,
+hexapod_vmc/onboard (the three files), as on a robot's computer: the estimator hands its
+inputs and its estimate to the other two, the planner its plans to the controller, not
+over DDS. ``state_source:=truth`` switches them back to the simulator's true state for
+comparison (the simulator publishes /odom; hexapod_vmc/gait_planner and
+hexapod_vmc/controller then run, each a process); the true state is on /ground_truth/odom
+either way.
 
 With ``terrain:=true`` the gait planner also loads share/hexapod_vmc/config/
 gait_planner_terrain.yaml after its defaults: ground following, the swing reflexes and a
@@ -77,7 +77,7 @@ def generate_launch_description() -> LaunchDescription:
                               description="simulator pacing: lockstep or realtime"),
         DeclareLaunchArgument("use_sim_time", default_value="false",
                               description="nodes follow /clock (the simulator drives it)"),
-        DeclareLaunchArgument("state_source", default_value="truth",
+        DeclareLaunchArgument("state_source", default_value="estimator",
                               choices=["truth", "estimator"],
                               description="the body state the controller and planner run "
                                           "from: truth (the simulator's) or estimator (the "

@@ -7,10 +7,11 @@ without one. Publishes (stamps are simulation time):
                                                         default a small robot's), or with
                                                         encoders.enabled false the exact
                                                         joint state
-  /odom                    nav_msgs/Odometry            the true state, pose in "odom", twist
-                                                        in "base_link" (with state_source
-                                                        "estimator" the state_estimator
-                                                        node's instead)
+  /odom                    nav_msgs/Odometry            with state_source "truth" only: the
+                                                        true state, pose in "odom", twist in
+                                                        "base_link" (by default, state_source
+                                                        "estimator", the state_estimator
+                                                        node publishes /odom instead)
   /ground_truth/odom       nav_msgs/Odometry            the true state, for evaluation
   /imu                     sensor_msgs/Imu              angular rate and specific force in
                                                         "base_link" (hexapod_sim.sensors:
@@ -28,10 +29,11 @@ without one. Publishes (stamps are simulation time):
                                                         planner, whose time base it is)
   /hexapod/pendulum        sensor_msgs/JointState       with the pendulum option
   /hexapod/target          geometry_msgs/PointStamped   with a target path
-  /tf                      tf2_msgs/TFMessage           odom -> base_link (with
-                                                        state_source "estimator" the
-                                                        state_estimator node's instead)
-                                                        and every moving link, at tf_rate_hz
+  /tf                      tf2_msgs/TFMessage           every moving link, and with
+                                                        state_source "truth" odom ->
+                                                        base_link (by default the
+                                                        state_estimator node's instead), at
+                                                        tf_rate_hz
   /tf_static               tf2_msgs/TFMessage           the feet frames (transient local)
   /robot_description       std_msgs/String              the URDF (hexapod_sim.urdf, from the
                                                         compiled model; transient local)
@@ -135,14 +137,14 @@ class SimNodeConfig:
     """Node-level parameters of the simulator (the physics ones are SimConfig)."""
 
     pacing: str = param("lockstep", "-", doc="lockstep or realtime")
-    state_source: str = param("truth", "-",
+    state_source: str = param("estimator", "-",
                               doc="who publishes /odom, the body state the controller and "
-                                  "planner run from: truth (this node, the simulator's "
-                                  "state) or estimator (the state_estimator node, from "
-                                  "/imu, /joint_states and the foot switches, which then "
-                                  "also publishes odom -> base_link on /tf; as on a "
-                                  "physical robot); the true state is on /ground_truth/odom "
-                                  "either way")
+                                  "planner run from: estimator (the state_estimator node, "
+                                  "from /imu, /joint_states and the foot switches, which "
+                                  "then also publishes odom -> base_link on /tf; as on a "
+                                  "physical robot) or truth (this node, the simulator's "
+                                  "state, for comparison); the true state is on "
+                                  "/ground_truth/odom either way")
     watchdog_timeout: float = param(0.5, "s", 0.01, 60.0,
                                     doc="no valid command for this long engages the watchdog "
                                         "(wall time in lockstep, sim time in realtime)")

@@ -16,7 +16,7 @@ simulator, one DDS hop each way as from the truth (simulator -> controller -> si
 and the planner plans after the torques are sent, off that path. README, "Beyond the
 thesis: the body state from onboard sensors".
 
-Run the simulator with ``state_source:=estimator`` (its default is ``truth``) and nothing
+Run the simulator with ``state_source:=estimator`` (its default) and nothing
 else of the loop beside it. The nodes spin on one executor; the process runs under the
 highest of their ``sched_priority``; a parameter none of them declares is named in a
 warning.
