@@ -72,29 +72,32 @@ print(f"driver: {len(odom)} odometry messages, last at {odom[-1][0] * 1e-9 if od
 """
 
 
-NETNS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>hexapod_udp_netns</transport_id>
-      <type>UDPv4</type>
-      <sendBufferSize>4194304</sendBufferSize>
-      <receiveBufferSize>4194304</receiveBufferSize>
-    </transport_descriptor>
-  </transport_descriptors>
-  <participant profile_name="hexapod_udp_netns" is_default_profile="true">
-    <rtps>
-      <userTransports><transport_id>hexapod_udp_netns</transport_id></userTransports>
-      <useBuiltinTransports>false</useBuiltinTransports>
-    </rtps>
-  </participant>
-  <data_writer profile_name="hexapod_writer" is_default_profile="true">
-    <times>
-      <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
-    </times>
-  </data_writer>
-</profiles>
-"""
+def netns_profile() -> str:
+    """Return the one-host Fast DDS profile (config/fastdds_localhost_udp.xml) for netns.
+
+    The same transport (UDPv4, 4 MiB socket buffers) and writer heartbeat, without what
+    ties it to the loopback interface (the interface whitelist and the 127.0.0.1 peers), so
+    the participants find each other over the veth links (discovery range SUBNET).
+    """
+    import xml.etree.ElementTree as ET
+
+    from hexapod_common import config_file
+    from hexapod_common.ros.transport import PROFILE
+
+    ns = "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"
+    ET.register_namespace("", ns)
+    root = ET.parse(config_file("hexapod_common", PROFILE)).getroot()
+    for parent in root.iter():
+        for child in list(parent):
+            if child.tag in (f"{{{ns}}}interfaceWhiteList", f"{{{ns}}}maxInitialPeersRange",
+                             f"{{{ns}}}initialPeersList"):
+                parent.remove(child)
+    for rtps in root.iter(f"{{{ns}}}rtps"):
+        for builtin in rtps.findall(f"{{{ns}}}builtin"):
+            if not len(builtin):
+                rtps.remove(builtin)        # it held only the peers
+    return ET.tostring(root, encoding="unicode")
+
 
 
 def sh(*args: str) -> None:
@@ -170,11 +173,11 @@ def main(argv: list[str] | None = None) -> int:
         # Over the network between the namespaces (UDP; shared memory would bypass it),
         # not the one-host profile the tests' environment may name.
         # UDPv4 on every interface (the veth links), with the one-host profile's socket
-        # buffers and writer heartbeat (config/fastdds_localhost_udp.xml): with Fast DDS's
-        # defaults (the system's 208 KiB buffers, a heartbeat every 3 s) the driver lost
-        # blocks of 15-140 odometry messages in every run on 2026-12-22.
+        # buffers and writer heartbeat (netns_profile): with Fast DDS's defaults (the
+        # system's 208 KiB buffers, a heartbeat every 3 s) the driver lost blocks of 15-140
+        # odometry messages in 4 of 6 runs on 2026-12-22.
         profile = args.out / "fastdds_netns.xml"
-        profile.write_text(NETNS_PROFILE)
+        profile.write_text(netns_profile())
         env = {k: v for k, v in os.environ.items() if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE",
                                                                 "FASTDDS_BUILTIN_TRANSPORTS")}
         env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET",
