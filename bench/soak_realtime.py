@@ -20,12 +20,13 @@ Printed per run: falls (the body below FALL_HEIGHT or tilted more than FALL_TILT
 were late (computed from an older state) or missing (none arrived in time), from the
 simulator's final counts, the longest run of ticks without a new command and the longest
 gap between two ticks, the /diagnostics levels seen, each node's RSS growth from the end
-of the warm-up (WARMUP s) to the end, and how often the loop degraded (from /diagnostics:
-states the planner or the controller skipped because newer ones were complete, plans the
-controller substituted). The run starts once the controller's first torques are seen. A
-fall ends nothing: the simulator is reset through its service and the run goes on, so
-every fall of the run is counted (once: the next one counts after the body has stood again
-for UP_TIME).
+of the warm-up (WARMUP s) to the end, each process's CPU share of a core over the run
+(/proc/PID/stat; near 1.0 a process is saturated), and how often the loop degraded (from
+/diagnostics: states the planner or the controller skipped because newer ones were
+complete, plans the controller substituted). The run starts once the controller's first
+torques are seen. A fall ends nothing: the simulator is reset through its service and the
+run goes on, so every fall of the run is counted (once: the next one counts after the body
+has stood again for UP_TIME).
 """
 
 from __future__ import annotations
@@ -112,13 +113,13 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
         node = rclpy.create_node("soak_driver")
         pub = node.create_publisher(WalkCommand, "/hexapod/walk_command", 10)
         reset = node.create_client(Trigger, "/hexapod/reset")
-        state = dict(fallen=False, last_tf=0.0, up_since=math.inf, torques=False)
+        state = dict(fallen=False, last_truth=0.0, up_since=math.inf, torques=False)
 
         def on_truth(msg: Odometry) -> None:
             q, z = msg.pose.pose.orientation, msg.pose.pose.position.z
             # The body's up axis in the world: z component = cos(roll) cos(pitch).
             up_z = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
-            state["last_tf"] = time.monotonic()
+            state["last_truth"] = time.monotonic()
             if not now_up(z, up_z):
                 state["up_since"] = math.inf
             elif state["fallen"]:
@@ -152,7 +153,7 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
         try:
             # Wait for the control loop (the controller's first torques), then load the
             # machine.
-            while time.monotonic() - t0 < 180 and not (state["last_tf"] and state["torques"]):
+            while time.monotonic() - t0 < 180 and not (state["last_truth"] and state["torques"]):
                 rclpy.spin_once(node, timeout_sec=0.1)
             node.destroy_subscription(torque_sub)   # 500 Hz: not for this process to read
             loops = busy_loops(busy)
