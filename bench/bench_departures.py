@@ -17,6 +17,8 @@ cores) it counts, per control tick:
   more than 1 N or the yaw spring with more than 0.1 N*m, and their largest force and
   moment;
 - the higher steps near the envelope: ticks whose step height is above step_height;
+- the fast swing (swing_controller, gait_planner): ticks with a swing foot while the fast
+  share is above 0 (desired speed above careful_landing_start), and of them in full;
 - ground following (support_plane): ticks whose desired pitch or roll is not level (the
   support plane's slope beyond slope_deadband), and the largest shift of the desired
   height from body_height (the support plane's level) [mm];
@@ -49,7 +51,8 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
 
     walking_controller.warm_up_kernels(RobotConfig())     # its ticks are not counted
     keys = ("scale", "double", "saturated", "fallback", "qp", "exact", "use", "landing",
-            "down", "handed", "hold_f", "hold_n", "high_step", "tilted", "level")
+            "down", "handed", "hold_f", "hold_n", "high_step", "tilted", "level", "fast",
+            "fast_full")
     ticks = {k: [] for k in keys}
     guards = []
     tick = walking_controller.WalkingController.update
@@ -80,6 +83,9 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         ticks["high_step"].append(plan.step_height > planner_step + 1e-12)
         ticks["tilted"].append(plan.pitch != 0.0 or plan.roll != 0.0)
         ticks["level"].append(abs(plan.height - sc.planner.body_height))
+        swinging = not bool(np.all(plan.stance))
+        ticks["fast"].append(swinging and self.swing.shaping[0] > 0.0)
+        ticks["fast_full"].append(swinging and self.swing.shaping[0] >= 1.0)
         return out
 
     def counted_step(self, x):
@@ -111,6 +117,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         "hold_f": t["hold_f"].max(), "hold_n": t["hold_n"].max(),
         "high_step": t["high_step"].mean(),
         "tilted": t["tilted"].mean(), "level": t["level"].max(),
+        "fast": t["fast"].mean(), "fast_full": t["fast_full"].mean(),
         "fell": metrics["fell"],
     }
 
@@ -130,7 +137,7 @@ def main() -> int:
     print(f"{'scenario':28s} {'QP':>6s} {'in dbl':>7s} {'not made':>8s} {'max use':>7s} "
           f"{'landing':>7s} {'handed':>7s} {'guard/steps':>11s} {'sat.':>5s} {'fallb.':>6s} "
           f"{'hold':>6s} {'max N':>6s} {'max Nm':>6s} {'high step':>9s} {'tilted':>6s} "
-          f"{'level mm':>8s}")
+          f"{'level mm':>8s} {'fast swing':>10s} {'in full':>7s}")
     for name, r in rows:
         print(f"{name:28s} {100 * r['qp']:5.1f}% {100 * r['qp_double']:6.1f}% "
               f"{100 * r['not_produced']:7.2f}% {r['max_use']:7.2f} "
@@ -138,7 +145,7 @@ def main() -> int:
               f"{r['guards']:4d} / {r['steps']:<4d} {100 * r['saturated']:4.1f}% "
               f"{100 * r['fallback']:5.2f}% {100 * r['hold']:5.1f}% {r['hold_f']:6.1f} "
               f"{r['hold_n']:6.2f} {100 * r['high_step']:8.1f}% {100 * r['tilted']:5.1f}% "
-              f"{1000 * r['level']:8.2f}"
+              f"{1000 * r['level']:8.2f} {100 * r['fast']:9.1f}% {100 * r['fast_full']:6.1f}%"
               + ("  FELL" if r["fell"] else ""))
     return 0
 

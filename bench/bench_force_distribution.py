@@ -4,7 +4,8 @@
 Prints, measured side by side in one run, the time per call of the full K solve (A.10),
 the extended partitioned method (A.11-A.18) and the pseudo-inverse variant (A.19-A.22)
 at p = 3 (hexapod tripod) and p = 100 (millipede), the fast tripod path, and one control
-tick (body state -> wrench -> forces -> 18 torques). Then the distribution over all feet
+tick (body state -> wrench -> forces -> 18 torques; also at 0.8 m/s, with the fast swing's
+inertia shaping). Then the distribution over all feet
 in contact (admissible_distribution): one QP solve by DAQP (the project's solver) and by
 quadprog, beside the thesis' closed form, for 3 and 6 feet (median and p99 of single
 solves), and the control tick with and without the QP. Ratios are what to read: absolute
@@ -13,6 +14,7 @@ times move with the machine's load.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -31,6 +33,7 @@ from hexapod_vmc.core.stance_distribution import (
     tripod_model,
     tripod_order,
 )
+from hexapod_vmc.core.swing_controller import SwingGains
 from hexapod_vmc.core.walking_controller import WalkingController
 
 
@@ -106,6 +109,16 @@ def main() -> None:
     med2, p992 = tick_distribution(lambda: ctl.update(meas, both))
     print(f"control tick, double support: median {med2 * 1e6:.1f} us, "
           f"p99 {p992 * 1e6:.1f} us")
+    # At 0.8 m/s (the body moving so), with and without the fast swing's inertia shaping
+    # of the three swing feet.
+    fast = dataclasses.replace(one, v_xy=(0.8, 0.0))
+    moving = dataclasses.replace(meas, v_B=np.array([0.8, 0.01, -0.02]))
+    plain = WalkingController(cfg, swing_gains=SwingGains(reference_mass=0.0))
+    for name, c_ in (("with inertia shaping", ctl), ("without (reference_mass 0)", plain)):
+        assert not c_.update(moving, fast).qp_solved
+        med3, p993 = tick_distribution(lambda: c_.update(moving, fast))
+        print(f"control tick, single support at 0.8 m/s, {name}: median "
+              f"{med3 * 1e6:.1f} us, p99 {p993 * 1e6:.1f} us")
 
     qp_solves(cfg)
     thesis = WalkingController(cfg, distribution=ad.DistributionParams(method="thesis"))

@@ -22,6 +22,12 @@ robot:
   body_mass: 3.38
   # mass of one leg (two links) [kg, range [0.0, 10.0]]
   leg_mass: 0.07
+  # mass of a thigh link (a uniform rod, hip to knee; the swing controller's leg inertia) [kg, range [0.0, 10.0]]
+  thigh_mass: 0.0344
+  # mass of a shank link with its foot (a uniform rod, knee to foot; the swing controller's leg inertia) [kg, range [0.0, 10.0]]
+  shank_mass: 0.0351
+  # rotor inertia reflected to each joint (the swing controller's leg inertia) [kg*m^2, range [0.0, 1.0]]
+  joint_armature: 0.0003
   # body ellipsoid length (45.0 cm) [m, range [0.01, 2.0]]
   body_length: 0.45
   # body ellipsoid width (8.0 cm) [m, range [0.01, 1.0]]

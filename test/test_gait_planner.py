@@ -192,31 +192,37 @@ def _down_targets(speed: float, heading: float) -> tuple[list, GaitPlanner]:
     return rows, planner
 
 
-@pytest.mark.parametrize("speed, heading, care", [
-    (0.2, 0.0, 1.0), (0.55, 0.0, 0.5), (0.2, math.pi / 2, 1.0), (0.225, math.pi / 2, 0.5),
-    (0.3, math.pi / 2, 0.0)])
-def test_the_careful_descent_fades_with_the_speed_and_the_sideways_speed(speed, heading,
-                                                                         care):
+@pytest.mark.parametrize("speed, heading, care, fast", [
+    (0.2, 0.0, 1.0, 0.0), (0.55, 0.0, 0.75, 0.5), (0.8, 0.0, 1.0, 1.0),
+    (0.2, math.pi / 2, 1.0, 0.0), (0.225, math.pi / 2, 0.5, 0.0), (0.3, math.pi / 2, 0.0, 0.0)])
+def test_the_careful_descent_fades_with_the_sideways_speed_and_speeds_up_when_fast(
+        speed, heading, care, fast):
     """Down: the target descends at most landing_speed / care toward down_depth.
 
-    care: 1 up to 0.5 m/s of desired speed and 0.2 m/s across the heading, 0 from 0.6 and
-    0.25 m/s, linear between, the smaller of the two; with care 0 the target is at
-    down_depth below the nominal foot from the first Down tick (the thesis).
+    fast (the fast swing's share): 0 up to 0.5 m/s of desired speed, 1 from 0.6 m/s,
+    linear between, times the sideways share (1 up to 0.2 m/s across the heading, 0 from
+    0.25 m/s); landing_speed and down_depth move to fast_landing_speed and
+    fast_down_depth with it. care: (1 - fast) times the smaller of the careful landing's
+    shares (1 up to 0.5 m/s of desired speed, 0 from 0.6; and the sideways share), plus
+    fast. With care 0 the target is at down_depth below the nominal foot from the first
+    Down tick (the thesis).
     """
     rows, planner = _down_targets(speed, heading)
     p = planner.params
-    floor = planner.p_nom[:, 2] - p.down_depth
+    depth = (1.0 - fast) * p.down_depth + fast * p.fast_down_depth
+    rate = (1.0 - fast) * p.landing_speed + fast * p.fast_landing_speed
+    floor = planner.p_nom[:, 2] - depth
     limited = 0
     by_leg: dict = {}
     for t, leg, z in rows:
         by_leg.setdefault(leg, []).append((t, z))
-    assert len(by_leg) == 6 and len(rows) > 100, len(rows)
+    assert len(by_leg) == 6 and len(rows) > (100 if fast == 0.0 else 50), len(rows)
     for leg, ticks in by_leg.items():
         for (t0, z0), (t1, z1) in zip(ticks, ticks[1:]):
             if care == 0.0:
                 assert z1 == pytest.approx(floor[leg], abs=1e-12)
             elif t1 - t0 < 0.003:                          # the same Down state
-                assert z1 == pytest.approx(max(floor[leg], z0 - p.landing_speed / care
-                                               * (t1 - t0)), abs=1e-9)
+                assert z1 == pytest.approx(max(floor[leg], z0 - rate / care * (t1 - t0)),
+                                           abs=1e-9)
                 limited += z1 > floor[leg] + 1e-9
-    assert care == 0.0 or limited > 20, limited
+    assert care == 0.0 or limited > (20 if fast == 0.0 else 5), limited

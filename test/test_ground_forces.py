@@ -61,16 +61,17 @@ def test_walks_fast_on_low_friction(runs, name, speed):
 def test_feet_land_slower_over_the_ground(runs):
     """Every contact start measured from MuJoCo, about 3 per step; slow with the careful landing.
 
-    Median speed over the ground at top speed < 0.3 m/s (0.55 without the landing damper
-    and hand-over; the careful landing has faded out there: 0.211 measured 2026-12-20), and
-    in Fig. 6-2 (up to 0.5 m/s, the careful landing in full) the median < 0.05 m/s (0.024;
-    0.375 with the thesis' swing targets) and the 90th percentile < 0.2 m/s (0.08).
+    Median speed over the ground at top speed < 0.15 m/s (with the fast swing: 0.117
+    measured 2026-12-22; 0.211 with the thesis' swing there, 0.55 without the landing
+    damper and hand-over; bounces of loaded feet count here), and in Fig. 6-2 (up to 0.5
+    m/s, the careful landing in full) the median < 0.05 m/s (0.024; 0.375 with the thesis'
+    swing targets) and the 90th percentile < 0.2 m/s (0.08).
     """
     fig = runs["fig6_2_straight_steps"]
     assert fig["slip"]["count"] >= 3 * 0.9 * fig["metrics"]["gait_cycles"] * (10.5 / 12.0)
     assert fig["slip"]["median"] < 0.05, fig["slip"]
     assert fig["slip"]["p90"] < 0.2, fig["slip"]
-    assert runs["top_speed"]["slip"]["median"] < 0.3, runs["top_speed"]["slip"]
+    assert runs["top_speed"]["slip"]["median"] < 0.15, runs["top_speed"]["slip"]
 
 
 def test_each_swings_first_contact_is_found_from_the_swing_roles():
@@ -108,17 +109,16 @@ def test_each_swings_first_contact_is_found_from_the_swing_roles():
     ("fig6_3_circle_facing_centre", 0.035), ("fig6_5_pendulum_straight", 0.035),
     ("fig6_6_pendulum_diamond", 0.035), ("tracking_circle_pendulum", 0.035),
     ("fig6_2_straight_steps", 0.05), ("fig6_7_pendulum_complex", 0.06),
-    ("top_speed", 0.5), ("mu06_top_speed", 0.5)])
+    ("top_speed", 0.05), ("mu06_top_speed", 0.06)])
 def test_swing_feet_first_contacts(runs, name, bound):
     """Each swing's first contact over the ground (issue 12's touchdown), median <= bound.
 
-    About one per swing foot and step. Measured 2026-12-20: 0.012-0.026 m/s at 0.2 m/s
-    (the careful landing in full), Fig. 6-2 0.022 and Fig. 6-7 0.037 m/s; top speed 0.386
-    and friction 0.6 at 0.8 m/s 0.331 (before: 0.037-0.052, 0.175, 0.139, 2.42 and 2.33).
-    Issue 12 asks for 0.05 m/s in Fig. 6-2 and at top speed: top speed is not reached. At
-    0.8 m/s the careful landing has faded out, and 42 % of the swings' first contacts are
-    scuffs within 30 ms of lift-off (median 2.3 m/s: the thesis' target jumps ahead while
-    the foot still drags), the rest landings at 0.29 m/s.
+    About one per swing foot and step; issue 12 asks for 0.05 m/s in Fig. 6-2 and at top
+    speed. Measured 2026-12-20: 0.012-0.026 m/s at 0.2 m/s (the careful landing in full),
+    Fig. 6-2 0.022 and Fig. 6-7 0.037 m/s (before: 0.037-0.052, 0.175, 0.139). Measured
+    2026-12-22 with the fast swing (swing_controller, gait_planner): top speed 0.044 and
+    friction 0.6 at 0.8 m/s 0.048; with the thesis' swing there they were 0.386 and 0.331
+    (42 % of the first contacts scuffs within 30 ms of lift-off, median 2.3 m/s).
     """
     from hexapod_bringup.scenario.spec import load_scenario
 

@@ -136,6 +136,15 @@ def test_model_config_mismatch_names_the_mismatch():
     reordered = dataclasses.replace(CFG, leg_names=("LM", "LF", "LR", "RF", "RM", "RR"))
     with pytest.raises(ModelMismatchError, match="actuator joint order"):
         HexapodSim(reordered, SimConfig())
+    # The swing controller's leg inertia (thigh, shank, armature) is the model's too.
+    with pytest.raises(ModelMismatchError, match=r"thigh mass of LF: model 0.0344 kg, "
+                                                 r"config 0.03 kg"):
+        HexapodSim(dataclasses.replace(CFG, thigh_mass=0.03), SimConfig())
+    with pytest.raises(ModelMismatchError, match=r"armature of LF_hip_z: model 0.0003, "
+                                                 r"config 0.0005"):
+        HexapodSim(dataclasses.replace(CFG, joint_armature=0.0005), SimConfig())
+    with pytest.raises(ValueError, match="'thigh_mass' \\+ 'shank_mass'"):
+        dataclasses.replace(CFG, thigh_mass=0.05)
 
 
 def test_bad_sim_config_and_inputs_raise():

@@ -51,6 +51,15 @@ class RobotConfig:
     body_mass: float = param(3.38, "kg", 0.01, 100.0,
                              doc="body mass (total 3.8 kg minus six 0.07 kg legs)")
     leg_mass: float = param(0.07, "kg", 0.0, 10.0, doc="mass of one leg (two links)")
+    thigh_mass: float = param(0.0344, "kg", 0.0, 10.0,
+                              doc="mass of a thigh link (a uniform rod, hip to knee; the "
+                                  "swing controller's leg inertia)")
+    shank_mass: float = param(0.0351, "kg", 0.0, 10.0,
+                              doc="mass of a shank link with its foot (a uniform rod, knee to "
+                                  "foot; the swing controller's leg inertia)")
+    joint_armature: float = param(0.0003, "kg*m^2", 0.0, 1.0,
+                                  doc="rotor inertia reflected to each joint (the swing "
+                                      "controller's leg inertia)")
     body_length: float = param(0.45, "m", 0.01, 2.0, doc="body ellipsoid length (45.0 cm)")
     body_width: float = param(0.08, "m", 0.01, 1.0, doc="body ellipsoid width (8.0 cm)")
     body_height: float = param(0.06, "m", 0.01, 1.0, doc="body ellipsoid height (chosen)")
@@ -87,6 +96,10 @@ class RobotConfig:
         if m == 6 and sorted(self.tripod_a + self.tripod_b) != sorted(self.leg_names):
             raise ValueError("parameters 'tripod_a' and 'tripod_b' must split the six legs")
         check_value("torque_limit", self.torque_limit, 0.0, None)
+        if self.thigh_mass + self.shank_mass > self.leg_mass + 1e-9:
+            raise ValueError(f"parameters 'thigh_mass' + 'shank_mass' = "
+                             f"{self.thigh_mass + self.shank_mass!r} kg exceed 'leg_mass' = "
+                             f"{self.leg_mass!r} kg")
 
     # Derived quantities -------------------------------------------------------------
     @property

@@ -121,6 +121,14 @@ def check_model(model: mujoco.MjModel, robot: RobotConfig, tol: float = 1e-6) ->
         if abs(shank_len - robot.shank_length) > tol:
             problems.append(f"shank length of {leg}: model {shank_len:.6f} m, config "
                             f"{robot.shank_length} m")
+        for part, geom, expected in (("thigh", f"{leg}_thigh", robot.thigh_mass),
+                                     ("shank", f"{leg}_shank", robot.shank_mass)):
+            try:
+                mass = float(model.body(geom).mass[0])
+            except KeyError:
+                continue
+            if abs(mass - expected) > 1e-3 * max(expected, 1e-6) + 1e-6:
+                problems.append(f"{part} mass of {leg}: model {mass} kg, config {expected} kg")
         axes = {"hip_z": [0, 0, side], "hip_x": [side, 0, 0], "knee": [side, 0, 0]}
         for jt, axis in axes.items():
             try:
@@ -130,6 +138,10 @@ def check_model(model: mujoco.MjModel, robot: RobotConfig, tol: float = 1e-6) ->
             if not np.allclose(model.jnt_axis[jid], axis, atol=tol):
                 problems.append(f"axis of {leg}_{jt}: model {model.jnt_axis[jid].tolist()}, "
                                 f"config {axis}")
+            if abs(float(model.dof_armature[model.jnt_dofadr[jid]]) - robot.joint_armature) > 1e-9:
+                problems.append(f"armature of {leg}_{jt}: model "
+                                f"{float(model.dof_armature[model.jnt_dofadr[jid]])}, config "
+                                f"{robot.joint_armature} kg*m^2")
             limits = getattr(robot, f"{jt}_limits")
             if not np.allclose(model.jnt_range[jid], limits, atol=tol):
                 problems.append(f"range of {leg}_{jt}: model {model.jnt_range[jid].tolist()}, "

@@ -62,7 +62,7 @@ from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
 from .state_estimator import GRAVITY
 from .support_plane import SupportPlane, dead_band
-from .swing_controller import careful_landing
+from .swing_controller import careful_landing, fast_share
 from .swing_reflexes import SwingReflexes
 
 
@@ -129,7 +129,8 @@ class GaitParams:
                                  "(thesis eq. 5.2)")
     swing_path_start: float = param(0.5, "m/s", 0.0, 3.0,
                                     doc="feet's mean speed (relative to the body) above "
-                                        "which the swing path fades into the thesis' target")
+                                        "which the swing path fades into the thesis' target "
+                                        "(not in the fast swing)")
     swing_path_end: float = param(0.7, "m/s", 0.0, 3.0,
                                   doc="feet's mean speed from which the thesis' target holds")
     path_lead: float = param(0.02, "s", 0.0, 1.0,
@@ -143,19 +144,35 @@ class GaitParams:
                                  doc="Down: the foot target descends at most this fast "
                                      "(0: it jumps to down_depth, the thesis)")
     careful_landing_start: float = param(0.5, "m/s", 0.0, 3.0,
-                                         doc="walking speed above which the careful "
-                                             "landing's lowered swing end and descent limit "
-                                             "fade out (also swing.b_land_xy)")
+                                         doc="desired body speed above which the careful "
+                                             "landing fades out and, walking not sideways "
+                                             "(sideways_landing_*), the fast swing's "
+                                             "fast_* values fade in (also the controller's "
+                                             "swing.careful_landing_start)")
     careful_landing_end: float = param(0.6, "m/s", 0.0, 3.0,
-                                       doc="walking speed from which the thesis' swing end "
-                                           "and descent hold")
+                                       doc="desired body speed from which the careful "
+                                           "landing is out and the fast swing in full")
+    fast_landing_height: float = param(0.2, "-", 0.0, 1.0,
+                                       doc="landing_height from careful_landing_end")
+    fast_landing_speed: float = param(2.0, "m/s", 0.0, 10.0,
+                                      doc="landing_speed from careful_landing_end")
+    fast_down_depth: float = param(0.01, "m", 0.0, 0.1,
+                                   doc="down_depth from careful_landing_end")
+    fast_path_lead: float = param(0.0107, "s", 0.0, 1.0,
+                                  doc="path_lead from careful_landing_end (swing.fast_b_leg / "
+                                      "swing.fast_k_leg)")
+    path_accel_lead: float = param(8.57e-5, "s^2", 0.0, 0.1,
+                                   doc="the fast swing's target leads its path by this times "
+                                       "the path's acceleration (feed-forward for the foot's "
+                                       "inertia: about 0.06 kg of foot over "
+                                       "swing.fast_k_leg), times the fast share")
     sideways_landing_start: float = param(0.2, "m/s", 0.0, 3.0,
                                           doc="sideways walking speed (the desired velocity "
                                               "across the heading) above which the careful "
-                                              "landing fades out too")
+                                              "landing and the fast swing fade out too")
     sideways_landing_end: float = param(0.25, "m/s", 0.0, 3.0,
                                         doc="sideways walking speed from which the thesis' "
-                                            "swing end and descent hold")
+                                            "swing end and descent hold (and its swing)")
     lift_fraction: float = param(0.5, "-", 0.0, 1.0,
                                  doc="lift threshold as a fraction of the down threshold")
     max_foot_offset: float = param(0.07, "m", 0.0, 0.2,
@@ -449,6 +466,7 @@ class GaitPlanner:
         self.path_B = self.p_nom.copy()         # swing path points [m] in {B} (swing_path)
         self.path_rate = np.zeros((6, 2))       # their velocities [m/s]
         self.path_accel = np.zeros((6, 2))      # and accelerations [m/s^2]
+        self._remaining = 0.0                   # predicted rest of the swing [s]
         self.plan_time: float | None = None
         p = self.params
         self.support_plane = SupportPlane(p.ground_filter_time, p.foot_radius,
@@ -552,7 +570,7 @@ class GaitPlanner:
         self.set_command(speed, 0.0, turn, t)
 
     def _swing_path(self, idx, p_des, dirs, foot_vel, support_lag, down, lead, mean_speed,
-                    care, step_height, t, dt, entered) -> None:
+                    care, fast, step_height, t, dt, entered) -> None:
         """Swing targets on the path (swing_path): x, y along it, z coming down near its end.
 
         The path starts where Lift held the feet, at rest, and ends at the place the thesis'
@@ -564,12 +582,15 @@ class GaitPlanner:
         p = self.params
         if entered:
             self.path_B[idx, :2] = self.liftoff_B[idx, :2]
-            self.path_rate[idx] = 0.0
+            # From rest relative to the body, or (the fast swing) moving with the ground as
+            # the foot did when it left it.
+            self.path_rate[idx] = fast * foot_vel[idx]
             self.path_accel[idx] = 0.0
         elapsed = t - self.machine.entered
         remaining = self.machine.swing_timeout - elapsed
         if mean_speed > 1e-9:
             remaining = min(remaining, (down - support_lag) / mean_speed)
+        self._remaining = remaining
         goal = self.p_nom.copy()
         swing_targets_kernel(idx, self.p_nom, dirs, down + lead, p.max_foot_offset,
                              step_height, goal)
@@ -578,11 +599,13 @@ class GaitPlanner:
         # Faded out with the feet's speed: at 0.62 m/s and 1.5 rad/s, or 0.8 m/s on friction
         # 0.6 with the thesis' distribution, the robot fell on the path alone.
         share = careful_landing(mean_speed, p.swing_path_start, p.swing_path_end)
+        share += fast * (1.0 - share)           # the fast swing keeps the path
         p_des[idx, :2] = share * self.path_B[idx, :2] + (1.0 - share) * p_des[idx, :2]
         # Over the last 40 % of the predicted swing the path comes down to landing_height.
         phase = elapsed / max(elapsed + max(remaining, 0.0), 1e-9)
         self._swing_phase = phase
-        low = 1.0 - care * (1.0 - p.landing_height)
+        height = (1.0 - fast) * p.landing_height + fast * p.fast_landing_height
+        low = 1.0 - care * (1.0 - height)
         frac = 1.0 if phase < 0.6 else 1.0 - (1.0 - low) * min(1.0, (phase - 0.6) / 0.4)
         p_des[idx, 2] = self.p_nom[idx, 2] + step_height * frac
 
@@ -674,9 +697,14 @@ class GaitPlanner:
         # The careful landing costs stride time, which sideways, near the legs' lateral
         # reach, the walk does not have (0.4 m/s sideways walked 0.245 with it in full),
         # and at 0.8 m/s its descent with a 2 ms actuator delay fell.
-        care = min(careful_landing(body_speed, p.careful_landing_start, p.careful_landing_end),
-                   careful_landing(abs(float(self.v_xy[1])), p.sideways_landing_start,
-                                   p.sideways_landing_end))
+        side = careful_landing(abs(float(self.v_xy[1])), p.sideways_landing_start,
+                               p.sideways_landing_end)
+        # The fast swing's share (not in the thesis): from careful_landing_start to
+        # careful_landing_end of desired speed, walking not sideways, its values replace
+        # the careful landing's as that fades out (with share 0 all is as without it).
+        fast = fast_share(body_speed, p.careful_landing_start, p.careful_landing_end) * side
+        care = (1.0 - fast) * min(careful_landing(body_speed, p.careful_landing_start,
+                                                  p.careful_landing_end), side) + fast
         # Higher steps near the envelope (not in the thesis): the same fade, from
         # step_height to fast_step_height, over the fraction of the envelope's ellipse
         # (with the turn rate's reduction too, the highest steps at 1.5 rad/s fell).
@@ -707,12 +735,19 @@ class GaitPlanner:
                                      p.max_foot_offset, step_height, p_des)
                 if p.swing_path:
                     self._swing_path(idx, p_des, dirs, foot_vel, lags[support], down, lead,
-                                     mean_speed, care, step_height, t, dt, state != previous)
+                                     mean_speed, care, fast, step_height, t, dt,
+                                     state != previous)
                 if p.capture_gain > 0:
                     self._capture_step(idx, p_des, meas)
                 self.down_B = p_des.copy()
                 if p.swing_path:
-                    p_des[idx, :2] += care * p.path_lead * self.path_rate[idx]
+                    # Feed-forward for the foot spring's lag: its damper (b_leg / k_leg), and
+                    # in the fast swing its inertia (path_accel_lead; not in the last 10 ms,
+                    # where the re-planned segment's acceleration is a step).
+                    lead_time = (1.0 - fast) * p.path_lead + fast * p.fast_path_lead
+                    p_des[idx, :2] += care * lead_time * self.path_rate[idx]
+                    if self._remaining > 0.01:
+                        p_des[idx, :2] += fast * p.path_accel_lead * self.path_accel[idx]
                 if reflexes is not None:
                     reflexes.swing(idx, t, t - self.machine.entered, p_des, self.down_B, feet_B,
                                    feet_vel_W_B, foot_vel, step_height, self.path_B,
@@ -726,11 +761,13 @@ class GaitPlanner:
                 else:
                     self.down_B[idx, :2] += foot_vel[idx] * dt
                 p_des[idx, :2] = self.down_B[idx, :2]
-                p_des[idx, 2] = self.p_nom[idx, 2] - p.down_depth
-                if p.swing_path and care > 0 and p.landing_speed > 0:
+                depth = (1.0 - fast) * p.down_depth + fast * p.fast_down_depth
+                p_des[idx, 2] = self.p_nom[idx, 2] - depth
+                descent_speed = (1.0 - fast) * p.landing_speed + fast * p.fast_landing_speed
+                if p.swing_path and care > 0 and descent_speed > 0:
                     # Careful landing: from the swing's end height (down_B), at most
-                    # landing_speed / care.
-                    descent = p.landing_speed / care * (t - self.machine.entered)
+                    # descent_speed / care.
+                    descent = descent_speed / care * (t - self.machine.entered)
                     p_des[idx, 2] = np.maximum(p_des[idx, 2], self.down_B[idx, 2] - descent)
                 if reflexes is not None:
                     reflexes.down(idx, t, p_des, feet_B, meas.contact)

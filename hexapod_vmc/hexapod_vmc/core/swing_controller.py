@@ -3,11 +3,24 @@
 Swing controller (thesis §3.1, eq. 5.2, eq. 4.1): a virtual spring-damper from each swing foot to
 its desired position, mapped to joint torques by the swing Jacobian transpose, tau = J_v^T f.
 Positions and velocities are of the foot relative to the body, in the body frame {B}.
+
+Fast swing (not in the thesis): between ``careful_landing_start`` and ``careful_landing_end``
+of desired body speed, walking not sideways (below ``sideways_landing_start`` across the
+heading, faded out by ``sideways_landing_end``), the foot component's gains move from the
+thesis' k_leg, b_leg (and the landing dampers) to ``fast_*`` ones, and the foot force is
+shaped by the
+leg's inertia: f' = (1 - s) f + s Lambda f / reference_mass, s the fast share and Lambda =
+(J_v M^-1 J_v^T)^-1 the foot's operational-space inertia in {B} (M the leg's joint-space
+inertia, foot_inertia_kernel). So the spring-damper acts as it would on a point foot of
+``reference_mass`` in every direction: a vertical force does not push the foot sideways.
+At top speed a swing lasts about 0.1 s, and the thesis' 300 N/m spring on a leg of 0.03-0.17
+kg of effective mass (by direction) lags it by 20-30 ms.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -30,9 +43,14 @@ def careful_landing(speed: float, start: float, end: float) -> float:
     return (end - speed) / (end - start)
 
 
+def fast_share(speed: float, start: float, end: float) -> float:
+    """Share of the fast swing at a desired body speed [m/s]: 1 - careful_landing(...)."""
+    return 1.0 - careful_landing(speed, start, end)
+
+
 @dataclass(frozen=True)
 class SwingGains:
-    """Foot virtual components of eq. 5.2."""
+    """Foot virtual components of eq. 5.2 (and the fast swing's, module docstring)."""
 
     k_leg: float = param(300.0, "N/m", 0.0, 1e5, doc="swing foot spring k_leg")
     b_leg: float = param(6.0, "N*s/m", 0.0, 1e4, doc="swing foot damper b_leg")
@@ -44,10 +62,32 @@ class SwingGains:
                                  "careful_landing_end")
     careful_landing_start: float = param(0.5, "m/s", 0.0, 3.0,
                                          doc="desired body speed above which b_land_xy fades "
-                                             "(as the gait planner's parameter)")
+                                             "to b_land and, walking not sideways, the "
+                                             "fast_* gains fade in (as the gait planner's "
+                                             "parameter)")
     careful_landing_end: float = param(0.6, "m/s", 0.0, 3.0,
                                        doc="desired body speed from which b_land holds "
-                                           "along x and y too")
+                                           "along x and y too, or the fast swing in full")
+    sideways_landing_start: float = param(0.2, "m/s", 0.0, 3.0,
+                                          doc="desired speed across the heading above which "
+                                              "the fast swing fades out (as the gait "
+                                              "planner's parameter)")
+    sideways_landing_end: float = param(0.25, "m/s", 0.0, 3.0,
+                                        doc="desired speed across the heading from which the "
+                                            "fast swing is out")
+    fast_k_leg: float = param(700.0, "N/m", 0.0, 1e5,
+                              doc="swing foot spring from careful_landing_end")
+    fast_b_leg: float = param(7.5, "N*s/m", 0.0, 1e4,
+                              doc="swing foot damper from careful_landing_end")
+    fast_b_land: float = param(10.0, "N*s/m", 0.0, 1e4,
+                               doc="landing damper along z from careful_landing_end")
+    fast_b_land_xy: float = param(25.0, "N*s/m", 0.0, 1e4,
+                                  doc="landing damper along x and y from "
+                                      "careful_landing_end")
+    reference_mass: float = param(0.08, "kg", 0.0, 10.0,
+                                  doc="the fast swing's force is the leg's foot inertia times "
+                                      "the eq. 5.2 force over this mass; 0: no inertia "
+                                      "shaping")
 
 
 @kernel
@@ -77,6 +117,74 @@ def swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, stiffness, damping, bias, le
         f_out[i] = stiffness[i] * (p_des_B[leg, i] - p_BF[leg, i]) - b * pdot + bias[i]
 
 
+@kernel
+def foot_inertia_kernel(b, k, j_v, leg, L1, L2, m1, m2, armature, lam):  # pragma: no cover
+    """Write the operational-space inertia Lambda (3, 3) [kg] of foot ``leg`` in {B} to lam.
+
+    Returns the determinant of J_v M^-1 J_v^T.
+
+    Lambda = (J_v M^-1 J_v^T)^-1 with the leg's joint-space inertia M for hip_x angle b and
+    knee angle k [rad] (fixed body): thigh and shank uniform rods of masses m1, m2 [kg] and
+    lengths L1, L2 [m], and ``armature`` [kg*m^2] on every joint. The leg moves in the
+    vertical plane through the hip_z axis, so M is block diagonal: hip_z's inertia about the
+    vertical, and the two-link arm's 2x2 block for hip_x and the knee.
+    """
+    cb, cbk, ck = math.cos(b), math.cos(b + k), math.cos(k)
+    c1, c2 = 0.5 * L1, 0.5 * L2
+    i1, i2 = m1 * L1 * L1 / 12.0, m2 * L2 * L2 / 12.0
+    yaw = (armature + m1 * (c1 * cb) ** 2 + i1 * cb * cb + m2 * (L1 * cb + c2 * cbk) ** 2
+           + i2 * cbk * cbk)
+    mbb = armature + i1 + m1 * c1 * c1 + i2 + m2 * (L1 * L1 + c2 * c2 + 2.0 * L1 * c2 * ck)
+    mbk = i2 + m2 * (c2 * c2 + L1 * c2 * ck)
+    mkk = armature + i2 + m2 * c2 * c2
+    det = mbb * mkk - mbk * mbk
+    minv = np.zeros((3, 3))
+    minv[0, 0] = 1.0 / yaw
+    minv[1, 1], minv[1, 2] = mkk / det, -mbk / det
+    minv[2, 1], minv[2, 2] = -mbk / det, mbb / det
+    a = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            acc = 0.0
+            for i in range(3):
+                for j in range(3):
+                    acc += j_v[leg, r, i] * minv[i, j] * j_v[leg, c, j]
+            a[r, c] = acc
+    c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
+    c01 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]
+    c02 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]
+    det_a = a[0, 0] * c00 + a[0, 1] * c01 + a[0, 2] * c02
+    lam[0, 0], lam[1, 0], lam[2, 0] = c00 / det_a, c01 / det_a, c02 / det_a
+    lam[0, 1] = (a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]) / det_a
+    lam[1, 1] = (a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0]) / det_a
+    lam[2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) / det_a
+    lam[0, 2] = (a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]) / det_a
+    lam[1, 2] = (a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]) / det_a
+    lam[2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) / det_a
+    return det_a
+
+
+@kernel
+def shape_by_inertia_kernel(q, j_v, leg, L1, L2, inertia, shaping, f):  # pragma: no cover
+    """Shape a swing foot force by the leg inertia in place: (1 - s) f + s Lambda f / m_ref.
+
+    inertia (3,): thigh and shank masses [kg], joint armature [kg*m^2]; shaping (2,): the
+    share s and 1 / m_ref [1/kg]. A singular leg (|det| of J M^-1 J^T below 1e-12) keeps f.
+    """
+    s = shaping[0]
+    if s <= 0.0:
+        return
+    lam = np.empty((3, 3))
+    det = foot_inertia_kernel(q[leg, 1], q[leg, 2], j_v, leg, L1, L2, inertia[0], inertia[1],
+                              inertia[2], lam)
+    if not (abs(det) > 1e-12 and math.isfinite(det)):
+        return
+    g0, g1, g2 = f[0], f[1], f[2]
+    for i in range(3):
+        shaped = (lam[i, 0] * g0 + lam[i, 1] * g1 + lam[i, 2] * g2) * shaping[1]
+        f[i] = (1.0 - s) * f[i] + s * shaped
+
+
 class SwingController:
     """The swing feet's virtual components of eq. 5.2.
 
@@ -90,19 +198,36 @@ class SwingController:
         validate(gains)
         self.gains = gains
         self.component = foot_components(gains.k_leg, gains.b_leg)
-        #: (stiffness, damping, bias), each (3,), of the eq. 5.2 component.
+        #: (stiffness, damping, bias), each (3,), of the eq. 5.2 component; set for the
+        #: tick's desired body speed by set_speed (in place: the control tick reads them).
         self.linear_terms = self.component.linear_terms()
-        #: (3,) damping of a landing foot (on its velocity over the ground), set for the
-        #: tick's desired body speed by set_landing_speed; the control tick reads it.
+        #: (3,) damping of a landing foot (on its velocity over the ground).
         self.landing_damping = np.full(3, float(gains.b_land))
-        self.set_landing_speed(0.0)
+        #: (2,) the fast share s and 1 / reference_mass of the inertia shaping.
+        self.shaping = np.zeros(2)
+        self.set_speed(0.0, 0.0)
 
-    def set_landing_speed(self, speed: float) -> None:
-        """Set the landing damper for a desired body speed [m/s], in place.
+    def set_speed(self, v_x: float, v_y: float = 0.0) -> None:
+        """Set the gains for a desired body velocity [m/s] in {H}, in place (module docstring).
 
-        x and y: b_land_xy up to careful_landing_start, b_land from careful_landing_end,
-        linear between; z: b_land.
+        The fast share s: fast_share of the speed times careful_landing of |v_y| over the
+        sideways_landing_* range (the gait planner's rule). With s = 0: the thesis' k_leg,
+        b_leg, and the landing damper b_land_xy along x, y up to careful_landing_start,
+        faded to b_land by careful_landing_end; b_land along z. The fast_* gains and the
+        inertia shaping by s.
         """
         g = self.gains
-        share = careful_landing(speed, g.careful_landing_start, g.careful_landing_end)
-        self.landing_damping[:2] = g.b_land + share * (g.b_land_xy - g.b_land)
+        speed = math.hypot(v_x, v_y)
+        s = (fast_share(speed, g.careful_landing_start, g.careful_landing_end)
+             * careful_landing(abs(v_y), g.sideways_landing_start, g.sideways_landing_end))
+        walking_xy = g.b_land + careful_landing(
+            speed, g.careful_landing_start, g.careful_landing_end) * (g.b_land_xy - g.b_land)
+        stiffness, damping, _ = self.linear_terms
+        stiffness[:] = (1.0 - s) * g.k_leg + s * g.fast_k_leg
+        damping[:] = (1.0 - s) * g.b_leg + s * g.fast_b_leg
+        self.landing_damping[:2] = (1.0 - s) * walking_xy + s * g.fast_b_land_xy
+        self.landing_damping[2] = (1.0 - s) * g.b_land + s * g.fast_b_land
+        if g.reference_mass > 0.0:
+            self.shaping[0], self.shaping[1] = s, 1.0 / g.reference_mass
+        else:
+            self.shaping[:] = 0.0

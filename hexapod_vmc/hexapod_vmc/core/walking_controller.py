@@ -51,7 +51,12 @@ from .stance_controller import (
     stance_forces_kernel,
 )
 from .stance_distribution import HexapodForceDistribution, stance_kernel
-from .swing_controller import SwingController, SwingGains, swing_foot_force_kernel
+from .swing_controller import (
+    SwingController,
+    SwingGains,
+    shape_by_inertia_kernel,
+    swing_foot_force_kernel,
+)
 
 
 class TickConstants(NamedTuple):
@@ -64,7 +69,9 @@ class TickConstants(NamedTuple):
         thigh_length, shank_length: link lengths [m].
         body_stiffness, body_damping, body_bias: (6,) eq. 5.1 components in {H}.
         foot_stiffness, foot_damping, foot_bias: (3,) eq. 5.2 component; landing_damping
-            (3,) its damper for a landing foot.
+            (3,) its damper for a landing foot; leg_inertia (3,) thigh and shank masses
+            [kg] and joint armature [kg*m^2]; inertia_shaping (2,) the fast swing's share
+            and 1 / reference mass (swing_controller; set per tick, in place).
         tripod_rows: (2, 3) legs of tripods A and B in (lone leg, leg 2, leg 3) order.
         max_condition: condition number beyond which a tripod takes the least-squares
             fallback. admissible_tol: relative residual of an admissible wrench.
@@ -90,6 +97,8 @@ class TickConstants(NamedTuple):
     foot_damping: np.ndarray
     foot_bias: np.ndarray
     landing_damping: np.ndarray
+    leg_inertia: np.ndarray
+    inertia_shaping: np.ndarray
     tripod_rows: np.ndarray
     max_condition: float
     admissible_tol: float
@@ -150,15 +159,18 @@ class ControlOutput:
 
 
 @kernel
-def joint_torques_kernel(j_v, stance, stance_forces, p_BF, qd, p_des_B, ground_rate_B, v_B,
-                         w_B, foot_stiffness, foot_damping, foot_bias, landing_damping, limit,
-                         tau_out, leg_forces_out, saturated_out):  # pragma: no cover - compiled
+def joint_torques_kernel(j_v, stance, stance_forces, p_BF, q, qd, p_des_B, ground_rate_B,
+                         v_B, w_B, foot_stiffness, foot_damping, foot_bias, landing_damping,
+                         L1, L2, leg_inertia, inertia_shaping, limit, tau_out, leg_forces_out,
+                         saturated_out):  # pragma: no cover - compiled
     """Joint torques of all legs, clipped to +-limit (joint order, 3 per leg).
 
     Stance leg: tau = J_st^T F = -J_v^T f (f = stance_forces[leg, :3], the leg's force on
     the body, eq. 4.5 for a point foot). Swing leg: tau = J_v^T f with f the eq. 5.2 foot
     force (eq. 4.1; its damper on the velocity relative to the ground where ground_rate_B, with
-    the body twist v_B, w_B). leg_forces_out (m, 3) receives the force used for each leg.
+    the body twist v_B, w_B), shaped by the leg's inertia by the fast swing's share
+    (swing_controller.shape_by_inertia_kernel). leg_forces_out (m, 3) receives the force used
+    for each leg.
     """
     for leg in range(j_v.shape[0]):
         f = leg_forces_out[leg]
@@ -170,6 +182,7 @@ def joint_torques_kernel(j_v, stance, stance_forces, p_BF, qd, p_des_B, ground_r
             swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, foot_stiffness, foot_damping,
                                     foot_bias, leg, ground_rate_B[leg], landing_damping, v_B,
                                     w_B, f)
+            shape_by_inertia_kernel(q, j_v, leg, L1, L2, leg_inertia, inertia_shaping, f)
             sign = 1.0
         for j in range(3):
             t = sign * (j_v[leg, 0, j] * f[0] + j_v[leg, 1, j] * f[1] + j_v[leg, 2, j] * f[2])
@@ -179,11 +192,12 @@ def joint_torques_kernel(j_v, stance, stance_forces, p_BF, qd, p_des_B, ground_r
 
 
 @kernel
-def tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+def tick_torques_kernel(c, j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rate_B, v_B, w_B,
                         tau, leg_forces, saturated):  # pragma: no cover - compiled
     """Call joint_torques_kernel with the gains and the limit of the tick (c: TickConstants)."""
-    joint_torques_kernel(j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+    joint_torques_kernel(j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rate_B, v_B, w_B,
                          c.foot_stiffness, c.foot_damping, c.foot_bias, c.landing_damping,
+                         c.thigh_length, c.shank_length, c.leg_inertia, c.inertia_shaping,
                          c.torque_limit, tau, leg_forces, saturated)
 
 
@@ -256,7 +270,7 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
             c.min_foot_force, forces, residual)
         wrench_B[:] = commanded
         friction_use_kernel(forces, legs, n, frame, c.mu, friction_use)
-        tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B,
+        tick_torques_kernel(c, j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rate_B, v_B,
                             w_B, tau, leg_forces, saturated)
         return 1, admissible, fallback, scale, n
     forces[:] = 0.0
@@ -265,7 +279,7 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
                                             c.max_condition, c.admissible_tol, forces, residual)
     if n == 0:                  # no foot carries load: nothing to distribute
         forces[:] = 0.0
-        tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B,
+        tick_torques_kernel(c, j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rate_B, v_B,
                             w_B, tau, leg_forces, saturated)
         return 1, False, fallback, 1.0, 0
     if not (consistent and admissible and not fallback and reference_admissible_kernel(
@@ -273,13 +287,13 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
             1e-9)):
         return 2, False, fallback, 1.0, n
     friction_use_kernel(forces, legs, n, frame, c.mu, friction_use)
-    tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+    tick_torques_kernel(c, j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rate_B, v_B, w_B,
                         tau, leg_forces, saturated)
     return 1, True, False, 1.0, n
 
 
 @kernel
-def finish_tick_kernel(c, x, legs, n, p_BF, frame, share, wrench_B, stance, j_v, qd, p_des_B,
+def finish_tick_kernel(c, x, legs, n, p_BF, frame, share, wrench_B, stance, j_v, q, qd, p_des_B,
                        ground_rate_B, v_B, w_B, forces, residual, friction_use, tau, leg_forces,
                        saturated):  # pragma: no cover - compiled
     """Finish a tick whose forces came from the QP (x (3n,) the stacked foot forces).
@@ -291,7 +305,7 @@ def finish_tick_kernel(c, x, legs, n, p_BF, frame, share, wrench_B, stance, j_v,
                                  max(c.min_foot_force, 0.0), c.max_foot_force, c.mu, 1e-6,
                                  forces, residual, friction_use):
         return False
-    tick_torques_kernel(c, j_v, stance, forces, p_BF, qd, p_des_B, ground_rate_B, v_B, w_B,
+    tick_torques_kernel(c, j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rate_B, v_B, w_B,
                         tau, leg_forces, saturated)
     return True
 
@@ -365,6 +379,8 @@ class WalkingController:
         self.constants = TickConstants(
             self.kin.p_BH, self.kin.sides, float(self.kin.L1), float(self.kin.L2),
             *self.stance.linear_terms, *self.swing.linear_terms, self.swing.landing_damping,
+            np.array([self.robot.thigh_mass, self.robot.shank_mass, self.robot.joint_armature],
+                     dtype=float), self.swing.shaping,
             self.distribution.tripod_rows, float(self.distribution.max_condition),
             float(self.distribution.tol), float(self.stance.gains.min_foot_force),
             float(self.robot.torque_limit), dp.method == "qp", float(dp.mu),
@@ -389,8 +405,8 @@ class WalkingController:
         stance = np.asarray(plan.stance, dtype=bool)
         ground = (np.zeros(m, bool) if plan.landing is None
                   else np.asarray(plan.landing, dtype=bool) & ~stance)
-        if ground.any():        # the landing damper for the desired speed (in the constants)
-            self.swing.set_landing_speed(math.hypot(float(plan.v_xy[0]), float(plan.v_xy[1])))
+        # The swing gains for the desired speed (in the constants, in place).
+        self.swing.set_speed(float(plan.v_xy[0]), float(plan.v_xy[1]))
         theta, theta_rate = meas.pendulum
         args = (np.asarray(meas.q, dtype=float).reshape(-1, 3),
                 np.asarray(meas.qd, dtype=float).reshape(-1, 3),
@@ -410,7 +426,7 @@ class WalkingController:
             x, mode = solve_qp(d.workspace, p_BF, self._legs, n, self._share, forces, wrench,
                                 self._frame, d.f_min, d.params.max_foot_force, d.params.mu)
             solved = finish_tick_kernel(self.constants, x, self._legs, n, p_BF, self._frame,
-                                        self._share, wrench, stance, j_v, args[1],
+                                        self._share, wrench, stance, j_v, args[0], args[1],
                                         args[19], ground, args[3], args[4], forces, residual,
                                         self._use, tau, leg_forces, saturated)
             admissible = mode == EXACT and solved
