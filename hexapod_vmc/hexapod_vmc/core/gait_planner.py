@@ -39,6 +39,14 @@ and ``sideways_landing_end`` (whichever is less): the path comes down to
 ``landing_height`` of the step height near its end and the Down target descends at most
 ``landing_speed``.
 
+Fast swing (not in the thesis): from ``careful_landing_start`` to ``careful_landing_end``
+of desired speed, walking not sideways (faded out by the same sideways share), the careful
+landing's values move to ``fast_landing_height``, ``fast_landing_speed``,
+``fast_down_depth`` and ``fast_path_lead``, the path starts moving with the ground, keeps
+going at any feet's speed, and leads by ``path_accel_lead`` times its acceleration; the
+controller's swing gains move with it (swing_controller's module docstring). With its share
+0 the plan is as without it.
+
 Ground following (``ground_following``, not in the thesis): the desired body height is
 ``body_height`` above the support plane of the stance feet (support_plane), in the
 odometry frame, and the desired pitch and roll follow its slope by ``slope_following``
@@ -573,7 +581,8 @@ class GaitPlanner:
                     care, fast, step_height, t, dt, entered) -> None:
         """Swing targets on the path (swing_path): x, y along it, z coming down near its end.
 
-        The path starts where Lift held the feet, at rest, and ends at the place the thesis'
+        The path starts where Lift held the feet, at rest (in the fast swing, by its share
+        ``fast``, moving with the ground), and ends at the place the thesis'
         mirror rule gives at touchdown (``p_nom - dirs * (down + lead)``: the support's lag
         then equals the down threshold) moving with the ground (foot_vel). The swing is
         predicted to end when the support's lag, growing at about the feet's mean speed,
