@@ -70,7 +70,7 @@ from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
 from .state_estimator import GRAVITY
 from .support_plane import SupportPlane, dead_band
-from .swing_controller import careful_landing, fast_share
+from .swing_controller import careful_landing, fast_swing_share
 from .swing_reflexes import SwingReflexes
 
 
@@ -711,7 +711,9 @@ class GaitPlanner:
         # The fast swing's share (not in the thesis): from careful_landing_start to
         # careful_landing_end of desired speed, walking not sideways, its values replace
         # the careful landing's as that fades out (with share 0 all is as without it).
-        fast = fast_share(body_speed, p.careful_landing_start, p.careful_landing_end) * side
+        fast = fast_swing_share(body_speed, float(self.v_xy[1]), p.careful_landing_start,
+                                p.careful_landing_end, p.sideways_landing_start,
+                                p.sideways_landing_end)
         care = (1.0 - fast) * min(careful_landing(body_speed, p.careful_landing_start,
                                                   p.careful_landing_end), side) + fast
         # Higher steps near the envelope (not in the thesis): the same fade, from

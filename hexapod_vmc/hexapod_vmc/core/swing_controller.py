@@ -48,6 +48,17 @@ def fast_share(speed: float, start: float, end: float) -> float:
     return 1.0 - careful_landing(speed, start, end)
 
 
+def fast_swing_share(speed: float, v_y: float, start: float, end: float,
+                     sideways_start: float, sideways_end: float) -> float:
+    """Return the fast swing's share for a desired speed and its part v_y across the heading.
+
+    fast_share of the speed times careful_landing of |v_y| (the fast swing fades out
+    walking sideways; [m/s]): the one rule of the gait planner and of this controller.
+    """
+    return (fast_share(speed, start, end)
+            * careful_landing(abs(v_y), sideways_start, sideways_end))
+
+
 @dataclass(frozen=True)
 class SwingGains:
     """Foot virtual components of eq. 5.2 (and the fast swing's, module docstring)."""
@@ -208,18 +219,18 @@ class SwingController:
         self.set_speed(0.0, 0.0)
 
     def set_speed(self, v_x: float, v_y: float = 0.0) -> None:
-        """Set the gains for a desired body velocity [m/s] in {H}, in place (module docstring).
+        """Set the gains for a desired body velocity [m/s] in {H}, in place (module doc).
 
-        The fast share s: fast_share of the speed times careful_landing of |v_y| over the
-        sideways_landing_* range (the gait planner's rule). With s = 0: the thesis' k_leg,
-        b_leg, and the landing damper b_land_xy along x, y up to careful_landing_start,
+        The fast share s: fast_swing_share (the gait planner's rule). With s = 0: the
+        thesis' k_leg, b_leg, and the landing damper b_land_xy along x, y up to
+        careful_landing_start,
         faded to b_land by careful_landing_end; b_land along z. The fast_* gains and the
         inertia shaping by s.
         """
         g = self.gains
         speed = math.hypot(v_x, v_y)
-        s = (fast_share(speed, g.careful_landing_start, g.careful_landing_end)
-             * careful_landing(abs(v_y), g.sideways_landing_start, g.sideways_landing_end))
+        s = fast_swing_share(speed, v_y, g.careful_landing_start, g.careful_landing_end,
+                             g.sideways_landing_start, g.sideways_landing_end)
         walking_xy = g.b_land + careful_landing(
             speed, g.careful_landing_start, g.careful_landing_end) * (g.b_land_xy - g.b_land)
         stiffness, damping, _ = self.linear_terms
