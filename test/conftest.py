@@ -52,3 +52,39 @@ def ros_node():
     yield node
     node.destroy_node()
     rclpy.try_shutdown()
+
+
+def _uses_scenario_runs(item) -> bool:
+    """Whether the item's module imported scenario_runs or its ``run``."""
+    import scenario_runs
+
+    module = getattr(item, "module", None)
+    return module is not None and any(v is scenario_runs or v is scenario_runs.run
+                                      for v in vars(module).values())
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """Order the tests on the shared scenario runs last (scenario_runs), each module in place.
+
+    They are marked ``walk`` (pytest.ini) as well.
+    """
+    for item in items:
+        if _uses_scenario_runs(item):
+            item.add_marker(pytest.mark.walk)
+    items[:] = ([i for i in items if not _uses_scenario_runs(i)]
+                + [i for i in items if _uses_scenario_runs(i)])
+
+
+def pytest_collection_finish(session):
+    """Start the declared scenario runs in the background (scenario_runs.start)."""
+    if session.items and any(_uses_scenario_runs(i) for i in session.items) \
+            and not session.config.option.collectonly:
+        import scenario_runs
+
+        scenario_runs.start()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    import scenario_runs
+
+    scenario_runs.stop()

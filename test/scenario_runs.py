@@ -1,9 +1,11 @@
 """Each scenario file of config/scenarios run once per test session, in-process, on all cores.
 
 test_walking, test_pendulum and test_ground_forces assert on the same closed-loop runs;
-each module declares the scenarios it uses at import (``need``), and the first test that
-asks for one (``run``) runs every declared scenario not run yet, longest first, one per
-core. A run is deterministic (in-process, fixed inputs), so where it runs changes nothing
+each module declares the scenarios it uses at import (``need``). Once collection is done,
+every declared run starts in the background (``start``, from conftest), longest first, one
+per core, in niced worker processes, and a test that asks for one (``run``) waits for it;
+conftest orders the tests that use these runs last, so the runs overlap every other test.
+A run is deterministic (in-process, fixed inputs), so where it runs changes nothing
 (test_walking checks that a fresh run in the test process gives the same numbers).
 
 Each run records, beside run_inprocess's metrics and arrays, every control tick's
@@ -137,14 +139,49 @@ def _duration(key: tuple[str, str]) -> float:
     return load_scenario(SCENARIOS / f"{key[0]}.yaml").duration
 
 
-def run(name: str, source: str = "truth") -> dict:
-    """Return the run of scenario ``name`` (observe's dict), running the pending ones first.
+_pool: ProcessPoolExecutor | None = None
+_futures: dict[tuple[str, str], object] = {}
 
-    ``source``: "truth" (the simulator's body state drives the loop) or "estimator".
+
+def _nice_worker() -> None:
+    """Run a pool worker below the test process: it soaks the cores the tests leave idle."""
+    os.nice(10)
+
+
+def start() -> None:
+    """Start every declared run in the background, longest first, one per core.
+
+    Called once collection has declared them (conftest); the runs then overlap the tests that
+    come before the first one that needs them. The workers run niced, below the test process
+    and its node processes.
+    """
+    global _pool
+    todo = sorted(_needed - set(_futures), key=_duration, reverse=True)
+    if not todo:
+        return
+    if _pool is None:
+        _pool = ProcessPoolExecutor(os.cpu_count() or 1, initializer=_nice_worker)
+    _futures.update({key: _pool.submit(observe, key) for key in todo})
+
+
+def stop() -> None:
+    """Cancel the runs not started and end the pool (end of the session)."""
+    global _pool
+    if _pool is not None:
+        _pool.shutdown(wait=True, cancel_futures=True)
+        _pool = None
+
+
+def run(name: str, source: str = "truth") -> dict:
+    """Return the run of scenario ``name`` (observe's dict), waiting for it if under way.
+
+    ``source``: one of SOURCES (module docstring). A run not declared with ``need`` is started
+    here with every other pending one.
     """
     key = (name, source)
     if key not in _runs:
-        todo = sorted((_needed | {key}) - set(_runs), key=_duration, reverse=True)
-        with ProcessPoolExecutor(min(len(todo), os.cpu_count() or 1)) as pool:
-            _runs.update(zip(todo, pool.map(observe, todo)))
+        if key not in _futures:
+            _needed.add(key)
+            start()
+        _runs[key] = _futures[key].result()
     return _runs[key]

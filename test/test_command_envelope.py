@@ -18,6 +18,8 @@ import pytest
 from hexapod_bringup.scenario.inprocess import run_inprocess
 from hexapod_bringup.scenario.spec import load_scenario
 
+pytestmark = pytest.mark.walk
+
 # (speed [m/s], heading [rad], turn rate [rad/s]) as a user sends them.
 EXTREMES = [
     (0.8, math.pi / 2, 0.0),          # fell before the envelope (issue 14, item 3)

@@ -16,6 +16,8 @@ import math
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.walk
+
 SETTLE = 2.5        # [s] ramp and settling before the measured window
 WINDOW = 3.0        # [s] measured
 

@@ -25,6 +25,8 @@ from hexapod_sim.simulator import HexapodSim, SimConfig
 from hexapod_sim.terrain import MIN_THICKNESS
 from hexapod_vmc.core.gait_planner import GaitParams
 
+pytestmark = pytest.mark.walk
+
 
 def ground(sim: HexapodSim, x: float, y: float = 0.0) -> float:
     """Height [m] of the first solid below (x, y) (the robot's own geoms excluded)."""

@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.walk
+
 SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
 NAMES = ["tracking_line", "tracking_line_pendulum", "tracking_figure_eight_pendulum",
          "tracking_stop_go"]

@@ -34,6 +34,8 @@ import time
 ROOT = Path(__file__).resolve().parent.parent
 SUPPORTED_PYTHON = ((3, 11), (3, 12))
 PYTHON_PACKAGES = ("hexapod_common", "hexapod_sim", "hexapod_vmc", "hexapod_bringup")
+#: The packages with numba kernels (hexapod_common/jit.py), compiled by step 5.
+KERNEL_PACKAGES = ("hexapod_common", "hexapod_sim", "hexapod_vmc")
 INTERFACE_PACKAGE = "hexapod_msgs"
 #: Standard interface packages (tools/interfaces/) built where no such package is installed.
 STANDARD_INTERFACES = ("tf2_msgs",)
@@ -264,6 +266,20 @@ def link_executables(venv: Path) -> None:
             link.symlink_to(exe)
 
 
+def ensure_kernels(venv: Path, stamps: Stamps) -> None:
+    """Compile the kernels into the on-disk cache (module docstring, step 5)."""
+    # The packages that hold kernels (their cache's name changes with them), and the script.
+    key = tree_hash([*(ROOT / name / name for name in KERNEL_PACKAGES),
+                     ROOT / "hexapod_bringup" / "hexapod_bringup" / "warm_up.py"],
+                    extra=sys.version)
+    if stamps.fresh("kernels", key):
+        return
+    log("compiling the per-tick kernels (numba's cache; about 30 s after a change)")
+    run([str(venv_python(venv)), "-m", "hexapod_bringup.warm_up"],
+        logfile=venv / "logs" / "warm_up.log")
+    stamps.write("kernels", key)
+
+
 def check_python() -> None:
     version = sys.version_info[:2]
     if version not in SUPPORTED_PYTHON:
@@ -285,6 +301,7 @@ def main(argv: list[str] | None = None) -> int:
     ensure_requirements(venv, stamps)
     ensure_interfaces(venv, stamps)
     ensure_python_packages(venv, stamps)
+    ensure_kernels(venv, stamps)
     log(f"environment ready in {time.monotonic() - start:.1f} s: {venv}")
     return 0
 
