@@ -44,11 +44,20 @@ def png_size(path: Path) -> tuple[int, int]:
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory) -> Path:
-    """``./dev demo`` with a short scenario; its results folder."""
+    """``./dev demo`` with a short scenario; its results folder (./dev runs in the checkout)."""
     work = tmp_path_factory.mktemp("demo")
     (work / "short_walk.yaml").write_text(SHORT)
-    dev("demo", "--scenario", "short_walk.yaml", "--out", "results", cwd=work)
+    dev("demo", "--scenario", str(work / "short_walk.yaml"), "--out", str(work / "results"),
+        cwd=work)
     return work / "results" / "short_walk"
+
+
+def test_a_demo_scenario_that_cannot_be_read_is_named_without_a_traceback(tmp_path):
+    proc = subprocess.run([str(REPO / "dev"), "demo", "--scenario", str(tmp_path / "none.yaml"),
+                           "--out", str(tmp_path / "results")], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode != 0
+    assert "none.yaml: cannot read" in proc.stderr and "Traceback" not in proc.stderr
 
 
 @pytest.mark.ros

@@ -36,6 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     from hexapod_bringup.scenario.cli import main as scenario_main
 
     code = scenario_main(["run", args.scenario, "--out", args.out, "--backend", "ros", "--bag"])
+    if code != 0:
+        return code             # the scenario tool said what went wrong
     name = Path(args.scenario).stem
     out = Path(args.out) / name
     metrics = json.loads((out / "metrics.json").read_text())
