@@ -14,8 +14,9 @@ from hexapod_bringup.scenario.inprocess import run_inprocess
 from hexapod_bringup.scenario.spec import load_scenario
 from hexapod_vmc.core.pendulum_balance import BalanceParams, linear_model, lqr_gains
 
-need("fig6_5_pendulum_straight", "fig6_6_pendulum_diamond", "fig6_7_pendulum_complex",
-     "tracking_circle_pendulum", sources=SOURCES)
+PENDULUM_WALKS = ("fig6_5_pendulum_straight", "fig6_6_pendulum_diamond",
+                  "fig6_7_pendulum_complex", "tracking_circle_pendulum")
+need(*PENDULUM_WALKS, sources=SOURCES)
 
 
 @pytest.fixture(params=SOURCES)
@@ -28,6 +29,11 @@ def run(name: str, source: str = "truth"):
     """Return (metrics, arrays) of the scenario's run of this session (scenario_runs)."""
     r = scenario_run(name, source)
     return r["metrics"], r["arrays"]
+
+
+@pytest.mark.parametrize("name", PENDULUM_WALKS)
+def test_the_fall_detector_never_fires_while_balancing(name, source):
+    assert not run(name, source)[1]["fallen"].any()
 
 
 def test_linear_model_and_lqr_gains():

@@ -19,9 +19,9 @@ from scenario_runs import SCENARIOS, SOURCES, need, run
 from hexapod_bringup.scenario.inprocess import run_inprocess
 from hexapod_bringup.scenario.spec import load_scenario
 
-need("fig6_2_straight_steps", "top_speed", "fig6_3_circle_facing_centre", "fig6_1_sideways",
-     "fig6_1_backward", "fig6_1_diagonal", "fig6_1_turn_on_spot", "fig6_1_arc",
-     sources=SOURCES)
+WALKS = ("fig6_2_straight_steps", "top_speed", "fig6_3_circle_facing_centre", "fig6_1_sideways",
+         "fig6_1_backward", "fig6_1_diagonal", "fig6_1_turn_on_spot", "fig6_1_arc")
+need(*WALKS, sources=SOURCES)
 
 
 @pytest.fixture(params=SOURCES)
@@ -39,6 +39,12 @@ def assert_walked(m: dict) -> None:
     assert not m["fell"], f"fell at t = {m['fell_at']}"
     assert m["both_lobes"], m["walk_states_visited"]
     assert m["walk_states_visited"] == [0, 1, 2, 3, 4, 5, 6]
+
+
+@pytest.mark.parametrize("name", WALKS)
+def test_the_fall_detector_never_fires_in_a_walk(name, source):
+    """Not once in a walk that did not fall (the planner would have held its commands)."""
+    assert not run(name, source)["arrays"]["fallen"].any()
 
 
 def test_fig6_2_speed_steps(source):

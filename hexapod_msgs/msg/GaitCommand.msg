@@ -53,3 +53,8 @@ uint32 timeouts
 
 # The user command in force, after limiting (speed [m/s], heading [rad], turn rate [rad/s]).
 hexapod_msgs/WalkCommand command
+
+# The robot is down (tilted more than the planner's fall.max_tilt from upright, or its body
+# lower than fall.min_height above its feet in contact): walking commands are held, the
+# desired body motion is zero, until it has stood upright for fall.recover_time.
+bool fallen

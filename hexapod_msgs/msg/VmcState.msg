@@ -40,3 +40,6 @@ bool admissible
 bool fallback
 
 uint8 walk_state
+
+# The gait planner reports the robot down (GaitCommand.fallen); /diagnostics is at ERROR.
+bool fallen

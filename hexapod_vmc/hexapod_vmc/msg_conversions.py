@@ -61,6 +61,7 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     msg.lift_threshold, msg.down_threshold = (float(v) for v in plan.thresholds)
     msg.cycles = int(plan.cycles)
     msg.timeouts = int(plan.timeouts)
+    msg.fallen = bool(plan.fallen)
     c = msg.command
     c.speed, c.heading, c.turn_rate = float(command[0]), float(command[1]), float(command[2])
     c.header.stamp = stamp
@@ -104,7 +105,8 @@ def msg_to_plan(msg: GaitCommand) -> GaitPlan:
         pods_B=np.array([[p.x, p.y, p.z] for p in msg.pods]),
         lag=tuple(msg.lag), thresholds=(msg.lift_threshold, msg.down_threshold),
         cycles=msg.cycles, timeouts=msg.timeouts,
-        landing=np.array(msg.landing, dtype=bool) if len(msg.landing) else None)
+        landing=np.array(msg.landing, dtype=bool) if len(msg.landing) else None,
+        fallen=bool(msg.fallen))
 
 
 def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) -> VmcState:
@@ -129,4 +131,5 @@ def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) ->
     msg.admissible = bool(out.admissible)
     msg.fallback = bool(out.fallback)
     msg.walk_state = int(plan.walk_state)
+    msg.fallen = bool(plan.fallen)
     return msg

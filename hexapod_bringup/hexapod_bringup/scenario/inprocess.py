@@ -118,6 +118,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         sim.log_touchdowns()
     previous_plan = None
     swinging: list[np.ndarray] = []
+    fallen: list[bool] = []         # the planner's fall detection, per tick
     warm_up_kernels(robot)      # as the nodes do at start-up: not timed
     wall0 = time.perf_counter()
     for k in range(ticks):
@@ -158,6 +159,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         applied = plan if previous_plan is None else previous_plan
         out = controller.update(meas, applied)
         previous_plan = plan
+        fallen.append(plan.fallen)
         if touchdowns:
             swinging.append(~np.asarray(applied.stance, dtype=bool))
         rec.add(t, s.p_WB, quat, s.v_B, s.w_B, planner.command, int(plan.walk_state),
@@ -170,6 +172,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     wall = time.perf_counter() - wall0
     arrays = rec.arrays()
     arrays["pushes"] = np.array(push_log, dtype=float).reshape(-1, 2)
+    arrays["fallen"] = np.array(fallen, dtype=bool)     # in-process only, like touchdowns
     # In-process only (MuJoCo's foot velocities; not in metrics.json, which both backends
     # write alike): (time [s], leg, speed over the ground [m/s]) of every touchdown.
     if touchdowns:

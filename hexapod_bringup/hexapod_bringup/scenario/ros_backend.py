@@ -370,7 +370,10 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                               *extra_args.get("simulator", [])], logs / "simulator.log"),
                       "simulator"))
         deadline = time.monotonic() + START_TIMEOUT
-        while pub_push.get_subscription_count() < 1:
+        # The simulator's subscription (the recorder, started first, subscribes too: a
+        # push published before the simulator matched was lost to it).
+        while not any(i.node_name == "simulator"
+                      for i in node.get_subscriptions_info_by_topic(pub_push.topic_name)):
             spin()
             _check_alive(procs, logs)
             if time.monotonic() > deadline:

@@ -3,9 +3,10 @@
 The controller and the gait planner each publish one DiagnosticStatus once a second (wall
 clock) on /diagnostics, named ``<package>: <node's full name>``: level WARN while a message
 was skipped in the last ``WINDOW`` seconds (the message says how many and of which kinds),
-OK otherwise; its values are the count of every kind since start-up, plus what the node
-adds (``extra``). The node logs each skipped message itself (throttled, naming the field
-and the value); this is the count a monitor reads.
+OK otherwise; ERROR while the node has set an error (``set_error``: the robot has fallen),
+published at once when it is set or cleared; its values are the count of every kind since
+start-up, plus what the node adds (``extra``). The node logs each skipped message itself
+(throttled, naming the field and the value); this is the count a monitor reads.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ class SkippedMessages:
         self.counts: dict[str, int] = {}
         self.recent: deque[tuple[float, str]] = deque()
         self.extra = extra
+        self.error: str | None = None
         self.pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         node.create_timer(period, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -43,6 +45,12 @@ class SkippedMessages:
         self.recent.append((time.monotonic(), kind))
         return self.counts[kind]
 
+    def set_error(self, text: str | None) -> None:
+        """Report ERROR with ``text`` from now on (None: no error); published at once."""
+        if text != self.error:
+            self.error = text
+            self.publish()
+
     def status(self) -> DiagnosticStatus:
         now = time.monotonic()
         while self.recent and now - self.recent[0][0] > WINDOW:
@@ -50,7 +58,10 @@ class SkippedMessages:
         st = DiagnosticStatus()
         st.name = self.name
         st.hardware_id = f"pid {os.getpid()}"
-        if self.recent:
+        if self.error is not None:
+            st.level = DiagnosticStatus.ERROR
+            st.message = self.error
+        elif self.recent:
             kinds = sorted({k for _, k in self.recent})
             st.level = DiagnosticStatus.WARN
             st.message = (f"{len(self.recent)} messages skipped in the last {WINDOW:g} s: "

@@ -66,6 +66,7 @@ from hexapod_common.kinematics import LegKinematics
 from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
 
+from .fall_detector import FallDetector, FallParams
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
 from .state_estimator import GRAVITY
@@ -315,6 +316,7 @@ class GaitPlan:
             damper acts on their velocity over it); None: no foot.
         step_height: the step height of this tick [m] (fast_step_height near the
             envelope); not in GaitCommand (0 when a plan comes from one).
+        fallen: the robot is down (fall_detector); walking commands are held meanwhile.
     """
 
     time: float
@@ -334,6 +336,7 @@ class GaitPlan:
     timeouts: int
     landing: np.ndarray | None = None
     step_height: float = 0.0
+    fallen: bool = False
 
 
 @kernel
@@ -447,8 +450,11 @@ class GaitPlanner:
     """Turns (speed, heading, turn rate) into GaitPlans, tick by tick."""
 
     def __init__(self, robot: RobotConfig, params: GaitParams | None = None,
-                 tracking: TrackingParams | None = None) -> None:
+                 tracking: TrackingParams | None = None, falls: FallParams | None = None
+                 ) -> None:
         self.robot = robot
+        self.falls = FallDetector(falls)
+        self.commands_held = 0      # walking commands received while the robot was down
         self.params = params or GaitParams()
         validate(self.params)
         self.tracking = tracking or TrackingParams()
@@ -464,6 +470,7 @@ class GaitPlanner:
 
     def reset(self, time: float) -> None:
         self.machine.reset(time)
+        self.falls.reset()
         self.command = (0.0, 0.0, 0.0)
         self.command_time = -math.inf
         self.v_xy = np.zeros(2)
@@ -517,8 +524,14 @@ class GaitPlanner:
 
     def set_command(self, speed: float, heading: float, turn_rate: float, time: float
                     ) -> tuple[float, float, float]:
-        """Accept a user command at ``time``; returns the limited command."""
+        """Accept a user command at ``time``; returns the limited command.
+
+        While the robot is down (fall_detector) a walking command is held: kept, counted in
+        ``commands_held``, and executed once the robot stands again.
+        """
         self.command = self.limit_command(speed, heading, turn_rate)
+        if self.falls.fallen and (self.command[0] > 0.0 or self.command[2] != 0.0):
+            self.commands_held += 1
         self.command_time = time
         return self.command
 
@@ -527,6 +540,10 @@ class GaitPlanner:
         dt = 0.0 if self.last_time is None else max(0.0, time - self.last_time)
         self.last_time = time
         speed, heading, turn = self.command
+        if self.falls.fallen:
+            self.v_xy = np.zeros(2)     # down: no walk (the command is held, set_command)
+            self.yaw_rate = 0.0
+            return
         if time - self.command_time > p.command_timeout:
             speed, turn = 0.0, 0.0      # stale command: stop and stand
         vx, vy = float(self.v_xy[0]), float(self.v_xy[1])
@@ -650,7 +667,6 @@ class GaitPlanner:
         t = meas.time
         if self.tracking.enabled:
             self.track(meas)
-        self._ramp(t)
         reflexes = self.reflexes if p.terrain_reflexes else None
         if reflexes is None:
             feet_B = self.kin.foot_positions(meas.q)
@@ -661,6 +677,8 @@ class GaitPlanner:
             feet_vel_W_B = np.einsum("mij,mj->mi", jac, np.asarray(meas.qd, dtype=float))
             feet_vel_W_B += np.asarray(meas.v_B, dtype=float) + np.cross(
                 np.asarray(meas.w_B, dtype=float), feet_B)
+        fallen = self.falls.update(t, meas.R_WB, feet_B, meas.contact)
+        self._ramp(t)
         # Expected backward motion of each stance foot relative to the body, and the lags.
         foot_vel, dirs = np.zeros((6, 2)), np.zeros((6, 2))
         lag_ab, pods = np.empty(2), np.empty((2, 3))
@@ -810,4 +828,4 @@ class GaitPlanner:
             height=height, roll=roll, pitch=pitch, p_des_B=p_des, pods_B=pods,
             lag=(lags["A"], lags["B"]), thresholds=(lift, down),
             cycles=self.machine.cycles, timeouts=self.machine.timeouts, landing=landing,
-            step_height=step_height)
+            step_height=step_height, fallen=fallen)

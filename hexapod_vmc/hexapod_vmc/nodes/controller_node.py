@@ -334,6 +334,10 @@ class ControllerNode(Node):
             self.pub_state.publish(output_to_vmc_state(out, plan, js.header.stamp,
                                                        self.leg_names))
         self.ticks += 1
+        if plan.fallen != (self.skipped.error is not None):
+            self.skipped.set_error("the gait planner reports the robot down (GaitCommand."
+                                   "fallen): walking commands are held until it stands"
+                                   if plan.fallen else None)
         # Per-tick conditions: checked against a KeyedThrottle first, because a throttled
         # rclpy log call costs ~0.2-0.4 ms even when it logs nothing (it inspects the
         # caller's frame), a fifth of the control period, on most walking ticks.

@@ -63,6 +63,7 @@ from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
 from hexapod_msgs.msg import FootContacts, GaitCommand, WalkCommand
 
+from ..core.fall_detector import FallParams
 from ..core.gait_planner import GaitParams, GaitPlanner, TrackingParams
 from ..core.measurement import measurement_from_state
 from ..core.walking_controller import warm_up_kernels
@@ -111,7 +112,8 @@ class GaitPlannerNode(Node):
         params = declare_config(self, GaitParams)
         tracking = declare_config(self, TrackingParams, prefix="tracking.")
         self.schedule = declare_config(self, ScheduleParams, prefix="schedule.", read_only=True)
-        self.planner = GaitPlanner(robot, params, tracking)
+        falls = declare_config(self, FallParams, prefix="fall.", read_only=True)
+        self.planner = GaitPlanner(robot, params, tracking, falls)
         warm_up_kernels(robot)      # compiled kernels loaded now, not in the first tick
         self.leg_names = list(robot.leg_names)
         self.pub = self.create_publisher(GaitCommand, topics.GAIT_COMMAND,
@@ -146,7 +148,9 @@ class GaitPlannerNode(Node):
         self.limited = 0
         self.skipped_states = 0
         self.skipped = SkippedMessages(self, "hexapod_vmc", extra=lambda: {
-            "commands limited": self.limited, "older states skipped": self.skipped_states})
+            "commands limited": self.limited, "older states skipped": self.skipped_states,
+            "falls": self.planner.falls.falls,
+            "walking commands held while down": self.planner.commands_held})
         if not state_in_process:
             self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
         self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
@@ -442,8 +446,23 @@ class GaitPlannerNode(Node):
             self.get_logger().info(f"first state: {len(self.queue)} scheduled commands queued")
         self.apply_commands(ns)
         plan = self.planner.update(meas)
+        if plan.fallen != (self.skipped.error is not None):
+            self.report_fall(plan)
         self.last_plan = (plan, self.planner.command)
         self.send(ns, js.header.stamp, plan, self.planner.command)
+
+    def report_fall(self, plan) -> None:
+        """Say at ERROR that the robot is down (fall_detector), or that it stands again."""
+        falls = self.planner.falls
+        if plan.fallen:
+            text = (f"the robot has fallen at t = {plan.time:.3f} s ({falls.why}): walking "
+                    "commands are held until it stands again")
+            self.get_logger().error(text)
+        else:
+            text = None
+            self.get_logger().info(f"the robot stands again at t = {plan.time:.3f} s: walking "
+                                   "commands are executed")
+        self.skipped.set_error(text)
 
     def send(self, ns: int, stamp, plan, command) -> None:
         """Hand a plan to the listeners in this process, and publish it.
