@@ -207,9 +207,16 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
         assert spin_until(ros_node, future.done, 30) and future.result().success
         ros_node.destroy_client(client)
         assert spin_until(ros_node, lambda: w.t() < 0.5, 30)
+        # Before a new command the robot stands where the reset put it, at the origin (no
+        # old command walks it). Sampled here, not when the test sees its command taken: a
+        # test process starved on a loaded machine sees that late, the robot walking.
+        origin = w.position()
+        assert abs(origin[0]) <= 0.05
+        t_reset = w.t()
+        assert spin_until(ros_node, lambda: w.t() >= t_reset + 0.3, 30)
+        assert w.gait.body_velocity.x == 0.0 and abs(w.position()[0] - origin[0]) <= 0.01
         assert w.walk(0.3, 0.0, 0.0, duration=2.0, timeout=50)
-        assert abs(w.start[0]) <= 0.05                      # the planner began at the origin
-        assert w.position()[0] - w.start[0] >= 0.2
+        assert w.position()[0] - origin[0] >= 0.2
     finally:
         w.close()
     for p in procs.values():

@@ -115,8 +115,19 @@ def test_project_environment_has_every_share_file(venv_prefix):
             assert (venv_prefix / "lib" / pkg / exe).is_file(), (pkg, exe)
 
 
-def renamed_copy(dst: Path, new_name: str) -> Path:
+def renamed_copy(dst: Path, new_name: str, only: str | None = None) -> Path:
+    """Copy hexapod_msgs to ``dst`` as package ``new_name``; ``only``: keep that .msg alone.
+
+    (A smaller package to compile than the six messages; the rebuild path is the same.)
+    """
     shutil.copytree(REPO / "hexapod_msgs", dst)
+    if only is not None:
+        for msg in dst.glob("msg/*.msg"):
+            if msg.name != only:
+                msg.unlink()
+        cmake = dst / "CMakeLists.txt"
+        cmake.write_text(re.sub(r"set\(msg_files\n.*?\)", f'set(msg_files\n  "msg/{only}"\n)',
+                                cmake.read_text(), flags=re.S))
     for path in [dst / "CMakeLists.txt", dst / "package.xml", *dst.glob("msg/*.msg")]:
         path.write_text(re.sub(r"\bhexapod_msgs\b", new_name, path.read_text())
                         .replace("project(hexapod_msgs)", f"project({new_name})"))
@@ -126,7 +137,8 @@ def renamed_copy(dst: Path, new_name: str) -> Path:
 def test_edited_message_rebuilds_and_imports(tmp_path, venv_prefix):
     setup_env = load_setup_module()
     name = "hexapod_msgs_rebuild_check"
-    src = renamed_copy(tmp_path / name, name)
+    src = renamed_copy(tmp_path / name, name, only="WalkCommand.msg")
+    assert [p.name for p in src.glob("msg/*.msg")] == ["WalkCommand.msg"]
     msg = src / "msg" / "WalkCommand.msg"
     msg.write_text(msg.read_text() + "\n# Added by the test.\nfloat64 step_height\n")
     prefix = tmp_path / "prefix"
