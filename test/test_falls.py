@@ -111,22 +111,27 @@ def test_a_reset_of_the_planner_clears_the_fall():
     assert not planner.falls.fallen
 
 
+#: A 15 N*m, 0.3 s roll push at 1 s tumbles the robot walking 0.3 m/s.
+PUSH_T = 1.0
+TUMBLE = textwrap.dedent(f"""
+    name: tumble
+    duration: 2.5
+    settle_time: 0.5
+    timeline:
+      - {{t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}}
+    options:
+      pushes:
+        - {{t: {PUSH_T}, force: [0, 0, 0], torque: [15.0, 0, 0], duration: 0.3}}
+""")
+
+
 @pytest.mark.walk
 def test_a_tumbling_push_is_detected_within_half_a_second_and_the_walk_is_held(tmp_path):
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.spec import load_scenario
 
     path = tmp_path / "tumble.yaml"
-    path.write_text(textwrap.dedent("""
-        name: tumble
-        duration: 4.0
-        settle_time: 0.5
-        timeline:
-          - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}
-        options:
-          pushes:
-            - {t: 1.5, force: [0, 0, 0], torque: [15.0, 0, 0], duration: 0.3}
-    """))
+    path.write_text(TUMBLE)
     out: list = []
     metrics, a = run_inprocess(load_scenario(path), sim_out=out)
     planner = out[1]
@@ -135,24 +140,12 @@ def test_a_tumbling_push_is_detected_within_half_a_second_and_the_walk_is_held(t
     truth = ((a["z"] - a["ground"] < FALL_Z[0]) | (np.abs(d["roll"]) > FALL_ANGLE)
              | (np.abs(d["pitch"]) > FALL_ANGLE))
     t_truth = a["t"][np.argmax(truth)]
-    assert not a["fallen"][a["t"] < 1.5].any()          # walking: never a false alarm
+    assert not a["fallen"][a["t"] < PUSH_T].any()          # walking: never a false alarm
     t_detected = a["t"][np.argmax(a["fallen"])]
     assert a["fallen"].any() and t_detected - t_truth <= 0.5, (t_truth, t_detected)
     # The 0.3 m/s command went on every tick: once down, it was held, not walked.
     assert planner.commands_held > 0
     assert planner.falls.falls >= 1
-
-
-TUMBLE = textwrap.dedent("""
-    name: tumble_ros
-    duration: 2.5
-    settle_time: 0.5
-    timeline:
-      - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}
-    options:
-      pushes:
-        - {t: 1.0, force: [0, 0, 0], torque: [15.0, 0, 0], duration: 0.3}
-""")
 
 
 @pytest.mark.ros
@@ -168,7 +161,7 @@ def test_a_fall_through_the_nodes_is_reported_at_error_and_the_walk_is_held(tmp_
     from hexapod_bringup.scenario.spec import load_scenario
     from hexapod_common.conversions import roll_pitch_yaw, rotation_from_quat_xyzw
 
-    path = tmp_path / "tumble_ros.yaml"
+    path = tmp_path / "tumble.yaml"
     path.write_text(TUMBLE)
     bag = tmp_path / "run" / "bag"
     from hexapod_bringup.recorder_node import DEFAULT_TOPICS
@@ -202,7 +195,7 @@ def test_a_fall_through_the_nodes_is_reported_at_error_and_the_walk_is_held(tmp_
     assert truth_t is not None
     first_vmc = min(t for t, fallen in vmc if fallen)
     assert first_vmc - truth_t <= 0.5, (truth_t, first_vmc)
-    assert not any(fallen for t, fallen in vmc if t < 1.0)      # before the push: walking
+    assert not any(fallen for t, fallen in vmc if t < PUSH_T)      # before the push: walking
     down = [p for p in plans if p[1]]
     assert down and all(vx == 0.0 for _, _, vx, _ in down)      # no walk while down
     assert all(speed == pytest.approx(0.3) for *_, speed in down)   # though commanded

@@ -36,15 +36,13 @@ def warm_up() -> float:
     """Compile (or load) every kernel; return the seconds it took."""
     from hexapod_common.robot_config import RobotConfig
     from hexapod_vmc.core.state_estimator import warm_up_estimator
-    from hexapod_vmc.core.walking_controller import warm_up_kernels
 
     from .scenario.inprocess import run_inprocess
     from .scenario.spec import load_scenario
 
     start = time.monotonic()
-    robot = RobotConfig()
-    warm_up_kernels(robot)
-    warm_up_estimator(robot)
+    warm_up_estimator(RobotConfig())        # as the estimator node calls it at start-up
+    # run_inprocess calls walking_controller.warm_up_kernels first, as the nodes do.
     with tempfile.NamedTemporaryFile("w", suffix=".yaml") as f:
         f.write(_SCENARIO)
         f.flush()
