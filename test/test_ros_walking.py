@@ -203,13 +203,16 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
 
         client = ros_node.create_client(Trigger, "/hexapod/reset")
         assert client.wait_for_service(timeout_sec=30)
+        t_before = w.t()
         future = client.call_async(Trigger.Request())
         assert spin_until(ros_node, future.done, 30) and future.result().success
         ros_node.destroy_client(client)
-        assert spin_until(ros_node, lambda: w.t() < 0.5, 30)
+        # A state of the new run (its clock starts again at 0). The lockstep loop runs
+        # faster than real time: a test process starved on a loaded machine may see its
+        # first states only late, so nothing here depends on seeing them early.
+        assert spin_until(ros_node, lambda: w.t() < t_before, 30)
         # Before a new command the robot stands where the reset put it, at the origin (no
-        # old command walks it). Sampled here, not when the test sees its command taken: a
-        # test process starved on a loaded machine sees that late, the robot walking.
+        # old command walks it), whenever it is sampled.
         origin = w.position()
         assert abs(origin[0]) <= 0.05
         t_reset = w.t()
