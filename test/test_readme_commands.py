@@ -64,10 +64,17 @@ def test_a_demo_scenario_that_cannot_be_read_is_named_without_a_traceback(tmp_pa
 def test_the_demo_walks_and_leaves_metrics_a_bag_a_plot_a_table_and_logs(demo):
     from rosbags.highlevel import AnyReader
 
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.spec import load_scenario
+
     metrics = json.loads((demo / "metrics.json").read_text())
     assert not metrics["fell"]
     # 0.3 m/s commanded; the mean after the 1.5 s settle time within 5 %.
     assert metrics["speed_mean"] == pytest.approx(0.3, rel=0.05)
+    # Lockstep through the nodes, recorded: the in-process loop's walk.
+    inproc, _ = run_inprocess(load_scenario(demo.parent.parent / "short_walk.yaml"))
+    for key in ("speed_mean", "z_rmse", "roll_rms", "pitch_rms", "displacement"):
+        assert metrics[key] == pytest.approx(inproc[key], abs=1e-9), key
     with AnyReader([demo / "bag"]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     # 3 s at 500 Hz: one odometry message per control tick (1500), give or take the start.

@@ -370,10 +370,25 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                               *extra_args.get("simulator", [])], logs / "simulator.log"),
                       "simulator"))
         deadline = time.monotonic() + START_TIMEOUT
-        # The simulator's subscription (the recorder, started first, subscribes too: a
-        # push published before the simulator matched was lost to it).
-        while not any(i.node_name == "simulator"
-                      for i in node.get_subscriptions_info_by_topic(pub_push.topic_name)):
+        def simulator_hears_pushes() -> bool:
+            # The simulator's own subscription: the recorder, started first, subscribes to
+            # pushes too, and a push published before the simulator matched was lost to it.
+            return any(i.node_name == "simulator"
+                       for i in node.get_subscriptions_info_by_topic(pub_push.topic_name))
+
+        # Until the simulator has started (a subscriber to pushes) and, when there are pushes
+        # to send, has itself matched. The graph query runs at most every 50 ms, and only
+        # then: run on every message while the loop ran, the recorded Fig. 6-2 walk
+        # (./dev demo) measured 0.171 m/s in its 0.2 m/s segment instead of 0.200.
+        next_query = 0.0
+        while True:
+            if pub_push.get_subscription_count() >= 1:
+                if not scenario.pushes:
+                    break
+                if time.monotonic() >= next_query:
+                    if simulator_hears_pushes():
+                        break
+                    next_query = time.monotonic() + 0.05
             spin()
             _check_alive(procs, logs)
             if time.monotonic() > deadline:
