@@ -68,11 +68,11 @@ def pytest_collection_modifyitems(session, config, items):
 
     They are marked ``walk`` (pytest.ini) as well.
     """
-    for item in items:
-        if _uses_scenario_runs(item):
-            item.add_marker(pytest.mark.walk)
-    items[:] = ([i for i in items if not _uses_scenario_runs(i)]
-                + [i for i in items if _uses_scenario_runs(i)])
+    shared = [i for i in items if _uses_scenario_runs(i)]
+    for item in shared:
+        item.add_marker(pytest.mark.walk)
+    ids = {id(i) for i in shared}
+    items[:] = [i for i in items if id(i) not in ids] + shared
 
 
 def pytest_collection_finish(session):

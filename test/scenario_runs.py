@@ -61,7 +61,6 @@ def with_robot_sensors(sc, estimator: bool):
 
 
 _needed: set[tuple[str, str]] = set()
-_runs: dict[tuple[str, str], dict] = {}
 
 
 def need(*names: str, sources: tuple[str, ...] = ("truth",)) -> None:
@@ -179,9 +178,7 @@ def run(name: str, source: str = "truth") -> dict:
     here with every other pending one.
     """
     key = (name, source)
-    if key not in _runs:
-        if key not in _futures:
-            _needed.add(key)
-            start()
-        _runs[key] = _futures[key].result()
-    return _runs[key]
+    if key not in _futures:
+        _needed.add(key)
+        start()
+    return _futures[key].result()           # a done future keeps its result
