@@ -16,6 +16,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", [f"../config/{name}" for name in CONFIG]),
+        (f"share/{PACKAGE}/config/profiles", ["../config/profiles/thesis.yaml"]),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

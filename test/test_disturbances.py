@@ -173,6 +173,7 @@ def capture_walk(args) -> bool:
     tmp_dir, force, state, gain = args
     sc = _scenario(tmp_dir, f"""
 name: capture
+profile: thesis
 duration: 5.5
 settle_time: 1.0
 timeline:

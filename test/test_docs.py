@@ -186,11 +186,14 @@ def _type_ok(kind: str, value) -> bool:
     return all(check(v) for v in values)
 
 
-#: The ROS parameter files (robot.yaml is the robot description: test_config_files).
-CONFIG_FILES = sorted(p for p in (REPO / "config").glob("*.yaml") if p.name != "robot.yaml")
+#: The ROS parameter files, with the profiles (robot.yaml is the robot description:
+#: test_config_files).
+CONFIG_FILES = sorted([*(p for p in (REPO / "config").glob("*.yaml") if p.name != "robot.yaml"),
+                       *(REPO / "config" / "profiles").glob("*.yaml")])
 
 
-@pytest.mark.parametrize("path", CONFIG_FILES, ids=[p.name for p in CONFIG_FILES])
+@pytest.mark.parametrize("path", CONFIG_FILES,
+                         ids=[str(p.relative_to(REPO / "config")) for p in CONFIG_FILES])
 def test_config_files_hold_declared_parameters_of_their_type_in_range(path, declared):
     data = yaml.safe_load(path.read_text())
     by_node: dict[str, dict] = {}

@@ -66,7 +66,8 @@ def standing_measurement(t: float) -> Measurement:
 
 
 def test_commands_are_limited_and_non_finite_rejected():
-    planner = GaitPlanner(CFG, GaitParams(max_speed=1.0, max_turn_rate=1.5))
+    planner = GaitPlanner(CFG, GaitParams(max_speed=1.0, max_turn_rate=1.5,
+                                          turn_speed_reduction=0.15))
     # Forward at the turn limit: max_speed shrunk by 0.15 per rad/s, 1.0 (1 - 0.15 1.5).
     assert planner.set_command(5.0, 0.0, 9.0, 0.0) == pytest.approx((0.775, 0.0, 1.5))
     assert planner.set_command(5.0, 0.0, 0.0, 0.0) == (1.0, 0.0, 0.0)
@@ -176,7 +177,12 @@ def _down_targets(speed: float, heading: float) -> tuple[list, GaitPlanner]:
     from hexapod_vmc.core.measurement import measurement_from_state
     from hexapod_vmc.core.walking_controller import WalkingController
 
-    sim, planner, ctl = HexapodSim(CFG), GaitPlanner(CFG), WalkingController(CFG)
+    from hexapod_vmc.core.gait_planner import gait_profile
+
+    # The thesis profile: the swing reflexes' late touchdown (a default) searches on below
+    # the descent's floor.
+    sim, planner = HexapodSim(CFG), GaitPlanner(CFG, gait_profile("thesis"))
+    ctl = WalkingController(CFG)
     rows = []
     for _ in range(int((speed / planner.params.accel_limit + 4.0) / 0.002)):
         s = sim.state()

@@ -52,9 +52,19 @@ def odom(stamp_s: float):
     return msg
 
 
+def thesis_profile() -> list:
+    """Return the thesis profile's planner parameters (config/profiles/thesis.yaml)."""
+    from rclpy.parameter import Parameter
+
+    from hexapod_vmc.core.gait_planner import profile_values
+
+    return [Parameter(k, value=v) for k, v in profile_values("thesis").items()]
+
+
 @pytest.fixture()
 def planner_node(ros_node):
-    node = GaitPlannerNode()
+    """Give a planner node on the thesis profile (it plans from joints and contacts alone)."""
+    node = GaitPlannerNode(parameter_overrides=thesis_profile())
     yield node
     node.destroy_node()
 
@@ -151,11 +161,12 @@ def test_a_planner_that_fell_behind_plans_the_newest_states(planner_node):
 def test_a_state_is_planned_once_its_odometry_is_in(ros_node, request, name, value):
     """The support plane needs the body pose of the state's own stamp (/odom).
 
-    The swing reflexes and the capture step need its twist.
+    The swing reflexes and the capture step need its twist. Each alone on the thesis profile.
     """
     from rclpy.parameter import Parameter
 
-    node = GaitPlannerNode(parameter_overrides=[Parameter(name, value=value)])
+    node = GaitPlannerNode(parameter_overrides=[p for p in thesis_profile() if p.name != name]
+                           + [Parameter(name, value=value)])
     request.addfinalizer(node.destroy_node)
     assert node.odom_sub is not None
     node.pending.put(2_000_000, state(2e-3))
@@ -172,9 +183,19 @@ def test_a_state_is_planned_once_its_odometry_is_in(ros_node, request, name, val
                                                           abs=1e-9)
 
 
+def test_with_the_defaults_the_planner_waits_for_odometry(ros_node, request):
+    node = GaitPlannerNode()
+    request.addfinalizer(node.destroy_node)
+    assert node.planner.params.ground_following and node.odom_sub is not None
+    node.pending.put(2_000_000, state(2e-3))
+    node.contacts.put(2_000_000, [True] * 6)
+    node._retry_pending()
+    assert node.last_ns == -1                         # waiting for /odom
+
+
 def test_without_ground_following_the_planner_needs_no_odometry(planner_node):
     node = planner_node
-    assert not node.planner.params.ground_following         # the default
+    assert not node.planner.params.ground_following         # the thesis profile
     assert node.odom_sub is None
     node.pending.put(2_000_000, state(2e-3))
     node.contacts.put(2_000_000, [True] * 6)

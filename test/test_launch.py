@@ -65,7 +65,8 @@ def test_installed_launch_description_names_the_three_nodes():
     def parameter_files(executable: str, **arguments) -> list[str]:
         context = LaunchContext()
         context.launch_configurations.update(use_sim_time="false", pacing="realtime",
-                                             state_source="truth", **arguments)
+                                             state_source="truth", terrain="false",
+                                             profile="default", **arguments)
         node = [e for e in PythonLaunchDescriptionSource(str(installed))
                 .get_launch_description(LaunchContext()).entities
                 if isinstance(e, Node) and e.node_executable == executable][0]
@@ -73,13 +74,21 @@ def test_installed_launch_description_names_the_three_nodes():
             context, node._Node__parameters) if not isinstance(p, dict)]
 
     assert [parameter_files("gait_planner", terrain=v) for v in ("false", "true")] == [
-        ["gait_planner.yaml", "gait_planner.yaml"],
-        ["gait_planner.yaml", "gait_planner_terrain.yaml"]]
-    # The onboard process: each of its nodes' files, the planner's terrain file too.
+        ["gait_planner.yaml", "gait_planner.yaml", "gait_planner.yaml"],
+        ["gait_planner.yaml", "gait_planner_terrain.yaml", "gait_planner.yaml"]]
+    # profile:=thesis adds the thesis profile after them.
+    assert parameter_files("gait_planner", profile="thesis") == [
+        "gait_planner.yaml", "gait_planner.yaml", "thesis.yaml"]
+    # The onboard process: each of its nodes' files, the planner's terrain file and
+    # profile too.
     assert [parameter_files("onboard", terrain=v) for v in ("false", "true")] == [
-        ["state_estimator.yaml", "gait_planner.yaml", "gait_planner.yaml", "controller.yaml"],
+        ["state_estimator.yaml", "gait_planner.yaml", "gait_planner.yaml", "gait_planner.yaml",
+         "controller.yaml"],
         ["state_estimator.yaml", "gait_planner.yaml", "gait_planner_terrain.yaml",
-         "controller.yaml"]]
+         "gait_planner.yaml", "controller.yaml"]]
+    assert parameter_files("onboard", profile="thesis") == [
+        "state_estimator.yaml", "gait_planner.yaml", "gait_planner.yaml", "thesis.yaml",
+        "controller.yaml"]
     # sensors:=exact adds simulator_exact_sensors.yaml after the simulator's defaults.
     assert [parameter_files("simulator", sensors=v) for v in ("small_robot", "exact")] == [
         ["simulator.yaml", "simulator.yaml"],
@@ -89,7 +98,7 @@ def test_installed_launch_description_names_the_three_nodes():
     arguments = {a.name: a for a in description.entities
                  if type(a).__name__ == "DeclareLaunchArgument"}
     for name, bad in (("sensors", "true"), ("state_source", "estimate"),
-                      ("pacing", "fast"), ("terrain", "yes")):
+                      ("pacing", "fast"), ("terrain", "yes"), ("profile", "robust")):
         context = LaunchContext()
         context.launch_configurations[name] = bad
         with pytest.raises(RuntimeError, match=f'Argument "{name}" provided value "{bad}" '

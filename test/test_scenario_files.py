@@ -6,11 +6,13 @@ import math
 from pathlib import Path
 
 import pytest
+import yaml
 
 from hexapod_bringup.scenario.spec import Ramp, ScenarioError, Sine, load_scenario
 from hexapod_sim.simulator import SimConfig
 from hexapod_vmc.core.gait_planner import GaitParams
 
+REPO = Path(__file__).resolve().parent.parent
 SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "config" / "scenarios")
                    .glob("*.yaml"))
 
@@ -157,6 +159,26 @@ planner: {accel_limit: 0.2}
     assert sc.planner == GaitParams(accel_limit=0.2)
     assert load_scenario(write(tmp_path, "duration: 2\ntimeline:\n  - {t: 0}\n")).planner == \
         GaitParams()
+
+
+def test_a_profile_is_the_planners_base_and_its_section_overrides_it(tmp_path):
+    """``profile: thesis`` loads config/profiles/thesis.yaml under the planner section."""
+    thesis = yaml.safe_load((REPO / "config/profiles/thesis.yaml").read_text())[
+        "/**/gait_planner"]["ros__parameters"]
+    sc = load_scenario(write(tmp_path, "duration: 2\nprofile: thesis\ntimeline:\n"
+                                       "  - {t: 0}\nplanner: {step_height: 0.04}\n"))
+    assert sc.profile == "thesis"
+    assert sc.planner == GaitParams(**{**thesis, "step_height": 0.04})
+    assert not sc.planner.ground_following and sc.planner.capture_gain == 0.0
+    with pytest.raises(ScenarioError, match=r":2: 'profile': 'robust' is no profile; known: "
+                                            r"thesis"):
+        load_scenario(write(tmp_path, "duration: 2\nprofile: robust\ntimeline:\n"
+                                      "  - {t: 0}\n"))
+
+
+def test_every_thesis_scenario_loads_the_thesis_profile():
+    for path in sorted((REPO / "config" / "scenarios").glob("*.yaml")):
+        assert load_scenario(path).profile == "thesis", path.name
 
 
 def test_a_ramp_goes_on_through_segments_that_set_other_inputs(tmp_path):

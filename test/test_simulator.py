@@ -389,7 +389,10 @@ def test_a_tumbling_robot_never_freezes_the_simulation(tmp_path):
     from hexapod_bringup.scenario.spec import load_scenario
 
     path = tmp_path / "tumble.yaml"
-    path.write_text("name: tumble\nduration: 8.0\nsettle_time: 1.0\ntimeline:\n"
+    # The thesis profile: at the defaults (ground following, reflexes, capture step) the
+    # robot still falls, but MuJoCo does not diverge.
+    path.write_text("name: tumble\nduration: 8.0\nsettle_time: 1.0\nprofile: thesis\n"
+                    "timeline:\n"
                     "  - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}\noptions:\n"
                     "  pushes: [{t: 3.0, force: [0, 0, 0], torque: [15, 0, 0], "
                     "duration: 0.3}]\n")

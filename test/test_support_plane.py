@@ -142,6 +142,9 @@ def test_the_planner_follows_the_support_plane():
 
 
 def test_without_ground_following_the_plan_is_the_thesis_level_body():
-    assert not GaitParams().ground_following                # the default: the thesis
-    plan = plan_on(0.1, -0.05, GaitParams())
-    assert (plan.height, plan.roll, plan.pitch) == (GaitParams().body_height, 0.0, 0.0)
+    from hexapod_vmc.core.gait_planner import gait_profile
+
+    thesis = gait_profile("thesis")
+    assert GaitParams().ground_following and not thesis.ground_following   # its profile
+    plan = plan_on(0.1, -0.05, thesis)
+    assert (plan.height, plan.roll, plan.pitch) == (thesis.body_height, 0.0, 0.0)

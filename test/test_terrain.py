@@ -2,9 +2,9 @@
 
 The shapes are checked by casting rays down onto the compiled model (mj_ray) and comparing
 with the courses' geometry (heights, tan(angle) slopes); the walks run in-process at 0.3
-m/s (deterministic, seeded rough ground), over rough ground and a step down with the
-thesis' planner settings, and over the rest with config/gait_planner_terrain.yaml, the
-planner settings for terrain a user loads after the defaults.
+m/s (deterministic, seeded rough ground) with the planner's defaults: ground following, the
+swing reflexes, a 4.5 cm step and the capture step (config/gait_planner_terrain.yaml, for
+command lines of before, sets the same values).
 """
 
 from __future__ import annotations
@@ -150,7 +150,7 @@ CROSS = math.radians(10)
 
 @pytest.fixture(scope="module")
 def walks() -> dict:
-    terrain = terrain_settings()
+    terrain = {}                                     # the defaults
     jobs = {"rough": (22.0, {"terrain": "rough", "terrain_height": 0.02,
                              "terrain_length": 7.5, "terrain_seed": 0}, {}),
             "step_down": (12.0, {"terrain": "step_down", "terrain_height": 0.04}, {}),
@@ -163,8 +163,6 @@ def walks() -> dict:
                                 "terrain_length": 0.1}, terrain),
             "stairs": (12.0, {"terrain": "stairs", "terrain_height": 0.03,
                               "terrain_length": 0.3, "terrain_steps": 3}, terrain),
-            "step_down_terrain": (10.0, {"terrain": "step_down", "terrain_height": 0.04},
-                                  terrain),
             "flat_terrain": (8.0, {}, terrain),
             "flat_terrain_sideways": (8.0, {}, {**terrain, "speed": 0.2,
                                                 "heading": math.pi / 2})}
@@ -221,18 +219,19 @@ def test_a_10_degree_cross_slope_at_0_3_m_s(walks):
     assert np.median(derived(a)["roll"][after]) == pytest.approx(CROSS - band, abs=0.02)
 
 
-def test_the_terrain_file_sets_ground_following_reflexes_and_a_higher_step():
+def test_the_defaults_are_the_terrain_settings_and_the_terrain_file_changes_nothing():
     assert terrain_settings() == {"ground_following": True, "terrain_reflexes": True,
                                   "step_height": 0.045}
+    assert dataclasses.replace(GaitParams(), **terrain_settings()) == GaitParams()
 
 
 @pytest.mark.parametrize("course, far", [
     ("step_up", 0.6 + 1.5),                      # 1.5 m onto the 4 cm step
     ("obstacle", 0.6 + 0.1 + 0.8),               # 0.8 m past the 3 cm strip
     ("stairs", 0.6 + 3 * 0.3 + 0.8),             # three 3 cm stairs, 0.8 m past the top
-    ("step_down_terrain", 0.6 + 1.5),            # 1.5 m below the 4 cm step
+    ("step_down", 0.6 + 1.5),                    # 1.5 m below the 4 cm step
 ])
-def test_steps_an_obstacle_and_stairs_at_0_3_m_s_with_the_terrain_file(walks, course, far):
+def test_steps_an_obstacle_and_stairs_at_0_3_m_s_at_the_defaults(walks, course, far):
     """No fall and the far side reached (the 4 cm step, 3 cm strip and stairs: issue 13)."""
     m, a, _ = walks[course]
     assert not m["fell"], m["fell_at"]
@@ -248,7 +247,7 @@ def test_the_toe_stub_reflex_acts_on_the_step_and_never_on_flat_ground(walks):
 
 @pytest.mark.parametrize("flat, speed", [("flat_terrain", 0.3),
                                          ("flat_terrain_sideways", 0.2)])
-def test_on_flat_ground_the_terrain_file_keeps_the_commanded_speed(walks, flat, speed):
+def test_on_flat_ground_the_defaults_keep_the_commanded_speed(walks, flat, speed):
     """Lift first holds each swing foot for a moment: forward and sideways, within 3 %."""
     m, _, _ = walks[flat]
     assert not m["fell"], m["fell_at"]

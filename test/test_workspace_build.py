@@ -40,6 +40,7 @@ CONFIG_OWNERS = {
     "controller.yaml": "hexapod_vmc",
     "gait_planner.yaml": "hexapod_vmc",
     "gait_planner_terrain.yaml": "hexapod_vmc",
+    "profiles/thesis.yaml": "hexapod_vmc",
     "scenarios/fig6_2_straight_steps.yaml": "hexapod_bringup",
 }
 

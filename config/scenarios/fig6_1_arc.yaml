@@ -1,4 +1,5 @@
 name: fig6_1_arc
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis Fig. 6-1, walk paths from the three user inputs: walk forward along an arc (Omega = 0.3 rad/s, radius 0.667 m).
 duration: 8.0

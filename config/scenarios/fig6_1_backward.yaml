@@ -1,4 +1,5 @@
 name: fig6_1_backward
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis Fig. 6-1, walk paths from the three user inputs: walk backward (V_ang = pi).
 duration: 8.0

@@ -1,4 +1,5 @@
 name: fig6_1_diagonal
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis Fig. 6-1, walk paths from the three user inputs: walk diagonally forward-left (V_ang = pi/4).
 duration: 8.0

@@ -1,4 +1,5 @@
 name: fig6_1_sideways
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis Fig. 6-1, walk paths from the three user inputs: walk to the left (V_ang = pi/2).
 duration: 8.0

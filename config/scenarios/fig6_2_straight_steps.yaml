@@ -1,4 +1,5 @@
 name: fig6_2_straight_steps
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis Fig. 6-2: straight-line walking with speed steps 0.2 -> 0.4 -> 0.5 m/s,
   heading 0, turn rate 0. The thesis shows the steps tracked, steady z, roll and pitch,

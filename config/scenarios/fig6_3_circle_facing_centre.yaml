@@ -1,4 +1,5 @@
 name: fig6_3_circle_facing_centre
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis Fig. 6-3: a circle while always facing its centre: V_mag 0.2 m/s, sideways,
   Omega 0.3 rad/s, radius 0.2 / 0.3 = 0.667 m. The thesis prints V_ang = pi/2 with

@@ -1,4 +1,5 @@
 name: fig6_5_pendulum_straight
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis Fig. 6-5: walking straight at 0.2 m/s with the 30 cm, 0.18 kg pendulum on the
   back, balanced by eq. 6.1 with LQR gains. The thesis shows a non-minimum-phase start (the

@@ -1,4 +1,5 @@
 name: fig6_6_pendulum_diamond
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis Fig. 6-6: a diamond with the pendulum balanced: speed 0.22 m/s, turn rate 0, the
   direction of travel changed every 3 s (the x component of travel changes sign at 6 s,

@@ -1,4 +1,5 @@
 name: fig6_7_pendulum_complex
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis Fig. 6-7: a loop and a sinusoidal path with the pendulum balanced: the speed
   ramps to 0.4 m/s over 4 s; from 0.5 s the turn rate is 0.75 rad/s (the thesis' text

@@ -1,4 +1,5 @@
 name: mu04_straight
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Beyond the thesis: straight walking at 0.5 m/s with feet and floor at friction 0.4 (a
   slippery floor; real floors are often 0.4-0.6). The controller is given the same

@@ -1,4 +1,5 @@
 name: mu06_top_speed
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Beyond the thesis: its top speed, 0.8 m/s straight, with feet and floor at friction 0.6.
   The controller is given the same coefficient and keeps every foot's force inside its

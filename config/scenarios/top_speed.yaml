@@ -1,4 +1,5 @@
 name: top_speed
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis ch. 6: "For straight line walking, the hexapod is able to walk at speeds up to
   0.8 m/s." 0.8 m/s straight (reached in 0.8 s under the planner's acceleration limit),

@@ -1,4 +1,5 @@
 name: tracking_circle_pendulum
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Thesis ch. 6 object tracking: a target moves on a 0.5 m circle about (1.0, 0.0) at
   0.1 m/s; the robot faces and follows it (turn rate and speed from a linear law on the

@@ -1,4 +1,5 @@
 name: tracking_figure_eight_pendulum
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Beyond the thesis' tracking experiment: the target runs a figure eight (a lemniscate
   1.0 m wide each side of (0.5, 0), its phase advancing 0.17 rad/s: one whole eight in

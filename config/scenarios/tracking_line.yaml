@@ -1,4 +1,5 @@
 name: tracking_line
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Beyond the thesis' tracking experiment: a target that leads the robot away. It starts
   0.5 m ahead and moves at 0.1 m/s along a line at 0.5 rad to the robot's heading; the

@@ -1,4 +1,5 @@
 name: tracking_stop_go
+profile: thesis        # the thesis' walk (config/profiles/thesis.yaml)
 description: >
   Beyond the thesis' tracking experiment: a target that stops and restarts. It starts
   0.5 m ahead and moves straight on at 0.1 m/s for 4 s, stands for 3 s, and so on; the

@@ -2,7 +2,7 @@
 
     ros2 launch hexapod_bringup hexapod.launch.py [pacing:=realtime] [use_sim_time:=false]
                                                   [namespace:=r1] [state_source:=estimator]
-                                                  [terrain:=false] [sensors:=small_robot]
+                                                  [profile:=default] [sensors:=small_robot]
 
 Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml), the
 state_estimator node (share/hexapod_vmc/config/state_estimator.yaml),
@@ -21,9 +21,11 @@ comparison (the simulator publishes /odom; hexapod_vmc/gait_planner and
 hexapod_vmc/controller then run, each a process); the true state is on /ground_truth/odom
 either way.
 
-With ``terrain:=true`` the gait planner also loads share/hexapod_vmc/config/
-gait_planner_terrain.yaml after its defaults: ground following, the swing reflexes and a
-4.5 cm step, for steps, obstacles, stairs and slopes (README, "Walking on terrain").
+With ``profile:=thesis`` the gait planner also loads share/hexapod_vmc/config/profiles/
+thesis.yaml after its defaults: the thesis' walk, without ground following, the swing
+reflexes, the capture step and the 4.5 cm step of the defaults. ``terrain:=true`` still
+loads gait_planner_terrain.yaml, whose values are the defaults now (kept so that existing
+command lines work).
 
 The simulator's sensors default to a small robot's joint encoders, foot switches and IMU
 timing and resolution in /joint_states, /hexapod/foot_contacts and /imu (README,
@@ -61,6 +63,11 @@ def generate_launch_description() -> LaunchDescription:
     planner_terrain = PythonExpression([
         "'", os.path.join(vmc_config, "gait_planner_terrain.yaml"), "' if '",
         LaunchConfiguration("terrain"), "' == 'true' else '", planner_defaults, "'"])
+    # With profile:=thesis the thesis profile follows them (and the terrain file) and
+    # overrides them; else the defaults are read again (no change).
+    planner_profile = PythonExpression([
+        "'", os.path.join(vmc_config, "profiles", "thesis.yaml"), "' if '",
+        LaunchConfiguration("profile"), "' == 'thesis' else '", planner_defaults, "'"])
     sim_defaults = os.path.join(sim_config, "simulator.yaml")
     sim_sensors = PythonExpression([
         "'", os.path.join(sim_config, "simulator_exact_sensors.yaml"), "' if '",
@@ -84,8 +91,14 @@ def generate_launch_description() -> LaunchDescription:
                                           "state_estimator node's, from the sensors)"),
         DeclareLaunchArgument("terrain", default_value="false", choices=["false", "true"],
                               description="the gait planner loads gait_planner_terrain.yaml "
-                                          "after its defaults (steps, obstacles, stairs, "
-                                          "slopes)"),
+                                          "after its defaults (its values are the "
+                                          "defaults now)"),
+        DeclareLaunchArgument("profile", default_value="default",
+                              choices=["default", "thesis"],
+                              description="default (ground following, swing reflexes, "
+                                          "capture step) or thesis (the gait planner loads "
+                                          "profiles/thesis.yaml after its defaults: the "
+                                          "thesis' walk)"),
         DeclareLaunchArgument("sensors", default_value="small_robot",
                               choices=["small_robot", "exact"],
                               description="small_robot (the simulator's defaults: a small "
@@ -105,11 +118,11 @@ def generate_launch_description() -> LaunchDescription:
         Node(package="hexapod_vmc", executable="onboard", output="screen",
              namespace=namespace, remappings=clock, condition=estimator,
              parameters=[os.path.join(vmc_config, "state_estimator.yaml"),
-                         planner_defaults, planner_terrain,
+                         planner_defaults, planner_terrain, planner_profile,
                          os.path.join(vmc_config, "controller.yaml"), sim_time]),
         Node(package="hexapod_vmc", executable="gait_planner", name="gait_planner",
              output="screen", namespace=namespace, remappings=clock, condition=truth,
-             parameters=[planner_defaults, planner_terrain, sim_time]),
+             parameters=[planner_defaults, planner_terrain, planner_profile, sim_time]),
         Node(package="hexapod_vmc", executable="controller", name="controller",
              output="screen", namespace=namespace, remappings=clock, condition=truth,
              parameters=[os.path.join(vmc_config, "controller.yaml"), sim_time]),

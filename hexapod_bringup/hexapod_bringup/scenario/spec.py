@@ -9,6 +9,10 @@ Format (every key documented; unknown keys are errors)::
     settle_time: 1.5                   # [s] >= 0, < duration: errors are measured from
                                        #   this long after the start of each segment
     expect: {...}                      # optional: the thesis' reported values (report)
+    profile: thesis                    # optional: the gait planner starts from this
+                                       #   profile (config/profiles/<name>.yaml), which
+                                       #   its planner: section then overrides; without
+                                       #   one, from the defaults (the robust walk)
     timeline:                          # segments, in time order; each holds from t
       - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
       - {t: 4.0, speed: 0.4}           # inputs not set keep following their last
@@ -70,13 +74,14 @@ from hexapod_common import read_text
 from hexapod_common.params import from_mapping
 from hexapod_sim.sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors
 from hexapod_sim.simulator import SimConfig
-from hexapod_vmc.core.gait_planner import GaitParams, envelope_speed_limit
+from hexapod_vmc.core.gait_planner import (PROFILES, GaitParams, envelope_speed_limit,
+                                         profile_values)
 
 INPUTS = ("speed", "heading", "turn_rate")
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 _YAML12_FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
 TOP_KEYS = {"name", "description", "duration", "settle_time", "timeline", "options",
-            "expect", "simulator", "planner", "sensors"}
+            "expect", "simulator", "planner", "sensors", "profile"}
 #: The sensors section's parts: (key, parameter class), as the simulator node's prefixes.
 SENSOR_KEYS = {"imu": ImuParams, "encoders": EncoderParams, "foot_switches": FootSwitchParams}
 OPTION_KEYS = {"balance", "track", "pushes", "estimator"}
@@ -167,6 +172,7 @@ class Scenario:
     pushes: tuple = ()
     expect: dict = field(default_factory=dict)
     path: str = ""
+    profile: str = ""           # the planner's profile ("": the defaults)
 
     def timeline(self) -> Timeline:
         return Timeline(self.segments)
@@ -414,8 +420,16 @@ def load_scenario(path: str | Path) -> Scenario:
                         _walk_state(path, pm["walk_state"][1], f"{pk}.walk_state")
                         if "walk_state" in pm else None))
                 opts[k] = tuple(pushes)
-    sections = {name: _parameters(path, top, name, cls)
-                for name, cls in (("simulator", SimConfig), ("planner", GaitParams))}
+    profile = ""
+    planner_base: dict = {}
+    if "profile" in top:
+        profile = str(_scalar(path, top["profile"][1], "profile"))
+        if profile not in PROFILES:
+            raise _err(path, top["profile"][1], "profile",
+                       f"{profile!r} is no profile; known: {', '.join(PROFILES)}")
+        planner_base = profile_values(profile)
+    sections = {"simulator": _parameters(path, top, "simulator", SimConfig),
+                "planner": _parameters(path, top, "planner", GaitParams, base=planner_base)}
     sensors = _mapping(path, top["sensors"][1], "sensors") if "sensors" in top else {}
     for k, (knode, _) in sensors.items():
         if k not in SENSOR_KEYS:
@@ -446,7 +460,8 @@ def load_scenario(path: str | Path) -> Scenario:
         em = _mapping(path, top["expect"][1], "expect")
         expect = {k: _scalar(path, v, f"expect.{k}") for k, (_, v) in em.items()}
     scenario = Scenario(name=name, description=desc, duration=duration, settle_time=settle,
-                        segments=tuple(segments), expect=expect, path=path, **sections, **opts)
+                        segments=tuple(segments), expect=expect, path=path, profile=profile,
+                        **sections, **opts)
     _check_envelope(path, scenario, tl_node)
     return scenario
 
@@ -471,19 +486,20 @@ def _check_envelope(path: str, scenario: Scenario, tl_node) -> None:
                        "value")
 
 
-def _parameters(path: str, top: dict, name: str, cls, where: str | None = None):
+def _parameters(path: str, top: dict, name: str, cls, where: str | None = None,
+                base: dict | None = None):
     """Read the ``name`` section as a ``cls`` (SimConfig, GaitParams, a sensor's).
 
     The ``name`` section of the mapping ``top`` as a ``cls``, through the parameters'
-    declarations; the defaults when the section is absent. ``where``: the section's
-    full key for errors (default ``name``).
+    declarations, over ``base`` (a profile's values; the declared defaults under both).
+    ``where``: the section's full key for errors (default ``name``).
     """
     if name not in top:
-        return cls()
+        return from_mapping(cls, base, where=f"profile: {where or name}.") if base else cls()
     where = where or name
     node = top[name][1]
-    values = {k: yaml.safe_load(yaml.serialize(v))
-              for k, (_, v) in _mapping(path, node, where).items()}
+    values = {**(base or {}), **{k: yaml.safe_load(yaml.serialize(v))
+                                 for k, (_, v) in _mapping(path, node, where).items()}}
     try:
         return from_mapping(cls, values, where=f"{where}.")
     except (TypeError, ValueError) as err:

@@ -99,16 +99,18 @@ class GaitParams:
     max_speed_sideways: float = param(0.45, "m/s", 0.0, 3.0,
                                       doc="speed command limit walking sideways (heading "
                                           "+-90 deg); between, the limit is an ellipse")
-    turn_speed_reduction: float = param(0.15, "s/rad", 0.0, 10.0,
+    turn_speed_reduction: float = param(0.25, "s/rad", 0.0, 10.0,
                                         doc="the speed limit shrinks by this fraction per "
                                             "rad/s of commanded turn rate")
-    max_turn_rate: float = param(1.5, "rad/s", 0.0, 6.0, doc="turn rate command limit")
+    max_turn_rate: float = param(1.0, "rad/s", 0.0, 6.0, doc="turn rate command limit")
     accel_limit: float = param(1.0, "m/s^2", 0.01, 50.0,
                                doc="rate limit of the desired body velocity")
     yaw_accel_limit: float = param(3.0, "rad/s^2", 0.01, 100.0,
                                    doc="rate limit of the desired yaw rate")
     body_height: float = param(0.15, "m", 0.05, 0.19, doc="desired body height z_d")
-    step_height: float = param(0.03, "m", 0.0, 0.1, doc="swing pod height above the stance")
+    step_height: float = param(0.045, "m", 0.0, 0.1,
+                               doc="swing pod height above the stance (the thesis profile: "
+                                   "0.03; it clears a 3 cm strip by nothing)")
     fast_step_height: float = param(0.045, "m", 0.0, 0.1,
                                     doc="step height from fast_step_end of the envelope "
                                         "(near it, feet scuff the ground at 0.03 m)")
@@ -200,11 +202,11 @@ class GaitParams:
                                           "is closer than this to the support triangle's "
                                           "edge; in double support, shift the load share "
                                           "away from such a tripod")
-    ground_following: bool = param(False, "-",
+    ground_following: bool = param(True, "-",
                                    doc="hold the body body_height above the support plane "
                                        "of the stance feet (support_plane) and turn it to "
                                        "the plane's slope, instead of level at body_height "
-                                       "above z = 0 (the thesis' flat ground); for terrain")
+                                       "above z = 0 (the thesis' flat ground; its profile)")
     slope_following: float = param(1.0, "-", 0.0, 1.0,
                                    doc="with ground_following, the desired pitch and roll "
                                        "follow this fraction of the support plane's slope "
@@ -222,10 +224,11 @@ class GaitParams:
                                         "angle along each axis")
     foot_radius: float = param(0.005, "m", 0.0, 0.05,
                                doc="the feet's centres are this far above the ground")
-    terrain_reflexes: bool = param(False, "-",
+    terrain_reflexes: bool = param(True, "-",
                                    doc="swing reflexes for terrain (core/swing_reflexes.py, "
                                        "not in the thesis): lift first, toe stub, early and "
-                                       "late touchdown; false: the thesis' swing")
+                                       "late touchdown; false: the thesis' swing (its "
+                                       "profile)")
     lift_clearance: float = param(0.3, "-", 0.0, 2.0,
                                   doc="terrain_reflexes: a lifting foot is held over the "
                                       "point it left until it has risen this fraction of "
@@ -263,14 +266,48 @@ class GaitParams:
     search_depth: float = param(0.04, "m", 0.0, 0.2,
                                 doc="terrain_reflexes: the search goes at most this far "
                                     "below the thesis' Down target")
-    capture_gain: float = param(0.0, "-", 0.0, 5.0,
+    capture_gain: float = param(1.0, "-", 0.0, 5.0,
                                 doc="push recovery (not in the thesis): the swing feet's "
                                     "touchdown places move by this times the capture "
                                     "point's offset, the body's velocity error over the "
-                                    "ground times sqrt(body_height / g); 0: off")
+                                    "ground times sqrt(body_height / g); 0: off (the "
+                                    "thesis profile)")
     capture_max: float = param(0.05, "m", 0.0, 0.2,
                                doc="the capture step moves a touchdown place at most this "
                                    "far")
+
+
+#: The gait planner's profiles: config/profiles/<name>.yaml, each a parameter file for
+#: /**/gait_planner loaded after the defaults (``ros2 launch ... profile:=<name>``, a
+#: scenario's ``profile: <name>``).
+PROFILES = ("thesis",)
+
+
+def profile_values(name: str) -> dict:
+    """Return the planner parameters profile ``name`` sets (config/profiles/<name>.yaml).
+
+    Raises:
+        ValueError: naming ``name`` when it is no profile, or the file when it is malformed.
+    """
+    from hexapod_common import config_file
+    from hexapod_common.robot_config import load_yaml
+
+    if name not in PROFILES:
+        raise ValueError(f"{name!r} is no gait planner profile; known: {', '.join(PROFILES)}")
+    path = config_file("hexapod_vmc", f"profiles/{name}.yaml")
+    values = (load_yaml(path).get("/**/gait_planner") or {}).get("ros__parameters")
+    if not isinstance(values, dict):
+        raise ValueError(f"{path}: must hold /**/gait_planner: ros__parameters: {{...}}")
+    return dict(values)
+
+
+def gait_profile(name: str, **overrides) -> GaitParams:
+    """Return the GaitParams of profile ``name`` (the defaults, then the profile, then
+    ``overrides``); ``gait_profile("thesis")`` is the thesis' walk."""
+    from hexapod_common.params import from_mapping
+
+    return from_mapping(GaitParams, {**profile_values(name), **overrides},
+                        where=f"profile {name}: ")
 
 @dataclass(frozen=True)
 class TrackingParams:
