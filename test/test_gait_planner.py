@@ -174,10 +174,9 @@ def _down_targets(speed: float, heading: float) -> tuple[list, GaitPlanner]:
     """
     from hexapod_common.conversions import quat_wxyz_to_xyzw
     from hexapod_sim.simulator import HexapodSim
+    from hexapod_vmc.core.gait_planner import gait_profile
     from hexapod_vmc.core.measurement import measurement_from_state
     from hexapod_vmc.core.walking_controller import WalkingController
-
-    from hexapod_vmc.core.gait_planner import gait_profile
 
     # The thesis profile: the swing reflexes' late touchdown (a default) searches on below
     # the descent's floor.

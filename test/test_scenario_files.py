@@ -127,18 +127,18 @@ duration: 10
 timeline:
   - {t: 0, speed: 0.2, heading: 0.5, turn_rate: 0.0}
   - {t: 2, speed: {ramp_to: 0.6, over: 2.0}}
-  - {t: 6, turn_rate: {sine: {amplitude: 0.4, frequency: 0.25}}}
+  - {t: 6, turn_rate: {sine: {amplitude: 0.2, frequency: 0.25}}}
 """))
     tl = sc.timeline()
     assert tl.command(1.0) == (0.2, 0.5, 0.0)
     assert tl.command(3.0)[0] == pytest.approx(0.4)          # half way up the ramp
     assert tl.command(5.0) == (pytest.approx(0.6), 0.5, 0.0)  # held after the ramp
-    speed, heading, turn = tl.command(7.0)                    # sine: 0.4 sin(2 pi 0.25 * 1)
+    speed, heading, turn = tl.command(7.0)                    # sine: 0.2 sin(2 pi 0.25 * 1)
     assert speed == pytest.approx(0.6) and heading == 0.5
-    assert turn == pytest.approx(0.4 * math.sin(2 * math.pi * 0.25 * 1.0))
+    assert turn == pytest.approx(0.2 * math.sin(2 * math.pi * 0.25 * 1.0))
     assert tl.is_constant(0) and not tl.is_constant(1)
     assert sc.segments[1].values["speed"] == Ramp(to=0.6, over=2.0)
-    assert sc.segments[2].values["turn_rate"] == Sine(amplitude=0.4, frequency=0.25)
+    assert sc.segments[2].values["turn_rate"] == Sine(amplitude=0.2, frequency=0.25)
 
 
 def test_simulator_and_planner_sections_are_the_nodes_parameters(tmp_path):

@@ -191,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
         "simulator": [executable("simulator"), "--ros-args", "-p", "pacing:=lockstep",
                       "-p", "state_source:=truth",
                       "-p", f"max_sim_time:={args.duration}", "-p", "watchdog_timeout:=60.0",
-                      "-p", 'start_subscribers:=["joint_states:2", "odom:2", '
+                      "-p", 'start_subscribers:=["joint_states:2", "odom:3", '
                             '"hexapod/foot_contacts:1"]'],
         "gait_planner": [executable("gait_planner"), "--ros-args", "-p",
                          "command_timeout:=60.0"],

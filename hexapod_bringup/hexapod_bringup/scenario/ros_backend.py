@@ -131,6 +131,9 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
     """
     sim = scenario.simulator
     est = int(scenario.estimator)       # the state estimator node hears the sensors
+    pl = scenario.planner               # as GaitPlannerNode.needs_odometry
+    planner_odom = int(pl.ground_following or pl.terrain_reflexes or pl.capture_gain > 0
+                       or scenario.track)
     params = {
         **to_parameters(sim),
         **to_parameters(scenario.imu, "imu."),
@@ -142,16 +145,17 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
         "state_source": "estimator" if est else "truth",
         # From the truth: the controller, the planner and this driver (it scores the
         # estimator beside the loop from the sensors) must hear the first joint state, the
-        # planner and this driver the first foot contacts, the controller (with tracking the
-        # planner too) the first odometry. From the estimator: the onboard process
-        # (estimator, planner and controller, nodes/onboard.py) reads the sensors once, for
-        # all three; this driver waits for the estimate's subscribers itself. This driver
-        # must hear the first true odometry; the recorder everything.
+        # planner and this driver the first foot contacts, the controller (and the planner
+        # when it plans from the body state: ground following, the swing reflexes, the
+        # capture step or tracking, the defaults) the first odometry. From the estimator:
+        # the onboard process (estimator, planner and controller, nodes/onboard.py) reads
+        # the sensors once, for all three; this driver waits for the estimate's subscribers
+        # itself. This driver must hear the first true odometry; the recorder everything.
         "start_subscribers": [f"/joint_states:{3 - 2 * est + record}",
                               f"/ground_truth/odom:{1 + record}",
                               f"/hexapod/foot_contacts:{2 - est + record}",
                               f"/imu:{1 + record}"]
-                             + ([] if est else [f"/odom:{1 + record + scenario.track}"])
+                             + ([] if est else [f"/odom:{1 + record + planner_odom}"])
                              + ([f"/clock:{int(record)}"] if record else []),
     }
     if sim.pendulum:     # the driver, the recorder and the balancing controller

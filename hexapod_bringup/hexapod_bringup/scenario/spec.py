@@ -74,8 +74,12 @@ from hexapod_common import read_text
 from hexapod_common.params import from_mapping
 from hexapod_sim.sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors
 from hexapod_sim.simulator import SimConfig
-from hexapod_vmc.core.gait_planner import (PROFILES, GaitParams, envelope_speed_limit,
-                                         profile_values)
+from hexapod_vmc.core.gait_planner import (
+    PROFILES,
+    GaitParams,
+    envelope_speed_limit,
+    profile_values,
+)
 
 INPUTS = ("speed", "heading", "turn_rate")
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")

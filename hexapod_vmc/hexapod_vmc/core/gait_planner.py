@@ -302,8 +302,10 @@ def profile_values(name: str) -> dict:
 
 
 def gait_profile(name: str, **overrides) -> GaitParams:
-    """Return the GaitParams of profile ``name`` (the defaults, then the profile, then
-    ``overrides``); ``gait_profile("thesis")`` is the thesis' walk."""
+    """Return the GaitParams of profile ``name``: the defaults, the profile, ``overrides``.
+
+    ``gait_profile("thesis")`` is the thesis' walk.
+    """
     from hexapod_common.params import from_mapping
 
     return from_mapping(GaitParams, {**profile_values(name), **overrides},
