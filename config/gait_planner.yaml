@@ -6,7 +6,7 @@
     robot_config: ""   # robot description YAML; empty = built-in (= config/robot.yaml)
     sched_priority: 45  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling; where not permitted (needs CAP_SYS_NICE) the node warns and runs normally
     max_speed: 0.8   # speed command limit walking forward or backward (the tested top speed); the command envelope's long axis [m/s, range [0.0, 3.0]]
-    max_speed_sideways: 0.45   # speed command limit walking sideways (heading +-90 deg); between, the limit is an ellipse [m/s, range [0.0, 3.0]]
+    max_speed_sideways: 0.4   # speed command limit walking sideways (heading +-90 deg); between, the limit is an ellipse [m/s, range [0.0, 3.0]]
     turn_speed_reduction: 0.25   # the speed limit shrinks by this fraction per rad/s of commanded turn rate [s/rad, range [0.0, 10.0]]
     max_turn_rate: 1.0   # turn rate command limit [rad/s, range [0.0, 6.0]]
     accel_limit: 1.0   # rate limit of the desired body velocity [m/s^2, range [0.01, 50.0]]
@@ -64,7 +64,7 @@
     search_margin: 0.005   # terrain_reflexes: a foot in the air this close to its Down target reaches on downward (late touchdown) [m, range [0.0, 0.1]]
     search_speed: 0.2   # terrain_reflexes: speed of the downward search [m/s, range [0.0, 5.0]]
     search_depth: 0.04   # terrain_reflexes: the search goes at most this far below the thesis' Down target [m, range [0.0, 0.2]]
-    capture_gain: 1.0   # push recovery (not in the thesis): the swing feet's touchdown places move by this times the capture point's offset, the body's velocity error over the ground times sqrt(body_height / g); 0: off (the thesis profile) [-, range [0.0, 5.0]]
+    capture_gain: 0.5   # push recovery (not in the thesis): the swing feet's touchdown places move by this times the capture point's offset, the body's velocity error over the ground times sqrt(body_height / g); 0: off (the thesis profile) [-, range [0.0, 5.0]]
     capture_max: 0.05   # the capture step moves a touchdown place at most this far [m, range [0.0, 0.2]]
     tracking.enabled: false   # follow the target on /hexapod/target [-]
     tracking.k_turn: 3.0   # turn rate per radian of bearing error [rad/s / rad] [1/s, range [0.0, 20.0]]

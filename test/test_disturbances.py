@@ -4,8 +4,9 @@ Deterministic (in-process, fixed push times and gait phases), two runs at a time
 expected values are the commands and the pushes' sizes from issue 13, not outputs of the
 code: the steady speed along the commanded direction within 3 % of the command (the mean
 velocity over the measured window, from the body's positions), the steady turn rate within
-3 % (the slope of its yaw), and pushes of 4 N*s (20 N for 0.2 s) sideways and forward at
-0.3 m/s, at every walk state, survived with the heading back within 0.1 rad of its line.
+3 % (the slope of its yaw), and pushes of 5 N*s (25 N for 0.2 s; issue 13 asked 4 N*s)
+sideways and forward at 0.3 m/s, at every walk state, survived with the heading back within
+0.1 rad of its line.
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ def test_steady_speed_and_turn_rate_within_3_percent_of_the_command(steady, comm
 
 
 PUSH_T = 2.0            # [s] the push starts at the first tick from here in its walk state
-PUSHES = [((0.0, 20.0, 0.0), s) for s in range(7)] + [((20.0, 0.0, 0.0), s) for s in range(7)]
+PUSHES = [((0.0, 25.0, 0.0), s) for s in range(7)] + [((25.0, 0.0, 0.0), s) for s in range(7)]
 
 
 def pushed_walk(args) -> dict:
@@ -144,7 +145,7 @@ def pushed(tmp_path_factory) -> dict:
 
 @pytest.mark.parametrize("force, state", PUSHES,
                          ids=[f"{'sideways' if f[1] else 'forward'}-state{s}" for f, s in PUSHES])
-def test_a_4_Ns_push_at_any_walk_state_is_survived_on_its_line(pushed, force, state):
+def test_a_5_Ns_push_at_any_walk_state_is_survived_on_its_line(pushed, force, state):
     r = pushed[(force, state)]
     assert not r["fell"], f"fell at t = {r['fell_at']}"
     # The push was applied once, from PUSH_T, in the chosen walk state.

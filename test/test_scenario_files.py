@@ -71,10 +71,10 @@ def write(tmp_path, text: str) -> Path:
      r"bad.yaml:2: 'duration': appears twice \(first on line 1\)"),
     ("duration: 5\ntimeline:\n  - {t: 0, speed: 5.0}\n",
      r"'timeline\[0\].speed': 5.0 is beyond the planner's limit 0.8"),
-    # 0.6 m/s sideways: within max_speed, beyond the envelope's 0.45 m/s there.
+    # 0.6 m/s sideways: within max_speed, beyond the envelope's 0.4 m/s there.
     ("duration: 5\ntimeline:\n  - {t: 0}\n  - {t: 1, speed: 0.6, heading: 1.5708}\n",
      r"bad.yaml:4: 'timeline\[1\]': speed 0.600 m/s at t = 1.00 s \(heading 1.571 rad, "
-     r"turn rate 0.000 rad/s\) is beyond the planner's command envelope there, 0.450 m/s"),
+     r"turn rate 0.000 rad/s\) is beyond the planner's command envelope there, 0.400 m/s"),
     ("duration: 5\ntimeline:\n  - {t: 0, heading: 90}\n",
      r"'timeline\[0\].heading': 90.0 is beyond \+-2 pi: headings are in radians"),
     ("duration: 5\ntimeline:\n  - {t: 0}\n  - {t: 7, speed: 0.2}\n",

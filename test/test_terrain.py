@@ -174,6 +174,7 @@ def test_20_s_of_rough_ground_of_2_cm_at_0_3_m_s(walks):
     m, a, feet = walks["rough"]
     x_end = float(a["x"][-1])
     assert not m["fell"], m["fell_at"]
+    assert m["speed_mean"] == pytest.approx(0.3, rel=0.15)
     assert x_end >= 0.6 + 20 * 0.3 * 0.95          # 20 s on the rough part, still on it
     assert x_end <= 0.6 + 7.5 - 0.3
     assert np.ptp(feet[:, 2]) >= 0.005              # the feet stand at different heights
@@ -182,6 +183,7 @@ def test_20_s_of_rough_ground_of_2_cm_at_0_3_m_s(walks):
 def test_a_4_cm_step_down_at_0_3_m_s(walks):
     m, a, _ = walks["step_down"]
     assert not m["fell"], m["fell_at"]
+    assert m["speed_mean"] == pytest.approx(0.3, rel=0.15)
     assert a["x"][-1] >= 2.0                        # well past the edge at 0.6 m
 
 
@@ -217,6 +219,7 @@ def test_a_10_degree_cross_slope_at_0_3_m_s(walks):
     after = a["t"] >= 2.0
     band = GaitParams().slope_deadband
     assert np.median(derived(a)["roll"][after]) == pytest.approx(CROSS - band, abs=0.02)
+    assert m["speed_mean"] == pytest.approx(0.3, rel=0.15)
 
 
 def test_the_defaults_are_the_terrain_settings_and_the_terrain_file_changes_nothing():
@@ -232,9 +235,10 @@ def test_the_defaults_are_the_terrain_settings_and_the_terrain_file_changes_noth
     ("step_down", 0.6 + 1.5),                    # 1.5 m below the 4 cm step
 ])
 def test_steps_an_obstacle_and_stairs_at_0_3_m_s_at_the_defaults(walks, course, far):
-    """No fall and the far side reached (the 4 cm step, 3 cm strip and stairs: issue 13)."""
+    """No fall, the far side reached, the mean speed within 15 % of the command's."""
     m, a, _ = walks[course]
     assert not m["fell"], m["fell_at"]
+    assert m["speed_mean"] == pytest.approx(0.3, rel=0.15)
     assert a["x"].max() >= far
 
 

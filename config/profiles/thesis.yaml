@@ -13,5 +13,6 @@
     capture_gain: 0.0         # no capture step: touchdown places from the thesis' law only
     # The command envelope measured with this walk (bench/command_envelope.py, 2026-12-22:
     # 3 of its 241 limited commands fell); the defaults' is smaller (docs/design.md).
+    max_speed_sideways: 0.45     # [m/s]
     turn_speed_reduction: 0.15   # [s/rad]
     max_turn_rate: 1.5           # [rad/s]

@@ -96,7 +96,7 @@ class GaitParams:
     max_speed: float = param(0.8, "m/s", 0.0, 3.0,
                              doc="speed command limit walking forward or backward (the "
                                  "tested top speed); the command envelope's long axis")
-    max_speed_sideways: float = param(0.45, "m/s", 0.0, 3.0,
+    max_speed_sideways: float = param(0.4, "m/s", 0.0, 3.0,
                                       doc="speed command limit walking sideways (heading "
                                           "+-90 deg); between, the limit is an ellipse")
     turn_speed_reduction: float = param(0.25, "s/rad", 0.0, 10.0,
@@ -266,7 +266,7 @@ class GaitParams:
     search_depth: float = param(0.04, "m", 0.0, 0.2,
                                 doc="terrain_reflexes: the search goes at most this far "
                                     "below the thesis' Down target")
-    capture_gain: float = param(1.0, "-", 0.0, 5.0,
+    capture_gain: float = param(0.5, "-", 0.0, 5.0,
                                 doc="push recovery (not in the thesis): the swing feet's "
                                     "touchdown places move by this times the capture "
                                     "point's offset, the body's velocity error over the "
