@@ -125,16 +125,16 @@ def test_timeline_steps_ramps_and_sines(tmp_path):
     sc = load_scenario(write(tmp_path, """
 duration: 10
 timeline:
-  - {t: 0, speed: 0.2, heading: 0.5, turn_rate: 0.0}
+  - {t: 0, speed: 0.2, heading: 0.3, turn_rate: 0.0}
   - {t: 2, speed: {ramp_to: 0.6, over: 2.0}}
   - {t: 6, turn_rate: {sine: {amplitude: 0.2, frequency: 0.25}}}
 """))
     tl = sc.timeline()
-    assert tl.command(1.0) == (0.2, 0.5, 0.0)
+    assert tl.command(1.0) == (0.2, 0.3, 0.0)
     assert tl.command(3.0)[0] == pytest.approx(0.4)          # half way up the ramp
-    assert tl.command(5.0) == (pytest.approx(0.6), 0.5, 0.0)  # held after the ramp
+    assert tl.command(5.0) == (pytest.approx(0.6), 0.3, 0.0)  # held after the ramp
     speed, heading, turn = tl.command(7.0)                    # sine: 0.2 sin(2 pi 0.25 * 1)
-    assert speed == pytest.approx(0.6) and heading == 0.5
+    assert speed == pytest.approx(0.6) and heading == 0.3
     assert turn == pytest.approx(0.2 * math.sin(2 * math.pi * 0.25 * 1.0))
     assert tl.is_constant(0) and not tl.is_constant(1)
     assert sc.segments[1].values["speed"] == Ramp(to=0.6, over=2.0)
@@ -174,6 +174,27 @@ def test_a_profile_is_the_planners_base_and_its_section_overrides_it(tmp_path):
                                             r"thesis"):
         load_scenario(write(tmp_path, "duration: 2\nprofile: robust\ntimeline:\n"
                                       "  - {t: 0}\n"))
+
+
+def test_an_old_file_beyond_the_defaults_envelope_is_told_to_name_the_thesis_profile(tmp_path):
+    """Before 2026-12-23 a file without a profile walked the thesis profile's envelope.
+
+    A command within that envelope but beyond the defaults' is refused with the change
+    named; with ``profile: thesis`` the same file loads; beyond both, no such hint.
+    """
+    old = "duration: 5\ntimeline:\n  - {t: 0}\n  - {t: 1, speed: 0.43, heading: 1.5708}\n"
+    with pytest.raises(ScenarioError, match=r"0.400 m/s .*add 'profile: thesis' to keep "
+                                            r"that walk"):
+        load_scenario(write(tmp_path, old))
+    assert load_scenario(write(tmp_path, "profile: thesis\n" + old)).profile == "thesis"
+    turn = "duration: 5\ntimeline:\n  - {t: 0, turn_rate: 1.2}\n"
+    with pytest.raises(ScenarioError, match=r"1.2 is beyond the planner's limit 1.0 .*add "
+                                            r"'profile: thesis'"):
+        load_scenario(write(tmp_path, turn))
+    with pytest.raises(ScenarioError) as beyond_both:
+        load_scenario(write(tmp_path, "duration: 5\ntimeline:\n  - {t: 0}\n"
+                                      "  - {t: 1, speed: 0.6, heading: 1.5708}\n"))
+    assert "profile" not in str(beyond_both.value)
 
 
 def test_every_thesis_scenario_loads_the_thesis_profile():

@@ -62,6 +62,7 @@ line and the key.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
@@ -86,6 +87,12 @@ _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 _YAML12_FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
 TOP_KEYS = {"name", "description", "duration", "settle_time", "timeline", "options",
             "expect", "simulator", "planner", "sensors", "profile"}
+#: The command envelope's parameters, which the thesis profile sets larger than the defaults.
+ENVELOPE_KEYS = ("max_speed", "max_speed_sideways", "turn_speed_reduction", "max_turn_rate")
+#: Said with an envelope error that the thesis profile's envelope would have passed.
+OLD_FILE = ("; a file without a profile walks the defaults, whose envelope is smaller than "
+            "the thesis profile's, which such a file walked before 2026-12-23: add "
+            "'profile: thesis' to keep that walk (docs/scenarios.md)")
 #: The sensors section's parts: (key, parameter class), as the simulator node's prefixes.
 SENSOR_KEYS = {"imu": ImuParams, "encoders": EncoderParams, "foot_switches": FootSwitchParams}
 OPTION_KEYS = {"balance", "track", "pushes", "estimator"}
@@ -447,11 +454,15 @@ def load_scenario(path: str | Path) -> Scenario:
         raise _err(path, top["sensors"][1], "sensors", str(err)) from None
     limits = {"speed": sections["planner"].max_speed,
               "turn_rate": sections["planner"].max_turn_rate}
+    thesis = dataclasses.replace(sections["planner"], **{
+        k: v for k, v in profile_values("thesis").items() if k in ENVELOPE_KEYS})
     for key, k, node, targets in steps:
         if k in limits and any(abs(x) > limits[k] for x in targets):
+            old = not profile and all(abs(x) <= getattr(thesis, f"max_{k}") for x in targets)
             raise _err(path, node, f"{key}.{k}", f"{targets[0]} is beyond the planner's limit "
                        f"{limits[k]} (planner.max_{'speed' if k == 'speed' else 'turn_rate'}); "
-                       "the metrics would compare against the limited value")
+                       "the metrics would compare against the limited value"
+                       + (OLD_FILE if old else ""))
     for j, push in enumerate(opts.get("pushes", ())):
         if push.t >= duration:
             raise _err(path, top["options"][1], f"options.pushes[{j}].t",
@@ -476,18 +487,22 @@ def _check_envelope(path: str, scenario: Scenario, tl_node) -> None:
     The planner would limit them, and the metrics would compare against the limited value.
     """
     timeline = scenario.timeline()
+    thesis = dataclasses.replace(scenario.planner, **{
+        k: v for k, v in profile_values("thesis").items() if k in ENVELOPE_KEYS})
     for k in range(int(scenario.duration / 0.01) + 1):
         t = min(k * 0.01, scenario.duration)
         speed, heading, turn = timeline.command(t)
         limit = envelope_speed_limit(scenario.planner, heading, turn)
         if speed > limit + 1e-9:
             i = max(j for j, seg in enumerate(scenario.segments) if seg.t <= t + 1e-12)
+            old = not scenario.profile and speed <= envelope_speed_limit(thesis, heading,
+                                                                        turn) + 1e-9
             raise _err(path, tl_node.value[i], f"timeline[{i}]",
                        f"speed {speed:.3f} m/s at t = {t:.2f} s (heading {heading:.3f} rad, "
                        f"turn rate {turn:.3f} rad/s) is beyond the planner's command envelope "
                        f"there, {limit:.3f} m/s (planner.max_speed, max_speed_sideways, "
                        "turn_speed_reduction); the metrics would compare against the limited "
-                       "value")
+                       "value" + (OLD_FILE if old else ""))
 
 
 def _parameters(path: str, top: dict, name: str, cls, where: str | None = None,
