@@ -41,7 +41,7 @@ from hexapod_common.ros.node_main import sched_fifo_permitted
 from hexapod_common.ros.transport import default_dds_transport
 from hexapod_sim.sensors import Imu
 from hexapod_sim.simulator import HexapodSim, SimConfig
-from hexapod_vmc.core.gait_planner import GaitPlanner
+from hexapod_vmc.core.gait_planner import GaitPlanner, gait_profile
 from hexapod_vmc.core.measurement import measurement_from_state
 from hexapod_vmc.core.state_estimator import StateEstimator
 from hexapod_vmc.core.walking_controller import WalkingController
@@ -67,11 +67,14 @@ def bare(seconds: float) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def controller_tick_times(seconds: float = 4.0) -> tuple[np.ndarray, np.ndarray]:
-    """Per-tick compute times [s]: (planner + controller, the state estimator), same ticks."""
+def controller_tick_times(seconds: float = 4.0, params=None) -> tuple[np.ndarray, np.ndarray]:
+    """Per-tick compute times [s]: (planner + controller, the state estimator), same ticks.
+
+    ``params``: the planner's GaitParams (the defaults when None).
+    """
     robot = RobotConfig()
     sim = HexapodSim(robot, SimConfig())
-    planner, ctl = GaitPlanner(robot), WalkingController(robot)
+    planner, ctl = GaitPlanner(robot, params), WalkingController(robot)
     estimator, imu = StateEstimator(robot), Imu()
     planner.set_command(0.3, 0.0, 0.0, 0.0)
     times, est_times, previous = [], [], None
@@ -164,6 +167,7 @@ def main() -> None:
         m_ros, m_est = best["ros"], best["est"]
         m_fifo, m_est_fifo = best.get("fifo"), best.get("est_fifo")
     ticks, est_ticks = controller_tick_times()
+    thesis_ticks, _ = controller_tick_times(params=gait_profile("thesis"))
     print(f"{args.seconds:.0f} s straight walking at 0.3 m/s; real-time factor (sim / wall; "
           f"bare and in-process: best of {REPEATS} runs; ros: best of {args.ros_repeats}, "
           "interleaved):")
@@ -191,7 +195,11 @@ def main() -> None:
         m_fifo is None or m_fifo["displacement"] == m_in["displacement"])
     print(f"  same metrics all backends:    {same}")
     print(f"planner + controller per tick: median {np.median(ticks) * 1e6:.0f} us, "
-          f"p99 {np.percentile(ticks, 99) * 1e6:.0f} us")
+          f"p99 {np.percentile(ticks, 99) * 1e6:.0f} us; the thesis profile's planner "
+          f"(no ground following, swing reflexes or capture step): median "
+          f"{np.median(thesis_ticks) * 1e6:.0f} us, p99 "
+          f"{np.percentile(thesis_ticks, 99) * 1e6:.0f} us (defaults / thesis "
+          f"{np.median(ticks) / np.median(thesis_ticks):.2f})")
     print(f"state estimator per tick: median "
           f"{np.median(est_ticks) * 1e6:.0f} us, p99 {np.percentile(est_ticks, 99) * 1e6:.0f} us "
           f"({np.median(est_ticks) / np.median(ticks):.2f} x planner + controller)")
