@@ -231,3 +231,16 @@ def test_the_careful_descent_fades_with_the_sideways_speed_and_speeds_up_when_fa
                                            abs=1e-9)
                 limited += z1 > floor[leg] + 1e-9
     assert care == 0.0 or limited > (20 if fast == 0.0 else 5), limited
+
+
+def test_the_feet_ground_velocity_kernel_is_the_body_twist_plus_the_leg_rates():
+    """Each foot: J_leg qd + v_B + w_B x p_B, against numpy's einsum and cross."""
+    from hexapod_vmc.core.gait_planner import ground_velocity_kernel
+
+    rng = np.random.default_rng(7)
+    jac, qd = rng.normal(size=(6, 3, 3)), rng.normal(size=(6, 3))
+    v, w, feet = rng.normal(size=3), rng.normal(size=3), rng.normal(size=(6, 3))
+    out = np.empty((6, 3))
+    ground_velocity_kernel(jac, qd, v, w, feet, out)
+    expected = np.einsum("mij,mj->mi", jac, qd) + v + np.cross(w, feet)
+    np.testing.assert_allclose(out, expected, rtol=0, atol=1e-12)

@@ -379,6 +379,22 @@ class GaitPlan:
 
 
 @kernel
+def ground_velocity_kernel(jac, qd, v_B, w_B, feet_B, out):  # pragma: no cover - compiled
+    """Write the feet's velocities over the ground in {B} [m/s] into ``out`` (m, 3).
+
+    Each foot's velocity relative to the body (its leg's swing Jacobian ``jac`` (m, 3, 3)
+    times its joint rates ``qd`` (m, 3)) plus the body's twist carrying it: v_B + w_B x p.
+    """
+    for m in range(feet_B.shape[0]):
+        px, py, pz = feet_B[m, 0], feet_B[m, 1], feet_B[m, 2]
+        carried = (w_B[1] * pz - w_B[2] * py, w_B[2] * px - w_B[0] * pz,
+                   w_B[0] * py - w_B[1] * px)
+        for i in range(3):
+            rel = jac[m, i, 0] * qd[m, 0] + jac[m, i, 1] * qd[m, 1] + jac[m, i, 2] * qd[m, 2]
+            out[m, i] = rel + (v_B[i] + carried[i])
+
+
+@kernel
 def support_margin_kernel(feet, legs):  # pragma: no cover - compiled
     """Return how far the body centre lies inside the support triangle [m].
 
@@ -713,9 +729,10 @@ class GaitPlanner:
             feet_B, jac = self.kin.foot_positions_and_swing_jacobians(meas.q)
             # The feet's velocities over the ground in {B}: relative to the body, plus the
             # body's twist carrying them.
-            feet_vel_W_B = np.einsum("mij,mj->mi", jac, np.asarray(meas.qd, dtype=float))
-            feet_vel_W_B += np.asarray(meas.v_B, dtype=float) + np.cross(
-                np.asarray(meas.w_B, dtype=float), feet_B)
+            feet_vel_W_B = np.empty_like(feet_B)
+            ground_velocity_kernel(jac, np.asarray(meas.qd, dtype=float),
+                                   np.asarray(meas.v_B, dtype=float),
+                                   np.asarray(meas.w_B, dtype=float), feet_B, feet_vel_W_B)
         fallen = self.falls.update(t, meas.R_WB, feet_B, meas.contact)
         self._ramp(t)
         # Expected backward motion of each stance foot relative to the body, and the lags.
