@@ -7,6 +7,7 @@ PACKAGE = "hexapod_vmc"
 # share/hexapod_vmc/config (config/README.md: which package installs which file).
 CONFIG = ["controller.yaml", "gait_planner.yaml", "gait_planner_terrain.yaml",
           "state_estimator.yaml"]
+GAITS = ["tripod", "ripple", "wave", "tetrapod"]      # config/gaits (core/gait_schedule.py)
 
 setup(
     name=PACKAGE,
@@ -17,6 +18,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", [f"../config/{name}" for name in CONFIG]),
         (f"share/{PACKAGE}/config/profiles", ["../config/profiles/thesis.yaml"]),
+        (f"share/{PACKAGE}/config/gaits", [f"../config/gaits/{name}.yaml" for name in GAITS]),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

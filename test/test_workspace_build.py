@@ -41,6 +41,7 @@ CONFIG_OWNERS = {
     "gait_planner.yaml": "hexapod_vmc",
     "gait_planner_terrain.yaml": "hexapod_vmc",
     "profiles/thesis.yaml": "hexapod_vmc",
+    "gaits/ripple.yaml": "hexapod_vmc",
     "scenarios/fig6_2_straight_steps.yaml": "hexapod_bringup",
 }
 

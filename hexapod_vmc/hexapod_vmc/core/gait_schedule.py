@@ -1,0 +1,183 @@
+"""Gaits as data: which legs stand and which swing at each point of a gait cycle.
+
+Not in the thesis, whose only gait is the tripod of its Fig. 5-3 state machine. A gait is
+a cycle of phase 0-1. Each leg lifts off at its ``offset`` in the cycle and swings for
+``1 - duty`` of it, then stands for ``duty`` of it (the duty factor). Gaits load from
+YAML files (``config/gaits/*.yaml``), written either way:
+
+    name: ripple
+    duty_factor: 0.667                    # stance fraction of the cycle (0, 1)
+    offsets: {LR: 0.0, LM: 0.333, LF: 0.667, RR: 0.5, RM: 0.833, RF: 0.167}
+
+    name: tetrapod
+    groups: [[LF, RR], [LM, RF], [LR, RM]]   # lift in this order, equally spaced;
+                                             # duty_factor 1 - 1/len(groups) unless given
+
+Every leg of the robot is named once. A gait must keep at least ``min_stance`` feet (3 by
+default) on the ground at every phase, checked when it is loaded.
+
+Switching gaits while walking (:func:`switch_phase`): a switch from gait ``a`` at phase
+``phase_a`` may happen where gait ``b`` has a phase at which every foot that changes
+between ground and air is at an end of its swing; that phase of ``b`` is where the walk
+continues.
+
+This module is the schedule only. The gait planner (core/gait_planner.py) still walks the
+thesis' tripod state machine and does not use it yet.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from pathlib import Path
+
+import numpy as np
+
+#: The phase resolution at which a gait's stance sets are checked and searched [-].
+PHASE_STEP = 1e-3
+
+
+@dataclass(frozen=True)
+class Gait:
+    """A gait: per leg, the lift-off phase in the cycle; one duty factor for all legs.
+
+    Attributes:
+        name: the gait's name.
+        legs: (m,) leg names, in the robot's order.
+        offsets: (m,) lift-off phase of each leg [-], in [0, 1).
+        duty: stance fraction of the cycle [-], in (0, 1).
+    """
+
+    name: str
+    legs: tuple
+    offsets: tuple
+    duty: float
+
+    def __post_init__(self) -> None:
+        if len(self.offsets) != len(self.legs):
+            raise ValueError(f"gait {self.name!r}: {len(self.offsets)} offsets for "
+                             f"{len(self.legs)} legs")
+        if not 0.0 < self.duty < 1.0:
+            raise ValueError(f"gait {self.name!r}: duty_factor = {self.duty} must be in (0, 1)")
+        for leg, off in zip(self.legs, self.offsets):
+            if not (math.isfinite(off) and 0.0 <= off < 1.0):
+                raise ValueError(f"gait {self.name!r}: offset of {leg} = {off} must be in "
+                                 "[0, 1)")
+
+    def leg_phase(self, phase: float) -> np.ndarray:
+        """Each leg's phase since its lift-off [-], in [0, 1): swing first, then stance."""
+        return np.mod(phase - np.asarray(self.offsets, dtype=float), 1.0)
+
+    def in_stance(self, phase: float) -> np.ndarray:
+        """(m,) bool: the legs on the ground at ``phase`` of the cycle."""
+        return self.leg_phase(phase) >= 1.0 - self.duty
+
+    def swing_progress(self, phase: float) -> np.ndarray:
+        """(m,) each swinging leg's progress through its swing [-], in [0, 1); NaN in stance."""
+        lp = self.leg_phase(phase)
+        swing = 1.0 - self.duty
+        return np.where(lp < swing, lp / swing, np.nan)
+
+    def min_stance(self) -> int:
+        """Return the fewest legs on the ground at any phase of the cycle (PHASE_STEP apart)."""
+        return int(min(self.in_stance(p).sum() for p in np.arange(0.0, 1.0, PHASE_STEP)))
+
+
+def gait_from_mapping(data: dict, legs, where: str = "gait", min_stance: int = 3) -> Gait:
+    """Build a Gait from a file's mapping (module docstring) for the robot's ``legs``.
+
+    Raises:
+        ValueError: naming ``where`` and the key, for an unknown key, a leg not named or
+            named twice, a bad number, or a gait with fewer than ``min_stance`` feet down.
+    """
+    legs = tuple(legs)
+    if not isinstance(data, dict):
+        raise ValueError(f"{where}: must be a mapping")
+    unknown = sorted(set(data) - {"name", "duty_factor", "offsets", "groups"})
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {unknown}; known: duty_factor, groups, "
+                         "name, offsets")
+    if ("offsets" in data) == ("groups" in data):
+        raise ValueError(f"{where}: give either 'offsets' or 'groups'")
+    name = str(data.get("name", where))
+    duty = data.get("duty_factor")
+    if "groups" in data:
+        groups = data["groups"]
+        if not isinstance(groups, list) or not groups or not all(
+                isinstance(g, list) for g in groups):
+            raise ValueError(f"{where}: 'groups' must be a list of lists of leg names")
+        named = [leg for g in groups for leg in g]
+        offsets = {leg: k / len(groups) for k, g in enumerate(groups) for leg in g}
+        if duty is None:
+            duty = 1.0 - 1.0 / len(groups)
+    else:
+        if not isinstance(data["offsets"], dict):
+            raise ValueError(f"{where}: 'offsets' must map leg names to phases")
+        named = list(data["offsets"])
+        offsets = data["offsets"]
+        if duty is None:
+            raise ValueError(f"{where}: 'duty_factor' is required with 'offsets'")
+    twice = sorted({leg for leg in named if named.count(leg) > 1})
+    missing = [leg for leg in legs if leg not in named]
+    strange = sorted(set(named) - set(legs))
+    if twice or missing or strange:
+        raise ValueError(f"{where}: every leg of {list(legs)} must be named once (twice: "
+                         f"{twice}, missing: {missing}, unknown: {strange})")
+    for leg in legs:
+        off = offsets[leg]
+        if isinstance(off, bool) or not isinstance(off, (int, float)):
+            raise ValueError(f"{where}: offset of {leg} = {off!r} must be a number")
+    if isinstance(duty, bool) or not isinstance(duty, (int, float)):
+        raise ValueError(f"{where}: duty_factor = {duty!r} must be a number")
+    gait = Gait(name, legs, tuple(float(offsets[leg]) for leg in legs), float(duty))
+    fewest = gait.min_stance()
+    if fewest < min_stance:
+        raise ValueError(f"{where}: gait {name!r} has only {fewest} feet on the ground at "
+                         f"some phase; at least {min_stance} must stand")
+    return gait
+
+
+def load_gait(path: str | Path, legs, min_stance: int = 3) -> Gait:
+    """Load a gait file (module docstring); errors name the file."""
+    from hexapod_common.robot_config import load_yaml
+
+    return gait_from_mapping(load_yaml(path), legs, where=str(path), min_stance=min_stance)
+
+
+def shipped_gait(name: str, legs) -> Gait:
+    """Load one of the gaits installed with hexapod_vmc (config/gaits/<name>.yaml)."""
+    from hexapod_common import config_file
+
+    return load_gait(config_file("hexapod_vmc", f"gaits/{name}.yaml"), legs)
+
+
+def switch_phase(a: Gait, phase_a: float, b: Gait, margin: float = 0.05,
+                 step: float = PHASE_STEP) -> float | None:
+    """Return the phase of gait ``b`` to continue from ``a`` at ``phase_a``, or None (wait).
+
+    A switch puts no foot down in mid-swing and lifts none but as a swing starts: a leg in
+    the air in ``a`` that stands in ``b`` is in the last ``margin`` of its swing in ``a``
+    (about to touch down), and a leg on the ground in ``a`` that is in the air in ``b`` is
+    in the first ``margin`` of its swing in ``b`` (lifting off now). Of the phases of ``b``
+    that allow it, the one where the legs' own phases (since lift-off) differ least from
+    ``a``'s, summed over the legs. None when none allows it: the switch waits for a later
+    phase of ``a``.
+    """
+    if a.legs != b.legs:
+        raise ValueError(f"gaits {a.name!r} and {b.name!r} are for different legs")
+    stand_a = a.in_stance(phase_a)
+    progress_a = a.swing_progress(phase_a)
+    phases = np.arange(0.0, 1.0, step)
+    lp_b = np.mod(phases[:, None] - np.asarray(b.offsets, dtype=float), 1.0)   # (n, m)
+    swing_b = 1.0 - b.duty
+    stand_b = lp_b >= swing_b
+    # A foot put down in mid-swing, or lifted in mid-swing, rules a phase of b out.
+    early_down = ~stand_a & stand_b & (progress_a < 1.0 - margin)
+    late_lift = stand_a & ~stand_b & (lp_b / swing_b > margin)
+    ok = ~np.any(early_down | late_lift, axis=1)
+    if not ok.any():
+        return None
+    d = np.abs(lp_b - a.leg_phase(phase_a))
+    cost = np.minimum(d, 1.0 - d).sum(axis=1)
+    cost[~ok] = np.inf
+    return float(phases[int(np.argmin(cost))])
