@@ -227,3 +227,20 @@ def test_a_push_at_a_gait_phase_is_refused_by_the_ros_backend(tmp_path):
                                          r"phase run in-process only"):
         run_ros(sc, tmp_path / "out")
     assert not (tmp_path / "out").exists()          # refused before anything started
+
+
+def test_a_scenario_with_no_measured_window_reports_null_figures_and_says_why(tmp_path, capsys):
+    """settle_time 2 s with 1 s segments: the run ends normally with null windowed figures."""
+    import json
+
+    from hexapod_bringup.scenario.cli import main
+
+    path = write(tmp_path, "name: nowindow\nduration: 3.0\nsettle_time: 2.0\ntimeline:\n"
+                           "  - {t: 0.0, speed: 0.2}\n  - {t: 1.0, speed: 0.3}\n"
+                           "  - {t: 2.0, speed: 0.2}\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    said = capsys.readouterr().out
+    assert "nothing measured: no segment is longer than settle_time (2 s)" in said, said
+    metrics = json.loads((tmp_path / "out" / "nowindow" / "metrics.json").read_text())
+    assert metrics["speed_mean"] is None and metrics["turn_rate_mean"] is None
+    assert not metrics["fell"] and metrics["displacement"] > 0.3      # it walked

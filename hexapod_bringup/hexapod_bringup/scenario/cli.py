@@ -86,8 +86,14 @@ def run(args) -> int:
             show(1.0)
             sys.stderr.write("\n")
         verdict = "FELL" if metrics["fell"] else "ok"
-        print(f"{sc.name}: {verdict}; speed {metrics['speed_mean']:.3f} m/s, turn rate "
-              f"{metrics['turn_rate_mean']:+.3f} rad/s, {metrics['gait_cycles']} steps, "
+        if metrics["speed_mean"] is None:
+            # No tick after settle_time in any segment: the windowed figures are null.
+            measured = (f"nothing measured: no segment is longer than settle_time "
+                        f"({sc.settle_time:g} s), so the speed and turn-rate figures are null")
+        else:
+            measured = (f"speed {metrics['speed_mean']:.3f} m/s, turn rate "
+                        f"{metrics['turn_rate_mean']:+.3f} rad/s")
+        print(f"{sc.name}: {verdict}; {measured}, {metrics['gait_cycles']} steps, "
               f"{metrics['displacement']:.2f} m in {metrics['sim_time']:.1f} s sim / "
               f"{metrics['wall_time']:.1f} s wall -> {out / 'metrics.json'}")
         failed += metrics["fell"]
