@@ -43,6 +43,7 @@ import yaml
 
 from hexapod_common.ros import topics
 from hexapod_common.ros.params import to_parameters
+from hexapod_vmc.core.gait_planner import plans_from_body_state
 
 from .metrics import Recorder, compute_metrics
 from .spec import Scenario
@@ -131,9 +132,7 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
     """
     sim = scenario.simulator
     est = int(scenario.estimator)       # the state estimator node hears the sensors
-    pl = scenario.planner               # as GaitPlannerNode.needs_odometry
-    planner_odom = int(pl.ground_following or pl.terrain_reflexes or pl.capture_gain > 0
-                       or scenario.track)
+    planner_odom = int(plans_from_body_state(scenario.planner, scenario.track))
     params = {
         **to_parameters(sim),
         **to_parameters(scenario.imu, "imu."),

@@ -277,6 +277,15 @@ class GaitParams:
                                    "far")
 
 
+def plans_from_body_state(p: GaitParams, tracking: bool = False) -> bool:
+    """Whether the planner plans from the measured body state (a node: from /odom).
+
+    Ground following (the support plane) and tracking plan from the body pose, and the
+    swing reflexes and the capture step from the body's twist.
+    """
+    return p.ground_following or p.terrain_reflexes or p.capture_gain > 0 or tracking
+
+
 #: The gait planner's profiles: config/profiles/<name>.yaml, each a parameter file for
 #: /**/gait_planner loaded after the defaults (``ros2 launch ... profile:=<name>``, a
 #: scenario's ``profile: <name>``).

@@ -64,7 +64,7 @@ from hexapod_common.ros.typestore import CdrDecoder
 from hexapod_msgs.msg import FootContacts, GaitCommand, WalkCommand
 
 from ..core.fall_detector import FallParams
-from ..core.gait_planner import GaitParams, GaitPlanner, TrackingParams
+from ..core.gait_planner import GaitParams, GaitPlanner, TrackingParams, plans_from_body_state
 from ..core.measurement import measurement_from_state
 from ..core.walking_controller import warm_up_kernels
 from ..msg_conversions import measurement_from_msgs, plan_to_msg
@@ -260,14 +260,8 @@ class GaitPlannerNode(Node):
 
     # State ------------------------------------------------------------------------------
     def needs_odometry(self) -> bool:
-        """Whether a state is planned only with the /odom of its stamp.
-
-        Ground following (the support plane) and tracking plan from the body pose, and the
-        swing reflexes and the capture step from the body's twist.
-        """
-        p = self.planner.params
-        return (p.ground_following or p.terrain_reflexes or p.capture_gain > 0
-                or self.planner.tracking.enabled)
+        """Whether a state is planned only with the /odom of its stamp (plans_from_body_state)."""
+        return plans_from_body_state(self.planner.params, self.planner.tracking.enabled)
 
     def subscribe_inputs(self) -> None:
         """Subscribe /odom and /hexapod/target once the parameters need them."""
