@@ -454,15 +454,14 @@ def load_scenario(path: str | Path) -> Scenario:
         raise _err(path, top["sensors"][1], "sensors", str(err)) from None
     limits = {"speed": sections["planner"].max_speed,
               "turn_rate": sections["planner"].max_turn_rate}
-    thesis = dataclasses.replace(sections["planner"], **{
-        k: v for k, v in profile_values("thesis").items() if k in ENVELOPE_KEYS})
     for key, k, node, targets in steps:
         if k in limits and any(abs(x) > limits[k] for x in targets):
-            old = not profile and all(abs(x) <= getattr(thesis, f"max_{k}") for x in targets)
+            def fits(thesis, k=k, targets=targets):
+                return all(abs(x) <= getattr(thesis, f"max_{k}") for x in targets)
+            hint = _old_file_hint(profile, sections["planner"], fits)
             raise _err(path, node, f"{key}.{k}", f"{targets[0]} is beyond the planner's limit "
                        f"{limits[k]} (planner.max_{'speed' if k == 'speed' else 'turn_rate'}); "
-                       "the metrics would compare against the limited value"
-                       + (OLD_FILE if old else ""))
+                       "the metrics would compare against the limited value" + hint)
     for j, push in enumerate(opts.get("pushes", ())):
         if push.t >= duration:
             raise _err(path, top["options"][1], f"options.pushes[{j}].t",
@@ -487,22 +486,33 @@ def _check_envelope(path: str, scenario: Scenario, tl_node) -> None:
     The planner would limit them, and the metrics would compare against the limited value.
     """
     timeline = scenario.timeline()
-    thesis = dataclasses.replace(scenario.planner, **{
-        k: v for k, v in profile_values("thesis").items() if k in ENVELOPE_KEYS})
     for k in range(int(scenario.duration / 0.01) + 1):
         t = min(k * 0.01, scenario.duration)
         speed, heading, turn = timeline.command(t)
         limit = envelope_speed_limit(scenario.planner, heading, turn)
         if speed > limit + 1e-9:
             i = max(j for j, seg in enumerate(scenario.segments) if seg.t <= t + 1e-12)
-            old = not scenario.profile and speed <= envelope_speed_limit(thesis, heading,
-                                                                        turn) + 1e-9
+            hint = _old_file_hint(scenario.profile, scenario.planner, lambda thesis: (
+                speed <= envelope_speed_limit(thesis, heading, turn) + 1e-9))
             raise _err(path, tl_node.value[i], f"timeline[{i}]",
                        f"speed {speed:.3f} m/s at t = {t:.2f} s (heading {heading:.3f} rad, "
                        f"turn rate {turn:.3f} rad/s) is beyond the planner's command envelope "
                        f"there, {limit:.3f} m/s (planner.max_speed, max_speed_sideways, "
                        "turn_speed_reduction); the metrics would compare against the limited "
-                       "value" + (OLD_FILE if old else ""))
+                       "value" + hint)
+
+
+def _old_file_hint(profile: str, planner: GaitParams, fits) -> str:
+    """OLD_FILE when a file without a profile asks for what the thesis envelope allows.
+
+    ``fits(thesis)``: whether the refused command is within the envelope of ``planner``
+    with the thesis profile's envelope parameters. Read only when a command is refused.
+    """
+    if profile:
+        return ""
+    thesis = dataclasses.replace(planner, **{
+        k: v for k, v in profile_values("thesis").items() if k in ENVELOPE_KEYS})
+    return OLD_FILE if fits(thesis) else ""
 
 
 def _parameters(path: str, top: dict, name: str, cls, where: str | None = None,
