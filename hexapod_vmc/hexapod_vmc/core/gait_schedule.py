@@ -64,15 +64,20 @@ class Gait:
                 raise ValueError(f"gait {self.name!r}: offset of {leg} = {off} must be in "
                                  "[0, 1)")
 
-    def leg_phase(self, phase: float) -> np.ndarray:
-        """Each leg's phase since its lift-off [-], in [0, 1): swing first, then stance."""
-        return np.mod(phase - np.asarray(self.offsets, dtype=float), 1.0)
+    def leg_phase(self, phase) -> np.ndarray:
+        """Each leg's phase since its lift-off [-], in [0, 1): swing first, then stance.
 
-    def in_stance(self, phase: float) -> np.ndarray:
+        ``phase``: a phase of the cycle, (m,) out; or an array of them, (..., m) out (so
+        are in_stance and swing_progress).
+        """
+        return np.mod(np.asarray(phase, dtype=float)[..., None]
+                      - np.asarray(self.offsets, dtype=float), 1.0)
+
+    def in_stance(self, phase) -> np.ndarray:
         """(m,) bool: the legs on the ground at ``phase`` of the cycle."""
         return self.leg_phase(phase) >= 1.0 - self.duty
 
-    def swing_progress(self, phase: float) -> np.ndarray:
+    def swing_progress(self, phase) -> np.ndarray:
         """(m,) each swinging leg's progress through its swing [-], in [0, 1); NaN in stance."""
         lp = self.leg_phase(phase)
         swing = 1.0 - self.duty
@@ -80,7 +85,7 @@ class Gait:
 
     def min_stance(self) -> int:
         """Return the fewest legs on the ground at any phase of the cycle (PHASE_STEP apart)."""
-        return int(min(self.in_stance(p).sum() for p in np.arange(0.0, 1.0, PHASE_STEP)))
+        return int(self.in_stance(np.arange(0.0, 1.0, PHASE_STEP)).sum(axis=1).min())
 
 
 def gait_from_mapping(data: dict, legs, where: str = "gait", min_stance: int = 3) -> Gait:
@@ -168,16 +173,14 @@ def switch_phase(a: Gait, phase_a: float, b: Gait, margin: float = 0.05,
     stand_a = a.in_stance(phase_a)
     progress_a = a.swing_progress(phase_a)
     phases = np.arange(0.0, 1.0, step)
-    lp_b = np.mod(phases[:, None] - np.asarray(b.offsets, dtype=float), 1.0)   # (n, m)
-    swing_b = 1.0 - b.duty
-    stand_b = lp_b >= swing_b
+    stand_b = b.in_stance(phases)                                           # (n, m)
     # A foot put down in mid-swing, or lifted in mid-swing, rules a phase of b out.
     early_down = ~stand_a & stand_b & (progress_a < 1.0 - margin)
-    late_lift = stand_a & ~stand_b & (lp_b / swing_b > margin)
+    late_lift = stand_a & ~stand_b & (b.swing_progress(phases) > margin)
     ok = ~np.any(early_down | late_lift, axis=1)
     if not ok.any():
         return None
-    d = np.abs(lp_b - a.leg_phase(phase_a))
+    d = np.abs(b.leg_phase(phases) - a.leg_phase(phase_a))
     cost = np.minimum(d, 1.0 - d).sum(axis=1)
     cost[~ok] = np.inf
     return float(phases[int(np.argmin(cost))])
