@@ -49,6 +49,16 @@ from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
 
+def overlay(path: str, argument: str, value: str, defaults: str) -> PythonExpression:
+    """Return the parameter file ``path`` when launch argument ``argument`` is ``value``.
+
+    Else ``defaults``, the node's defaults file, read a second time (no change): a node's
+    parameter list cannot drop an entry by condition.
+    """
+    return PythonExpression(["'", path, "' if '", LaunchConfiguration(argument), "' == '",
+                             value, "' else '", defaults, "'"])
+
+
 def generate_launch_description() -> LaunchDescription:
     sim_config = os.path.join(get_package_share_directory("hexapod_sim"), "config")
     vmc_config = os.path.join(get_package_share_directory("hexapod_vmc"), "config")
@@ -58,20 +68,15 @@ def generate_launch_description() -> LaunchDescription:
     truth = IfCondition(PythonExpression(["'", state_source, "' != 'estimator'"]))
     namespace = LaunchConfiguration("namespace")
     planner_defaults = os.path.join(vmc_config, "gait_planner.yaml")
-    # With terrain:=true the terrain file follows the defaults and overrides them; else the
-    # defaults are read a second time (no change).
-    planner_terrain = PythonExpression([
-        "'", os.path.join(vmc_config, "gait_planner_terrain.yaml"), "' if '",
-        LaunchConfiguration("terrain"), "' == 'true' else '", planner_defaults, "'"])
-    # With profile:=thesis the thesis profile follows them (and the terrain file) and
-    # overrides them; else the defaults are read again (no change).
-    planner_profile = PythonExpression([
-        "'", os.path.join(vmc_config, "profiles", "thesis.yaml"), "' if '",
-        LaunchConfiguration("profile"), "' == 'thesis' else '", planner_defaults, "'"])
+    # With terrain:=true the terrain file follows the defaults and overrides them, and with
+    # profile:=thesis the thesis profile follows them (and the terrain file).
+    planner_terrain = overlay(os.path.join(vmc_config, "gait_planner_terrain.yaml"),
+                              "terrain", "true", planner_defaults)
+    planner_profile = overlay(os.path.join(vmc_config, "profiles", "thesis.yaml"),
+                              "profile", "thesis", planner_defaults)
     sim_defaults = os.path.join(sim_config, "simulator.yaml")
-    sim_sensors = PythonExpression([
-        "'", os.path.join(sim_config, "simulator_exact_sensors.yaml"), "' if '",
-        LaunchConfiguration("sensors"), "' == 'exact' else '", sim_defaults, "'"])
+    sim_sensors = overlay(os.path.join(sim_config, "simulator_exact_sensors.yaml"),
+                          "sensors", "exact", sim_defaults)
     # Each simulator's clock is relative (<namespace>/clock): sim-time nodes follow it.
     clock = [("/clock", "clock")]
     sim_time = {"use_sim_time": ParameterValue(LaunchConfiguration("use_sim_time"),
