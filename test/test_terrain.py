@@ -150,22 +150,20 @@ CROSS = math.radians(10)
 
 @pytest.fixture(scope="module")
 def walks() -> dict:
-    terrain = {}                                     # the defaults
     jobs = {"rough": (22.0, {"terrain": "rough", "terrain_height": 0.02,
                              "terrain_length": 7.5, "terrain_seed": 0}, {}),
             "step_down": (12.0, {"terrain": "step_down", "terrain_height": 0.04}, {}),
             "slope": (17.0, {"terrain": "slope", "terrain_angle": SLOPE,
-                             "terrain_length": 1.0}, terrain),
+                             "terrain_length": 1.0}, {}),
             "cross_slope": (12.0, {"terrain": "cross_slope", "terrain_angle": CROSS,
-                                   "terrain_length": 4.0}, terrain),
-            "step_up": (10.0, {"terrain": "step_up", "terrain_height": 0.04}, terrain),
+                                   "terrain_length": 4.0}, {}),
+            "step_up": (10.0, {"terrain": "step_up", "terrain_height": 0.04}, {}),
             "obstacle": (10.0, {"terrain": "obstacle", "terrain_height": 0.03,
-                                "terrain_length": 0.1}, terrain),
+                                "terrain_length": 0.1}, {}),
             "stairs": (12.0, {"terrain": "stairs", "terrain_height": 0.03,
-                              "terrain_length": 0.3, "terrain_steps": 3}, terrain),
-            "flat_terrain": (8.0, {}, terrain),
-            "flat_terrain_sideways": (8.0, {}, {**terrain, "speed": 0.2,
-                                                "heading": math.pi / 2})}
+                              "terrain_length": 0.3, "terrain_steps": 3}, {}),
+            "flat_terrain": (8.0, {}, {}),
+            "flat_terrain_sideways": (8.0, {}, {"speed": 0.2, "heading": math.pi / 2})}
     with ProcessPoolExecutor(2) as pool:
         return dict(zip(jobs, pool.map(walk, jobs.values())))
 
