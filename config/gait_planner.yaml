@@ -5,6 +5,8 @@
   ros__parameters:
     robot_config: ""   # robot description YAML; empty = built-in (= config/robot.yaml)
     sched_priority: 45  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling; where not permitted (needs CAP_SYS_NICE) the node warns and runs normally
+    gait: "tripod"   # the gait walked: tripod (the thesis' Fig. 5-3 state machine), a gait of config/gaits (ripple, wave, tetrapod) or a gait file's path (core/gait_schedule.py); switched while walking by WalkCommand.gait [-]
+    swing_time: 0.2   # gaits other than the tripod: the shortest swing; their top speed is 2 max_step (1 - duty) / (duty swing_time) [s, range [0.05, 2.0]]
     max_speed: 0.8   # speed command limit walking forward or backward (the tested top speed); the command envelope's long axis [m/s, range [0.0, 3.0]]
     max_speed_sideways: 0.4   # speed command limit walking sideways (heading +-90 deg); between, the limit is an ellipse [m/s, range [0.0, 3.0]]
     turn_speed_reduction: 0.25   # the speed limit shrinks by this fraction per rad/s of commanded turn rate [s/rad, range [0.0, 10.0]]

@@ -1,10 +1,12 @@
 """Publish a walk command from the command line: ``ros2 run hexapod_bringup walk_command``.
 
-    walk_command --speed 0.3 [--heading 0.0] [--turn-rate 0.0] [--duration 5.0] [--rate 10]
+    walk_command --speed 0.3 [--heading 0.0] [--turn-rate 0.0] [--gait ripple]
+                 [--duration 5.0] [--rate 10]
 
 Publishes hexapod_msgs/WalkCommand on /hexapod/walk_command at ``--rate`` Hz for
 ``--duration`` seconds (wall time; 0 = until Ctrl-C), then a stop command (all zero).
-Units: speed [m/s], heading [rad, body frame, CCW+], turn rate [rad/s, CCW+]. Useful
+Units: speed [m/s], heading [rad, body frame, CCW+], turn rate [rad/s, CCW+]; ``--gait``
+switches the gait (WalkCommand.gait; empty keeps it). Useful
 where the ``ros2`` command-line tools are not installed.
 """
 
@@ -28,6 +30,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--speed", type=float, required=True, help="speed [m/s]")
     parser.add_argument("--heading", type=float, default=0.0, help="heading [rad]")
     parser.add_argument("--turn-rate", type=float, default=0.0, help="turn rate [rad/s]")
+    parser.add_argument("--gait", default="", help="gait to switch to (tripod, ripple, wave, "
+                        "tetrapod or a gait file); empty: keep the gait walked")
     parser.add_argument("--duration", type=float, default=5.0, help="seconds; 0 = forever")
     parser.add_argument("--rate", type=float, default=10.0, help="publish rate [Hz]")
     args = parser.parse_args(rclpy.utilities.remove_ros_args(argv if argv is not None
@@ -41,7 +45,8 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv)
     node = rclpy.create_node("walk_command")
     pub = node.create_publisher(WalkCommand, topics.WALK_COMMAND, 10)
-    msg = WalkCommand(speed=args.speed, heading=args.heading, turn_rate=args.turn_rate)
+    msg = WalkCommand(speed=args.speed, heading=args.heading, turn_rate=args.turn_rate,
+                      gait=args.gait)
     end = time.monotonic() + args.duration if args.duration > 0 else math.inf
     try:
         while rclpy.ok() and time.monotonic() < end:

@@ -24,7 +24,20 @@ bool[] stance
 bool[] landing
 
 # Share of the body wrench carried by tripod A (1: A alone, 0: B alone, 0.5: equal).
+# -1 in gaits other than the tripod: then load_share holds each foot's share.
 float64 load_share_a
+
+# The gait walked ("tripod": the Fig. 5-3 state machine; walk_state is 0 in the others).
+string gait
+
+# Per leg: its load share in [0, 1] (the admissible distribution's bound and weight; 0
+# for a foot in the air), rising from 0 at touchdown and falling to 0 before lift-off.
+# Empty: from load_share_a (the tripod's, by tripod).
+float64[] load_share
+
+# Per leg: a foot in the air's progress through its swing in [0, 1]; -1 in stance.
+# Empty: not known.
+float64[] swing_phase
 
 # Desired body motion: x, y velocity [m/s] (z unused), yaw rate [rad/s],
 # height [m] (odometry z: the planner's body_height above the support plane of the stance

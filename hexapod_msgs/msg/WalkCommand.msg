@@ -13,3 +13,9 @@ float64 heading
 
 # Body yaw rate Omega [rad/s] about +z, counter-clockwise positive.
 float64 turn_rate
+
+# The gait to walk (not in the thesis): "" keeps the gait walked; "tripod" (the thesis'
+# state machine) or a gait of config/gaits ("ripple", "wave", "tetrapod"), or a gait
+# file's path. The switch happens at the next point where the feet allow it
+# (hexapod_vmc/core/gait_schedule.py); an unknown gait refuses the command.
+string gait

@@ -47,7 +47,12 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     msg.leg_names = list(leg_names)
     msg.stance = [bool(s) for s in plan.stance]
     msg.landing = [] if plan.landing is None else [bool(v) for v in plan.landing]
-    msg.load_share_a = float(plan.share_a)
+    # -1 for "not a tripod's" and "in stance" (NaN would make equal messages unequal).
+    msg.load_share_a = -1.0 if math.isnan(plan.share_a) else float(plan.share_a)
+    msg.gait = plan.gait
+    msg.load_share = [] if plan.share is None else [float(v) for v in plan.share]
+    msg.swing_phase = ([] if plan.swing_phase is None
+                       else [-1.0 if math.isnan(v) else float(v) for v in plan.swing_phase])
     v = msg.body_velocity
     v.x, v.y, v.z = float(plan.v_xy[0]), float(plan.v_xy[1]), 0.0
     msg.yaw_rate = float(plan.yaw_rate)
@@ -72,7 +77,8 @@ def gait_command_problem(msg, num_legs: int) -> str | None:
     """Name the first field of a GaitCommand the controller cannot use, with its value.
 
     None when the message is usable: one stance flag and one foot target per leg, a walk
-    state of Fig. 5-3, a load share in [0, 1], finite body motion and foot targets.
+    state of Fig. 5-3, a load share in [0, 1] (tripod A's, or NaN with one per leg), finite
+    body motion and foot targets.
     """
     if len(msg.stance) != num_legs or len(msg.foot_targets) != num_legs:
         return (f"stance / foot_targets have {len(msg.stance)} / {len(msg.foot_targets)} "
@@ -81,7 +87,17 @@ def gait_command_problem(msg, num_legs: int) -> str | None:
         return f"landing has {len(msg.landing)} entries, the robot has {num_legs} legs"
     if msg.walk_state not in WalkState._value2member_map_:
         return f"walk_state = {msg.walk_state} is not a state of Fig. 5-3 (0-6)"
-    if not 0.0 <= msg.load_share_a <= 1.0:
+    if len(msg.load_share) not in (0, num_legs):
+        return f"load_share has {len(msg.load_share)} entries, the robot has {num_legs} legs"
+    if len(msg.swing_phase) not in (0, num_legs):
+        return f"swing_phase has {len(msg.swing_phase)} entries, the robot has {num_legs} legs"
+    for i, s in enumerate(msg.load_share):
+        if not 0.0 <= s <= 1.0:
+            return f"load_share[{i}] = {s} is outside [0, 1]"
+    if msg.load_share_a == -1.0:
+        if not len(msg.load_share):
+            return "load_share_a = -1 (a gait other than the tripod) needs a load_share per leg"
+    elif not 0.0 <= msg.load_share_a <= 1.0:
         return f"load_share_a = {msg.load_share_a} is outside [0, 1]"
     v = msg.body_velocity
     for name, value in (("body_velocity.x", v.x), ("body_velocity.y", v.y),
@@ -98,7 +114,8 @@ def gait_command_problem(msg, num_legs: int) -> str | None:
 def msg_to_plan(msg: GaitCommand) -> GaitPlan:
     return GaitPlan(
         time=stamp_to_ns(msg.header.stamp) * 1e-9, walk_state=WalkState(msg.walk_state),
-        stance=np.array(msg.stance, dtype=bool), share_a=msg.load_share_a,
+        stance=np.array(msg.stance, dtype=bool),
+        share_a=math.nan if msg.load_share_a == -1.0 else msg.load_share_a,
         v_xy=(msg.body_velocity.x, msg.body_velocity.y), yaw_rate=msg.yaw_rate,
         height=msg.body_height, roll=msg.body_roll, pitch=msg.body_pitch,
         p_des_B=np.array([[p.x, p.y, p.z] for p in msg.foot_targets]),
@@ -106,7 +123,11 @@ def msg_to_plan(msg: GaitCommand) -> GaitPlan:
         lag=tuple(msg.lag), thresholds=(msg.lift_threshold, msg.down_threshold),
         cycles=msg.cycles, timeouts=msg.timeouts,
         landing=np.array(msg.landing, dtype=bool) if len(msg.landing) else None,
-        fallen=bool(msg.fallen))
+        fallen=bool(msg.fallen),
+        share=np.array(msg.load_share, dtype=float) if len(msg.load_share) else None,
+        swing_phase=(np.where(np.array(msg.swing_phase) < 0, np.nan, msg.swing_phase)
+                     if len(msg.swing_phase) else None),
+        gait=msg.gait or "tripod")
 
 
 def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) -> VmcState:

@@ -67,6 +67,8 @@ from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
 
 from .fall_detector import FallDetector, FallParams
+from .gait_engine import GaitEngine, top_speed
+from .gait_schedule import Gait, load_gait, shipped_gait, switch_phase_from
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
 from .state_estimator import GRAVITY
@@ -93,6 +95,14 @@ def envelope_speed_limit(p: GaitParams, heading: float, turn_rate: float) -> flo
 class GaitParams:
     """Gait planner parameters (mirrored in config/gait_planner.yaml)."""
 
+    gait: str = param("tripod", "-",
+                      doc="the gait walked: tripod (the thesis' Fig. 5-3 state machine), a "
+                          "gait of config/gaits (ripple, wave, tetrapod) or a gait file's "
+                          "path (core/gait_schedule.py); switched while walking by "
+                          "WalkCommand.gait")
+    swing_time: float = param(0.2, "s", 0.05, 2.0,
+                              doc="gaits other than the tripod: the shortest swing; their "
+                                  "top speed is 2 max_step (1 - duty) / (duty swing_time)")
     max_speed: float = param(0.8, "m/s", 0.0, 3.0,
                              doc="speed command limit walking forward or backward (the "
                                  "tested top speed); the command envelope's long axis")
@@ -365,6 +375,12 @@ class GaitPlan:
         step_height: the step height of this tick [m] (fast_step_height near the
             envelope); not in GaitCommand (0 when a plan comes from one).
         fallen: the robot is down (fall_detector); walking commands are held meanwhile.
+        share: (6,) each foot's load share (0 for a foot in the air; the tripod's: its
+            tripod's share); None: from share_a.
+        swing_phase: (6,) each foot in the air's progress through its swing [0, 1] (NaN
+            in stance); None: not known (a plan from an old GaitCommand).
+        gait: the gait walked ("tripod": the state machine; walk_state 0 in other gaits,
+            whose share_a is NaN).
     """
 
     time: float
@@ -385,6 +401,9 @@ class GaitPlan:
     landing: np.ndarray | None = None
     step_height: float = 0.0
     fallen: bool = False
+    share: np.ndarray | None = None
+    swing_phase: np.ndarray | None = None
+    gait: str = "tripod"
 
 
 @kernel
@@ -530,10 +549,92 @@ class GaitPlanner:
         self._tripod_rows = np.array([self.tripods["A"], self.tripods["B"]])
         self.machine = GaitStateMachine(self.params.transfer_time, self.params.lift_timeout,
                                         self.params.swing_timeout, self.params.down_timeout)
+        self._gaits: dict[str, Gait | None] = {}
+        self.gait(self.params.gait)            # a bad gait parameter fails here
         self.reset(0.0)
+
+    def gait(self, name: str) -> Gait | None:
+        """Return the gait ``name`` (None for the tripod: the state machine).
+
+        ValueError when it is no gait of config/gaits and no gait file, naming the parameter.
+        """
+        if name not in self._gaits:
+            if name == "tripod":
+                self._gaits[name] = None
+            else:
+                legs = self.robot.leg_names
+                try:
+                    if name.endswith((".yaml", ".yml")) or "/" in name:
+                        self._gaits[name] = load_gait(name, legs)
+                    else:
+                        self._gaits[name] = shipped_gait(name, legs)
+                except (OSError, ValueError) as e:
+                    raise ValueError(f"parameter 'gait' = {name!r}: no such gait ({e}); "
+                                     "known: tripod and the files of config/gaits") from e
+        return self._gaits[name]
+
+    def set_gait(self, name: str) -> None:
+        """Switch to gait ``name`` while walking, at the next point the feet allow.
+
+        ValueError for an unknown gait (the walk goes on unchanged).
+        """
+        self.gait(name)
+        self.requested = name
+
+    @property
+    def gait_name(self) -> str:
+        """Return the gait walked now ("tripod": the state machine)."""
+        return self.engine.gait.name if self.engine_on else "tripod"
+
+    def _switch(self, t: float) -> None:
+        """Switch to the requested gait where the feet allow it (module docstring)."""
+        want = self.requested
+        if want == self.gait_name or (self.engine_on and self.params.gait == want
+                                      and self.engine.gait is self.gait(want)):
+            return
+        target = self.gait(want)
+        e, m = self.engine, self.machine
+        if not self.engine_on:
+            # From the tripod's double support, once its load transfer is done.
+            if m.state != WalkState.DOUBLE_SUPPORT or t - m.entered < m.transfer_time:
+                return
+            # Every foot is down: the legs whose swings in the new gait have begun less
+            # than half ago lift now, the others stand until their turn (gait_engine).
+            stand = np.ones(len(self.p_nom), dtype=bool)
+            phase = switch_phase_from(stand, np.full(len(stand), np.nan), target)
+            if phase is None:
+                phase = switch_phase_from(stand, np.full(len(stand), np.nan), target, 0.5)
+            if phase is None:
+                return
+            share_a = m.share_a(t)
+            share = np.empty(len(stand))
+            share[self.tripods["A"]] = share_a
+            share[self.tripods["B"]] = 1.0 - share_a
+            e.start(target, phase, t, share / max(share.max(), 1e-9))
+            self.engine_on = True
+        elif target is None:
+            # To the tripod: no foot lifts any more; with every foot down, the state
+            # machine takes over in double support.
+            e.lifting = False
+            if e.all_down():
+                sa, sb = (float(e.share[self.tripods[k]].mean()) for k in ("A", "B"))
+                m.state, m.entered = WalkState.DOUBLE_SUPPORT, t
+                m.share_start = sa / (sa + sb) if sa + sb > 0 else 0.5
+                self.engine_on = False
+                e.lifting = True
+        else:
+            phase = switch_phase_from(e.mode == 0, e.progress, target)
+            if phase is not None:
+                e.switch(target, phase)
 
     def reset(self, time: float) -> None:
         self.machine.reset(time)
+        first = self.gait(self.params.gait)
+        #: The per-leg walk of the gaits other than the tripod (on while engine_on).
+        self.engine = GaitEngine(first or shipped_gait("tripod", self.robot.leg_names),
+                                 self.p_nom)
+        self.engine_on = first is not None
+        self.requested = self.params.gait
         self.falls.reset()
         self.command = (0.0, 0.0, 0.0)
         self.command_time = -math.inf
@@ -557,6 +658,9 @@ class GaitPlanner:
 
     def set_params(self, params: GaitParams) -> None:
         validate(params)
+        self.gait(params.gait)
+        if params.gait != self.params.gait:
+            self.requested = params.gait
         self.params = params
         m = self.machine
         m.transfer_time, m.lift_timeout = params.transfer_time, params.lift_timeout
@@ -583,8 +687,22 @@ class GaitPlanner:
             speed, heading = -speed, heading + math.pi
         heading = math.atan2(math.sin(heading), math.cos(heading))
         turn_rate = max(-p.max_turn_rate, min(p.max_turn_rate, turn_rate))
-        speed = min(speed, envelope_speed_limit(p, heading, turn_rate))
+        speed = min(speed, envelope_speed_limit(p, heading, turn_rate),
+                     self.gait_speed_limit(turn_rate))
         return speed, heading, turn_rate
+
+    def gait_speed_limit(self, turn_rate: float = 0.0) -> float:
+        """Return the top speed [m/s] of the gait walked and of the one requested.
+
+        gait_engine.top_speed (inf for the tripod), shrunk by ``turn_speed_reduction`` per
+        rad/s of turn rate.
+        """
+        p = self.params
+        limit = math.inf
+        for g in {self.gait(self.requested), self.engine.gait if self.engine_on else None}:
+            if g is not None:
+                limit = min(limit, top_speed(g, p.max_step, p.swing_time))
+        return limit * max(0.0, 1.0 - p.turn_speed_reduction * abs(turn_rate))
 
     def set_command(self, speed: float, heading: float, turn_rate: float, time: float
                     ) -> tuple[float, float, float]:
@@ -700,7 +818,14 @@ class GaitPlanner:
         p_des[idx, 2] = self.p_nom[idx, 2] + step_height * frac
 
     def _capture_step(self, idx, p_des, meas: Measurement) -> None:
-        """Move the swing feet's touchdown places toward the capture point (capture_gain).
+        """Move the swing feet's touchdown places by the capture offset (_capture_offset)."""
+        ox, oy = self._capture_offset(meas)
+        for leg in idx:
+            p_des[leg, 0] += ox
+            p_des[leg, 1] += oy
+
+    def _capture_offset(self, meas: Measurement) -> tuple[float, float]:
+        """Return the touchdown places' offset [m] toward the capture point (capture_gain).
 
         The body's velocity over the ground in the heading frame less the desired one,
         times sqrt(body_height / g) (the capture point's offset from the body of a linear
@@ -721,9 +846,7 @@ class GaitPlanner:
         n = math.hypot(ox, oy)
         if n > p.capture_max:
             ox, oy = ox * p.capture_max / n, oy * p.capture_max / n
-        for leg in idx:
-            p_des[leg, 0] += ox
-            p_des[leg, 1] += oy
+        return ox, oy
 
     def update(self, meas: Measurement) -> GaitPlan:
         """One planning tick."""
@@ -756,6 +879,12 @@ class GaitPlanner:
         lead = min(0.5 * stride, mean_speed * p.touchdown_lead)
         down = stride - lead
         lift = p.lift_fraction * stride
+        self._switch(t)
+        if self.engine_on:
+            ground = feet_vel_W_B if reflexes is not None else None
+            return self._engine_plan(meas, t, feet_B, ground, foot_vel, dirs, mean_speed,
+                                     moving, stride, reflexes, lag_ab, pods, (lift, down),
+                                     fallen)
         state = self.machine.state
         swing = state.swing_tripod
         margin = math.inf
@@ -802,10 +931,7 @@ class GaitPlanner:
         # Higher steps near the envelope (not in the thesis): the same fade, from
         # step_height to fast_step_height, over the fraction of the envelope's ellipse
         # (with the turn rate's reduction too, the highest steps at 1.5 rad/s fell).
-        limit = envelope_speed_limit(p, math.atan2(self.v_xy[1], self.v_xy[0]), 0.0)
-        slow = careful_landing(body_speed / limit if limit > 0 else 0.0, p.fast_step_start,
-                               p.fast_step_end)
-        step_height = slow * p.step_height + (1.0 - slow) * p.fast_step_height
+        step_height = self._step_height(body_speed)
         # Desired foot positions: nominal for stance legs, pod-driven for swing legs.
         p_des = self.p_nom.copy()
         stance = np.ones(6, dtype=bool)
@@ -878,19 +1004,76 @@ class GaitPlanner:
             m_b = support_margin_kernel(feet_B, self.tripods["B"])
             if min(m_a, m_b) < p.min_support_margin and max(m_a, m_b) > 0:
                 share_a = max(m_a, 0.0) / (max(m_a, 0.0) + max(m_b, 0.0))
+        height, roll, pitch = self._body_pose(t, meas, feet_B, stance)
+        share = np.zeros(len(stance))
+        share[self.tripods["A"]] = share_a
+        share[self.tripods["B"]] = 1.0 - share_a
+        swing_phase = np.full(len(stance), np.nan)
+        if state.swing_tripod is not None:
+            swing_phase[self.tripods[state.swing_tripod]] = (
+                0.0 if state.phase == "lift" else 1.0 if state.phase == "down"
+                else self._swing_phase)
+        return GaitPlan(
+            time=t, walk_state=state, stance=stance, share_a=share_a,
+            v_xy=(float(self.v_xy[0]), float(self.v_xy[1])), yaw_rate=float(self.yaw_rate),
+            height=height, roll=roll, pitch=pitch, p_des_B=p_des, pods_B=pods,
+            lag=(lags["A"], lags["B"]), thresholds=(lift, down),
+            cycles=self.machine.cycles + self.engine.touchdowns // 3,
+            timeouts=self.machine.timeouts + self.engine.timeouts, landing=landing,
+            step_height=step_height, fallen=fallen, share=np.where(stance, share, 0.0),
+            swing_phase=swing_phase)
+
+    def _step_height(self, body_speed: float) -> float:
+        """Return the step height [m]: step_height, toward fast_step_height near the envelope.
+
+        Higher steps near the envelope (not in the thesis): from ``fast_step_start`` to
+        ``fast_step_end`` of the envelope's ellipse at the desired heading (with the turn
+        rate's reduction too, the highest steps at 1.5 rad/s fell).
+        """
+        p = self.params
+        limit = envelope_speed_limit(p, math.atan2(self.v_xy[1], self.v_xy[0]), 0.0)
+        slow = careful_landing(body_speed / limit if limit > 0 else 0.0, p.fast_step_start,
+                               p.fast_step_end)
+        return slow * p.step_height + (1.0 - slow) * p.fast_step_height
+
+    def _body_pose(self, t: float, meas: Measurement, feet_B: np.ndarray,
+                   stance: np.ndarray) -> tuple[float, float, float]:
+        """Return the desired body height [m] and roll, pitch [rad].
+
+        Over the support plane of the stance feet in contact with ground_following
+        (support_plane), else level at body_height.
+        """
+        p = self.params
         height, roll, pitch = p.body_height, 0.0, 0.0
         if p.ground_following:
-            # Body height and attitude over the support plane (support_plane).
             level, slope_x, slope_y = self.support_plane.update(
                 t, meas.p_xy, meas.height, meas.R_WB, feet_B,
                 stance & np.asarray(meas.contact, dtype=bool))
             height += level
             pitch = -p.slope_following * dead_band(math.atan(slope_x), p.slope_deadband)
             roll = p.slope_following * dead_band(math.atan(slope_y), p.slope_deadband)
+        return height, roll, pitch
+
+    def _engine_plan(self, meas, t, feet_B, feet_vel_W_B, foot_vel, dirs, mean_speed, moving,
+                     stride, reflexes, lag_ab, pods, thresholds, fallen) -> GaitPlan:
+        """One tick of a gait other than the tripod (gait_engine)."""
+        p = self.params
+        dt = 0.0 if self.plan_time is None else t - self.plan_time
+        self.plan_time = t
+        step_height = self._step_height(float(np.hypot(*self.v_xy)))
+        capture = self._capture_offset(meas) if p.capture_gain > 0 else (0.0, 0.0)
+        e = self.engine
+        stance, share, landing, p_des = e.step(
+            p, t, dt, feet_B, meas.contact, feet_vel_W_B, foot_vel, dirs, mean_speed, moving,
+            stride, step_height, capture, reflexes, self.path_B, self.path_rate,
+            self.path_accel, swing_path_kernel, swing_targets_kernel)
+        height, roll, pitch = self._body_pose(t, meas, feet_B, stance)
         return GaitPlan(
-            time=t, walk_state=state, stance=stance, share_a=share_a,
+            time=t, walk_state=WalkState.DOUBLE_SUPPORT, stance=stance, share_a=math.nan,
             v_xy=(float(self.v_xy[0]), float(self.v_xy[1])), yaw_rate=float(self.yaw_rate),
             height=height, roll=roll, pitch=pitch, p_des_B=p_des, pods_B=pods,
-            lag=(lags["A"], lags["B"]), thresholds=(lift, down),
-            cycles=self.machine.cycles, timeouts=self.machine.timeouts, landing=landing,
-            step_height=step_height, fallen=fallen)
+            lag=(float(lag_ab[0]), float(lag_ab[1])), thresholds=thresholds,
+            cycles=self.machine.cycles + e.touchdowns // 3,
+            timeouts=self.machine.timeouts + e.timeouts, landing=landing,
+            step_height=step_height, fallen=fallen, share=share,
+            swing_phase=e.progress.copy(), gait=e.gait.name)

@@ -21,8 +21,9 @@ Switching gaits while walking (:func:`switch_phase`): a switch from gait ``a`` a
 between ground and air is at an end of its swing; that phase of ``b`` is where the walk
 continues.
 
-This module is the schedule only. The gait planner (core/gait_planner.py) still walks the
-thesis' tripod state machine and does not use it yet.
+This module is the schedule only. The gait planner (core/gait_planner.py) walks the tripod
+with the thesis' Fig. 5-3 state machine and every other gait with core/gait_engine.py,
+which steps each leg by this schedule.
 """
 
 from __future__ import annotations
@@ -170,17 +171,33 @@ def switch_phase(a: Gait, phase_a: float, b: Gait, margin: float = 0.05,
     """
     if a.legs != b.legs:
         raise ValueError(f"gaits {a.name!r} and {b.name!r} are for different legs")
-    stand_a = a.in_stance(phase_a)
-    progress_a = a.swing_progress(phase_a)
+    return switch_phase_from(a.in_stance(phase_a), a.swing_progress(phase_a), b, margin,
+                             step, a.leg_phase(phase_a))
+
+
+def switch_phase_from(stand, progress, b: Gait, margin: float = 0.05,
+                      step: float = PHASE_STEP, leg_phase=None) -> float | None:
+    """Return :func:`switch_phase`'s answer from the legs as they are.
+
+    ``stand`` (m,) bool, the legs on the ground; ``progress`` (m,), each leg in the air's
+    progress through its swing [0, 1] (NaN or anything for a standing leg). ``leg_phase``
+    (m,): the legs' phases since lift-off to stay close to (None: a standing leg counts as
+    at the end of its stance, a leg in the air as its progress through the swing of ``b``).
+    """
+    stand = np.asarray(stand, dtype=bool)
+    progress = np.asarray(progress, dtype=float)
+    if leg_phase is None:
+        leg_phase = np.where(stand, 1.0 - 1e-9,
+                             (1.0 - b.duty) * np.nan_to_num(progress, nan=0.0))
     phases = np.arange(0.0, 1.0, step)
     stand_b = b.in_stance(phases)                                           # (n, m)
     # A foot put down in mid-swing, or lifted in mid-swing, rules a phase of b out.
-    early_down = ~stand_a & stand_b & (progress_a < 1.0 - margin)
-    late_lift = stand_a & ~stand_b & (b.swing_progress(phases) > margin)
+    early_down = ~stand & stand_b & (np.nan_to_num(progress, nan=0.0) < 1.0 - margin)
+    late_lift = stand & ~stand_b & (b.swing_progress(phases) > margin)
     ok = ~np.any(early_down | late_lift, axis=1)
     if not ok.any():
         return None
-    d = np.abs(b.leg_phase(phases) - a.leg_phase(phase_a))
+    d = np.abs(b.leg_phase(phases) - np.asarray(leg_phase, dtype=float))
     cost = np.minimum(d, 1.0 - d).sum(axis=1)
     cost[~ok] = np.inf
     return float(phases[int(np.argmin(cost))])

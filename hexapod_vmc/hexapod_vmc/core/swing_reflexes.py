@@ -98,14 +98,16 @@ class SwingReflexes:
     def swing(self, legs, t: float, elapsed: float, p_des: np.ndarray, down_B: np.ndarray,
               feet_B: np.ndarray, feet_vel_W_B: np.ndarray, ground_vel_B: np.ndarray,
               step_height: float, path_B: np.ndarray, path_rate: np.ndarray,
-              path_accel: np.ndarray) -> None:
+              path_accel: np.ndarray, stub_error: float | None = None) -> None:
         """Change the Swing targets ``p_des`` (and the Down start ``down_B``) in place.
 
         feet_vel_W_B (6, 3): the feet's velocities over the ground, in {B} [m/s];
         ground_vel_B (6, 2): the ground's velocity under each nominal foot relative to the
-        body [m/s]; path_*: the planner's swing path state, restarted at a held foot.
+        body [m/s]; path_*: the planner's swing path state, restarted at a held foot;
+        stub_error: the stub's distance [m] (None: the parameter's).
         """
         p = self.params
+        error = p.stub_error if stub_error is None else stub_error
         for leg in legs:
             self.swing_ticks += 1
             if self.mode[leg] == LIFTING:
@@ -121,7 +123,7 @@ class SwingReflexes:
                 d = path_B[leg, :2] - feet_B[leg, :2]
                 dist = float(np.hypot(d[0], d[1]))
                 stuck = False
-                if dist > p.stub_error:
+                if dist > error:
                     toward = (feet_vel_W_B[leg, 0] * d[0] + feet_vel_W_B[leg, 1] * d[1]) / dist
                     stuck = toward < p.stub_speed
                 if not stuck:

@@ -204,7 +204,7 @@ def tick_torques_kernel(c, j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rat
 @kernel
 def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta, theta_rate,
                         v_x, v_y, yaw_rate, height_des, roll_des, pitch_des, stance, share_a,
-                        p_des_B, ground_rate_B, balance_memory, hold_memory, p_BF, j_v,
+                        share_in, p_des_B, ground_rate_B, balance_memory, hold_memory, p_BF, j_v,
                         wrench_B, forces,
                         residual, tau, leg_forces, saturated, balance_state, share, frame,
                         legs, friction_use):  # pragma: no cover - compiled
@@ -220,7 +220,9 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
     v_B, w_B (3,) body twist in {B}; height [m]; body position p_x, p_y in the world [m];
     time [s]; pendulum angle theta [rad] and rate [rad/s] (NaN without one). Plan: desired
     velocity v_x, v_y [m/s] and yaw_rate [rad/s] in {H}, height_des [m], roll_des and
-    pitch_des [rad], stance (m,) roles, tripod A's load share, p_des_B (m, 3) swing foot
+    pitch_des [rad], stance (m,) roles, tripod A's load share (NaN: a gait other than the
+    tripod, whose feet's shares are share_in (m,); their forces then always come from the
+    QP, status 2, from the reference ``share_k / sum(share) F``), p_des_B (m, 3) swing foot
     targets in {B}, ground_rate_B (m,) swing feet whose damper acts on their velocity
     relative to the ground (landing). balance_memory (4,): the eq. 6.1 set point
     (balance_force_kernel); hold_memory (5,): the heading hold's and path spring's set points
@@ -254,6 +256,31 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
     ground_frame_kernel(R_WB, frame)
     n = 0
     consistent = True
+    if math.isnan(share_a):
+        # Any gait: each foot's own share; the reference forces share the wrench's force
+        # by the shares (the QP adds the moments).
+        forces[:] = 0.0
+        residual[:] = 0.0
+        total = 0.0
+        for leg in range(stance.shape[0]):
+            share[leg] = share_in[leg] if stance[leg] else 0.0
+            if share[leg] > 0.0:
+                legs[n] = leg
+                n += 1
+                total += share[leg]
+        for k in range(n):
+            for i in range(3):
+                forces[legs[k], i] = share[legs[k]] / total * wrench_B[i]
+        if n == 0:
+            tick_torques_kernel(c, j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rate_B,
+                                v_B, w_B, tau, leg_forces, saturated)
+            return 1, False, False, 1.0, 0
+        if not c.qp:            # the last resort after a failed QP solve (never seen)
+            friction_use_kernel(forces, legs, n, frame, c.mu, friction_use)
+            tick_torques_kernel(c, j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rate_B,
+                                v_B, w_B, tau, leg_forces, saturated)
+            return 1, False, True, 1.0, n
+        return 2, False, False, 1.0, n
     for t in range(2):
         s = share_a if t == 0 else 1.0 - share_a
         for k in range(3):
@@ -391,6 +418,12 @@ class WalkingController:
         self._thesis_constants = self.constants._replace(qp=False)
         self._memory = b.memory if b is not None else np.zeros(4)
 
+    def _share_in(self, plan: GaitPlan) -> np.ndarray:
+        """Return the plan's per-foot load shares (zeros without: the tripod's share_a)."""
+        if plan.share is None:
+            return np.zeros(self.kin.m)
+        return np.asarray(plan.share, dtype=float)
+
     def update(self, meas: Measurement, plan: GaitPlan) -> ControlOutput:
         """One control tick.
 
@@ -415,7 +448,8 @@ class WalkingController:
                 float(meas.p_xy[1]), float(meas.time), float(theta), float(theta_rate),
                 float(plan.v_xy[0]), float(plan.v_xy[1]), float(plan.yaw_rate),
                 float(plan.height), float(plan.roll), float(plan.pitch), stance,
-                float(plan.share_a), np.asarray(plan.p_des_B, dtype=float), ground,
+                float(plan.share_a), self._share_in(plan),
+                np.asarray(plan.p_des_B, dtype=float), ground,
                 self._memory, self.hold.memory, p_BF, j_v, wrench, forces, residual, tau,
                 leg_forces, saturated, balance_state, self._share, self._frame, self._legs,
                 self._use)
@@ -427,7 +461,7 @@ class WalkingController:
                                 self._frame, d.f_min, d.params.max_foot_force, d.params.mu)
             solved = finish_tick_kernel(self.constants, x, self._legs, n, p_BF, self._frame,
                                         self._share, wrench, stance, j_v, args[0], args[1],
-                                        args[19], ground, args[3], args[4], forces, residual,
+                                        args[20], ground, args[3], args[4], forces, residual,
                                         self._use, tau, leg_forces, saturated)
             admissible = mode == EXACT and solved
             if not solved:          # never seen: the thesis' forces with the unilateral scale

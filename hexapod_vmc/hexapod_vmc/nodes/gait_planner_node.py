@@ -1,7 +1,9 @@
 """Gait planner node: ``ros2 run hexapod_vmc gait_planner``.
 
 Subscribes:
-  /hexapod/walk_command   hexapod_msgs/WalkCommand   speed, heading, turn rate
+  /hexapod/walk_command   hexapod_msgs/WalkCommand   speed, heading, turn rate; a
+                          non-empty ``gait`` switches the gait (the ``gait`` parameter's
+                          names; an unknown one is refused with a warning, the walk goes on)
   /cmd_vel                geometry_msgs/Twist        mapped to the same three inputs:
                           speed = |(linear.x, linear.y)|, heading = atan2(linear.y,
                           linear.x), turn_rate = angular.z (teleop tools work)
@@ -169,8 +171,11 @@ class GaitPlannerNode(Node):
             self.odom_callback(msg)
 
     # Commands ---------------------------------------------------------------------------
-    def enqueue(self, stamp_ns: int, speed: float, heading: float, turn: float, src: str):
+    def enqueue(self, stamp_ns: int, speed: float, heading: float, turn: float, src: str,
+                gait: str = ""):
         try:
+            if gait:
+                self.planner.gait(gait)     # an unknown gait is refused here, by name
             limited = self.planner.limit_command(speed, heading, turn)
         except ValueError as err:
             self.skipped.count(f"{src} value")
@@ -211,11 +216,11 @@ class GaitPlannerNode(Node):
                                       f"(schedule.max_queued)", throttle_duration_sec=2.0)
             return
         self.seq += 1
-        bisect.insort(self.queue, (stamp_ns, self.seq, (speed, heading, turn)))
+        bisect.insort(self.queue, (stamp_ns, self.seq, (speed, heading, turn), gait))
 
     def walk_callback(self, msg: WalkCommand) -> None:
         self.enqueue(stamp_to_ns(msg.header.stamp), msg.speed, msg.heading, msg.turn_rate,
-                     "walk command")
+                     "walk command", msg.gait)
 
     def twist_callback(self, msg: Twist) -> None:
         # Every field checked, also the ones a walking robot does not use (linear.z,
@@ -254,8 +259,10 @@ class GaitPlannerNode(Node):
 
     def apply_commands(self, now_ns: int) -> None:
         while self.queue and self.queue[0][0] <= now_ns:
-            stamp, _, cmd = self.queue.pop(0)
+            stamp, _, cmd, gait = self.queue.pop(0)
             when = (stamp if stamp > 0 else now_ns) * 1e-9
+            if gait:
+                self.planner.set_gait(gait)
             self.planner.set_command(*cmd, when)
 
     # State ------------------------------------------------------------------------------

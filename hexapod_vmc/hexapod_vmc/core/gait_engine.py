@@ -1,0 +1,330 @@
+"""The walk of any gait of gait_schedule, leg by leg (not in the thesis; its tripod has Fig. 5-3).
+
+The thesis walks one gait, the tripod, with the state machine of its Fig. 5-3
+(gait_state_machine); the gait planner keeps it for the tripod. :class:`GaitEngine`
+walks any other gait (ripple, wave, a custom one: config/gaits) from its schedule: a cycle
+phase runs, and each leg lifts off as the phase passes its offset and swings for ``1 -
+duty`` of the cycle. The same few laws hold for every gait and speed:
+
+- **The clock.** The phase runs at the rate that gives stance feet the stride the thesis'
+  rule gives (half stride ``D = clip(stance_time |u| / 2, min_step, max_step)`` for a mean
+  foot speed |u| relative to the body), but never so fast that a swing is shorter than
+  ``swing_time``: rate ``r = min(duty |u| / (2 D), (1 - duty) / swing_time)``. A gait's
+  top speed is then ``2 max_step (1 - duty) / (duty swing_time)`` (:func:`top_speed`); the
+  planner limits commands to it.
+  The phase waits (does not run) while a foot whose swing is over has not found the
+  ground, and while a leg due to lift off still carries load.
+- **Load share.** Each foot in stance has a load share (the admissible distribution's
+  bound and weight, admissible_distribution) that rises from 0 at touchdown to 1 in
+  ``transfer_time`` and falls back to 0 in ``transfer_time`` before its lift-off, so its
+  force comes and goes continuously. A foot starts to unload only while at least three
+  other feet carry a full share with the body centre ``min_support_margin`` inside their
+  support polygon; until then its lift-off waits, for at most ``lift_timeout`` (then it
+  unloads anyway; counted in ``timeouts``), and the clock with it unless another foot is
+  in its swing (which must go on to land).
+- **Swing.** A lifting foot rises first (its x, y held until ``lift_clearance`` of the
+  step height or ``lift_hold_time``); its x, y then follow the planner's minimum-jerk
+  swing path (swing_path_kernel) to a place ahead of its nominal place along the motion
+  by half the ground its stance will cover (``|u| duty / (2 r)``, D while the clock is not
+  at its limit), arriving moving with the ground, moved by the capture step; its height is
+  ``step_height`` above its nominal place, coming down to ``landing_height`` of it over
+  the last 40 % of the swing. With ``terrain_reflexes`` the reflexes of swing_reflexes
+  act on it (lift first, toe stub, late touchdown), a swing shorter than twice
+  ``stub_error`` stubbing at half its length (at least 1 cm).
+- **Touchdown.** A swing foot that reads contact in the second half of its swing is
+  down (stance, share 0 rising), unless it is further than the stub distance from its
+  path point (a toe held by a face: the stub reflex lifts it). A foot at the end of its
+  swing in the air is lowered with the ground's motion (Down: at most ``landing_speed``,
+  to ``down_depth`` below its nominal place, then the late-touchdown search) until it
+  touches, or ``down_timeout``.
+- **Standing.** With no motion commanded no foot lifts (a leg due to lift stays down and
+  lifts at its next turn); feet in the air finish their swings.
+
+Frames: {B} (the body frame) for the feet, as the planner's targets; [m], [s].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .gait_schedule import Gait
+
+STANCE, SWING, DOWN = 0, 1, 2
+
+
+def support_polygon_margin(points_xy: np.ndarray) -> float:
+    """Signed distance [m] of the origin inside the convex hull of points (k, 2).
+
+    Positive inside, negative outside, -inf for fewer than three points or a degenerate hull.
+    """
+    pts = sorted(map(tuple, np.asarray(points_xy, dtype=float)))
+    if len(pts) < 3:
+        return -math.inf
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for q in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], q) <= 0:
+            lower.pop()
+        lower.append(q)
+    for q in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], q) <= 0:
+            upper.pop()
+        upper.append(q)
+    hull = lower[:-1] + upper[:-1]           # counter-clockwise
+    if len(hull) < 3:
+        return -math.inf
+    margin = math.inf
+    for i in range(len(hull)):
+        (ax, ay), (bx, by) = hull[i], hull[(i + 1) % len(hull)]
+        ex, ey = bx - ax, by - ay
+        n = math.hypot(ex, ey)
+        if n < 1e-12:
+            continue
+        margin = min(margin, (ex * (0.0 - ay) - ey * (0.0 - ax)) / n)
+    return margin
+
+
+def top_speed(gait: Gait, max_step: float, swing_time: float) -> float:
+    """Return the fastest mean foot speed [m/s] a gait walks, half strides <= ``max_step``."""
+    return 2.0 * max_step * (1.0 - gait.duty) / (gait.duty * swing_time)
+
+
+class GaitEngine:
+    """Per-leg stepping of one gait (module docstring); one per gait planner.
+
+    Args:
+        gait: the gait walked (switched with :meth:`switch`).
+        p_nom_B: (m, 3) nominal foot positions in {B} [m].
+    """
+
+    def __init__(self, gait: Gait, p_nom_B: np.ndarray) -> None:
+        self.gait = gait
+        self.p_nom = np.asarray(p_nom_B, dtype=float)
+        self.offsets = np.asarray(gait.offsets, dtype=float)
+        m = len(self.p_nom)
+        self.mode = np.full(m, STANCE)
+        self.share = np.ones(m)
+        self.unloading = np.zeros(m, dtype=bool)
+        self.since = np.zeros(m)          # when each leg entered its mode [s]
+        self.liftoff_B = self.p_nom.copy()
+        self.down_B = self.p_nom.copy()
+        self.phase = 0.0
+        self.touchdowns = 0               # feet put down since the start
+        self.timeouts = 0                 # Down timeouts since the start
+        self.holds = 0                    # ticks the clock waited
+        self.progress = np.full(m, np.nan)
+        self.targets = self.p_nom.copy()  # each swing foot's last Swing target [m]
+        self.goals = self.p_nom.copy()    # and its touchdown place [m]
+        self.lifting = True               # False: no foot lifts (a switch to the tripod)
+        self.due_since = np.full(m, math.inf)  # since when a leg's lift-off has waited [s]
+
+    def start(self, gait: Gait, phase: float, time: float, share: np.ndarray) -> None:
+        """Take over with every foot down (from the tripod state machine's double support)."""
+        self.gait, self.offsets, self.phase = gait, np.asarray(gait.offsets, float), phase
+        self.mode[:] = STANCE
+        self.share[:] = np.clip(share, 0.0, 1.0)
+        self.unloading[:] = False
+        self.since[:] = time
+        self.progress[:] = np.nan
+
+    def switch(self, gait: Gait, phase: float) -> None:
+        """Walk on in ``gait`` from ``phase`` (gait_schedule.switch_phase_from chose it)."""
+        self.gait, self.offsets, self.phase = gait, np.asarray(gait.offsets, float), phase
+
+    def all_down(self) -> bool:
+        return bool(np.all(self.mode == STANCE))
+
+    @staticmethod
+    def rate(duty: float, mean_speed: float, stride: float, swing_time: float) -> float:
+        """Return the clock's rate [1/s].
+
+        Stance feet cover ``2 stride`` while it runs ``duty``, but no swing is shorter than
+        ``swing_time``.
+        """
+        limit = (1.0 - duty) / swing_time
+        if mean_speed <= 1e-9:
+            return limit
+        return min(limit, mean_speed * duty / (2.0 * stride))
+
+    def _lift_in(self, rate: float) -> np.ndarray:
+        """Time [s] until each leg's scheduled lift-off."""
+        return np.mod(self.offsets - self.phase, 1.0) / max(rate, 1e-9)
+
+    def step(self, p, t: float, dt: float, feet_B: np.ndarray, contact: np.ndarray,
+             feet_vel_W_B: np.ndarray | None, foot_vel: np.ndarray, dirs: np.ndarray,
+             mean_speed: float, moving: bool, stride: float, step_height: float,
+             capture_xy: tuple, reflexes, path_B: np.ndarray, path_rate: np.ndarray,
+             path_accel: np.ndarray, path_kernel, targets_kernel):
+        """One tick; returns (stance (m,), share (m,), landing (m,), p_des (m, 3)).
+
+        p: GaitParams. feet_B (m, 3) measured feet in {B}; contact (m,) foot switches;
+        feet_vel_W_B (m, 3) the feet's velocities over the ground in {B} (reflexes only);
+        foot_vel (m, 2) the ground's velocity under each nominal foot relative to the body
+        and dirs (m, 2) its direction; stride: the half stride D [m]; capture_xy: the
+        capture step's offset of the touchdown places [m]; path_*: the planner's swing path
+        state (shared with the state machine's swing, so a switch keeps the feet's paths).
+        """
+        g = self.gait
+        duty, swing_len = g.duty, 1.0 - g.duty
+        m = len(self.p_nom)
+        contact = np.asarray(contact, dtype=bool)
+        r = self.rate(duty, mean_speed if moving else 0.0, stride, p.swing_time)
+        lift_in = self._lift_in(r)
+        leg_phase = np.mod(self.phase - self.offsets, 1.0)
+        # Unloading: a stance leg within transfer_time of its lift-off starts when the
+        # feet that stay carry the body (module docstring).
+        lifts = moving and self.lifting
+        if not lifts:
+            self.unloading[:] = False       # standing: no foot lifts
+        for i in range(m):
+            if self.mode[i] != STANCE or self.unloading[i] or not lifts:
+                continue
+            if lift_in[i] > max(p.transfer_time, dt) and leg_phase[i] >= swing_len:
+                continue
+            if leg_phase[i] < swing_len and leg_phase[i] > 0.5 * swing_len:
+                continue            # its turn passed long ago (it stood): wait for the next
+            others = [j for j in range(m) if j != i and self.mode[j] == STANCE
+                      and not self.unloading[j] and self.share[j] >= 1.0 - 1e-9]
+            if len(others) >= 3 and support_polygon_margin(
+                    feet_B[others, :2]) >= p.min_support_margin:
+                self.unloading[i] = True
+        # Shares ramp toward 1 (stance) or 0 (unloading).
+        ramp = 1.0 if p.transfer_time <= 0 else dt / p.transfer_time
+        for i in range(m):
+            if self.mode[i] != STANCE:
+                self.share[i] = 0.0
+            elif self.unloading[i]:
+                self.share[i] = max(0.0, self.share[i] - ramp)
+            else:
+                self.share[i] = min(1.0, self.share[i] + ramp)
+        # Lift-off of unloaded legs whose turn has come.
+        hold = False
+        swinging = bool(np.any(self.mode == SWING))
+        for i in range(m):
+            if self.mode[i] != STANCE:
+                continue
+            due = lifts and (leg_phase[i] < 0.5 * swing_len or lift_in[i] <= dt)
+            if not due:
+                self.due_since[i] = math.inf
+                continue
+            if not self.unloading[i]:
+                # Its turn, but the other feet do not carry the body yet: unless a swing
+                # under way must go on to land, the clock waits, for at most lift_timeout
+                # (then the foot unloads anyway, a timeout).
+                self.due_since[i] = min(self.due_since[i], t)
+                if t - self.due_since[i] >= p.lift_timeout:
+                    self.unloading[i] = True
+                    self.timeouts += 1
+                hold = hold or not swinging
+                continue
+            if self.unloading[i] and due:
+                if self.share[i] > 0.0:
+                    hold = True     # still carrying load: the clock waits
+                    continue
+                self.mode[i] = SWING
+                self.unloading[i] = False
+                self.due_since[i] = math.inf
+                self.since[i] = t
+                self.liftoff_B[i] = feet_B[i]
+                path_B[i, :2] = feet_B[i, :2]
+                path_rate[i] = 0.0
+                path_accel[i] = 0.0
+                if reflexes is not None:
+                    reflexes.lift([i], feet_B)
+        # Swing and Down feet.
+        p_des = self.p_nom.copy()
+        landing = np.zeros(m, dtype=bool)
+        goal = self.p_nom.copy()
+        # Half the ground the stance will cover (the feet land as far ahead as they will
+        # be behind at lift-off).
+        ahead = 0.5 * mean_speed * duty / max(r, 1e-9) if moving else 0.0
+        for i in range(m):
+            if self.mode[i] == STANCE:
+                self.progress[i] = np.nan
+                continue
+            idx = np.array([i])
+            if self.mode[i] == SWING:
+                lp = leg_phase[i]
+                prog = lp / swing_len if lp < swing_len else 1.0
+                self.progress[i] = prog
+                # A foot that reads contact in the second half of its swing is down, unless
+                # it is held back from its path (a toe against a face: a stub).
+                blocked = math.hypot(path_B[i, 0] - feet_B[i, 0],
+                                     path_B[i, 1] - feet_B[i, 1]) > self._stub_error(p, i)
+                if contact[i] and prog >= 0.5 and not blocked:
+                    if reflexes is not None:
+                        reflexes.early += 1
+                    self._touch(i, t)
+                    continue
+                if prog >= 1.0:
+                    self.mode[i], self.since[i] = DOWN, t
+                    self.down_B[i] = self.targets[i]
+                else:
+                    if reflexes is not None:
+                        reflexes.carry(idx, foot_vel, dt)
+                    remaining = (1.0 - prog) * swing_len / max(r, 1e-9)
+                    targets_kernel(idx, self.p_nom, dirs, ahead, p.max_foot_offset,
+                                   step_height, goal)
+                    goal[i, 0] += capture_xy[0]
+                    goal[i, 1] += capture_xy[1]
+                    self.goals[i] = goal[i]
+                    path_kernel(idx, path_B, path_rate, path_accel, goal, foot_vel, dt,
+                                remaining)
+                    p_des[i, :2] = path_B[i, :2] + p.path_lead * path_rate[i]
+                    # Up at once, level for the first half, then down to the ground at the
+                    # swing's end (a half cosine: coming to rest over it).
+                    frac = 1.0 if prog < 0.5 else 0.5 * (1.0 + math.cos(
+                        math.pi * min(1.0, (prog - 0.5) / 0.5)))
+                    p_des[i, 2] = self.p_nom[i, 2] + step_height * frac
+                    if reflexes is not None:
+                        down = self.down_B
+                        reflexes.swing(idx, t, t - self.since[i], p_des, down, feet_B,
+                                       feet_vel_W_B, foot_vel, step_height, path_B,
+                                       path_rate, path_accel, self._stub_error(p, i))
+                    self.targets[i] = p_des[i]
+                    continue
+            # Down: lowered with the ground until it touches.
+            if contact[i]:
+                self._touch(i, t)
+                continue
+            if t - self.since[i] >= p.down_timeout:
+                self.timeouts += 1
+                self._touch(i, t)
+                continue
+            self.progress[i] = 1.0
+            self.down_B[i, :2] += foot_vel[i] * dt
+            p_des[i, :2] = self.down_B[i, :2]
+            low = self.p_nom[i, 2] - p.down_depth
+            p_des[i, 2] = max(low, self.down_B[i, 2] - p.landing_speed * (t - self.since[i])
+                              ) if p.landing_speed > 0 else low
+            if reflexes is not None:
+                reflexes.down(idx, t, p_des, feet_B, contact)
+            landing[i] = True
+            hold = True             # the clock waits for the foot to find the ground
+        if not hold:
+            self.phase = (self.phase + r * dt) % 1.0
+        else:
+            self.holds += 1
+        stance = self.mode == STANCE
+        return stance, np.where(stance, self.share, 0.0), landing, p_des
+
+    def _stub_error(self, p, i: int) -> float:
+        """Return the stub distance [m] of leg i's swing.
+
+        stub_error, or half the swing's length for a shorter one (slow gaits), at least 1 cm.
+        """
+        length = math.hypot(self.goals[i, 0] - self.liftoff_B[i, 0],
+                            self.goals[i, 1] - self.liftoff_B[i, 1])
+        return min(p.stub_error, max(0.5 * length, 0.01))
+
+    def _touch(self, i: int, t: float) -> None:
+        self.mode[i], self.since[i] = STANCE, t
+        self.share[i] = 0.0
+        self.unloading[i] = False
+        self.touchdowns += 1
+        self.progress[i] = np.nan
