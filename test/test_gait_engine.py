@@ -176,6 +176,7 @@ def walk(args):
 
 
 SWITCHES = ((4.0, "ripple"), (8.0, "wave"), (12.0, "tripod"))
+STEP = {"terrain": "step_up", "terrain_height": 0.06}        # its face at x = 0.6 m
 
 
 @pytest.fixture(scope="module")
@@ -186,6 +187,8 @@ def walks() -> dict:
             "wave_flat": ("wave", 0.1, 22.0, {}, ()),
             "ripple_rough": ("ripple", 0.2, 26.0, rough, ()),
             "wave_rough": ("wave", 0.1, 28.0, rough, ()),
+            "ripple_step": ("ripple", 0.2, 12.0, STEP, ()),
+            "wave_step": ("wave", 0.1, 18.0, STEP, ()),
             "switching": ("tripod", 0.1, 16.0, {}, SWITCHES)}
     with ProcessPoolExecutor(2) as pool:
         return dict(zip(jobs, pool.map(walk, jobs.values())))
@@ -211,6 +214,18 @@ def test_ripple_and_wave_walk_20_s_of_rough_ground_of_3_cm(walks, name, speed):
     t_on = np.interp(rough_start, a["x"], a["t"])
     assert a["t"][-1] - t_on >= 20.0                   # 20 s on the rough part
     assert a["x"][-1] <= rough_start + 7.5               # still on it
+    assert m["speed_mean"] == pytest.approx(speed, rel=0.15)
+
+
+@pytest.mark.walk
+@pytest.mark.parametrize("name, speed", [("ripple_step", 0.2), ("wave_step", 0.1)])
+def test_ripple_and_wave_climb_a_6_cm_step(walks, name, speed):
+    m, a, _ = walks[name]
+    assert not m["fell"], m["fell_at"]
+    # The rear hips are about 0.19 m behind the body centre: the whole robot is up.
+    assert a["x"][-1] >= 0.6 + 0.3
+    on = np.asarray(a["x"]) >= 0.6 + 0.3
+    assert a["z"][on].min() >= 0.06 + 0.1                # the body over the top, not stuck
     assert m["speed_mean"] == pytest.approx(speed, rel=0.15)
 
 

@@ -13,7 +13,8 @@ duty`` of the cycle. The same few laws hold for every gait and speed:
   top speed is then ``2 max_step (1 - duty) / (duty swing_time)`` (:func:`top_speed`); the
   planner limits commands to it.
   The phase waits (does not run) while a foot whose swing is over has not found the
-  ground, and while a leg due to lift off still carries load.
+  ground, while a swing reflex holds a foot (lift first, a stub's retraction), and while a
+  leg due to lift off still carries load.
 - **Load share.** Each foot in stance has a load share (the admissible distribution's
   bound and weight, admissible_distribution) that rises from 0 at touchdown to 1 in
   ``transfer_time`` and falls back to 0 in ``transfer_time`` before its lift-off, so its
@@ -33,7 +34,8 @@ duty`` of the cycle. The same few laws hold for every gait and speed:
   ``stub_error`` stubbing at half its length (at least 1 cm).
 - **Touchdown.** A swing foot that reads contact in the second half of its swing is
   down (stance, share 0 rising), unless it is further than the stub distance from its
-  path point (a toe held by a face: the stub reflex lifts it). A foot at the end of its
+  path point (a toe held by a face: the stub reflex lifts it) or a reflex holds it (lift
+  first, a stub's retraction): foot switches also read a toe against a face. A foot at the end of its
   swing in the air is lowered with the ground's motion (Down: at most ``landing_speed``,
   to ``down_depth`` below its nominal place, then the late-touchdown search) until it
   touches, or ``down_timeout``.
@@ -208,7 +210,8 @@ class GaitEngine:
         for i in range(m):
             if self.mode[i] != STANCE:
                 continue
-            due = lifts and (leg_phase[i] < 0.5 * swing_len or lift_in[i] <= dt)
+            # Due once the phase has passed its lift-off (at most half a swing ago).
+            due = lifts and leg_phase[i] < 0.5 * swing_len
             if not due:
                 self.due_since[i] = math.inf
                 continue
@@ -256,7 +259,8 @@ class GaitEngine:
                 # it is held back from its path (a toe against a face: a stub).
                 blocked = math.hypot(path_B[i, 0] - feet_B[i, 0],
                                      path_B[i, 1] - feet_B[i, 1]) > self._stub_error(p, i)
-                if contact[i] and prog >= 0.5 and not blocked:
+                held = reflexes is not None and reflexes.holding(idx)
+                if contact[i] and prog >= 0.5 and not blocked and not held:
                     if reflexes is not None:
                         reflexes.early += 1
                     self._touch(i, t)
@@ -287,6 +291,9 @@ class GaitEngine:
                                        feet_vel_W_B, foot_vel, step_height, path_B,
                                        path_rate, path_accel, self._stub_error(p, i))
                     self.targets[i] = p_des[i]
+                    # A foot rising first or retracting from a stub is not through its
+                    # swing yet: the clock waits for it (as the tripod's swing does).
+                    hold = hold or (reflexes is not None and reflexes.holding(idx))
                     continue
             # Down: lowered with the ground until it touches.
             if contact[i]:
