@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """The largest disturbance survived at 0.3 m/s: ./dev bench limits [--params-file F] [...].
 
-Options: --params-file F (a gait planner parameter file), --planner K=V, --only D.
+Options: --params-file F (a gait planner parameter file), --planner K=V, --only D,
+--gait G (walk gait G, config/gaits, at 0.8 of its top speed when that is below 0.3 m/s;
+its pushes start at six times a sixth of its cycle apart instead of in walk states 1-6).
 
 For each disturbance, a bisection between a value that is survived and one that is not
 (in-process, deterministic; independent bisections run in parallel on all cores):
@@ -69,6 +71,27 @@ def _course(name: str, value: float) -> tuple[dict, float, float]:
     return ({"terrain": "slope", "terrain_angle": a, "terrain_length": 1.0}, 17.0, end + 0.3)
 
 
+def gait_speed(planner: tuple) -> tuple[float, float | None]:
+    """Return the walking speed [m/s] of the trials and the gait's cycle [s] (None: tripod).
+
+    The tripod walks SPEED; another gait 0.8 of its top speed where that is lower, its
+    cycle from its clock (gait_engine.GaitEngine.rate).
+    """
+    import dataclasses
+
+    from hexapod_common.robot_config import RobotConfig
+    from hexapod_vmc.core.gait_engine import GaitEngine, top_speed
+    from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner
+
+    p = dataclasses.replace(GaitParams(), **dict(planner))
+    gait = GaitPlanner(RobotConfig(), p).gait(p.gait)
+    if gait is None:
+        return SPEED, None
+    speed = min(SPEED, 0.8 * top_speed(gait, p.max_step, p.swing_time))
+    stride = min(p.max_step, max(p.min_step, 0.5 * p.stance_time * speed))
+    return speed, 1.0 / GaitEngine.rate(gait.duty, speed, stride, p.swing_time)
+
+
 def trial(kind: str, name: str, value: float, phase: int | None = None,
           planner: tuple = ()) -> bool:
     """Whether the robot survives ``value`` of disturbance ``name`` (module docstring).
@@ -82,15 +105,21 @@ def trial(kind: str, name: str, value: float, phase: int | None = None,
     from hexapod_sim.simulator import SimConfig
     from hexapod_vmc.core.gait_planner import GaitParams
 
-    command = {"speed": Step(SPEED), "heading": Step(0.0), "turn_rate": Step(0.0)}
+    speed, cycle = gait_speed(planner)
+    command = {"speed": Step(speed), "heading": Step(0.0), "turn_rate": Step(0.0)}
     pushes, sim, far = (), {}, None
     duration = 7.0
     if kind == "push":
         force = value / PUSH_DURATION
         f = (0.0, force, 0.0) if name == "push sideways" else (force, 0.0, 0.0)
-        pushes = (Push(PUSH_T, f, (0.0, 0.0, 0.0), PUSH_DURATION, walk_state=phase),)
+        if cycle is None:
+            pushes = (Push(PUSH_T, f, (0.0, 0.0, 0.0), PUSH_DURATION, walk_state=phase),)
+        else:
+            pushes = (Push(PUSH_T + (phase - 1) * cycle / 6, f, (0.0, 0.0, 0.0),
+                           PUSH_DURATION),)
     elif kind == "terrain":
         sim, duration, far = _course(name, value)
+        duration *= max(1.0, SPEED / speed)         # a slower gait gets the time it needs
     else:
         sim, duration = {"friction": value}, 10.0
     sc = Scenario(name="limits", description="", duration=duration, settle_time=2.0,
@@ -103,7 +132,7 @@ def trial(kind: str, name: str, value: float, phase: int | None = None,
         return bool(len(a["pushes"]))       # (a push that never came would not count)
     if kind == "terrain":
         return bool(a["x"].max() >= far)
-    return abs(m["speed_mean"] - SPEED) <= 0.1 * SPEED
+    return abs(m["speed_mean"] - speed) <= 0.1 * speed
 
 
 def yaml_value(text: str):
@@ -146,6 +175,9 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--planner", action="append", default=[], metavar="NAME=VALUE",
                     help="a gait planner parameter for every trial (e.g. "
                          "ground_following=true); repeatable")
+    ap.add_argument("--gait", default=None, metavar="GAIT",
+                    help="the gait of every trial (tripod, ripple, wave, tetrapod or a gait "
+                         "file; same as --planner gait=GAIT)")
     ap.add_argument("--only", action="append", default=[], metavar="DISTURBANCE",
                     help="bisect only this row (e.g. 'cross slope'); repeatable")
     args = ap.parse_args(argv)
@@ -166,8 +198,14 @@ def main(argv: list[str]) -> int:
         if not sep:
             ap.error(f"--planner {item!r}: expected NAME=VALUE")
         overrides[key] = yaml_value(text)
+    if args.gait:
+        overrides["gait"] = args.gait
     from_mapping(GaitParams, overrides, "--planner")       # a bad name or value stops here
     planner = tuple(sorted(overrides.items()))
+    try:
+        speed, cycle = gait_speed(planner)
+    except ValueError as e:
+        ap.error(str(e))
     jobs = [("push", f"push {d}", 0.0, 16.0, s, args.iterations, planner)
             for d in ("sideways", "forward") for s in range(1, 7)]
     jobs += [("terrain", name, lo, hi, None, args.iterations, planner)
@@ -191,7 +229,10 @@ def main(argv: list[str]) -> int:
         else:
             row["value"] = good
         row["resolution"] = abs(bad - good) if good != bad else 0.0
-    print(f"largest disturbance survived at {SPEED} m/s ({args.iterations} bisection steps, "
+    if cycle is not None:
+        print(f"gait {dict(planner)['gait']}: pushes at 3 s + k/6 of its {cycle:.3f} s cycle, "
+              "k = 0-5 (columns 1-6)")
+    print(f"largest disturbance survived at {speed:.3f} m/s ({args.iterations} bisection steps, "
           f"{time.perf_counter() - wall:.0f} s on {os.cpu_count()} cores; planner "
           f"{dict(planner) or 'defaults'})")
     print(f"{'disturbance':22s} {'limit':>8s}  unit   resolution  per walk state 1-6")
@@ -203,7 +244,7 @@ def main(argv: list[str]) -> int:
               f"{row['resolution']:9.3f}  {per}")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"speed": SPEED, "iterations": args.iterations,
+    out.write_text(json.dumps({"speed": speed, "iterations": args.iterations,
                                "planner": dict(planner), "limits": rows}, indent=2))
     print(f"written: {out}")
     return 0

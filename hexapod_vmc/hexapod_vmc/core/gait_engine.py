@@ -1,20 +1,20 @@
-"""The walk of any gait of gait_schedule, leg by leg (not in the thesis; its tripod has Fig. 5-3).
+"""The walk of any gait of gait_schedule, leg by leg (not in the thesis; its tripod: Fig. 5-3).
 
 The thesis walks one gait, the tripod, with the state machine of its Fig. 5-3
 (gait_state_machine); the gait planner keeps it for the tripod. :class:`GaitEngine`
 walks any other gait (ripple, wave, a custom one: config/gaits) from its schedule: a cycle
-phase runs, and each leg lifts off as the phase passes its offset and swings for ``1 -
-duty`` of the cycle. The same few laws hold for every gait and speed:
+phase runs, and each leg lifts off once the phase has passed its offset and swings for
+``1 - duty`` of the cycle. The same few laws hold for every gait and speed:
 
-- **The clock.** The phase runs at the rate that gives stance feet the stride the thesis'
-  rule gives (half stride ``D = clip(stance_time |u| / 2, min_step, max_step)`` for a mean
-  foot speed |u| relative to the body), but never so fast that a swing is shorter than
-  ``swing_time``: rate ``r = min(duty |u| / (2 D), (1 - duty) / swing_time)``. A gait's
-  top speed is then ``2 max_step (1 - duty) / (duty swing_time)`` (:func:`top_speed`); the
-  planner limits commands to it.
-  The phase waits (does not run) while a foot whose swing is over has not found the
-  ground, while a swing reflex holds a foot (lift first, a stub's retraction), and while a
-  leg due to lift off still carries load.
+- **The clock.** The phase runs at the rate that gives stance feet the stride of the
+  thesis' rule (half stride ``D = clip(stance_time |u| / 2, min_step, max_step)`` for a
+  mean foot speed |u| relative to the body), but never so fast that a swing is shorter
+  than ``swing_time``: rate ``r = min(duty |u| / (2 D), (1 - duty) / swing_time)``. A
+  gait's top speed is then ``2 max_step (1 - duty) / (duty swing_time)``
+  (:func:`top_speed`); the planner limits commands to it. The phase waits (does not run)
+  while a foot whose swing is over has not found the ground, while a swing reflex holds a
+  foot (lift first, a stub's retraction: as the tripod's swing waits), and while a leg
+  whose turn has come still carries load.
 - **Load share.** Each foot in stance has a load share (the admissible distribution's
   bound and weight, admissible_distribution) that rises from 0 at touchdown to 1 in
   ``transfer_time`` and falls back to 0 in ``transfer_time`` before its lift-off, so its
@@ -23,24 +23,24 @@ duty`` of the cycle. The same few laws hold for every gait and speed:
   support polygon; until then its lift-off waits, for at most ``lift_timeout`` (then it
   unloads anyway; counted in ``timeouts``), and the clock with it unless another foot is
   in its swing (which must go on to land).
-- **Swing.** A lifting foot rises first (its x, y held until ``lift_clearance`` of the
-  step height or ``lift_hold_time``); its x, y then follow the planner's minimum-jerk
-  swing path (swing_path_kernel) to a place ahead of its nominal place along the motion
-  by half the ground its stance will cover (``|u| duty / (2 r)``, D while the clock is not
-  at its limit), arriving moving with the ground, moved by the capture step; its height is
-  ``step_height`` above its nominal place, coming down to ``landing_height`` of it over
-  the last 40 % of the swing. With ``terrain_reflexes`` the reflexes of swing_reflexes
-  act on it (lift first, toe stub, late touchdown), a swing shorter than twice
-  ``stub_error`` stubbing at half its length (at least 1 cm).
+- **Swing.** A lifting foot rises first (with ``terrain_reflexes``: its x, y held until
+  ``lift_clearance`` of the step height or ``lift_hold_time``); its x, y follow the
+  planner's minimum-jerk swing path (swing_path_kernel) to a place ahead of its nominal
+  place along the motion by half the ground its stance will cover (``|u| duty / (2 r)``:
+  D while the clock is below its limit), arriving moving with the ground, moved by the
+  capture step. Its height is ``step_height`` above its nominal place for the first half
+  of the swing and comes down to the nominal place's height at its end (a half cosine).
+  With ``terrain_reflexes`` the reflexes of swing_reflexes act on it (lift first, toe
+  stub, late touchdown); a swing shorter than twice ``stub_error`` stubs at half its
+  length (at least 1 cm).
 - **Touchdown.** A swing foot that reads contact in the second half of its swing is
   down (stance, share 0 rising), unless it is further than the stub distance from its
-  path point (a toe held by a face: the stub reflex lifts it) or a reflex holds it (lift
-  first, a stub's retraction): foot switches also read a toe against a face. A foot at the end of its
-  swing in the air is lowered with the ground's motion (Down: at most ``landing_speed``,
-  to ``down_depth`` below its nominal place, then the late-touchdown search) until it
-  touches, or ``down_timeout``.
-- **Standing.** With no motion commanded no foot lifts (a leg due to lift stays down and
-  lifts at its next turn); feet in the air finish their swings.
+  path point (a toe held by a face) or a reflex holds it: foot switches also read a toe
+  against a face. A foot at the end of its swing in the air is lowered with the ground's
+  motion (Down: at most ``landing_speed``, to ``down_depth`` below its nominal place, then
+  the late-touchdown search) until it touches, or for ``down_timeout`` (a timeout).
+- **Standing.** With no motion commanded no foot lifts (a leg whose turn comes stays down
+  and lifts at its next turn); feet in the air finish their swings.
 
 Frames: {B} (the body frame) for the feet, as the planner's targets; [m], [s].
 """
