@@ -244,3 +244,24 @@ def test_switching_tripod_ripple_wave_tripod_while_walking(walks):
         for s in np.arange(start + 2.0, start + 4.0 - 1e-9, 1.0):
             i0, i1 = np.searchsorted(t, s), np.searchsorted(t, s + 1.0) - 1
             assert (x[i1] - x[i0]) / (t[i1] - t[i0]) == pytest.approx(0.1, rel=0.1), (gait, s)
+
+
+def test_a_scenario_timeline_switches_gaits_and_refuses_bad_ones(tmp_path):
+    from hexapod_bringup.scenario.spec import ScenarioError, load_scenario
+
+    def scenario(*segments):
+        path = tmp_path / "gaits.yaml"
+        path.write_text("name: gaits\nduration: 6.0\nsettle_time: 1.0\ntimeline:\n"
+                        + "".join(f"  - {s}\n" for s in segments))
+        return path
+
+    sc = load_scenario(scenario("{t: 0.0, speed: 0.1}", "{t: 2.0, gait: ripple}",
+                                "{t: 4.0, gait: tripod}"))
+    tl = sc.timeline()
+    assert [tl.gait(t) for t in (0.0, 1.99, 2.0, 3.9, 4.0, 5.9)] == [
+        "", "", "ripple", "ripple", "tripod", "tripod"]
+    with pytest.raises(ScenarioError, match=r"gaits.yaml:6: 'timeline\[1\].gait'.*'gallop'"):
+        load_scenario(scenario("{t: 0.0, speed: 0.1}", "{t: 2.0, gait: gallop}"))
+    # 0.3 m/s is beyond the wave's top speed (0.13 m/s): refused, naming it.
+    with pytest.raises(ScenarioError, match=r"'timeline\[1\]'.*0\.130 m/s.*gait wave's top"):
+        load_scenario(scenario("{t: 0.0, speed: 0.3}", "{t: 2.0, gait: wave}"))

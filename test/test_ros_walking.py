@@ -258,11 +258,23 @@ SHORT = textwrap.dedent("""
     options:
       pushes: [{t: 2.0, force: [0.0, 15.0, 0.0], duration: 0.1}]
 """)
+# The gaits over the wire: WalkCommand.gait switches the planner to ripple and back, and
+# the controller runs from GaitCommand's per-foot load shares meanwhile.
+GAITS = textwrap.dedent("""
+    name: backend_gait_check
+    duration: 3.0
+    settle_time: 1.0
+    timeline:
+      - {t: 0.0, speed: 0.15, heading: 0.2, turn_rate: 0.0}
+      - {t: 0.5, gait: ripple}
+      - {t: 2.2, gait: tripod}
+""")
 
 
-@pytest.mark.parametrize("sched_priority, executor", [(0, "events"), (20, "events"),
-                                                     (0, "single")])
-def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, executor):
+@pytest.mark.parametrize("sched_priority, executor, text", [
+    (0, "events", SHORT), (20, "events", SHORT), (0, "single", SHORT), (0, "events", GAITS)])
+def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, executor,
+                                       text):
     """The three-process run computes the in-process loop's numbers.
 
     Lockstep makes the three-process run compute on the same numbers as the in-process loop: the
@@ -279,14 +291,17 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
         pytest.skip("SCHED_FIFO needs CAP_SYS_NICE")
     monkeypatch.setenv("HEXAPOD_EXECUTOR", executor)
     path = tmp_path / "backend_check.yaml"
-    path.write_text(SHORT)
+    path.write_text(text)
     sc = load_scenario(path)
     ros_m, _ = run_ros(sc, tmp_path / "ros", sched_priority=sched_priority)
     if sched_priority:
         log = (tmp_path / "ros" / "logs" / "controller.log").read_text()
         assert f"threads run under SCHED_FIFO, priority {sched_priority}" in log
-    inp_m, _ = run_inprocess(sc)
-    assert not inp_m["fell"] and inp_m["gait_cycles"] >= 8
+    sims = []
+    inp_m, _ = run_inprocess(sc, sim_out=sims)
+    assert not inp_m["fell"] and inp_m["gait_cycles"] >= (8 if text is SHORT else 4)
+    if text is GAITS:       # it walked ripple, and was back on the tripod at the end
+        assert sims[1].engine.touchdowns >= 6 and sims[1].gait_name == "tripod"
 
     def compare(a, b, where="metrics"):
         if isinstance(a, dict):

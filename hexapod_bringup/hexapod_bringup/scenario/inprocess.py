@@ -150,6 +150,9 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                                           contact, e.p_xy, (s.pendulum_angle,
                                                               s.pendulum_rate),
                                           s.p_W_target[:2])
+        gait = timeline.gait(t)
+        if gait and gait != planner.requested:     # WalkCommand.gait, as the ros backend
+            planner.set_gait(gait)
         planner.set_command(*timeline.command(t), t)
         plan = planner.update(meas)
         while phased and phased[0].t <= t + 1e-12 and int(plan.walk_state) == phased[0].walk_state:

@@ -264,13 +264,13 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         while sent[0] < min(tick, ticks - 1):
             sent[0] += 1
             ns = sent[0] * period_ns
-            command = timeline.command(ns * 1e-9)
+            command = timeline.command(ns * 1e-9) + (timeline.gait(ns * 1e-9),)
             if command == last_cmd["command"] and sent[0] - last_cmd["tick"] < keepalive:
                 continue                # the planner still holds it
             if ns <= state["newest"]:
                 state["late"] += 1      # the planner may already have planned that tick
-            speed, heading, turn = command
-            msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn)
+            speed, heading, turn, gait = command
+            msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn, gait=gait)
             msg.header.stamp = stamp(ns)
             pub_cmd.publish(msg)
             last_cmd["command"], last_cmd["tick"] = command, sent[0]

@@ -73,11 +73,14 @@ import yaml
 
 from hexapod_common import read_text
 from hexapod_common.params import from_mapping
+from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors
 from hexapod_sim.simulator import SimConfig
+from hexapod_vmc.core.gait_engine import top_speed
 from hexapod_vmc.core.gait_planner import (
     PROFILES,
     GaitParams,
+    GaitPlanner,
     envelope_speed_limit,
     profile_values,
 )
@@ -148,6 +151,7 @@ class Segment:
     t: float
     values: dict          # input name -> Step | Ramp | Sine
     line: int = 0
+    gait: str = ""        # the gait switched to at t ("": none; WalkCommand.gait)
 
 
 @dataclass(frozen=True)
@@ -224,6 +228,13 @@ class Timeline:
             if seg.t <= t + 1e-12:
                 i = j
         return i
+
+    def gait(self, t: float) -> str:
+        """Return the gait the timeline asks for at time t [s] ("": none asked yet)."""
+        asked = ""
+        for seg in self.segments[:self.segment_index(t) + 1]:
+            asked = seg.gait or asked
+        return asked
 
     def command(self, t: float) -> tuple[float, float, float]:
         """(speed, heading, turn_rate) in force at time t [s]."""
@@ -365,15 +376,16 @@ def load_scenario(path: str | Path) -> Scenario:
     if not isinstance(tl_node, yaml.SequenceNode) or not tl_node.value:
         raise _err(path, tl_node, "timeline", "must be a non-empty list of segments")
     segments = []
+    gaits = []              # (key, node, gait name): checked with the planner
     steps = []              # (key, input, node, commanded values): checked with the planner
     last_t = -math.inf
     for i, seg_node in enumerate(tl_node.value):
         key = f"timeline[{i}]"
         m = _mapping(path, seg_node, key)
         for k, (knode, _) in m.items():
-            if k != "t" and k not in INPUTS:
+            if k not in ("t", "gait") and k not in INPUTS:
                 raise _err(path, knode, f"{key}.{k}",
-                           f"unknown key; known: t, {', '.join(INPUTS)}")
+                           f"unknown key; known: t, {', '.join(INPUTS)}, gait")
         if "t" not in m:
             raise _err(path, seg_node, f"{key}.t", "is required")
         t = _number(path, m["t"][1], f"{key}.t", lo=0.0)
@@ -396,7 +408,10 @@ def load_scenario(path: str | Path) -> Scenario:
                 raise _err(path, node, f"{key}.heading", f"{targets[0]} is beyond +-2 pi: "
                            "headings are in radians")
             steps.append((key, k, node, targets))
-        segments.append(Segment(t, values, seg_node.start_mark.line + 1))
+        gait = str(_scalar(path, m["gait"][1], f"{key}.gait")) if "gait" in m else ""
+        if "gait" in m:
+            gaits.append((key, m["gait"][1], gait))
+        segments.append(Segment(t, values, seg_node.start_mark.line + 1, gait))
     opts: dict[str, Any] = {}
     if "options" in top:
         om = _mapping(path, top["options"][1], "options")
@@ -462,6 +477,12 @@ def load_scenario(path: str | Path) -> Scenario:
             raise _err(path, node, f"{key}.{k}", f"{targets[0]} is beyond the planner's limit "
                        f"{limits[k]} (planner.max_{'speed' if k == 'speed' else 'turn_rate'}); "
                        "the metrics would compare against the limited value" + hint)
+    planner = GaitPlanner(RobotConfig(), sections["planner"])
+    for key, node, gait in gaits:
+        try:
+            planner.gait(gait)
+        except ValueError as err:
+            raise _err(path, node, f"{key}.gait", str(err)) from None
     for j, push in enumerate(opts.get("pushes", ())):
         if push.t >= duration:
             raise _err(path, top["options"][1], f"options.pushes[{j}].t",
@@ -486,19 +507,29 @@ def _check_envelope(path: str, scenario: Scenario, tl_node) -> None:
     The planner would limit them, and the metrics would compare against the limited value.
     """
     timeline = scenario.timeline()
+    planner = GaitPlanner(RobotConfig(), scenario.planner)
     for k in range(int(scenario.duration / 0.01) + 1):
         t = min(k * 0.01, scenario.duration)
         speed, heading, turn = timeline.command(t)
+        gait = timeline.gait(t) or scenario.planner.gait
         limit = envelope_speed_limit(scenario.planner, heading, turn)
-        if speed > limit + 1e-9:
+        gait_limit = math.inf
+        if planner.gait(gait) is not None:      # a gait of the gait engine: its top speed
+            p = scenario.planner
+            gait_limit = (top_speed(planner.gait(gait), p.max_step, p.swing_time)
+                          * max(0.0, 1.0 - p.turn_speed_reduction * abs(turn)))
+        if speed > min(limit, gait_limit) + 1e-9:
             i = max(j for j, seg in enumerate(scenario.segments) if seg.t <= t + 1e-12)
-            hint = _old_file_hint(scenario.profile, scenario.planner, lambda thesis: (
-                speed <= envelope_speed_limit(thesis, heading, turn) + 1e-9))
+            hint = "" if speed > gait_limit + 1e-9 else _old_file_hint(
+                scenario.profile, scenario.planner, lambda thesis: (
+                    speed <= envelope_speed_limit(thesis, heading, turn) + 1e-9))
+            limit = min(limit, gait_limit)
             raise _err(path, tl_node.value[i], f"timeline[{i}]",
                        f"speed {speed:.3f} m/s at t = {t:.2f} s (heading {heading:.3f} rad, "
                        f"turn rate {turn:.3f} rad/s) is beyond the planner's command envelope "
                        f"there, {limit:.3f} m/s (planner.max_speed, max_speed_sideways, "
-                       "turn_speed_reduction); the metrics would compare against the limited "
+                       f"turn_speed_reduction; gait {gait}'s top speed: 2 max_step (1 - duty) "
+                       "/ (duty swing_time)); the metrics would compare against the limited "
                        "value" + hint)
 
 
