@@ -201,3 +201,26 @@ def test_without_ground_following_the_planner_needs_no_odometry(planner_node):
     node.contacts.put(2_000_000, [True] * 6)
     node._retry_pending()
     assert node.last_ns == 2_000_000
+
+
+def test_a_walk_command_switches_the_gait_and_an_unknown_one_is_refused(planner_node):
+    node = planner_node
+    node.plan(state(1.0), [True] * 6)
+    msg = command(0.1, 0.0)
+    msg.gait = "ripple"
+    node.walk_callback(msg)
+    node.plan(state(1.002), [True] * 6)
+    assert node.planner.requested == "ripple" and node.planner.command[0] == pytest.approx(0.1)
+    bad = command(0.05, 0.0)
+    bad.gait = "gallop"
+    node.walk_callback(bad)                       # refused whole, by name: nothing queued
+    assert node.queue == [] and node.skipped.counts.get("walk command value") == 1
+    node.plan(state(1.004), [True] * 6)
+    assert node.planner.requested == "ripple" and node.planner.command[0] == pytest.approx(0.1)
+
+
+def test_a_bad_gait_parameter_stops_start_up_with_its_name(ros_node):
+    from rclpy.parameter import Parameter
+
+    with pytest.raises(ValueError, match="parameter 'gait' = 'gallop'"):
+        GaitPlannerNode(parameter_overrides=[Parameter("gait", value="gallop")])
