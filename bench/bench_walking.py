@@ -41,7 +41,7 @@ from hexapod_common.ros.node_main import sched_fifo_permitted
 from hexapod_common.ros.transport import default_dds_transport
 from hexapod_sim.sensors import Imu
 from hexapod_sim.simulator import HexapodSim, SimConfig
-from hexapod_vmc.core.gait_planner import GaitPlanner, gait_profile
+from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner, gait_profile
 from hexapod_vmc.core.measurement import measurement_from_state
 from hexapod_vmc.core.state_estimator import StateEstimator
 from hexapod_vmc.core.walking_controller import WalkingController
@@ -168,6 +168,10 @@ def main() -> None:
         m_fifo, m_est_fifo = best.get("fifo"), best.get("est_fifo")
     ticks, est_ticks = controller_tick_times()
     thesis_ticks, _ = controller_tick_times(params=gait_profile("thesis"))
+    # The gait engine's gaits (ripple: 0.25 m/s, wave: 0.13 m/s, their top speeds; the
+    # command of 0.3 m/s is limited to them), the same ticks otherwise.
+    gait_ticks = {g: controller_tick_times(params=GaitParams(gait=g))[0]
+                  for g in ("ripple", "wave")}
     print(f"{args.seconds:.0f} s straight walking at 0.3 m/s; real-time factor (sim / wall; "
           f"bare and in-process: best of {REPEATS} runs; ros: best of {args.ros_repeats}, "
           "interleaved):")
@@ -200,6 +204,10 @@ def main() -> None:
           f"{np.median(thesis_ticks) * 1e6:.0f} us, p99 "
           f"{np.percentile(thesis_ticks, 99) * 1e6:.0f} us (defaults / thesis "
           f"{np.median(ticks) / np.median(thesis_ticks):.2f})")
+    print("  per gait (defaults): tripod " + ", ".join(
+        [f"median {np.median(ticks) * 1e6:.0f} us"] + [
+            f"{g} median {np.median(v) * 1e6:.0f} us, p99 {np.percentile(v, 99) * 1e6:.0f} us "
+            f"({np.median(v) / np.median(ticks):.2f} x tripod)" for g, v in gait_ticks.items()]))
     print(f"state estimator per tick: median "
           f"{np.median(est_ticks) * 1e6:.0f} us, p99 {np.percentile(est_ticks, 99) * 1e6:.0f} us "
           f"({np.median(est_ticks) / np.median(ticks):.2f} x planner + controller)")

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Command envelope sweep: ./dev bench command_envelope [--seconds 6] [--workers N].
+"""Command envelope sweep: ./dev bench command_envelope [--seconds 6] [--workers N] [--gait G].
 
 Which walk commands the robot walks without falling, measured: for every heading (body
 frame, 0 = forward) and turn rate of a grid, the largest speed (searched on SPEEDS) that
@@ -11,7 +11,8 @@ criteria, with the tilt for roll and pitch).
 It then checks the planner's envelope (GaitPlanner.limit_command, the one place the
 commands are limited): every grid command limited by it must have walked. Prints the
 table of largest speeds and each envelope command that fell (none expected).
-Independent runs go to ``--workers`` processes (default: all cores).
+Independent runs go to ``--workers`` processes (default: all cores). ``--gait G`` walks
+gait G (config/gaits; default the tripod), whose top speed the planner's limit includes.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ FALL_ANGLE = 0.6
 
 
 def walks(speed: float, heading: float, turn: float, seconds: float,
-          limit: bool = False) -> tuple[bool, float]:
+          limit: bool = False, gait: str = "tripod") -> tuple[bool, float]:
     """Whether the command walks ``seconds`` after its ramp without a fall; (ok, fall time).
 
     With ``limit``, the planner's envelope limits the command first (as the node does).
@@ -45,11 +46,12 @@ def walks(speed: float, heading: float, turn: float, seconds: float,
 
     robot = RobotConfig()
     sim = HexapodSim(robot, SimConfig())
-    params = GaitParams()
+    params = GaitParams(gait=gait)
     if not limit:
-        # The raw command: the sweep measures beyond today's limits.
+        # The raw command: the sweep measures beyond today's limits (not a gait's top speed,
+        # which its clock sets).
         params = GaitParams(max_speed=3.0, max_speed_sideways=3.0, turn_speed_reduction=0.0,
-                            max_turn_rate=6.0)
+                            max_turn_rate=6.0, gait=gait)
     planner, ctl = GaitPlanner(robot, params), WalkingController(robot)
     ramp = max(speed / params.accel_limit, abs(turn) / params.yaw_accel_limit)
     end = SETTLE + ramp + seconds
@@ -84,15 +86,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=6.0)
     parser.add_argument("--workers", type=int, default=os.cpu_count())
+    parser.add_argument("--gait", default="tripod")
     args = parser.parse_args()
     t0 = time.monotonic()
-    jobs = [(v, h, w, args.seconds) for h in HEADINGS for w in TURN_RATES for v in SPEEDS
-            if v > 0 or w > 0]
+    jobs = [(v, h, w, args.seconds, False, args.gait) for h in HEADINGS for w in TURN_RATES
+            for v in SPEEDS if v > 0 or w > 0]
     ok: dict[tuple, bool] = {}
     with ProcessPoolExecutor(args.workers) as pool:
-        for (v, h, w, _), (walked, _) in pool.map(_job, jobs):
+        for (v, h, w, *_), (walked, _) in pool.map(_job, jobs):
             ok[(v, h, w)] = walked
-    print(f"largest speed walked {args.seconds:g} s without a fall (m/s; grid {SPEEDS}); "
+    print(f"gait {args.gait}: largest speed walked {args.seconds:g} s without a fall (m/s; "
+          f"grid {SPEEDS}); "
           "'-' = fell at every speed; '*' = a lower speed fell too")
     print("heading [deg] " + "".join(f"  w={w:<4g}" for w in TURN_RATES))
     for h in HEADINGS:
@@ -112,14 +116,15 @@ def main() -> None:
               f"turn {w}")
     # The envelope: each grid command as the planner limits it must walk.
     from hexapod_common.robot_config import RobotConfig
-    from hexapod_vmc.core.gait_planner import GaitPlanner
-    planner = GaitPlanner(RobotConfig())
+    from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner
+    planner = GaitPlanner(RobotConfig(), GaitParams(gait=args.gait))
     checks = []
     for (v, h, w) in ok:
         for sign in (1.0, -1.0):
             lv, lh, lw = planner.limit_command(v, h, sign * w)
-            checks.append((lv, lh, lw, args.seconds, True))
-    checks = sorted(set((round(a, 6), round(b, 6), round(c, 6), d, e) for a, b, c, d, e in checks))
+            checks.append((lv, lh, lw, args.seconds, True, args.gait))
+    checks = sorted(set((round(a, 6), round(b, 6), round(c, 6), d, e, g)
+                        for a, b, c, d, e, g in checks))
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(_limited_job, checks))
     fell = [c for c, (walked, _) in zip(checks, results) if not walked]
@@ -130,7 +135,7 @@ def main() -> None:
 
 
 def _limited_job(c):
-    return walks(c[0], c[1], c[2], c[3], limit=True)
+    return walks(*c)
 
 
 if __name__ == "__main__":
