@@ -16,7 +16,11 @@ import numpy as np
 import pytest
 
 from hexapod_common.robot_config import RobotConfig
-from hexapod_vmc.core.gait_engine import support_polygon_margin, top_speed
+from hexapod_vmc.core.gait_engine import (
+    polygon_margin_kernel,
+    support_polygon_margin,
+    top_speed,
+)
 from hexapod_vmc.core.gait_planner import GaitParams, GaitPlan, GaitPlanner
 from hexapod_vmc.core.gait_schedule import shipped_gait
 from hexapod_vmc.core.gait_state_machine import WalkState
@@ -28,12 +32,25 @@ FEET = np.array(CFG.nominal_foot_positions, dtype=float)
 DT = 0.002
 
 
-def test_the_support_margin_is_the_distance_to_the_nearest_hull_edge():
+def kernel_margin(points) -> float:
+    points = np.asarray(points, dtype=float)
+    return polygon_margin_kernel(points, np.arange(len(points)), len(points))
+
+
+@pytest.mark.parametrize("margin", [support_polygon_margin, kernel_margin])
+def test_the_support_margin_is_the_distance_to_the_nearest_hull_edge(margin):
     square = np.array([[0.1, 0.1], [-0.1, 0.1], [-0.1, -0.1], [0.1, -0.1], [0.0, 0.05]])
-    assert support_polygon_margin(square) == pytest.approx(0.1)
-    assert support_polygon_margin(square + [0.15, 0.0]) == pytest.approx(-0.05)
-    assert support_polygon_margin(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])) == -math.inf
-    assert support_polygon_margin(square[:2]) == -math.inf
+    assert margin(square) == pytest.approx(0.1)
+    assert margin(square + [0.15, 0.0]) == pytest.approx(-0.05)
+    assert margin(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])) == -math.inf
+    assert margin(square[:2]) == -math.inf
+
+
+def test_the_compiled_margin_agrees_with_the_hull_on_random_feet():
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        pts = rng.uniform(-0.3, 0.3, (int(rng.integers(3, 7)), 2))
+        assert kernel_margin(pts) == pytest.approx(support_polygon_margin(pts), abs=1e-12)
 
 
 def test_a_gaits_top_speed_is_its_longest_stride_over_its_stance_time():

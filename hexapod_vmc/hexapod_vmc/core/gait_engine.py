@@ -51,15 +51,142 @@ import math
 
 import numpy as np
 
+from hexapod_common.jit import kernel
+
 from .gait_schedule import Gait
 
 STANCE, SWING, DOWN = 0, 1, 2
+
+
+@kernel
+def polygon_margin_kernel(points, rows, n):  # pragma: no cover - compiled
+    """Signed distance [m] of the origin inside the convex hull of points[rows[:n], :2].
+
+    Positive inside, negative outside, -inf for fewer than three points or no area. An
+    edge of the hull is a pair with every other point on its left or on it (a few dozen
+    pairs for six feet).
+    """
+    if n < 3:
+        return -math.inf
+    area = 0.0                  # twice the largest triangle's area: none, a line
+    for a in range(n):
+        for b in range(a + 1, n):
+            for c in range(b + 1, n):
+                pa, pb, pc = rows[a], rows[b], rows[c]
+                area = max(area, abs((points[pb, 0] - points[pa, 0])
+                                     * (points[pc, 1] - points[pa, 1])
+                                     - (points[pb, 1] - points[pa, 1])
+                                     * (points[pc, 0] - points[pa, 0])))
+    if area < 1e-12:
+        return -math.inf
+    margin = math.inf
+    edges = 0
+    for a in range(n):
+        ax, ay = points[rows[a], 0], points[rows[a], 1]
+        for b in range(n):
+            if a == b:
+                continue
+            bx, by = points[rows[b], 0], points[rows[b], 1]
+            ex, ey = bx - ax, by - ay
+            length = math.hypot(ex, ey)
+            if length < 1e-12:
+                continue
+            hull = True
+            for c in range(n):
+                cx, cy = points[rows[c], 0], points[rows[c], 1]
+                if ex * (cy - ay) - ey * (cx - ax) < -1e-12 * length:
+                    hull = False
+                    break
+            if hull:
+                edges += 1
+                margin = min(margin, (ex * (0.0 - ay) - ey * (0.0 - ax)) / length)
+    return margin if edges >= 3 else -math.inf
+
+
+@kernel
+def stance_legs_kernel(mode, share, unloading, due_since, since, liftoff_B, path_B, path_rate,
+                       path_accel, leg_phase, swing_len, rate, dt, t, transfer_time,
+                       lift_timeout, min_margin, feet_B, lifts,
+                       lifted):  # pragma: no cover - compiled
+    """Run the stance feet's part of a tick (the module docstring's load share, lift-off).
+
+    In place: which stance legs start to unload, the shares' ramps, and the lift-off of
+    unloaded legs whose turn has come (mode, since, liftoff_B and the swing path's start;
+    lifted (m,) marks them). leg_phase (m,): each leg's phase since its lift-off offset.
+    Returns (the clock waits, timeouts).
+    """
+    m = mode.shape[0]
+    rows = np.empty(m, dtype=np.int64)
+    if not lifts:
+        for i in range(m):
+            unloading[i] = False            # standing: no foot lifts
+    for i in range(m):
+        if mode[i] != STANCE or unloading[i] or not lifts:
+            continue
+        lift_in = (1.0 - leg_phase[i]) / max(rate, 1e-9) if leg_phase[i] > 0.0 else 0.0
+        if lift_in > max(transfer_time, dt) and leg_phase[i] >= swing_len:
+            continue                        # not its turn yet
+        if 0.5 * swing_len < leg_phase[i] < swing_len:
+            continue                        # its turn passed long ago (it stood): the next
+        n = 0
+        for j in range(m):
+            if (j != i and mode[j] == STANCE and not unloading[j]
+                    and share[j] >= 1.0 - 1e-9):
+                rows[n] = j
+                n += 1
+        if n >= 3 and polygon_margin_kernel(feet_B, rows, n) >= min_margin:
+            unloading[i] = True
+    ramp = 1.0 if transfer_time <= 0 else dt / transfer_time
+    swinging = False
+    for i in range(m):
+        if mode[i] != STANCE:
+            share[i] = 0.0
+            swinging = swinging or mode[i] == SWING
+        elif unloading[i]:
+            share[i] = max(0.0, share[i] - ramp)
+        else:
+            share[i] = min(1.0, share[i] + ramp)
+    hold = False
+    timeouts = 0
+    for i in range(m):
+        if mode[i] != STANCE:
+            continue
+        # Due once the phase has passed its lift-off (at most half a swing ago).
+        if not (lifts and leg_phase[i] < 0.5 * swing_len):
+            due_since[i] = math.inf
+            continue
+        if not unloading[i]:
+            # Its turn, but the other feet do not carry the body yet: unless a swing under
+            # way must go on to land, the clock waits, for at most lift_timeout (then the
+            # foot unloads anyway, a timeout).
+            due_since[i] = min(due_since[i], t)
+            if t - due_since[i] >= lift_timeout:
+                unloading[i] = True
+                timeouts += 1
+            hold = hold or not swinging
+            continue
+        if share[i] > 0.0:
+            hold = True                     # still carrying load: the clock waits
+            continue
+        mode[i] = SWING
+        unloading[i] = False
+        due_since[i] = math.inf
+        since[i] = t
+        for c in range(3):
+            liftoff_B[i, c] = feet_B[i, c]
+        for c in range(2):
+            path_B[i, c] = feet_B[i, c]
+            path_rate[i, c] = 0.0
+            path_accel[i, c] = 0.0
+        lifted[i] = True
+    return hold, timeouts
 
 
 def support_polygon_margin(points_xy: np.ndarray) -> float:
     """Signed distance [m] of the origin inside the convex hull of points (k, 2).
 
     Positive inside, negative outside, -inf for fewer than three points or a degenerate hull.
+    The reference for polygon_margin_kernel (a monotone chain hull instead of its pairs).
     """
     pts = sorted(map(tuple, np.asarray(points_xy, dtype=float)))
     if len(pts) < 3:
@@ -176,69 +303,17 @@ class GaitEngine:
         m = len(self.p_nom)
         contact = np.asarray(contact, dtype=bool)
         r = self.rate(duty, mean_speed if moving else 0.0, stride, p.swing_time)
-        lift_in = self._lift_in(r)
         leg_phase = np.mod(self.phase - self.offsets, 1.0)
-        # Unloading: a stance leg within transfer_time of its lift-off starts when the
-        # feet that stay carry the body (module docstring).
         lifts = moving and self.lifting
-        if not lifts:
-            self.unloading[:] = False       # standing: no foot lifts
-        for i in range(m):
-            if self.mode[i] != STANCE or self.unloading[i] or not lifts:
-                continue
-            if lift_in[i] > max(p.transfer_time, dt) and leg_phase[i] >= swing_len:
-                continue
-            if leg_phase[i] < swing_len and leg_phase[i] > 0.5 * swing_len:
-                continue            # its turn passed long ago (it stood): wait for the next
-            others = [j for j in range(m) if j != i and self.mode[j] == STANCE
-                      and not self.unloading[j] and self.share[j] >= 1.0 - 1e-9]
-            if len(others) >= 3 and support_polygon_margin(
-                    feet_B[others, :2]) >= p.min_support_margin:
-                self.unloading[i] = True
-        # Shares ramp toward 1 (stance) or 0 (unloading).
-        ramp = 1.0 if p.transfer_time <= 0 else dt / p.transfer_time
-        for i in range(m):
-            if self.mode[i] != STANCE:
-                self.share[i] = 0.0
-            elif self.unloading[i]:
-                self.share[i] = max(0.0, self.share[i] - ramp)
-            else:
-                self.share[i] = min(1.0, self.share[i] + ramp)
-        # Lift-off of unloaded legs whose turn has come.
-        hold = False
-        swinging = bool(np.any(self.mode == SWING))
-        for i in range(m):
-            if self.mode[i] != STANCE:
-                continue
-            # Due once the phase has passed its lift-off (at most half a swing ago).
-            due = lifts and leg_phase[i] < 0.5 * swing_len
-            if not due:
-                self.due_since[i] = math.inf
-                continue
-            if not self.unloading[i]:
-                # Its turn, but the other feet do not carry the body yet: unless a swing
-                # under way must go on to land, the clock waits, for at most lift_timeout
-                # (then the foot unloads anyway, a timeout).
-                self.due_since[i] = min(self.due_since[i], t)
-                if t - self.due_since[i] >= p.lift_timeout:
-                    self.unloading[i] = True
-                    self.timeouts += 1
-                hold = hold or not swinging
-                continue
-            if self.unloading[i] and due:
-                if self.share[i] > 0.0:
-                    hold = True     # still carrying load: the clock waits
-                    continue
-                self.mode[i] = SWING
-                self.unloading[i] = False
-                self.due_since[i] = math.inf
-                self.since[i] = t
-                self.liftoff_B[i] = feet_B[i]
-                path_B[i, :2] = feet_B[i, :2]
-                path_rate[i] = 0.0
-                path_accel[i] = 0.0
-                if reflexes is not None:
-                    reflexes.lift([i], feet_B)
+        lifted = np.zeros(m, dtype=np.bool_)
+        hold, timeouts = stance_legs_kernel(
+            self.mode, self.share, self.unloading, self.due_since, self.since, self.liftoff_B,
+            path_B, path_rate, path_accel, leg_phase, swing_len, r, dt, t, p.transfer_time,
+            p.lift_timeout, p.min_support_margin, feet_B, lifts, lifted)
+        self.timeouts += timeouts
+        if reflexes is not None:
+            for i in np.flatnonzero(lifted):
+                reflexes.lift([i], feet_B)
         # Swing and Down feet.
         p_des = self.p_nom.copy()
         landing = np.zeros(m, dtype=bool)
