@@ -12,7 +12,8 @@ It then checks the planner's envelope (GaitPlanner.limit_command, the one place 
 commands are limited): every grid command limited by it must have walked. Prints the
 table of largest speeds and each envelope command that fell (none expected).
 Independent runs go to ``--workers`` processes (default: all cores). ``--gait G`` walks
-gait G (config/gaits; default the tripod), whose top speed the planner's limit includes.
+gait G (config/gaits; default the tripod): the planner limits its commands to its top speed
+too, so only the envelope check runs (the grid's commands, limited).
 """
 
 from __future__ import annotations
@@ -92,14 +93,21 @@ def main() -> None:
     jobs = [(v, h, w, args.seconds, False, args.gait) for h in HEADINGS for w in TURN_RATES
             for v in SPEEDS if v > 0 or w > 0]
     ok: dict[tuple, bool] = {}
+    if args.gait != "tripod":
+        # A gait of the gait engine: its top speed limits every command (its clock), so the
+        # raw sweep would only repeat the envelope check; the grid is checked limited.
+        ok = {job[:3]: True for job in jobs}
+        jobs = []
     with ProcessPoolExecutor(args.workers) as pool:
         for (v, h, w, *_), (walked, _) in pool.map(_job, jobs):
             ok[(v, h, w)] = walked
-    print(f"gait {args.gait}: largest speed walked {args.seconds:g} s without a fall (m/s; "
-          f"grid {SPEEDS}); "
-          "'-' = fell at every speed; '*' = a lower speed fell too")
-    print("heading [deg] " + "".join(f"  w={w:<4g}" for w in TURN_RATES))
-    for h in HEADINGS:
+    if args.gait == "tripod":
+        print(f"largest speed walked {args.seconds:g} s without a fall (m/s; grid {SPEEDS}); "
+              "'-' = fell at every speed; '*' = a lower speed fell too")
+        print("heading [deg] " + "".join(f"  w={w:<4g}" for w in TURN_RATES))
+    else:
+        print(f"gait {args.gait}: no raw sweep (its top speed limits every command)")
+    for h in HEADINGS if args.gait == "tripod" else ():
         row = []
         for w in TURN_RATES:
             good = [v for v in SPEEDS if ok.get((v, h, w), True)]

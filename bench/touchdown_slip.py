@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Where touchdown slip comes from: ./dev bench touchdown_slip [SCENARIO ...].
+"""Where touchdown slip comes from: ./dev bench touchdown_slip [SCENARIO | FILE.yaml ...].
 
-For each scenario (default: every file in config/scenarios; in-process, deterministic,
+For each scenario (a name in config/scenarios or a scenario file's path, e.g. one whose
+planner section names a gait; default: every file in config/scenarios; in-process, deterministic,
 one process per scenario on all cores) every touchdown after the settle time is taken
 from MuJoCo (HexapodSim.log_touchdowns: a foot geom's first contact, the horizontal
 speed its site arrived with, in {W}) and sorted by the walk state the planner was in at
@@ -46,7 +47,7 @@ def measure(name: str) -> tuple[str, dict]:
         return plan
 
     gait_planner.GaitPlanner.update = recorded
-    sc = load_scenario(SCENARIOS / f"{name}.yaml")
+    sc = load_scenario(Path(name) if name.endswith(".yaml") else SCENARIOS / f"{name}.yaml")
     metrics, arrays = run_inprocess(sc, touchdowns=True)
     td = arrays["touchdowns"]
     td = td[td[:, 0] >= sc.settle_time]
@@ -56,10 +57,10 @@ def measure(name: str) -> tuple[str, dict]:
     out = {"fell": metrics["fell"], "all": touchdown_slip(arrays["touchdowns"], sc.settle_time),
            "first": swing_touchdown_slip(arrays["touchdowns"], arrays["t"], arrays["swinging"],
                                          sc.settle_time)}
-    for kind in KINDS:
+    for kind in KINDS:         # (gaits other than the tripod: all "double support")
         v = td[phase == kind, 2]
         out[kind] = (int(v.size), float(np.median(v)) if v.size else float("nan"))
-    return name, out
+    return sc.name, out
 
 
 def main(argv: list[str]) -> int:

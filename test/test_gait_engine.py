@@ -17,6 +17,7 @@ import pytest
 
 from hexapod_common.robot_config import RobotConfig
 from hexapod_vmc.core.gait_engine import (
+    command_limits,
     polygon_margin_kernel,
     support_polygon_margin,
     top_speed,
@@ -61,6 +62,26 @@ def test_a_gaits_top_speed_is_its_longest_stride_over_its_stance_time():
     assert top_speed(ripple, 0.065, 0.2) == pytest.approx(0.13 / stance_time)
     planner = GaitPlanner(CFG, GaitParams(gait="ripple"))
     assert planner.limit_command(1.0, 0.0, 0.0)[0] == pytest.approx(0.13 / stance_time)
+
+
+def test_no_commanded_foot_moves_faster_than_the_gaits_top_speed():
+    # One foot 0.2 m ahead of the body centre, top speed 0.1 m/s: turning at 0.25 rad/s it
+    # moves 0.05 m/s sideways relative to the body from the turn alone.
+    foot = np.array([[0.2, 0.0, -0.15]])
+    assert command_limits(0.1, foot, math.pi / 2, 0.25) == pytest.approx((0.05, 0.5))
+    assert command_limits(0.1, foot, -math.pi / 2, 0.25) == pytest.approx((0.15, 0.5))
+    assert command_limits(0.1, foot, 0.0, 0.0) == pytest.approx((0.1, 0.5))
+    assert command_limits(0.1, foot, 0.0, 0.6)[0] == 0.0         # beyond the turn limit
+    wave = GaitPlanner(CFG, GaitParams(gait="wave"))
+    top = top_speed(wave.gait("wave"), 0.065, 0.2)
+    reach = np.hypot(FEET[:, 0], FEET[:, 1]).max()
+    speed, heading, turn = wave.limit_command(1.0, 2.4, -1.0)
+    assert turn == pytest.approx(-top / reach)                      # the turn alone: top
+    for h, w in ((0.0, 0.3), (2.4, -0.4), (math.pi / 2, 0.1)):
+        v, _, w = wave.limit_command(1.0, h, w)
+        feet = -(v * np.array([math.cos(h), math.sin(h)])
+                 + w * np.stack([-FEET[:, 1], FEET[:, 0]], axis=1))
+        assert np.hypot(feet[:, 0], feet[:, 1]).max() == pytest.approx(top)
 
 
 def test_an_unknown_gait_is_refused_by_name():
@@ -280,5 +301,8 @@ def test_a_scenario_timeline_switches_gaits_and_refuses_bad_ones(tmp_path):
     with pytest.raises(ScenarioError, match=r"gaits.yaml:6: 'timeline\[1\].gait'.*'gallop'"):
         load_scenario(scenario("{t: 0.0, speed: 0.1}", "{t: 2.0, gait: gallop}"))
     # 0.3 m/s is beyond the wave's top speed (0.13 m/s): refused, naming it.
-    with pytest.raises(ScenarioError, match=r"'timeline\[1\]'.*0\.130 m/s.*gait wave's top"):
+    with pytest.raises(ScenarioError, match=r"'timeline\[1\]'.*0\.130 m/s.*gait wave: no foot"):
         load_scenario(scenario("{t: 0.0, speed: 0.3}", "{t: 2.0, gait: wave}"))
+    # Turning on the spot at 1 rad/s: beyond the wave's 0.57 rad/s (its outer feet).
+    with pytest.raises(ScenarioError, match=r"turn rate 1.000 rad/s .* gait wave's limit 0.57"):
+        load_scenario(scenario("{t: 0.0, speed: 0.0, turn_rate: 1.0}", "{t: 2.0, gait: wave}"))

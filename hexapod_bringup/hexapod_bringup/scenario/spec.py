@@ -76,7 +76,6 @@ from hexapod_common.params import from_mapping
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors
 from hexapod_sim.simulator import SimConfig
-from hexapod_vmc.core.gait_engine import top_speed
 from hexapod_vmc.core.gait_planner import (
     PROFILES,
     GaitParams,
@@ -513,11 +512,13 @@ def _check_envelope(path: str, scenario: Scenario, tl_node) -> None:
         speed, heading, turn = timeline.command(t)
         gait = timeline.gait(t) or scenario.planner.gait
         limit = envelope_speed_limit(scenario.planner, heading, turn)
-        gait_limit = math.inf
-        if planner.gait(gait) is not None:      # a gait of the gait engine: its top speed
-            p = scenario.planner
-            gait_limit = (top_speed(planner.gait(gait), p.max_step, p.swing_time)
-                          * max(0.0, 1.0 - p.turn_speed_reduction * abs(turn)))
+        gait_limit, gait_turn = planner.gait_limits(heading, turn, (gait,))
+        if abs(turn) > gait_turn + 1e-9:
+            i = max(j for j, seg in enumerate(scenario.segments) if seg.t <= t + 1e-12)
+            raise _err(path, tl_node.value[i], f"timeline[{i}]",
+                       f"turn rate {turn:.3f} rad/s at t = {t:.2f} s is beyond gait {gait}'s "
+                       f"limit {gait_turn:.3f} rad/s (no foot faster than its top speed, 2 "
+                       "max_step (1 - duty) / (duty swing_time))")
         if speed > min(limit, gait_limit) + 1e-9:
             i = max(j for j, seg in enumerate(scenario.segments) if seg.t <= t + 1e-12)
             hint = "" if speed > gait_limit + 1e-9 else _old_file_hint(
@@ -528,9 +529,9 @@ def _check_envelope(path: str, scenario: Scenario, tl_node) -> None:
                        f"speed {speed:.3f} m/s at t = {t:.2f} s (heading {heading:.3f} rad, "
                        f"turn rate {turn:.3f} rad/s) is beyond the planner's command envelope "
                        f"there, {limit:.3f} m/s (planner.max_speed, max_speed_sideways, "
-                       f"turn_speed_reduction; gait {gait}'s top speed: 2 max_step (1 - duty) "
-                       "/ (duty swing_time)); the metrics would compare against the limited "
-                       "value" + hint)
+                       f"turn_speed_reduction; gait {gait}: no foot faster than its top "
+                       "speed, 2 max_step (1 - duty) / (duty swing_time)); the metrics would "
+                       "compare against the limited value" + hint)
 
 
 def _old_file_hint(profile: str, planner: GaitParams, fits) -> str:

@@ -6,15 +6,16 @@ walks any other gait (ripple, wave, a custom one: config/gaits) from its schedul
 phase runs, and each leg lifts off once the phase has passed its offset and swings for
 ``1 - duty`` of the cycle. The same few laws hold for every gait and speed:
 
-- **The clock.** The phase runs at the rate that gives stance feet the stride of the
-  thesis' rule (half stride ``D = clip(stance_time |u| / 2, min_step, max_step)`` for a
-  mean foot speed |u| relative to the body), but never so fast that a swing is shorter
-  than ``swing_time``: rate ``r = min(duty |u| / (2 D), (1 - duty) / swing_time)``. A
-  gait's top speed is then ``2 max_step (1 - duty) / (duty swing_time)``
-  (:func:`top_speed`); the planner limits commands to it. The phase waits (does not run)
-  while a foot whose swing is over has not found the ground, while a swing reflex holds a
-  foot (lift first, a stub's retraction: as the tripod's swing waits), and while a leg
-  whose turn has come still carries load.
+- **The clock.** The phase runs at the rate that gives the fastest stance foot (turning:
+  an outer one) the stride of the thesis' rule (half stride ``D = clip(stance_time |u| /
+  2, min_step, max_step)`` for its speed |u| relative to the body), but never so fast that
+  a swing is shorter than ``swing_time``: rate ``r = min(duty |u| / (2 D), (1 - duty) /
+  swing_time)``. A gait's top speed, the fastest a foot may move, is then ``2 max_step (1
+  - duty) / (duty swing_time)`` (:func:`top_speed`); the planner limits the commanded
+  speed and turn rate so that no foot is faster (:func:`command_limits`). The phase waits
+  (does not run) while a foot whose swing is over has not found the ground, while a swing
+  reflex holds a foot (lift first, a stub's retraction: as the tripod's swing waits), and
+  while a leg whose turn has come still carries load.
 - **Load share.** Each foot in stance has a load share (the admissible distribution's
   bound and weight, admissible_distribution) that rises from 0 at touchdown to 1 in
   ``transfer_time`` and falls back to 0 in ``transfer_time`` before its lift-off, so its
@@ -22,17 +23,18 @@ phase runs, and each leg lifts off once the phase has passed its offset and swin
   other feet carry a full share with the body centre ``min_support_margin`` inside their
   support polygon; until then its lift-off waits, for at most ``lift_timeout`` (then it
   unloads anyway; counted in ``timeouts``), and the clock with it unless another foot is
-  in its swing (which must go on to land).
+  in its swing (which must go on to land). This bookkeeping is compiled
+  (stance_legs_kernel).
 - **Swing.** A lifting foot rises first (with ``terrain_reflexes``: its x, y held until
   ``lift_clearance`` of the step height or ``lift_hold_time``); its x, y follow the
   planner's minimum-jerk swing path (swing_path_kernel) to a place ahead of its nominal
-  place along the motion by half the ground its stance will cover (``|u| duty / (2 r)``:
-  D while the clock is below its limit), arriving moving with the ground, moved by the
-  capture step. Its height is ``step_height`` above its nominal place for the first half
-  of the swing and comes down to the nominal place's height at its end (a half cosine).
-  With ``terrain_reflexes`` the reflexes of swing_reflexes act on it (lift first, toe
-  stub, late touchdown); a swing shorter than twice ``stub_error`` stubs at half its
-  length (at least 1 cm).
+  place along its motion by half the ground its stance will cover (``|u_k| duty / (2 r)``
+  for its own speed |u_k|), arriving moving with the ground, moved by the capture step.
+  Its height is ``step_height`` above its nominal place for the first half of the swing
+  and comes down to the nominal place's height at its end (a half cosine). With
+  ``terrain_reflexes`` the reflexes of swing_reflexes act on it (lift first, toe stub,
+  late touchdown); a swing shorter than twice ``stub_error`` stubs at half its length (at
+  least 1 cm).
 - **Touchdown.** A swing foot that reads contact in the second half of its swing is
   down (stance, share 0 rising), unless it is further than the stub distance from its
   path point (a toe held by a face) or a reflex holds it: foot switches also read a toe
@@ -219,8 +221,31 @@ def support_polygon_margin(points_xy: np.ndarray) -> float:
 
 
 def top_speed(gait: Gait, max_step: float, swing_time: float) -> float:
-    """Return the fastest mean foot speed [m/s] a gait walks, half strides <= ``max_step``."""
+    """Return the fastest foot speed [m/s] a gait walks, half strides <= ``max_step``."""
     return 2.0 * max_step * (1.0 - gait.duty) / (gait.duty * swing_time)
+
+
+def command_limits(top: float, p_nom_B: np.ndarray, heading: float,
+                   turn_rate: float) -> tuple[float, float]:
+    """Return (speed, turn rate) limits [m/s, rad/s] that keep every foot under ``top``.
+
+    A stance foot at p moves relative to the body at -(v + w x p) for a body velocity v of
+    ``speed`` along ``heading`` and a turn rate w; no foot may be faster than ``top`` (a
+    gait's top_speed). The turn rate alone allows ``top / max |p|``; at a turn rate within
+    it, the largest speed is the least over the feet of the root of
+    ``|v u + w x p| = top``.
+    """
+    p = np.asarray(p_nom_B, dtype=float)[:, :2]
+    turn_limit = top / float(np.hypot(p[:, 0], p[:, 1]).max())
+    w = max(-turn_limit, min(turn_limit, turn_rate))
+    ux, uy = math.cos(heading), math.sin(heading)
+    speed = math.inf
+    for px, py in p:
+        cx, cy = -w * py, w * px               # w x p
+        b = ux * cx + uy * cy
+        disc = b * b - (cx * cx + cy * cy) + top * top
+        speed = min(speed, max(0.0, -b + math.sqrt(max(disc, 0.0))))
+    return float(speed), float(turn_limit)
 
 
 class GaitEngine:
@@ -302,7 +327,12 @@ class GaitEngine:
         duty, swing_len = g.duty, 1.0 - g.duty
         m = len(self.p_nom)
         contact = np.asarray(contact, dtype=bool)
-        r = self.rate(duty, mean_speed if moving else 0.0, stride, p.swing_time)
+        # The clock from the fastest foot (turning, the outer feet): no stride is longer
+        # than the rule's.
+        speeds = np.hypot(foot_vel[:, 0], foot_vel[:, 1])
+        fastest = float(speeds.max())
+        stride = min(p.max_step, max(p.min_step, 0.5 * p.stance_time * fastest))
+        r = self.rate(duty, fastest if moving else 0.0, stride, p.swing_time)
         leg_phase = np.mod(self.phase - self.offsets, 1.0)
         lifts = moving and self.lifting
         lifted = np.zeros(m, dtype=np.bool_)
@@ -320,7 +350,7 @@ class GaitEngine:
         goal = self.p_nom.copy()
         # Half the ground the stance will cover (the feet land as far ahead as they will
         # be behind at lift-off).
-        ahead = 0.5 * mean_speed * duty / max(r, 1e-9) if moving else 0.0
+        ahead = 0.5 * speeds * duty / max(r, 1e-9) if moving else np.zeros(m)
         for i in range(m):
             if self.mode[i] == STANCE:
                 self.progress[i] = np.nan
@@ -347,7 +377,7 @@ class GaitEngine:
                     if reflexes is not None:
                         reflexes.carry(idx, foot_vel, dt)
                     remaining = (1.0 - prog) * swing_len / max(r, 1e-9)
-                    targets_kernel(idx, self.p_nom, dirs, ahead, p.max_foot_offset,
+                    targets_kernel(idx, self.p_nom, dirs, float(ahead[i]), p.max_foot_offset,
                                    step_height, goal)
                     goal[i, 0] += capture_xy[0]
                     goal[i, 1] += capture_xy[1]

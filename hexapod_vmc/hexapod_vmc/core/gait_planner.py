@@ -67,7 +67,7 @@ from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
 
 from .fall_detector import FallDetector, FallParams
-from .gait_engine import GaitEngine, top_speed
+from .gait_engine import GaitEngine, command_limits, top_speed
 from .gait_schedule import Gait, load_gait, shipped_gait, switch_phase_from
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
@@ -687,22 +687,31 @@ class GaitPlanner:
             speed, heading = -speed, heading + math.pi
         heading = math.atan2(math.sin(heading), math.cos(heading))
         turn_rate = max(-p.max_turn_rate, min(p.max_turn_rate, turn_rate))
+        turn_rate = max(-self.gait_limits(heading, 0.0)[1],
+                        min(self.gait_limits(heading, 0.0)[1], turn_rate))
         speed = min(speed, envelope_speed_limit(p, heading, turn_rate),
-                     self.gait_speed_limit(turn_rate))
+                    self.gait_limits(heading, turn_rate)[0])
         return speed, heading, turn_rate
 
-    def gait_speed_limit(self, turn_rate: float = 0.0) -> float:
-        """Return the top speed [m/s] of the gait walked and of the one requested.
+    def gait_limits(self, heading: float, turn_rate: float,
+                    gaits: tuple | None = None) -> tuple[float, float]:
+        """Return the (speed [m/s], turn rate [rad/s]) limits of gaits of the gait engine.
 
-        gait_engine.top_speed (inf for the tripod), shrunk by ``turn_speed_reduction`` per
-        rad/s of turn rate.
+        ``gaits``: names (default: the one walked and the one requested); the tripod's are
+        inf. gait_engine.command_limits: no foot faster than the gait's top_speed.
         """
         p = self.params
-        limit = math.inf
-        for g in {self.gait(self.requested), self.engine.gait if self.engine_on else None}:
+        names = gaits if gaits is not None else (
+            self.requested, self.engine.gait.name if self.engine_on else "tripod")
+        speed, turn = math.inf, math.inf
+        for name in names:
+            g = self.engine.gait if self.engine_on and name == self.engine.gait.name else (
+                self.gait(name))
             if g is not None:
-                limit = min(limit, top_speed(g, p.max_step, p.swing_time))
-        return limit * max(0.0, 1.0 - p.turn_speed_reduction * abs(turn_rate))
+                s, w = command_limits(top_speed(g, p.max_step, p.swing_time), self.p_nom,
+                                      heading, turn_rate)
+                speed, turn = min(speed, s), min(turn, w)
+        return speed, turn
 
     def set_command(self, speed: float, heading: float, turn_rate: float, time: float
                     ) -> tuple[float, float, float]:
