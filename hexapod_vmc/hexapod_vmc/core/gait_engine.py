@@ -29,9 +29,11 @@ phase runs, and each leg lifts off once the phase has passed its offset and swin
   ``lift_clearance`` of the step height or ``lift_hold_time``); its x, y follow the
   planner's minimum-jerk swing path (swing_path_kernel) to a place ahead of its nominal
   place along its motion by half the ground its stance will cover (``|u_k| duty / (2 r)``
-  for its own speed |u_k|), arriving moving with the ground, moved by the capture step.
-  Its height is ``step_height`` above its nominal place for the first half of the swing
-  and comes down to the nominal place's height at its end (a half cosine). With
+  for its own speed |u_k|), moved by the capture step; it gets there, moving with the
+  ground, at ``LAND`` (0.6) of the swing and then moves with the ground, its damper acting
+  on its velocity over it (``landing``, as in the tripod's Down). Its height is
+  ``step_height`` above its nominal place for the first half of the swing and comes down
+  to the nominal place's height at its end (a half cosine). With
   ``terrain_reflexes`` the reflexes of swing_reflexes act on it (lift first, toe stub,
   late touchdown); a swing shorter than twice ``stub_error`` stubs at half its length (at
   least 1 cm).
@@ -58,6 +60,8 @@ from hexapod_common.jit import kernel
 from .gait_schedule import Gait
 
 STANCE, SWING, DOWN = 0, 1, 2
+#: The part of a swing after which its foot moves with the ground, coming down [-].
+LAND = 0.6
 
 
 @kernel
@@ -376,14 +380,25 @@ class GaitEngine:
                 else:
                     if reflexes is not None:
                         reflexes.carry(idx, foot_vel, dt)
-                    remaining = (1.0 - prog) * swing_len / max(r, 1e-9)
-                    targets_kernel(idx, self.p_nom, dirs, float(ahead[i]), p.max_foot_offset,
-                                   step_height, goal)
-                    goal[i, 0] += capture_xy[0]
-                    goal[i, 1] += capture_xy[1]
-                    self.goals[i] = goal[i]
-                    path_kernel(idx, path_B, path_rate, path_accel, goal, foot_vel, dt,
-                                remaining)
+                    # Forward on the path until LAND of the swing, then over the ground with
+                    # it (the landing: the damper on the velocity over the ground), so the
+                    # foot comes down at rest over the place it lands on.
+                    rest = (1.0 - LAND) * swing_len / max(r, 1e-9)
+                    if prog < LAND:
+                        remaining = (LAND - prog) * swing_len / max(r, 1e-9)
+                        targets_kernel(idx, self.p_nom, dirs,
+                                       float(ahead[i] + speeds[i] * rest),
+                                       p.max_foot_offset, step_height, goal)
+                        goal[i, 0] += capture_xy[0]
+                        goal[i, 1] += capture_xy[1]
+                        self.goals[i] = goal[i]
+                        path_kernel(idx, path_B, path_rate, path_accel, goal, foot_vel, dt,
+                                    remaining)
+                    else:
+                        path_B[i, :2] += foot_vel[i] * dt
+                        path_rate[i] = foot_vel[i]
+                        path_accel[i] = 0.0
+                        landing[i] = True
                     p_des[i, :2] = path_B[i, :2] + p.path_lead * path_rate[i]
                     # Up at once, level for the first half, then down to the ground at the
                     # swing's end (a half cosine: coming to rest over it).
