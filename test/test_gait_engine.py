@@ -155,7 +155,8 @@ def test_per_foot_shares_produce_the_wrench_and_a_foot_without_share_carries_not
                     0.0, 0.0, FEET.copy(), np.zeros((2, 3)), (0.0, 0.0), (0.0, 0.0), 0, 0,
                     None, share=share, gait="ripple")
     out = ctl.update(meas, plan)
-    assert out.qp_solved and out.admissible
+    # No foot at a limit: the QP's optimum is its equality-only one, computed in the tick.
+    assert out.admissible and not out.qp_solved
     commanded = out.wrench_B + out.wrench_error
     assert commanded[2] > 10.0                              # it holds the body up
     np.testing.assert_allclose(out.wrench_error, 0.0, atol=1e-9)
@@ -164,6 +165,16 @@ def test_per_foot_shares_produce_the_wrench_and_a_foot_without_share_carries_not
     np.testing.assert_allclose(wrench, commanded, atol=1e-9)
     np.testing.assert_array_equal(f[3], 0.0)                # in stance, no share yet
     assert 0 < f[1, 2] < f[0, 2]                            # half a share, less load
+    # The same forces as DAQP's solution of the whole QP.
+    from hexapod_vmc.core.admissible_distribution import QPWorkspace, solve_qp
+
+    legs = np.flatnonzero(share > 0)
+    f_ref = np.zeros((6, 3))
+    f_ref[legs] = share[legs, None] / share.sum() * commanded[:3]
+    d = ctl.admissible
+    x, mode = solve_qp(QPWorkspace(), FEET, legs, len(legs), share, f_ref, commanded,
+                       ctl._frame, d.f_min, d.params.max_foot_force, d.params.mu)
+    np.testing.assert_allclose(f[legs], x.reshape(-1, 3), atol=1e-6)
 
 
 def test_an_engine_plan_round_trips_through_gait_command():

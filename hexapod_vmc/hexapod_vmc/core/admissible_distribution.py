@@ -149,6 +149,64 @@ def reference_admissible_kernel(forces, legs, n, share, frame, f_min, f_max, mu,
 
 
 @kernel
+def equality_solution_kernel(p_BF, legs, n, share, f_ref, wrench,
+                             forces):  # pragma: no cover - compiled
+    """Write the QP's optimum without its inequalities into forces (m, 6); False if singular.
+
+    minimise sum_k w_k |f_k - f_ref,k|^2 subject to the wrench rows alone (the module
+    docstring's cost and equalities): f = f_ref + W^-1 A' lambda with (A W^-1 A') lambda =
+    wrench - A f_ref. Where these forces are within every foot's limits they are the QP's
+    solution (no inequality is active), so a caller that checks them can skip the solve.
+    Rows of feet not in legs[:n] are zeroed; columns 3-5 are p x f.
+    """
+    A = np.zeros((6, 3 * n))
+    for k in range(n):
+        px, py, pz = p_BF[legs[k], 0], p_BF[legs[k], 1], p_BF[legs[k], 2]
+        c = 3 * k
+        A[0, c], A[1, c + 1], A[2, c + 2] = 1.0, 1.0, 1.0
+        A[3, c + 1], A[3, c + 2] = -pz, py
+        A[4, c], A[4, c + 2] = pz, -px
+        A[5, c], A[5, c + 1] = -py, px
+    inv_w = np.empty(3 * n)
+    r = np.empty(3 * n)
+    for k in range(n):
+        for i in range(3):
+            inv_w[3 * k + i] = max(share[legs[k]], MIN_WEIGHT_SHARE)
+            r[3 * k + i] = f_ref[legs[k], i]
+    M = np.zeros((6, 6))
+    rhs = np.empty(6)
+    for a in range(6):
+        acc = 0.0
+        for j in range(3 * n):
+            acc += A[a, j] * r[j]
+        rhs[a] = wrench[a] - acc
+        for b in range(6):
+            acc = 0.0
+            for j in range(3 * n):
+                acc += A[a, j] * inv_w[j] * A[b, j]
+            M[a, b] = acc
+    if abs(np.linalg.det(M)) < 1e-12:
+        return False
+    lam = np.linalg.solve(M, rhs)
+    forces[:, :] = 0.0
+    for k in range(n):
+        leg = legs[k]
+        f = forces[leg]
+        for i in range(3):
+            acc = 0.0
+            for a in range(6):
+                acc += A[a, 3 * k + i] * lam[a]
+            f[i] = r[3 * k + i] + inv_w[3 * k + i] * acc
+        px, py, pz = p_BF[leg, 0], p_BF[leg, 1], p_BF[leg, 2]
+        f[3], f[4], f[5] = py * f[2] - pz * f[1], pz * f[0] - px * f[2], px * f[1] - py * f[0]
+    for i in range(6):
+        for k in range(n):
+            if not math.isfinite(forces[legs[k], i]):
+                return False
+    return True
+
+
+@kernel
 def qp_problem_kernel(p_BF, legs, n, share, f_ref, wrench, frame, f_min, f_max, mu, mode,
                       priority, H, g, A, bu, bl, sense):  # pragma: no cover - compiled
     """Fill the DAQP problem of the module docstring for the feet legs[:n].

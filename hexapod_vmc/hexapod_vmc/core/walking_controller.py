@@ -34,6 +34,7 @@ from .admissible_distribution import (
     AdmissibleDistribution,
     DistributionParams,
     apply_solution_kernel,
+    equality_solution_kernel,
     friction_use_kernel,
     ground_frame_kernel,
     reference_admissible_kernel,
@@ -221,8 +222,9 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
     time [s]; pendulum angle theta [rad] and rate [rad/s] (NaN without one). Plan: desired
     velocity v_x, v_y [m/s] and yaw_rate [rad/s] in {H}, height_des [m], roll_des and
     pitch_des [rad], stance (m,) roles, tripod A's load share (NaN: a gait other than the
-    tripod, whose feet's shares are share_in (m,); their forces then always come from the
-    QP, status 2, from the reference ``share_k / sum(share) F``), p_des_B (m, 3) swing foot
+    tripod, whose feet's shares are share_in (m,); their forces are the QP's from the
+    reference ``share_k / sum(share) F``: its optimum without the inequalities when that is
+    within every foot's limits, equality_solution_kernel, else status 2), p_des_B (m, 3) swing foot
     targets in {B}, ground_rate_B (m,) swing feet whose damper acts on their velocity
     relative to the ground (landing). balance_memory (4,): the eq. 6.1 set point
     (balance_force_kernel); hold_memory (5,): the heading hold's and path spring's set points
@@ -280,6 +282,21 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
             tick_torques_kernel(c, j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rate_B,
                                 v_B, w_B, tau, leg_forces, saturated)
             return 1, False, True, 1.0, n
+        # The QP's optimum where no foot limit is active (most ticks): no solve needed.
+        solved = np.empty_like(forces)
+        if equality_solution_kernel(p_BF, legs, n, share, forces, wrench_B, solved) and (
+                reference_admissible_kernel(solved, legs, n, share, frame,
+                                            max(c.min_foot_force, 0.0), c.max_foot_force,
+                                            c.mu, 1e-9)):
+            forces[:, :] = solved
+            for i in range(6):
+                residual[i] = wrench_B[i]
+                for k in range(n):
+                    residual[i] -= forces[legs[k], i]
+            friction_use_kernel(forces, legs, n, frame, c.mu, friction_use)
+            tick_torques_kernel(c, j_v, stance, forces, p_BF, q, qd, p_des_B, ground_rate_B,
+                                v_B, w_B, tau, leg_forces, saturated)
+            return 1, True, False, 1.0, n
         return 2, False, False, 1.0, n
     for t in range(2):
         s = share_a if t == 0 else 1.0 - share_a
