@@ -137,6 +137,18 @@ def test_load_shares_rise_and_fall_continuously_and_three_feet_always_carry(gait
                                                        & (swing[~stance] <= 1))
 
 
+def test_a_gait_named_by_its_files_path_walks_as_by_its_name():
+    from hexapod_common import config_file
+
+    path = str(config_file("hexapod_vmc", "gaits/ripple.yaml"))
+    planner, by_path = kinematic_walk(path, 0.1, 3.0)
+    _, by_name = kinematic_walk("ripple", 0.1, 3.0)
+    assert planner.gait_name == "ripple" and planner.requested == path
+    np.testing.assert_array_equal([p.stance for p in by_path], [p.stance for p in by_name])
+    planner.set_gait(path)                  # asked again: nothing changes
+    assert planner.engine.gait is planner.gait(path)
+
+
 def test_a_standing_robot_lifts_no_foot():
     planner, plans = kinematic_walk("ripple", 0.0, 2.0)
     assert all(pl.stance.all() for pl in plans)

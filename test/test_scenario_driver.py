@@ -82,11 +82,12 @@ def test_warm_up_loads_every_per_tick_kernel():
         import numba
         from hexapod_common import kinematics
         from hexapod_common.robot_config import RobotConfig
-        from hexapod_vmc.core import gait_planner, walking_controller
+        from hexapod_vmc.core import gait_engine, gait_planner, walking_controller
         walking_controller.warm_up_kernels(RobotConfig())
         for mod, names in ((kinematics, ["foot_kinematics_kernel"]),
                            (gait_planner, ["support_margin_kernel", "lag_kernel",
                                            "swing_targets_kernel"]),
+                           (gait_engine, ["stance_legs_kernel"]),
                            (walking_controller, ["control_tick_kernel"])):
             for name in names:
                 print(name, len(getattr(mod, name).signatures))
@@ -94,7 +95,7 @@ def test_warm_up_loads_every_per_tick_kernel():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     counts = dict(line.split() for line in out.splitlines())
-    assert len(counts) == 5 and all(int(n) >= 1 for n in counts.values()), counts
+    assert len(counts) == 6 and all(int(n) >= 1 for n in counts.values()), counts
 
 
 def test_nodes_keep_start_up_objects_out_of_full_collections(tmp_path):

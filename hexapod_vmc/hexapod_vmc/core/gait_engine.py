@@ -273,7 +273,7 @@ class GaitEngine:
         self.down_B = self.p_nom.copy()
         self.phase = 0.0
         self.touchdowns = 0               # feet put down since the start
-        self.timeouts = 0                 # Down timeouts since the start
+        self.timeouts = 0                 # Down and lift-off timeouts since the start
         self.holds = 0                    # ticks the clock waited
         self.progress = np.full(m, np.nan)
         self.targets = self.p_nom.copy()  # each swing foot's last Swing target [m]
@@ -298,24 +298,20 @@ class GaitEngine:
         return bool(np.all(self.mode == STANCE))
 
     @staticmethod
-    def rate(duty: float, mean_speed: float, stride: float, swing_time: float) -> float:
+    def rate(duty: float, speed: float, stride: float, swing_time: float) -> float:
         """Return the clock's rate [1/s].
 
-        Stance feet cover ``2 stride`` while it runs ``duty``, but no swing is shorter than
-        ``swing_time``.
+        A foot at ``speed`` [m/s] covers ``2 stride`` [m] while the clock runs ``duty``, but
+        no swing is shorter than ``swing_time``.
         """
         limit = (1.0 - duty) / swing_time
-        if mean_speed <= 1e-9:
+        if speed <= 1e-9:
             return limit
-        return min(limit, mean_speed * duty / (2.0 * stride))
-
-    def _lift_in(self, rate: float) -> np.ndarray:
-        """Time [s] until each leg's scheduled lift-off."""
-        return np.mod(self.offsets - self.phase, 1.0) / max(rate, 1e-9)
+        return min(limit, speed * duty / (2.0 * stride))
 
     def step(self, p, t: float, dt: float, feet_B: np.ndarray, contact: np.ndarray,
              feet_vel_W_B: np.ndarray | None, foot_vel: np.ndarray, dirs: np.ndarray,
-             mean_speed: float, moving: bool, stride: float, step_height: float,
+             moving: bool, step_height: float,
              capture_xy: tuple, reflexes, path_B: np.ndarray, path_rate: np.ndarray,
              path_accel: np.ndarray, path_kernel, targets_kernel):
         """One tick; returns (stance (m,), share (m,), landing (m,), p_des (m, 3)).
@@ -323,7 +319,7 @@ class GaitEngine:
         p: GaitParams. feet_B (m, 3) measured feet in {B}; contact (m,) foot switches;
         feet_vel_W_B (m, 3) the feet's velocities over the ground in {B} (reflexes only);
         foot_vel (m, 2) the ground's velocity under each nominal foot relative to the body
-        and dirs (m, 2) its direction; stride: the half stride D [m]; capture_xy: the
+        and dirs (m, 2) its direction; moving: a motion is commanded; capture_xy: the
         capture step's offset of the touchdown places [m]; path_*: the planner's swing path
         state (shared with the state machine's swing, so a switch keeps the feet's paths).
         """

@@ -588,11 +588,9 @@ class GaitPlanner:
 
     def _switch(self, t: float) -> None:
         """Switch to the requested gait where the feet allow it (module docstring)."""
-        want = self.requested
-        if want == self.gait_name or (self.engine_on and self.params.gait == want
-                                      and self.engine.gait is self.gait(want)):
-            return
-        target = self.gait(want)
+        target = self.gait(self.requested)
+        if (target is self.engine.gait) if self.engine_on else target is None:
+            return                      # walking it (a name or a file's path: one Gait)
         e, m = self.engine, self.machine
         if not self.engine_on:
             # From the tripod's double support, once its load transfer is done.
@@ -687,8 +685,8 @@ class GaitPlanner:
             speed, heading = -speed, heading + math.pi
         heading = math.atan2(math.sin(heading), math.cos(heading))
         turn_rate = max(-p.max_turn_rate, min(p.max_turn_rate, turn_rate))
-        turn_rate = max(-self.gait_limits(heading, 0.0)[1],
-                        min(self.gait_limits(heading, 0.0)[1], turn_rate))
+        turn_cap = self.gait_limits(heading, 0.0)[1]
+        turn_rate = max(-turn_cap, min(turn_cap, turn_rate))
         speed = min(speed, envelope_speed_limit(p, heading, turn_rate),
                     self.gait_limits(heading, turn_rate)[0])
         return speed, heading, turn_rate
@@ -701,12 +699,10 @@ class GaitPlanner:
         inf. gait_engine.command_limits: no foot faster than the gait's top_speed.
         """
         p = self.params
-        names = gaits if gaits is not None else (
-            self.requested, self.engine.gait.name if self.engine_on else "tripod")
+        walked = [self.engine.gait] if self.engine_on else []
         speed, turn = math.inf, math.inf
-        for name in names:
-            g = self.engine.gait if self.engine_on and name == self.engine.gait.name else (
-                self.gait(name))
+        for g in ([self.gait(n) for n in gaits] if gaits is not None
+                  else [self.gait(self.requested)] + walked):
             if g is not None:
                 s, w = command_limits(top_speed(g, p.max_step, p.swing_time), self.p_nom,
                                       heading, turn_rate)
@@ -891,9 +887,8 @@ class GaitPlanner:
         self._switch(t)
         if self.engine_on:
             ground = feet_vel_W_B if reflexes is not None else None
-            return self._engine_plan(meas, t, feet_B, ground, foot_vel, dirs, mean_speed,
-                                     moving, stride, reflexes, lag_ab, pods, (lift, down),
-                                     fallen)
+            return self._engine_plan(meas, t, feet_B, ground, foot_vel, dirs, moving,
+                                     reflexes, lag_ab, pods, (lift, down), fallen)
         state = self.machine.state
         swing = state.swing_tripod
         margin = math.inf
@@ -1063,8 +1058,8 @@ class GaitPlanner:
             roll = p.slope_following * dead_band(math.atan(slope_y), p.slope_deadband)
         return height, roll, pitch
 
-    def _engine_plan(self, meas, t, feet_B, feet_vel_W_B, foot_vel, dirs, mean_speed, moving,
-                     stride, reflexes, lag_ab, pods, thresholds, fallen) -> GaitPlan:
+    def _engine_plan(self, meas, t, feet_B, feet_vel_W_B, foot_vel, dirs, moving, reflexes,
+                     lag_ab, pods, thresholds, fallen) -> GaitPlan:
         """One tick of a gait other than the tripod (gait_engine)."""
         p = self.params
         dt = 0.0 if self.plan_time is None else t - self.plan_time
@@ -1073,9 +1068,9 @@ class GaitPlanner:
         capture = self._capture_offset(meas) if p.capture_gain > 0 else (0.0, 0.0)
         e = self.engine
         stance, share, landing, p_des = e.step(
-            p, t, dt, feet_B, meas.contact, feet_vel_W_B, foot_vel, dirs, mean_speed, moving,
-            stride, step_height, capture, reflexes, self.path_B, self.path_rate,
-            self.path_accel, swing_path_kernel, swing_targets_kernel)
+            p, t, dt, feet_B, meas.contact, feet_vel_W_B, foot_vel, dirs, moving, step_height,
+            capture, reflexes, self.path_B, self.path_rate, self.path_accel,
+            swing_path_kernel, swing_targets_kernel)
         height, roll, pitch = self._body_pose(t, meas, feet_B, stance)
         return GaitPlan(
             time=t, walk_state=WalkState.DOUBLE_SUPPORT, stance=stance, share_a=math.nan,

@@ -504,34 +504,38 @@ def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.
 
     numba reads a kernel from its cache on the first call, and the first call in a
     process also sets up numba itself (about 0.5 s in all): without this it happens in
-    the first control tick. A throwaway planner and controller run ``seconds`` of a robot
-    whose stance feet drift backward as in walking, with the foot switches following the
-    plan, so double support, lift and swing (stance and swing paths, the QP) are all called,
-    then one tick of the thesis method; the one compiled tick serves pendulum balancing too
+    the first control tick. Throwaway planners (the tripod, then ripple: the gait engine)
+    and a controller run ``seconds`` each of a robot whose stance feet drift backward as in
+    walking, with the foot switches following the plan, so double support, lift and swing
+    (stance and swing paths, the QP, per-foot shares) are all called, then one tick of the
+    thesis method; the one compiled tick serves pendulum balancing too
     (same argument types). Nothing of it
     is kept. Later calls in the same process return at once (the kernels stay loaded).
     """
     global _kernels_warm
     if _kernels_warm:
         return
-    from .gait_planner import GaitPlanner
+    from .gait_planner import GaitParams, GaitPlanner
 
-    planner, ctl = GaitPlanner(robot), WalkingController(robot)
+    ctl = WalkingController(robot)
     kin = ctl.kin
     p_nom = np.array(robot.nominal_foot_positions, dtype=float)
-    planner.set_command(0.3, 0.0, 0.0, 0.0)
-    contact = np.ones(len(p_nom), dtype=bool)
     eye, zero = np.eye(3), np.zeros(3)
-    for k in range(int(round(seconds / period))):
-        feet = p_nom.copy()
-        feet[:, 0] -= min(0.3 * k * period, 0.04)
-        q = kin.inverse(feet)
-        meas = Measurement(time=k * period, q=q, qd=np.zeros_like(q),
-                           height=robot.nominal_height, R_WB=eye, v_B=zero, w_B=zero,
-                           contact=contact)
-        plan = planner.update(meas)
-        ctl.update(meas, plan)
-        contact = np.asarray(plan.stance, dtype=bool)
+    # The tripod (the state machine), then a gait of the gait engine (its kernels and the
+    # controller's per-foot shares).
+    for planner in (GaitPlanner(robot), GaitPlanner(robot, GaitParams(gait="ripple"))):
+        planner.set_command(0.3, 0.0, 0.0, 0.0)
+        contact = np.ones(len(p_nom), dtype=bool)
+        for k in range(int(round(seconds / period))):
+            feet = p_nom.copy()
+            feet[:, 0] -= min(0.3 * k * period, 0.04)
+            q = kin.inverse(feet)
+            meas = Measurement(time=k * period, q=q, qd=np.zeros_like(q),
+                               height=robot.nominal_height, R_WB=eye, v_B=zero, w_B=zero,
+                               contact=contact)
+            plan = planner.update(meas)
+            ctl.update(meas, plan)
+            contact = np.asarray(plan.stance, dtype=bool)
     ctl.constants = ctl._thesis_constants       # the thesis method's path of the tick
     ctl.update(meas, plan)
     _kernels_warm = True
