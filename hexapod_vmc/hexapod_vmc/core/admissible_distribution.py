@@ -149,6 +149,23 @@ def reference_admissible_kernel(forces, legs, n, share, frame, f_min, f_max, mu,
 
 
 @kernel
+def wrench_rows_kernel(p_BF, legs, n):  # pragma: no cover - compiled
+    """Return A (6, 3n): the wrench of the stacked forces of feet legs[:n] is A x.
+
+    Rows: sum f = F, sum p x f = M.
+    """
+    A = np.zeros((6, 3 * n))
+    for k in range(n):
+        px, py, pz = p_BF[legs[k], 0], p_BF[legs[k], 1], p_BF[legs[k], 2]
+        c = 3 * k
+        A[0, c], A[1, c + 1], A[2, c + 2] = 1.0, 1.0, 1.0
+        A[3, c + 1], A[3, c + 2] = -pz, py
+        A[4, c], A[4, c + 2] = pz, -px
+        A[5, c], A[5, c + 1] = -py, px
+    return A
+
+
+@kernel
 def equality_solution_kernel(p_BF, legs, n, share, f_ref, wrench,
                              forces):  # pragma: no cover - compiled
     """Write the QP's optimum without its inequalities into forces (m, 6); False if singular.
@@ -159,14 +176,7 @@ def equality_solution_kernel(p_BF, legs, n, share, f_ref, wrench,
     solution (no inequality is active), so a caller that checks them can skip the solve.
     Rows of feet not in legs[:n] are zeroed; columns 3-5 are p x f.
     """
-    A = np.zeros((6, 3 * n))
-    for k in range(n):
-        px, py, pz = p_BF[legs[k], 0], p_BF[legs[k], 1], p_BF[legs[k], 2]
-        c = 3 * k
-        A[0, c], A[1, c + 1], A[2, c + 2] = 1.0, 1.0, 1.0
-        A[3, c + 1], A[3, c + 2] = -pz, py
-        A[4, c], A[4, c + 2] = pz, -px
-        A[5, c], A[5, c + 1] = -py, px
+    A = wrench_rows_kernel(p_BF, legs, n)
     inv_w = np.empty(3 * n)
     r = np.empty(3 * n)
     for k in range(n):
@@ -232,14 +242,7 @@ def qp_problem_kernel(p_BF, legs, n, share, f_ref, wrench, frame, f_min, f_max, 
             H[3 * k + i, 3 * k + i] = w
             g[3 * k + i] = -w * f_ref[leg, i]
     # Wrench rows: sum f = F, sum p x f = M.
-    W = np.zeros((6, 3 * n))
-    for k in range(n):
-        px, py, pz = p_BF[legs[k], 0], p_BF[legs[k], 1], p_BF[legs[k], 2]
-        c = 3 * k
-        W[0, c], W[1, c + 1], W[2, c + 2] = 1.0, 1.0, 1.0
-        W[3, c + 1], W[3, c + 2] = -pz, py
-        W[4, c], W[4, c + 2] = pz, -px
-        W[5, c], W[5, c + 1] = -py, px
+    W = wrench_rows_kernel(p_BF, legs, n)
     row = 0
     if mode == SOFT:
         for i in range(3 * n):
