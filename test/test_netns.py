@@ -3,7 +3,7 @@
 tools/netns_walk.py runs the simulator, planner, controller and a driver as four
 processes, lockstep, once on this host and once in four network namespaces joined only by
 veth links to a bridge (DDS over UDPv4, discovery range SUBNET). The walk is
-deterministic, so the two runs must give the same /odom at every stamp (to 1e-12); the
+deterministic, so the two runs must give the same /odom at every stamp (bit for bit); the
 links' packet counters show the traffic went over them. Needs root and ``ip`` (skipped with the
 reason otherwise).
 """
@@ -67,15 +67,16 @@ def by_stamp(odom: list) -> dict:
 def test_nodes_in_separate_network_namespaces_walk_as_on_one_host(tmp_path):
     one_host = by_stamp(run(tmp_path / "one_host"))
     separate = by_stamp(run(tmp_path / "netns", "--netns"))
-    # Every control tick's odometry arrived (500 Hz), and it is the same walk: every stamp's
-    # pose and twist to 1e-12. (Bit for bit it failed once, in a fresh clone's CI on
-    # 2026-12-19: the last ~1.1 s differed in the last digit, 1e-16 m, as test_bags saw
-    # on a fresh clone's cold kernel cache; root cause not found.)
+    # Every control tick's odometry arrived (500 Hz), and it is the same walk, bit for bit.
+    # (It once differed by 1e-16 to 2e-11 m in the last second on slow CI runs: the
+    # controller computed a re-sent state again, which moved the heading hold's set point
+    # by a rounding error. It now answers a re-sent state with the torques it sent;
+    # test_ros_walking's single_resend case re-sends every state.)
     assert len(separate) == len(one_host) >= int(DURATION * 500) - 1
     assert separate.keys() == one_host.keys()
     a = np.array([separate[k] for k in sorted(separate)], dtype=float)
     b = np.array([one_host[k] for k in sorted(one_host)], dtype=float)
-    assert np.max(np.abs(a - b)) <= 1e-12, np.max(np.abs(a - b))
+    assert np.array_equal(a, b), np.max(np.abs(a - b))
     separate = list(separate.values())
     assert separate[-1][1] - separate[0][1] >= 0.5          # walked forward, > 0.5 m
     assert 0.12 <= separate[-1][3] <= 0.18                  # standing tall

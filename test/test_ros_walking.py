@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import textwrap
 
 import pytest
@@ -271,16 +272,25 @@ GAITS = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("sched_priority, executor, text", [
-    (0, "events", SHORT), (20, "events", SHORT), (0, "single", SHORT), (0, "events", GAITS)])
+@pytest.mark.parametrize("sched_priority, executor, text, resend", [
+    (0, "events", SHORT, False), (20, "events", SHORT, False), (0, "single", SHORT, True),
+    (0, "events", GAITS, False)], ids=["events", "sched_fifo", "single_resend", "gaits"])
 def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, executor,
-                                       text):
+                                       text, resend):
     """The three-process run computes the in-process loop's numbers.
 
     Lockstep makes the three-process run compute on the same numbers as the in-process loop: the
     metrics agree to 1e-9 (in practice they are identical), also with the nodes under SCHED_FIFO
     (where the system permits it) and on rclpy's SingleThreadedExecutor (HEXAPOD_EXECUTOR=single)
     instead of the EventsExecutor.
+
+    ``resend``: the simulator re-sends the state it waits on every 1 ms (republish_period;
+    50 ms by default), so that most ticks' states reach the planner and the controller
+    twice or more. The nodes answer a re-sent state with the reply they sent for it, and
+    the walk is then bit for bit the in-process one. (The controller once computed a
+    re-sent state again; the second update moved the heading hold's set point by a rounding
+    error, and the walk drifted from the in-process one by 1e-11 m in 3 s: a determinism
+    flake of test_netns and test_bags on slow machines.)
     """
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.ros_backend import run_ros
@@ -293,7 +303,12 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
     path = tmp_path / "backend_check.yaml"
     path.write_text(text)
     sc = load_scenario(path)
-    ros_m, _ = run_ros(sc, tmp_path / "ros", sched_priority=sched_priority)
+    extra = {"simulator": ["-p", "republish_period:=0.001"]} if resend else None
+    ros_m, _ = run_ros(sc, tmp_path / "ros", sched_priority=sched_priority, extra_args=extra)
+    if resend:
+        final = (tmp_path / "ros" / "logs" / "simulator.log").read_text()
+        resent = int(re.search(r"resent=(\d+)", final).group(1))
+        assert resent >= 100, final[-2000:]             # states did go out twice
     if sched_priority:
         log = (tmp_path / "ros" / "logs" / "controller.log").read_text()
         assert f"threads run under SCHED_FIFO, priority {sched_priority}" in log
@@ -313,7 +328,13 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
             for i, (x, y) in enumerate(zip(a, b)):
                 compare(x, y, f"{where}[{i}]")
         elif isinstance(a, float):
-            assert b == pytest.approx(a, abs=1e-9), where
+            if resend and not where.startswith("metrics.estimation."):
+                # Bit for bit (NaN where the in-process run has NaN). The estimation
+                # figures are scored against the truth as /ground_truth/odom carries it, a
+                # quaternion: its rounding, through arccos near 0, moves them by ~1e-14.
+                assert b == a or (math.isnan(a) and math.isnan(b)), (where, a, b)
+            else:
+                assert b == pytest.approx(a, abs=1e-9), where
         else:
             assert a == b, where
     assert ros_m.pop("late_commands") == 0

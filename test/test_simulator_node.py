@@ -158,7 +158,9 @@ def test_watchdog_engages_and_releases(tmp_path, probe, ros_node):
         assert spin_until(ros_node, lambda: probe.diag.get("watchdog") == "engaged", 30), \
             log.read_text()
         engaged_ticks = int(probe.diag["ticks"])
-        assert len(probe.unique_stamps()) >= 2           # it kept stepping, safely
+        # It kept stepping, safely: new states keep coming. (Waited for: the diagnostics
+        # that said "engaged" can be taken before the states already queued behind them.)
+        assert spin_until(ros_node, lambda: len(probe.unique_stamps()) >= 2, 30), probe.diag
         probe.answer = 10 ** 6
         assert spin_until(ros_node, lambda: probe.diag.get("watchdog") == "ok"
                           and int(probe.diag.get("commands", 0)) > 50, 30), probe.diag

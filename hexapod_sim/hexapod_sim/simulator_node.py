@@ -283,7 +283,7 @@ class SimulatorNode(Node):
 
         self.counts = dict(ticks=0, commands=0, rejected=0, late=0, missing=0, stale=0,
                            watchdog_ticks=0, rejected_pushes=0, divergences=0,
-                           longest_missing_run=0, longest_tick_gap_ms=0)
+                           longest_missing_run=0, longest_tick_gap_ms=0, resent=0)
         self.missing_run = 0                        # realtime: ticks since the last command
         # Cheaper than rclpy's throttle (which inspects the caller's frame on every call).
         self.gap_warned = KeyedThrottle(1.0)
@@ -443,6 +443,7 @@ class SimulatorNode(Node):
             self.watchdog_wall += ticks * self.sim.config.control_period
             self.watchdog_wall = max(self.watchdog_wall, now - 0.1)
         elif now - self.last_publish_wall > self.cfg.republish_period:
+            self.counts["resent"] += 1
             self.publish_state()
 
     def realtime_tick_callback(self) -> None:

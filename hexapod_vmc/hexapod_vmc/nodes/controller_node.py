@@ -165,10 +165,13 @@ class ControllerNode(Node):
         # What it could not use, counted on /diagnostics (hexapod_common.ros.diagnostics).
         self.skipped = SkippedMessages(self, "hexapod_vmc", extra=lambda: {
             "ticks": self.ticks, "plans substituted": self.plan_substitutes,
-            "older states skipped": self.skipped_states})
+            "older states skipped": self.skipped_states,
+            "re-sent states answered": self.resent_answers})
         self.gait_warned = KeyedThrottle(1.0)
         self.tick_warned = KeyedThrottle(2.0)       # per-tick conditions, each once in 2 s
         self.answered_ns = -1
+        self.last_reply: JointTorques | None = None     # the torques sent for answered_ns
+        self.resent_answers = 0
         self.get_logger().info("controller ready")
 
     def clock_callback(self, msg: Clock) -> None:
@@ -180,6 +183,7 @@ class ControllerNode(Node):
             table.reset()
         self.controller.reset()     # the set points of eq. 6.1 and the heading hold
         self.answered_ns = -1
+        self.last_reply = None
         for ns, key, value in back:         # the new run's states that came before its clock
             self.take(key, ns, value)
 
@@ -274,11 +278,19 @@ class ControllerNode(Node):
     def try_tick(self, ns: int) -> None:
         """Compute once the state of a stamp and its plan are in.
 
-        A re-sent state (lockstep republish) is answered again: the earlier reply may have been
-        lost.
+        A re-sent state (lockstep republish) is answered again with the same torques: the
+        earlier reply may have been lost. They are not computed again, because the
+        controller is stateful (the heading hold's and eq. 6.1's set points): a second
+        update with the same inputs would move those set points by a rounding error and
+        make the walk differ from one without the re-send (at 1e-11 m after 3 s, seen as a
+        netns and bag determinism flake).
         """
         js = self.joints.get(ns)
         if js is None:
+            return
+        if ns == self.answered_ns and self.last_reply is not None:
+            self.resent_answers += 1
+            self.pub_tau.publish(self.last_reply)
             return
         if self.joints.newest > ns and any(k > ns and k in self.odoms for k in self.joints):
             # A newer state is complete already (realtime: the controller fell behind):
@@ -328,6 +340,7 @@ class ControllerNode(Node):
         cmd.header.stamp = js.header.stamp
         cmd.effort = out.torques.tolist()
         self.pub_tau.publish(cmd)
+        self.last_reply = cmd
         self.answered_ns = ns
         self.answered.put(ns, True)
         if self.pub_state.get_subscription_count():
