@@ -63,12 +63,22 @@ def _uses_scenario_runs(item) -> bool:
                                       for v in vars(module).values())
 
 
+def _fetches(item) -> bool:
+    """Whether the item is a ``walk`` test of a module that fetches prefetched runs."""
+    import scenario_runs
+
+    module = getattr(item, "module", None)
+    return (module is not None and item.get_closest_marker("walk") is not None
+            and any(v is scenario_runs.fetch for v in vars(module).values()))
+
+
 def pytest_collection_modifyitems(session, config, items):
     """Order the tests on the shared scenario runs last (scenario_runs), each module in place.
 
-    They are marked ``walk`` (pytest.ini) as well.
+    They are marked ``walk`` (pytest.ini) as well; so are the tests on a module's
+    prefetched runs (scenario_runs.fetch) already.
     """
-    shared = [i for i in items if _uses_scenario_runs(i)]
+    shared = [i for i in items if _uses_scenario_runs(i) or _fetches(i)]
     for item in shared:
         item.add_marker(pytest.mark.walk)
     ids = {id(i) for i in shared}
@@ -77,7 +87,7 @@ def pytest_collection_modifyitems(session, config, items):
 
 def pytest_collection_finish(session):
     """Start the declared scenario runs in the background (scenario_runs.start)."""
-    if session.items and any(_uses_scenario_runs(i) for i in session.items) \
+    if session.items and any(_uses_scenario_runs(i) or _fetches(i) for i in session.items) \
             and not session.config.option.collectonly:
         import scenario_runs
 

@@ -8,6 +8,12 @@ conftest orders the tests that use these runs last, so the runs overlap every ot
 A run is deterministic (in-process, fixed inputs), so where it runs changes nothing
 (test_walking checks that a fresh run in the test process gives the same numbers).
 
+Modules with closed-loop walks of their own (the terrain courses, the gaits, the pushes,
+the tracking walks) declare them the same way (``prefetch``: a function and its
+arguments) and take the results with ``fetch``: they run in the same background pool,
+so the suite's in-process walks fill the core that the ROS tests (one lockstep loop at a
+time) leave idle.
+
 Each run records, beside run_inprocess's metrics and arrays, every control tick's
 admissibility, friction use and whether the QP solved it, MuJoCo's foot speeds over the
 ground at touchdown (every contact start, and each swing's first contact), and how far a
@@ -28,6 +34,7 @@ the scenario from the truth with ACTUATORS' actuator models.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 import os
 from pathlib import Path
@@ -61,6 +68,9 @@ def with_robot_sensors(sc, estimator: bool):
 
 
 _needed: set[tuple[str, str]] = set()
+#: A module's own runs (prefetch): key ("module", name, job) -> (function, argument,
+#: duration [s of simulated time], for the order).
+_jobs: dict[tuple[str, str, str], tuple[Callable, object, float]] = {}
 
 
 def need(*names: str, sources: tuple[str, ...] = ("truth",)) -> None:
@@ -72,6 +82,32 @@ def need(*names: str, sources: tuple[str, ...] = ("truth",)) -> None:
         if source not in SOURCES:
             raise ValueError(f"state source {source!r} is not one of {SOURCES}")
     _needed.update((name, source) for name in names for source in sources)
+
+
+def prefetch(name: str, fn: Callable, jobs: dict, seconds: Callable | float) -> None:
+    """Declare a test module's own closed-loop runs: ``fn(arg)`` for each ``jobs`` item.
+
+    They run in the background pool with the scenario runs (``start``), so that they too
+    overlap the tests that need neither; ``fetch(name)`` returns ``{job: fn(arg)}``.
+    ``fn`` is a module-level function (it is pickled by name); ``seconds``, the simulated
+    duration of one job (a number, or a function of its argument), orders the runs,
+    longest first. A job's result must not depend on where it runs: in-process and
+    seeded, as the scenario runs are.
+    """
+    for job, arg in jobs.items():
+        dur = seconds(arg) if callable(seconds) else seconds
+        _jobs[("module", name, job)] = (fn, arg, float(dur))
+        _needed.add(("module", name, job))
+
+
+def fetch(name: str) -> dict:
+    """Return ``{job: fn(arg)}`` of ``prefetch(name, ...)``, waiting for the runs."""
+    keys = [k for k in _jobs if k[1] == name]
+    if not keys:
+        raise KeyError(f"no runs were prefetched under {name!r}")
+    if any(k not in _futures for k in keys):
+        start()
+    return {k[2]: _futures[k].result() for k in keys}
 
 
 def observe(key: tuple[str, str]) -> dict:
@@ -132,9 +168,11 @@ def observe(key: tuple[str, str]) -> dict:
             "estimation_noisy": noisy}
 
 
-def _duration(key: tuple[str, str]) -> float:
+def _duration(key: tuple) -> float:
     from hexapod_bringup.scenario.spec import load_scenario
 
+    if key in _jobs:
+        return _jobs[key][2]
     return load_scenario(SCENARIOS / f"{key[0]}.yaml").duration
 
 
@@ -160,7 +198,8 @@ def start() -> None:
         return
     if _pool is None:
         _pool = ProcessPoolExecutor(os.cpu_count() or 1, initializer=_nice_worker)
-    _futures.update({key: _pool.submit(observe, key) for key in todo})
+    _futures.update({key: (_pool.submit(_jobs[key][0], _jobs[key][1]) if key in _jobs
+                           else _pool.submit(observe, key)) for key in todo})
 
 
 def stop() -> None:

@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 import pytest
+from scenario_runs import fetch, prefetch
 
 pytestmark = pytest.mark.walk
 
@@ -33,11 +34,16 @@ STEADY = [
 ]
 
 
-def _scenario(tmp_dir: str, text: str):
+def _scenario(tmp_dir: str | None, text: str):
+    """Load a scenario from ``text``, by way of a file in ``tmp_dir`` (None: a fresh one)."""
     import os
     import tempfile
 
     from hexapod_bringup.scenario.spec import load_scenario
+
+    if tmp_dir is None:
+        with tempfile.TemporaryDirectory() as fresh:
+            return _scenario(fresh, text)
 
     fd, path = tempfile.mkstemp(suffix=".yaml", dir=tmp_dir)
     os.write(fd, text.encode())
@@ -73,11 +79,13 @@ timeline:
             "turn": float(np.polyfit(t[sel], yaw, 1)[0])}
 
 
+# In the session's background pool (scenario_runs), beside the tests that need no walk.
+prefetch("steady", steady_walk, {c: (None, c) for c in STEADY}, seconds=SETTLE + WINDOW)
+
+
 @pytest.fixture(scope="module")
-def steady(tmp_path_factory) -> dict:
-    tmp = str(tmp_path_factory.mktemp("steady"))
-    with ProcessPoolExecutor(2) as pool:
-        return dict(zip(STEADY, pool.map(steady_walk, [(tmp, c) for c in STEADY])))
+def steady() -> dict:
+    return fetch("steady")
 
 
 @pytest.mark.parametrize("command", STEADY, ids=lambda c: "v%.1f_h%.2f_w%.1f" % c)
@@ -135,12 +143,13 @@ options:
             "speed_end": math.hypot(dx, dy) / (t[-1] - t[last][0])}
 
 
+prefetch("pushed", pushed_walk, {(f, s): (None, f, s, (0.0, 0.0, 0.0), None)
+                                  for f, s in PUSHES}, seconds=5.5)
+
+
 @pytest.fixture(scope="module")
-def pushed(tmp_path_factory) -> dict:
-    tmp = str(tmp_path_factory.mktemp("pushed"))
-    jobs = [(tmp, f, s, (0.0, 0.0, 0.0), None) for f, s in PUSHES]
-    with ProcessPoolExecutor(2) as pool:
-        return dict(zip(PUSHES, pool.map(pushed_walk, jobs)))
+def pushed() -> dict:
+    return fetch("pushed")
 
 
 @pytest.mark.parametrize("force, state", PUSHES,

@@ -8,12 +8,12 @@ tripod while walking.
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 import dataclasses
 import math
 
 import numpy as np
 import pytest
+from scenario_runs import fetch, prefetch
 
 from hexapod_common.robot_config import RobotConfig
 from hexapod_vmc.core.gait_engine import (
@@ -240,19 +240,21 @@ SWITCHES = ((4.0, "ripple"), (8.0, "wave"), (12.0, "tripod"))
 STEP = {"terrain": "step_up", "terrain_height": 0.06}        # its face at x = 0.6 m
 
 
+ROUGH = {"terrain": "rough", "terrain_height": 0.03, "terrain_length": 7.5, "terrain_seed": 0}
+WALKS = {"ripple_flat": ("ripple", 0.2, 22.0, {}, ()),
+         "wave_flat": ("wave", 0.1, 22.0, {}, ()),
+         "ripple_rough": ("ripple", 0.2, 26.0, ROUGH, ()),
+         "wave_rough": ("wave", 0.1, 28.0, ROUGH, ()),
+         "ripple_step": ("ripple", 0.2, 12.0, STEP, ()),
+         "wave_step": ("wave", 0.1, 18.0, STEP, ()),
+         "switching": ("tripod", 0.1, 16.0, {}, SWITCHES)}
+# In the session's background pool (scenario_runs), beside the tests that need no walk.
+prefetch("gait_engine", walk, WALKS, seconds=lambda job: job[2])
+
+
 @pytest.fixture(scope="module")
 def walks() -> dict:
-    rough = {"terrain": "rough", "terrain_height": 0.03, "terrain_length": 7.5,
-             "terrain_seed": 0}
-    jobs = {"ripple_flat": ("ripple", 0.2, 22.0, {}, ()),
-            "wave_flat": ("wave", 0.1, 22.0, {}, ()),
-            "ripple_rough": ("ripple", 0.2, 26.0, rough, ()),
-            "wave_rough": ("wave", 0.1, 28.0, rough, ()),
-            "ripple_step": ("ripple", 0.2, 12.0, STEP, ()),
-            "wave_step": ("wave", 0.1, 18.0, STEP, ()),
-            "switching": ("tripod", 0.1, 16.0, {}, SWITCHES)}
-    with ProcessPoolExecutor(2) as pool:
-        return dict(zip(jobs, pool.map(walk, jobs.values())))
+    return fetch("gait_engine")
 
 
 @pytest.mark.walk

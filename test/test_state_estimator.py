@@ -18,7 +18,7 @@ import textwrap
 
 import numpy as np
 import pytest
-from scenario_runs import SCENARIOS, need, run
+from scenario_runs import SCENARIOS, fetch, need, prefetch, run
 from scipy.spatial.transform import Rotation
 
 from hexapod_bringup.scenario.inprocess import run_inprocess
@@ -459,15 +459,17 @@ def _fast_walk_from_seed(job: tuple[str, int]) -> tuple[tuple[str, int], dict]:
                  "speed_mean": metrics["speed_mean"], **beside.figures(sc.settle_time)}
 
 
+# 0.8 m/s on the thesis' floor and on friction 0.6, from the estimator, IMU seeds 0-3; in
+# the session's background pool with the scenario runs.
+prefetch("fast_walks_from_seeds", _fast_walk_from_seed,
+         {(name, seed): (name, seed) for name in ("top_speed", "mu06_top_speed")
+          for seed in range(4)},
+         seconds=lambda job: load_scenario(SCENARIOS / f"{job[0]}.yaml").duration)
+
+
 @pytest.fixture(scope="module")
 def fast_walks_from_seeds():
-    """0.8 m/s on the thesis' floor and on friction 0.6, from the estimator, IMU seeds 0-3."""
-    from concurrent.futures import ProcessPoolExecutor
-    import os
-
-    jobs = [(name, seed) for name in ("top_speed", "mu06_top_speed") for seed in range(4)]
-    with ProcessPoolExecutor(min(len(jobs), os.cpu_count() or 1)) as pool:
-        return dict(pool.map(_fast_walk_from_seed, jobs))
+    return {job: r for job, r in fetch("fast_walks_from_seeds").values()}
 
 
 @pytest.mark.parametrize("seed", range(4))

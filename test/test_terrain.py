@@ -9,7 +9,6 @@ command lines of before, sets the same values).
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 import dataclasses
 import math
 from pathlib import Path
@@ -17,6 +16,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from scenario_runs import fetch, prefetch
 import yaml
 
 from hexapod_bringup.scenario.metrics import derived
@@ -148,24 +148,27 @@ SLOPE = math.radians(15)
 CROSS = math.radians(10)
 
 
+WALKS = {"rough": (22.0, {"terrain": "rough", "terrain_height": 0.02,
+                          "terrain_length": 7.5, "terrain_seed": 0}, {}),
+         "step_down": (12.0, {"terrain": "step_down", "terrain_height": 0.04}, {}),
+         "slope": (17.0, {"terrain": "slope", "terrain_angle": SLOPE,
+                          "terrain_length": 1.0}, {}),
+         "cross_slope": (12.0, {"terrain": "cross_slope", "terrain_angle": CROSS,
+                                "terrain_length": 4.0}, {}),
+         "step_up": (10.0, {"terrain": "step_up", "terrain_height": 0.04}, {}),
+         "obstacle": (10.0, {"terrain": "obstacle", "terrain_height": 0.03,
+                             "terrain_length": 0.1}, {}),
+         "stairs": (12.0, {"terrain": "stairs", "terrain_height": 0.03,
+                           "terrain_length": 0.3, "terrain_steps": 3}, {}),
+         "flat_terrain": (8.0, {}, {}),
+         "flat_terrain_sideways": (8.0, {}, {"speed": 0.2, "heading": math.pi / 2})}
+# In the session's background pool (scenario_runs), beside the tests that need no walk.
+prefetch("terrain", walk, WALKS, seconds=lambda job: job[0])
+
+
 @pytest.fixture(scope="module")
 def walks() -> dict:
-    jobs = {"rough": (22.0, {"terrain": "rough", "terrain_height": 0.02,
-                             "terrain_length": 7.5, "terrain_seed": 0}, {}),
-            "step_down": (12.0, {"terrain": "step_down", "terrain_height": 0.04}, {}),
-            "slope": (17.0, {"terrain": "slope", "terrain_angle": SLOPE,
-                             "terrain_length": 1.0}, {}),
-            "cross_slope": (12.0, {"terrain": "cross_slope", "terrain_angle": CROSS,
-                                   "terrain_length": 4.0}, {}),
-            "step_up": (10.0, {"terrain": "step_up", "terrain_height": 0.04}, {}),
-            "obstacle": (10.0, {"terrain": "obstacle", "terrain_height": 0.03,
-                                "terrain_length": 0.1}, {}),
-            "stairs": (12.0, {"terrain": "stairs", "terrain_height": 0.03,
-                              "terrain_length": 0.3, "terrain_steps": 3}, {}),
-            "flat_terrain": (8.0, {}, {}),
-            "flat_terrain_sideways": (8.0, {}, {"speed": 0.2, "heading": math.pi / 2})}
-    with ProcessPoolExecutor(2) as pool:
-        return dict(zip(jobs, pool.map(walk, jobs.values())))
+    return fetch("terrain")
 
 
 def test_20_s_of_rough_ground_of_2_cm_at_0_3_m_s(walks):

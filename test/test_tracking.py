@@ -11,11 +11,11 @@ at most 0.15 rad, and the pendulum stays within the thesis' 0.055 rad.
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
+from scenario_runs import fetch, prefetch
 
 pytestmark = pytest.mark.walk
 
@@ -41,10 +41,19 @@ def walk(name: str) -> dict:
             "speed": np.hypot(np.gradient(a["x"], a["t"]), np.gradient(a["y"], a["t"]))}
 
 
+def _duration(name: str) -> float:
+    from hexapod_bringup.scenario.spec import load_scenario
+
+    return load_scenario(SCENARIOS / f"{name}.yaml").duration
+
+
+# In the session's background pool (scenario_runs), beside the tests that need no walk.
+prefetch("tracking", walk, {name: name for name in NAMES}, seconds=_duration)
+
+
 @pytest.fixture(scope="module")
 def runs() -> dict:
-    with ProcessPoolExecutor(2) as pool:
-        return dict(zip(NAMES, pool.map(walk, NAMES)))
+    return fetch("tracking")
 
 
 @pytest.mark.parametrize("name", NAMES)
