@@ -11,7 +11,6 @@ sideways and forward at 0.3 m/s, at every walk state, survived with the heading 
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 import math
 
 import numpy as np
@@ -164,13 +163,16 @@ def test_a_5_Ns_push_at_any_walk_state_is_survived_on_its_line(pushed, force, st
     assert r["speed_end"] == pytest.approx(0.3, rel=0.10), r
 
 
-def test_the_heading_hold_turns_the_body_back_after_a_yaw_push(tmp_path):
+prefetch("yaw_push", pushed_walk, {
+    "held": (None, (0.0, 0.0, 0.0), 0, (0.0, 0.0, 3.0), None),
+    "thesis": (None, (0.0, 0.0, 0.0), 0, (0.0, 0.0, 3.0), {"k_heading": 0.0, "k_path": 0.0})},
+    seconds=5.5)
+
+
+def test_the_heading_hold_turns_the_body_back_after_a_yaw_push():
     """3 N*m for 0.2 s about z at 0.3 m/s: back on the line with the hold, not without it."""
-    tmp = str(tmp_path)
-    jobs = [(tmp, (0.0, 0.0, 0.0), 0, (0.0, 0.0, 3.0), None),
-            (tmp, (0.0, 0.0, 0.0), 0, (0.0, 0.0, 3.0), {"k_heading": 0.0, "k_path": 0.0})]
-    with ProcessPoolExecutor(2) as pool:
-        held, thesis = pool.map(pushed_walk, jobs)
+    runs = fetch("yaw_push")
+    held, thesis = runs["held"], runs["thesis"]
     assert not held["fell"] and not thesis["fell"]
     assert held["heading_end"] <= 0.02, held
     assert thesis["heading_end"] >= 0.05, thesis     # eq. 5.1's yaw damper alone: a new line
@@ -197,15 +199,20 @@ options:
     return bool(m["fell"])
 
 
-@pytest.mark.parametrize("force, state", [((32.5, 0.0, 0.0), 3), ((0.0, 30.0, 0.0), 5)],
+CAPTURE_PUSHES = [((32.5, 0.0, 0.0), 3), ((0.0, 30.0, 0.0), 5)]
+prefetch("capture", capture_walk, {(force, state, gain): (None, force, state, gain)
+                                   for force, state in CAPTURE_PUSHES for gain in (0.0, 1.0)},
+         seconds=5.5)
+
+
+@pytest.mark.parametrize("force, state", CAPTURE_PUSHES,
                          ids=["forward-6.5Ns-state3", "sideways-6Ns-state5"])
-def test_the_capture_step_catches_a_push_that_fells_the_thesis_walk(tmp_path, force, state):
+def test_the_capture_step_catches_a_push_that_fells_the_thesis_walk(force, state):
     """6.5 N*s forward in walk state 3 and 6 N*s sideways in state 5.
 
     Without the capture step the walk falls from 6.0 N*s forward and 5.5 N*s sideways
     there; with it, it stands up to 7.0 and 6.0 (0.5 N*s steps, runs by hand).
     """
-    jobs = [(str(tmp_path), force, state, gain) for gain in (0.0, 1.0)]
-    with ProcessPoolExecutor(2) as pool:
-        fell_without, fell_with = pool.map(capture_walk, jobs)
+    runs = fetch("capture")
+    fell_without, fell_with = runs[(force, state, 0.0)], runs[(force, state, 1.0)]
     assert fell_without and not fell_with

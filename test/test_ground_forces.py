@@ -8,11 +8,10 @@ use, and MuJoCo's foot velocities at touchdown.
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pytest
-from scenario_runs import need, run
+from scenario_runs import fetch, need, prefetch, run
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
 # The thesis' experiments (and its circle tracking); not the friction ones (mu*) nor the
@@ -163,13 +162,17 @@ def walk_with_lead(args: tuple[str, float]) -> tuple[bool, float]:
     return m["fell"], m["speed_mean"]
 
 
+prefetch("leads", walk_with_lead, {(name, lead): (name, lead)
+                                   for name in ("top_speed", "mu06_top_speed")
+                                   for lead in (0.04, 0.07)},
+         seconds=7.0)             # top_speed.yaml and mu06_top_speed.yaml
+
+
 def test_the_0_8_m_s_walks_are_not_a_lucky_run():
     """0.8 m/s on mu 1.0 and 0.6 also walks with touchdown_lead 0.04 and 0.07 s.
 
     (0.05 s is the default, run above; 0.07 was the default before 2026-12-20.) The edge
     these walks sit on is a band, not one setting.
     """
-    jobs = [(name, lead) for name in ("top_speed", "mu06_top_speed") for lead in (0.04, 0.07)]
-    with ProcessPoolExecutor(2) as pool:
-        for (name, lead), (fell, speed) in zip(jobs, pool.map(walk_with_lead, jobs)):
-            assert not fell and speed == pytest.approx(0.8, rel=0.10), (name, lead, speed)
+    for (name, lead), (fell, speed) in fetch("leads").items():
+        assert not fell and speed == pytest.approx(0.8, rel=0.10), (name, lead, speed)
