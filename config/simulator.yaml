@@ -36,6 +36,11 @@
     actuator_delay: 0.0        # transport delay of the torque commands [s]; a whole number of control periods; 0 = none
     actuator_time_constant: 0.0   # first-order lag of the applied torque [s]; 0 = none
     actuator_no_load_speed: 0.0   # torque-speed curve: driving torque <= torque_limit * (1 - |rate| / this) [rad/s]; 0 = no curve
+    # Command link faults injected on purpose (tests, benches): a lost command leaves the last one that arrived
+    command_loss_rate: 0.0     # share of the control ticks whose torque command is lost, drawn per tick [-]; 0 = none
+    command_stall_period: 0.0  # once every this long the commands of command_stall_time in a row are lost [s]; 0 = never
+    command_stall_time: 0.02   # length of each stall [s]; whole control periods, shorter than the period
+    command_fault_seed: 0      # seed of command_loss_rate's draws
     # --- node (SimNodeConfig) ---
     pacing: lockstep           # lockstep or realtime
     state_source: estimator    # who publishes /odom: estimator (the state_estimator node, as on a physical robot) or truth (this node, for comparison); the truth is on /ground_truth/odom either way

@@ -8,6 +8,7 @@ process one.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import re
 import textwrap
@@ -274,7 +275,7 @@ GAITS = textwrap.dedent("""
 
 @pytest.mark.parametrize("sched_priority, executor, text, resend", [
     (0, "events", SHORT, False), (20, "events", SHORT, False), (0, "single", SHORT, True),
-    (0, "events", GAITS, False)], ids=["events", "sched_fifo", "single_resend", "gaits"])
+    (0, "events", GAITS, False)], ids=["events", "sched_fifo", "single_resend_faults", "gaits"])
 def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, executor,
                                        text, resend):
     """The three-process run computes the in-process loop's numbers.
@@ -291,7 +292,9 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
     in-process one. (The controller once computed a re-sent state again; the second
     update moved the heading hold's set point by a rounding error, and the walk drifted
     from the in-process one by 1e-11 m in 3 s: a determinism flake of test_netns and
-    test_bags on slow machines.)
+    test_bags on slow machines.) The same case injects the link faults of test_walking
+    (SimConfig.command_*: 5 % of the commands lost, a 20 ms stall at 1 and 2 s), which the
+    simulator node applies as the in-process loop does.
     """
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.ros_backend import run_ros
@@ -304,7 +307,12 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
     path = tmp_path / "backend_check.yaml"
     path.write_text(text)
     sc = load_scenario(path)
-    extra = {"simulator": ["-p", "republish_period:=0.005"]} if resend else None
+    extra = None
+    if resend:
+        extra = {"simulator": ["-p", "republish_period:=0.005"]}
+        sc = dataclasses.replace(sc, simulator=dataclasses.replace(
+            sc.simulator, command_loss_rate=0.05, command_stall_period=1.0,
+            command_stall_time=0.02))
     ros_m, _ = run_ros(sc, tmp_path / "ros", sched_priority=sched_priority, extra_args=extra)
     if resend:
         final = (tmp_path / "ros" / "logs" / "simulator.log").read_text()
@@ -316,6 +324,9 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
     sims = []
     inp_m, _ = run_inprocess(sc, sim_out=sims)
     assert not inp_m["fell"] and inp_m["gait_cycles"] >= (8 if text is SHORT else 4)
+    if resend:              # the node lost the same commands as the in-process loop
+        lost = int(re.search(r"lost_commands=(\d+)", final).group(1))
+        assert lost == sims[0].lost_commands >= 20, (lost, sims[0].lost_commands)
     if text is GAITS:       # it walked ripple, and was back on the tripod at the end
         assert sims[1].engine.touchdowns >= 6 and sims[1].gait_name == "tripod"
 

@@ -429,6 +429,46 @@ def test_actuator_delay_applies_the_command_of_n_ticks_before():
         SimConfig(actuator_delay=0.003)
 
 
+def test_a_lost_command_leaves_the_last_one_that_arrived():
+    """command_loss_rate 0.3: that share of the ticks' commands is lost.
+
+    Drawn per tick in tick order from command_fault_seed (numpy's default_rng); the
+    actuators keep the last command that arrived, and the first always arrives.
+    """
+    cfg = SimConfig(command_loss_rate=0.3, command_fault_seed=7)
+    sim = HexapodSim(CFG, cfg)
+    draws = np.random.default_rng(7).random(400)
+    held, lost = None, 0
+    for k in range(400):
+        tau = np.full(18, 0.001 * (k + 1))
+        sim.step(tau)
+        if draws[k] < 0.3 and held is not None:
+            lost += 1
+        else:
+            held = tau
+        np.testing.assert_array_equal(_applied(sim), held)
+    assert sim.lost_commands == lost and 0.25 * 400 <= lost <= 0.35 * 400
+
+
+def test_a_stall_loses_its_commands_in_a_row_once_a_period():
+    """command_stall_period 0.1 s, command_stall_time 0.02 s: ticks 50-59, 100-109, ... lost."""
+    sim = HexapodSim(CFG, SimConfig(command_stall_period=0.1, command_stall_time=0.02))
+    for k in range(130):
+        sim.step(np.full(18, 0.001 * (k + 1)))
+        stalled = k >= 50 and k % 50 < 10
+        last_arrived = k - (k % 50 + 1) if stalled else k
+        np.testing.assert_array_equal(_applied(sim), np.full(18, 0.001 * (last_arrived + 1)))
+    assert sim.lost_commands == 20
+    sim.reset()
+    assert sim.lost_commands == 0
+    for bad, match in (({"command_stall_period": 0.1, "command_stall_time": 0.1},
+                        "'command_stall_time' = 0.1 s must be shorter"),
+                       ({"command_stall_period": 0.101}, "'command_stall_period' = 0.101"),
+                       ({"command_stall_time": 0.003}, "'command_stall_time' = 0.003")):
+        with pytest.raises(ValueError, match=match):
+            SimConfig(**bad)
+
+
 def test_actuator_lag_follows_a_torque_step_as_a_first_order_system():
     """A 1 N*m step through a 5 ms lag: after t, 1 - exp(-t / 5 ms) of it, per physics step."""
     sim = HexapodSim(CFG, SimConfig(actuator_time_constant=0.005))

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from scenario_runs import SCENARIOS, SOURCES, need, run
+from scenario_runs import SCENARIOS, SOURCES, fetch, need, prefetch, run
 
 from hexapod_bringup.scenario.inprocess import run_inprocess
 from hexapod_bringup.scenario.spec import load_scenario
@@ -57,6 +57,40 @@ def test_fig6_2_speed_steps(source):
         assert 0.14 <= seg["z_min"] and seg["z_max"] <= 0.16
         assert seg["roll_rms"] <= 0.05 and seg["pitch_rms"] <= 0.05
     assert m["heading_rmse"] <= 0.1 and abs(m["turn_rate_mean"]) <= 0.02
+
+
+#: Issue 37's link faults: 5 % of the torque commands lost, and a 20 ms stall once a second.
+LINK_FAULTS = {"command_loss_rate": 0.05, "command_stall_period": 1.0,
+               "command_stall_time": 0.02, "command_fault_seed": 1}
+
+
+def faulted_walk(name: str) -> tuple[dict, int]:
+    """Run scenario ``name`` with LINK_FAULTS; (metrics, commands lost)."""
+    import dataclasses
+
+    sc = load_scenario(SCENARIOS / f"{name}.yaml")
+    sc = dataclasses.replace(sc, simulator=dataclasses.replace(sc.simulator, **LINK_FAULTS))
+    sims = []
+    m, _ = run_inprocess(sc, sim_out=sims, score_estimator=False)
+    return m, sims[0].lost_commands
+
+
+prefetch("link_faults", faulted_walk, {"fig6_2": "fig6_2_straight_steps"}, seconds=12.0)
+
+
+def test_fig6_2_with_lost_commands_and_stalls_keeps_its_speeds():
+    """5 % of the commands lost and 20 ms stalls once a second (SimConfig.command_*).
+
+    The actuators hold the last command that arrived, as in a realtime tick without one.
+    No fall, and each speed step within 10 % of its command and of the walk without faults.
+    """
+    m, lost = fetch("link_faults")["fig6_2"]
+    assert_walked(m)
+    assert lost >= 0.05 * 6000          # random losses and 11 stalls of 10 ticks
+    clean = metrics_of("fig6_2_straight_steps")
+    for seg, ref, commanded in zip(m["segments"], clean["segments"], (0.2, 0.4, 0.5)):
+        assert seg["speed_mean"] == pytest.approx(commanded, rel=0.10)
+        assert seg["speed_mean"] == pytest.approx(ref["speed_mean"], rel=0.10)
 
 
 def test_top_speed_0_8_m_s(source):

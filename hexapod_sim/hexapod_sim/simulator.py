@@ -146,6 +146,21 @@ class SimConfig:
                                               "direction of motion gets at most torque_limit "
                                               "* (1 - |rate| / this) (a DC motor's line; "
                                               "braking keeps the full limit; 0: no curve)")
+    # Faults of the command link, injected on purpose (deterministic: seeded, by tick). A
+    # lost command leaves the actuators on the last command that arrived, as a late or
+    # missing command does in realtime.
+    command_loss_rate: float = param(0.0, "-", 0.0, 1.0,
+                                     doc="share of the control ticks whose torque command "
+                                         "is lost (drawn per tick from command_fault_seed; "
+                                         "0: none)")
+    command_stall_period: float = param(0.0, "s", 0.0, 1e4,
+                                        doc="once every this long the link stalls: the "
+                                            "commands of command_stall_time in a row are "
+                                            "lost (0: never)")
+    command_stall_time: float = param(0.02, "s", 0.0, 10.0,
+                                      doc="length of each stall of command_stall_period")
+    command_fault_seed: int = param(0, "-", 0, 2 ** 31 - 1,
+                                    doc="seed of command_loss_rate's draws")
 
     def __post_init__(self) -> None:
         ratio = self.control_period / self.timestep
@@ -156,6 +171,15 @@ class SimConfig:
         if abs(delay - round(delay)) > 1e-9:
             raise ValueError(f"parameter 'actuator_delay' = {self.actuator_delay} must be a "
                              f"whole multiple of 'control_period' = {self.control_period}")
+        for name in ("command_stall_period", "command_stall_time"):
+            ticks = getattr(self, name) / self.control_period
+            if abs(ticks - round(ticks)) > 1e-9:
+                raise ValueError(f"parameter '{name}' = {getattr(self, name)} must be a whole "
+                                 f"multiple of 'control_period' = {self.control_period}")
+        if self.command_stall_period and self.command_stall_time >= self.command_stall_period:
+            raise ValueError(f"parameter 'command_stall_time' = {self.command_stall_time} s "
+                             "must be shorter than 'command_stall_period' = "
+                             f"{self.command_stall_period} s")
         if self.target_path not in TARGET_PATHS:
             raise ValueError(f"parameter 'target_path' = {self.target_path!r} must be one of "
                              + ", ".join(TARGET_PATHS))
@@ -305,6 +329,10 @@ class HexapodSim:
             d.qpos[m.jnt_qposadr[self.pendulum_joint]] = self.config.pendulum_initial_angle
         self.tick = 0
         self._delayed: deque[np.ndarray] = deque()  # commands in transit (actuator_delay)
+        self._arrived: np.ndarray | None = None     # the last command not lost (command_*)
+        self._fault_rng = np.random.default_rng(self.config.command_fault_seed)
+        #: Commands lost to the injected link faults (SimConfig.command_*) since the reset.
+        self.lost_commands = 0
         self._applied: np.ndarray | None = None     # the lagged torques (actuator_time_constant)
         self._diverged_in_a_row = 0
         self._push_until = -1.0
@@ -337,6 +365,8 @@ class HexapodSim:
         c = self.config
         t0, q0, v0 = d.time, d.qpos.copy(), d.qvel.copy()
         bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        if c.command_loss_rate > 0.0 or c.command_stall_period > 0.0:
+            tau = self._through_link(tau)
         if c.delay_ticks:           # the command of delay_ticks ticks ago
             if not self._delayed:
                 self._delayed.extend([tau.copy()] * c.delay_ticks)
@@ -371,6 +401,24 @@ class HexapodSim:
         # before its last integration; bring them up to the new qpos for state().
         mujoco.mj_kinematics(m, d)
         self.tick += 1
+
+    def _through_link(self, tau: np.ndarray) -> np.ndarray:
+        """Return the command that reaches the actuators this tick under the link faults.
+
+        A lost one (a command_loss_rate draw, or a tick of a stall) leaves the last command
+        that arrived; the first command always arrives. One draw per tick, in tick order,
+        so a run is the same in-process and through the nodes.
+        """
+        c = self.config
+        lost = c.command_loss_rate > 0.0 and self._fault_rng.random() < c.command_loss_rate
+        period = int(round(c.command_stall_period / c.control_period))
+        if period and self.tick >= period:
+            lost |= self.tick % period < int(round(c.command_stall_time / c.control_period))
+        if lost and self._arrived is not None:
+            self.lost_commands += 1
+            return self._arrived
+        self._arrived = tau.copy()
+        return tau
 
     def _actuate(self, command: np.ndarray) -> None:
         """Write one physics step's applied torques: the lag, then the torque-speed curve."""

@@ -742,6 +742,8 @@ class SimulatorNode(Node):
             for pub in self.state_publishers.values():
                 pub.wait_for_all_acked(Duration(seconds=2.0))
         counts = ", ".join(f"{k}={v}" for k, v in self.counts.items())
+        if self.sim.lost_commands:      # the injected link faults (SimConfig.command_*)
+            counts += f", lost_commands={self.sim.lost_commands}"
         log_final(self, f"simulator stopped at t = {self.sim.data.time:.3f} s: {counts}")
 
 
