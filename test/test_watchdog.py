@@ -16,6 +16,7 @@ import signal
 import numpy as np
 import pytest
 from ros_helpers import TRUTH, executable, ros_args, spin_until, start, stop
+from scenario_runs import fetch, prefetch
 
 from hexapod_common.conversions import quat_wxyz_to_xyzw, roll_pitch_yaw
 from hexapod_common.robot_config import RobotConfig
@@ -152,6 +153,107 @@ class Probe:
 
         self.node.destroy_node()
         rclpy.try_shutdown()
+
+
+def walk_reset_walk(args: tuple[float, float, float]) -> dict:
+    """Walk ``speed`` until ``t_reset``, reset everything, walk ``after`` s more; figures.
+
+    The reset is what the nodes do when the simulator is reset (/hexapod/reset) under a
+    walking command: the simulator goes back to its initial pose at t = 0, and the planner
+    and the controller, seeing the clock go back, start afresh (GaitPlanner.reset,
+    WalkingController.reset); the command stays.
+    """
+    speed, t_reset, after = args
+    robot = RobotConfig()
+    sim = HexapodSim(robot, SimConfig())
+    planner, controller = GaitPlanner(robot), WalkingController(robot)
+    previous, reset, z_min, fell_at = None, False, np.inf, None
+    while True:
+        s = sim.state()
+        if not reset and s.time >= t_reset - 1e-9:
+            sim.reset()
+            planner.reset(0.0)
+            controller.reset()
+            previous, reset, s = None, True, sim.state()
+        meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
+                                      quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B, s.contact,
+                                      s.p_WB[:2], (s.pendulum_angle, s.pendulum_rate),
+                                      s.p_W_target[:2])
+        planner.set_command(speed, 0.0, 0.0, s.time)
+        plan = planner.update(meas)
+        tau = controller.update(meas, plan if previous is None else previous).torques
+        previous = plan
+        sim.step(tau)
+        s = sim.state()
+        if reset:
+            z_min = min(z_min, float(s.p_WB[2]))
+            if fell_at is None and s.p_WB[2] < 0.08:
+                fell_at = s.time
+            if s.time >= after - 1e-9:
+                return {"z_min": z_min, "fell_at": fell_at, "x": float(s.p_WB[0]),
+                        "t": s.time}
+
+
+# 30 s after a reset at 0.3 m/s, in the session's background pool (scenario_runs).
+prefetch("resets", walk_reset_walk, {(0.3, t): (0.3, t, 30.0) for t in (2.0, 2.13)},
+         seconds=32.0)
+
+
+@pytest.mark.walk
+@pytest.mark.parametrize("t_reset", [2.0, 2.13])
+def test_after_a_reset_under_a_walk_command_the_robot_walks_30_s(t_reset):
+    """Reset at two moments of the gait while walking 0.3 m/s: 30 s more, no fall, at speed."""
+    r = fetch("resets")[(0.3, t_reset)]
+    assert r["fell_at"] is None and r["z_min"] >= 0.13, r
+    assert r["x"] >= 0.9 * 0.3 * (r["t"] - 1.0), r         # less the start's ramp
+
+
+@pytest.mark.ros
+def test_a_reset_under_a_walk_command_through_the_nodes_walks_on(tmp_path):
+    """/hexapod/reset while the three nodes walk 0.3 m/s (lockstep): it walks on.
+
+    The simulator goes back to t = 0; the planner and the controller take the clock going
+    back as a reset, and the walk command, still sent, walks the robot again from its
+    initial pose: 6 s without a fall, at least 0.9 of the command's distance after the
+    first second's ramp.
+    """
+    from std_srvs.srv import Trigger
+
+    probe = Probe("reset_probe")
+    commands = {
+        "simulator": [executable("simulator"), *ros_args(TRUTH)],
+        "gait_planner": [executable("gait_planner"), *ros_args({"command_timeout": 60.0})],
+        "controller": [executable("controller")],
+    }
+    procs = {name: start(cmd, tmp_path / f"{name}.log") for name, cmd in commands.items()}
+    t, x = probe.t, probe.x
+    try:
+        assert probe.wait(lambda: t() >= 0.0, 120), (tmp_path / "simulator.log").read_text()
+        assert probe.walk_until(lambda: t() >= 2.0, 300), \
+            (tmp_path / "simulator.log").read_text()
+        client = probe.node.create_client(Trigger, "/hexapod/reset")
+        assert client.wait_for_service(timeout_sec=30)
+        future = client.call_async(Trigger.Request())
+        assert probe.walk_until(future.done, 30) and future.result().success
+        n = len(probe.odom)
+        # The new run: stamps from 0 again.
+        assert probe.walk_until(lambda: len(probe.odom) > n and t() < 1.0, 60)
+        first = next(i for i in range(n, len(probe.odom))
+                     if probe.odom[i].header.stamp.sec == 0)
+        assert probe.walk_until(lambda: t() >= 6.0 and t() < 100.0, 300), \
+            (tmp_path / "controller.log").read_text()[-3000:]
+        after = probe.odom[first:]
+        z = [m.pose.pose.position.z for m in after]
+        assert min(z) >= 0.13, min(z)
+        at_1 = next(m for m in after if m.header.stamp.sec >= 1)
+        walked = x() - at_1.pose.pose.position.x
+        assert walked >= 0.9 * 0.3 * (t() - 1.0), walked
+        for name, proc in procs.items():
+            assert proc.poll() is None, name
+    finally:
+        for proc in procs.values():
+            stop(proc)
+        probe.close()
 
 
 @pytest.mark.ros
