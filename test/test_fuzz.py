@@ -36,6 +36,7 @@ pytestmark = pytest.mark.ros
 
 SEED = 20261215
 MESSAGES = 3000
+PER_SPIN = 10
 BAD_FLOATS = [math.nan, math.inf, -math.inf, 1e308, -1e308, 1e30]
 
 
@@ -233,14 +234,15 @@ def test_malformed_messages_on_every_topic_leave_the_robot_walking(graph, ros_no
         command()
         return t() >= 2.0
     assert spin_until(ros_node, walking, 300), (logs / "simulator.log").read_text()[-2000:]
-    # The fuzz, while it walks: a few messages per spin.
+    # The fuzz, while it walks: PER_SPIN messages per spin of this node (which waits for the
+    # next /tf, 50 Hz of simulated time, at most 20 ms).
     x0 = position()[0]
     t0 = t()
 
     def fuzzing():
         command()
         fuzz.now_ns = odom[-1].header.stamp.sec * 10**9 + odom[-1].header.stamp.nanosec
-        for _ in range(3):
+        for _ in range(PER_SPIN):
             fuzz.publish_one()
         return sum(fuzz.sent.values()) >= MESSAGES
     assert spin_until(ros_node, fuzzing, 900)
