@@ -80,7 +80,7 @@ def gait_speed(planner: tuple) -> tuple[float, float | None]:
     import dataclasses
 
     from hexapod_common.robot_config import RobotConfig
-    from hexapod_vmc.core.gait_engine import GaitEngine, top_speed
+    from hexapod_vmc.core.gait_engine import GaitEngine, half_stride, top_speed
     from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner
 
     p = dataclasses.replace(GaitParams(), **dict(planner))
@@ -88,8 +88,8 @@ def gait_speed(planner: tuple) -> tuple[float, float | None]:
     if gait is None:
         return SPEED, None
     speed = min(SPEED, 0.8 * top_speed(gait, p.max_step, p.swing_time))
-    stride = min(p.max_step, max(p.min_step, 0.5 * p.stance_time * speed))
-    return speed, 1.0 / GaitEngine.rate(gait.duty, speed, stride, p.swing_time)
+    return speed, 1.0 / GaitEngine.rate(gait.duty, speed, half_stride(p, speed),
+                                        p.swing_time)
 
 
 def trial(kind: str, name: str, value: float, phase: int | None = None,

@@ -39,6 +39,21 @@ PERIOD = 0.002
 RESTARTED = {"HEXAPOD_EXECUTOR": "single"}
 
 
+def control_tick(s, planner: GaitPlanner, controller: WalkingController, previous,
+                 speed: float):
+    """One tick of the loop at ``speed`` straight on: (torques, plan).
+
+    The controller uses the previous tick's plan (the nodes' plan latency), this tick's at
+    the first tick (``previous`` None).
+    """
+    meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2], quat_wxyz_to_xyzw(s.quat_WB),
+                                  s.v_B, s.w_B, s.contact, s.p_WB[:2],
+                                  (s.pendulum_angle, s.pendulum_rate), s.p_W_target[:2])
+    planner.set_command(speed, 0.0, 0.0, s.time)
+    plan = planner.update(meas)
+    return controller.update(meas, plan if previous is None else previous).torques, plan
+
+
 def walk_then_hold(speed: float, cut: float, lower: bool = True) -> np.ndarray:
     """Walk at ``speed`` until ``cut`` [s], then the stand hold; rows (t, z, vz, roll, pitch)."""
     robot = RobotConfig()
@@ -51,15 +66,7 @@ def walk_then_hold(speed: float, cut: float, lower: bool = True) -> np.ndarray:
                              / PERIOD))):
         s = sim.state()
         if s.time < cut - 1e-9:
-            meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
-                                          quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B,
-                                          s.contact, s.p_WB[:2],
-                                          (s.pendulum_angle, s.pendulum_rate),
-                                          s.p_W_target[:2])
-            planner.set_command(speed, 0.0, 0.0, s.time)
-            plan = planner.update(meas)
-            tau = controller.update(meas, plan if previous is None else previous).torques
-            previous = plan
+            tau, previous = control_tick(s, planner, controller, previous, speed)
         else:
             if hold.engaged_at is None:
                 hold.engage(s.time, s.q, lower=lower)
@@ -175,14 +182,7 @@ def walk_reset_walk(args: tuple[float, float, float]) -> dict:
             planner.reset(0.0)
             controller.reset()
             previous, reset, s = None, True, sim.state()
-        meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
-                                      quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B, s.contact,
-                                      s.p_WB[:2], (s.pendulum_angle, s.pendulum_rate),
-                                      s.p_W_target[:2])
-        planner.set_command(speed, 0.0, 0.0, s.time)
-        plan = planner.update(meas)
-        tau = controller.update(meas, plan if previous is None else previous).torques
-        previous = plan
+        tau, previous = control_tick(s, planner, controller, previous, speed)
         sim.step(tau)
         s = sim.state()
         if reset:

@@ -167,11 +167,7 @@ class SimConfig:
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError(f"parameter 'control_period' = {self.control_period} must be a "
                              f"whole multiple of 'timestep' = {self.timestep}")
-        delay = self.actuator_delay / self.control_period
-        if abs(delay - round(delay)) > 1e-9:
-            raise ValueError(f"parameter 'actuator_delay' = {self.actuator_delay} must be a "
-                             f"whole multiple of 'control_period' = {self.control_period}")
-        for name in ("command_stall_period", "command_stall_time"):
+        for name in ("actuator_delay", "command_stall_period", "command_stall_time"):
             ticks = getattr(self, name) / self.control_period
             if abs(ticks - round(ticks)) > 1e-9:
                 raise ValueError(f"parameter '{name}' = {getattr(self, name)} must be a whole "

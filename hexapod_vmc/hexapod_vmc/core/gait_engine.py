@@ -224,6 +224,14 @@ def support_polygon_margin(points_xy: np.ndarray) -> float:
     return margin
 
 
+def half_stride(p, speed: float) -> float:
+    """Return the thesis' half stride D [m] for a foot ``speed`` [m/s] (GaitParams ``p``).
+
+    ``D = clip(stance_time |speed| / 2, min_step, max_step)``.
+    """
+    return min(p.max_step, max(p.min_step, 0.5 * p.stance_time * speed))
+
+
 def top_speed(gait: Gait, max_step: float, swing_time: float) -> float:
     """Return the fastest foot speed [m/s] a gait walks, half strides <= ``max_step``."""
     return 2.0 * max_step * (1.0 - gait.duty) / (gait.duty * swing_time)
@@ -331,7 +339,7 @@ class GaitEngine:
         # than the rule's.
         speeds = np.hypot(foot_vel[:, 0], foot_vel[:, 1])
         fastest = float(speeds.max())
-        stride = min(p.max_step, max(p.min_step, 0.5 * p.stance_time * fastest))
+        stride = half_stride(p, fastest)
         r = self.rate(duty, fastest if moving else 0.0, stride, p.swing_time)
         leg_phase = np.mod(self.phase - self.offsets, 1.0)
         lifts = moving and self.lifting

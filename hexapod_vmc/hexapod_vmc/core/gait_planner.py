@@ -67,7 +67,7 @@ from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
 
 from .fall_detector import FallDetector, FallParams
-from .gait_engine import GaitEngine, command_limits, top_speed
+from .gait_engine import GaitEngine, command_limits, half_stride, top_speed
 from .gait_schedule import Gait, load_gait, shipped_gait, switch_phase_from
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
@@ -880,7 +880,7 @@ class GaitPlanner:
                                 lag_ab, pods)
         lags = {"A": float(lag_ab[0]), "B": float(lag_ab[1])}
         moving = mean_speed > p.min_motion
-        stride = min(p.max_step, max(p.min_step, 0.5 * p.stance_time * mean_speed))
+        stride = half_stride(p, mean_speed)
         lead = min(0.5 * stride, mean_speed * p.touchdown_lead)
         down = stride - lead
         lift = p.lift_fraction * stride
