@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Realtime soak: ./dev bench soak_realtime [--minutes M] [--busy 0 2] [--state-source S ...].
 
-Options also: ``--sched-priority P``, ``--repeat N``, ``--sync-tolerance S``, ``--logs DIR``.
+Options also: ``--sched-priority P``, ``--repeat N``, ``--sync-tolerance S``, ``--logs DIR``,
+``--reset-period S``.
 
 Runs the simulator (``pacing:=realtime``) and the loop for ``--minutes`` of wall time
 while this script walks the robot through a repeating command pattern (forward, turning,
@@ -27,6 +28,12 @@ complete, plans the controller substituted). The run starts once the controller'
 torques are seen. A fall ends nothing: the simulator is reset through its service and the
 run goes on, so every fall of the run is counted (once: the next one counts after the body
 has stood again for UP_TIME).
+
+With ``--reset-period S`` (0: none) the script also resets the simulator through the same
+service every S seconds of the run (at most once a round), RESET_AT seconds into a round of
+the pattern, while the 0.3 m/s forward command is in force: the robot starts again from its
+initial pose under a walking command. Printed: the resets made and the falls within
+AFTER_RESET seconds of one (each also counts among the falls).
 """
 
 from __future__ import annotations
@@ -51,6 +58,8 @@ WARMUP = 30.0           # [s] wall time before the first RSS sample
 PATTERN = [(12.0, 0.3, 0.0, 0.0), (12.0, 0.3, 0.0, 0.3), (12.0, 0.2, math.pi / 2, 0.0),
            (12.0, 0.2, math.pi, 0.0), (12.0, 0.0, 0.0, 0.0)]
 ROUND = sum(p[0] for p in PATTERN)
+RESET_AT = 5.0          # [s] into a round: walking forward at 0.3 m/s (PATTERN[0])
+AFTER_RESET = 30.0      # [s] a fall this soon after a planned reset counts against it
 
 
 def command_at(t: float) -> tuple[float, float, float]:
@@ -82,8 +91,21 @@ def busy_loops(n: int) -> list[subprocess.Popen]:
     return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
 
 
+def reset_due(t: float, period: float, done: int) -> bool:
+    """Whether the run's next planned reset (the ``done``-th, from 0) is due at ``t`` [s].
+
+    The k-th falls RESET_AT s into the first round that starts at or after k * ``period``
+    (k from 1), so that it comes under the forward command; at most one a round (a period
+    shorter than a round is a round); ``period`` 0: never.
+    """
+    if period <= 0:
+        return False
+    k = done + 1
+    return t >= math.ceil(k * max(period, ROUND) / ROUND - 1e-9) * ROUND + RESET_AT
+
+
 def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
-         sync_tolerance: float = 0.01, source: str = "truth") -> dict:
+         sync_tolerance: float = 0.01, source: str = "truth", reset_period: float = 0.0) -> dict:
     from diagnostic_msgs.msg import DiagnosticArray
     from nav_msgs.msg import Odometry
     import rclpy
@@ -95,7 +117,7 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
     sched = lambda p: [] if prio is None else ["-p", f"sched_priority:={p}"]  # noqa: E731
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     result: dict = dict(busy=busy, source=source, falls=0, levels=set(), fall_times=[],
-                        degraded={})
+                        degraded={}, reset_times=[], falls_after_reset=0)
     controller_args = ["-p", f"sync_tolerance:={sync_tolerance}", *sched(prio)]
     if source == "truth":
         loop = {"gait_planner": [exe("gait_planner"), "--ros-args",
@@ -129,7 +151,10 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
             if (z < FALL_HEIGHT or up_z < math.cos(FALL_TILT)) and not state["fallen"]:
                 state["fallen"] = True
                 result["falls"] += 1
-                result["fall_times"].append(round(time.monotonic() - t0, 1))
+                t_fall = time.monotonic() - t0
+                result["fall_times"].append(round(t_fall, 1))
+                if result["reset_times"] and t_fall - result["reset_times"][-1] <= AFTER_RESET:
+                    result["falls_after_reset"] += 1
                 reset.call_async(Trigger.Request())
 
         def on_diag(msg: DiagnosticArray) -> None:
@@ -167,6 +192,10 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
                     speed, heading, turn = command_at(now - t0)
                     pub.publish(WalkCommand(speed=speed, heading=heading, turn_rate=turn))
                     last_pub = now
+                if reset_due(now - t0, reset_period, len(result["reset_times"])):
+                    # A planned reset under the walking command (module docstring).
+                    result["reset_times"].append(round(now - t0, 1))
+                    reset.call_async(Trigger.Request())
                 if not rss0 and now - t0 > WARMUP:
                     rss0 = {n: rss_kib(p.pid) for n, p in procs.items()}
                 rclpy.spin_once(node, timeout_sec=0.02)
@@ -219,6 +248,9 @@ def main() -> None:
                         help="runs per busy value and source, interleaved")
     parser.add_argument("--logs", type=Path, default=None,
                         help="keep the nodes' logs in this folder")
+    parser.add_argument("--reset-period", type=float, default=0.0,
+                        help="reset the simulator under the 0.3 m/s command every S s of the "
+                             "run (0: only after falls)")
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -229,7 +261,7 @@ def main() -> None:
         for _ in range(args.repeat):
             for source in args.state_source:
                 r = soak(args.minutes, busy, args.sched_priority, args.logs,
-                         args.sync_tolerance, source)
+                         args.sync_tolerance, source, args.reset_period)
                 print(summary(r, args.minutes, sched), flush=True)
 
 
@@ -241,7 +273,9 @@ def summary(r: dict, minutes: float, sched: str) -> str:
             f"{r['ticks']}, late {100 * r['late'] / n:.2f} %, missing "
             f"{100 * r['missing'] / n:.2f} %; longest run without a new command / tick gap "
             f"{r['gaps']} ticks / ms; diagnostics {sorted(r['levels'])}; RSS growth {rss}; "
-            f"degraded ticks {r['degraded']}; CPU share of a core {r['cpu_share']}")
+            f"degraded ticks {r['degraded']}; CPU share of a core {r['cpu_share']}"
+            + (f"; planned resets {len(r['reset_times'])} {r['reset_times']}, falls within "
+               f"{AFTER_RESET:g} s of one {r['falls_after_reset']}" if r["reset_times"] else ""))
 
 if __name__ == "__main__":
     main()

@@ -91,7 +91,11 @@ def pytest_collection_finish(session):
             and not session.config.option.collectonly:
         import scenario_runs
 
-        scenario_runs.start()
+        # Only the runs of the modules with selected in-process tests on them (a -m / -k
+        # selection, one file); the tests through the nodes (ros) assert on runs of their own.
+        scenario_runs.start({i.module.__name__ for i in session.items
+                             if (_uses_scenario_runs(i) or _fetches(i))
+                             and i.get_closest_marker("ros") is None})
 
 
 def pytest_sessionfinish(session, exitstatus):

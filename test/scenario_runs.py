@@ -38,6 +38,7 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 import os
 from pathlib import Path
+import sys
 
 import numpy as np
 
@@ -68,6 +69,16 @@ def with_robot_sensors(sc, estimator: bool):
 
 
 _needed: set[tuple[str, str]] = set()
+#: The test modules (``__name__``) that declared each run (need, prefetch).
+_declared_by: dict[tuple, set[str]] = {}
+#: The modules whose runs the session wants (start's ``modules``): None, all of them.
+_wanted: set[str] | None = None
+
+
+def _declare(key: tuple, depth: int = 2) -> None:
+    """Add run ``key`` to the needed ones, declared by the module ``depth`` frames up."""
+    _needed.add(key)
+    _declared_by.setdefault(key, set()).add(sys._getframe(depth).f_globals.get("__name__", ""))
 #: A module's own runs (prefetch): key ("module", name, job) -> (function, argument,
 #: duration [s of simulated time], for the order).
 _jobs: dict[tuple[str, str, str], tuple[Callable, object, float]] = {}
@@ -81,7 +92,9 @@ def need(*names: str, sources: tuple[str, ...] = ("truth",)) -> None:
     for source in sources:
         if source not in SOURCES:
             raise ValueError(f"state source {source!r} is not one of {SOURCES}")
-    _needed.update((name, source) for name in names for source in sources)
+    for name in names:
+        for source in sources:
+            _declare((name, source))
 
 
 def prefetch(name: str, fn: Callable, jobs: dict, seconds: Callable | float) -> None:
@@ -97,7 +110,7 @@ def prefetch(name: str, fn: Callable, jobs: dict, seconds: Callable | float) -> 
     for job, arg in jobs.items():
         dur = seconds(arg) if callable(seconds) else seconds
         _jobs[("module", name, job)] = (fn, arg, float(dur))
-        _needed.add(("module", name, job))
+        _declare(("module", name, job))
 
 
 def fetch(name: str) -> dict:
@@ -106,6 +119,7 @@ def fetch(name: str) -> dict:
     if not keys:
         raise KeyError(f"no runs were prefetched under {name!r}")
     if any(k not in _futures for k in keys):
+        _want_module_of(keys)
         start()
     return {k[2]: _futures[k].result() for k in keys}
 
@@ -168,6 +182,13 @@ def observe(key: tuple[str, str]) -> dict:
             "estimation_noisy": noisy}
 
 
+def _want_module_of(keys) -> None:
+    """Add the modules that declared ``keys`` to the wanted ones (a run asked for outright)."""
+    if _wanted is not None:
+        for key in keys:
+            _wanted.update(_declared_by.get(key, set()))
+
+
 def _duration(key: tuple) -> float:
     from hexapod_bringup.scenario.spec import load_scenario
 
@@ -185,28 +206,59 @@ def _nice_worker() -> None:
     os.nice(10)
 
 
-def start() -> None:
-    """Start every declared run in the background, longest first, one per core.
+def start(modules: set[str] | None = None) -> None:
+    """Start the declared runs in the background, longest first, one per core.
 
-    Called once collection has declared them (conftest); the runs then overlap the tests that
+    Called once collection has declared them (conftest), with ``modules``: the test modules
+    that have selected tests on the runs (a ``-m`` or ``-k`` selection, or one test file,
+    starts only what it uses; None: every module). The runs then overlap the tests that
     come before the first one that needs them. The workers run niced, below the test process
-    and its node processes.
+    and its node processes. A later call (run, fetch) keeps the first call's modules and
+    adds its own run's.
     """
-    global _pool
-    todo = sorted(_needed - set(_futures), key=_duration, reverse=True)
+    global _pool, _wanted
+    if modules is not None:
+        _wanted = set(modules)
+    todo = sorted((k for k in _needed - set(_futures)
+                   if _wanted is None or _declared_by.get(k, set()) & _wanted),
+                  key=_duration, reverse=True)
     if not todo:
         return
     if _pool is None:
         _pool = ProcessPoolExecutor(os.cpu_count() or 1, initializer=_nice_worker)
-    _futures.update({key: (_pool.submit(_jobs[key][0], _jobs[key][1]) if key in _jobs
-                           else _pool.submit(observe, key)) for key in todo})
+    _futures.update({key: _pool.submit(_timed, key, *((_jobs[key][0], _jobs[key][1])
+                                                      if key in _jobs else (observe, key)))
+                     for key in todo})
+
+
+def _timed(key: tuple, fn: Callable, arg):
+    """``fn(arg)``; with HEXAPOD_RUNS_LOG=FILE, a line of its CPU seconds and key appended."""
+    import time
+
+    log = os.environ.get("HEXAPOD_RUNS_LOG")
+    cpu = time.process_time()
+    out = fn(arg)
+    if log:
+        with open(log, "a") as f:
+            f.write(f"{time.process_time() - cpu:.2f}\t{key!r}\n")
+    return out
 
 
 def stop() -> None:
-    """Cancel the runs not started and end the pool (end of the session)."""
+    """End the pool at the end of the session: its runs still under way are not needed.
+
+    The runs not started are cancelled and the workers still running one are terminated
+    (a selection that left tests out must not wait for their runs).
+    """
     global _pool
     if _pool is not None:
-        _pool.shutdown(wait=True, cancel_futures=True)
+        workers = list((_pool._processes or {}).values())
+        _pool.shutdown(wait=False, cancel_futures=True)
+        for worker in workers:
+            if worker.is_alive():
+                worker.terminate()
+        for worker in workers:
+            worker.join(10.0)
         _pool = None
 
 
@@ -218,6 +270,7 @@ def run(name: str, source: str = "truth") -> dict:
     """
     key = (name, source)
     if key not in _futures:
-        _needed.add(key)
+        _declare(key)
+        _want_module_of([key])
         start()
     return _futures[key].result()           # a done future keeps its result

@@ -51,7 +51,7 @@ timeline:
   - {{t: 0.0, speed: 0.0, heading: 0.0, turn_rate: 0.0}}
   - {{t: 1.0, speed: {v!r}, heading: {h!r}, turn_rate: {w!r}}}
 """)
-    metrics, arrays = run_inprocess(load_scenario(path))
+    metrics, arrays = run_inprocess(load_scenario(path), score_estimator=False)
     assert not metrics["fell"], (v, h, w, metrics["fell_at"])
     assert arrays["z"].min() >= 0.10
     # It walked that way: the mean body-frame velocity over the last 2 s points along the

@@ -63,7 +63,7 @@ settle_time: {SETTLE}
 timeline:
   - {{t: 0.0, speed: {v!r}, heading: {h!r}, turn_rate: {w!r}}}
 """)
-    m, a = run_inprocess(sc)
+    m, a = run_inprocess(sc, score_estimator=False)
     t = a["t"]
     sel = t >= SETTLE
     d = derived(a)
@@ -129,7 +129,7 @@ options:
     if hold is not None:
         from hexapod_vmc.core.body_hold import HoldGains
         kw["hold"] = HoldGains(**hold)
-    m, a = run_inprocess(sc, **kw)
+    m, a = run_inprocess(sc, score_estimator=False, **kw)
     t = a["t"]
     yaw = np.unwrap(derived(a)["yaw"])
     line = yaw[(t >= PUSH_T - 0.5) & (t < PUSH_T)].mean()

@@ -158,7 +158,7 @@ def walk_with_lead(args: tuple[str, float]) -> tuple[bool, float]:
     name, lead = args
     sc = load_scenario(SCENARIOS / f"{name}.yaml")
     sc = dataclasses.replace(sc, planner=dataclasses.replace(sc.planner, touchdown_lead=lead))
-    m, _ = run_inprocess(sc)
+    m, _ = run_inprocess(sc, score_estimator=False)
     return m["fell"], m["speed_mean"]
 
 

@@ -30,7 +30,7 @@ def walk(name: str) -> dict:
     from hexapod_bringup.scenario.spec import load_scenario
 
     sc = load_scenario(SCENARIOS / f"{name}.yaml")
-    m, a = run_inprocess(sc)
+    m, a = run_inprocess(sc, score_estimator=False)
     sel = a["t"] >= sc.settle_time
 
     def path_length(x, y):

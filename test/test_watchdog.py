@@ -345,3 +345,32 @@ def test_a_killed_planner_or_simulator_restarted_and_the_robot_walks_on(tmp_path
         for proc in procs.values():
             stop(proc)
         probe.close()
+
+
+def test_the_realtime_soaks_planned_resets_come_under_the_forward_walking_command():
+    """bench/soak_realtime.py --reset-period: each reset falls while 0.3 m/s forward is sent.
+
+    Checked against the soak's own command pattern, for periods shorter and longer than a
+    round: one reset per period at most, none before the first period, and every one
+    under the walking command, so the robot restarts into a walk.
+    """
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "bench" / "soak_realtime.py"
+    spec = importlib.util.spec_from_file_location("soak_realtime", path)
+    soak = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(soak)
+    assert not any(soak.reset_due(0.1 * k, 0.0, 0) for k in range(20000))
+    for period in (30.0, 60.0, 120.0, 150.0):
+        times = []
+        for k in range(int(1200.0 / 0.1)):          # 20 minutes in 0.1 s steps, as the soak
+            t = 0.1 * k
+            if soak.reset_due(t, period, len(times)):
+                times.append(t)
+        assert times, period
+        assert times[0] >= period
+        assert all(b - a >= min(period, soak.ROUND) - 1e-9 for a, b in zip(times, times[1:]))
+        assert len(times) <= 1200.0 / max(period, soak.ROUND)
+        for t in times:
+            assert soak.command_at(t) == (0.3, 0.0, 0.0), (period, t)

@@ -32,9 +32,9 @@ class EstimatorBeside:
         self.sensors = sensors or RobotSensors(SimConfig().control_period)
         self.estimator = StateEstimator(self.robot, params)
         self.started = False
-        # time, attitude error [rad], velocity error (3,) [m/s], height error [m],
-        # position error (2,) [m], true position (2,) [m], tilt error [rad], yaw error [rad]
-        self.rows: list[tuple] = []
+        # Every tick's time, estimate (R_WB, v_B, height, p_xy) and truth (the same): the
+        # errors are computed once, for all ticks, in figures (error_rows).
+        self.ticks: list[tuple] = []
 
     def __call__(self, s: SimState) -> Estimate:
         """Estimate the body state at ``s`` from its sensor readings; record the errors."""
@@ -47,8 +47,10 @@ class EstimatorBeside:
         t = int(round(s.time * 1e9)) * 1e-9
         r = self.sensors.read(s)
         e = self.estimator.update(t, r.q, r.qd, r.contact, r.gyro, r.accel)
-        self.rows.append(error_row(t, e.R_WB, e.v_B, e.height, e.p_xy, s.R_WB, s.v_B,
-                                   float(s.p_WB[2]), s.p_WB[:2]))
+        self.ticks.append((t, np.array(e.R_WB, dtype=float), np.array(e.v_B, dtype=float),
+                           float(e.height), np.array(e.p_xy, dtype=float),
+                           np.array(s.R_WB, dtype=float), np.array(s.v_B, dtype=float),
+                           float(s.p_WB[2]), np.array(s.p_WB[:2], dtype=float)))
         return e
 
     def figures(self, settle_time: float) -> dict:
@@ -60,30 +62,35 @@ class EstimatorBeside:
         velocity_rms [m/s] (norm of the {B} velocity error), height_rms [m], and
         drift_per_distance: the final horizontal position error over the path length.
         """
-        return estimation_figures(self.rows, settle_time)
+        return estimation_figures(error_rows(self.ticks), settle_time)
 
 
-def error_row(t: float, R_est, v_est, height_est: float, p_est, R_WB, v_B, height: float,
-              p_xy) -> tuple:
-    """One tick's errors of an estimate against the truth (estimation_figures' rows).
+def error_rows(ticks: list[tuple]) -> np.ndarray:
+    """Every tick's errors of an estimate against the truth (estimation_figures' rows).
 
-    (time, attitude error [rad], velocity error (3,) [m/s] in {B}, height error [m],
-    position error (2,) [m], true position (2,) [m], tilt error [rad], yaw error [rad]).
+    ``ticks``: per tick (time [s], estimate R_WB (3, 3), v_B (3,) [m/s], height [m],
+    p_xy (2,) [m], then the truth's same four). Returns (N, 12): time, attitude error [rad]
+    (the angle of R_est^T R_WB), velocity error (3,) [m/s] in {B}, height error [m],
+    position error (2,) [m], true position (2,) [m], tilt error [rad] (between the
+    estimated and true world up seen in {B}), yaw error [rad] (wrapped to [-pi, pi)).
     """
-    R_est, R_WB = np.asarray(R_est, dtype=float), np.asarray(R_WB, dtype=float)
-    d = R_est.T @ R_WB
-    angle = float(np.arccos(np.clip((np.trace(d) - 1.0) / 2.0, -1.0, 1.0)))
-    tilt = float(np.arccos(np.clip(R_est[2] @ R_WB[2], -1.0, 1.0)))  # world up in {B}
-    yaw = float(np.arctan2(R_est[1, 0], R_est[0, 0]) - np.arctan2(R_WB[1, 0], R_WB[0, 0]))
-    p_est, p_xy = np.asarray(p_est, dtype=float), np.asarray(p_xy, dtype=float)
-    return (float(t), angle, *(np.asarray(v_est, dtype=float) - np.asarray(v_B, dtype=float)),
-            float(height_est) - float(height), *(p_est - p_xy), *p_xy, tilt,
-            float(np.remainder(yaw + np.pi, 2 * np.pi) - np.pi))
+    t, R_est, v_est, h_est, p_est, R_WB, v_B, h, p_xy = (
+        np.array(col, dtype=float) for col in zip(*ticks))
+    R_est, R_WB = R_est.reshape(-1, 3, 3), R_WB.reshape(-1, 3, 3)
+    trace = np.einsum("nij,nij->n", R_est, R_WB)             # trace(R_est^T R_WB)
+    angle = np.arccos(np.clip((trace - 1.0) / 2.0, -1.0, 1.0))
+    tilt = np.arccos(np.clip(np.einsum("nj,nj->n", R_est[:, 2], R_WB[:, 2]), -1.0, 1.0))
+    yaw = (np.arctan2(R_est[:, 1, 0], R_est[:, 0, 0])
+           - np.arctan2(R_WB[:, 1, 0], R_WB[:, 0, 0]))
+    yaw = np.remainder(yaw + np.pi, 2 * np.pi) - np.pi
+    v_est, v_B = v_est.reshape(-1, 3), v_B.reshape(-1, 3)
+    p_est, p_xy = p_est.reshape(-1, 2), p_xy.reshape(-1, 2)
+    return np.column_stack([t, angle, v_est - v_B, h_est - h, p_est - p_xy, p_xy, tilt, yaw])
 
 
-def estimation_figures(rows: list[tuple], settle_time: float) -> dict:
-    """EstimatorBeside.figures of error_row rows."""
-    r = np.array(rows)
+def estimation_figures(rows: np.ndarray, settle_time: float) -> dict:
+    """EstimatorBeside.figures of error_rows' rows."""
+    r = np.asarray(rows, dtype=float)
     sel = r[:, 0] >= settle_time
     path = float(np.sum(np.hypot(np.diff(r[:, 8]), np.diff(r[:, 9]))))
     drift = float(np.hypot(r[-1, 6], r[-1, 7]))

@@ -184,7 +184,6 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     import rclpy
     from rclpy.duration import Duration
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import Imu, JointState
 
     from hexapod_common.ros.node_main import (
@@ -194,6 +193,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         make_executor,
         sched_fifo_permitted,
     )
+    from hexapod_common.ros.typestore import make_typestore
     from hexapod_msgs.msg import BodyPush, FootContacts, GaitCommand, WalkCommand
 
     phased = [j for j, p in enumerate(scenario.pushes) if p.walk_state is not None]
@@ -412,10 +412,14 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                     and (not scenario.simulator.pendulum or last_ns in pends)
                     and (scenario.simulator.target_path == "none" or last_ns in targets))
 
+        next_check = 0.0
         while not have_last():
             spin()
-            if state["newest"] < last_ns:
+            # The nodes' liveness, ten times a second (a poll per message cost this driver
+            # more than its callbacks).
+            if state["newest"] < last_ns and time.monotonic() >= next_check:
                 _check_alive(procs, logs, finished_ok=("simulator",))
+                next_check = time.monotonic() + 0.1
             if state["newest"] != last_progress[1]:
                 last_progress = (time.monotonic(), state["newest"])
             elif time.monotonic() - last_progress[0] > STALL_TIMEOUT:
@@ -441,13 +445,17 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         raise RuntimeError(f"the driver missed the state or plan of {len(missing)} ticks "
                            f"(first at t = {missing[0] * 0.002:.3f} s); see {logs}")
     nan = float("nan")
+    # The recorded messages are decoded by rosbags (typestore): 5-10 times faster than
+    # rclpy's classes for these nested messages, the same numbers.
+    decode = make_typestore().deserialize_cdr
     for k in range(ticks):
         ns = k * period_ns
-        od = deserialize_message(odoms[ns], Odometry)
-        gc = deserialize_message(gaits[ns], GaitCommand)
-        pendulum = deserialize_message(pends[ns], JointState).position[0] if ns in pends else nan
+        od = decode(odoms[ns], "nav_msgs/msg/Odometry")
+        gc = decode(gaits[ns], "hexapod_msgs/msg/GaitCommand")
+        pendulum = (float(decode(pends[ns], "sensor_msgs/msg/JointState").position[0])
+                    if ns in pends else nan)
         if ns in targets:
-            point = deserialize_message(targets[ns], PointStamped).point
+            point = decode(targets[ns], "geometry_msgs/msg/PointStamped").point
             target = (point.x, point.y)
         else:
             target = (nan, nan)
@@ -460,29 +468,27 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     arrays = rec.arrays()
     metrics = compute_metrics(arrays, scenario, wall)
     if not scenario.estimator:
-        estimates = _estimate_beside(sensors, ticks, period_ns)
+        estimates = _estimate_beside(sensors, ticks, period_ns, decode)
     metrics["estimation"] = _score_estimates(arrays, estimates, ticks, period_ns,
-                                             scenario.settle_time)
+                                             scenario.settle_time, decode)
     # Commands sent after their tick had started: the run may then differ from the
     # in-process one (it stays a valid run). 0 in a deterministic run.
     metrics["late_commands"] = state["late"]
     return metrics, arrays
 
 
-def _estimate_beside(sensors: dict, ticks: int, period_ns: int) -> dict:
+def _estimate_beside(sensors: dict, ticks: int, period_ns: int, decode) -> dict:
     """Run the state estimator over a run's recorded sensors, as the node would.
 
-    ``sensors``: serialized /imu, /joint_states, /hexapod/foot_contacts by stamp [ns].
+    ``sensors``: serialized /imu, /joint_states, /hexapod/foot_contacts by stamp [ns];
+    ``decode(raw, type name)``: a rosbags typestore's deserialize_cdr.
     Returns the estimates by stamp, as (R_WB, v_B, height, p_xy) (what _score_estimates
     reads of an /odom); started as the node starts (level, at rest, at (0, 0), the
     nominal height), with its default parameters and the built-in robot.
     """
     import numpy as np
-    from rclpy.serialization import deserialize_message
-    from sensor_msgs.msg import Imu, JointState
 
     from hexapod_common.robot_config import RobotConfig
-    from hexapod_msgs.msg import FootContacts
     from hexapod_vmc.core.state_estimator import StateEstimator
 
     robot = RobotConfig()
@@ -491,44 +497,42 @@ def _estimate_beside(sensors: dict, ticks: int, period_ns: int) -> dict:
     out = {}
     for k in range(ticks):
         ns = k * period_ns
-        js = deserialize_message(sensors["joints"][ns], JointState)
-        fc = deserialize_message(sensors["contacts"][ns], FootContacts)
-        im = deserialize_message(sensors["imu"][ns], Imu)
+        js = decode(sensors["joints"][ns], "sensor_msgs/msg/JointState")
+        fc = decode(sensors["contacts"][ns], "hexapod_msgs/msg/FootContacts")
+        im = decode(sensors["imu"][ns], "sensor_msgs/msg/Imu")
         w, f = im.angular_velocity, im.linear_acceleration
-        e = estimator.update(ns * 1e-9, np.array(js.position), np.array(js.velocity),
-                             np.array(list(fc.in_contact), dtype=bool),
+        e = estimator.update(ns * 1e-9, np.array(js.position, dtype=float),
+                             np.array(js.velocity, dtype=float),
+                             np.array(fc.in_contact, dtype=bool),
                              np.array([w.x, w.y, w.z]), np.array([f.x, f.y, f.z]))
         out[ns] = (e.R_WB, tuple(e.v_B), e.height, tuple(e.p_xy))
     return out
 
 
 def _score_estimates(arrays: dict, estimates: dict, ticks: int, period_ns: int,
-                     settle_time: float) -> dict:
+                     settle_time: float, decode) -> dict:
     """Score estimates against the truth the run recorded from /ground_truth/odom.
 
     ``arrays``: the run's recorded arrays, one row per tick; ``estimates`` by stamp [ns]:
-    the estimator node's /odom (serialized) or _estimate_beside's tuples.
+    the estimator node's /odom (serialized) or _estimate_beside's tuples; ``decode``: as
+    _estimate_beside's.
     """
-    from nav_msgs.msg import Odometry
-    from rclpy.serialization import deserialize_message
-
     from hexapod_common.conversions import rotation_from_quat_xyzw
 
-    from .estimation import error_row, estimation_figures
+    from .estimation import error_rows, estimation_figures
 
     def parts(raw: bytes):
-        od = deserialize_message(raw, Odometry)
+        od = decode(raw, "nav_msgs/msg/Odometry")
         p, o, v = od.pose.pose.position, od.pose.pose.orientation, od.twist.twist.linear
         return (rotation_from_quat_xyzw(o.x, o.y, o.z, o.w), (v.x, v.y, v.z), p.z,
                 (p.x, p.y))
     a = arrays
-    rows = []
+    rows = []                               # error_rows' ticks
     for k in range(ticks):
         ns = k * period_ns
         estimate = estimates[ns]
         R_e, v_e, h_e, p_e = estimate if isinstance(estimate, tuple) else parts(estimate)
         R = rotation_from_quat_xyzw(a["qx"][k], a["qy"][k], a["qz"][k], a["qw"][k])
-        rows.append(error_row(ns * 1e-9, R_e, v_e, h_e, p_e, R,
-                              (a["vx"][k], a["vy"][k], a["vz"][k]), a["z"][k],
-                              (a["x"][k], a["y"][k])))
-    return estimation_figures(rows, settle_time)
+        rows.append((ns * 1e-9, R_e, v_e, h_e, p_e, R, (a["vx"][k], a["vy"][k], a["vz"][k]),
+                     a["z"][k], (a["x"][k], a["y"][k])))
+    return estimation_figures(error_rows(rows), settle_time)
