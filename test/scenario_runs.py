@@ -16,20 +16,21 @@ time) leave idle.
 
 Each run records, beside run_inprocess's metrics and arrays, every control tick's
 admissibility, friction use and whether the QP solved it, MuJoCo's foot speeds over the
-ground at touchdown (every contact start, and each swing's first contact), and how far a
-state estimator run beside the loop from encoders,
-foot switches and an IMU (ideal, and with hexapod_sim.sensors' default noise and biases,
-seed 0) is from the true state (scenario.estimation; all read-only: the physics is the
-same with them).
+ground at touchdown (every contact start, and each swing's first contact), and, in a run
+from the truth, how far a state estimator run beside the loop from encoders, foot
+switches and an IMU (ideal: "estimation", and with hexapod_sim.sensors' default noise and
+biases, seed 0: "estimation_noisy") is from the true state (scenario.estimation; all
+read-only: the physics is the same with them).
 
-``run(name, "estimator")`` is the same scenario with the planner and controller driven
-from that estimator (the noisy IMU, seed 0) instead of the simulator's true body state,
-as a physical robot would be (run_inprocess's ``estimate``); its estimation figures are
-of the estimator in the loop. ``run(name, "robot_sensors")`` is the scenario with
-config/simulator_sensors.yaml's sensors (encoders, foot switches and the IMU's timing and
-resolution: its ``sensors`` section), from the truth; ``"robot_sensors_estimator"`` the
-same from the estimator fed by them (options.estimator). ``run(name, "actuators")`` is
-the scenario from the truth with ACTUATORS' actuator models.
+``run(name, "estimator")`` is the same scenario with the planner and controller driven from
+that estimator (the noisy IMU, seed 0) instead of the simulator's true body state, as a
+physical robot would be (run_inprocess's ``estimate``); its "estimation_noisy" figures are
+of the estimator in the loop ("estimation" is None, as in the other sources but the truth,
+whose runs have no estimator beside them). ``run(name, "robot_sensors")`` is the scenario
+with config/simulator_sensors.yaml's sensors (encoders, foot switches and the IMU's timing
+and resolution: its ``sensors`` section), from the truth; ``"robot_sensors_estimator"`` the
+same from the estimator fed by them (options.estimator). ``run(name, "actuators")`` is the
+scenario from the truth with ACTUATORS' actuator models.
 """
 
 from __future__ import annotations
@@ -150,7 +151,10 @@ def observe(key: tuple[str, str]) -> dict:
 
     walking_controller.WalkingController.update = observed
     name, source = key
-    ideal = EstimatorBeside()
+    # The estimators beside the loop only where their figures are read: the ideal and the
+    # noisy one beside a walk from the truth; the one in the loop of the *_estimator runs.
+    # (Each costs about a tenth of a tick.)
+    ideal = EstimatorBeside() if source == "truth" else None
     try:
         sc = load_scenario(SCENARIOS / f"{name}.yaml")
         if source.startswith("robot_sensors"):
@@ -163,13 +167,13 @@ def observe(key: tuple[str, str]) -> dict:
         if source != "estimator":
             # run_inprocess scores the noisy one beside the loop (metrics["estimation"]), or
             # drives the loop from it (robot_sensors_estimator).
-            metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=ideal)
-            noisy = metrics["estimation"]
-        else:                   # the noisy estimator in the loop, the ideal one beside it
+            metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=ideal,
+                                            score_estimator=source == "truth")
+            noisy = metrics.get("estimation")
+        else:                   # the noisy estimator in the loop
             in_loop = EstimatorBeside(sensors=RobotSensors(sc.simulator.control_period,
                                                            ImuParams()))  # default noise
-            metrics, arrays = run_inprocess(sc, touchdowns=True, on_state=ideal,
-                                            estimate=in_loop)
+            metrics, arrays = run_inprocess(sc, touchdowns=True, estimate=in_loop)
             noisy = in_loop.figures(sc.settle_time)
     finally:
         walking_controller.WalkingController.update = tick
@@ -178,7 +182,7 @@ def observe(key: tuple[str, str]) -> dict:
             "slip": touchdown_slip(arrays["touchdowns"], sc.settle_time),
             "swing_slip": swing_touchdown_slip(arrays["touchdowns"], arrays["t"],
                                                arrays["swinging"], sc.settle_time),
-            "estimation": ideal.figures(sc.settle_time),
+            "estimation": None if ideal is None else ideal.figures(sc.settle_time),
             "estimation_noisy": noisy}
 
 
