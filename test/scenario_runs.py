@@ -217,8 +217,9 @@ def start(modules: set[str] | None = None) -> None:
     that have selected tests on the runs (a ``-m`` or ``-k`` selection, or one test file,
     starts only what it uses; None: every module). The runs then overlap the tests that
     come before the first one that needs them. The workers run niced, below the test process
-    and its node processes. A later call (run, fetch) keeps the first call's modules and
-    adds its own run's.
+    and its node processes. A run asked for outright (run, fetch) adds the module that
+    declared it, whose other runs then start too. (``stop`` reads the executor's private
+    ``_processes`` to end its workers.)
     """
     global _pool, _wanted
     if modules is not None:
