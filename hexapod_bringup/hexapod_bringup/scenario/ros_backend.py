@@ -445,8 +445,10 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         raise RuntimeError(f"the driver missed the state or plan of {len(missing)} ticks "
                            f"(first at t = {missing[0] * 0.002:.3f} s); see {logs}")
     nan = float("nan")
-    # The recorded messages are decoded by rosbags (typestore): 5-10 times faster than
-    # rclpy's classes for these nested messages, the same numbers.
+    # The recorded messages are decoded by rosbags (typestore), the same numbers as rclpy's
+    # classes and faster for the nested ones (measured 2026-12-24 by hand, per message:
+    # Odometry 16 against 106 us, GaitCommand 62 against 110, Imu 10 against 28; JointState
+    # 39 against 36).
     decode = make_typestore().deserialize_cdr
     for k in range(ticks):
         ns = k * period_ns
