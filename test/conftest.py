@@ -87,15 +87,16 @@ def pytest_collection_modifyitems(session, config, items):
 
 def pytest_collection_finish(session):
     """Start the declared scenario runs in the background (scenario_runs.start)."""
-    if session.items and any(_uses_scenario_runs(i) or _fetches(i) for i in session.items) \
-            and not session.config.option.collectonly:
-        import scenario_runs
+    if session.config.option.collectonly:
+        return
+    import scenario_runs
 
-        # Only the runs of the modules with selected in-process tests on them (a -m / -k
-        # selection, one file); the tests through the nodes (ros) assert on runs of their own.
-        scenario_runs.start({i.module.__name__ for i in session.items
-                             if (_uses_scenario_runs(i) or _fetches(i))
-                             and i.get_closest_marker("ros") is None})
+    # Only the runs of the modules with selected in-process tests on them (a -m / -k
+    # selection, one file; none: no pool); the tests through the nodes (ros) assert on runs
+    # of their own.
+    scenario_runs.start({i.module.__name__ for i in session.items
+                         if i.get_closest_marker("ros") is None
+                         and (_uses_scenario_runs(i) or _fetches(i))})
 
 
 def pytest_sessionfinish(session, exitstatus):
