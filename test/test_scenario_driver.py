@@ -7,6 +7,8 @@ and the frozen start-up objects.
 
 from __future__ import annotations
 
+import os
+import pstats
 import subprocess
 import sys
 import textwrap
@@ -126,3 +128,46 @@ def test_nodes_keep_start_up_objects_out_of_full_collections(tmp_path):
                          check=True, timeout=120).stdout.split()
     frozen, tracked = int(out[1]), int(out[3])
     assert frozen > 10_000 and tracked < frozen / 100, out
+
+
+@pytest.mark.parametrize("clock", ["wall", "thread"])
+def test_a_nodes_profile_counts_wall_or_its_threads_cpu_time(tmp_path, clock):
+    """HEXAPOD_PROFILE_DIR writes the profile; HEXAPOD_PROFILE_CLOCK=thread leaves waits out.
+
+    The probe sleeps 0.4 s in one function: the wall-clock profile counts it, the thread-CPU
+    one does not.
+    """
+    code = textwrap.dedent("""
+        import time
+        from rclpy.node import Node
+        from hexapod_common.ros.node_main import run_node
+
+        def nap():
+            time.sleep(0.4)
+
+        class Probe(Node):
+            def __init__(self):
+                super().__init__("profile_probe")
+                nap()
+                self.done = True
+
+        run_node(Probe, "profile_probe")
+    """)
+    env = {**os.environ, "HEXAPOD_PROFILE_DIR": str(tmp_path), "HEXAPOD_PROFILE_CLOCK": clock}
+    subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                   timeout=120, env=env)
+    stats = pstats.Stats(str(tmp_path / "profile_probe.prof")).stats
+    (napped,) = [v[3] for (_, _, name), v in stats.items() if name == "nap"]
+    if clock == "wall":
+        assert napped >= 0.4
+    else:
+        assert napped < 0.1
+
+
+def test_a_bad_profile_clock_stops_the_node_naming_it(tmp_path):
+    env = {**os.environ, "HEXAPOD_PROFILE_DIR": str(tmp_path), "HEXAPOD_PROFILE_CLOCK": "cpu"}
+    code = "from hexapod_common.ros.node_main import run_node; run_node(None, 'x')"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=120, env=env)
+    assert r.returncode != 0
+    assert "HEXAPOD_PROFILE_CLOCK = 'cpu': must be 'wall' or 'thread'" in r.stderr

@@ -66,6 +66,28 @@ def foot_forces_kernel(geom1, geom2, efc_address, dim, friction, frame, efc_forc
     return True
 
 
+@kernel
+def all_finite_kernel(values):  # pragma: no cover (compiled)
+    """Return whether every value of the 1-D array ``values`` is finite."""
+    for i in range(values.shape[0]):
+        if not math.isfinite(values[i]):
+            return False
+    return True
+
+
+@kernel
+def state_sound_kernel(qpos, qvel, runaway_speed):  # pragma: no cover (compiled)
+    """Return whether a state is sound: qpos and qvel finite and no rate above runaway_speed."""
+    for i in range(qpos.shape[0]):
+        if not math.isfinite(qpos[i]):
+            return False
+    for i in range(qvel.shape[0]):
+        v = qvel[i]
+        if not math.isfinite(v) or abs(v) > runaway_speed:
+            return False
+    return True
+
+
 TARGET_PATHS = ("none", "static", "circle", "line", "figure_eight", "stop_go")
 
 
@@ -265,6 +287,9 @@ class HexapodSim:
         # auto-reset): step() detects it and restores the tick's start instead.
         self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         self.data = mujoco.MjData(self.model)
+        # MuJoCo's unstable-acceleration warning counter (a view into self.data, read
+        # twice a tick: looked up once).
+        self._bad_qacc = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         m = self.model
         names = self.robot.joint_names
         self.qpos_adr = np.array([m.jnt_qposadr[m.joint(n).id] for n in names])
@@ -287,6 +312,8 @@ class HexapodSim:
         self._leg_of_geom[self.foot_geoms] = np.arange(len(self.foot_geoms))
         self._pyramidal = self.model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._warm_up_foot_forces()
+        all_finite_kernel(np.zeros(len(self.actuator_ids)))   # step()'s checks, loaded now
+        state_sound_kernel(self.data.qpos, self.data.qvel, 1.0)
         self.pendulum_joint = m.joint("pendulum").id if self.config.pendulum else None
         self.target_mocap = (m.body_mocapid[m.body("target").id]
                              if self.config.target_path != "none" else None)
@@ -355,12 +382,12 @@ class HexapodSim:
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (len(self.actuator_ids),):
             raise ValueError(f"tau must have {len(self.actuator_ids)} values, got {tau.shape}")
-        if not np.isfinite(tau).all():
+        if not all_finite_kernel(tau):
             raise ValueError(f"tau holds non-finite values: {tau.tolist()}")
         m, d = self.model, self.data
         c = self.config
         t0, q0, v0 = d.time, d.qpos.copy(), d.qvel.copy()
-        bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        bad_qacc = self._bad_qacc.number
         if c.command_loss_rate > 0.0 or c.command_stall_period > 0.0:
             tau = self._through_link(tau)
         if c.delay_ticks:           # the command of delay_ticks ticks ago
@@ -383,13 +410,13 @@ class HexapodSim:
             elif self._pushing:
                 d.xfrc_applied[self.base_id] = 0.0
                 self._pushing = False
-            self._update_target()
+            if self.target_mocap is not None:
+                self._update_target()
             mujoco.mj_step(m, d)
             if self.touchdowns is not None:
                 self._log_touchdowns()
-        if (d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number != bad_qacc
-                or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
-                or np.abs(d.qvel).max() > self.config.runaway_speed):
+        if (self._bad_qacc.number != bad_qacc
+                or not state_sound_kernel(d.qpos, d.qvel, c.runaway_speed)):
             self._recover(t0, q0, v0)
             return
         self._diverged_in_a_row = 0

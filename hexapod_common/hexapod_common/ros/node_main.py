@@ -6,7 +6,10 @@ init / spin on one executor / finally on_shutdown, destroy and try_shutdown. SIG
 match the config) is printed with the node's name and exits with status 2. A node may
 define ``done`` (stop spinning when true) and ``on_shutdown()`` (called once at the end,
 also after Ctrl-C, while the ROS context is still valid). ``HEXAPOD_PROFILE_DIR=DIR``
-writes a cProfile of the node's run to ``DIR/<node>.prof``.
+writes a cProfile of the node's run to ``DIR/<node>.prof``; with
+``HEXAPOD_PROFILE_CLOCK=thread`` it counts the Python thread's CPU time (time.thread_time)
+instead of wall time, so time spent waiting, preempted or in the middleware's own threads
+is left out.
 
 Every node also declares ``sched_priority`` (int, [0, 99]): above 0 its threads (the
 Python thread and the DDS middleware's) run under SCHED_FIFO with that priority, as
@@ -66,7 +69,10 @@ def run_node(factory: Callable[[], Node | list[Node]], name: str,
     prof_dir = os.environ.get("HEXAPOD_PROFILE_DIR")
     if prof_dir:
         import cProfile
-        prof = cProfile.Profile()
+        clock = os.environ.get("HEXAPOD_PROFILE_CLOCK", "wall")
+        if clock not in ("wall", "thread"):
+            raise SystemExit(f"HEXAPOD_PROFILE_CLOCK = {clock!r}: must be 'wall' or 'thread'")
+        prof = cProfile.Profile(time.thread_time) if clock == "thread" else cProfile.Profile()
         prof.enable()
         try:
             _run_node(factory, name, args)

@@ -22,7 +22,29 @@ import math
 
 import numpy as np
 
+from hexapod_common.jit import kernel
 from hexapod_common.params import param, validate
+
+
+@kernel
+def tilt_and_height_kernel(R_WB, feet_B, contact):  # pragma: no cover - compiled
+    """Return the body's tilt from upright [rad] and its height above its feet in contact [m].
+
+    The tilt is the angle between the body's z axis and the vertical (the third row of
+    R_WB (3, 3)); the height, the mean height of the feet in contact (feet_B (n, 3) in {B},
+    contact (n,)) below the body along the vertical, NaN with none in contact.
+    """
+    r0, r1, r2 = R_WB[2, 0], R_WB[2, 1], R_WB[2, 2]
+    c = r2 if r2 < 1.0 else 1.0         # min(1, max(-1, r2)) as Python orders it
+    c = c if c > -1.0 else -1.0
+    tilt = math.acos(c)
+    depth, n = 0.0, 0
+    for i in range(feet_B.shape[0]):
+        if contact[i]:
+            depth -= r0 * feet_B[i, 0] + r1 * feet_B[i, 1] + r2 * feet_B[i, 2]
+            n += 1
+    height = depth / n if n > 0 else math.nan
+    return tilt, height
 
 
 @dataclass(frozen=True)
@@ -67,16 +89,9 @@ class FallDetector:
             contact: (n,) foot switches.
         """
         p = self.params
-        # The body's z axis in the odometry frame's vertical: the third row of R_WB (plain
-        # floats: this runs every tick).
-        r0, r1, r2 = np.asarray(R_WB, dtype=float)[2].tolist()
-        tilt = math.acos(max(-1.0, min(1.0, r2)))
-        depth, n = 0.0, 0
-        for (x, y, z), down in zip(np.asarray(feet_B, dtype=float).tolist(), contact):
-            if down:        # the foot's height below the body along the vertical
-                depth -= r0 * x + r1 * y + r2 * z
-                n += 1
-        height = depth / n if n else math.nan
+        tilt, height = tilt_and_height_kernel(np.asarray(R_WB, dtype=float),
+                                              np.asarray(feet_B, dtype=float),
+                                              np.asarray(contact, dtype=np.bool_))
         if not self.fallen:
             if tilt > p.max_tilt or height < p.min_height:
                 self.fallen = True

@@ -514,6 +514,48 @@ def swing_path_kernel(legs, target, rate, accel, goal, goal_rate, dt, remaining
 
 
 @kernel
+def capture_offset_kernel(R_WB, v_B, vx_d, vy_d, gain):  # pragma: no cover - compiled
+    """Return ``gain`` times the body's velocity error over the ground in the heading frame.
+
+    The body's velocity v_B (3,) [m/s] turned into the odometry frame by R_WB (3, 3), then
+    into the heading frame, less the desired (vx_d, vy_d) [m/s]; times gain [s]: the
+    capture step's offset before its limit (GaitPlanner._capture_offset).
+    """
+    vx = R_WB[0, 0] * v_B[0] + R_WB[0, 1] * v_B[1] + R_WB[0, 2] * v_B[2]
+    vy = R_WB[1, 0] * v_B[0] + R_WB[1, 1] * v_B[1] + R_WB[1, 2] * v_B[2]
+    yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    ex = c * vx + s * vy - vx_d
+    ey = -s * vx + c * vy - vy_d
+    return gain * ex, gain * ey
+
+
+@kernel
+def swing_path_step_kernel(legs, p_nom, dirs, distance, max_offset, height, target, rate,
+                           accel, goal, goal_rate, dt, remaining, share,
+                           p_des):  # pragma: no cover - compiled
+    """One tick of the swing path (GaitPlanner._swing_path) for the swing ``legs``.
+
+    The path's goal is the mirror place at ``distance`` (swing_targets_kernel, into the
+    scratch ``goal`` (m, 3)); the path points advance toward it (swing_path_kernel); the
+    targets' x, y in ``p_des`` become ``share`` of the path point and the rest their own.
+    """
+    swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height, goal)
+    swing_path_kernel(legs, target, rate, accel, goal, goal_rate, dt, remaining)
+    for leg in legs:
+        for c in range(2):
+            p_des[leg, c] = share * target[leg, c] + (1.0 - share) * p_des[leg, c]
+
+
+@kernel
+def shift_xy_kernel(legs, points, dx, dy):  # pragma: no cover - compiled
+    """Add (dx, dy) [m] to the x, y of the rows ``legs`` of ``points`` (m, 3), in place."""
+    for leg in legs:
+        points[leg, 0] += dx
+        points[leg, 1] += dy
+
+
+@kernel
 def swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height,
                          p_des):  # pragma: no cover - compiled
     """Compute the swing-phase foot targets.
@@ -626,6 +668,7 @@ class GaitPlanner:
                 e.switch(target, phase)
 
     def reset(self, time: float) -> None:
+        self._last_limit: tuple | None = None   # limit_command's last call and result
         self.machine.reset(time)
         first = self.gait(self.params.gait)
         #: The per-leg walk of the gaits other than the tripod (on while engine_on).
@@ -644,6 +687,7 @@ class GaitPlanner:
         self.path_B = self.p_nom.copy()         # swing path points [m] in {B} (swing_path)
         self.path_rate = np.zeros((6, 2))       # their velocities [m/s]
         self.path_accel = np.zeros((6, 2))      # and accelerations [m/s^2]
+        self._goal = self.p_nom.copy()          # scratch: the swing path's goals
         self._remaining = 0.0                   # predicted rest of the swing [s]
         self.plan_time: float | None = None
         p = self.params
@@ -677,6 +721,16 @@ class GaitPlanner:
         speed to the envelope at that heading and turn rate (envelope_speed_limit); the heading is
         kept. A negative speed walks the opposite way.
         """
+        # The same command, parameters and gaits as the last call: the same limits (a
+        # scenario or a node sends its command every tick).
+        # (Keyed with the signs too: -0.0 == 0.0, and the limited command keeps the sign.)
+        key = (speed, heading, turn_rate, math.copysign(1.0, speed),
+               math.copysign(1.0, heading), math.copysign(1.0, turn_rate))
+        walked = self.engine.gait if self.engine_on else None
+        last = self._last_limit
+        if (last is not None and last[0] == key
+                and last[1] is self.params and last[2] == self.requested and last[3] is walked):
+            return last[4]
         for name, v in (("speed", speed), ("heading", heading), ("turn_rate", turn_rate)):
             if not math.isfinite(v):
                 raise ValueError(f"walk command {name} = {v!r} is not finite")
@@ -689,6 +743,7 @@ class GaitPlanner:
         turn_rate = max(-turn_cap, min(turn_cap, turn_rate))
         speed = min(speed, envelope_speed_limit(p, heading, turn_rate),
                     self.gait_limits(heading, turn_rate)[0])
+        self._last_limit = (key, p, self.requested, walked, (speed, heading, turn_rate))
         return speed, heading, turn_rate
 
     def gait_limits(self, heading: float, turn_rate: float,
@@ -804,16 +859,13 @@ class GaitPlanner:
         if mean_speed > 1e-9:
             remaining = min(remaining, (down - support_lag) / mean_speed)
         self._remaining = remaining
-        goal = self.p_nom.copy()
-        swing_targets_kernel(idx, self.p_nom, dirs, down + lead, p.max_foot_offset,
-                             step_height, goal)
-        swing_path_kernel(idx, self.path_B, self.path_rate, self.path_accel, goal, foot_vel,
-                          dt, remaining)
         # Faded out with the feet's speed: at 0.62 m/s and 1.5 rad/s, or 0.8 m/s on friction
         # 0.6 with the thesis' distribution, the robot fell on the path alone.
         share = careful_landing(mean_speed, p.swing_path_start, p.swing_path_end)
         share += fast * (1.0 - share)           # the fast swing keeps the path
-        p_des[idx, :2] = share * self.path_B[idx, :2] + (1.0 - share) * p_des[idx, :2]
+        swing_path_step_kernel(idx, self.p_nom, dirs, down + lead, p.max_foot_offset,
+                               step_height, self.path_B, self.path_rate, self.path_accel,
+                               self._goal, foot_vel, float(dt), remaining, share, p_des)
         # Over the last 40 % of the predicted swing the path comes down to landing_height.
         phase = elapsed / max(elapsed + max(remaining, 0.0), 1e-9)
         self._swing_phase = phase
@@ -825,9 +877,7 @@ class GaitPlanner:
     def _capture_step(self, idx, p_des, meas: Measurement) -> None:
         """Move the swing feet's touchdown places by the capture offset (_capture_offset)."""
         ox, oy = self._capture_offset(meas)
-        for leg in idx:
-            p_des[leg, 0] += ox
-            p_des[leg, 1] += oy
+        shift_xy_kernel(idx, p_des, ox, oy)
 
     def _capture_offset(self, meas: Measurement) -> tuple[float, float]:
         """Return the touchdown places' offset [m] toward the capture point (capture_gain).
@@ -838,16 +888,9 @@ class GaitPlanner:
         swing targets' x, y: after a push the feet land where they stop the body.
         """
         p = self.params
-        R = meas.R_WB
-        v = meas.v_B
-        vx = R[0, 0] * v[0] + R[0, 1] * v[1] + R[0, 2] * v[2]
-        vy = R[1, 0] * v[0] + R[1, 1] * v[1] + R[1, 2] * v[2]
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        c, s = math.cos(yaw), math.sin(yaw)
-        ex = c * vx + s * vy - float(self.v_xy[0])
-        ey = -s * vx + c * vy - float(self.v_xy[1])
         k = p.capture_gain * math.sqrt(p.body_height / GRAVITY)
-        ox, oy = k * ex, k * ey
+        ox, oy = capture_offset_kernel(meas.R_WB, meas.v_B, float(self.v_xy[0]),
+                                       float(self.v_xy[1]), k)
         n = math.hypot(ox, oy)
         if n > p.capture_max:
             ox, oy = ox * p.capture_max / n, oy * p.capture_max / n

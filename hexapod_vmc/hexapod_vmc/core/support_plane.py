@@ -85,6 +85,57 @@ def dead_band(value: float, band: float) -> float:
     return math.copysign(max(0.0, abs(value) - band), value)
 
 
+@kernel
+def _dead_band(value, band):  # pragma: no cover - compiled
+    """dead_band, compiled (max(0, x) as Python orders it)."""
+    m = abs(value) - band
+    return math.copysign(m if m > 0.0 else 0.0, value)
+
+
+# SupportPlane's state vector (support_plane_kernel).
+LEVEL, POINT_X, POINT_Y, HAS_POINT, GRAD_X, GRAD_Y, TIME, HAS_TIME, FITTED = range(9)
+
+
+@kernel
+def support_plane_kernel(state, time, px, py, height, R_WB, feet_B, support, filter_time,
+                         foot_radius, max_gradient, deadband, fit):  # pragma: no cover
+    """SupportPlane.update on its state vector (the indices above); returns its 3 values.
+
+    ``fit`` (3,) is scratch for plane_fit_kernel. Plain scalar arithmetic in the order of
+    the module docstring's rule, as Python would evaluate it.
+    """
+    if state[HAS_TIME] == 0.0:
+        dt = 0.0
+    else:
+        d = time - state[TIME]
+        dt = d if d > 0.0 else 0.0
+    state[TIME], state[HAS_TIME] = time, 1.0
+    gx, gy = state[GRAD_X], state[GRAD_Y]
+    if state[HAS_POINT] != 0.0:          # read the plane under the body
+        band = math.tan(deadband)
+        state[LEVEL] += (_dead_band(gx, band) * (px - state[POINT_X])
+                         + _dead_band(gy, band) * (py - state[POINT_Y]))
+    state[POINT_X], state[POINT_Y], state[HAS_POINT] = px, py, 1.0
+    yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    if plane_fit_kernel(feet_B, R_WB, support, fit):
+        a, b, c = fit[0], fit[1], fit[2]
+        g = max_gradient
+        b = b if b > -g else -g
+        b = b if b < g else g
+        c = c if c > -g else -g
+        c = c if c < g else g
+        level = height + a - foot_radius
+        # The first fit is taken whole (a robot may start on a platform).
+        k = dt / (filter_time + dt) if state[FITTED] != 0.0 and filter_time > 0 else 1.0
+        state[FITTED] = 1.0
+        state[LEVEL] += k * (level - state[LEVEL])
+        gx += k * (cy * b - sy * c - gx)
+        gy += k * (sy * b + cy * c - gy)
+        state[GRAD_X], state[GRAD_Y] = gx, gy
+    return state[LEVEL], cy * gx + sy * gy, -sy * gx + cy * gy
+
+
 class SupportPlane:
     """The module docstring's filtered support plane for one robot.
 
@@ -107,11 +158,28 @@ class SupportPlane:
 
     def reset(self) -> None:
         """Forget the ground: flat at z = 0 (the thesis' ground) until feet are found."""
-        self.level = 0.0                    # ground height under ``point`` [m] (odometry z)
-        self.point: tuple[float, float] | None = None     # (x, y) where ``level`` holds [m]
-        self.gradient_W = (0.0, 0.0)        # dz/dx, dz/dy in the odometry frame [-]
-        self.time: float | None = None
-        self.fitted = False                 # a fit has been taken
+        self._state = np.zeros(9)           # support_plane_kernel's state vector
+
+    @property
+    def level(self) -> float:
+        """Ground height under ``point`` [m] (odometry z)."""
+        return float(self._state[LEVEL])
+
+    @property
+    def point(self) -> tuple[float, float] | None:
+        """(x, y) [m] where ``level`` holds; None before the first update."""
+        st = self._state
+        return (float(st[POINT_X]), float(st[POINT_Y])) if st[HAS_POINT] else None
+
+    @property
+    def gradient_W(self) -> tuple[float, float]:
+        """dz/dx, dz/dy of the plane in the odometry frame [-]."""
+        return float(self._state[GRAD_X]), float(self._state[GRAD_Y])
+
+    @property
+    def fitted(self) -> bool:
+        """Whether a fit has been taken."""
+        return bool(self._state[FITTED])
 
     def update(self, time: float, p_xy, height: float, R_WB: np.ndarray,
                feet_B: np.ndarray, support: np.ndarray) -> tuple[float, float, float]:
@@ -123,30 +191,8 @@ class SupportPlane:
         (Scalar arithmetic, no numpy dot products: the same rounding in every process, so
         the ROS nodes and the in-process loop agree to the bit.)
         """
-        px, py = float(p_xy[0]), float(p_xy[1])
-        dt = 0.0 if self.time is None else max(0.0, float(time) - self.time)
-        self.time = float(time)
-        gx, gy = self.gradient_W
-        if self.point is not None:          # read the plane under the body
-            band = math.tan(self.deadband)
-            self.level += (dead_band(gx, band) * (px - self.point[0])
-                           + dead_band(gy, band) * (py - self.point[1]))
-        self.point = (px, py)
-        R = np.asarray(R_WB, dtype=float)
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        if plane_fit_kernel(np.asarray(feet_B, dtype=float), R, np.asarray(support, dtype=bool),
-                            self._fit):
-            a, b, c = (float(v) for v in self._fit)
-            g = self.max_gradient
-            b, c = min(g, max(-g, b)), min(g, max(-g, c))
-            level = float(height) + a - self.foot_radius
-            # The first fit is taken whole (a robot may start on a platform).
-            k = (dt / (self.filter_time + dt) if self.fitted and self.filter_time > 0
-                 else 1.0)
-            self.fitted = True
-            self.level += k * (level - self.level)
-            gx += k * (cy * b - sy * c - gx)
-            gy += k * (sy * b + cy * c - gy)
-            self.gradient_W = (gx, gy)
-        return self.level, cy * gx + sy * gy, -sy * gx + cy * gy
+        return support_plane_kernel(
+            self._state, float(time), float(p_xy[0]), float(p_xy[1]), float(height),
+            np.asarray(R_WB, dtype=float), np.asarray(feet_B, dtype=float),
+            np.asarray(support, dtype=np.bool_), self.filter_time, self.foot_radius,
+            self.max_gradient, self.deadband, self._fit)

@@ -37,7 +37,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from hexapod_common.jit import kernel
+
 NORMAL, LIFTING, STUBBED = 0, 1, 2
+
+
+@kernel
+def carry_kernel(legs, points_xy, ground_vel_B, dt):  # pragma: no cover - compiled
+    """Move the points (m, 2) of ``legs`` by their ground velocities (m, 2) times dt [s]."""
+    for leg in legs:
+        points_xy[leg, 0] += ground_vel_B[leg, 0] * dt
+        points_xy[leg, 1] += ground_vel_B[leg, 1] * dt
 
 
 class SwingReflexes:
@@ -81,8 +91,7 @@ class SwingReflexes:
 
     def carry(self, legs, ground_vel_B: np.ndarray, dt: float) -> None:
         """Move the held points backward with the ground by ``dt`` [s] (ground_vel_B (6, 2))."""
-        for leg in legs:
-            self.anchor_xy[leg] += ground_vel_B[leg] * dt
+        carry_kernel(np.asarray(legs), self.anchor_xy, ground_vel_B, float(dt))
 
     def holding(self, legs) -> bool:
         """Whether a swing foot is still rising first or retracting from a stub."""
