@@ -80,7 +80,8 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
           - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}
     """))
     bag = tmp_path / "run" / "bag"
-    metrics, arrays = run_ros(load_scenario(path), tmp_path / "run", bag=bag)
+    metrics, arrays = run_ros(load_scenario(path), tmp_path / "run", bag=bag,
+                              score_estimator=False)
     # Recording does not disturb the lockstep run: it equals the in-process one, the walk
     # states and commands exactly and the body's path to 1e-12 m. (Bit for bit it is not
     # always: on a fresh clone, whose nodes compile their kernels on the first run, y
@@ -89,7 +90,7 @@ def test_bag_of_a_run_reads_back_with_mcap_and_rosbags(tmp_path):
     # A recording that disturbed the loop, a late or lost tick, moves the body by far more.)
     from hexapod_bringup.scenario.inprocess import run_inprocess
 
-    _, inproc = run_inprocess(load_scenario(path))
+    _, inproc = run_inprocess(load_scenario(path), score_estimator=False)
     assert metrics["late_commands"] == 0
     for key in ("cmd_speed", "walk_state"):
         assert np.array_equal(arrays[key], inproc[key]), key

@@ -169,8 +169,9 @@ def test_a_fall_through_the_nodes_is_reported_at_error_and_the_walk_is_held(tmp_
     # Every topic it records by default (the driver waits for its subscribers), and
     # /diagnostics.
     wanted = ["/" + t.lstrip("/") for t in DEFAULT_TOPICS] + ["/diagnostics"]
-    metrics, _ = run_ros(load_scenario(path), tmp_path / "run", bag=bag, extra_args={
-        "recorder": ["-p", "topics:=[" + ", ".join(f"'{t}'" for t in wanted) + "]"]})
+    topics_arg = "topics:=[" + ", ".join(f"'{t}'" for t in wanted) + "]"
+    metrics, _ = run_ros(load_scenario(path), tmp_path / "run", bag=bag, score_estimator=False,
+                         extra_args={"recorder": ["-p", topics_arg]})
     assert metrics["fell"]
     truth_t, vmc, plans, diag_errors = None, [], [], set()
     with AnyReader([bag]) as reader:

@@ -117,8 +117,8 @@ def test_balancing_through_the_ros_nodes_matches_inprocess(tmp_path):
         options: {balance: true}
     """))
     sc = load_scenario(path)
-    ros_m, ros_a = run_ros(sc, tmp_path / "ros")
-    inp_m, inp_a = run_inprocess(sc)
+    ros_m, ros_a = run_ros(sc, tmp_path / "ros", score_estimator=False)
+    inp_m, inp_a = run_inprocess(sc, score_estimator=False)
     assert not ros_m["fell"] and np.abs(ros_a["pendulum"]).max() <= 0.055
     np.testing.assert_allclose(ros_a["pendulum"], inp_a["pendulum"], atol=1e-9)
     np.testing.assert_allclose(ros_a["x"], inp_a["x"], atol=1e-9)
@@ -151,8 +151,8 @@ def test_tracking_through_the_ros_nodes_matches_inprocess(tmp_path):
         options: {balance: true, track: true}
     """))
     sc = load_scenario(path)
-    ros_m, ros_a = run_ros(sc, tmp_path / "ros")
-    inp_m, inp_a = run_inprocess(sc)
+    ros_m, ros_a = run_ros(sc, tmp_path / "ros", score_estimator=False)
+    inp_m, inp_a = run_inprocess(sc, score_estimator=False)
     assert not ros_m["fell"]
     assert abs(ros_a["cmd_turn"]).max() > 0.1              # tracking did turn the robot
     for key in ("x", "y", "pendulum", "cmd_turn", "target_x"):

@@ -273,11 +273,12 @@ GAITS = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("sched_priority, executor, text, resend", [
-    (0, "events", SHORT, False), (20, "events", SHORT, False), (0, "single", SHORT, True),
-    (0, "events", GAITS, False)], ids=["events", "sched_fifo", "single_resend_faults", "gaits"])
+@pytest.mark.parametrize("sched_priority, executor, text, resend, score", [
+    (0, "events", SHORT, False, True), (20, "events", SHORT, False, False),
+    (0, "single", SHORT, True, False), (0, "events", GAITS, False, False)],
+    ids=["events", "sched_fifo", "single_resend_faults", "gaits"])
 def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, executor,
-                                       text, resend):
+                                       text, resend, score):
     """The three-process run computes the in-process loop's numbers.
 
     Lockstep makes the three-process run compute on the same numbers as the in-process loop: the
@@ -295,6 +296,10 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
     test_bags on slow machines.) The same case injects the link faults of test_walking
     (SimConfig.command_*: 5 % of the commands lost, a 20 ms stall at 1 and 2 s), which the
     simulator node applies as the in-process loop does.
+
+    ``score``: both runs also score the state estimator beside them (metrics["estimation"]:
+    from the sensors' topics through the nodes); the other cases leave it out of both
+    (score_estimator=False), so the driver does not subscribe to the sensors.
     """
     from hexapod_bringup.scenario.inprocess import run_inprocess
     from hexapod_bringup.scenario.ros_backend import run_ros
@@ -313,7 +318,8 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
         sc = dataclasses.replace(sc, simulator=dataclasses.replace(
             sc.simulator, command_loss_rate=0.05, command_stall_period=1.0,
             command_stall_time=0.02))
-    ros_m, _ = run_ros(sc, tmp_path / "ros", sched_priority=sched_priority, extra_args=extra)
+    ros_m, _ = run_ros(sc, tmp_path / "ros", sched_priority=sched_priority, extra_args=extra,
+                       score_estimator=score)
     if resend:
         final = (tmp_path / "ros" / "logs" / "simulator.log").read_text()
         resent = int(re.search(r"resent=(\d+)", final).group(1))
@@ -322,7 +328,7 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
         log = (tmp_path / "ros" / "logs" / "controller.log").read_text()
         assert f"threads run under SCHED_FIFO, priority {sched_priority}" in log
     sims = []
-    inp_m, _ = run_inprocess(sc, sim_out=sims)
+    inp_m, _ = run_inprocess(sc, sim_out=sims, score_estimator=score)
     assert not inp_m["fell"] and inp_m["gait_cycles"] >= (8 if text is SHORT else 4)
     if resend:              # the node lost the same commands as the in-process loop
         lost = int(re.search(r"lost_commands=(\d+)", final).group(1))
@@ -340,16 +346,18 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
             for i, (x, y) in enumerate(zip(a, b)):
                 compare(x, y, f"{where}[{i}]")
         elif isinstance(a, float):
-            if resend and not where.startswith("metrics.estimation."):
-                # Bit for bit (NaN where the in-process run has NaN). The estimation
-                # figures are scored against the truth as /ground_truth/odom carries it, a
-                # quaternion: its rounding, through arccos near 0, moves them by ~1e-14.
+            if resend:
+                # Bit for bit (NaN where the in-process run has NaN). (The estimation
+                # figures, not scored here, would not be: they are scored against the truth
+                # as /ground_truth/odom carries it, a quaternion, whose rounding, through
+                # arccos near 0, moves them by ~1e-14.)
                 assert b == a or (math.isnan(a) and math.isnan(b)), (where, a, b)
             else:
                 assert b == pytest.approx(a, abs=1e-9), where
         else:
             assert a == b, where
     assert ros_m.pop("late_commands") == 0
+    assert set(ros_m) == set(inp_m) and ("estimation" in ros_m) == score
     compare(inp_m, ros_m)
 
 

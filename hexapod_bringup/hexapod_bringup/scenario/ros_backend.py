@@ -124,14 +124,17 @@ def node_params(node: str, params: dict, path: Path) -> Path:
     return path
 
 
-def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Path:
+def simulator_params(scenario: Scenario, path: Path, record: bool = False,
+                     score_estimator: bool = True) -> Path:
     """Write the simulator's parameter file for a scenario; return its path.
 
     The simulator's parameters: the scenario's SimConfig and sensors (every declared field, as
     the in-process backend uses them) and lockstep pacing until the scenario's end.
+    ``score_estimator`` (a run from the truth): the driver hears the sensors (run_ros).
     """
     sim = scenario.simulator
     est = int(scenario.estimator)       # the state estimator node hears the sensors
+    drv = int(not est and score_estimator)      # the driver hears the sensors
     planner_odom = int(plans_from_body_state(scenario.planner, scenario.track))
     params = {
         **to_parameters(sim),
@@ -142,7 +145,7 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
         "max_sim_time": float(scenario.duration),
         "watchdog_timeout": 30.0,
         "state_source": "estimator" if est else "truth",
-        # From the truth: the controller, the planner and this driver (it scores the
+        # From the truth: the controller, the planner and this driver (when it scores the
         # estimator beside the loop from the sensors) must hear the first joint state, the
         # planner and this driver the first foot contacts, the controller (and the planner
         # when it plans from the body state: ground following, the swing reflexes, the
@@ -150,10 +153,10 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
         # the onboard process (estimator, planner and controller, nodes/onboard.py) reads
         # the sensors once, for all three; this driver waits for the estimate's subscribers
         # itself. This driver must hear the first true odometry; the recorder everything.
-        "start_subscribers": [f"/joint_states:{3 - 2 * est + record}",
+        "start_subscribers": [f"/joint_states:{(1 if est else 2 + drv) + record}",
                               f"/ground_truth/odom:{1 + record}",
-                              f"/hexapod/foot_contacts:{2 - est + record}",
-                              f"/imu:{1 + record}"]
+                              f"/hexapod/foot_contacts:{(1 if est else 1 + drv) + record}",
+                              f"/imu:{(1 if est else drv) + record}"]
                              + ([] if est else [f"/odom:{1 + record + planner_odom}"])
                              + ([f"/clock:{int(record)}"] if record else []),
     }
@@ -166,7 +169,8 @@ def simulator_params(scenario: Scenario, path: Path, record: bool = False) -> Pa
 
 def run_ros(scenario: Scenario, out: Path, progress=None,
             extra_args: dict[str, list[str]] | None = None,
-            bag: Path | None = None, sched_priority: int | None = None) -> tuple[dict, dict]:
+            bag: Path | None = None, sched_priority: int | None = None,
+            score_estimator: bool = True) -> tuple[dict, dict]:
     """Run ``scenario`` through the three nodes; returns (metrics, recorded arrays).
 
     ``sched_priority`` > 0 runs the simulator and the controller under SCHED_FIFO with that
@@ -177,6 +181,12 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
 
     With ``bag``, the recorder node records all of the project's topics there (rosbag2,
     MCAP); it is started first and stopped last, so the bag holds the whole run.
+
+    A run from the truth scores the state estimator beside it (metrics["estimation"], from
+    the sensors' topics this driver then records) unless ``score_estimator`` is False: then
+    it does not subscribe to /imu, /joint_states and /hexapod/foot_contacts (each
+    subscriber costs each publish there ~40-50 us of CPU over loopback UDP, measured) and
+    the metrics have no "estimation", as the in-process backend's.
     """
     from builtin_interfaces.msg import Time
     from geometry_msgs.msg import PointStamped
@@ -311,7 +321,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         targets[raw_stamp_ns(msg)] = msg
 
     node.create_subscription(PointStamped, topics.TARGET, on_target, keep_all, raw=True)
-    if not scenario.estimator:
+    if not scenario.estimator and score_estimator:
         for key, kind, topic in (("imu", Imu, topics.IMU),
                                  ("joints", JointState, topics.JOINT_STATES),
                                  ("contacts", FootContacts, topics.FOOT_CONTACTS)):
@@ -368,7 +378,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         # has acknowledged them (reliable QoS), only then start the simulator.
         if not pub_cmd.wait_for_all_acked(Duration(seconds=START_TIMEOUT)):
             raise RuntimeError("gait_planner did not acknowledge the first walk commands")
-        params = simulator_params(scenario, logs / "simulator_params.yaml", bag is not None)
+        params = simulator_params(scenario, logs / "simulator_params.yaml", bag is not None,
+                                  score_estimator)
         procs.append((_start([_exe("simulator"), "--ros-args", "--params-file", str(params),
                               *extra_args.get("simulator", [])], logs / "simulator.log"),
                       "simulator"))
@@ -408,7 +419,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         def have_last() -> bool:
             return (last_ns in odoms and last_ns in gaits
                     and (not scenario.estimator or last_ns in estimates)
-                    and (scenario.estimator or all(last_ns in t for t in sensors.values()))
+                    and (scenario.estimator or not score_estimator
+                         or all(last_ns in t for t in sensors.values()))
                     and (not scenario.simulator.pendulum or last_ns in pends)
                     and (scenario.simulator.target_path == "none" or last_ns in targets))
 
@@ -437,7 +449,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     rec = Recorder()
     missing = [k for k in range(ticks) if k * period_ns not in odoms or k * period_ns not in gaits
                or (scenario.estimator and k * period_ns not in estimates)
-               or (not scenario.estimator
+               or (not scenario.estimator and score_estimator
                    and any(k * period_ns not in t for t in sensors.values()))
                or (scenario.simulator.pendulum and k * period_ns not in pends)
                or (scenario.simulator.target_path != "none" and k * period_ns not in targets)]
@@ -469,10 +481,11 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                 gc.walk_state, gc.cycles, pendulum, target)
     arrays = rec.arrays()
     metrics = compute_metrics(arrays, scenario, wall)
-    if not scenario.estimator:
-        estimates = _estimate_beside(sensors, ticks, period_ns, decode)
-    metrics["estimation"] = _score_estimates(arrays, estimates, ticks, period_ns,
-                                             scenario.settle_time, decode)
+    if scenario.estimator or score_estimator:
+        if not scenario.estimator:
+            estimates = _estimate_beside(sensors, ticks, period_ns, decode)
+        metrics["estimation"] = _score_estimates(arrays, estimates, ticks, period_ns,
+                                                 scenario.settle_time, decode)
     # Commands sent after their tick had started: the run may then differ from the
     # in-process one (it stays a valid run). 0 in a deterministic run.
     metrics["late_commands"] = state["late"]
