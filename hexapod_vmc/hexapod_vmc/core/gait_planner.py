@@ -548,6 +548,14 @@ def swing_path_step_kernel(legs, p_nom, dirs, distance, max_offset, height, targ
 
 
 @kernel
+def add_scaled_xy_kernel(legs, points, k, rates):  # pragma: no cover - compiled
+    """Add ``k`` times ``rates`` (m, 2) to the x, y of the rows ``legs`` of ``points`` (m, 3)."""
+    for leg in legs:
+        points[leg, 0] += k * rates[leg, 0]
+        points[leg, 1] += k * rates[leg, 1]
+
+
+@kernel
 def shift_xy_kernel(legs, points, dx, dy):  # pragma: no cover - compiled
     """Add (dx, dy) [m] to the x, y of the rows ``legs`` of ``points`` (m, 3), in place."""
     for leg in legs:
@@ -936,8 +944,8 @@ class GaitPlanner:
         swing = state.swing_tripod
         margin = math.inf
         if swing is not None:
-            contact = [bool(meas.contact[i]) for i in self.tripods[swing]]
-            feet_down, feet_up = all(contact), not any(contact)
+            contact = np.asarray(meas.contact, dtype=bool)[self.tripods[swing]]
+            feet_down, feet_up = bool(contact.all()), not contact.any()
             margin = support_margin_kernel(feet_B, self.tripods["A" if swing == "B" else "B"])
         else:
             feet_down, feet_up = True, False
@@ -1012,9 +1020,10 @@ class GaitPlanner:
                     # in the fast swing its inertia (path_accel_lead; not in the last 10 ms,
                     # where the re-planned segment's acceleration is a step).
                     lead_time = (1.0 - fast) * p.path_lead + fast * p.fast_path_lead
-                    p_des[idx, :2] += care * lead_time * self.path_rate[idx]
+                    add_scaled_xy_kernel(idx, p_des, care * lead_time, self.path_rate)
                     if self._remaining > 0.01:
-                        p_des[idx, :2] += fast * p.path_accel_lead * self.path_accel[idx]
+                        add_scaled_xy_kernel(idx, p_des, fast * p.path_accel_lead,
+                                             self.path_accel)
                 if reflexes is not None:
                     reflexes.swing(idx, t, t - self.machine.entered, p_des, self.down_B, feet_B,
                                    feet_vel_W_B, foot_vel, step_height, self.path_B,

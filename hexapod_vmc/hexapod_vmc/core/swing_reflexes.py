@@ -35,6 +35,8 @@ over the ground are the feet's velocities relative to the body plus the body's t
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from hexapod_common.jit import kernel
@@ -48,6 +50,97 @@ def carry_kernel(legs, points_xy, ground_vel_B, dt):  # pragma: no cover - compi
     for leg in legs:
         points_xy[leg, 0] += ground_vel_B[leg, 0] * dt
         points_xy[leg, 1] += ground_vel_B[leg, 1] * dt
+
+
+# The parameter vector of the compiled reflexes (SwingReflexes._vector) and their counters.
+(LIFT_CLEARANCE, LIFT_HOLD_TIME, STUB_SPEED, STUB_DELAY, STUB_TIME, STUB_RETRACT, STUB_LIFT,
+ MAX_SWING_RISE, SEARCH_MARGIN, SEARCH_SPEED, SEARCH_DEPTH) = range(11)
+(STUBS, EARLY, SWING_TICKS, DOWN_TICKS, HELD_TICKS, STUBBED_TICKS,
+ SEARCHING_TICKS) = range(7)
+COUNTERS = ("stubs", "early", "swing_ticks", "down_ticks", "held_ticks", "stubbed_ticks",
+            "searching_ticks")
+
+
+@kernel
+def reflex_swing_kernel(legs, t, elapsed, p_des, down_B, feet_B, feet_vel_W_B, ground_vel_B,
+                        step_height, path_B, path_rate, path_accel, stub_error, mode,
+                        anchor_xy, lift_z, raise_z, until, stuck_since, p_nom, prm,
+                        counts):  # pragma: no cover - compiled
+    """SwingReflexes.swing on its state arrays; ``prm``: the parameter vector (above).
+
+    Python's max(a, b) and min(a, b) are written out in its order (a unless b is larger,
+    or smaller), so the results are those of the rule in plain Python to the bit.
+    """
+    for leg in legs:
+        counts[SWING_TICKS] += 1
+        if mode[leg] == LIFTING:
+            risen = feet_B[leg, 2] - lift_z[leg] >= prm[LIFT_CLEARANCE] * step_height
+            if risen or elapsed >= prm[LIFT_HOLD_TIME]:
+                mode[leg] = NORMAL
+            else:
+                counts[HELD_TICKS] += 1
+                p_des[leg, 0], p_des[leg, 1] = anchor_xy[leg, 0], anchor_xy[leg, 1]
+                _restart_path(leg, feet_B, ground_vel_B, path_B, path_rate, path_accel)
+                continue
+        if mode[leg] == NORMAL:
+            dx, dy = path_B[leg, 0] - feet_B[leg, 0], path_B[leg, 1] - feet_B[leg, 1]
+            dist = math.hypot(dx, dy)
+            stuck = False
+            if dist > stub_error:
+                toward = (feet_vel_W_B[leg, 0] * dx + feet_vel_W_B[leg, 1] * dy) / dist
+                stuck = toward < prm[STUB_SPEED]
+            if not stuck:
+                stuck_since[leg] = math.inf
+            elif stuck_since[leg] == math.inf:
+                stuck_since[leg] = t
+            if t - stuck_since[leg] >= prm[STUB_DELAY]:
+                # Stubbed: step back from the foot, away from its path point, and up.
+                counts[STUBS] += 1
+                mode[leg] = STUBBED
+                stuck_since[leg] = math.inf
+                until[leg] = t + prm[STUB_TIME]
+                anchor_xy[leg, 0] = feet_B[leg, 0] - prm[STUB_RETRACT] * (dx / dist)
+                anchor_xy[leg, 1] = feet_B[leg, 1] - prm[STUB_RETRACT] * (dy / dist)
+                base = feet_B[leg, 2]
+                if raise_z[leg] > base:
+                    base = raise_z[leg]
+                top, up = p_nom[leg, 2] + prm[MAX_SWING_RISE], base + prm[STUB_LIFT]
+                raise_z[leg] = up if up < top else top
+        if mode[leg] == STUBBED:
+            if t < until[leg]:
+                counts[STUBBED_TICKS] += 1
+                p_des[leg, 0], p_des[leg, 1] = anchor_xy[leg, 0], anchor_xy[leg, 1]
+                _restart_path(leg, feet_B, ground_vel_B, path_B, path_rate, path_accel)
+            else:
+                mode[leg] = NORMAL
+        if raise_z[leg] > p_des[leg, 2]:
+            p_des[leg, 2] = raise_z[leg]
+            down_B[leg, 2] = raise_z[leg]
+
+
+@kernel
+def reflex_down_kernel(legs, t, p_des, feet_B, contact, search_since, prm,
+                       counts):  # pragma: no cover - compiled
+    """SwingReflexes.down on its state arrays (as reflex_swing_kernel)."""
+    for leg in legs:
+        counts[DOWN_TICKS] += 1
+        if contact[leg]:
+            continue
+        if search_since[leg] == math.inf and feet_B[leg, 2] <= p_des[leg, 2] + prm[SEARCH_MARGIN]:
+            search_since[leg] = t
+        if search_since[leg] < math.inf:
+            counts[SEARCHING_TICKS] += 1
+            reach = prm[SEARCH_SPEED] * (t - search_since[leg])
+            p_des[leg, 2] -= reach if reach < prm[SEARCH_DEPTH] else prm[SEARCH_DEPTH]
+
+
+@kernel
+def _restart_path(leg, feet_B, ground_vel_B, path_B, path_rate,
+                  path_accel):  # pragma: no cover - compiled
+    """Restart the swing path of ``leg`` at its foot, moving with the ground."""
+    path_B[leg, 0], path_B[leg, 1] = feet_B[leg, 0], feet_B[leg, 1]
+    path_rate[leg, 0], path_rate[leg, 1] = ground_vel_B[leg, 0], ground_vel_B[leg, 1]
+    path_accel[leg, 0], path_accel[leg, 1] = 0.0, 0.0
 
 
 class SwingReflexes:
@@ -66,17 +159,22 @@ class SwingReflexes:
         self.until = np.zeros(6)              # end of a stub's retraction [s]
         self.stuck_since = np.full(6, np.inf)  # since when the foot has looked stuck [s]
         self.search_since = np.full(6, np.inf)  # since when it has searched downward [s]
-        # Counters since the start, for diagnostics, tests and bench/terrain_reflexes.py:
-        #: toe stubs detected (all feet) and swings ended by an early touchdown;
-        self.stubs = 0
-        self.early = 0
-        #: foot-ticks in Swing and in Down, and of them: held by lift first, retracting
-        #: from a stub, searching downward.
-        self.swing_ticks = 0
-        self.down_ticks = 0
-        self.held_ticks = 0
-        self.stubbed_ticks = 0
-        self.searching_ticks = 0
+        # Counters since the start, for diagnostics, tests and bench/terrain_reflexes.py
+        # (COUNTERS, read and written as attributes): toe stubs detected (all feet) and
+        # swings ended by an early touchdown; foot-ticks in Swing and in Down, and of them:
+        # held by lift first, retracting from a stub, searching downward.
+        self._counts = np.zeros(len(COUNTERS), dtype=np.int64)
+
+    def _vector(self) -> np.ndarray:
+        """Return the compiled reflexes' parameter vector, rebuilt when the params change."""
+        p = self.params
+        if getattr(self, "_vector_of", None) is not p:
+            self._prm = np.array([
+                p.lift_clearance, p.lift_hold_time, p.stub_speed, p.stub_delay, p.stub_time,
+                p.stub_retract, p.stub_lift, p.max_swing_rise, p.search_margin,
+                p.search_speed, p.search_depth], dtype=float)
+            self._vector_of = p
+        return self._prm
 
     def lift(self, legs, feet_B: np.ndarray) -> None:
         """Hold a tripod entering Lift over the points its feet leave."""
@@ -95,7 +193,7 @@ class SwingReflexes:
 
     def holding(self, legs) -> bool:
         """Whether a swing foot is still rising first or retracting from a stub."""
-        return any(self.mode[leg] != NORMAL for leg in legs)
+        return bool(self.mode[np.asarray(legs)].any())        # NORMAL is 0
 
     def early_touchdown(self, legs, contact, phase: float) -> bool:
         """Whether a swing should end now: past half of it, every swing foot reads contact."""
@@ -115,42 +213,12 @@ class SwingReflexes:
         body [m/s]; path_*: the planner's swing path state, restarted at a held foot;
         stub_error: the stub's distance [m] (None: the parameter's).
         """
-        p = self.params
-        error = p.stub_error if stub_error is None else stub_error
-        for leg in legs:
-            self.swing_ticks += 1
-            if self.mode[leg] == LIFTING:
-                risen = feet_B[leg, 2] - self.lift_z[leg] >= p.lift_clearance * step_height
-                if risen or elapsed >= p.lift_hold_time:
-                    self.mode[leg] = NORMAL
-                else:
-                    self.held_ticks += 1
-                    p_des[leg, :2] = self.anchor_xy[leg]
-                    self._restart_path(leg, feet_B, ground_vel_B, path_B, path_rate, path_accel)
-                    continue
-            if self.mode[leg] == NORMAL:
-                d = path_B[leg, :2] - feet_B[leg, :2]
-                dist = float(np.hypot(d[0], d[1]))
-                stuck = False
-                if dist > error:
-                    toward = (feet_vel_W_B[leg, 0] * d[0] + feet_vel_W_B[leg, 1] * d[1]) / dist
-                    stuck = toward < p.stub_speed
-                if not stuck:
-                    self.stuck_since[leg] = np.inf
-                elif self.stuck_since[leg] == np.inf:
-                    self.stuck_since[leg] = t
-                if t - self.stuck_since[leg] >= p.stub_delay:
-                    self._stub(leg, t, feet_B, d / dist)
-            if self.mode[leg] == STUBBED:
-                if t < self.until[leg]:
-                    self.stubbed_ticks += 1
-                    p_des[leg, :2] = self.anchor_xy[leg]
-                    self._restart_path(leg, feet_B, ground_vel_B, path_B, path_rate, path_accel)
-                else:
-                    self.mode[leg] = NORMAL
-            if self.raise_z[leg] > p_des[leg, 2]:
-                p_des[leg, 2] = self.raise_z[leg]
-                down_B[leg, 2] = self.raise_z[leg]
+        error = self.params.stub_error if stub_error is None else stub_error
+        reflex_swing_kernel(np.asarray(legs), float(t), float(elapsed), p_des, down_B, feet_B,
+                            feet_vel_W_B, ground_vel_B, float(step_height), path_B, path_rate,
+                            path_accel, float(error), self.mode, self.anchor_xy, self.lift_z,
+                            self.raise_z, self.until, self.stuck_since, self.p_nom,
+                            self._vector(), self._counts)
 
     def down(self, legs, t: float, p_des: np.ndarray, feet_B: np.ndarray, contact) -> None:
         """Lower the Down targets ``p_des`` of feet that reached them in the air, in place.
@@ -159,31 +227,19 @@ class SwingReflexes:
         ground contact reaches on downward from then at ``search_speed``, at most
         ``search_depth`` further.
         """
-        p = self.params
-        for leg in legs:
-            self.down_ticks += 1
-            if contact[leg]:
-                continue
-            if (self.search_since[leg] == np.inf
-                    and feet_B[leg, 2] <= p_des[leg, 2] + p.search_margin):
-                self.search_since[leg] = t
-            if self.search_since[leg] < np.inf:
-                self.searching_ticks += 1
-                p_des[leg, 2] -= min(p.search_depth,
-                                     p.search_speed * (t - self.search_since[leg]))
+        reflex_down_kernel(np.asarray(legs), float(t), p_des, feet_B,
+                           np.asarray(contact, dtype=np.bool_), self.search_since,
+                           self._vector(), self._counts)
 
-    def _stub(self, leg: int, t: float, feet_B: np.ndarray, toward: np.ndarray) -> None:
-        p = self.params
-        self.stubs += 1
-        self.mode[leg] = STUBBED
-        self.stuck_since[leg] = np.inf
-        self.until[leg] = t + p.stub_time
-        self.anchor_xy[leg] = feet_B[leg, :2] - p.stub_retract * toward
-        base = max(feet_B[leg, 2], self.raise_z[leg])
-        self.raise_z[leg] = min(self.p_nom[leg, 2] + p.max_swing_rise, base + p.stub_lift)
 
-    @staticmethod
-    def _restart_path(leg, feet_B, ground_vel_B, path_B, path_rate, path_accel) -> None:
-        path_B[leg, :2] = feet_B[leg, :2]
-        path_rate[leg] = ground_vel_B[leg]
-        path_accel[leg] = 0.0
+def _counter(index: int) -> property:
+    def get(self) -> int:
+        return int(self._counts[index])
+
+    def put(self, value: int) -> None:
+        self._counts[index] = value
+    return property(get, put, doc=f"the {COUNTERS[index]} counter (reset: 0)")
+
+
+for _i, _name in enumerate(COUNTERS):
+    setattr(SwingReflexes, _name, _counter(_i))
