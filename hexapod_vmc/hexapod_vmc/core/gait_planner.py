@@ -944,8 +944,8 @@ class GaitPlanner:
         swing = state.swing_tripod
         margin = math.inf
         if swing is not None:
-            contact = np.asarray(meas.contact, dtype=bool)[self.tripods[swing]]
-            feet_down, feet_up = bool(contact.all()), not contact.any()
+            contact = np.asarray(meas.contact, dtype=bool)[self.tripods[swing]].tolist()
+            feet_down, feet_up = all(contact), not any(contact)
             margin = support_margin_kernel(feet_B, self.tripods["A" if swing == "B" else "B"])
         else:
             feet_down, feet_up = True, False

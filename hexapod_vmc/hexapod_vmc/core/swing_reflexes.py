@@ -193,7 +193,7 @@ class SwingReflexes:
 
     def holding(self, legs) -> bool:
         """Whether a swing foot is still rising first or retracting from a stub."""
-        return bool(self.mode[np.asarray(legs)].any())        # NORMAL is 0
+        return any(self.mode[np.asarray(legs)].tolist())        # NORMAL is 0
 
     def early_touchdown(self, legs, contact, phase: float) -> bool:
         """Whether a swing should end now: past half of it, every swing foot reads contact."""
