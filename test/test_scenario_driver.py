@@ -73,31 +73,49 @@ def test_keepalive_stays_well_inside_the_command_timeout(tmp_path):
     assert keepalive_ticks(tiny, 0.002) == 1
 
 
+PER_TICK_KERNELS = {
+    "hexapod_common.kinematics": ["foot_kinematics_kernel"],
+    "hexapod_vmc.core.gait_planner": [
+        "support_margin_kernel", "lag_kernel", "swing_targets_kernel", "ground_velocity_kernel",
+        "capture_offset_kernel", "swing_path_step_kernel", "add_scaled_xy_kernel",
+        "shift_xy_kernel"],
+    "hexapod_vmc.core.fall_detector": ["tilt_and_height_kernel"],
+    "hexapod_vmc.core.support_plane": ["support_plane_kernel"],
+    "hexapod_vmc.core.swing_reflexes": ["carry_kernel", "reflex_swing_kernel",
+                                        "reflex_down_kernel"],
+    "hexapod_vmc.core.gait_engine": ["stance_legs_kernel"],
+    "hexapod_vmc.core.walking_controller": ["control_tick_kernel"]}
+
+
+def loaded_kernels(warm_up_call: str) -> dict:
+    """Return {kernel: compiled signatures} in a new process after ``warm_up_call``."""
+    code = textwrap.dedent(f"""
+        import importlib
+        from hexapod_common.robot_config import RobotConfig
+        from hexapod_vmc.core import walking_controller
+        walking_controller.{warm_up_call}
+        for mod, names in {PER_TICK_KERNELS!r}.items():
+            for name in names:
+                print(name, len(getattr(importlib.import_module(mod), name).signatures))
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    return {name: int(n) for name, n in (line.split() for line in out.splitlines())}
+
+
 def test_warm_up_loads_every_per_tick_kernel():
     """After warm_up_kernels every per-tick kernel is compiled.
 
     After warm_up_kernels, a new process has a compiled signature for every kernel the planner and
     the controller call from Python per tick (walking and pendulum balancing alike): none is loaded
-    in the first tick.
+    in the first tick. The gait planner node's warm-up (``controller=False``) loads the
+    planner's and leaves the controller's tick unloaded (it never runs there).
     """
-    code = textwrap.dedent("""
-        import numba
-        from hexapod_common import kinematics
-        from hexapod_common.robot_config import RobotConfig
-        from hexapod_vmc.core import gait_engine, gait_planner, walking_controller
-        walking_controller.warm_up_kernels(RobotConfig())
-        for mod, names in ((kinematics, ["foot_kinematics_kernel"]),
-                           (gait_planner, ["support_margin_kernel", "lag_kernel",
-                                           "swing_targets_kernel"]),
-                           (gait_engine, ["stance_legs_kernel"]),
-                           (walking_controller, ["control_tick_kernel"])):
-            for name in names:
-                print(name, len(getattr(mod, name).signatures))
-    """)
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout
-    counts = dict(line.split() for line in out.splitlines())
-    assert len(counts) == 6 and all(int(n) >= 1 for n in counts.values()), counts
+    counts = loaded_kernels("warm_up_kernels(RobotConfig())")
+    assert len(counts) == 16 and all(n >= 1 for n in counts.values()), counts
+    planner_only = loaded_kernels("warm_up_kernels(RobotConfig(), controller=False)")
+    assert planner_only.pop("control_tick_kernel") == 0
+    assert all(n >= 1 for n in planner_only.values()), planner_only
 
 
 def test_nodes_keep_start_up_objects_out_of_full_collections(tmp_path):

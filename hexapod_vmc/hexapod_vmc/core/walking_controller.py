@@ -496,10 +496,11 @@ class WalkingController:
                              self._use.copy(), solved, balance_state)
 
 
-_kernels_warm = False       # warm_up_kernels has run in this process
+_kernels_warm: set[str] = set()     # the parts warm_up_kernels has loaded in this process
 
 
-def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.002) -> None:
+def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.002,
+                    controller: bool = True) -> None:
     """Load the compiled kernels before the first real state arrives.
 
     numba reads a kernel from its cache on the first call, and the first call in a
@@ -509,16 +510,17 @@ def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.
     walking, with the foot switches following the plan, so double support, lift and swing
     (stance and swing paths, the QP, per-foot shares) are all called, then one tick of the
     thesis method; the one compiled tick serves pendulum balancing too
-    (same argument types). Nothing of it
-    is kept. Later calls in the same process return at once (the kernels stay loaded).
+    (same argument types). Nothing of it is kept. With ``controller`` False only the
+    planners run (the gait planner node: it never calls the controller, whose kernels then
+    stay unloaded). Later calls in the same process return at once for what is loaded.
     """
-    global _kernels_warm
-    if _kernels_warm:
+    want = {"planner", "controller"} if controller else {"planner"}
+    if want <= _kernels_warm:
         return
     from .gait_planner import GaitParams, GaitPlanner
 
-    ctl = WalkingController(robot)
-    kin = ctl.kin
+    ctl = WalkingController(robot) if controller else None
+    kin = LegKinematics.from_config(robot)
     p_nom = np.array(robot.nominal_foot_positions, dtype=float)
     eye, zero = np.eye(3), np.zeros(3)
     # The tripod (the state machine), then a gait of the gait engine (its kernels and the
@@ -534,8 +536,10 @@ def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.
                                height=robot.nominal_height, R_WB=eye, v_B=zero, w_B=zero,
                                contact=contact)
             plan = planner.update(meas)
-            ctl.update(meas, plan)
+            if ctl is not None:
+                ctl.update(meas, plan)
             contact = np.asarray(plan.stance, dtype=bool)
-    ctl.constants = ctl._thesis_constants       # the thesis method's path of the tick
-    ctl.update(meas, plan)
-    _kernels_warm = True
+    if ctl is not None:
+        ctl.constants = ctl._thesis_constants       # the thesis method's path of the tick
+        ctl.update(meas, plan)
+    _kernels_warm.update(want)

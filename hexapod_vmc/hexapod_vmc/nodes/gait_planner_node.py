@@ -116,7 +116,8 @@ class GaitPlannerNode(Node):
         self.schedule = declare_config(self, ScheduleParams, prefix="schedule.", read_only=True)
         falls = declare_config(self, FallParams, prefix="fall.", read_only=True)
         self.planner = GaitPlanner(robot, params, tracking, falls)
-        warm_up_kernels(robot)      # compiled kernels loaded now, not in the first tick
+        # The planner's compiled kernels loaded now, not in the first tick.
+        warm_up_kernels(robot, controller=False)
         self.leg_names = list(robot.leg_names)
         self.pub = self.create_publisher(GaitCommand, topics.GAIT_COMMAND,
                                          LOOP_PUBLISHER_DEPTH)
