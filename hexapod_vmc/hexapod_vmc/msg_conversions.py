@@ -45,14 +45,15 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     msg.header.frame_id = "base_link"
     msg.walk_state = int(plan.walk_state)
     msg.leg_names = list(leg_names)
-    msg.stance = [bool(s) for s in plan.stance]
-    msg.landing = [] if plan.landing is None else [bool(v) for v in plan.landing]
+    msg.stance = np.asarray(plan.stance, dtype=bool).tolist()
+    msg.landing = [] if plan.landing is None else np.asarray(plan.landing, dtype=bool).tolist()
     # -1 for "not a tripod's" and "in stance" (NaN would make equal messages unequal).
     msg.load_share_a = -1.0 if math.isnan(plan.share_a) else float(plan.share_a)
     msg.gait = plan.gait
-    msg.load_share = [] if plan.share is None else [float(v) for v in plan.share]
+    msg.load_share = [] if plan.share is None else np.asarray(plan.share, dtype=float).tolist()
     msg.swing_phase = ([] if plan.swing_phase is None
-                       else [-1.0 if math.isnan(v) else float(v) for v in plan.swing_phase])
+                       else [-1.0 if math.isnan(v) else v
+                             for v in np.asarray(plan.swing_phase, dtype=float).tolist()])
     v = msg.body_velocity
     v.x, v.y, v.z = float(plan.v_xy[0]), float(plan.v_xy[1]), 0.0
     msg.yaw_rate = float(plan.yaw_rate)
