@@ -32,14 +32,15 @@ def tilt_and_height_kernel(R_WB, feet_B, contact):  # pragma: no cover - compile
 
     The tilt is the angle between the body's z axis and the vertical (the third row of
     R_WB (3, 3)); the height, the mean height of the feet in contact (feet_B (n, 3) in {B},
-    contact (n,)) below the body along the vertical, NaN with none in contact.
+    contact (n,)) below the body along the vertical, NaN with none in contact. (Feet past
+    the shorter of the two are left out, as zip() would.)
     """
     r0, r1, r2 = R_WB[2, 0], R_WB[2, 1], R_WB[2, 2]
     c = r2 if r2 < 1.0 else 1.0         # min(1, max(-1, r2)) as Python orders it
     c = c if c > -1.0 else -1.0
     tilt = math.acos(c)
     depth, n = 0.0, 0
-    for i in range(feet_B.shape[0]):
+    for i in range(min(feet_B.shape[0], contact.shape[0])):
         if contact[i]:
             depth -= r0 * feet_B[i, 0] + r1 * feet_B[i, 1] + r2 * feet_B[i, 2]
             n += 1
