@@ -80,7 +80,7 @@ PER_TICK_KERNELS = {
         "capture_offset_kernel", "swing_path_step_kernel", "add_scaled_xy_kernel",
         "shift_xy_kernel"],
     "hexapod_vmc.core.fall_detector": ["tilt_and_height_kernel"],
-    "hexapod_vmc.core.support_plane": ["support_plane_kernel"],
+    "hexapod_vmc.core.support_plane": ["support_plane_kernel", "dead_band"],
     "hexapod_vmc.core.swing_reflexes": ["carry_kernel", "reflex_swing_kernel",
                                         "reflex_down_kernel"],
     "hexapod_vmc.core.gait_engine": ["stance_legs_kernel"],
@@ -112,7 +112,7 @@ def test_warm_up_loads_every_per_tick_kernel():
     planner's and leaves the controller's tick unloaded (it never runs there).
     """
     counts = loaded_kernels("warm_up_kernels(RobotConfig())")
-    assert len(counts) == 16 and all(n >= 1 for n in counts.values()), counts
+    assert len(counts) == 17 and all(n >= 1 for n in counts.values()), counts
     planner_only = loaded_kernels("warm_up_kernels(RobotConfig(), controller=False)")
     assert planner_only.pop("control_tick_kernel") == 0
     assert all(n >= 1 for n in planner_only.values()), planner_only

@@ -259,7 +259,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     gaits: dict[int, bytes] = {}
     pends: dict[int, bytes] = {}
     targets: dict[int, bytes] = {}
-    # The sensors by stamp (a run from the truth: the estimator beside it is scored).
+    # The sensors by stamp, recorded when the estimator beside a run from the truth is scored.
+    beside = not scenario.estimator and score_estimator
     sensors: dict[str, dict[int, bytes]] = {"imu": {}, "joints": {}, "contacts": {}}
     sent = [-1]
     keepalive = keepalive_ticks(scenario, period_ns * 1e-9)
@@ -321,7 +322,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         targets[raw_stamp_ns(msg)] = msg
 
     node.create_subscription(PointStamped, topics.TARGET, on_target, keep_all, raw=True)
-    if not scenario.estimator and score_estimator:
+    if beside:
         for key, kind, topic in (("imu", Imu, topics.IMU),
                                  ("joints", JointState, topics.JOINT_STATES),
                                  ("contacts", FootContacts, topics.FOOT_CONTACTS)):
@@ -419,8 +420,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         def have_last() -> bool:
             return (last_ns in odoms and last_ns in gaits
                     and (not scenario.estimator or last_ns in estimates)
-                    and (scenario.estimator or not score_estimator
-                         or all(last_ns in t for t in sensors.values()))
+                    and (not beside or all(last_ns in t for t in sensors.values()))
                     and (not scenario.simulator.pendulum or last_ns in pends)
                     and (scenario.simulator.target_path == "none" or last_ns in targets))
 
@@ -449,8 +449,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     rec = Recorder()
     missing = [k for k in range(ticks) if k * period_ns not in odoms or k * period_ns not in gaits
                or (scenario.estimator and k * period_ns not in estimates)
-               or (not scenario.estimator and score_estimator
-                   and any(k * period_ns not in t for t in sensors.values()))
+               or (beside and any(k * period_ns not in t for t in sensors.values()))
                or (scenario.simulator.pendulum and k * period_ns not in pends)
                or (scenario.simulator.target_path != "none" and k * period_ns not in targets)]
     if missing:
@@ -481,8 +480,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                 gc.walk_state, gc.cycles, pendulum, target)
     arrays = rec.arrays()
     metrics = compute_metrics(arrays, scenario, wall)
-    if scenario.estimator or score_estimator:
-        if not scenario.estimator:
+    if scenario.estimator or beside:
+        if beside:
             estimates = _estimate_beside(sensors, ticks, period_ns, decode)
         metrics["estimation"] = _score_estimates(arrays, estimates, ticks, period_ns,
                                                  scenario.settle_time, decode)

@@ -80,14 +80,12 @@ def plane_fit_kernel(feet_B, R_WB, support, out):  # pragma: no cover - compiled
     return True
 
 
-def dead_band(value: float, band: float) -> float:
-    """``value`` moved toward zero by ``band``, and zero within it."""
-    return math.copysign(max(0.0, abs(value) - band), value)
-
-
 @kernel
-def _dead_band(value, band):  # pragma: no cover - compiled
-    """dead_band, compiled (max(0, x) as Python orders it)."""
+def dead_band(value, band):  # pragma: no cover - compiled
+    """Return ``value`` moved toward zero by ``band``, and zero within it.
+
+    Compiled: support_plane_kernel calls it too (max(0, x) written out as Python orders it).
+    """
     m = abs(value) - band
     return math.copysign(m if m > 0.0 else 0.0, value)
 
@@ -113,8 +111,8 @@ def support_plane_kernel(state, time, px, py, height, R_WB, feet_B, support, fil
     gx, gy = state[GRAD_X], state[GRAD_Y]
     if state[HAS_POINT] != 0.0:          # read the plane under the body
         band = math.tan(deadband)
-        state[LEVEL] += (_dead_band(gx, band) * (px - state[POINT_X])
-                         + _dead_band(gy, band) * (py - state[POINT_Y]))
+        state[LEVEL] += (dead_band(gx, band) * (px - state[POINT_X])
+                         + dead_band(gy, band) * (py - state[POINT_Y]))
     state[POINT_X], state[POINT_Y], state[HAS_POINT] = px, py, 1.0
     yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
     cy, sy = math.cos(yaw), math.sin(yaw)

@@ -149,6 +149,7 @@ class SwingReflexes:
     def __init__(self, params, p_nom_B: np.ndarray) -> None:
         self.params = params
         self.p_nom = np.asarray(p_nom_B, dtype=float)
+        self._vector_of = None                # the params _prm was built from
         self.reset()
 
     def reset(self) -> None:
@@ -168,7 +169,7 @@ class SwingReflexes:
     def _vector(self) -> np.ndarray:
         """Return the compiled reflexes' parameter vector, rebuilt when the params change."""
         p = self.params
-        if getattr(self, "_vector_of", None) is not p:
+        if self._vector_of is not p:
             self._prm = np.array([
                 p.lift_clearance, p.lift_hold_time, p.stub_speed, p.stub_delay, p.stub_time,
                 p.stub_retract, p.stub_lift, p.max_swing_rise, p.search_margin,
