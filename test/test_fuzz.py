@@ -14,8 +14,8 @@ it walks on at the commanded speed.
 from __future__ import annotations
 
 import math
+import random
 
-import numpy as np
 import pytest
 from ros_helpers import TRUTH, executable, ros_args, spin_until, start, stop
 
@@ -36,15 +36,37 @@ pytestmark = pytest.mark.ros
 
 SEED = 20261215
 MESSAGES = 3000
-PER_SPIN = 10
+PER_SPIN = 50       # about 6 a topic: within the nodes' queues of 10
 BAD_FLOATS = [math.nan, math.inf, -math.inf, 1e308, -1e308, 1e30]
+
+
+class Rng:
+    """The numpy Generator calls the fuzz makes, on Python's random.
+
+    A numpy call per field value made the fuzz CPU-bound in this process (70 us a value).
+    """
+
+    def __init__(self, seed: int):
+        self._r = random.Random(seed)
+        self.random, self.uniform, self.normal = (self._r.random, self._r.uniform,
+                                                  lambda: self._r.gauss(0.0, 1.0))
+
+    def choice(self, seq):
+        return seq[self._r.randrange(len(seq))]
+
+    def integers(self, low: int, high: int | None = None, size: int | None = None):
+        """Like Generator.integers: [0, low) or [low, high); ``size`` values as a list."""
+        low, high = (0, low) if high is None else (low, high)
+        if size is None:
+            return self._r.randrange(low, high)
+        return [self._r.randrange(low, high) for _ in range(size)]
 
 
 class Fuzzer:
     """Seeded malformed messages; ``now_ns`` is the latest simulation time seen on /odom."""
 
     def __init__(self, node, seed: int):
-        self.rng = np.random.default_rng(seed)
+        self.rng = Rng(seed)
         self.now_ns = 0
         self.pubs = {
             "joint_states": node.create_publisher(JointState, "/joint_states", 10),
@@ -235,7 +257,7 @@ def test_malformed_messages_on_every_topic_leave_the_robot_walking(graph, ros_no
         return t() >= 2.0
     assert spin_until(ros_node, walking, 300), (logs / "simulator.log").read_text()[-2000:]
     # The fuzz, while it walks: PER_SPIN messages per spin of this node (which waits for the
-    # next /tf, 50 Hz of simulated time, at most 20 ms).
+    # next /tf, at most 20 ms): 3000 in about 3 s of simulated time.
     x0 = position()[0]
     t0 = t()
 
