@@ -304,6 +304,35 @@ def test_state_after_a_step_is_current():
     np.testing.assert_allclose(s.p_WF, check.site_xpos[sim.foot_sites], atol=1e-12)
 
 
+def test_state_reads_mujocos_data_as_copies_that_later_ticks_leave_alone():
+    """state() (one compiled read) equals MuJoCo's data read field by field with numpy.
+
+    Bit for bit, after a walk-like random torque sequence: joint angles, rates and torques by
+    the joints' addresses, the free joint's pose and velocities (linear in {W}, angular in
+    {B}; rotated with numpy's matmul), the feet. Each array is the caller's: a later step
+    changes none of them.
+    """
+    sim = HexapodSim(CFG)
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        sim.step(rng.normal(scale=0.5, size=18))
+    s = sim.state()
+    d, r, v = sim.data, sim.root_qpos, sim.root_qvel
+    R = d.xmat[sim.base_id].reshape(3, 3)
+    want = {"q": d.qpos[sim.qpos_adr], "qd": d.qvel[sim.qvel_adr],
+            "tau": d.actuator_force[sim.actuator_ids], "p_WB": d.qpos[r:r + 3],
+            "quat_WB": d.qpos[r + 3:r + 7], "R_WB": R, "v_W": d.qvel[v:v + 3],
+            "w_B": d.qvel[v + 3:v + 6], "w_W": R @ d.qvel[v + 3:v + 6],
+            "v_B": R.T @ d.qvel[v:v + 3], "p_WF": d.site_xpos[sim.foot_sites]}
+    for name, value in want.items():
+        np.testing.assert_array_equal(getattr(s, name), value, err_msg=name)
+    kept = {name: getattr(s, name).copy() for name in want}
+    sim.step(rng.normal(scale=0.5, size=18))
+    for name, value in kept.items():
+        np.testing.assert_array_equal(getattr(s, name), value, err_msg=name)
+    assert not np.array_equal(sim.state().q, s.q)
+
+
 def test_touchdowns_are_logged_with_the_speed_the_foot_arrived_with():
     """A robot dropped from 2 cm: every foot's first contact is logged.
 

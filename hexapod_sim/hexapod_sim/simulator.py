@@ -88,6 +88,59 @@ def state_sound_kernel(qpos, qvel, runaway_speed):  # pragma: no cover (compiled
     return True
 
 
+def state_layout(n_joints: int, n_feet: int) -> tuple[tuple[str, int, tuple], ...]:
+    """SimState's arrays in the one buffer state() fills per tick: (field, offset, shape).
+
+    The joints' angles, rates and torques, then the body's position, quaternion, rotation
+    matrix and velocities, then the feet's positions (read_state_kernel's order).
+    """
+    shapes = (("q", (n_joints,)), ("qd", (n_joints,)), ("tau", (n_joints,)), ("p_WB", (3,)),
+              ("quat_WB", (4,)), ("R_WB", (3, 3)), ("v_W", (3,)), ("w_W", (3,)),
+              ("v_B", (3,)), ("w_B", (3,)), ("p_WF", (n_feet, 3)))
+    layout, offset = [], 0
+    for name, shape in shapes:
+        layout.append((name, offset, shape))
+        offset += math.prod(shape)
+    return tuple(layout)
+
+
+@kernel
+def read_state_kernel(qpos, qvel, xmat, actuator_force, site_xpos, q_adr, qd_adr, act_ids,
+                      foot_sites, base_id, root_qpos, root_qvel,
+                      out):  # pragma: no cover (compiled)
+    """Fill ``out`` with the state's arrays in state_layout's order.
+
+    The joints' angles, rates and applied torques at ``q_adr``, ``qd_adr``, ``act_ids``;
+    the free joint's position and quaternion at ``root_qpos``, its velocities at
+    ``root_qvel`` (linear in {W}, angular in {B}); the base body's rotation matrix; the
+    angular velocity in {W} and the linear one in {B}; the foot sites' positions.
+    """
+    n = q_adr.shape[0]
+    for i in range(n):
+        out[i] = qpos[q_adr[i]]
+        out[n + i] = qvel[qd_adr[i]]
+        out[2 * n + i] = actuator_force[act_ids[i]]
+    b = 3 * n               # p_WB, quat_WB at b, b + 3; R_WB at b + 7; v_W, w_W, v_B, w_B
+    for j in range(3):
+        out[b + j] = qpos[root_qpos + j]
+        out[b + 16 + j] = qvel[root_qvel + j]
+        out[b + 25 + j] = qvel[root_qvel + 3 + j]
+    for j in range(4):
+        out[b + 3 + j] = qpos[root_qpos + 3 + j]
+    r = b + 7
+    for j in range(9):
+        out[r + j] = xmat[base_id, j]
+    for i in range(3):      # w_W = R_WB w_B, v_B = R_WB^T v_W
+        out[b + 19 + i] = (out[r + 3 * i] * out[b + 25] + out[r + 3 * i + 1] * out[b + 26]
+                           + out[r + 3 * i + 2] * out[b + 27])
+        out[b + 22 + i] = (out[r + i] * out[b + 16] + out[r + 3 + i] * out[b + 17]
+                           + out[r + 6 + i] * out[b + 18])
+    f = b + 28
+    for k in range(foot_sites.shape[0]):
+        for j in range(3):
+            out[f + 3 * k + j] = site_xpos[foot_sites[k], j]
+
+
 TARGET_PATHS = ("none", "static", "circle", "line", "figure_eight", "stop_go")
 
 
@@ -313,6 +366,17 @@ class HexapodSim:
         self._pyramidal = self.model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._warm_up_foot_forces()
         all_finite_kernel(np.zeros(len(self.actuator_ids)))   # step()'s checks, loaded now
+        self._state_layout = state_layout(len(self.qpos_adr), len(self.foot_sites))
+        self._state_size = sum(math.prod(shape) for _, _, shape in self._state_layout)
+        self._state_views = tuple((slice(i, i + math.prod(shape)),
+                                   shape if len(shape) > 1 else None)
+                                  for _, i, shape in self._state_layout)
+        self._no_target = np.full(3, np.nan)
+        self._state_index = (np.asarray(self.qpos_adr, np.int64),
+                             np.asarray(self.qvel_adr, np.int64),
+                             np.asarray(self.actuator_ids, np.int64),
+                             np.asarray(self.foot_sites, np.int64), int(self.base_id),
+                             int(self.root_qpos), int(self.root_qvel))
         state_sound_kernel(self.data.qpos, self.data.qvel, 1.0)
         self.pendulum_joint = m.joint("pendulum").id if self.config.pendulum else None
         self.target_mocap = (m.body_mocapid[m.body("target").id]
@@ -639,11 +703,9 @@ class HexapodSim:
 
     def state(self) -> SimState:
         m, d = self.model, self.data
-        r = self.root_qpos
-        quat = d.qpos[r + 3:r + 7].copy()
-        R_WB = d.xmat[self.base_id].reshape(3, 3).copy()
-        v_W = d.qvel[self.root_qvel:self.root_qvel + 3].copy()     # free joint: world frame
-        w_B = d.qvel[self.root_qvel + 3:self.root_qvel + 6].copy()  # free joint: body frame
+        buf = np.empty(self._state_size)  # a fresh buffer: SimState's arrays are copies
+        read_state_kernel(d.qpos, d.qvel, d.xmat, d.actuator_force, d.site_xpos,
+                          *self._state_index, buf)
         contact, forces = self.foot_contacts()
         if self.pendulum_joint is not None:
             pa = float(d.qpos[m.jnt_qposadr[self.pendulum_joint]])
@@ -651,15 +713,11 @@ class HexapodSim:
         else:
             pa = pr = float("nan")
         target = (d.mocap_pos[self.target_mocap].copy() if self.target_mocap is not None
-                  else np.full(3, np.nan))
-        return SimState(
-            time=float(d.time), tick=self.tick,
-            q=d.qpos[self._q_index].copy(), qd=d.qvel[self._qd_index].copy(),
-            tau=d.actuator_force[self._act_index].copy(),
-            p_WB=d.qpos[r:r + 3].copy(), quat_WB=quat, R_WB=R_WB,
-            v_W=v_W, w_W=R_WB @ w_B, v_B=R_WB.T @ v_W, w_B=w_B,
-            p_WF=d.site_xpos[self.foot_sites].copy(), contact=contact, f_contact_W=forces,
-            pendulum_angle=pa, pendulum_rate=pr, p_W_target=target)
+                  else self._no_target.copy())
+        views = [buf[span] if shape is None else buf[span].reshape(shape)
+                 for span, shape in self._state_views]
+        # state_layout's fields are SimState's from q to p_WF, in its order.
+        return SimState(float(d.time), self.tick, *views, contact, forces, pa, pr, target)
 
     def energy(self) -> float:
         """Kinetic plus potential energy [J] (for dissipation checks)."""
