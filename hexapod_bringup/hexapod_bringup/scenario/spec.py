@@ -210,6 +210,13 @@ class Timeline:
             for k in seg.values:
                 active[k] = (i, self._eval(active[k], k, seg.t))
             self._active.append(dict(active))
+        # Per segment: the gait asked by then, and the command when it is constant there
+        # (every input a step: computed once, at the first call).
+        self._gaits = []
+        for seg in segments:
+            self._gaits.append(seg.gait or (self._gaits[-1] if self._gaits else ""))
+        self._constant = [self.is_constant(i) for i in range(len(segments))]
+        self._commands: dict[int, tuple[float, float, float]] = {}
 
     def _eval(self, spec: tuple, key: str, t: float) -> float:
         index, start = spec
@@ -230,15 +237,17 @@ class Timeline:
 
     def gait(self, t: float) -> str:
         """Return the gait the timeline asks for at time t [s] ("": none asked yet)."""
-        asked = ""
-        for seg in self.segments[:self.segment_index(t) + 1]:
-            asked = seg.gait or asked
-        return asked
+        return self._gaits[self.segment_index(t)] if self.segments else ""
 
     def command(self, t: float) -> tuple[float, float, float]:
         """(speed, heading, turn_rate) in force at time t [s]."""
-        active = self._active[self.segment_index(t)]
-        return tuple(self._eval(active[k], k, t) for k in INPUTS)
+        i = self.segment_index(t)
+        if i in self._commands:
+            return self._commands[i]
+        command = tuple(self._eval(self._active[i][k], k, t) for k in INPUTS)
+        if self._constant and self._constant[i]:
+            self._commands[i] = command
+        return command
 
     def is_constant(self, i: int) -> bool:
         """Tell whether the inputs stay constant during segment i (no ramp or sine in force)."""
