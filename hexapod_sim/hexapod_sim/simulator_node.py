@@ -108,6 +108,7 @@ from hexapod_common.ros import topics
 from hexapod_common.ros.node_main import (
     DEFAULT_SCHED_PRIORITY,
     KeyedThrottle,
+    ThrottledLogger,
     declare_sched_priority,
     log_final,
     run_node,
@@ -202,6 +203,7 @@ LATE_WARN, LATE_ERROR, LATE_WINDOW = 0.05, 0.20, 5.0
 class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("simulator")
+        self.throttled = ThrottledLogger(self.get_logger())   # bad-input reports
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["simulator"])
         self.declare_parameter("robot_config", "", _desc("robot description YAML "
@@ -347,19 +349,21 @@ class SimulatorNode(Node):
         # One throttled log call per reason, so each kind of bad command is reported.
         if tau.shape != (self.n,):
             self.counts["rejected"] += 1
-            self.get_logger().error(f"rejected joint torque command: {tau.size} values, "
-                                    f"expected {self.n}", throttle_duration_sec=1.0)
+            self.throttled.error(
+                "torque size", f"rejected joint torque command: {tau.size} values, "
+                f"expected {self.n}", 1.0)
             return
         if not np.all(np.isfinite(tau)):
             self.counts["rejected"] += 1
-            self.get_logger().error("rejected joint torque command: non-finite values "
-                                    f"{tau.tolist()}", throttle_duration_sec=1.0)
+            self.throttled.error(
+                "torque not finite", "rejected joint torque command: non-finite values "
+                f"{tau.tolist()}", 1.0)
             return
         if msg.name and list(msg.name) != self.joint_names:
             self.counts["rejected"] += 1
-            self.get_logger().error("rejected joint torque command: joint names differ from "
-                                    f"the configured order {self.joint_names}",
-                                    throttle_duration_sec=1.0)
+            self.throttled.error(
+                "torque names", "rejected joint torque command: joint names differ from "
+                f"the configured order {self.joint_names}", 1.0)
             return
         stamp = stamp_to_ns(msg.header.stamp)
         if self.cfg.pacing == "realtime" and not (
@@ -409,9 +413,9 @@ class SimulatorNode(Node):
             t, reason = self.sim.divergences[-1]
             self.counts["divergences"] = len(self.sim.divergences)
             self.last_divergence_wall = time.monotonic()
-            self.get_logger().error(f"numerical divergence at t = {t:.3f} s ({reason}): the "
-                                    "tick is undone, time kept, any push cancelled",
-                                    throttle_duration_sec=1.0)
+            self.throttled.error(
+                "divergence", f"numerical divergence at t = {t:.3f} s ({reason}): the "
+                "tick is undone, time kept, any push cancelled", 1.0)
         self.counts["ticks"] += 1
         if self.watchdog_engaged:
             self.counts["watchdog_ticks"] += 1
@@ -701,11 +705,11 @@ class SimulatorNode(Node):
     def publish_diagnostics(self) -> None:
         others = self.other_simulators()
         if others > 0:
-            self.get_logger().error(
+            self.throttled.error("second simulator",
                 f"{others} other node(s) named {self.get_fully_qualified_name()} on this domain "
                 f"(ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}): a second simulator "
                 "takes the same torques and publishes on the same topics; run it on another "
-                "domain or namespace", throttle_duration_sec=5.0)
+                "domain or namespace", 5.0)
         status = DiagnosticStatus()
         status.name = f"hexapod_sim: {self.get_fully_qualified_name()}"
         status.hardware_id = f"mujoco pid {os.getpid()}"      # tells two simulators apart

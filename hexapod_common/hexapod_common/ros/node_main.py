@@ -274,10 +274,42 @@ class KeyedThrottle:
         self.period = period
         self.last: dict[str, float] = {}
 
-    def ready(self, key: str) -> bool:
-        """Tell whether a report under ``key`` is due now (and count it as made)."""
+    def ready(self, key: str, period: float | None = None) -> bool:
+        """Tell whether a report under ``key`` is due now (and count it as made).
+
+        ``period`` [s]: this key's, instead of the throttle's own.
+        """
         now = time.monotonic()
-        if now - self.last.get(key, -math.inf) < self.period:
+        if now - self.last.get(key, -math.inf) < (self.period if period is None else period):
             return False
         self.last[key] = now
+        return True
+
+
+class ThrottledLogger:
+    """A logger's warning and error at most once per key and period, decided before logging.
+
+    What rclpy's ``throttle_duration_sec`` does, without its cost: rclpy's logger looks up
+    its caller's source line (``inspect``) before it throttles, about 0.4 ms a call
+    (docs/performance.md), so a flood of bad messages, each refused with a throttled log
+    call, cost the nodes milliseconds a message. Here a call that is not due returns at
+    once. Each call site passes its own key (rclpy throttles per call site).
+    """
+
+    def __init__(self, logger) -> None:
+        self.logger = logger
+        self.gate = KeyedThrottle()
+
+    def warning(self, key: str, text: str, period: float = 1.0) -> bool:
+        """Log ``text`` at WARN unless ``key`` was logged less than ``period`` [s] ago."""
+        if not self.gate.ready(key, period):
+            return False
+        self.logger.warning(text)
+        return True
+
+    def error(self, key: str, text: str, period: float = 1.0) -> bool:
+        """Log ``text`` at ERROR unless ``key`` was logged less than ``period`` [s] ago."""
+        if not self.gate.ready(key, period):
+            return False
+        self.logger.error(text)
         return True

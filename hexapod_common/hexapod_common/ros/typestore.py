@@ -78,14 +78,16 @@ class CdrDecoder:
         """
         name = type_name(msg_class)
         deserialize = self.store.deserialize_cdr
-        logger = node.get_logger()
+        from .node_main import ThrottledLogger
+
+        throttled = ThrottledLogger(node.get_logger())
 
         def on_raw(data: bytes) -> None:
             try:
                 msg = deserialize(data, name)
             except Exception as err:  # noqa: BLE001 - a bad message must not stop the node
-                logger.error(f"{topic}: message does not decode as {name}: {err!r}; dropped",
-                             throttle_duration_sec=1.0)
+                throttled.error("decode", f"{topic}: message does not decode as {name}: "
+                                f"{err!r}; dropped", 1.0)
                 return
             callback(msg)
 

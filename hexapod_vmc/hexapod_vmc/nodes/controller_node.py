@@ -54,6 +54,7 @@ from hexapod_common.ros.diagnostics import SkippedMessages
 from hexapod_common.ros.node_main import (
     DEFAULT_SCHED_PRIORITY,
     KeyedThrottle,
+    ThrottledLogger,
     declare_sched_priority,
     run_node,
 )
@@ -99,6 +100,7 @@ class ControllerNode(Node):
         GaitPlan, the object a GaitCommand decodes to, without the message in between).
         """
         super().__init__("controller")
+        self.throttled = ThrottledLogger(self.get_logger())   # bad-input reports
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["controller"])
         self.declare_parameter("robot_config", "", ParameterDescriptor(
@@ -258,11 +260,10 @@ class ControllerNode(Node):
         topic = self.resolve_topic_name(topics.JOINT_STATES)
         n = self.count_publishers(topic)
         if n > 1:
-            self.get_logger().error(
+            self.throttled.error("several publishers",
                 f"{n} publishers on {topic}: the states of several simulators (or of a "
                 "simulator and another node) arrive mixed and these torques go to all of "
-                "them; run each robot in its own namespace or ROS domain",
-                throttle_duration_sec=5.0)
+                "them; run each robot in its own namespace or ROS domain", 5.0)
         return n
 
     def plan_stamp(self, ns: int) -> int:
@@ -321,20 +322,21 @@ class ControllerNode(Node):
             pendulum = (pm.position[0], pm.velocity[0])
         if len(js.position) != len(self.joint_names) or len(js.velocity) != len(self.joint_names):
             self.skipped.count("joint state size")
-            self.get_logger().error(f"joint state with {len(js.position)} positions, expected "
-                                    f"{len(self.joint_names)}; skipped", throttle_duration_sec=1.0)
+            self.throttled.error(
+                "joint state size", f"joint state with {len(js.position)} positions, expected "
+                f"{len(self.joint_names)}; skipped", 1.0)
             return
         if not _finite_state(js, od):
             self.skipped.count("non-finite state")
-            self.get_logger().error("non-finite joint state or odometry; no torques sent",
-                                    throttle_duration_sec=1.0)
+            self.throttled.error(
+                "state not finite", "non-finite joint state or odometry; no torques sent", 1.0)
             return
         meas = measurement_from_msgs(js, od, [False] * len(self.leg_names), pendulum)
         plan = gait
         out = self.controller.update(meas, plan)
         if not np.all(np.isfinite(out.torques)):
-            self.get_logger().error("non-finite torques computed; not sent",
-                                    throttle_duration_sec=1.0)
+            self.throttled.error(
+                "torques not finite", "non-finite torques computed; not sent", 1.0)
             return
         cmd = JointTorques()
         cmd.header.stamp = js.header.stamp

@@ -56,6 +56,7 @@ from hexapod_common.ros import topics
 from hexapod_common.ros.diagnostics import SkippedMessages
 from hexapod_common.ros.node_main import (
     DEFAULT_SCHED_PRIORITY,
+    ThrottledLogger,
     declare_sched_priority,
     run_node,
     uses_events_executor,
@@ -105,6 +106,7 @@ class GaitPlannerNode(Node):
         (tests').
         """
         super().__init__("gait_planner", **kwargs)
+        self.throttled = ThrottledLogger(self.get_logger())   # bad-input reports
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["gait_planner"])
         self.declare_parameter("robot_config", "", ParameterDescriptor(
@@ -180,41 +182,42 @@ class GaitPlannerNode(Node):
             limited = self.planner.limit_command(speed, heading, turn)
         except ValueError as err:
             self.skipped.count(f"{src} value")
-            self.get_logger().warning(f"rejected {src}: {err}", throttle_duration_sec=1.0)
+            self.throttled.warning(
+                "command value", f"rejected {src}: {err}", 1.0)
             return
         if (abs(limited[0] - abs(speed)) > 1e-12
                 or abs(limited[2] - turn) > 1e-12):
             p = self.planner.params
             self.limited += 1
-            self.get_logger().warning(
+            self.throttled.warning("command limited",
                 f"{src} limited to speed {limited[0]:.3f} m/s, turn rate {limited[2]:.3f} "
                 f"rad/s (the command envelope at heading {limited[1]:.3f} rad: max_speed "
                 f"{p.max_speed}, max_speed_sideways {p.max_speed_sideways}, "
                 f"turn_speed_reduction {p.turn_speed_reduction}, max_turn_rate "
-                f"{p.max_turn_rate})", throttle_duration_sec=2.0)
+                f"{p.max_turn_rate})", 2.0)
         newest = max(self.last_ns, self.pending.newest)
         if stamp_ns > 0 and newest >= 0:
             if stamp_ns <= self.last_ns:
                 # Its state is planned already: it takes effect at the next one (after the
                 # commands applied so far, before those scheduled later).
                 if self.last_ns - stamp_ns > 100_000_000:
-                    self.get_logger().warning(
+                    self.throttled.warning("command stamp past",
                         f"{src} stamped {stamp_ns * 1e-9:.3f} s, "
                         f"{(self.last_ns - stamp_ns) * 1e-9:.3f} s before the last planned "
-                        f"state: applied at the next state", throttle_duration_sec=2.0)
+                        f"state: applied at the next state", 2.0)
                 stamp_ns = self.last_ns + 1
             elif stamp_ns - newest > self.schedule.max_ahead * 1e9:
                 self.skipped.count(f"{src} stamp")
-                self.get_logger().warning(
+                self.throttled.warning("command stamp ahead",
                     f"rejected {src}: header.stamp = {stamp_ns * 1e-9:.3f} s is more than "
                     f"schedule.max_ahead = {self.schedule.max_ahead} s after the newest state "
-                    f"({newest * 1e-9:.3f} s); stamp with simulation time, or 0 for now",
-                    throttle_duration_sec=2.0)
+                    f"({newest * 1e-9:.3f} s); stamp with simulation time, or 0 for now", 2.0)
                 return
         if len(self.queue) >= self.schedule.max_queued:
             self.skipped.count(f"{src} queue full")
-            self.get_logger().warning(f"rejected {src}: {len(self.queue)} commands wait already "
-                                      f"(schedule.max_queued)", throttle_duration_sec=2.0)
+            self.throttled.warning(
+                "command queue full", f"rejected {src}: {len(self.queue)} commands wait already "
+                f"(schedule.max_queued)", 2.0)
             return
         self.seq += 1
         bisect.insort(self.queue, (stamp_ns, self.seq, (speed, heading, turn), gait))
@@ -231,9 +234,9 @@ class GaitPlannerNode(Node):
             for axis in ("x", "y", "z"):
                 if not math.isfinite(getattr(vec, axis)):
                     self.skipped.count("/cmd_vel value")
-                    self.get_logger().warning(
+                    self.throttled.warning("cmd_vel value",
                         f"rejected /cmd_vel: {part}.{axis} = {getattr(vec, axis)!r} is not "
-                        "finite", throttle_duration_sec=1.0)
+                        "finite", 1.0)
                     return
         vx, vy = msg.linear.x, msg.linear.y
         self.enqueue(0, math.hypot(vx, vy), math.atan2(vy, vx), msg.angular.z, "/cmd_vel")
@@ -360,8 +363,9 @@ class GaitPlannerNode(Node):
         contact = list(msg.in_contact)
         if len(contact) != len(self.leg_names):
             self.skipped.count("foot contacts size")
-            self.get_logger().error(f"foot contacts with {len(contact)} legs, expected "
-                                    f"{len(self.leg_names)}; skipped", throttle_duration_sec=1.0)
+            self.throttled.error(
+                "contacts size", f"foot contacts with {len(contact)} legs, expected "
+                f"{len(self.leg_names)}; skipped", 1.0)
             return
         if self.admit("foot contacts", ns, contact):
             self.take("foot contacts", ns, contact)
@@ -411,24 +415,26 @@ class GaitPlannerNode(Node):
         if (len(js.position) != n or len(js.velocity) != n
                 or len(contact) != len(self.leg_names)):
             self.skipped.count("joint state size")
-            self.get_logger().error(f"state with {len(js.position)} joint positions / "
-                                    f"{len(js.velocity)} velocities / {len(contact)} contacts "
-                                    f"does not match the robot ({n} joints, "
-                                    f"{len(self.leg_names)} legs); skipped",
-                                    throttle_duration_sec=1.0)
+            self.throttled.error(
+                "joint state size", f"state with {len(js.position)} joint positions / "
+                f"{len(js.velocity)} velocities / {len(contact)} contacts "
+                f"does not match the robot ({n} joints, "
+                f"{len(self.leg_names)} legs); skipped", 1.0)
             return
         if not all(math.isfinite(v) for v in (*js.position, *js.velocity)):
             self.skipped.count("non-finite joint state")
-            self.get_logger().error("non-finite joint state; skipped", throttle_duration_sec=1.0)
+            self.throttled.error(
+                "joint state not finite", "non-finite joint state; skipped", 1.0)
             return
         if ns < self.last_ns:
             if self.time_base.now_ns >= 0 or not self.before_window(ns):
                 # Late or stray, within the window: planning it would take the stateful
                 # planner back in time.
                 self.skipped.count("joint state late")
-                self.get_logger().warning(f"joint state stamped {ns * 1e-9:.6f} s, before the "
-                                          f"last planned one ({self.last_ns * 1e-9:.6f} s): "
-                                          "skipped", throttle_duration_sec=2.0)
+                self.throttled.warning(
+                    "joint state late", f"joint state stamped {ns * 1e-9:.6f} s, before the "
+                    f"last planned one ({self.last_ns * 1e-9:.6f} s): "
+                    "skipped", 2.0)
                 return
             self.reset_planner(ns)          # the simulation was reset (no clock: by the stamp)
         self.last_ns = ns
