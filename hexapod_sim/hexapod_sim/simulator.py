@@ -366,11 +366,10 @@ class HexapodSim:
         self._pyramidal = self.model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._warm_up_foot_forces()
         all_finite_kernel(np.zeros(len(self.actuator_ids)))   # step()'s checks, loaded now
-        self._state_layout = state_layout(len(self.qpos_adr), len(self.foot_sites))
-        self._state_size = sum(math.prod(shape) for _, _, shape in self._state_layout)
+        layout = state_layout(len(self.qpos_adr), len(self.foot_sites))
+        self._state_size = sum(math.prod(shape) for _, _, shape in layout)
         self._state_views = tuple((slice(i, i + math.prod(shape)),
-                                   shape if len(shape) > 1 else None)
-                                  for _, i, shape in self._state_layout)
+                                   shape if len(shape) > 1 else None) for _, i, shape in layout)
         self._no_target = np.full(3, np.nan)
         self._state_index = (np.asarray(self.qpos_adr, np.int64),
                              np.asarray(self.qvel_adr, np.int64),

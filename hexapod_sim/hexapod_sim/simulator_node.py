@@ -107,7 +107,6 @@ from hexapod_common.robot_config import load_robot_config
 from hexapod_common.ros import topics
 from hexapod_common.ros.node_main import (
     DEFAULT_SCHED_PRIORITY,
-    KeyedThrottle,
     ThrottledLogger,
     declare_sched_priority,
     log_final,
@@ -203,7 +202,7 @@ LATE_WARN, LATE_ERROR, LATE_WINDOW = 0.05, 0.20, 5.0
 class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("simulator")
-        self.throttled = ThrottledLogger(self.get_logger())   # bad-input reports
+        self.throttled = ThrottledLogger(self.get_logger())   # reports, once per key and period
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["simulator"])
         self.declare_parameter("robot_config", "", _desc("robot description YAML "
@@ -287,8 +286,6 @@ class SimulatorNode(Node):
                            watchdog_ticks=0, rejected_pushes=0, divergences=0,
                            longest_missing_run=0, longest_tick_gap_ms=0, resent=0)
         self.missing_run = 0                        # realtime: ticks since the last command
-        # Cheaper than rclpy's throttle (which inspects the caller's frame on every call).
-        self.gap_warned = KeyedThrottle(1.0)
         self.last_tick_wall = -math.inf             # realtime: wall time of the last tick
         self.last_divergence_wall = -math.inf
         self.tick_history: deque[tuple[float, int, int]] = deque()    # (wall, ticks, bad)
@@ -303,7 +300,6 @@ class SimulatorNode(Node):
         self.last_publish_wall = time.monotonic()
         self.state_stamp_ns = 0
         self.pushes: list[tuple] = []
-        self.push_warned = KeyedThrottle(1.0)       # one report per kind of bad push a second
         self.done = False
 
         self.waits = []
@@ -477,17 +473,16 @@ class SimulatorNode(Node):
         if self.last_tick_wall > -math.inf and now - self.last_tick_wall > GAP_WARN * period:
             gap_ms = round(1e3 * (now - self.last_tick_wall))
             self.counts["longest_tick_gap_ms"] = max(self.counts["longest_tick_gap_ms"], gap_ms)
-            if self.gap_warned.ready("tick"):
-                self.get_logger().warning(f"simulator tick {gap_ms} ms after the previous one "
-                                          f"(period {1e3 * period:g} ms) at t = "
-                                          f"{self.sim.data.time:.3f} s")
+            self.throttled.warning("tick gap", f"simulator tick {gap_ms} ms after the previous "
+                                   f"one (period {1e3 * period:g} ms) at t = "
+                                   f"{self.sim.data.time:.3f} s", 1.0)
         self.last_tick_wall = now
         if self.latest_cmd is None or self.cmd_since_tick:
-            if self.missing_run >= GAP_WARN and self.gap_warned.ready("command"):
-                self.get_logger().warning(
-                    f"no new torque command for {self.missing_run} ticks "
+            if self.missing_run >= GAP_WARN:
+                self.throttled.warning(
+                    "command gap", f"no new torque command for {self.missing_run} ticks "
                     f"({1e3 * self.missing_run * period:g} ms) before t = "
-                    f"{self.sim.data.time:.3f} s: the last one was applied meanwhile")
+                    f"{self.sim.data.time:.3f} s: the last one was applied meanwhile", 1.0)
             self.missing_run = 0
         else:
             self.missing_run += 1
@@ -518,9 +513,10 @@ class SimulatorNode(Node):
             problem = f"{len(self.pushes)} pushes wait already (max_pending_pushes)"
         if problem is not None:
             self.counts["rejected_pushes"] += 1
-            if self.push_warned.ready(problem.split(" ", 1)[0]):
-                self.get_logger().error(f"rejected push: force {force} N, torque {torque} N*m, "
-                                        f"duration {msg.duration} s: {problem}")
+            # One report per kind of bad push (the problem's first word) a second.
+            self.throttled.error(f"push {problem.split(' ', 1)[0]}",
+                                 f"rejected push: force {force} N, torque {torque} N*m, "
+                                 f"duration {msg.duration} s: {problem}", 1.0)
             return
         self.pushes.append((ns, force, torque, msg.duration))
         self.pushes.sort(key=lambda p: p[0])

@@ -53,7 +53,6 @@ from hexapod_common.ros import topics
 from hexapod_common.ros.diagnostics import SkippedMessages
 from hexapod_common.ros.node_main import (
     DEFAULT_SCHED_PRIORITY,
-    KeyedThrottle,
     ThrottledLogger,
     declare_sched_priority,
     run_node,
@@ -100,7 +99,7 @@ class ControllerNode(Node):
         GaitPlan, the object a GaitCommand decodes to, without the message in between).
         """
         super().__init__("controller")
-        self.throttled = ThrottledLogger(self.get_logger())   # bad-input reports
+        self.throttled = ThrottledLogger(self.get_logger())   # reports, once per key and period
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["controller"])
         self.declare_parameter("robot_config", "", ParameterDescriptor(
@@ -169,8 +168,6 @@ class ControllerNode(Node):
             "ticks": self.ticks, "plans substituted": self.plan_substitutes,
             "older states skipped": self.skipped_states,
             "re-sent states answered": self.resent_answers})
-        self.gait_warned = KeyedThrottle(1.0)
-        self.tick_warned = KeyedThrottle(2.0)       # per-tick conditions, each once in 2 s
         self.answered_ns = -1
         self.last_reply: JointTorques | None = None     # the torques sent for answered_ns
         self.resent_answers = 0
@@ -231,9 +228,8 @@ class ControllerNode(Node):
             # reported.
             field = problem.split(" ", 1)[0]
             n = self.skipped.count(f"gait command {field}")
-            if self.gait_warned.ready(field):
-                self.get_logger().warning(f"gait command skipped: {problem} "
-                                          f"({n} of this kind so far)")
+            self.throttled.warning(f"gait command {field}", f"gait command skipped: {problem} "
+                                   f"({n} of this kind so far)", 1.0)
             return
         ns = stamp_to_ns(msg.header.stamp)
         plan = msg_to_plan(msg)
@@ -308,10 +304,9 @@ class ControllerNode(Node):
             gait = self.gaits.latest_within(ns, self.gaits.keep_ns)
             if gait is not None:
                 self.plan_substitutes += 1
-                if self.tick_warned.ready("substitute"):
-                    self.get_logger().warning(
-                        f"no plan for the state before t = {ns * 1e-9:.3f} s; used the "
-                        f"newest one ({self.plan_substitutes} so far)")
+                self.throttled.warning(
+                    "substitute", f"no plan for the state before t = {ns * 1e-9:.3f} s; used "
+                    f"the newest one ({self.plan_substitutes} so far)", 2.0)
         if gait is None or od is None:
             return
         pendulum = (float("nan"), float("nan"))
@@ -353,15 +348,14 @@ class ControllerNode(Node):
             self.skipped.set_error("the gait planner reports the robot down (GaitCommand."
                                    "fallen): walking commands are held until it stands"
                                    if plan.fallen else None)
-        # Per-tick conditions: checked against a KeyedThrottle first, because a throttled
-        # rclpy log call costs ~0.2-0.4 ms even when it logs nothing (it inspects the
-        # caller's frame), a fifth of the control period, on most walking ticks.
-        if out.saturated.any() and self.tick_warned.ready("saturated"):
-            self.get_logger().warning(f"torque limit reached on {int(out.saturated.sum())} "
-                                      "joints")
-        if not out.admissible and self.tick_warned.ready("admissible"):
-            self.get_logger().warning("body wrench not admissible for the stance legs "
-                                      f"(fallback={out.fallback})")
+        # Per-tick conditions, each reported at most once in 2 s (ThrottledLogger: a
+        # throttled rclpy log call costs ~0.4 ms even when it logs nothing).
+        if out.saturated.any():
+            self.throttled.warning(
+                "saturated", f"torque limit reached on {int(out.saturated.sum())} joints", 2.0)
+        if not out.admissible:
+            self.throttled.warning("admissible", "body wrench not admissible for the stance "
+                                   f"legs (fallback={out.fallback})", 2.0)
 
     def on_parameters(self, params) -> SetParametersResult:
         try:

@@ -106,7 +106,7 @@ class GaitPlannerNode(Node):
         (tests').
         """
         super().__init__("gait_planner", **kwargs)
-        self.throttled = ThrottledLogger(self.get_logger())   # bad-input reports
+        self.throttled = ThrottledLogger(self.get_logger())   # reports, once per key and period
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["gait_planner"])
         self.declare_parameter("robot_config", "", ParameterDescriptor(
