@@ -257,7 +257,7 @@ def test_malformed_messages_on_every_topic_leave_the_robot_walking(graph, ros_no
         return t() >= 2.0
     assert spin_until(ros_node, walking, 300), (logs / "simulator.log").read_text()[-2000:]
     # The fuzz, while it walks: PER_SPIN messages per spin of this node (which waits for the
-    # next /tf, at most 20 ms): 3000 in about 3 s of simulated time.
+    # next /tf, at most 20 ms): 3000 in 3-6 s of simulated time (six runs, 2026-12-24).
     x0 = position()[0]
     t0 = t()
 
