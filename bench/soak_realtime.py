@@ -105,7 +105,7 @@ def reset_due(t: float, period: float, done: int) -> bool:
 
 
 def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
-         sync_tolerance: float = 0.01, source: str = "truth", reset_period: float = 0.0) -> dict:
+         sync_tolerance: float = 0.0, source: str = "truth", reset_period: float = 0.0) -> dict:
     from diagnostic_msgs.msg import DiagnosticArray
     from nav_msgs.msg import Odometry
     import rclpy
@@ -240,8 +240,9 @@ def main() -> None:
                         help="busy loops per run (one run per value)")
     parser.add_argument("--sched-priority", type=int, default=None,
                         help="every node's sched_priority (default: the nodes' own default)")
-    parser.add_argument("--sync-tolerance", type=float, default=0.01,
-                        help="the controller's sync_tolerance [s]")
+    parser.add_argument("--sync-tolerance", type=float, default=0.0,
+                        help="the controller's sync_tolerance [s] (default: 0, the "
+                             "controller's own default)")
     parser.add_argument("--state-source", nargs="+", choices=("truth", "estimator"),
                         default=["truth"], help="the loop's state (one run per value)")
     parser.add_argument("--repeat", type=int, default=1,

@@ -19,7 +19,10 @@ heading hold / path spring gain as ``hold.<name>`` (core.body_hold; units and ra
 the descriptions and config/controller.yaml); they can be changed while running
 (``ros2 param set /controller stance.k_z 1200.0``); out-of-range values are refused with
 the reason. ``sync_tolerance`` [s]: 0 matches stamps exactly (lockstep); in
-real-time mode a larger value lets the controller use slightly older odometry.
+real-time mode a larger value lets the controller use slightly older odometry and plans
+(in the onboard process, plans only: each state waits for its own estimate, which the
+estimator hands on right after it). A state is answered once; only the same state coming
+again (a lockstep re-send) is answered again, with the same torques.
 Non-finite state messages are logged and skipped (no torque is sent; the simulator's
 watchdog then holds the robot standing). Every stamp is checked against the simulation
 clock (/clock, the time base: stamp_buffer.TimeBase): a message stamped more than 0.1 s
@@ -122,6 +125,10 @@ class ControllerNode(Node):
             raise ValueError(f"parameter 'sync_tolerance': {err} (a number of seconds in "
                              "[0, 1])") from None
         self.tolerance_ns = int(self.get_parameter("sync_tolerance").value * 1e9)
+        # The odometry accepted for a state: in this process's estimator graph the estimate
+        # of each state follows it at once (nodes/onboard.py), so the state waits for its
+        # own estimate; an older one would put the body feedback a tick behind.
+        self.odom_tolerance_ns = 0 if state_in_process else self.tolerance_ns
         self.controller = WalkingController(robot, self.stance_gains, self.swing_gains,
                                             self.balance, self.distribution, self.hold_gains)
         warm_up_kernels(robot)
@@ -206,7 +213,9 @@ class ControllerNode(Node):
         else:
             {"joint state": self.joints, "odometry": self.odoms,
              "pendulum": self.pendulums}[key].put(ns, value)
-        self.try_tick(ns)
+        # Only a state that comes again (a lockstep re-send) is answered again; its
+        # odometry or a plan coming after the state was answered is not a request.
+        self.try_tick(ns, resend=key == "joint state")
 
     def joint_callback(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
@@ -272,20 +281,23 @@ class ControllerNode(Node):
         older = [k for k in self.answered if k < ns]
         return max(older) if older else ns
 
-    def try_tick(self, ns: int) -> None:
+    def try_tick(self, ns: int, resend: bool = False) -> None:
         """Compute once the state of a stamp and its plan are in.
 
-        A re-sent state (lockstep republish) is answered again with the same torques: the
-        earlier reply may have been lost. They are not computed again, because the
-        controller is stateful (the heading hold's and eq. 6.1's set points): a second
-        update with the same inputs would move those set points by a rounding error and
-        make the walk differ from one without the re-send (at 1e-11 m after 3 s, seen as a
-        netns and bag determinism flake).
+        A re-sent state (lockstep republish; ``resend``: the call is for its joint state)
+        is answered again with the same torques: the earlier reply may have been lost.
+        They are not computed again, because the controller is stateful (the heading
+        hold's and eq. 6.1's set points): a second update with the same inputs would move
+        those set points by a rounding error and make the walk differ from one without the
+        re-send (at 1e-11 m after 3 s, seen as a netns and bag determinism flake). The
+        state's odometry or a plan coming after it was answered sends nothing.
         """
         js = self.joints.get(ns)
         if js is None:
             return
         if ns == self.answered_ns and self.last_reply is not None:
+            if not resend:
+                return
             self.resent_answers += 1
             self.pub_tau.publish(self.last_reply)
             return
@@ -296,7 +308,7 @@ class ControllerNode(Node):
             self.skipped_states += 1
             return
         gait = self.gaits.latest_within(self.plan_stamp(ns), self.tolerance_ns)
-        od = self.odoms.latest_within(ns, self.tolerance_ns)
+        od = self.odoms.latest_within(ns, self.odom_tolerance_ns)
         if gait is None and od is not None and self.gaits.newest > self.plan_stamp(ns):
             # The previous state's plan never came, but a later one did (the planner sends
             # them in order: it was lost from a full queue): the newest plan up to this
