@@ -19,15 +19,16 @@ The nodes run with their own default scheduling unless ``--sched-priority`` is g
 Printed per run: falls (the body below FALL_HEIGHT or tilted more than FALL_TILT, from
 /ground_truth/odom, the same for either source), the share of control ticks whose torques
 were late (computed from an older state) or missing (none arrived in time), from the
-simulator's final counts, the longest run of ticks without a new command and the longest
-gap between two ticks, the /diagnostics levels seen, each node's RSS growth from the end
-of the warm-up (WARMUP s) to the end, each process's CPU share of a core over the run
-(/proc/PID/stat; near 1.0 a process is saturated), and how often the loop degraded (from
-/diagnostics: states the planner or the controller skipped because newer ones were
-complete, plans the controller substituted). The run starts once the controller's first
-torques are seen. A fall ends nothing: the simulator is reset through its service and the
-run goes on, so every fall of the run is counted (once: the next one counts after the body
-has stood again for UP_TIME).
+simulator's final counts, the torque commands the simulator took per tick (1.00: each state
+answered once; a re-sent state's second answer adds to it), the longest run of ticks
+without a new command and the longest gap between two ticks, the /diagnostics levels seen,
+each node's RSS growth from the end of the warm-up (WARMUP s) to the end, each process's
+CPU share of a core over the run (/proc/PID/stat; near 1.0 a process is saturated), and how
+often the loop degraded (from /diagnostics: states the planner or the controller skipped
+because newer ones were complete, plans the controller substituted). The run starts once
+the controller's first torques are seen. A fall ends nothing: the simulator is reset
+through its service and the run goes on, so every fall of the run is counted (once: the
+next one counts after the body has stood again for UP_TIME).
 
 With ``--reset-period S`` (0: none) the script also resets the simulator through the same
 service every S seconds of the run (at most once a round), RESET_AT seconds into a round of
@@ -221,14 +222,15 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
             keep.mkdir(parents=True, exist_ok=True)
             for n in logs:
                 shutil.copy(Path(tmp) / f"{n}.log", keep / f"{source}_busy{busy}_{n}.log")
-    m = re.search(r"ticks=(\d+), commands=\d+, rejected=\d+, late=(\d+), missing=(\d+)", text)
-    ticks, late, missing = (int(g) for g in m.groups()) if m else (0, 0, 0)
+    m = re.search(r"ticks=(\d+), commands=(\d+), rejected=\d+, late=(\d+), missing=(\d+)",
+                  text)
+    ticks, commands, late, missing = (int(g) for g in m.groups()) if m else (0, 0, 0, 0)
     gaps = re.search(r"longest_missing_run=(\d+), longest_tick_gap_ms=(\d+)", text)
     result.update(gaps=[int(g) for g in gaps.groups()] if gaps else None)
     # CPU per wall second of the run: 1.0 is one core's worth (SCHED_FIFO nodes cannot
     # take more than the cores give; near 1.0 a node is saturated).
     result.update(cpu_share={n: round(c / wall, 2) for n, c in cpu.items()})
-    result.update(ticks=ticks, late=late, missing=missing,
+    result.update(ticks=ticks, commands=commands, late=late, missing=missing,
                   rss_growth_kib={n: rss1[n] - rss0.get(n, rss1[n]) for n in rss1})
     return result
 
@@ -271,7 +273,8 @@ def summary(r: dict, minutes: float, sched: str) -> str:
     rss = ", ".join(f"{k} {v / 1024:+.2f} MB" for k, v in r["rss_growth_kib"].items())
     return (f"{minutes:g} min realtime walking from the {r['source']}, {r['busy']} busy "
             f"loops, scheduling {sched}: falls {r['falls']} {r['fall_times']}; ticks "
-            f"{r['ticks']}, late {100 * r['late'] / n:.2f} %, missing "
+            f"{r['ticks']}, torque commands per tick {r['commands'] / n:.2f}, late "
+            f"{100 * r['late'] / n:.2f} %, missing "
             f"{100 * r['missing'] / n:.2f} %; longest run without a new command / tick gap "
             f"{r['gaps']} ticks / ms; diagnostics {sorted(r['levels'])}; RSS growth {rss}; "
             f"degraded ticks {r['degraded']}; CPU share of a core {r['cpu_share']}"

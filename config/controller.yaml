@@ -8,7 +8,7 @@
   ros__parameters:
     robot_config: ""   # robot description YAML; empty = built-in (= config/robot.yaml)
     sched_priority: 50  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling; where not permitted (needs CAP_SYS_NICE) the node warns and runs normally
-    sync_tolerance: 0.0   # largest odometry age accepted for a state [s]; 0 = exact stamps (lockstep)
+    sync_tolerance: 0.0   # largest odometry (and plan) age accepted for a state [s]; 0 = exact stamps (lockstep); in the onboard process plans only (each state waits for its own estimate)
     stance.b_x: 150.0   # x velocity damper b_x [N*s/m, range [0.0, 10000.0]]
     stance.b_y: 150.0   # y velocity damper b_y [N*s/m, range [0.0, 10000.0]]
     stance.k_z: 1500.0   # height spring k_z [N/m, range [0.0, 100000.0]]

@@ -117,8 +117,10 @@ class ControllerNode(Node):
                                            read_only=True)
         try:
             self.declare_parameter("sync_tolerance", 0.0, ParameterDescriptor(
-                description="largest age difference of odometry accepted for a state [s, "
-                            "range [0, 1]]; 0 = exact stamps (lockstep)" + READ_ONLY,
+                description="largest age difference of odometry (and of plans) accepted "
+                            "for a state [s, range [0, 1]]; 0 = exact stamps (lockstep); in "
+                            "the onboard process plans only (each state waits for its own "
+                            "estimate)" + READ_ONLY,
                 read_only=True, floating_point_range=[
                     FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)]))
         except (InvalidParameterValueException, InvalidParameterTypeException) as err:
