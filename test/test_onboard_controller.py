@@ -60,9 +60,10 @@ def test_the_onboard_controller_answers_each_state_once_from_its_own_estimate():
 
     In the onboard process the estimator hands each state to the controller before it
     estimates; a controller that took the newest odometry within sync_tolerance ticked on the
-    previous state's estimate (the body feedback a tick late, as a realtime soak with 0.01
-    showed: falls the defaults did not have) and then answered the same state a second time
-    when its own estimate came. The torques equal those of sync_tolerance 0 bit for bit, and
+    previous state's estimate (the body feedback a tick late; 20-minute realtime soaks on
+    2026-12-24: 7 falls with 0.01 before the fix, 3 at the defaults after it,
+    docs/results.md) and then answered the same state a second time when its own estimate
+    came. The torques equal those of sync_tolerance 0 bit for bit, and
     a state goes out twice only when the simulator re-sent it.
     """
     exact, counts0 = _onboard_lockstep_torques(0.0)

@@ -7,7 +7,7 @@ hexapod_common.ros.diagnostics.SkippedMessages) and warned about, once a second 
 
 from __future__ import annotations
 
-from hexapod_common.ros.node_main import KeyedThrottle
+from hexapod_common.ros.node_main import ThrottledLogger
 
 from ..stamp_buffer import CLOCK_AHEAD_NS, TimeBase
 
@@ -18,7 +18,7 @@ class StampGate:
     def __init__(self, node, behind_ns: int, ahead_ns: int = CLOCK_AHEAD_NS) -> None:
         self.node = node
         self.time_base = TimeBase(behind_ns, ahead_ns)
-        self.warned = KeyedThrottle(1.0)
+        self.throttled = ThrottledLogger(node.get_logger())   # once a second per kind
 
     def admit(self, key: str, ns: int, value) -> bool:
         """Whether a message of ``key`` stamped ``ns`` belongs to this run."""
@@ -27,7 +27,6 @@ class StampGate:
             return True
         self.time_base.refuse(ns, key, value)
         n = self.node.skipped.count(f"{key} stamp")
-        if self.warned.ready(key):
-            self.node.get_logger().warning(f"{key} message skipped: {problem} "
-                                           f"({n} skipped so far)")
+        self.throttled.warning(key, f"{key} message skipped: {problem} ({n} skipped so far)",
+                               1.0)
         return False

@@ -56,7 +56,7 @@ from hexapod_common.ros import topics
 from hexapod_common.ros.diagnostics import SkippedMessages
 from hexapod_common.ros.node_main import (
     DEFAULT_SCHED_PRIORITY,
-    KeyedThrottle,
+    ThrottledLogger,
     declare_sched_priority,
     run_node,
 )
@@ -115,7 +115,7 @@ class StateEstimatorNode(Node):
             "states estimated": self.count})
         self.gate = StampGate(self, KEEP_NS)
         self.time_base = self.gate.time_base
-        self.warned = KeyedThrottle(1.0)
+        self.throttled = ThrottledLogger(self.get_logger())   # reports, once per key and period
         self.count = 0
         self.last_ns = -1
         self.sent_ns = -1           # stamp of the last /odom sent
@@ -167,8 +167,7 @@ class StateEstimatorNode(Node):
 
     def bad(self, kind: str, text: str) -> None:
         n = self.skipped.count(kind)
-        if self.warned.ready(kind):
-            self.get_logger().error(f"{text}; skipped ({n} of this kind so far)")
+        self.throttled.error(kind, f"{text}; skipped ({n} of this kind so far)", 1.0)
 
     def joint_callback(self, msg: JointState) -> None:
         for listener in self.joint_listeners:
