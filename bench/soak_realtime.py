@@ -25,7 +25,8 @@ without a new command and the longest gap between two ticks, the /diagnostics le
 each node's RSS growth from the end of the warm-up (WARMUP s) to the end, each process's
 CPU share of a core over the run (/proc/PID/stat; near 1.0 a process is saturated), and how
 often the loop degraded (from /diagnostics: states the planner or the controller skipped
-because newer ones were complete, plans the controller substituted). The run starts once
+because newer ones were complete, states the planner left out because their body state
+never came, plans the controller substituted). The run starts once
 the controller's first torques are seen. A fall ends nothing: the simulator is reset
 through its service and the run goes on, so every fall of the run is counted (once: the
 next one counts after the body has stood again for UP_TIME).
@@ -163,7 +164,8 @@ def soak(minutes: float, busy: int, prio: int | None, keep: Path | None = None,
                 if st.name.startswith("hexapod_vmc"):
                     node_name = st.name.rsplit("/", 1)[-1]
                     for kv in st.values:
-                        if kv.key in ("older states skipped", "plans substituted"):
+                        if kv.key in ("older states skipped", "plans substituted",
+                                      "states without a body state skipped"):
                             result["degraded"][f"{node_name}: {kv.key}"] = int(kv.value)
                 if st.name.startswith("hexapod_sim"):
                     lvl = st.level if isinstance(st.level, int) else st.level[0]

@@ -193,6 +193,33 @@ def test_with_the_defaults_the_planner_waits_for_odometry(ros_node, request):
     assert node.last_ns == -1                         # waiting for /odom
 
 
+def test_a_state_whose_odometry_never_comes_is_left_out_not_planned_from_no_pose(
+        ros_node, request):
+    """Realtime: a state without its /odom is skipped once a newer state is complete.
+
+    The estimator had no estimate of it (its IMU reading was missed at start-up, say) while
+    the next state came with its foot contacts and its /odom. Planned from no pose, the
+    state would measure the body at zero height: the support plane's first fit, taken
+    whole, put the ground 0.15 m too low and the next plans held the body near the floor
+    (a realtime start of the default graph pulled the body down to 0.05-0.08 m in 16 of
+    27 starts, by hand, 2026-12-24). It waits while no newer state is complete.
+    """
+    node = GaitPlannerNode()
+    request.addfinalizer(node.destroy_node)
+    planned: list[int] = []
+    plan = node.plan
+    node.plan = lambda js, contact: (planned.append(js.header.stamp.nanosec), plan(js, contact))
+    for k in (2, 4):
+        node.pending.put(k * 1_000_000, state(k * 1e-3))
+        node.contacts.put(k * 1_000_000, [True] * 6)
+    node._retry_pending()
+    assert planned == [] and node.no_body_state == 0      # both wait for their /odom
+    node.take("odometry", 4_000_000, odom(4e-3))           # 2 ms's never comes
+    assert planned == [4_000_000] and node.no_body_state == 1
+    p = node.planner.params
+    assert node.last_msg.body_height == pytest.approx(p.body_height - p.foot_radius, abs=1e-9)
+
+
 def test_without_ground_following_the_planner_needs_no_odometry(planner_node):
     node = planner_node
     assert not node.planner.params.ground_following         # the thesis profile

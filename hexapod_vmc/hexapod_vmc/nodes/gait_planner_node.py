@@ -152,8 +152,10 @@ class GaitPlannerNode(Node):
         # What it could not use, counted on /diagnostics (hexapod_common.ros.diagnostics).
         self.limited = 0
         self.skipped_states = 0
+        self.no_body_state = 0      # states left out: their /odom never came (_retry_pending)
         self.skipped = SkippedMessages(self, "hexapod_vmc", extra=lambda: {
             "commands limited": self.limited, "older states skipped": self.skipped_states,
+            "states without a body state skipped": self.no_body_state,
             "falls": self.planner.falls.falls,
             "walking commands held while down": self.planner.commands_held})
         if not state_in_process:
@@ -314,6 +316,18 @@ class GaitPlannerNode(Node):
                 continue
             if self._complete(ns):
                 contact = self.contacts[ns]
+            elif self.needs_odometry() and ns not in self.odoms:
+                if any(k > ns and self._complete(k) for k in self.pending):
+                    # Its body state never came (the estimator had no estimate of it) and a
+                    # newer state is complete: left out. Planned from no pose it would
+                    # measure the body at zero height, level, at rest (a support plane
+                    # 0.15 m too low, taken whole as the first fit at start-up: the body
+                    # pulled down toward the floor). Never in lockstep, where each state's
+                    # body state comes before the next state.
+                    self.pending.pop(ns)
+                    self.no_body_state += 1
+                    continue
+                return
             elif any(k > ns and k in self.contacts for k in self.pending):
                 # A later state has its contacts, so this one's were skipped (a decimated
                 # topic): the newest older ones. (A stray contact message, of no state,
