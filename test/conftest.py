@@ -73,16 +73,25 @@ def _fetches(item) -> bool:
 
 
 def pytest_collection_modifyitems(session, config, items):
-    """Order the tests on the shared scenario runs last (scenario_runs), each module in place.
+    """Order the builds first and the tests on the shared scenario runs last (scenario_runs).
 
-    They are marked ``walk`` (pytest.ini) as well; so are the tests on a module's
-    prefetched runs (scenario_runs.fetch) already.
+    The tests on the shared runs are marked ``walk`` (pytest.ini) as well; so are the tests
+    on a module's prefetched runs (scenario_runs.fetch) already. Before them come the tests
+    through the nodes whose runs the pool makes (marker ``prefetched``), so that the pool
+    has had the rest of the suite to make them. The builds (marker ``build``: colcon's
+    build of the workspace, about a core for 40 s) come first, while the pool still has
+    work for the other core. Each module keeps its order.
     """
     shared = [i for i in items if _uses_scenario_runs(i) or _fetches(i)]
     for item in shared:
         item.add_marker(pytest.mark.walk)
     ids = {id(i) for i in shared}
-    items[:] = [i for i in items if id(i) not in ids] + shared
+    prefetched = [i for i in items if id(i) not in ids
+                  and i.get_closest_marker("prefetched") is not None]
+    ids |= {id(i) for i in prefetched}
+    builds = [i for i in items if id(i) not in ids and i.get_closest_marker("build") is not None]
+    ids |= {id(i) for i in builds}
+    items[:] = builds + [i for i in items if id(i) not in ids] + prefetched + shared
 
 
 def pytest_collection_finish(session):
@@ -92,11 +101,14 @@ def pytest_collection_finish(session):
     import scenario_runs
 
     # Only the runs of the modules with selected in-process tests on them (a -m / -k
-    # selection, one file; none: no pool); the tests through the nodes (ros) assert on runs
-    # of their own.
+    # selection, one file; none: no pool), and those of the selected tests through the
+    # nodes that read the pool's runs (``prefetched``); the other tests through the nodes
+    # (ros) assert on runs of their own.
     scenario_runs.start({i.module.__name__ for i in session.items
                          if i.get_closest_marker("ros") is None
-                         and (_uses_scenario_runs(i) or _fetches(i))})
+                         and (_uses_scenario_runs(i) or _fetches(i))},
+                        {i.module.__name__ for i in session.items
+                         if i.get_closest_marker("prefetched") is not None})
 
 
 def pytest_sessionfinish(session, exitstatus):

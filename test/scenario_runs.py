@@ -12,7 +12,11 @@ Modules with closed-loop walks of their own (the terrain courses, the gaits, the
 the tracking walks) declare them the same way (``prefetch``: a function and its
 arguments) and take the results with ``fetch``: they run in the same background pool,
 so the suite's in-process walks fill the core that the ROS tests (one lockstep loop at a
-time) leave idle.
+time) leave idle. A module's runs through the node processes (lockstep ``run_ros`` with
+the in-process run they are compared with) go there too with ``prefetch(..., ros=True)``:
+each worker has a ROS domain of its own (``_init_worker``), and the tests that read them
+(marker ``prefetched``) run after the others, so the pool overlaps them with the rest
+instead of the test process running them one after another.
 
 Each run records, beside run_inprocess's metrics and arrays, every control tick's
 admissibility, friction use and whether the QP solved it, MuJoCo's foot speeds over the
@@ -74,6 +78,8 @@ _needed: set[tuple[str, str]] = set()
 _declared_by: dict[tuple, set[str]] = {}
 #: The modules whose runs the session wants (start's ``modules``): None, all of them.
 _wanted: set[str] | None = None
+#: The modules whose runs through the nodes (prefetch(..., ros=True)) it wants as well.
+_wanted_ros: set[str] = set()
 
 
 def _declare(key: tuple, depth: int = 2) -> None:
@@ -83,6 +89,8 @@ def _declare(key: tuple, depth: int = 2) -> None:
 #: A module's own runs (prefetch): key ("module", name, job) -> (function, argument,
 #: duration [s of simulated time], for the order).
 _jobs: dict[tuple[str, str, str], tuple[Callable, object, float]] = {}
+#: The keys of _jobs that run the node processes (prefetch(..., ros=True)): started first.
+_ros_jobs: set[tuple[str, str, str]] = set()
 
 
 def need(*names: str, sources: tuple[str, ...] = ("truth",)) -> None:
@@ -98,7 +106,8 @@ def need(*names: str, sources: tuple[str, ...] = ("truth",)) -> None:
             _declare((name, source))
 
 
-def prefetch(name: str, fn: Callable, jobs: dict, seconds: Callable | float) -> None:
+def prefetch(name: str, fn: Callable, jobs: dict, seconds: Callable | float,
+             ros: bool = False) -> None:
     """Declare a test module's own closed-loop runs: ``fn(arg)`` for each ``jobs`` item.
 
     They run in the background pool with the scenario runs (``start``), so that they too
@@ -106,12 +115,19 @@ def prefetch(name: str, fn: Callable, jobs: dict, seconds: Callable | float) -> 
     ``fn`` is a module-level function (it is pickled by name); ``seconds``, the simulated
     duration of one job (a number, or a function of its argument), orders the runs,
     longest first. A job's result must not depend on where it runs: in-process and
-    seeded, as the scenario runs are.
+    seeded, as the scenario runs are. ``ros``: the job runs the node processes (lockstep
+    ``run_ros``, normal scheduling: never SCHED_FIFO or realtime pacing, which the niced
+    worker would starve), in the worker's own ROS domain; these start before the others
+    (each costs more CPU than its simulated time says), and the tests that read them carry
+    the ``prefetched`` marker (conftest orders them after the rest).
     """
     for job, arg in jobs.items():
         dur = seconds(arg) if callable(seconds) else seconds
-        _jobs[("module", name, job)] = (fn, arg, float(dur))
-        _declare(("module", name, job))
+        key = ("module", name, job)
+        _jobs[key] = (fn, arg, float(dur))
+        if ros:
+            _ros_jobs.add(key)
+        _declare(key)
 
 
 def fetch(name: str) -> dict:
@@ -187,15 +203,20 @@ def observe(key: tuple[str, str]) -> dict:
 
 
 def _want_module_of(keys) -> None:
-    """Add the modules that declared ``keys`` to the wanted ones (a run asked for outright)."""
+    """Add the modules that declared ``keys`` to the wanted ones (a run asked for outright).
+
+    For a run through the nodes, only the module's runs through the nodes.
+    """
     if _wanted is not None:
         for key in keys:
-            _wanted.update(_declared_by.get(key, set()))
+            (_wanted_ros if key in _ros_jobs else _wanted).update(_declared_by.get(key, set()))
 
 
 def _duration(key: tuple) -> float:
     from hexapod_bringup.scenario.spec import load_scenario
 
+    if key in _ros_jobs:        # first: a lockstep run through the nodes costs ~4 CPU s a
+        return 1e6 + _jobs[key][2]      # simulated second, an in-process one ~1
     if key in _jobs:
         return _jobs[key][2]
     return load_scenario(SCENARIOS / f"{key[0]}.yaml").duration
@@ -205,17 +226,30 @@ _pool: ProcessPoolExecutor | None = None
 _futures: dict[tuple[str, str], object] = {}
 
 
-def _nice_worker() -> None:
-    """Run a pool worker below the test process: it soaks the cores the tests leave idle."""
+def _init_worker(counter) -> None:
+    """Run a pool worker below the test process, in a ROS domain of its own.
+
+    Niced, it soaks the cores the tests leave idle. Its domain is the test process's
+    (conftest: 1 + pid % 100) plus 1 + the worker's number (``counter``, shared by the
+    workers), modulo 100 within 1..100, so the node processes of a ``ros`` job never meet
+    the tests' or the other worker's.
+    """
     os.nice(10)
+    with counter.get_lock():
+        k = counter.value
+        counter.value += 1
+    own = int(os.environ.get("ROS_DOMAIN_ID", "1"))
+    os.environ["ROS_DOMAIN_ID"] = str(1 + (own + k) % 100)
 
 
-def start(modules: set[str] | None = None) -> None:
+def start(modules: set[str] | None = None, ros_modules: set[str] = frozenset()) -> None:
     """Start the declared runs in the background, longest first, one per core.
 
     Called once collection has declared them (conftest), with ``modules``: the test modules
     that have selected tests on the runs (a ``-m`` or ``-k`` selection, or one test file,
-    starts only what it uses; None: every module). The runs then overlap the tests that
+    starts only what it uses; None: every module), and ``ros_modules``: those whose
+    selected ``prefetched`` tests read runs through the nodes (only these ``ros`` runs of
+    theirs start, unless they are in ``modules`` too). The runs then overlap the tests that
     come before the first one that needs them. The workers run niced, below the test process
     and its node processes. A run asked for outright (run, fetch) adds the module that
     declared it, whose other runs then start too. (``stop`` reads the executor's private
@@ -224,13 +258,18 @@ def start(modules: set[str] | None = None) -> None:
     global _pool, _wanted
     if modules is not None:
         _wanted = set(modules)
+    _wanted_ros.update(ros_modules)
     todo = sorted((k for k in _needed - set(_futures)
-                   if _wanted is None or _declared_by.get(k, set()) & _wanted),
+                   if _wanted is None or _declared_by.get(k, set()) & _wanted
+                   or (k in _ros_jobs and _declared_by.get(k, set()) & _wanted_ros)),
                   key=_duration, reverse=True)
     if not todo:
         return
     if _pool is None:
-        _pool = ProcessPoolExecutor(os.cpu_count() or 1, initializer=_nice_worker)
+        import multiprocessing
+
+        _pool = ProcessPoolExecutor(os.cpu_count() or 1, initializer=_init_worker,
+                                    initargs=(multiprocessing.Value("i", 0),))
     _futures.update({key: _pool.submit(_timed, key, *((_jobs[key][0], _jobs[key][1])
                                                       if key in _jobs else (observe, key)))
                      for key in todo})

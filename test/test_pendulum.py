@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 import textwrap
 
 import numpy as np
 import pytest
-from scenario_runs import SOURCES, need
+from scenario_runs import SOURCES, fetch, need, prefetch
 from scenario_runs import run as scenario_run
 
 from hexapod_bringup.scenario.inprocess import run_inprocess
@@ -17,6 +18,52 @@ from hexapod_vmc.core.pendulum_balance import BalanceParams, linear_model, lqr_g
 PENDULUM_WALKS = ("fig6_5_pendulum_straight", "fig6_6_pendulum_diamond",
                   "fig6_7_pendulum_complex", "tracking_circle_pendulum")
 need(*PENDULUM_WALKS, sources=SOURCES)
+
+
+#: Short walks through the three node processes (lockstep), compared with the in-process loop.
+THROUGH_THE_NODES = {
+    "balancing": textwrap.dedent("""
+        name: pend_short
+        duration: 3.0
+        settle_time: 1.0
+        timeline:
+          - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
+        simulator: {pendulum: true}
+        options: {balance: true}
+    """),
+    "tracking": textwrap.dedent("""
+        name: track_short
+        duration: 3.0
+        settle_time: 1.0
+        timeline:
+          - {t: 0.0, speed: 0.0, heading: 0.0, turn_rate: 0.0}
+        simulator: {pendulum: true, target_path: circle, target_center: [1.0, 0.5],
+                    target_radius: 0.5, target_speed: 0.1}
+        options: {balance: true, track: true}
+    """),
+}
+
+
+def through_the_nodes(text: str):
+    """Return ((metrics, arrays) through the node processes, (metrics, arrays) in-process).
+
+    The scenario ``text`` run by run_ros (the simulator, the planner and the controller as
+    processes, lockstep) and by run_inprocess, neither scoring the estimator; in the
+    background pool (scenario_runs.prefetch, ros=True).
+    """
+    import tempfile
+
+    from hexapod_bringup.scenario.ros_backend import run_ros
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "scenario.yaml"
+        path.write_text(text)
+        sc = load_scenario(path)
+        ros = run_ros(sc, Path(tmp) / "ros", score_estimator=False)
+    return ros, run_inprocess(sc, score_estimator=False)
+
+
+prefetch("through_the_nodes", through_the_nodes, THROUGH_THE_NODES, seconds=3.0, ros=True)
 
 
 @pytest.fixture(params=SOURCES)
@@ -103,22 +150,9 @@ def test_fig6_7_complex_path_with_pendulum(source):
 
 
 @pytest.mark.ros
-def test_balancing_through_the_ros_nodes_matches_inprocess(tmp_path):
-    from hexapod_bringup.scenario.ros_backend import run_ros
-
-    path = tmp_path / "pend_short.yaml"
-    path.write_text(textwrap.dedent("""
-        name: pend_short
-        duration: 3.0
-        settle_time: 1.0
-        timeline:
-          - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
-        simulator: {pendulum: true}
-        options: {balance: true}
-    """))
-    sc = load_scenario(path)
-    ros_m, ros_a = run_ros(sc, tmp_path / "ros", score_estimator=False)
-    inp_m, inp_a = run_inprocess(sc, score_estimator=False)
+@pytest.mark.prefetched
+def test_balancing_through_the_ros_nodes_matches_inprocess():
+    (ros_m, ros_a), (inp_m, inp_a) = fetch("through_the_nodes")["balancing"]
     assert not ros_m["fell"] and np.abs(ros_a["pendulum"]).max() <= 0.055
     np.testing.assert_allclose(ros_a["pendulum"], inp_a["pendulum"], atol=1e-9)
     np.testing.assert_allclose(ros_a["x"], inp_a["x"], atol=1e-9)
@@ -136,23 +170,9 @@ def test_tracking_a_target_on_a_circle_with_the_pendulum(source):
 
 
 @pytest.mark.ros
-def test_tracking_through_the_ros_nodes_matches_inprocess(tmp_path):
-    from hexapod_bringup.scenario.ros_backend import run_ros
-
-    path = tmp_path / "track_short.yaml"
-    path.write_text(textwrap.dedent("""
-        name: track_short
-        duration: 3.0
-        settle_time: 1.0
-        timeline:
-          - {t: 0.0, speed: 0.0, heading: 0.0, turn_rate: 0.0}
-        simulator: {pendulum: true, target_path: circle, target_center: [1.0, 0.5],
-                    target_radius: 0.5, target_speed: 0.1}
-        options: {balance: true, track: true}
-    """))
-    sc = load_scenario(path)
-    ros_m, ros_a = run_ros(sc, tmp_path / "ros", score_estimator=False)
-    inp_m, inp_a = run_inprocess(sc, score_estimator=False)
+@pytest.mark.prefetched
+def test_tracking_through_the_ros_nodes_matches_inprocess():
+    (ros_m, ros_a), (inp_m, inp_a) = fetch("through_the_nodes")["tracking"]
     assert not ros_m["fell"]
     assert abs(ros_a["cmd_turn"]).max() > 0.1              # tracking did turn the robot
     for key in ("x", "y", "pendulum", "cmd_turn", "target_x"):

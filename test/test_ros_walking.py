@@ -10,11 +10,13 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+from pathlib import Path
 import re
 import textwrap
 
 import pytest
 from ros_helpers import TRUTH, executable, ros_args, spin_until, start, stop, wait_for_log
+from scenario_runs import fetch, prefetch
 
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
@@ -273,12 +275,66 @@ GAITS = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("sched_priority, executor, text, resend, score", [
-    (0, "events", SHORT, False, True), (20, "events", SHORT, False, False),
-    (0, "single", SHORT, True, False), (0, "events", GAITS, False, False)],
-    ids=["events", "sched_fifo", "single_resend_faults", "gaits"])
-def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, executor,
-                                       text, resend, score):
+#: The cases of test_ros_backend_matches_inprocess: (sched_priority, executor, scenario,
+#: resend, score).
+BACKEND_CASES = {"events": (0, "events", SHORT, False, True),
+                 "sched_fifo": (20, "events", SHORT, False, False),
+                 "single_resend_faults": (0, "single", SHORT, True, False),
+                 "gaits": (0, "events", GAITS, False, False)}
+
+
+def backend_pair(case: str) -> dict:
+    """Run BACKEND_CASES[case] through the three nodes (run_ros) and in-process.
+
+    Returns both metrics, the simulator's and the controller's logs, and what the
+    in-process simulators counted (lost commands; the gait run's touchdowns and last gait).
+    The cases under normal scheduling run in the background pool (prefetch, ros=True);
+    sched_fifo in the test, where SCHED_FIFO is permitted (the niced pool would starve it).
+    """
+    import os
+    import tempfile
+
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.ros_backend import run_ros
+    from hexapod_bringup.scenario.spec import load_scenario
+
+    sched_priority, executor, text, resend, score = BACKEND_CASES[case]
+    before = os.environ.get("HEXAPOD_EXECUTOR")
+    os.environ["HEXAPOD_EXECUTOR"] = executor
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "backend_check.yaml"
+            path.write_text(text)
+            sc = load_scenario(path)
+            extra = None
+            if resend:
+                extra = {"simulator": ["-p", "republish_period:=0.005"]}
+                sc = dataclasses.replace(sc, simulator=dataclasses.replace(
+                    sc.simulator, command_loss_rate=0.05, command_stall_period=1.0,
+                    command_stall_time=0.02))
+            ros_m, _ = run_ros(sc, Path(tmp) / "ros", sched_priority=sched_priority,
+                               extra_args=extra, score_estimator=score)
+            logs = {name: (Path(tmp) / "ros" / "logs" / f"{name}.log").read_text()
+                    for name in ("simulator", "controller")}
+    finally:
+        if before is None:
+            os.environ.pop("HEXAPOD_EXECUTOR", None)
+        else:
+            os.environ["HEXAPOD_EXECUTOR"] = before
+    sims = []
+    inp_m, _ = run_inprocess(sc, sim_out=sims, score_estimator=score)
+    return {"ros": ros_m, "inprocess": inp_m, "logs": logs,
+            "lost_commands": sims[0].lost_commands,
+            "touchdowns": sims[-1].engine.touchdowns, "gait_name": sims[-1].gait_name}
+
+
+prefetch("backend", backend_pair, {c: c for c, v in BACKEND_CASES.items() if not v[0]},
+         seconds=3.0, ros=True)
+
+
+@pytest.mark.prefetched
+@pytest.mark.parametrize("case", list(BACKEND_CASES))
+def test_ros_backend_matches_inprocess(case):
     """The three-process run computes the in-process loop's numbers.
 
     Lockstep makes the three-process run compute on the same numbers as the in-process loop: the
@@ -300,41 +356,28 @@ def test_ros_backend_matches_inprocess(tmp_path, monkeypatch, sched_priority, ex
     ``score``: both runs also score the state estimator beside them (metrics["estimation"]:
     from the sensors' topics through the nodes); the other cases leave it out of both
     (score_estimator=False), so the driver does not subscribe to the sensors.
+
+    The cases under normal scheduling are run in the background pool (backend_pair).
     """
-    from hexapod_bringup.scenario.inprocess import run_inprocess
-    from hexapod_bringup.scenario.ros_backend import run_ros
-    from hexapod_bringup.scenario.spec import load_scenario
     from hexapod_common.ros.node_main import sched_fifo_permitted
 
+    sched_priority, executor, text, resend, score = BACKEND_CASES[case]
     if sched_priority and not sched_fifo_permitted():
         pytest.skip("SCHED_FIFO needs CAP_SYS_NICE")
-    monkeypatch.setenv("HEXAPOD_EXECUTOR", executor)
-    path = tmp_path / "backend_check.yaml"
-    path.write_text(text)
-    sc = load_scenario(path)
-    extra = None
+    r = backend_pair(case) if sched_priority else fetch("backend")[case]
+    ros_m, inp_m, final = r["ros"], r["inprocess"], r["logs"]["simulator"]
     if resend:
-        extra = {"simulator": ["-p", "republish_period:=0.005"]}
-        sc = dataclasses.replace(sc, simulator=dataclasses.replace(
-            sc.simulator, command_loss_rate=0.05, command_stall_period=1.0,
-            command_stall_time=0.02))
-    ros_m, _ = run_ros(sc, tmp_path / "ros", sched_priority=sched_priority, extra_args=extra,
-                       score_estimator=score)
-    if resend:
-        final = (tmp_path / "ros" / "logs" / "simulator.log").read_text()
         resent = int(re.search(r"resent=(\d+)", final).group(1))
         assert resent >= 1, final[-2000:]       # states did go out twice (~130 here)
     if sched_priority:
-        log = (tmp_path / "ros" / "logs" / "controller.log").read_text()
+        log = r["logs"]["controller"]
         assert f"threads run under SCHED_FIFO, priority {sched_priority}" in log
-    sims = []
-    inp_m, _ = run_inprocess(sc, sim_out=sims, score_estimator=score)
     assert not inp_m["fell"] and inp_m["gait_cycles"] >= (8 if text is SHORT else 4)
     if resend:              # the node lost the same commands as the in-process loop
         lost = int(re.search(r"lost_commands=(\d+)", final).group(1))
-        assert lost == sims[0].lost_commands >= 20, (lost, sims[0].lost_commands)
+        assert lost == r["lost_commands"] >= 20, (lost, r["lost_commands"])
     if text is GAITS:       # it walked ripple, and was back on the tripod at the end
-        assert sims[1].engine.touchdowns >= 6 and sims[1].gait_name == "tripod"
+        assert r["touchdowns"] >= 6 and r["gait_name"] == "tripod"
 
     def compare(a, b, where="metrics"):
         if isinstance(a, dict):

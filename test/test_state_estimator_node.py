@@ -14,12 +14,14 @@ name.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 import subprocess
 import textwrap
 
 import numpy as np
 import pytest
 from ros_helpers import executable, ros_args, spin_until, start, stop, wait_for_log
+from scenario_runs import fetch, prefetch
 
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
@@ -48,9 +50,41 @@ FROM_THE_ESTIMATE = """
 """
 
 
-@pytest.mark.parametrize("sensors", ["", SMALL_ROBOT + FROM_THE_ESTIMATE],
-                         ids=["exact", "small_robot_planner_from_the_estimate"])
-def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(tmp_path, sensors):
+def four_nodes_and_inprocess(sensors: str):
+    """Return ((metrics, arrays) through the four nodes, (metrics, arrays) in-process).
+
+    3 s at 0.3 m/s from the estimator, with ``sensors`` (a scenario's sensors and planner
+    sections); both runs score the estimator. In the background pool (prefetch, ros=True).
+    """
+    import tempfile
+
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.ros_backend import run_ros
+    from hexapod_bringup.scenario.spec import load_scenario
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "estimator_short.yaml"
+        path.write_text(textwrap.dedent("""
+            name: estimator_short
+            duration: 3.0
+            settle_time: 1.0
+            timeline:
+              - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}
+            options: {estimator: true}
+        """) + textwrap.dedent(sensors))
+        sc = load_scenario(path)
+        ros = run_ros(sc, Path(tmp) / "ros")
+    return ros, run_inprocess(sc)
+
+
+FOUR_NODES = {"exact": "", "small_robot_planner_from_the_estimate":
+              SMALL_ROBOT + FROM_THE_ESTIMATE}
+prefetch("four_nodes", four_nodes_and_inprocess, FOUR_NODES, seconds=3.0, ros=True)
+
+
+@pytest.mark.prefetched
+@pytest.mark.parametrize("case", list(FOUR_NODES))
+def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(case):
     """3 s at 0.3 m/s from the estimator: the ROS graph's run equals the in-process one.
 
     The true trajectory to 1e-9 m, the estimation figures of metrics["estimation"] (the
@@ -59,24 +93,10 @@ def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(tmp_path, senso
     offsets too) the simulator node publishes the models' readings (its imu.*,
     encoders.* and foot_switches.* parameters) as the in-process loop reads them; that
     case's planner also plans from the estimate (ground following, swing reflexes), which
-    it takes in the onboard process.
+    it takes in the onboard process. Both runs are made in the background pool
+    (scenario_runs.prefetch).
     """
-    from hexapod_bringup.scenario.inprocess import run_inprocess
-    from hexapod_bringup.scenario.ros_backend import run_ros
-    from hexapod_bringup.scenario.spec import load_scenario
-
-    path = tmp_path / "estimator_short.yaml"
-    path.write_text(textwrap.dedent("""
-        name: estimator_short
-        duration: 3.0
-        settle_time: 1.0
-        timeline:
-          - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}
-        options: {estimator: true}
-    """) + textwrap.dedent(sensors))
-    sc = load_scenario(path)
-    ros_m, ros_a = run_ros(sc, tmp_path / "ros")
-    inp_m, inp_a = run_inprocess(sc)
+    (ros_m, ros_a), (inp_m, inp_a) = fetch("four_nodes")[case]
     assert not ros_m["fell"]
     assert ros_m["speed_mean"] == pytest.approx(0.3, rel=0.10)
     for key in ("x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz"):
