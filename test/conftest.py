@@ -73,14 +73,14 @@ def _fetches(item) -> bool:
 
 
 def pytest_collection_modifyitems(session, config, items):
-    """Order the builds first and the tests on the shared scenario runs last (scenario_runs).
+    """Order the tests on the shared scenario runs last (scenario_runs), each module in place.
 
-    The tests on the shared runs are marked ``walk`` (pytest.ini) as well; so are the tests
-    on a module's prefetched runs (scenario_runs.fetch) already. Before them come the tests
-    through the nodes whose runs the pool makes (marker ``prefetched``), so that the pool
-    has had the rest of the suite to make them. The builds (marker ``build``: colcon's
-    build of the workspace, about a core for 40 s) come first, while the pool still has
-    work for the other core. Each module keeps its order.
+    They are marked ``walk`` (pytest.ini) as well; so are the tests on a module's
+    prefetched runs (scenario_runs.fetch) already. Before them come the tests through the
+    nodes whose runs the pool makes (marker ``prefetched``), so that the pool has had the
+    rest of the suite to make them. (The builds first, while the pool makes its runs through
+    the nodes, made colcon's build take 102 s instead of 39-65 s: fresh-clone CI,
+    2026-12-24.)
     """
     shared = [i for i in items if _uses_scenario_runs(i) or _fetches(i)]
     for item in shared:
@@ -89,9 +89,7 @@ def pytest_collection_modifyitems(session, config, items):
     prefetched = [i for i in items if id(i) not in ids
                   and i.get_closest_marker("prefetched") is not None]
     ids |= {id(i) for i in prefetched}
-    builds = [i for i in items if id(i) not in ids and i.get_closest_marker("build") is not None]
-    ids |= {id(i) for i in builds}
-    items[:] = builds + [i for i in items if id(i) not in ids] + prefetched + shared
+    items[:] = [i for i in items if id(i) not in ids] + prefetched + shared
 
 
 def pytest_collection_finish(session):

@@ -289,7 +289,10 @@ def backend_pair(case: str) -> dict:
     Returns both metrics, the simulator's and the controller's logs, and what the
     in-process simulators counted (lost commands; the gait run's touchdowns and last gait).
     The cases under normal scheduling run in the background pool (prefetch, ros=True);
-    sched_fifo in the test, where SCHED_FIFO is permitted (the niced pool would starve it).
+    sched_fifo in the test, where SCHED_FIFO is permitted (the niced pool would starve it),
+    and single_resend_faults too: in the niced pool (its nodes starved by the tests beside
+    it, the state re-sent every 5 ms) one run's walk differed from the in-process one
+    (speed_mean by 1.2e-5 m/s, fresh-clone CI on 2026-12-24; not explained).
     """
     import os
     import tempfile
@@ -328,8 +331,8 @@ def backend_pair(case: str) -> dict:
             "touchdowns": sims[-1].engine.touchdowns, "gait_name": sims[-1].gait_name}
 
 
-prefetch("backend", backend_pair, {c: c for c, v in BACKEND_CASES.items() if not v[0]},
-         seconds=3.0, ros=True)
+prefetch("backend", backend_pair, {c: c for c, v in BACKEND_CASES.items()
+                                   if not v[0] and not v[3]}, seconds=3.0, ros=True)
 
 
 @pytest.mark.prefetched
@@ -357,14 +360,15 @@ def test_ros_backend_matches_inprocess(case):
     from the sensors' topics through the nodes); the other cases leave it out of both
     (score_estimator=False), so the driver does not subscribe to the sensors.
 
-    The cases under normal scheduling are run in the background pool (backend_pair).
+    The cases under normal scheduling but the re-sends are run in the background pool
+    (backend_pair).
     """
     from hexapod_common.ros.node_main import sched_fifo_permitted
 
     sched_priority, executor, text, resend, score = BACKEND_CASES[case]
     if sched_priority and not sched_fifo_permitted():
         pytest.skip("SCHED_FIFO needs CAP_SYS_NICE")
-    r = backend_pair(case) if sched_priority else fetch("backend")[case]
+    r = backend_pair(case) if sched_priority or resend else fetch("backend")[case]
     ros_m, inp_m, final = r["ros"], r["inprocess"], r["logs"]["simulator"]
     if resend:
         resent = int(re.search(r"resent=(\d+)", final).group(1))
