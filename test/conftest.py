@@ -93,10 +93,19 @@ def pytest_collection_modifyitems(session, config, items):
 
 
 def pytest_collection_finish(session):
-    """Start the declared scenario runs in the background (scenario_runs.start)."""
+    """Start the declared scenario runs and colcon's build in the background.
+
+    The runs: scenario_runs.start. The build: test_workspace_build.start_build, when its
+    test is selected.
+    """
     if session.config.option.collectonly:
         return
     import scenario_runs
+
+    for item in session.items:
+        if item.name == "test_colcon_build_install_tree":
+            item.module.start_build()
+            break
 
     # Only the runs of the modules with selected in-process tests on them (a -m / -k
     # selection, one file; none: no pool), and those of the selected tests through the
@@ -113,3 +122,7 @@ def pytest_sessionfinish(session, exitstatus):
     import scenario_runs
 
     scenario_runs.stop()
+    for item in session.items:
+        if item.name == "test_colcon_build_install_tree":
+            item.module.stop_build()
+            break

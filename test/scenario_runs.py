@@ -215,8 +215,8 @@ def _want_module_of(keys) -> None:
 def _duration(key: tuple) -> float:
     from hexapod_bringup.scenario.spec import load_scenario
 
-    if key in _ros_jobs:        # first: a lockstep run through the nodes costs ~4 CPU s a
-        return 1e6 + _jobs[key][2]      # simulated second, an in-process one ~1
+    if key in _ros_jobs:        # first: the most CPU per simulated second (a 3-s walk
+        return 1e6 + _jobs[key][2]      # through the nodes and its in-process run: 8-11 CPU s)
     if key in _jobs:
         return _jobs[key][2]
     return load_scenario(SCENARIOS / f"{key[0]}.yaml").duration

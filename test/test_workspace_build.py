@@ -1,6 +1,7 @@
 """The ROS-install workflow and the set-up's change detection.
 
-- ``colcon build`` at the repository root builds all five packages, and the install tree
+- ``colcon build`` of the repository builds all five packages (started in the background
+  once collection is done: start_build), and the install tree
   holds what ``ros2 run`` needs: ament index markers, package.xml, executables in lib/<pkg>,
   the launch file, and every file of config/ in the share folder of exactly one package.
 - An edited message is rebuilt: a temporary copy of hexapod_msgs (renamed, one field
@@ -53,18 +54,62 @@ def load_setup_module():
     return module
 
 
-def test_colcon_build_install_tree(tmp_path, venv_prefix):
+#: colcon's build of the workspace (start_build): the process, its folder and its log.
+_build: dict = {}
+
+
+def start_build() -> None:
+    """Start ``colcon build`` of the repository in the background, niced, once a session.
+
+    conftest starts it once collection is done when test_colcon_build_install_tree is
+    selected, so that the build (about a core for 40-60 s, most of it hexapod_msgs' rosidl
+    and C compilation) overlaps the tests before it instead of running alone at its turn;
+    the test waits for it. Its folder (a temporary one) holds log/, build/ and install/.
+    """
+    import tempfile
+
+    if _build:
+        return
     setup_env = load_setup_module()
-    env = setup_env.build_env(venv_prefix)
-    cmd = [str(venv_prefix / "bin" / "colcon"), "--log-base", str(tmp_path / "log"), "build",
-           "--base-paths", str(REPO), "--build-base", str(tmp_path / "build"),
-           "--install-base", str(tmp_path / "install")]
-    proc = subprocess.run(cmd, env=env, cwd=tmp_path, capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
-    output = proc.stdout + proc.stderr
+    out = Path(tempfile.mkdtemp(prefix="hexapod-colcon-"))
+    venv_prefix = Path(sys.prefix)
+    cmd = [str(venv_prefix / "bin" / "colcon"), "--log-base", str(out / "log"), "build",
+           "--base-paths", str(REPO), "--build-base", str(out / "build"),
+           "--install-base", str(out / "install")]
+    log = open(out / "colcon.out", "w")
+    try:
+        proc = subprocess.Popen(["nice", "-n", "10", *cmd],
+                                env=setup_env.build_env(venv_prefix), cwd=out, stdout=log,
+                                stderr=subprocess.STDOUT)
+    except OSError as err:          # reported by the test, not at collection
+        log.write(f"cannot start {cmd}: {err}\n")
+        proc = None
+    _build.update(proc=proc, out=out, log=log)
+
+
+def stop_build() -> None:
+    """End the background build if it still runs and remove its folder (session end)."""
+    if not _build:
+        return
+    proc = _build["proc"]
+    if proc is not None and proc.poll() is None:
+        proc.kill()
+        proc.wait()
+    _build["log"].close()
+    shutil.rmtree(_build["out"], ignore_errors=True)
+    _build.clear()
+
+
+def test_colcon_build_install_tree():
+    start_build()                   # (started at collection already, conftest)
+    proc = _build["proc"]
+    returncode = None if proc is None else proc.wait()
+    _build["log"].close()
+    output = (_build["out"] / "colcon.out").read_text()
+    assert returncode == 0, output[-8000:]
     for pkg in PACKAGES:
         assert f"Finished <<< {pkg}" in output, output[-2000:]
-    install = tmp_path / "install"
+    install = _build["out"] / "install"
     for pkg in PACKAGES:
         share = install / pkg / "share"
         assert (share / "ament_index" / "resource_index" / "packages" / pkg).is_file()
