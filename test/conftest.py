@@ -92,6 +92,12 @@ def pytest_collection_modifyitems(session, config, items):
     items[:] = [i for i in items if id(i) not in ids] + prefetched + shared
 
 
+def _colcon_build_module(session):
+    """Return the module of test_colcon_build_install_tree when it is selected, else None."""
+    return next((i.module for i in session.items
+                 if i.name == "test_colcon_build_install_tree"), None)
+
+
 def pytest_collection_finish(session):
     """Start the declared scenario runs and colcon's build in the background.
 
@@ -102,10 +108,9 @@ def pytest_collection_finish(session):
         return
     import scenario_runs
 
-    for item in session.items:
-        if item.name == "test_colcon_build_install_tree":
-            item.module.start_build()
-            break
+    build = _colcon_build_module(session)
+    if build is not None:
+        build.start_build()
 
     # Only the runs of the modules with selected in-process tests on them (a -m / -k
     # selection, one file; none: no pool), and those of the selected tests through the
@@ -122,7 +127,6 @@ def pytest_sessionfinish(session, exitstatus):
     import scenario_runs
 
     scenario_runs.stop()
-    for item in session.items:
-        if item.name == "test_colcon_build_install_tree":
-            item.module.stop_build()
-            break
+    build = _colcon_build_module(session)
+    if build is not None:
+        build.stop_build()

@@ -202,6 +202,28 @@ def observe(key: tuple[str, str]) -> dict:
             "estimation_noisy": noisy}
 
 
+def ros_and_inprocess(job: tuple[str, bool]) -> tuple[tuple[dict, dict], tuple[dict, dict]]:
+    """Return ((metrics, arrays) through the nodes, (metrics, arrays) in-process).
+
+    ``job``: (the scenario's YAML text, whether both runs score the state estimator). The
+    scenario run by run_ros (the node processes, lockstep) and by run_inprocess: the
+    function a module's ``prefetch(..., ros=True)`` gives for a plain comparison of the two.
+    """
+    import tempfile
+
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.ros_backend import run_ros
+    from hexapod_bringup.scenario.spec import load_scenario
+
+    text, score = job
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "scenario.yaml"
+        path.write_text(text)
+        sc = load_scenario(path)
+        ros = run_ros(sc, Path(tmp) / "ros", score_estimator=score)
+    return ros, run_inprocess(sc, score_estimator=score)
+
+
 def _want_module_of(keys) -> None:
     """Add the modules that declared ``keys`` to the wanted ones (a run asked for outright).
 

@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 import textwrap
 
 import numpy as np
 import pytest
-from scenario_runs import SOURCES, fetch, need, prefetch
+from scenario_runs import SOURCES, fetch, need, prefetch, ros_and_inprocess
 from scenario_runs import run as scenario_run
 
-from hexapod_bringup.scenario.inprocess import run_inprocess
-from hexapod_bringup.scenario.spec import load_scenario
 from hexapod_vmc.core.pendulum_balance import BalanceParams, linear_model, lqr_gains
 
 PENDULUM_WALKS = ("fig6_5_pendulum_straight", "fig6_6_pendulum_diamond",
@@ -44,26 +41,10 @@ THROUGH_THE_NODES = {
 }
 
 
-def through_the_nodes(text: str):
-    """Return ((metrics, arrays) through the node processes, (metrics, arrays) in-process).
-
-    The scenario ``text`` run by run_ros (the simulator, the planner and the controller as
-    processes, lockstep) and by run_inprocess, neither scoring the estimator; in the
-    background pool (scenario_runs.prefetch, ros=True).
-    """
-    import tempfile
-
-    from hexapod_bringup.scenario.ros_backend import run_ros
-
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "scenario.yaml"
-        path.write_text(text)
-        sc = load_scenario(path)
-        ros = run_ros(sc, Path(tmp) / "ros", score_estimator=False)
-    return ros, run_inprocess(sc, score_estimator=False)
-
-
-prefetch("through_the_nodes", through_the_nodes, THROUGH_THE_NODES, seconds=3.0, ros=True)
+# Neither run scores the estimator.
+prefetch("through_the_nodes", ros_and_inprocess,
+         {name: (text, False) for name, text in THROUGH_THE_NODES.items()}, seconds=3.0,
+         ros=True)
 
 
 @pytest.fixture(params=SOURCES)

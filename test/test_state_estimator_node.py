@@ -14,14 +14,13 @@ name.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 import subprocess
 import textwrap
 
 import numpy as np
 import pytest
 from ros_helpers import executable, ros_args, spin_until, start, stop, wait_for_log
-from scenario_runs import fetch, prefetch
+from scenario_runs import fetch, prefetch, ros_and_inprocess
 
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
@@ -50,36 +49,21 @@ FROM_THE_ESTIMATE = """
 """
 
 
-def four_nodes_and_inprocess(sensors: str):
-    """Return ((metrics, arrays) through the four nodes, (metrics, arrays) in-process).
-
-    3 s at 0.3 m/s from the estimator, with ``sensors`` (a scenario's sensors and planner
-    sections); both runs score the estimator. In the background pool (prefetch, ros=True).
-    """
-    import tempfile
-
-    from hexapod_bringup.scenario.inprocess import run_inprocess
-    from hexapod_bringup.scenario.ros_backend import run_ros
-    from hexapod_bringup.scenario.spec import load_scenario
-
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "estimator_short.yaml"
-        path.write_text(textwrap.dedent("""
-            name: estimator_short
-            duration: 3.0
-            settle_time: 1.0
-            timeline:
-              - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}
-            options: {estimator: true}
-        """) + textwrap.dedent(sensors))
-        sc = load_scenario(path)
-        ros = run_ros(sc, Path(tmp) / "ros")
-    return ros, run_inprocess(sc)
-
-
+#: 3 s at 0.3 m/s from the estimator; a case adds its sensors and planner sections.
+FOUR_NODES_WALK = textwrap.dedent("""
+    name: estimator_short
+    duration: 3.0
+    settle_time: 1.0
+    timeline:
+      - {t: 0.0, speed: 0.3, heading: 0.0, turn_rate: 0.0}
+    options: {estimator: true}
+""")
 FOUR_NODES = {"exact": "", "small_robot_planner_from_the_estimate":
               SMALL_ROBOT + FROM_THE_ESTIMATE}
-prefetch("four_nodes", four_nodes_and_inprocess, FOUR_NODES, seconds=3.0, ros=True)
+# Both runs score the estimator.
+prefetch("four_nodes", ros_and_inprocess,
+         {case: (FOUR_NODES_WALK + textwrap.dedent(sensors), True)
+          for case, sensors in FOUR_NODES.items()}, seconds=3.0, ros=True)
 
 
 @pytest.mark.prefetched
