@@ -32,7 +32,7 @@ import time
 import mujoco
 import numpy as np
 
-from hexapod_bringup.scenario.inprocess import run_inprocess, stamp_seconds
+from hexapod_bringup.scenario.inprocess import run_inprocess
 from hexapod_bringup.scenario.ros_backend import run_ros
 from hexapod_bringup.scenario.spec import load_scenario
 from hexapod_common.conversions import quat_wxyz_to_xyzw
@@ -80,7 +80,7 @@ def controller_tick_times(seconds: float = 4.0, params=None) -> tuple[np.ndarray
     times, est_times, previous = [], [], None
     for _ in range(int(seconds / 0.002)):
         s = sim.state()
-        _, t = stamp_seconds(s.time)
+        t = s.stamp_ns * 1e-9
         meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat_wxyz_to_xyzw(s.quat_WB),
                                       s.v_B, s.w_B, s.contact)
         t0 = time.perf_counter()

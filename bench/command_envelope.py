@@ -60,7 +60,7 @@ def walks(speed: float, heading: float, turn: float, seconds: float,
     period = sim.config.control_period
     for k in range(int(round(end / period))):
         s = sim.state()
-        t = round(s.time * 1e9) * 1e-9
+        t = s.stamp_ns * 1e-9
         quat = quat_wxyz_to_xyzw(s.quat_WB)
         # The body's tilt from upright (>= max(|roll|, |pitch|)): up axis z = 1 - 2(qx² + qy²).
         up_z = 1.0 - 2.0 * (quat[0] ** 2 + quat[1] ** 2)

@@ -304,6 +304,29 @@ def test_state_after_a_step_is_current():
     np.testing.assert_allclose(s.p_WF, check.site_xpos[sim.foot_sites], atol=1e-12)
 
 
+def test_state_stamps_stay_on_the_tick_grid_however_long_the_run():
+    """The stamps are tick x 2 ms in whole nanoseconds at any length of run.
+
+    MuJoCo's time is a sum of 1 ms timesteps, which drifts off the 2 ms grid: rounded to
+    nanoseconds it first differs at tick 90482 (180.964 s), where the scenario driver, which
+    looks tick k up by k x 2 ms, lost every later tick of a 300 s run through the nodes. The
+    run is put at tick 90481 with the time those 180962 timesteps sum to, as MuJoCo adds them.
+    """
+    sim = HexapodSim(config=SimConfig())
+    summed = 0.0
+    for _ in range(2 * 90481):
+        summed += sim.model.opt.timestep
+    sim.tick, sim.data.time = 90481, summed
+    stamps = []
+    for _ in range(3):
+        sim.step(np.zeros(18))
+        s = sim.state()
+        stamps.append(s.stamp_ns)
+    assert round(s.time * 1e9) != 90484 * 2_000_000          # MuJoCo's time has drifted
+    assert stamps == [90482 * 2_000_000, 90483 * 2_000_000, 90484 * 2_000_000]
+    assert sim.reset().stamp_ns == 0
+
+
 def test_state_reads_mujocos_data_as_copies_that_later_ticks_leave_alone():
     """state() (one compiled read) equals MuJoCo's data read field by field with numpy.
 

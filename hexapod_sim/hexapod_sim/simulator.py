@@ -276,8 +276,11 @@ class SimState:
     """Everything the simulator measures at one instant (arrays are copies).
 
     Attributes:
-        time: simulation time [s].
+        time: simulation time [s] (MuJoCo's, a sum of timesteps: it drifts from the tick
+            grid, by 0.5 ns at 180.964 s and 275 ns after an hour).
         tick: control ticks since reset.
+        stamp_ns: the tick's time in integer nanoseconds, tick x control_period, exact at
+            any length of run: what the messages are stamped with.
         q, qd, tau: (18,) joint angles [rad], rates [rad/s], applied torques [N*m],
             in config joint order.
         p_WB: (3,) body position in {W} [m].
@@ -294,6 +297,7 @@ class SimState:
 
     time: float
     tick: int
+    stamp_ns: int
     q: np.ndarray
     qd: np.ndarray
     tau: np.ndarray
@@ -334,6 +338,8 @@ class HexapodSim:
         self.robot = robot or RobotConfig()
         self.config = config or SimConfig()
         validate(self.config)
+        #: The control period in integer nanoseconds: SimState.stamp_ns is tick x this.
+        self.period_ns = int(round(self.config.control_period * 1e9))
         self.model = build_model(self.config, model_path)
         check_model(self.model, self.robot)
         # A diverging step must not silently restart the simulation at t = 0 (MuJoCo's
@@ -716,7 +722,8 @@ class HexapodSim:
         views = [buf[span] if shape is None else buf[span].reshape(shape)
                  for span, shape in self._state_views]
         # state_layout's fields are SimState's from q to p_WF, in its order.
-        return SimState(float(d.time), self.tick, *views, contact, forces, pa, pr, target)
+        return SimState(float(d.time), self.tick, self.tick * self.period_ns, *views, contact,
+                        forces, pa, pr, target)
 
     def energy(self) -> float:
         """Kinetic plus potential energy [J] (for dissipation checks)."""

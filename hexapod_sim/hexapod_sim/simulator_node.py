@@ -226,6 +226,7 @@ class SimulatorNode(Node):
                              f"or realtime")
         self.declare_parameter("model_path", "", _desc("MJCF file (empty: packaged model)"))
         self.sim = HexapodSim(robot, sim_cfg, self.get_parameter("model_path").value or None)
+        self.max_sim_ns = int(round(self.cfg.max_sim_time * 1e9))   # 0: no end
         c = self.cfg
         self.hold = StandHold(robot, HoldParams(
             kp=c.watchdog_kp, kd=c.watchdog_damping, hold_time=c.watchdog_hold_time,
@@ -416,7 +417,7 @@ class SimulatorNode(Node):
         if self.watchdog_engaged:
             self.counts["watchdog_ticks"] += 1
         self.publish_state()
-        if self.cfg.max_sim_time and self.sim.data.time >= self.cfg.max_sim_time - 1e-9:
+        if self.cfg.max_sim_time and self.sim.tick * self.sim.period_ns >= self.max_sim_ns:
             self.done = True
 
     def start_timer_callback(self) -> None:
@@ -554,7 +555,7 @@ class SimulatorNode(Node):
         self.pub_tf_static = self.create_publisher(TFMessage, topics.TF_STATIC, latched)
         fixed = TFMessage()
         fixed.transforms = [_transform_msg(t) for t in fixed_transforms(model, self.tf_bodies)]
-        start_ns = int(round(self.sim.data.time * 1e9))
+        start_ns = self.sim.tick * self.sim.period_ns
         for t in fixed.transforms:
             ns_to_stamp(start_ns, t.header.stamp)
         self.pub_tf_static.publish(fixed)
@@ -610,7 +611,7 @@ class SimulatorNode(Node):
         """
         s = self.sim.state()
         self.last_publish_wall = time.monotonic()
-        ns = int(round(s.time * 1e9))
+        ns = s.stamp_ns     # tick x period: exact however long the run (s.time drifts)
         self.state_stamp_ns = ns
         js = self.msg_joints
         ns_to_stamp(ns, js.header.stamp)

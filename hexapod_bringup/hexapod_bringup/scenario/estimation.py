@@ -43,8 +43,8 @@ class EstimatorBeside:
             # Started where the robot is, at its standing height until a foot switch reads
             # contact (none does before the simulator's first step).
             self.estimator.reset(s.R_WB, self.robot.nominal_height, s.p_WB[:2])
-        # The time as a message stamp carries it (whole nanoseconds), as the node sees it.
-        t = int(round(s.time * 1e9)) * 1e-9
+        # The time as a message stamp carries it (the tick's), as the node sees it.
+        t = s.stamp_ns * 1e-9
         r = self.sensors.read(s)
         e = self.estimator.update(t, r.q, r.qd, r.contact, r.gyro, r.accel)
         self.ticks.append((t, np.array(e.R_WB, dtype=float), np.array(e.v_B, dtype=float),

@@ -30,12 +30,6 @@ from .metrics import Recorder, compute_metrics
 from .spec import Scenario
 
 
-def stamp_seconds(t: float) -> tuple[int, float]:
-    """(nanoseconds, seconds) of a simulation time, as the messages carry it."""
-    ns = int(round(t * 1e9))
-    return ns, ns * 1e-9
-
-
 def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                   stance: StanceGains | None = None, swing: SwingGains | None = None,
                   progress=None, frames: list | None = None, fps: float = 30.0,
@@ -127,7 +121,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
             on_state(s)
         if beside is not None:
             beside(s)
-        _, t = stamp_seconds(s.time)
+        t = s.stamp_ns * 1e-9      # the time as the messages carry it (the tick's stamp)
         while pushes and pushes[0].t <= t + 1e-12:
             apply(pushes.pop(0), t)
         quat = quat_wxyz_to_xyzw(s.quat_WB)
