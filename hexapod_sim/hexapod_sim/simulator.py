@@ -722,8 +722,13 @@ class HexapodSim:
         views = [buf[span] if shape is None else buf[span].reshape(shape)
                  for span, shape in self._state_views]
         # state_layout's fields are SimState's from q to p_WF, in its order.
-        return SimState(float(d.time), self.tick, self.tick * self.period_ns, *views, contact,
-                        forces, pa, pr, target)
+        return SimState(float(d.time), self.tick, self.stamp_ns, *views, contact, forces, pa, pr,
+                        target)
+
+    @property
+    def stamp_ns(self) -> int:
+        """The tick's time in whole nanoseconds, tick x control_period (SimState.stamp_ns)."""
+        return self.tick * self.period_ns
 
     def energy(self) -> float:
         """Kinetic plus potential energy [J] (for dissipation checks)."""

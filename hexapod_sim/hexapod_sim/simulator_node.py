@@ -417,7 +417,7 @@ class SimulatorNode(Node):
         if self.watchdog_engaged:
             self.counts["watchdog_ticks"] += 1
         self.publish_state()
-        if self.cfg.max_sim_time and self.sim.tick * self.sim.period_ns >= self.max_sim_ns:
+        if self.cfg.max_sim_time and self.sim.stamp_ns >= self.max_sim_ns:
             self.done = True
 
     def start_timer_callback(self) -> None:
@@ -555,7 +555,7 @@ class SimulatorNode(Node):
         self.pub_tf_static = self.create_publisher(TFMessage, topics.TF_STATIC, latched)
         fixed = TFMessage()
         fixed.transforms = [_transform_msg(t) for t in fixed_transforms(model, self.tf_bodies)]
-        start_ns = self.sim.tick * self.sim.period_ns
+        start_ns = self.sim.stamp_ns
         for t in fixed.transforms:
             ns_to_stamp(start_ns, t.header.stamp)
         self.pub_tf_static.publish(fixed)
