@@ -1,5 +1,7 @@
 # Gait planner node parameters (ros2 run hexapod_vmc gait_planner --ros-args --params-file config/gait_planner.yaml).
-# Mirrors hexapod_vmc.core.gait_planner.GaitParams and TrackingParams (tracking.*);
+# Mirrors hexapod_vmc.core.gait_planner.GaitParams and TrackingParams (tracking.*), and
+# hexapod_vmc.core.body_pose.PoseParams (pose.*) and hexapod_vmc.core.posture.PostureParams
+# (posture.*);
 # test/test_config_files.py checks that they agree.
 /**/gait_planner:
   ros__parameters:
@@ -81,3 +83,16 @@
     fall.min_height: 0.08   # a body lower than this above its feet in contact has fallen [m, range [0.0, 1.0]]
     fall.stand_height: 0.12   # a fallen body stands again once upright and at least this high above its feet in contact for recover_time [m, range [0.0, 1.0]]
     fall.recover_time: 1.0   # how long a fallen body stands upright and high (stand_height) before walking commands are executed again [s, range [0.0, 60.0]]
+    pose.max_height: 0.05   # largest height offset, up or down (then the reach limit: max_leg_extension) [m, range [0.0, 0.2]]
+    pose.max_roll: 0.25   # largest roll offset, either way [rad, range [0.0, 1.0]]
+    pose.max_pitch: 0.25   # largest pitch offset, either way [rad, range [0.0, 1.0]]
+    pose.max_yaw: 0.35   # largest yaw offset, either way (acts through the controller's heading hold, hold.k_heading > 0) [rad, range [0.0, 1.0]]
+    pose.max_leg_extension: 0.95   # a pose is scaled down until every nominal foot is at most this fraction of the leg's length (thigh + shank) from its hip, and its joints inside their limits [-, range [0.5, 1.0]]
+    pose.angular_rate: 0.6   # the roll, pitch and yaw offsets move toward the command at most this fast [rad/s, range [0.01, 10.0]]
+    pose.height_rate: 0.1   # the height offset moves toward the command at most this fast [m/s, range [0.001, 2.0]]
+    posture.place_time: 0.8   # standing up: the feet move to their nominal places over this long [s, range [0.05, 10.0]]
+    posture.place_clearance: 0.02   # standing up: the feet move out this high above the ground, then down [m, range [0.0, 0.1]]
+    posture.place_depth: 0.03   # standing up: a foot reaches down at most this far below the ground it expects; the body rises when every foot touched or every target is reached [m, range [0.0, 0.1]]
+    posture.rise_speed: 0.05   # the height spring's set point rises (standing up) and falls (sitting down) this fast [m/s, range [0.005, 1.0]]
+    posture.rest_depth: 0.01   # sitting down: the set point ends this far below the height at which the belly touches the ground [m, range [0.0, 0.05]]
+    posture.settle_time: 0.3   # sitting down: the legs relax this long after the set point has reached its end [s, range [0.0, 5.0]]

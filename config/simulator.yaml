@@ -10,6 +10,7 @@
     foot_radius: 0.005         # radius of the foot spheres, as in the model [m]
     contact_threshold: 0.2     # normal force above which a foot switch reads contact [N]
     initial_drop: 0.0          # lift of the initial pose [m]
+    start_posture: "standing"  # the initial pose: standing (on the nominal stance) or lying (on the belly, legs folded: stand it up with the planner's stand service) [-]
     pendulum: false            # add the thesis §6.1 pendulum on the back
     pendulum_length: 0.3       # [m] (thesis: 30 cm)
     pendulum_mass: 0.18        # [kg] (thesis: 0.18 kg)

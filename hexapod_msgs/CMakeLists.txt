@@ -12,6 +12,7 @@ set(msg_files
   "msg/JointTorques.msg"
   "msg/FootContacts.msg"
   "msg/BodyPush.msg"
+  "msg/BodyPose.msg"
   "msg/GaitCommand.msg"
   "msg/VmcState.msg"
 )

@@ -56,15 +56,17 @@ def test_state_estimator_yaml_mirrors_declared_params():
 
 
 def test_gait_planner_yaml_mirrors_declared_params():
+    from hexapod_vmc.core.body_pose import PoseParams
     from hexapod_vmc.core.fall_detector import FallParams
     from hexapod_vmc.core.gait_planner import GaitParams, TrackingParams
+    from hexapod_vmc.core.posture import PostureParams
     from hexapod_vmc.nodes.gait_planner_node import ScheduleParams
 
     assert ros_params("gait_planner.yaml", "gait_planner") == {
         **declared(GaitParams), **declared(TrackingParams, "tracking."),
         **declared(ScheduleParams, "schedule."), **declared(FallParams, "fall."),
-        "robot_config": "",
-        "sched_priority": 45}
+        **declared(PoseParams, "pose."), **declared(PostureParams, "posture."),
+        "robot_config": "", "sched_priority": 45}
 
 
 def test_robot_config_matches_thesis_numbers():

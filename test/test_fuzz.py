@@ -25,6 +25,7 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from hexapod_msgs.msg import (  # noqa: E402
+    BodyPose,
     BodyPush,
     FootContacts,
     GaitCommand,
@@ -77,6 +78,7 @@ class Fuzzer:
             "walk_command": node.create_publisher(WalkCommand, "/hexapod/walk_command", 10),
             "cmd_vel": node.create_publisher(Twist, "/cmd_vel", 10),
             "push": node.create_publisher(BodyPush, "/hexapod/push", 10),
+            "body_pose": node.create_publisher(BodyPose, "/hexapod/body_pose", 10),
         }
         self.sent = dict.fromkeys(self.pubs, 0)
 
@@ -193,6 +195,18 @@ class Fuzzer:
             m.duration = float(self.rng.choice([0.0, -1.0, 1e5, math.nan]))
         else:
             ns = self.now_ns + int(self.rng.integers(3601 * 10**9, 10**7 * 10**9))
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 10**9)
+        return m
+
+    def body_pose(self):
+        # Refused: a non-finite field, or stamped far ahead.
+        m = BodyPose()
+        if self.rng.integers(2):
+            setattr(m, str(self.rng.choice(["height", "roll", "pitch", "yaw"])),
+                    float(self.rng.choice(BAD_FLOATS[:3])))
+        else:
+            m.pitch = 0.1
+            ns = self.now_ns + int(self.rng.integers(61 * 10**9, 10**6 * 10**9))
             m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 10**9)
         return m
 

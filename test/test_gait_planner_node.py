@@ -251,3 +251,25 @@ def test_a_bad_gait_parameter_stops_start_up_with_its_name(ros_node):
 
     with pytest.raises(ValueError, match="parameter 'gait' = 'gallop'"):
         GaitPlannerNode(parameter_overrides=[Parameter("gait", value="gallop")])
+
+
+def test_a_body_pose_applies_at_its_stamp_is_limited_with_a_count_and_a_nan_one_is_refused(
+        planner_node):
+    from hexapod_msgs.msg import BodyPose as BodyPoseMsg
+
+    node = planner_node
+    node.plan(state(1.0), [True] * 6)
+    msg = BodyPoseMsg(height=-0.02, roll=0.1)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 4_000_000       # at 1.004 s
+    node.pose_callback(msg)
+    node.plan(state(1.002), [True] * 6)
+    assert tuple(node.planner.poser.target) == (0.0, 0.0, 0.0, 0.0)      # not yet
+    node.plan(state(1.004), [True] * 6)
+    assert tuple(node.planner.poser.target) == (-0.02, 0.1, 0.0, 0.0)
+    node.pose_callback(BodyPoseMsg(pitch=0.5))                          # beyond the range
+    node.plan(state(1.006), [True] * 6)
+    assert node.planner.poser.target.pitch < 0.25 and node.planner.poses_limited == 1
+    node.pose_callback(BodyPoseMsg(yaw=float("nan")))                   # refused whole
+    assert node.queue == [] and node.skipped.counts.get("body pose value") == 1
+    node.plan(state(1.008), [True] * 6)
+    assert node.planner.poser.target.pitch > 0.0 and node.planner.poses_limited == 1

@@ -71,6 +71,7 @@ DEFAULT_TOPICS = {
     topics.PENDULUM: "sensor_msgs/msg/JointState",
     topics.TARGET: "geometry_msgs/msg/PointStamped",
     topics.PUSH: "hexapod_msgs/msg/BodyPush",
+    topics.BODY_POSE: "hexapod_msgs/msg/BodyPose",
     topics.CMD_VEL: "geometry_msgs/msg/Twist",
     topics.TF: "tf2_msgs/msg/TFMessage",
     topics.TF_STATIC: "tf2_msgs/msg/TFMessage",

@@ -67,6 +67,16 @@ uint32 timeouts
 # The user command in force, after limiting (speed [m/s], heading [rad], turn rate [rad/s]).
 hexapod_msgs/WalkCommand command
 
+# The posture mode (not in the thesis; hexapod_vmc/core/posture.py): standing or walking
+# (the gait), sitting on the belly (the legs relaxed: the controller sends no torque),
+# standing up or sitting down. 0 (standing) is what a sender that does not set it means.
+uint8 STANDING=0
+uint8 WALKING=1
+uint8 SITTING=2
+uint8 STANDING_UP=3
+uint8 SITTING_DOWN=4
+uint8 posture
+
 # The robot is down (tilted more than the planner's fall.max_tilt from upright, or its body
 # lower than fall.min_height above its feet in contact): walking commands are held, the
 # desired body motion is zero, until it has stood upright for fall.recover_time.

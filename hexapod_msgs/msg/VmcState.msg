@@ -5,6 +5,10 @@
 
 std_msgs/Header header
 
+# The posture mode of the plan applied (GaitCommand's numbering: 0 standing, 1 walking,
+# 2 sitting: no torque, 3 standing up, 4 sitting down).
+uint8 posture
+
 # Body wrench the stance legs' forces produce, about the body origin.
 geometry_msgs/Wrench body_wrench
 

@@ -9,7 +9,10 @@ to ROS order in one place (hexapod_common.conversions).
 Initial pose (:meth:`HexapodSim.reset`): body level at the nominal height plus the foot
 radius, heading +x at the origin, joints at the inverse kinematics of the nominal stance
 (config/robot.yaml), all feet touching the ground, zero velocity; ``initial_drop`` lifts
-the whole robot by that much.
+the whole robot by that much. With ``start_posture: lying`` the body instead lies level on
+its belly (its centre half the body's height up) with every leg folded
+(``FOLDED_LEG``: the thigh raised, the shank folded under it, the foot just clear of the
+ground), for a stand-up (hexapod_vmc/core/posture.py).
 """
 
 from __future__ import annotations
@@ -142,6 +145,10 @@ def read_state_kernel(qpos, qvel, xmat, actuator_force, site_xpos, q_adr, qd_adr
 
 
 TARGET_PATHS = ("none", "static", "circle", "line", "figure_eight", "stop_go")
+START_POSTURES = ("standing", "lying")
+#: A folded leg's joint angles (hip_z, hip_x, knee) [rad] when lying: the thigh raised
+#: 1 rad, the shank folded 2.4 rad under it (the foot 15 mm below the hip).
+FOLDED_LEG = (0.0, 1.0, -2.4)
 
 
 @dataclass(frozen=True)
@@ -158,6 +165,10 @@ class SimConfig:
     contact_threshold: float = param(0.2, "N", 0.0, 100.0,
                                      doc="normal force above which a foot switch reads contact")
     initial_drop: float = param(0.0, "m", 0.0, 1.0, doc="lift of the initial pose")
+    start_posture: str = param("standing", "-",
+                               doc="the initial pose: standing (on the nominal stance) or "
+                                   "lying (on the belly, legs folded: stand it up with the "
+                                   "planner's stand service)")
     pendulum: bool = param(False, "-", doc="add the §6.1 pendulum on the back")
     pendulum_length: float = param(0.30, "m", 0.01, 2.0, doc="pendulum length (thesis: 30 cm)")
     pendulum_mass: float = param(0.18, "kg", 0.001, 5.0, doc="pendulum mass (thesis: 0.18 kg)")
@@ -254,6 +265,9 @@ class SimConfig:
         if self.target_path not in TARGET_PATHS:
             raise ValueError(f"parameter 'target_path' = {self.target_path!r} must be one of "
                              + ", ".join(TARGET_PATHS))
+        if self.start_posture not in START_POSTURES:
+            raise ValueError(f"parameter 'start_posture' = {self.start_posture!r} must be one "
+                             "of " + ", ".join(START_POSTURES))
         if self.terrain not in TERRAINS:
             raise ValueError(f"parameter 'terrain' = {self.terrain!r} must be one of "
                              + ", ".join(TERRAINS))
@@ -403,18 +417,26 @@ class HexapodSim:
         """(18,) joint angles of the nominal stance (inverse kinematics)."""
         return self.kinematics.inverse(np.array(self.robot.nominal_foot_positions)).reshape(-1)
 
+    def initial_joint_angles(self) -> np.ndarray:
+        """(18,) joint angles of the initial pose (start_posture: standing or lying)."""
+        if self.config.start_posture == "lying":
+            return np.tile(np.array(FOLDED_LEG, dtype=float), self.robot.num_legs)
+        return self.nominal_joint_angles()
+
     def reset(self, q: np.ndarray | None = None) -> SimState:
         """Back to the documented initial pose (or joint angles ``q``, (18,))."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        q0 = self.nominal_joint_angles() if q is None else np.asarray(q, dtype=float)
+        q0 = self.initial_joint_angles() if q is None else np.asarray(q, dtype=float)
         if q0.shape != (len(self.qpos_adr),) or not np.all(np.isfinite(q0)):
             raise ValueError(f"q must be {len(self.qpos_adr)} finite joint angles, got {q0!r}")
         feet = self.kinematics.foot_positions(q0.reshape(-1, 3))
         quat = start_attitude(self.config)
         tilt = 1.0 - 2.0 * (quat[1] ** 2 + quat[2] ** 2)        # cos of the tilt from level
-        height = ((-feet[:, 2].min() + self.config.foot_radius + self.config.initial_drop)
-                  / tilt + start_height(self.config))
+        lowest = -feet[:, 2].min() + self.config.foot_radius
+        if self.config.start_posture == "lying":    # on the belly (feet clear of the ground)
+            lowest = max(lowest, 0.5 * self.robot.body_height + 1e-4)
+        height = ((lowest + self.config.initial_drop) / tilt + start_height(self.config))
         d.qpos[self.root_qpos:self.root_qpos + 7] = [0, 0, height, *quat]
         d.qpos[self.qpos_adr] = q0
         if self.pendulum_joint is not None:

@@ -231,6 +231,8 @@ class SimulatorNode(Node):
         self.hold = StandHold(robot, HoldParams(
             kp=c.watchdog_kp, kd=c.watchdog_damping, hold_time=c.watchdog_hold_time,
             lower_time=c.watchdog_lower_time, sit_height=c.watchdog_sit_height))
+        if sim_cfg.start_posture == "lying":    # until the first command: stay folded
+            self.hold.engage(0.0, self.sim.initial_joint_angles(), lower=False, stay=True)
         control_rate = 1.0 / sim_cfg.control_period
         # Ticks between messages, as a sensor's samples (a rate that does not divide the
         # control rate stops start-up, naming the parameter).
@@ -394,14 +396,19 @@ class SimulatorNode(Node):
             self.watchdog_engaged = True
             self.watchdog_wall = time.monotonic()
             d = self.sim.data
-            # Before the first command the controller is still starting: stand, never sit.
+            # Before the first command the controller is still starting: stand, never sit;
+            # a body on its belly (lying, or sat down) is held as it is, not stood up.
+            resting = (self.sim.state().p_WB[2] - self.sim.ground_below_body()
+                       < self.cfg.watchdog_sit_height)
             self.hold.engage(d.time, d.qpos[self.sim.qpos_adr],
-                             lower=self.counts["commands"] > 0)
+                             lower=self.counts["commands"] > 0, stay=resting)
             self.get_logger().warning(
                 f"watchdog engaged: no valid torque command for {self.cfg.watchdog_timeout} s;"
-                " holding the robot standing (joint PD to the nominal stance)"
-                + (f", lowering it after {self.cfg.watchdog_hold_time:g} s"
-                   if self.counts["commands"] else ", until the controller is ready"))
+                + (" the body rests on its belly: holding the joints where they are"
+                   if resting else
+                   " holding the robot standing (joint PD to the nominal stance)"
+                   + (f", lowering it after {self.cfg.watchdog_hold_time:g} s"
+                      if self.counts["commands"] else ", until the controller is ready")))
 
     def advance(self, tau: np.ndarray) -> None:
         self.start_due_pushes()

@@ -10,7 +10,9 @@ target that moves smoothly (a cosine ramp):
 3. then lowers the body over ``lower_time`` s until it rests at ``sit_height``.
 
 Before the first command ever arrives (the controller is still starting) it only holds
-the stance, however long that takes. ROS-free; the simulator node calls it, times in
+the stance, however long that takes. A robot that rests on its belly (lying at the start,
+or sat down: ``engage(..., stay=True)``) is held in the pose it is in instead, never
+stood up: a robot that sat down stays down. ROS-free; the simulator node calls it, times in
 simulated seconds. Cut from 0.4 and 0.8 m/s walks (test/test_watchdog.py's loop, which
 asserts 0.13-0.175 m and under 0.07 m/s) the body stayed between 0.139 and 0.167 m high
 while the legs settled, and lowered at 0.060 m/s at most.
@@ -58,19 +60,25 @@ class StandHold:
         self.engaged_at: float | None = None
         self.q_engaged = self.q_stand.copy()
         self.lowering = True
+        self.stay = False           # hold q_engaged (a robot on its belly)
 
-    def engage(self, time: float, q: np.ndarray, lower: bool = True) -> None:
+    def engage(self, time: float, q: np.ndarray, lower: bool = True, stay: bool = False
+               ) -> None:
         """Start holding at ``time`` [s] from joint angles ``q`` (18,).
 
         ``lower``: sit down after the hold (False before the first command: stand on).
+        ``stay``: hold ``q`` itself (the body rests on its belly: it is not stood up).
         """
         self.engaged_at = float(time)
         self.q_engaged = np.asarray(q, dtype=float).copy()
         self.lowering = lower
+        self.stay = stay
 
     def target(self, time: float) -> np.ndarray:
         """Joint angle targets (18,) [rad] at ``time`` [s]."""
         p = self.params
+        if self.stay:
+            return self.q_engaged
         since = 0.0 if self.engaged_at is None else time - self.engaged_at
         ramp = _smooth(since / p.engage_ramp) if p.engage_ramp > 0 else 1.0
         stand = (1.0 - ramp) * self.q_engaged + ramp * self.q_stand

@@ -13,6 +13,7 @@ from hexapod_msgs.msg import GaitCommand, VmcState
 from .core.gait_planner import GaitPlan
 from .core.gait_state_machine import WalkState
 from .core.measurement import measurement_from_state
+from .core.posture import Posture
 from .core.walking_controller import ControlOutput
 
 
@@ -68,6 +69,7 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     msg.cycles = int(plan.cycles)
     msg.timeouts = int(plan.timeouts)
     msg.fallen = bool(plan.fallen)
+    msg.posture = int(plan.posture)
     c = msg.command
     c.speed, c.heading, c.turn_rate = float(command[0]), float(command[1]), float(command[2])
     c.header.stamp = stamp
@@ -86,6 +88,8 @@ def gait_command_problem(msg, num_legs: int) -> str | None:
                 f"entries, the robot has {num_legs} legs")
     if len(msg.landing) not in (0, num_legs):
         return f"landing has {len(msg.landing)} entries, the robot has {num_legs} legs"
+    if msg.posture not in Posture._value2member_map_:
+        return f"posture = {msg.posture} is not a posture (0-4)"
     if msg.walk_state not in WalkState._value2member_map_:
         return f"walk_state = {msg.walk_state} is not a state of Fig. 5-3 (0-6)"
     if len(msg.load_share) not in (0, num_legs):
@@ -128,7 +132,7 @@ def msg_to_plan(msg: GaitCommand) -> GaitPlan:
         share=np.array(msg.load_share, dtype=float) if len(msg.load_share) else None,
         swing_phase=(np.where(np.array(msg.swing_phase) < 0, np.nan, msg.swing_phase)
                      if len(msg.swing_phase) else None),
-        gait=msg.gait or "tripod")
+        gait=msg.gait or "tripod", posture=int(msg.posture))
 
 
 def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) -> VmcState:
@@ -154,4 +158,5 @@ def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) ->
     msg.fallback = bool(out.fallback)
     msg.walk_state = int(plan.walk_state)
     msg.fallen = bool(plan.fallen)
+    msg.posture = int(plan.posture)
     return msg

@@ -111,8 +111,12 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     if touchdowns:
         sim.log_touchdowns()
     previous_plan = None
+    postures = [(seg.t, seg.posture) for seg in scenario.segments if seg.posture]
+    last_pose = None                # the timeline's pose last sent (a BodyPose)
     swinging: list[np.ndarray] = []
     fallen: list[bool] = []         # the planner's fall detection, per tick
+    posture_refused: list = []      # (t, request, why) of the stand / sit refused
+    torque_max: list[float] = []    # the largest joint torque commanded, per tick
     warm_up_kernels(robot)      # as the nodes do at start-up: not timed
     wall0 = time.perf_counter()
     for k in range(ticks):
@@ -147,6 +151,15 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         gait = timeline.gait(t)
         if gait and gait != planner.requested:     # WalkCommand.gait, as the ros backend
             planner.set_gait(gait)
+        while postures and postures[0][0] <= t + 1e-12:     # the stand / sit services
+            what = postures.pop(0)[1]
+            why = planner.stand(t) if what == "stand" else planner.sit()
+            if why:
+                posture_refused.append((t, what, why))
+        pose = timeline.pose(t)
+        if pose != last_pose:       # sent when it changes, as the ros backend
+            planner.set_pose(pose)
+        last_pose = pose
         planner.set_command(*timeline.command(t), t)
         plan = planner.update(meas)
         while phased and phased[0].t <= t + 1e-12 and int(plan.walk_state) == phased[0].walk_state:
@@ -157,10 +170,12 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         out = controller.update(meas, applied)
         previous_plan = plan
         fallen.append(plan.fallen)
+        torque_max.append(float(np.abs(out.torques).max()))
         if touchdowns:
             swinging.append(~np.asarray(applied.stance, dtype=bool))
         rec.add(t, s.p_WB, quat, s.v_B, s.w_B, planner.command, int(plan.walk_state),
-                plan.cycles, s.pendulum_angle, s.p_W_target[:2], sim.ground_below_body())
+                plan.cycles, s.pendulum_angle, s.p_W_target[:2], sim.ground_below_body(),
+                int(plan.posture))
         if frames is not None and k % frame_every == 0:
             frames.append(sim.data.qpos.copy())
         sim.step(out.torques)
@@ -170,6 +185,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     arrays = rec.arrays()
     arrays["pushes"] = np.array(push_log, dtype=float).reshape(-1, 2)
     arrays["fallen"] = np.array(fallen, dtype=bool)     # in-process only, like touchdowns
+    arrays["torque_max"] = np.array(torque_max, dtype=float)
+    arrays["posture_refused"] = posture_refused
     # In-process only (MuJoCo's foot velocities; not in metrics.json, which both backends
     # write alike): (time [s], leg, speed over the ground [m/s]) of every touchdown.
     if touchdowns:

@@ -10,7 +10,9 @@ Definitions (actual values from odometry):
   frame (body yaw removed) [rad]; turn rate: world z angular velocity [rad/s];
 - fell: at any time the body's height above the ground under it (``ground``: 0 on flat
   ground; in-process, the terrain's height there; the ros backend takes 0) is below
-  0.08 m or above 0.25 m, or |roll| or |pitch| > 0.6 rad;
+  0.08 m or above 0.25 m while the plan's posture is standing or walking (``posture``,
+  GaitCommand's numbering: sitting, standing up and sitting down are low on purpose), or
+  |roll| or |pitch| > 0.6 rad at any time;
 - path_radius: least-squares circle through the settled x-y path [m];
 - facing_error_rms: angle between the body x axis and the direction to that circle's
   centre [rad] (for "facing the centre" paths);
@@ -30,7 +32,7 @@ from hexapod_common.conversions import roll_pitch_yaw, rotation_from_quat_xyzw
 
 FIELDS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz",
           "cmd_speed", "cmd_heading", "cmd_turn", "walk_state", "cycles", "pendulum",
-          "target_x", "target_y", "ground")
+          "target_x", "target_y", "ground", "posture")
 FALL_Z = (0.08, 0.25)
 FALL_ANGLE = 0.6
 
@@ -43,9 +45,9 @@ class Recorder:
 
     def add(self, t, p_WB, quat_xyzw, v_B, w_B, command, walk_state, cycles,
             pendulum=float("nan"), target_xy=(float("nan"), float("nan")),
-            ground=0.0) -> None:
+            ground=0.0, posture=0) -> None:
         self.rows.append([t, *p_WB, *quat_xyzw, *v_B, *w_B, *command, walk_state, cycles,
-                          pendulum, *target_xy, ground])
+                          pendulum, *target_xy, ground, posture])
 
     def arrays(self) -> dict[str, np.ndarray]:
         a = np.array(self.rows, dtype=float).reshape(-1, len(FIELDS))
@@ -124,8 +126,9 @@ def compute_metrics(rec: dict[str, np.ndarray], scenario, wall_time: float,
     d = derived(rec)
     t = rec["t"]
     z = rec["z"] - rec.get("ground", 0.0)
-    fell_mask = ((z < FALL_Z[0]) | (z > FALL_Z[1]) | (np.abs(d["roll"]) > FALL_ANGLE)
-                 | (np.abs(d["pitch"]) > FALL_ANGLE))
+    upright = rec["posture"] <= 1 if "posture" in rec else np.ones(t.size, dtype=bool)
+    fell_mask = ((upright & ((z < FALL_Z[0]) | (z > FALL_Z[1])))
+                 | (np.abs(d["roll"]) > FALL_ANGLE) | (np.abs(d["pitch"]) > FALL_ANGLE))
     segs = scenario.segments
     timeline = scenario.timeline()
     windows = np.zeros(t.size, dtype=bool)

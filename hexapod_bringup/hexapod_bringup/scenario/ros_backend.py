@@ -14,10 +14,9 @@ estimator beside the loop, as the in-process backend's.
 This process is the scenario driver: it publishes the timeline as WalkCommands stamped
 with the simulation time they apply at, ``LEAD_TICKS`` ticks ahead (so they are in the
 planner before it needs them: the run is deterministic; ``late_commands`` in the metrics
-counts any that were not), schedules pushes the same way,
-and records /ground_truth/odom, /hexapod/gait_command and /hexapod/pendulum by stamp. Node
-logs go to
-``<out>/logs/``.
+counts any that were not), schedules pushes the same way, sends the timeline's body poses
+(BodyPose) stamped with the tick they change at, and records /ground_truth/odom,
+/hexapod/gait_command and /hexapod/pendulum by stamp. Node logs go to ``<out>/logs/``.
 
 A command goes out when it changes and otherwise every ``keepalive_ticks`` (well inside
 the planner's command_timeout): the planner holds a command until the next one, so it
@@ -39,10 +38,12 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import yaml
 
 from hexapod_common.ros import topics
 from hexapod_common.ros.params import to_parameters
+from hexapod_vmc.core import body_pose
 from hexapod_vmc.core.gait_planner import plans_from_body_state
 
 from .metrics import Recorder, compute_metrics
@@ -204,7 +205,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         sched_fifo_permitted,
     )
     from hexapod_common.ros.typestore import make_typestore
-    from hexapod_msgs.msg import BodyPush, FootContacts, GaitCommand, WalkCommand
+    from hexapod_msgs.msg import BodyPose, BodyPush, FootContacts, GaitCommand, WalkCommand
 
     phased = [j for j, p in enumerate(scenario.pushes) if p.walk_state is not None]
     if phased:
@@ -253,6 +254,15 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         executor.spin_once(timeout_sec=0.05)
     pub_cmd = node.create_publisher(WalkCommand, topics.WALK_COMMAND, 1000)
     pub_push = node.create_publisher(BodyPush, topics.PUSH, 10)
+    pub_pose = node.create_publisher(BodyPose, topics.BODY_POSE, 1000)
+    # The timeline's stand / sit requests: the planner's services, called once the newest
+    # state has reached their time (not stamped: a few ticks later through the nodes).
+    from std_srvs.srv import Trigger
+    postures = [(seg.t, seg.posture) for seg in scenario.segments if seg.posture]
+    posture_clients = ({what: node.create_client(Trigger, topic) for what, topic
+                        in (("stand", topics.STAND), ("sit", topics.SIT))}
+                       if postures else {})
+    posture_calls: list = []        # (t, request, future)
     # Serialized messages by stamp [ns], deserialized after the run.
     odoms: dict[int, bytes] = {}        # the truth (/ground_truth/odom)
     estimates: dict[int, bytes] = {}    # the estimator's /odom (options.estimator)
@@ -264,7 +274,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     sensors: dict[str, dict[int, bytes]] = {"imu": {}, "joints": {}, "contacts": {}}
     sent = [-1]
     keepalive = keepalive_ticks(scenario, period_ns * 1e-9)
-    last_cmd = {"command": None, "tick": -keepalive}
+    last_cmd = {"command": None, "tick": -keepalive, "pose": body_pose.BodyPose()}
     # newest: the stamp of the newest state (odometry) received [ns].
     state = {"newest": -1, "first_wall": None, "last_wall": None, "late": 0}
 
@@ -275,6 +285,13 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         while sent[0] < min(tick, ticks - 1):
             sent[0] += 1
             ns = sent[0] * period_ns
+            pose = timeline.pose(ns * 1e-9)
+            if pose != last_cmd["pose"]:     # a body pose when it changes, at its tick
+                msg = BodyPose(height=pose.height, roll=pose.roll, pitch=pose.pitch,
+                               yaw=pose.yaw)
+                msg.header.stamp = stamp(ns)
+                pub_pose.publish(msg)
+                last_cmd["pose"] = pose
             command = timeline.command(ns * 1e-9) + (timeline.gait(ns * 1e-9),)
             if command == last_cmd["command"] and sent[0] - last_cmd["tick"] < keepalive:
                 continue                # the planner still holds it
@@ -297,6 +314,10 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
             state["first_wall"] = now
         state["last_wall"] = now
         send_until(ns // period_ns + LEAD_TICKS)
+        while postures and ns * 1e-9 >= postures[0][0] - 1e-12:
+            at, what = postures.pop(0)
+            posture_calls.append((at, what, posture_clients[what].call_async(
+                Trigger.Request())))
         if progress is not None and (ns // period_ns) % 250 == 0:
             progress(min(1.0, ns * 1e-9 / scenario.duration))
 
@@ -356,12 +377,17 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         deadline = time.monotonic() + START_TIMEOUT
         # The planner, and the recorder when there is one, must hear every command.
         expected = 1 + (bag is not None)
-        while pub_cmd.get_subscription_count() < expected:
+        # And every body pose, when the timeline sets one (a pose published before the
+        # planner matched this publisher would be lost to it).
+        posed = any(seg.pose is not None for seg in scenario.segments)
+        while (pub_cmd.get_subscription_count() < expected
+               or (posed and pub_pose.get_subscription_count() < expected)
+               or not all(c.service_is_ready() for c in posture_clients.values())):
             spin()
             _check_alive(procs, logs)
             if time.monotonic() > deadline:
-                raise RuntimeError("gait_planner did not subscribe to /hexapod/walk_command; "
-                                   f"see {logs}")
+                raise RuntimeError("gait_planner did not subscribe to /hexapod/walk_command "
+                                   f"(and /hexapod/body_pose); see {logs}")
         if scenario.estimator:
             # The estimator's /odom: this driver and the recorder must subscribe to it
             # before the first state (the controller and the planner take it in their
@@ -477,8 +503,20 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         rec.add(ns * 1e-9, (p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (lin.x, lin.y, lin.z),
                 (ang.x, ang.y, ang.z), (gc.command.speed, gc.command.heading,
                                         gc.command.turn_rate),
-                gc.walk_state, gc.cycles, pendulum, target)
+                gc.walk_state, gc.cycles, pendulum, target, posture=gc.posture)
     arrays = rec.arrays()
+    # The stand / sit requests the planner refused (t, request, its reason), as in-process;
+    # one never answered says so.
+    arrays["posture_refused"] = [
+        (at, what, (f.result().message if not f.result().success else None)
+         if f.done() else "no answer") for at, what, f in posture_calls]
+    arrays["posture_refused"] = [r for r in arrays["posture_refused"] if r[2] is not None]
+    if sensors["joints"]:
+        # The largest joint torque applied, per tick (the simulator's /joint_states effort).
+        arrays["torque_max"] = np.array([
+            max((abs(e) for e in decode(sensors["joints"][k * period_ns],
+                                        "sensor_msgs/msg/JointState").effort), default=nan)
+            if k * period_ns in sensors["joints"] else nan for k in range(ticks)])
     metrics = compute_metrics(arrays, scenario, wall)
     if scenario.estimator or beside:
         if beside:

@@ -19,6 +19,11 @@ Format (every key documented; unknown keys are errors)::
                                        #   setting (a ramp or sine goes on)
       - {t: 8.0, speed: {ramp_to: 0.5, over: 1.0}}      # linear ramp, then hold
       - {t: 9.0, turn_rate: {sine: {amplitude: 0.4, frequency: 0.25}}}
+      - {t: 10.0, pose: {height: -0.03, pitch: -0.15}}  # a body pose from t (the
+                                       #   offsets height [m], roll, pitch, yaw [rad];
+                                       #   unset ones 0), held until the next pose
+      - {t: 11.0, posture: sit}        # stand or sit: the planner's stand / sit service
+                                       #   at t (sit: once standing still)
     simulator:                         # optional simulator parameters (SimConfig,
       pendulum: true                   #   config/simulator.yaml): the §6.1 pendulum,
       target_path: circle              #   a target object (none, static, circle, line),
@@ -76,6 +81,7 @@ from hexapod_common.params import from_mapping
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors
 from hexapod_sim.simulator import SimConfig
+from hexapod_vmc.core.body_pose import POSE_FIELDS, BodyPose
 from hexapod_vmc.core.gait_planner import (
     PROFILES,
     GaitParams,
@@ -85,6 +91,8 @@ from hexapod_vmc.core.gait_planner import (
 )
 
 INPUTS = ("speed", "heading", "turn_rate")
+#: A segment's ``posture``: the gait planner's stand and sit services.
+POSTURE_REQUESTS = ("stand", "sit")
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 _YAML12_FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
 TOP_KEYS = {"name", "description", "duration", "settle_time", "timeline", "options",
@@ -151,6 +159,8 @@ class Segment:
     values: dict          # input name -> Step | Ramp | Sine
     line: int = 0
     gait: str = ""        # the gait switched to at t ("": none; WalkCommand.gait)
+    pose: BodyPose | None = None    # the body pose from t (None: the last one holds)
+    posture: str = ""               # "stand" or "sit" at t (the planner's services)
 
 
 @dataclass(frozen=True)
@@ -213,8 +223,11 @@ class Timeline:
         # Per segment: the gait asked by then, and the command when it is constant there
         # (every input a step: computed once, at the first call).
         self._gaits = []
+        self._poses: list[BodyPose] = []
         for seg in segments:
             self._gaits.append(seg.gait or (self._gaits[-1] if self._gaits else ""))
+            self._poses.append(seg.pose if seg.pose is not None
+                               else self._poses[-1] if self._poses else BodyPose())
         self._constant = [self.is_constant(i) for i in range(len(segments))]
         self._commands: dict[int, tuple[float, float, float]] = {}
 
@@ -238,6 +251,10 @@ class Timeline:
     def gait(self, t: float) -> str:
         """Return the gait the timeline asks for at time t [s] ("": none asked yet)."""
         return self._gaits[self.segment_index(t)] if self.segments else ""
+
+    def pose(self, t: float) -> BodyPose:
+        """Return the body pose the timeline asks for at time t [s] (BodyPose() before any)."""
+        return self._poses[self.segment_index(t)] if self.segments else BodyPose()
 
     def command(self, t: float) -> tuple[float, float, float]:
         """(speed, heading, turn_rate) in force at time t [s]."""
@@ -391,9 +408,9 @@ def load_scenario(path: str | Path) -> Scenario:
         key = f"timeline[{i}]"
         m = _mapping(path, seg_node, key)
         for k, (knode, _) in m.items():
-            if k not in ("t", "gait") and k not in INPUTS:
+            if k not in ("t", "gait", "pose", "posture") and k not in INPUTS:
                 raise _err(path, knode, f"{key}.{k}",
-                           f"unknown key; known: t, {', '.join(INPUTS)}, gait")
+                           f"unknown key; known: t, {', '.join(INPUTS)}, gait, pose, posture")
         if "t" not in m:
             raise _err(path, seg_node, f"{key}.t", "is required")
         t = _number(path, m["t"][1], f"{key}.t", lo=0.0)
@@ -419,7 +436,22 @@ def load_scenario(path: str | Path) -> Scenario:
         gait = str(_scalar(path, m["gait"][1], f"{key}.gait")) if "gait" in m else ""
         if "gait" in m:
             gaits.append((key, m["gait"][1], gait))
-        segments.append(Segment(t, values, seg_node.start_mark.line + 1, gait))
+        pose = None
+        if "pose" in m:
+            pm = _mapping(path, m["pose"][1], f"{key}.pose")
+            for k, (knode, _) in pm.items():
+                if k not in POSE_FIELDS:
+                    raise _err(path, knode, f"{key}.pose.{k}",
+                               f"unknown key; known: {', '.join(POSE_FIELDS)}")
+            pose = BodyPose(*(_number(path, pm[k][1], f"{key}.pose.{k}") if k in pm else 0.0
+                              for k in POSE_FIELDS))
+        posture = ""
+        if "posture" in m:
+            posture = str(_scalar(path, m["posture"][1], f"{key}.posture"))
+            if posture not in POSTURE_REQUESTS:
+                raise _err(path, m["posture"][1], f"{key}.posture",
+                           f"{posture!r} is not one of {', '.join(POSTURE_REQUESTS)}")
+        segments.append(Segment(t, values, seg_node.start_mark.line + 1, gait, pose, posture))
     opts: dict[str, Any] = {}
     if "options" in top:
         om = _mapping(path, top["options"][1], "options")

@@ -66,11 +66,20 @@ from hexapod_common.kinematics import LegKinematics
 from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
 
+from .body_pose import BodyPose, PoseParams, PoseRamp, limit_pose, posed_feet
 from .fall_detector import FallDetector, FallParams
 from .gait_engine import GaitEngine, command_limits, half_stride, top_speed
 from .gait_schedule import Gait, load_gait, shipped_gait, switch_phase_from
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
+from .posture import (
+    UPRIGHT,
+    Posture,
+    PostureMachine,
+    PostureParams,
+    feet_below_body,
+    height_above_feet,
+)
 from .state_estimator import GRAVITY
 from .support_plane import SupportPlane, dead_band
 from .swing_controller import careful_landing, fast_swing_share
@@ -381,6 +390,7 @@ class GaitPlan:
             in stance); None: not known (a plan from an old GaitCommand).
         gait: the gait walked ("tripod": the state machine; walk_state 0 in other gaits,
             whose share_a is NaN).
+        posture: the posture mode (core/posture.py Posture; 0: standing).
     """
 
     time: float
@@ -404,6 +414,7 @@ class GaitPlan:
     share: np.ndarray | None = None
     swing_phase: np.ndarray | None = None
     gait: str = "tripod"
+    posture: int = 0
 
 
 @kernel
@@ -583,9 +594,13 @@ class GaitPlanner:
     """Turns (speed, heading, turn rate) into GaitPlans, tick by tick."""
 
     def __init__(self, robot: RobotConfig, params: GaitParams | None = None,
-                 tracking: TrackingParams | None = None, falls: FallParams | None = None
+                 tracking: TrackingParams | None = None, falls: FallParams | None = None,
+                 pose: PoseParams | None = None, posture: PostureParams | None = None
                  ) -> None:
         self.robot = robot
+        #: Sitting, standing up, standing, walking, sitting down (core/posture.py); the
+        #: belly rests on the ground with the body's centre half its height up.
+        self.posture = PostureMachine(posture, 0.5 * robot.body_height)
         self.falls = FallDetector(falls)
         self.commands_held = 0      # walking commands received while the robot was down
         self.params = params or GaitParams()
@@ -593,7 +608,13 @@ class GaitPlanner:
         self.tracking = tracking or TrackingParams()
         validate(self.tracking)
         self.kin = LegKinematics.from_config(robot)
-        self.p_nom = np.array(robot.nominal_foot_positions, dtype=float)
+        #: The nominal feet in the unposed body frame, and (p_nom, changed in place: the
+        #: kernels, the gait engine and the reflexes hold it) as seen from the posed body.
+        self.p_nom0 = np.array(robot.nominal_foot_positions, dtype=float)
+        self.p_nom = self.p_nom0.copy()
+        self.poser = PoseRamp(pose)      # the body pose (core/body_pose.py)
+        self.poses_limited = 0          # pose commands limited (set_pose)
+        self._joint_limits = robot.joint_limits()
         self.tripods = {"A": np.array(robot.tripod_indices("A")),
                         "B": np.array(robot.tripod_indices("B"))}
         self._tripod_rows = np.array([self.tripods["A"], self.tripods["B"]])
@@ -685,6 +706,10 @@ class GaitPlanner:
         self.engine_on = first is not None
         self.requested = self.params.gait
         self.falls.reset()
+        self.posture.reset()
+        self._still = False         # the last plan stood still on every foot
+        self.poser.reset()
+        self.p_nom[:] = self.p_nom0
         self.command = (0.0, 0.0, 0.0)
         self.command_time = -math.inf
         self.v_xy = np.zeros(2)
@@ -776,22 +801,69 @@ class GaitPlanner:
                     ) -> tuple[float, float, float]:
         """Accept a user command at ``time``; returns the limited command.
 
-        While the robot is down (fall_detector) a walking command is held: kept, counted in
-        ``commands_held``, and executed once the robot stands again.
+        While the robot is down (fall_detector), or is not standing (sitting, standing up,
+        sitting down or asked to sit: core/posture.py), a walking command is held: kept,
+        counted in ``commands_held``, and executed once the robot stands. With a yaw pose the
+        command is limited at its heading in the posed body (body_pose).
         """
-        self.command = self.limit_command(speed, heading, turn_rate)
-        if self.falls.fallen and (self.command[0] > 0.0 or self.command[2] != 0.0):
+        yaw = self.poser.target.yaw
+        if yaw == 0.0:
+            self.command = self.limit_command(speed, heading, turn_rate)
+        else:
+            s, h, w = self.limit_command(speed, heading - yaw, turn_rate)
+            self.command = (s, math.atan2(math.sin(h + yaw), math.cos(h + yaw)), w)
+        if self.walking_held and (self.command[0] > 0.0 or self.command[2] != 0.0):
             self.commands_held += 1
         self.command_time = time
         return self.command
+
+    @property
+    def walking_held(self) -> bool:
+        """Whether walking commands are held now (fallen, or not standing)."""
+        pm = self.posture
+        return (self.falls.fallen or pm.sit_requested
+                or (pm.state is not None and pm.state not in UPRIGHT))
+
+    def stand(self, time: float) -> str:
+        """Stand up (core/posture.py); returns "" or why it is refused."""
+        return self.posture.stand(time)
+
+    def sit(self) -> str:
+        """Sit down once standing still (core/posture.py); returns "" or why it is refused."""
+        return self.posture.sit()
+
+    def set_pose(self, pose: BodyPose) -> tuple[BodyPose, str]:
+        """Command a body pose (core/body_pose.py); returns it as limited, and why ("": not).
+
+        It is reached at PoseParams' rates. A limited pose is counted in ``poses_limited``.
+
+        Raises:
+            ValueError: naming the field when a value is not finite (the pose is unchanged).
+        """
+        limited, why = limit_pose(BodyPose(*(float(v) for v in pose)), self.poser.params,
+                                  self.kin, self._joint_limits, self.p_nom0)
+        if why:
+            self.poses_limited += 1
+        self.poser.target = limited
+        return limited, why
+
+    @property
+    def pose(self) -> BodyPose:
+        """Return the body pose in force (moving toward the commanded one)."""
+        return self.poser.pose
 
     def _ramp(self, time: float) -> None:
         p = self.params
         dt = 0.0 if self.last_time is None else max(0.0, time - self.last_time)
         self.last_time = time
+        before = self.poser.pose
+        pose = self.poser.step(dt)
+        if pose != before:
+            posed_feet(self.p_nom0, pose, out=self.p_nom)
         speed, heading, turn = self.command
-        if self.falls.fallen:
-            self.v_xy = np.zeros(2)     # down: no walk (the command is held, set_command)
+        heading -= pose.yaw             # the command's heading in the posed body
+        if self.walking_held:
+            self.v_xy = np.zeros(2)     # down or not standing: no walk (held, set_command)
             self.yaw_rate = 0.0
             return
         if time - self.command_time > p.command_timeout:
@@ -921,8 +993,19 @@ class GaitPlanner:
             ground_velocity_kernel(jac, np.asarray(meas.qd, dtype=float),
                                    np.asarray(meas.v_B, dtype=float),
                                    np.asarray(meas.w_B, dtype=float), feet_B, feet_vel_W_B)
-        fallen = self.falls.update(t, meas.R_WB, feet_B, meas.contact)
+        pm = self.posture
+        if pm.state is None:            # the first tick: sitting if the legs are folded
+            pm.start(feet_below_body(meas.R_WB, feet_B), self.falls.params.min_height, t)
+        if pm.sit_requested and self._still:
+            pm.sit_requested = False
+            pm.enter(Posture.SITTING_DOWN, t)
+            pm.h_start = height_above_feet(meas.R_WB, feet_B, meas.contact)
+        # A body on its belly is down on purpose: no fall while not upright.
+        fallen = (self.falls.update(t, meas.R_WB, feet_B, meas.contact) if pm.upright
+                  else False)
         self._ramp(t)
+        if not pm.upright:
+            return self._posture_plan(meas, t, feet_B)
         # Expected backward motion of each stance foot relative to the body, and the lags.
         foot_vel, dirs = np.zeros((6, 2)), np.zeros((6, 2))
         lag_ab, pods = np.empty(2), np.empty((2, 3))
@@ -1064,6 +1147,8 @@ class GaitPlanner:
         share = np.zeros(len(stance))
         share[self.tripods["A"]] = share_a
         share[self.tripods["B"]] = 1.0 - share_a
+        self._still = bool(state == WalkState.DOUBLE_SUPPORT and not moving
+                           and t - self.machine.entered >= self.machine.transfer_time)
         swing_phase = np.full(len(stance), np.nan)
         if state.swing_tripod is not None:
             swing_phase[self.tripods[state.swing_tripod]] = (
@@ -1071,13 +1156,56 @@ class GaitPlanner:
                 else self._swing_phase)
         return GaitPlan(
             time=t, walk_state=state, stance=stance, share_a=share_a,
-            v_xy=(float(self.v_xy[0]), float(self.v_xy[1])), yaw_rate=float(self.yaw_rate),
+            v_xy=(float(self.v_xy[0]), float(self.v_xy[1])),
+            yaw_rate=float(self.yaw_rate + self.poser.yaw_rate),
             height=height, roll=roll, pitch=pitch, p_des_B=p_des, pods_B=pods,
             lag=(lags["A"], lags["B"]), thresholds=(lift, down),
             cycles=self.machine.cycles + self.engine.touchdowns // 3,
             timeouts=self.machine.timeouts + self.engine.timeouts, landing=landing,
             step_height=step_height, fallen=fallen, share=np.where(stance, share, 0.0),
-            swing_phase=swing_phase)
+            swing_phase=swing_phase,
+            posture=Posture.STANDING if self._still else Posture.WALKING)
+
+    def _posture_plan(self, meas: Measurement, t: float, feet_B: np.ndarray) -> GaitPlan:
+        """One tick sitting, standing up or sitting down (core/posture.py)."""
+        p, pm = self.params, self.posture
+        m = len(self.p_nom)
+        contact = np.asarray(meas.contact, dtype=bool)
+        stance = np.zeros(m, dtype=bool)
+        p_des = np.array(feet_B, dtype=float)
+        h_feet = height_above_feet(meas.R_WB, feet_B, contact)
+        h_body = h_feet if math.isfinite(h_feet) else pm.rest_height
+        h = pm.rest_height
+        if pm.state == Posture.STANDING_UP and not pm.placed:
+            stage = pm.place_targets(t, feet_B, self.p_nom0, -h_body, p_des)
+            if stage == 2 or (stage == 1 and contact.all()):
+                pm.placed, pm.since, pm.h_start = True, t, h_body
+        if pm.state == Posture.STANDING_UP and pm.placed:
+            stance[:] = True
+            h = pm.ramp(t, pm.h_start, p.body_height)
+            if h >= p.body_height:
+                pm.enter(Posture.STANDING, t)
+                self.machine.state = WalkState.DOUBLE_SUPPORT   # walks on from there
+                self.machine.entered, self.machine.share_start = t, 0.5
+        elif pm.state == Posture.SITTING_DOWN:
+            stance[:] = True
+            h = pm.ramp(t, pm.h_start, pm.rest_target())
+            if pm.sat(t, h):
+                pm.enter(Posture.SITTING, t)
+        level = 0.0
+        if p.ground_following:
+            level = self.support_plane.update(t, meas.p_xy, meas.height, meas.R_WB, feet_B,
+                                              stance & contact)[0]
+        share = np.where(stance, 0.5, 0.0)
+        return GaitPlan(
+            time=t, walk_state=WalkState.DOUBLE_SUPPORT, stance=stance, share_a=0.5,
+            v_xy=(0.0, 0.0), yaw_rate=0.0, height=level + h, roll=0.0, pitch=0.0,
+            p_des_B=p_des, pods_B=np.zeros((2, 3)), lag=(0.0, 0.0), thresholds=(0.0, 0.0),
+            cycles=self.machine.cycles + self.engine.touchdowns // 3,
+            timeouts=self.machine.timeouts + self.engine.timeouts,
+            landing=np.zeros(m, dtype=bool), step_height=0.0, fallen=False, share=share,
+            swing_phase=np.where(stance, np.nan, 0.0), gait=self.gait_name,
+            posture=int(pm.state))
 
     def _step_height(self, body_speed: float) -> float:
         """Return the step height [m]: step_height, toward fast_step_height near the envelope.
@@ -1097,17 +1225,18 @@ class GaitPlanner:
         """Return the desired body height [m] and roll, pitch [rad].
 
         Over the support plane of the stance feet in contact with ground_following
-        (support_plane), else level at body_height.
+        (support_plane), else level at body_height; plus the body pose in force (body_pose).
         """
         p = self.params
-        height, roll, pitch = p.body_height, 0.0, 0.0
+        pose = self.poser.pose
+        height, roll, pitch = p.body_height + pose.height, pose.roll, pose.pitch
         if p.ground_following:
             level, slope_x, slope_y = self.support_plane.update(
                 t, meas.p_xy, meas.height, meas.R_WB, feet_B,
                 stance & np.asarray(meas.contact, dtype=bool))
             height += level
-            pitch = -p.slope_following * dead_band(math.atan(slope_x), p.slope_deadband)
-            roll = p.slope_following * dead_band(math.atan(slope_y), p.slope_deadband)
+            pitch -= p.slope_following * dead_band(math.atan(slope_x), p.slope_deadband)
+            roll += p.slope_following * dead_band(math.atan(slope_y), p.slope_deadband)
         return height, roll, pitch
 
     def _engine_plan(self, meas, t, feet_B, feet_vel_W_B, foot_vel, dirs, moving, reflexes,
@@ -1124,12 +1253,15 @@ class GaitPlanner:
             capture, reflexes, self.path_B, self.path_rate, self.path_accel,
             swing_path_kernel, swing_targets_kernel)
         height, roll, pitch = self._body_pose(t, meas, feet_B, stance)
+        self._still = bool(stance.all() and not moving and e.all_down())
         return GaitPlan(
             time=t, walk_state=WalkState.DOUBLE_SUPPORT, stance=stance, share_a=math.nan,
-            v_xy=(float(self.v_xy[0]), float(self.v_xy[1])), yaw_rate=float(self.yaw_rate),
+            v_xy=(float(self.v_xy[0]), float(self.v_xy[1])),
+            yaw_rate=float(self.yaw_rate + self.poser.yaw_rate),
             height=height, roll=roll, pitch=pitch, p_des_B=p_des, pods_B=pods,
             lag=(float(lag_ab[0]), float(lag_ab[1])), thresholds=thresholds,
             cycles=self.machine.cycles + e.touchdowns // 3,
             timeouts=self.machine.timeouts + e.timeouts, landing=landing,
             step_height=step_height, fallen=fallen, share=share,
-            swing_phase=e.progress.copy(), gait=e.gait.name)
+            swing_phase=e.progress.copy(), gait=e.gait.name,
+            posture=Posture.STANDING if self._still else Posture.WALKING)

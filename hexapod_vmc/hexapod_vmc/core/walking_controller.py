@@ -44,6 +44,7 @@ from .body_hold import BodyHold, HoldGains, hold_kernel
 from .gait_planner import GaitPlan
 from .measurement import Measurement
 from .pendulum_balance import BalanceParams, PendulumBalancer, balance_force_kernel
+from .posture import Posture
 from .stance_controller import (
     StanceController,
     StanceGains,
@@ -445,9 +446,17 @@ class WalkingController:
         """One control tick.
 
         Joint angles the legs cannot have, or a non-finite wrench, give NaN torques (the node sends
-        none; the simulator's watchdog takes over).
+        none; the simulator's watchdog takes over). A plan of a sitting robot (core/posture.py)
+        relaxes the legs: zero torques, and the heading hold and path spring start afresh
+        when it stands.
         """
         m = self.kin.m
+        if plan.posture == Posture.SITTING:
+            self.hold.reset()
+            zeros = np.zeros(m)
+            return ControlOutput(np.zeros(3 * m), np.zeros(6), np.zeros(6), np.zeros((m, 3)),
+                                 np.zeros(3 * m, bool), True, False, np.zeros(m, bool), 1.0,
+                                 zeros, False, np.full(4, np.nan))
         p_BF, j_v = np.empty((m, 3)), np.empty((m, 3, 3))
         wrench, forces, residual = np.empty(6), np.empty((m, 6)), np.empty(6)
         tau, leg_forces, saturated = np.empty(3 * m), np.empty((m, 3)), np.empty(3 * m, bool)

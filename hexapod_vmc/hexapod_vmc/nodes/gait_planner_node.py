@@ -11,10 +11,21 @@ Subscribes:
   /odom                   nav_msgs/Odometry          the body pose of the same stamp, with
                           ground_following (the support plane) or tracking
   /hexapod/target         geometry_msgs/PointStamped the target, with tracking
+  /hexapod/body_pose      hexapod_msgs/BodyPose      a body pose (height, roll, pitch, yaw
+                          offsets; core/body_pose.py), stamped like a WalkCommand; one
+                          beyond the pose.* limits or the legs' reach is limited with a
+                          warning (counted: "poses limited"), a non-finite one refused
   /clock                  rosgraph_msgs/Clock        the time base the stamps are checked
                           against (stamp_buffer.TimeBase): a state stamped more than
                           0.05 s before or 0.1 s after it is skipped with a warning; only
                           the clock going back resets the planner
+Services:
+  /hexapod/stand          std_srvs/Trigger           stand up (core/posture.py): the feet
+                          down at their places, then the body up on the height spring
+  /hexapod/sit            std_srvs/Trigger           sit down once standing still (a walk
+                          is stopped first), then relax the legs; a request the posture
+                          does not allow (stand while standing, ...) fails with the
+                          reason and is counted ("posture requests refused")
 Publishes:
   /hexapod/gait_command   hexapod_msgs/GaitCommand   one per state, same stamp; a planner
                           that has fallen behind (realtime, BEHIND newer states complete)
@@ -48,6 +59,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 
 from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.params import param
@@ -64,11 +76,14 @@ from hexapod_common.ros.node_main import (
 from hexapod_common.ros.params import READ_ONLY, declare_config, update_config
 from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
+from hexapod_msgs.msg import BodyPose as BodyPoseMsg
 from hexapod_msgs.msg import FootContacts, GaitCommand, WalkCommand
 
+from ..core.body_pose import POSE_FIELDS, BodyPose, PoseParams
 from ..core.fall_detector import FallParams
 from ..core.gait_planner import GaitParams, GaitPlanner, TrackingParams, plans_from_body_state
 from ..core.measurement import measurement_from_state
+from ..core.posture import Posture, PostureParams
 from ..core.walking_controller import warm_up_kernels
 from ..msg_conversions import measurement_from_msgs, plan_to_msg
 from ..stamp_buffer import StampBuffer
@@ -117,7 +132,9 @@ class GaitPlannerNode(Node):
         tracking = declare_config(self, TrackingParams, prefix="tracking.")
         self.schedule = declare_config(self, ScheduleParams, prefix="schedule.", read_only=True)
         falls = declare_config(self, FallParams, prefix="fall.", read_only=True)
-        self.planner = GaitPlanner(robot, params, tracking, falls)
+        pose = declare_config(self, PoseParams, prefix="pose.")
+        posture = declare_config(self, PostureParams, prefix="posture.")
+        self.planner = GaitPlanner(robot, params, tracking, falls, pose, posture)
         # The planner's compiled kernels loaded now, not in the first tick.
         warm_up_kernels(robot, controller=False)
         self.leg_names = list(robot.leg_names)
@@ -136,6 +153,10 @@ class GaitPlannerNode(Node):
         self.walk_sub = self.create_subscription(WalkCommand, topics.WALK_COMMAND,
                                                  self.walk_callback, 1000)
         self.twist_sub = self.create_subscription(Twist, topics.CMD_VEL, self.twist_callback, 10)
+        self.pose_sub = self.create_subscription(BodyPoseMsg, topics.BODY_POSE,
+                                                 self.pose_callback, 1000)
+        self.create_service(Trigger, topics.STAND, self.stand_callback)
+        self.create_service(Trigger, topics.SIT, self.sit_callback)
         self.add_on_set_parameters_callback(self.on_parameters)
         self.odoms = StampBuffer(50_000_000)
         self.targets = StampBuffer(50_000_000)
@@ -157,10 +178,15 @@ class GaitPlannerNode(Node):
             "commands limited": self.limited, "older states skipped": self.skipped_states,
             "states without a body state skipped": self.no_body_state,
             "falls": self.planner.falls.falls,
+            "poses limited": self.planner.poses_limited,
+            "posture": self.posture_name(),
+            "posture requests refused": self.planner.posture.refused,
             "walking commands held while down": self.planner.commands_held})
         if not state_in_process:
             self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
-        self.queue: list[tuple[int, int, tuple]] = []   # (stamp_ns, seq, command)
+        # (stamp_ns, seq, command, gait) of a walk command; (stamp_ns, seq, None, BodyPose)
+        # of a body pose.
+        self.queue: list[tuple] = []
         self.seq = 0
         self.last_ns = -1
         self.last_msg: GaitCommand | None = None
@@ -197,6 +223,10 @@ class GaitPlannerNode(Node):
                 f"{p.max_speed}, max_speed_sideways {p.max_speed_sideways}, "
                 f"turn_speed_reduction {p.turn_speed_reduction}, max_turn_rate "
                 f"{p.max_turn_rate})", 2.0)
+        self.schedule_item(stamp_ns, src, (speed, heading, turn), gait)
+
+    def schedule_item(self, stamp_ns: int, src: str, command, payload) -> None:
+        """Queue a walk command (command, gait) or a body pose (None, BodyPose) for its stamp."""
         newest = max(self.last_ns, self.pending.newest)
         if stamp_ns > 0 and newest >= 0:
             if stamp_ns <= self.last_ns:
@@ -222,7 +252,17 @@ class GaitPlannerNode(Node):
                 f"(schedule.max_queued)", 2.0)
             return
         self.seq += 1
-        bisect.insort(self.queue, (stamp_ns, self.seq, (speed, heading, turn), gait))
+        bisect.insort(self.queue, (stamp_ns, self.seq, command, payload))
+
+    def pose_callback(self, msg: BodyPoseMsg) -> None:
+        pose = BodyPose(*(getattr(msg, k) for k in POSE_FIELDS))
+        for name, v in zip(POSE_FIELDS, pose):
+            if not math.isfinite(v):
+                self.skipped.count("body pose value")
+                self.throttled.warning("body pose value",
+                    f"rejected body pose: {name} = {v!r} is not finite", 1.0)
+                return
+        self.schedule_item(stamp_to_ns(msg.header.stamp), "body pose", None, pose)
 
     def walk_callback(self, msg: WalkCommand) -> None:
         self.enqueue(stamp_to_ns(msg.header.stamp), msg.speed, msg.heading, msg.turn_rate,
@@ -255,7 +295,8 @@ class GaitPlannerNode(Node):
         if uses_events_executor():
             return          # it delivers every message in arrival order already
         for sub, callback in ((self.walk_sub, self.walk_callback),
-                              (self.twist_sub, self.twist_callback)):
+                              (self.twist_sub, self.twist_callback),
+                              (self.pose_sub, self.pose_callback)):
             while True:
                 with sub.handle:
                     taken = sub.handle.take_message(sub.msg_type, sub.raw)
@@ -266,10 +307,45 @@ class GaitPlannerNode(Node):
     def apply_commands(self, now_ns: int) -> None:
         while self.queue and self.queue[0][0] <= now_ns:
             stamp, _, cmd, gait = self.queue.pop(0)
+            if cmd is None:
+                self.apply_pose(gait)
+                continue
             when = (stamp if stamp > 0 else now_ns) * 1e-9
             if gait:
                 self.planner.set_gait(gait)
             self.planner.set_command(*cmd, when)
+
+    def posture_name(self) -> str:
+        state = self.planner.posture.state
+        return "unknown (no state yet)" if state is None else Posture(state).name.lower()
+
+    def _posture_request(self, what: str, response):
+        t = max(self.last_ns, 0) * 1e-9
+        before = self.posture_name()
+        why = self.planner.stand(t) if what == "stand" else self.planner.sit()
+        response.success = not why
+        if why:
+            response.message = f"{what} refused: {why}"
+            self.throttled.warning(f"{what} refused", response.message, 1.0)
+        else:
+            response.message = (f"{what}: from {before} at t = {t:.3f} s"
+                                + (" (once standing still)" if what == "sit" else ""))
+            self.get_logger().info(response.message)
+        return response
+
+    def stand_callback(self, request, response):
+        return self._posture_request("stand", response)
+
+    def sit_callback(self, request, response):
+        return self._posture_request("sit", response)
+
+    def apply_pose(self, pose: BodyPose) -> None:
+        limited, why = self.planner.set_pose(pose)
+        if why:
+            self.throttled.warning("body pose limited",
+                f"body pose limited to height {limited.height:+.4f} m, roll "
+                f"{limited.roll:+.4f}, pitch {limited.pitch:+.4f}, yaw {limited.yaw:+.4f} rad: "
+                f"{why}", 2.0)
 
     # State ------------------------------------------------------------------------------
     def needs_odometry(self) -> bool:
@@ -505,12 +581,18 @@ class GaitPlannerNode(Node):
         try:
             new = update_config(self.planner.params, params)
             tracking = update_config(self.planner.tracking, params, prefix="tracking.")
+            pose = update_config(self.planner.poser.params, params, prefix="pose.")
+            posture = update_config(self.planner.posture.params, params, prefix="posture.")
         except ValueError as err:
             return SetParametersResult(successful=False, reason=str(err))
         if new is not None:
             self.planner.set_params(new)
         if tracking is not None:
             self.planner.tracking = tracking      # switched on or off while running
+        if pose is not None:
+            self.planner.poser.set_params(pose)     # the commanded pose is not re-limited
+        if posture is not None:
+            self.planner.posture.set_params(posture)
         self.subscribe_inputs()
         return SetParametersResult(successful=True)
 

@@ -1,0 +1,185 @@
+"""Body posing: a commanded offset of the body's height and attitude from the gait's nominal body.
+
+Not in the thesis, but in its spirit: a pose is the set point of the body's virtual springs.
+A pose (``BodyPose``: height [m], roll, pitch, yaw [rad]) is an offset from the body the gait
+plans (the planner's ``body_height``, over the support plane with ground following, and the
+support plane's slope), expressed in the heading frame {H}. The gait planner
+(GaitPlanner.set_pose) adds it to the desired body height, roll and pitch it sends the
+stance controller; the yaw offset reaches the heading hold (body_hold) as a desired yaw
+rate while it changes, so the hold's set point moves by the offset (and the yaw damper is
+fed forward instead of fighting the turn).
+
+The feet stay where they are: the nominal foot positions the planner measures lags and aims
+swing feet at are the nominal ones seen from the posed body (``posed_feet``: the body
+raised by the height offset and turned by the attitude offset over the unchanged
+footprint), so a posed robot neither steps to undo its pose standing nor walks it away.
+Walking with a yaw offset keeps the walking direction of the command: the desired velocity
+in the body's heading frame is the command turned by minus the offset.
+
+Limits (``PoseParams``): each offset within its range, then the whole pose scaled down
+until every foot of the nominal footprint is within reach from the posed body
+(``reachable``: the inverse kinematics' knee-down solution inside the joint limits, the
+hip-foot distance at most ``max_leg_extension`` of the leg's length). A pose beyond them is
+limited (``limit_pose`` says so). The pose in force moves toward the commanded one at
+``angular_rate`` and ``height_rate`` (``PoseRamp``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from hexapod_common.kinematics import LegKinematics, UnreachableError
+from hexapod_common.params import param, validate
+
+#: The pose's fields, in order: height [m], roll, pitch, yaw [rad].
+POSE_FIELDS = ("height", "roll", "pitch", "yaw")
+
+
+class BodyPose(NamedTuple):
+    """An offset of the body from the gait's nominal body, in the heading frame {H}.
+
+    height: up [m]; roll, pitch, yaw: the body turned by Rz(yaw) Ry(pitch) Rx(roll) [rad]
+    (REP 103: roll positive left side up, pitch positive nose down, yaw positive CCW).
+    """
+
+    height: float = 0.0
+    roll: float = 0.0
+    pitch: float = 0.0
+    yaw: float = 0.0
+
+
+@dataclass(frozen=True)
+class PoseParams:
+    """Body pose limits and rates (the gait planner node's ``pose.*`` parameters)."""
+
+    max_height: float = param(0.05, "m", 0.0, 0.2,
+                              doc="largest height offset, up or down (then the reach "
+                                  "limit: max_leg_extension)")
+    max_roll: float = param(0.25, "rad", 0.0, 1.0, doc="largest roll offset, either way")
+    max_pitch: float = param(0.25, "rad", 0.0, 1.0, doc="largest pitch offset, either way")
+    max_yaw: float = param(0.35, "rad", 0.0, 1.0,
+                           doc="largest yaw offset, either way (acts through the "
+                               "controller's heading hold, hold.k_heading > 0)")
+    max_leg_extension: float = param(0.95, "-", 0.5, 1.0,
+                                     doc="a pose is scaled down until every nominal foot "
+                                         "is at most this fraction of the leg's length "
+                                         "(thigh + shank) from its hip, and its joints "
+                                         "inside their limits")
+    angular_rate: float = param(0.6, "rad/s", 0.01, 10.0,
+                                doc="the roll, pitch and yaw offsets move toward the "
+                                    "command at most this fast")
+    height_rate: float = param(0.1, "m/s", 0.001, 2.0,
+                               doc="the height offset moves toward the command at most "
+                                   "this fast")
+
+
+def pose_rotation(pose: BodyPose) -> np.ndarray:
+    """Return R = Rz(yaw) Ry(pitch) Rx(roll) (3, 3): the posed body's axes in the nominal one."""
+    cr, sr = math.cos(pose.roll), math.sin(pose.roll)
+    cp, sp = math.cos(pose.pitch), math.sin(pose.pitch)
+    cy, sy = math.cos(pose.yaw), math.sin(pose.yaw)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def posed_feet(p_nom_B: np.ndarray, pose: BodyPose, out: np.ndarray | None = None
+               ) -> np.ndarray:
+    """Return the nominal feet (m, 3) seen from the posed body [m].
+
+    ``p_nom_B``: the nominal foot positions in the unposed body frame. The posed body is
+    raised by ``pose.height`` and turned by pose_rotation; a foot at f in the unposed
+    frame is at R^T (f - (0, 0, height)) in the posed one.
+    """
+    f = np.asarray(p_nom_B, dtype=float).copy()
+    f[:, 2] -= pose.height
+    result = f @ pose_rotation(pose)            # rows: R^T f
+    if out is None:
+        return result
+    out[:] = result
+    return out
+
+
+def reachable(kin: LegKinematics, joint_limits: np.ndarray, feet_B: np.ndarray,
+              max_extension: float) -> bool:
+    """Tell whether every foot position (m, 3) in {B} is within reach of its leg.
+
+    Within reach: the knee-down inverse kinematics exists, each joint inside its limits
+    (``joint_limits`` (3 m, 2) [rad], RobotConfig.joint_limits) and each foot at most
+    ``max_extension`` of (thigh + shank) from its hip.
+    """
+    d = np.linalg.norm(np.asarray(feet_B, dtype=float) - kin.p_BH, axis=1)
+    if np.any(d > max_extension * (kin.L1 + kin.L2)):
+        return False
+    try:
+        q = kin.inverse(feet_B).reshape(-1)
+    except UnreachableError:
+        return False
+    return bool(np.all(q >= joint_limits[:, 0]) and np.all(q <= joint_limits[:, 1]))
+
+
+def limit_pose(pose: BodyPose, params: PoseParams, kin: LegKinematics,
+               joint_limits: np.ndarray, p_nom_B: np.ndarray) -> tuple[BodyPose, str]:
+    """Return the pose within the limits (module docstring) and why it was limited ("": not).
+
+    Raises:
+        ValueError: naming the field when a value is not finite.
+    """
+    for name, v in zip(POSE_FIELDS, pose):
+        if not math.isfinite(v):
+            raise ValueError(f"body pose {name} = {v!r} is not finite")
+    bounds = (params.max_height, params.max_roll, params.max_pitch, params.max_yaw)
+    clipped = BodyPose(*(max(-b, min(b, v)) for v, b in zip(pose, bounds)))
+    why = ", ".join(f"{n} {v:+.3f} beyond +-{b}" for n, v, b, c
+                    in zip(POSE_FIELDS, pose, bounds, clipped) if c != v)
+
+    def fits(scale: float) -> bool:
+        return reachable(kin, joint_limits,
+                         posed_feet(p_nom_B, BodyPose(*(scale * v for v in clipped))),
+                         params.max_leg_extension)
+
+    if fits(1.0):
+        return clipped, why
+    lo, hi = 0.0, 1.0                   # the nominal stance (scale 0) is within reach
+    for _ in range(20):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+    limited = BodyPose(*(lo * v for v in clipped))
+    reach = (f"scaled by {lo:.3f} to keep every foot within reach (max_leg_extension "
+             f"{params.max_leg_extension}, joint limits)")
+    return limited, f"{why}; {reach}" if why else reach
+
+
+class PoseRamp:
+    """The pose in force, moving toward the commanded one at PoseParams' rates."""
+
+    def __init__(self, params: PoseParams | None = None) -> None:
+        self.set_params(params or PoseParams())
+        self.reset()
+
+    def set_params(self, params: PoseParams) -> None:
+        validate(params)
+        self.params = params
+
+    def reset(self) -> None:
+        self.target = BodyPose()
+        self.pose = BodyPose()
+        self.yaw_rate = 0.0         # d(yaw offset)/dt of the last step [rad/s]
+
+    def step(self, dt: float) -> BodyPose:
+        """Move the pose toward the target by dt [s]; returns it (also ``yaw_rate``)."""
+        p = self.params
+        moved = []
+        for v, goal, rate in zip(self.pose, self.target,
+                                 (p.height_rate, p.angular_rate, p.angular_rate,
+                                  p.angular_rate)):
+            d = goal - v
+            step = rate * dt
+            moved.append(goal if abs(d) <= step else v + math.copysign(step, d))
+        self.yaw_rate = (moved[3] - self.pose.yaw) / dt if dt > 0 else 0.0
+        self.pose = BodyPose(*moved)
+        return self.pose
