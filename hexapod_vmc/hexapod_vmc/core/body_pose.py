@@ -31,6 +31,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from hexapod_common.kinematics import LegKinematics, UnreachableError
 from hexapod_common.params import param, validate
@@ -79,12 +80,7 @@ class PoseParams:
 
 def pose_rotation(pose: BodyPose) -> np.ndarray:
     """Return R = Rz(yaw) Ry(pitch) Rx(roll) (3, 3): the posed body's axes in the nominal one."""
-    cr, sr = math.cos(pose.roll), math.sin(pose.roll)
-    cp, sp = math.cos(pose.pitch), math.sin(pose.pitch)
-    cy, sy = math.cos(pose.yaw), math.sin(pose.yaw)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+    return Rotation.from_euler("ZYX", (pose.yaw, pose.pitch, pose.roll)).as_matrix()
 
 
 def posed_feet(p_nom_B: np.ndarray, pose: BodyPose, out: np.ndarray | None = None
