@@ -17,8 +17,13 @@ set(msg_files
   "msg/VmcState.msg"
 )
 
+set(srv_files
+  "srv/SetLegService.srv"
+)
+
 rosidl_generate_interfaces(${PROJECT_NAME}
   ${msg_files}
+  ${srv_files}
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

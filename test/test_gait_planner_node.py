@@ -273,3 +273,20 @@ def test_a_body_pose_applies_at_its_stamp_is_limited_with_a_count_and_a_nan_one_
     assert node.queue == [] and node.skipped.counts.get("body pose value") == 1
     node.plan(state(1.008), [True] * 6)
     assert node.planner.poser.target.pitch > 0.0 and node.planner.poses_limited == 1
+
+
+def test_the_leg_service_takes_a_leg_out_and_refuses_an_unknown_one_with_its_name(
+        planner_node):
+    from hexapod_msgs.srv import SetLegService
+
+    node = planner_node
+    node.plan(state(1.0), [True] * 6)
+    bad = node.leg_service_callback(SetLegService.Request(leg="LX", in_service=False),
+                                    SetLegService.Response())
+    assert not bad.success and "no leg 'LX'; the legs are LF, LM, LR, RF, RM, RR" in bad.message
+    ok = node.leg_service_callback(SetLegService.Request(leg="RM", in_service=False),
+                                   SetLegService.Response())
+    assert ok.success and list(node.planner.in_service) == [True] * 4 + [False, True]
+    node.plan(state(1.002), [True] * 6)
+    assert list(node.last_msg.in_service) == [True] * 4 + [False, True]
+    assert node.planner.leg_requests_refused == 1

@@ -105,3 +105,19 @@ def test_decoded_subscriptions_give_the_published_fields_and_survive_garbage(ros
     assert g.walk_state == 5 and list(g.leg_names) == ["LF", "RM"]
     assert list(g.stance) == [True, False] and g.command.speed == 0.3
     assert [(p.x, p.y, p.z) for p in g.foot_targets] == [(0.1, 0.2, -0.15), (-0.1, 0.0, 0.0)]
+
+
+def test_the_posture_and_the_legs_in_service_round_trip():
+    import dataclasses
+
+    robot, planner, all_plans = plans()
+    plan = dataclasses.replace(all_plans[-1], posture=3,
+                               in_service=np.array([True, False, True, True, True, True]))
+    msg = plan_to_msg(plan, Time(), robot.leg_names, planner.command)
+    assert msg.posture == 3 and list(msg.in_service) == [True, False] + [True] * 4
+    back = msg_to_plan(msg)
+    assert back.posture == 3 and list(back.in_service) == list(plan.in_service)
+    # Every leg in service goes as an empty list, and comes back as None (all).
+    allin = plan_to_msg(dataclasses.replace(plan, in_service=np.ones(6, bool)), Time(),
+                        robot.leg_names, planner.command)
+    assert list(allin.in_service) == [] and msg_to_plan(allin).in_service is None

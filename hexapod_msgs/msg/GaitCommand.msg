@@ -77,6 +77,10 @@ uint8 STANDING_UP=3
 uint8 SITTING_DOWN=4
 uint8 posture
 
+# Per leg: in service (false: out of service, held clear above its place, carrying
+# nothing; /hexapod/set_leg_service). Empty: every leg in service.
+bool[] in_service
+
 # The robot is down (tilted more than the planner's fall.max_tilt from upright, or its body
 # lower than fall.min_height above its feet in contact): walking commands are held, the
 # desired body motion is zero, until it has stood upright for fall.recover_time.

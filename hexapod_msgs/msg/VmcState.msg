@@ -9,6 +9,9 @@ std_msgs/Header header
 # 2 sitting: no torque, 3 standing up, 4 sitting down).
 uint8 posture
 
+# Per leg: in service (the plan's; empty: every leg).
+bool[] in_service
+
 # Body wrench the stance legs' forces produce, about the body origin.
 geometry_msgs/Wrench body_wrench
 

@@ -70,6 +70,8 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     msg.timeouts = int(plan.timeouts)
     msg.fallen = bool(plan.fallen)
     msg.posture = int(plan.posture)
+    msg.in_service = ([] if plan.in_service is None or bool(np.all(plan.in_service))
+                      else [bool(v) for v in plan.in_service])
     c = msg.command
     c.speed, c.heading, c.turn_rate = float(command[0]), float(command[1]), float(command[2])
     c.header.stamp = stamp
@@ -94,6 +96,8 @@ def gait_command_problem(msg, num_legs: int) -> str | None:
         return f"walk_state = {msg.walk_state} is not a state of Fig. 5-3 (0-6)"
     if len(msg.load_share) not in (0, num_legs):
         return f"load_share has {len(msg.load_share)} entries, the robot has {num_legs} legs"
+    if len(msg.in_service) not in (0, num_legs):
+        return f"in_service has {len(msg.in_service)} entries, the robot has {num_legs} legs"
     if len(msg.swing_phase) not in (0, num_legs):
         return f"swing_phase has {len(msg.swing_phase)} entries, the robot has {num_legs} legs"
     for i, s in enumerate(msg.load_share):
@@ -132,7 +136,8 @@ def msg_to_plan(msg: GaitCommand) -> GaitPlan:
         share=np.array(msg.load_share, dtype=float) if len(msg.load_share) else None,
         swing_phase=(np.where(np.array(msg.swing_phase) < 0, np.nan, msg.swing_phase)
                      if len(msg.swing_phase) else None),
-        gait=msg.gait or "tripod", posture=int(msg.posture))
+        gait=msg.gait or "tripod", posture=int(msg.posture),
+        in_service=np.array(msg.in_service, dtype=bool) if len(msg.in_service) else None)
 
 
 def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) -> VmcState:
@@ -159,4 +164,6 @@ def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) ->
     msg.walk_state = int(plan.walk_state)
     msg.fallen = bool(plan.fallen)
     msg.posture = int(plan.posture)
+    msg.in_service = ([] if plan.in_service is None or bool(np.all(plan.in_service))
+                      else [bool(v) for v in plan.in_service])
     return msg

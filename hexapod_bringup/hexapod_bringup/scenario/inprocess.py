@@ -112,6 +112,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
         sim.log_touchdowns()
     previous_plan = None
     postures = [(seg.t, seg.posture) for seg in scenario.segments if seg.posture]
+    legs = [(seg.t, name, back) for seg in scenario.segments for name, back in seg.legs]
     last_pose = None                # the timeline's pose last sent (a BodyPose)
     swinging: list[np.ndarray] = []
     fallen: list[bool] = []         # the planner's fall detection, per tick
@@ -156,6 +157,11 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
             why = planner.stand(t) if what == "stand" else planner.sit()
             if why:
                 posture_refused.append((t, what, why))
+        while legs and legs[0][0] <= t + 1e-12:            # the leg service
+            _, name, back = legs.pop(0)
+            why = planner.set_leg_service(name, back, t)
+            if why:
+                posture_refused.append((t, f"leg {'in' if back else 'out'} {name}", why))
         pose = timeline.pose(t)
         if pose != last_pose:       # sent when it changes, as the ros backend
             planner.set_pose(pose)

@@ -263,6 +263,12 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                         in (("stand", topics.STAND), ("sit", topics.SIT))}
                        if postures else {})
     posture_calls: list = []        # (t, request, future)
+    # And its legs out of / back in service (the planner's set_leg_service).
+    from hexapod_msgs.srv import SetLegService
+    leg_requests = [(seg.t, name, back) for seg in scenario.segments
+                    for name, back in seg.legs]
+    if leg_requests:
+        posture_clients["leg"] = node.create_client(SetLegService, topics.SET_LEG_SERVICE)
     # Serialized messages by stamp [ns], deserialized after the run.
     odoms: dict[int, bytes] = {}        # the truth (/ground_truth/odom)
     estimates: dict[int, bytes] = {}    # the estimator's /odom (options.estimator)
@@ -318,6 +324,11 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
             at, what = postures.pop(0)
             posture_calls.append((at, what, posture_clients[what].call_async(
                 Trigger.Request())))
+        while leg_requests and ns * 1e-9 >= leg_requests[0][0] - 1e-12:
+            at, name, back = leg_requests.pop(0)
+            posture_calls.append((at, f"leg {'in' if back else 'out'} {name}",
+                                  posture_clients["leg"].call_async(SetLegService.Request(
+                                      leg=name, in_service=back))))
         if progress is not None and (ns // period_ns) % 250 == 0:
             progress(min(1.0, ns * 1e-9 / scenario.duration))
 

@@ -24,6 +24,7 @@ Format (every key documented; unknown keys are errors)::
                                        #   unset ones 0), held until the next pose
       - {t: 11.0, posture: sit}        # stand or sit: the planner's stand / sit service
                                        #   at t (sit: once standing still)
+      - {t: 12.0, leg_out: LM}         # a leg out of service (leg_in: back), from t
     simulator:                         # optional simulator parameters (SimConfig,
       pendulum: true                   #   config/simulator.yaml): the §6.1 pendulum,
       target_path: circle              #   a target object (none, static, circle, line),
@@ -91,6 +92,8 @@ from hexapod_vmc.core.gait_planner import (
 )
 
 INPUTS = ("speed", "heading", "turn_rate")
+#: A segment's keys besides the inputs.
+SEGMENT_KEYS = ("t", "gait", "pose", "posture", "leg_out", "leg_in")
 #: A segment's ``posture``: the gait planner's stand and sit services.
 POSTURE_REQUESTS = ("stand", "sit")
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
@@ -161,6 +164,7 @@ class Segment:
     gait: str = ""        # the gait switched to at t ("": none; WalkCommand.gait)
     pose: BodyPose | None = None    # the body pose from t (None: the last one holds)
     posture: str = ""               # "stand" or "sit" at t (the planner's services)
+    legs: tuple = ()                # ((leg name, in service), ...) at t
 
 
 @dataclass(frozen=True)
@@ -408,9 +412,9 @@ def load_scenario(path: str | Path) -> Scenario:
         key = f"timeline[{i}]"
         m = _mapping(path, seg_node, key)
         for k, (knode, _) in m.items():
-            if k not in ("t", "gait", "pose", "posture") and k not in INPUTS:
-                raise _err(path, knode, f"{key}.{k}",
-                           f"unknown key; known: t, {', '.join(INPUTS)}, gait, pose, posture")
+            if k not in SEGMENT_KEYS and k not in INPUTS:
+                raise _err(path, knode, f"{key}.{k}", f"unknown key; known: t, "
+                           f"{', '.join(INPUTS)}, {', '.join(SEGMENT_KEYS[1:])}")
         if "t" not in m:
             raise _err(path, seg_node, f"{key}.t", "is required")
         t = _number(path, m["t"][1], f"{key}.t", lo=0.0)
@@ -451,7 +455,14 @@ def load_scenario(path: str | Path) -> Scenario:
             if posture not in POSTURE_REQUESTS:
                 raise _err(path, m["posture"][1], f"{key}.posture",
                            f"{posture!r} is not one of {', '.join(POSTURE_REQUESTS)}")
-        segments.append(Segment(t, values, seg_node.start_mark.line + 1, gait, pose, posture))
+        legs = tuple((str(_scalar(path, m[k][1], f"{key}.{k}")), k == "leg_in")
+                     for k in ("leg_out", "leg_in") if k in m)
+        for (name, back), k in zip(legs, [k for k in ("leg_out", "leg_in") if k in m]):
+            if name not in RobotConfig().leg_names:
+                raise _err(path, m[k][1], f"{key}.{k}", f"no leg {name!r}; the legs are "
+                           + ", ".join(RobotConfig().leg_names))
+        segments.append(Segment(t, values, seg_node.start_mark.line + 1, gait, pose, posture,
+                                legs))
     opts: dict[str, Any] = {}
     if "options" in top:
         om = _mapping(path, top["options"][1], "options")

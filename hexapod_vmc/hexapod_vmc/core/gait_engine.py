@@ -59,7 +59,9 @@ from hexapod_common.jit import kernel
 
 from .gait_schedule import Gait
 
-STANCE, SWING, DOWN = 0, 1, 2
+STANCE, SWING, DOWN, OUT = 0, 1, 2, 3
+#: A leg out of service is held this high above its nominal place [m].
+OUT_LIFT = 0.05
 #: The part of a swing after which its foot moves with the ground, coming down [-].
 LAND = 0.6
 
@@ -288,6 +290,7 @@ class GaitEngine:
         self.goals = self.p_nom.copy()    # and its touchdown place [m]
         self.lifting = True               # False: no foot lifts (a switch to the tripod)
         self.due_since = np.full(m, math.inf)  # since when a leg's lift-off has waited [s]
+        self.out = np.zeros(m, dtype=bool)  # legs asked out of service (set_out)
 
     def start(self, gait: Gait, phase: float, time: float, share: np.ndarray) -> None:
         """Take over with every foot down (from the tripod state machine's double support)."""
@@ -303,7 +306,15 @@ class GaitEngine:
         self.gait, self.offsets, self.phase = gait, np.asarray(gait.offsets, float), phase
 
     def all_down(self) -> bool:
-        return bool(np.all(self.mode == STANCE))
+        """Whether every leg in service is in stance."""
+        return bool(np.all((self.mode == STANCE) | (self.mode == OUT)))
+
+    def set_out(self, i: int, out: bool, t: float) -> None:
+        """Take leg i out of service (it unloads, lifts and is held) or put it back (down)."""
+        self.out[i] = out
+        if not out and self.mode[i] == OUT:
+            self.mode[i], self.since[i] = DOWN, t
+            self.down_B[i] = self.targets[i]
 
     @staticmethod
     def rate(duty: float, speed: float, stride: float, swing_time: float) -> float:
@@ -344,11 +355,23 @@ class GaitEngine:
         leg_phase = np.mod(self.phase - self.offsets, 1.0)
         lifts = moving and self.lifting
         lifted = np.zeros(m, dtype=np.bool_)
+        share0 = self.share.copy()
         hold, timeouts = stance_legs_kernel(
             self.mode, self.share, self.unloading, self.due_since, self.since, self.liftoff_B,
             path_B, path_rate, path_accel, leg_phase, swing_len, r, dt, t, p.transfer_time,
             p.lift_timeout, p.min_support_margin, feet_B, lifts, lifted)
         self.timeouts += timeouts
+        # A leg leaving service unloads (the transfer's ramp), then is out; one in the air
+        # is out at once. Out, it is held above its nominal place.
+        ramp = 1.0 if p.transfer_time <= 0 else dt / p.transfer_time
+        for i in np.flatnonzero(self.out & (self.mode != OUT)):
+            if self.mode[i] == STANCE:
+                self.unloading[i] = True
+                self.share[i] = max(0.0, share0[i] - ramp)
+                if self.share[i] > 0.0:
+                    continue
+            self.mode[i], self.since[i] = OUT, t
+            self.unloading[i] = False
         if reflexes is not None:
             for i in np.flatnonzero(lifted):
                 reflexes.lift([i], feet_B)
@@ -362,6 +385,11 @@ class GaitEngine:
         for i in range(m):
             if self.mode[i] == STANCE:
                 self.progress[i] = np.nan
+                continue
+            if self.mode[i] == OUT:
+                self.progress[i] = np.nan
+                p_des[i, 2] = self.p_nom[i, 2] + OUT_LIFT
+                self.targets[i] = p_des[i]
                 continue
             idx = np.array([i])
             if self.mode[i] == SWING:

@@ -391,6 +391,7 @@ class GaitPlan:
         gait: the gait walked ("tripod": the state machine; walk_state 0 in other gaits,
             whose share_a is NaN).
         posture: the posture mode (core/posture.py Posture; 0: standing).
+        in_service: (m,) the legs in service (set_leg_service); None: all.
     """
 
     time: float
@@ -415,6 +416,7 @@ class GaitPlan:
     swing_phase: np.ndarray | None = None
     gait: str = "tripod"
     posture: int = 0
+    in_service: np.ndarray | None = None
 
 
 @kernel
@@ -613,6 +615,7 @@ class GaitPlanner:
         self.p_nom0 = np.array(robot.nominal_foot_positions, dtype=float)
         self.p_nom = self.p_nom0.copy()
         self.poser = PoseRamp(pose)      # the body pose (core/body_pose.py)
+        self.leg_requests_refused = 0   # set_leg_service requests refused
         self.poses_limited = 0          # pose commands limited (set_pose)
         self._joint_limits = robot.joint_limits()
         self.tripods = {"A": np.array(robot.tripod_indices("A")),
@@ -650,7 +653,40 @@ class GaitPlanner:
         ValueError for an unknown gait (the walk goes on unchanged).
         """
         self.gait(name)
+        if self._gait_before_out is not None:
+            self._gait_before_out = name    # walked once every leg is back in service
+            return
         self.requested = name
+
+    def set_leg_service(self, name: str, in_service: bool, time: float) -> str:
+        """Take leg ``name`` out of service, or put it back; returns "" or why it is refused.
+
+        Out: the walk goes on in the wave gait (the requested gait is walked again once
+        every leg is back), the body shifts over the centroid of the nominal feet in service
+        (at pose.height_rate), then the leg unloads, lifts OUT_LIFT above its nominal place
+        and is held there (gait_engine). Back in: it comes down at its place and takes its
+        turn in the gait again.
+        """
+        legs = self.robot.leg_names
+        if name not in legs:
+            self.leg_requests_refused += 1
+            return f"no leg {name!r}; the legs are {', '.join(legs)}"
+        i = legs.index(name)
+        if bool(self.in_service[i]) == bool(in_service):
+            self.leg_requests_refused += 1
+            return f"leg {name} is {'in' if in_service else 'out of'} service already"
+        if not in_service and int((~self.in_service).sum()) >= 1:
+            self.leg_requests_refused += 1
+            return "one leg is out of service already: the others carry the body"
+        self.in_service[i] = bool(in_service)
+        if not in_service and self._gait_before_out is None:
+            self._gait_before_out = self.requested
+            self.requested = "wave"
+        if in_service:
+            self.engine.set_out(i, False, time)
+        nominal = self.p_nom0[:, :2]
+        self._shift_target = nominal[self.in_service].mean(axis=0) - nominal.mean(axis=0)
+        return ""
 
     @property
     def gait_name(self) -> str:
@@ -707,6 +743,13 @@ class GaitPlanner:
         self.requested = self.params.gait
         self.falls.reset()
         self.posture.reset()
+        #: Legs in service (set_leg_service), the body's shift over their nominal feet
+        #: [m] in {B} (its target and rate), and the gait asked for while a leg is out.
+        self.in_service = np.ones(len(self.p_nom0), dtype=bool)
+        self._shift = np.zeros(2)
+        self._shift_target = np.zeros(2)
+        self._shift_rate = np.zeros(2)
+        self._gait_before_out: str | None = None
         self._still = False         # the last plan stood still on every foot
         self.poser.reset()
         self.p_nom[:] = self.p_nom0
@@ -847,6 +890,30 @@ class GaitPlanner:
         self.poser.target = limited
         return limited, why
 
+    def _step_shift(self, dt: float) -> bool:
+        """Move the body's shift toward its target (set_leg_service); True if it moved."""
+        d = self._shift_target - self._shift
+        n = float(np.hypot(*d))
+        if n == 0.0:
+            self._shift_rate[:] = 0.0
+            return False
+        step = self.poser.params.height_rate * dt
+        move = d if n <= step else d * (step / n)
+        self._shift = self._shift + move
+        self._shift_rate = move / dt if dt > 0 else np.zeros(2)
+        return True
+
+    def _legs_out(self, t: float) -> None:
+        """Hand the legs out of service to the gait engine once the body has shifted."""
+        e = self.engine
+        if not self.engine_on or e.gait.name != "wave":
+            return
+        if np.array_equal(self._shift, self._shift_target):
+            for i in np.flatnonzero(~self.in_service & ~e.out):
+                e.set_out(int(i), True, t)
+        if self._gait_before_out is not None and self.in_service.all() and e.all_down():
+            self.requested, self._gait_before_out = self._gait_before_out, None
+
     @property
     def pose(self) -> BodyPose:
         """Return the body pose in force (moving toward the commanded one)."""
@@ -858,8 +925,10 @@ class GaitPlanner:
         self.last_time = time
         before = self.poser.pose
         pose = self.poser.step(dt)
-        if pose != before:
+        shifted = self._step_shift(dt)
+        if pose != before or shifted:
             posed_feet(self.p_nom0, pose, out=self.p_nom)
+            self.p_nom[:, :2] -= self._shift
         speed, heading, turn = self.command
         heading -= pose.yaw             # the command's heading in the posed body
         if self.walking_held:
@@ -1019,6 +1088,8 @@ class GaitPlanner:
         down = stride - lead
         lift = p.lift_fraction * stride
         self._switch(t)
+        if self._gait_before_out is not None:
+            self._legs_out(t)
         if self.engine_on:
             ground = feet_vel_W_B if reflexes is not None else None
             return self._engine_plan(meas, t, feet_B, ground, foot_vel, dirs, moving,
@@ -1156,7 +1227,8 @@ class GaitPlanner:
                 else self._swing_phase)
         return GaitPlan(
             time=t, walk_state=state, stance=stance, share_a=share_a,
-            v_xy=(float(self.v_xy[0]), float(self.v_xy[1])),
+            v_xy=(float(self.v_xy[0] + self._shift_rate[0]),
+                  float(self.v_xy[1] + self._shift_rate[1])),
             yaw_rate=float(self.yaw_rate + self.poser.yaw_rate),
             height=height, roll=roll, pitch=pitch, p_des_B=p_des, pods_B=pods,
             lag=(lags["A"], lags["B"]), thresholds=(lift, down),
@@ -1164,7 +1236,8 @@ class GaitPlanner:
             timeouts=self.machine.timeouts + self.engine.timeouts, landing=landing,
             step_height=step_height, fallen=fallen, share=np.where(stance, share, 0.0),
             swing_phase=swing_phase,
-            posture=Posture.STANDING if self._still else Posture.WALKING)
+            posture=Posture.STANDING if self._still else Posture.WALKING,
+            in_service=self.in_service.copy())
 
     def _posture_plan(self, meas: Measurement, t: float, feet_B: np.ndarray) -> GaitPlan:
         """One tick sitting, standing up or sitting down (core/posture.py)."""
@@ -1205,7 +1278,7 @@ class GaitPlanner:
             timeouts=self.machine.timeouts + self.engine.timeouts,
             landing=np.zeros(m, dtype=bool), step_height=0.0, fallen=False, share=share,
             swing_phase=np.where(stance, np.nan, 0.0), gait=self.gait_name,
-            posture=int(pm.state))
+            posture=int(pm.state), in_service=self.in_service.copy())
 
     def _step_height(self, body_speed: float) -> float:
         """Return the step height [m]: step_height, toward fast_step_height near the envelope.
@@ -1256,7 +1329,8 @@ class GaitPlanner:
         self._still = bool(stance.all() and not moving and e.all_down())
         return GaitPlan(
             time=t, walk_state=WalkState.DOUBLE_SUPPORT, stance=stance, share_a=math.nan,
-            v_xy=(float(self.v_xy[0]), float(self.v_xy[1])),
+            v_xy=(float(self.v_xy[0] + self._shift_rate[0]),
+                  float(self.v_xy[1] + self._shift_rate[1])),
             yaw_rate=float(self.yaw_rate + self.poser.yaw_rate),
             height=height, roll=roll, pitch=pitch, p_des_B=p_des, pods_B=pods,
             lag=(float(lag_ab[0]), float(lag_ab[1])), thresholds=thresholds,
@@ -1264,4 +1338,5 @@ class GaitPlanner:
             timeouts=self.machine.timeouts + e.timeouts, landing=landing,
             step_height=step_height, fallen=fallen, share=share,
             swing_phase=e.progress.copy(), gait=e.gait.name,
-            posture=Posture.STANDING if self._still else Posture.WALKING)
+            posture=Posture.STANDING if self._still else Posture.WALKING,
+            in_service=self.in_service.copy())

@@ -22,6 +22,9 @@ Subscribes:
 Services:
   /hexapod/stand          std_srvs/Trigger           stand up (core/posture.py): the feet
                           down at their places, then the body up on the height spring
+  /hexapod/set_leg_service hexapod_msgs/SetLegService a leg out of service or back in
+                          (core/gait_engine.py); refused with the reason (an unknown
+                          leg, ...) and counted ("leg requests refused")
   /hexapod/sit            std_srvs/Trigger           sit down once standing still (a walk
                           is stopped first), then relax the legs; a request the posture
                           does not allow (stand while standing, ...) fails with the
@@ -78,6 +81,7 @@ from hexapod_common.ros.qos import LOOP_PUBLISHER_DEPTH
 from hexapod_common.ros.typestore import CdrDecoder
 from hexapod_msgs.msg import BodyPose as BodyPoseMsg
 from hexapod_msgs.msg import FootContacts, GaitCommand, WalkCommand
+from hexapod_msgs.srv import SetLegService
 
 from ..core.body_pose import POSE_FIELDS, BodyPose, PoseParams
 from ..core.fall_detector import FallParams
@@ -157,6 +161,7 @@ class GaitPlannerNode(Node):
                                                  self.pose_callback, 1000)
         self.create_service(Trigger, topics.STAND, self.stand_callback)
         self.create_service(Trigger, topics.SIT, self.sit_callback)
+        self.create_service(SetLegService, topics.SET_LEG_SERVICE, self.leg_service_callback)
         self.add_on_set_parameters_callback(self.on_parameters)
         self.odoms = StampBuffer(50_000_000)
         self.targets = StampBuffer(50_000_000)
@@ -181,6 +186,9 @@ class GaitPlannerNode(Node):
             "poses limited": self.planner.poses_limited,
             "posture": self.posture_name(),
             "posture requests refused": self.planner.posture.refused,
+            "legs out of service": ", ".join(
+                n for n, s in zip(self.leg_names, self.planner.in_service) if not s) or "none",
+            "leg requests refused": self.planner.leg_requests_refused,
             "walking commands held while down": self.planner.commands_held})
         if not state_in_process:
             self.create_subscription(Clock, topics.CLOCK, self.clock_callback, 10)
@@ -330,6 +338,19 @@ class GaitPlannerNode(Node):
         else:
             response.message = (f"{what}: from {before} at t = {t:.3f} s"
                                 + (" (once standing still)" if what == "sit" else ""))
+            self.get_logger().info(response.message)
+        return response
+
+    def leg_service_callback(self, request, response):
+        t = max(self.last_ns, 0) * 1e-9
+        why = self.planner.set_leg_service(request.leg, request.in_service, t)
+        what = f"leg {request.leg!r} {'in' if request.in_service else 'out of'} service"
+        response.success = not why
+        if why:
+            response.message = f"{what} refused: {why}"
+            self.throttled.warning("leg request refused", response.message, 1.0)
+        else:
+            response.message = f"{what} from t = {t:.3f} s"
             self.get_logger().info(response.message)
         return response
 
