@@ -302,6 +302,44 @@ def test_a_killed_controller_leaves_the_robot_standing_and_a_new_one_walks_it(tm
 
 
 @pytest.mark.ros
+def test_a_robot_on_its_belly_stays_down_without_commands_and_after_its_controller_dies(
+        tmp_path):
+    """A robot that sat down stays down: lying, sitting, and after its controller dies.
+
+    Lying (start_posture lying), the watchdog holds it folded, not stood up; the planner
+    starts it sitting (the controller sends zero torques); after the controller is killed,
+    the watchdog holds the resting body where it is.
+    """
+    pytest.importorskip("rclpy")
+    probe = Probe("watchdog_probe")
+    procs = {"simulator": start([executable("simulator"), *ros_args(
+        {**TRUTH, "start_posture": "lying", "watchdog_timeout": 0.3,
+         "watchdog_hold_time": 600.0})], tmp_path / "sim.log")}
+    t = probe.t
+    rest = 0.5 * RobotConfig().body_height
+    try:
+        # No controller yet: held as it lies.
+        assert probe.wait(lambda: t() >= 1.0, 120), (tmp_path / "sim.log").read_text()
+        assert max(probe.z_since(0.0)) < rest + 0.005
+        procs["gait_planner"] = start([executable("gait_planner")], tmp_path / "planner.log")
+        procs["controller"] = start([executable("controller")], tmp_path / "controller.log")
+        t0 = t()
+        assert probe.wait(lambda: t() >= t0 + 1.5, 120), \
+            (tmp_path / "controller.log").read_text()
+        assert max(probe.z_since(t0)) < rest + 0.005          # sitting: legs relaxed
+        os.killpg(procs["controller"].pid, signal.SIGKILL)
+        procs["controller"].wait()
+        t_kill = t()
+        assert probe.wait(lambda: t() >= t_kill + 2.5, 120)
+        assert max(probe.z_since(t_kill)) < rest + 0.005      # not stood up
+        assert "the body rests on its belly" in (tmp_path / "sim.log").read_text()
+    finally:
+        for proc in procs.values():
+            stop(proc)
+        probe.close()
+
+
+@pytest.mark.ros
 @pytest.mark.parametrize("victim", ["gait_planner", "simulator"])
 def test_a_killed_planner_or_simulator_restarted_and_the_robot_walks_on(tmp_path, victim):
     """Kill the planner or the simulator with SIGKILL, restart it: the robot walks on.
