@@ -53,7 +53,7 @@ def leg_out_run(leg: str) -> dict:
     qw, qz = a["qw"], a["qz"]
     return {"metrics": metrics, "t": a["t"], "x": a["x"], "y": a["y"],
             "yaw": np.unwrap(2 * np.arctan2(qz, qw)), "contact": np.array(contact),
-            "refused": a["posture_refused"], "gait": planner.gait_name,
+            "refused": a["refused_requests"], "gait": planner.gait_name,
             "in_service": planner.in_service.copy(), "timeouts": planner.engine.timeouts}
 
 

@@ -71,7 +71,7 @@ def posture_run(backend: str) -> dict:
         held = None
     keep = ("t", "x", "z", "posture", "torque_max")
     return {"metrics": metrics, **{k: np.asarray(a[k]) for k in keep},
-            "refused": a["posture_refused"], "held": held}
+            "refused": a["refused_requests"], "held": held}
 
 
 prefetch("posture", posture_run, {"inprocess": "inprocess"}, seconds=13.0)

@@ -116,7 +116,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     last_pose = None                # the timeline's pose last sent (a BodyPose)
     swinging: list[np.ndarray] = []
     fallen: list[bool] = []         # the planner's fall detection, per tick
-    posture_refused: list = []      # (t, request, why) of the stand / sit refused
+    refused_requests: list = []     # (t, request, why): stand, sit and leg requests refused
     torque_max: list[float] = []    # the largest joint torque commanded, per tick
     warm_up_kernels(robot)      # as the nodes do at start-up: not timed
     wall0 = time.perf_counter()
@@ -156,12 +156,12 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
             what = postures.pop(0)[1]
             why = planner.stand(t) if what == "stand" else planner.sit()
             if why:
-                posture_refused.append((t, what, why))
+                refused_requests.append((t, what, why))
         while legs and legs[0][0] <= t + 1e-12:            # the leg service
             _, name, back = legs.pop(0)
             why = planner.set_leg_service(name, back, t)
             if why:
-                posture_refused.append((t, f"leg {'in' if back else 'out'} {name}", why))
+                refused_requests.append((t, f"leg {'in' if back else 'out'} {name}", why))
         pose = timeline.pose(t)
         if pose != last_pose:       # sent when it changes, as the ros backend
             planner.set_pose(pose)
@@ -192,7 +192,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     arrays["pushes"] = np.array(push_log, dtype=float).reshape(-1, 2)
     arrays["fallen"] = np.array(fallen, dtype=bool)     # in-process only, like touchdowns
     arrays["torque_max"] = np.array(torque_max, dtype=float)
-    arrays["posture_refused"] = posture_refused
+    arrays["refused_requests"] = refused_requests
     # In-process only (MuJoCo's foot velocities; not in metrics.json, which both backends
     # write alike): (time [s], leg, speed over the ground [m/s]) of every touchdown.
     if touchdowns:

@@ -259,16 +259,16 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     # state has reached their time (not stamped: a few ticks later through the nodes).
     from std_srvs.srv import Trigger
     postures = [(seg.t, seg.posture) for seg in scenario.segments if seg.posture]
-    posture_clients = ({what: node.create_client(Trigger, topic) for what, topic
+    service_clients = ({what: node.create_client(Trigger, topic) for what, topic
                         in (("stand", topics.STAND), ("sit", topics.SIT))}
                        if postures else {})
-    posture_calls: list = []        # (t, request, future)
+    service_calls: list = []        # (t, request, future)
     # And its legs out of / back in service (the planner's set_leg_service).
     from hexapod_msgs.srv import SetLegService
     leg_requests = [(seg.t, name, back) for seg in scenario.segments
                     for name, back in seg.legs]
     if leg_requests:
-        posture_clients["leg"] = node.create_client(SetLegService, topics.SET_LEG_SERVICE)
+        service_clients["leg"] = node.create_client(SetLegService, topics.SET_LEG_SERVICE)
     # Serialized messages by stamp [ns], deserialized after the run.
     odoms: dict[int, bytes] = {}        # the truth (/ground_truth/odom)
     estimates: dict[int, bytes] = {}    # the estimator's /odom (options.estimator)
@@ -322,12 +322,12 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         send_until(ns // period_ns + LEAD_TICKS)
         while postures and ns * 1e-9 >= postures[0][0] - 1e-12:
             at, what = postures.pop(0)
-            posture_calls.append((at, what, posture_clients[what].call_async(
+            service_calls.append((at, what, service_clients[what].call_async(
                 Trigger.Request())))
         while leg_requests and ns * 1e-9 >= leg_requests[0][0] - 1e-12:
             at, name, back = leg_requests.pop(0)
-            posture_calls.append((at, f"leg {'in' if back else 'out'} {name}",
-                                  posture_clients["leg"].call_async(SetLegService.Request(
+            service_calls.append((at, f"leg {'in' if back else 'out'} {name}",
+                                  service_clients["leg"].call_async(SetLegService.Request(
                                       leg=name, in_service=back))))
         if progress is not None and (ns // period_ns) % 250 == 0:
             progress(min(1.0, ns * 1e-9 / scenario.duration))
@@ -393,7 +393,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         posed = any(seg.pose is not None for seg in scenario.segments)
         while (pub_cmd.get_subscription_count() < expected
                or (posed and pub_pose.get_subscription_count() < expected)
-               or not all(c.service_is_ready() for c in posture_clients.values())):
+               or not all(c.service_is_ready() for c in service_clients.values())):
             spin()
             _check_alive(procs, logs)
             if time.monotonic() > deadline:
@@ -518,10 +518,10 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     arrays = rec.arrays()
     # The stand / sit requests the planner refused (t, request, its reason), as in-process;
     # one never answered says so.
-    arrays["posture_refused"] = [
+    arrays["refused_requests"] = [
         (at, what, (f.result().message if not f.result().success else None)
-         if f.done() else "no answer") for at, what, f in posture_calls]
-    arrays["posture_refused"] = [r for r in arrays["posture_refused"] if r[2] is not None]
+         if f.done() else "no answer") for at, what, f in service_calls]
+    arrays["refused_requests"] = [r for r in arrays["refused_requests"] if r[2] is not None]
     if sensors["joints"]:
         # The largest joint torque applied, per tick (the simulator's /joint_states effort).
         arrays["torque_max"] = np.array([
