@@ -355,7 +355,8 @@ class GaitEngine:
         leg_phase = np.mod(self.phase - self.offsets, 1.0)
         lifts = moving and self.lifting
         lifted = np.zeros(m, dtype=np.bool_)
-        share0 = self.share.copy()
+        leaving = bool(self.out.any())     # a leg asked out (the bookkeeping below)
+        share0 = self.share.copy() if leaving else self.share
         hold, timeouts = stance_legs_kernel(
             self.mode, self.share, self.unloading, self.due_since, self.since, self.liftoff_B,
             path_B, path_rate, path_accel, leg_phase, swing_len, r, dt, t, p.transfer_time,
@@ -364,7 +365,7 @@ class GaitEngine:
         # A leg leaving service unloads (the transfer's ramp), then is out; one in the air
         # is out at once. Out, it is held above its nominal place.
         ramp = 1.0 if p.transfer_time <= 0 else dt / p.transfer_time
-        for i in np.flatnonzero(self.out & (self.mode != OUT)):
+        for i in np.flatnonzero(self.out & (self.mode != OUT)) if leaving else ():
             if self.mode[i] == STANCE:
                 self.unloading[i] = True
                 self.share[i] = max(0.0, share0[i] - ramp)

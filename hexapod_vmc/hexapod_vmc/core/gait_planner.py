@@ -67,7 +67,7 @@ from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
 
 from .body_pose import BodyPose, PoseParams, PoseRamp, limit_pose, posed_feet
-from .fall_detector import FallDetector, FallParams
+from .fall_detector import FallDetector, FallParams, tilt_and_height_kernel
 from .gait_engine import GaitEngine, command_limits, half_stride, top_speed
 from .gait_schedule import Gait, load_gait, shipped_gait, switch_phase_from
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
@@ -78,7 +78,6 @@ from .posture import (
     PostureMachine,
     PostureParams,
     feet_below_body,
-    height_above_feet,
 )
 from .state_estimator import GRAVITY
 from .support_plane import SupportPlane, dead_band
@@ -679,6 +678,7 @@ class GaitPlanner:
             self.leg_requests_refused += 1
             return "one leg is out of service already: the others carry the body"
         self.in_service[i] = bool(in_service)
+        self._plan_in_service = None if self.in_service.all() else self.in_service.copy()
         if not in_service and self._gait_before_out is None:
             self._gait_before_out = self.requested
             self.requested = "wave"
@@ -746,6 +746,7 @@ class GaitPlanner:
         #: Legs in service (set_leg_service), the body's shift over their nominal feet
         #: [m] in {B} (its target and rate), and the gait asked for while a leg is out.
         self.in_service = np.ones(len(self.p_nom0), dtype=bool)
+        self._plan_in_service: np.ndarray | None = None     # the plans': None, all in
         self._shift = np.zeros(2)
         self._shift_target = np.zeros(2)
         self._shift_rate = np.zeros(2)
@@ -1068,7 +1069,7 @@ class GaitPlanner:
         if pm.sit_requested and self._still:
             pm.sit_requested = False
             pm.enter(Posture.SITTING_DOWN, t)
-            pm.h_start = height_above_feet(meas.R_WB, feet_B, meas.contact)
+            pm.h_start = self._height_above_feet(meas, feet_B)
         # A body on its belly is down on purpose: no fall while not upright.
         fallen = (self.falls.update(t, meas.R_WB, feet_B, meas.contact) if pm.upright
                   else False)
@@ -1237,7 +1238,16 @@ class GaitPlanner:
             step_height=step_height, fallen=fallen, share=np.where(stance, share, 0.0),
             swing_phase=swing_phase,
             posture=Posture.STANDING if self._still else Posture.WALKING,
-            in_service=self.in_service.copy())
+            in_service=self._plan_in_service)
+
+    @staticmethod
+    def _height_above_feet(meas: Measurement, feet_B: np.ndarray) -> float:
+        """Return the body's height above its feet in contact [m] (NaN with none).
+
+        The fall detector's measure (tilt_and_height_kernel).
+        """
+        return float(tilt_and_height_kernel(np.asarray(meas.R_WB, dtype=float), feet_B,
+                                            np.asarray(meas.contact, dtype=np.bool_))[1])
 
     def _posture_plan(self, meas: Measurement, t: float, feet_B: np.ndarray) -> GaitPlan:
         """One tick sitting, standing up or sitting down (core/posture.py)."""
@@ -1246,7 +1256,7 @@ class GaitPlanner:
         contact = np.asarray(meas.contact, dtype=bool)
         stance = np.zeros(m, dtype=bool)
         p_des = np.array(feet_B, dtype=float)
-        h_feet = height_above_feet(meas.R_WB, feet_B, contact)
+        h_feet = self._height_above_feet(meas, feet_B)
         h_body = h_feet if math.isfinite(h_feet) else pm.rest_height
         h = pm.rest_height
         if pm.state == Posture.STANDING_UP and not pm.placed:
@@ -1265,10 +1275,7 @@ class GaitPlanner:
             h = pm.ramp(t, pm.h_start, pm.rest_target())
             if pm.sat(t, h):
                 pm.enter(Posture.SITTING, t)
-        level = 0.0
-        if p.ground_following:
-            level = self.support_plane.update(t, meas.p_xy, meas.height, meas.R_WB, feet_B,
-                                              stance & contact)[0]
+        level = self._support_plane(t, meas, feet_B, stance)[0]
         share = np.where(stance, 0.5, 0.0)
         return GaitPlan(
             time=t, walk_state=WalkState.DOUBLE_SUPPORT, stance=stance, share_a=0.5,
@@ -1278,7 +1285,7 @@ class GaitPlanner:
             timeouts=self.machine.timeouts + self.engine.timeouts,
             landing=np.zeros(m, dtype=bool), step_height=0.0, fallen=False, share=share,
             swing_phase=np.where(stance, np.nan, 0.0), gait=self.gait_name,
-            posture=int(pm.state), in_service=self.in_service.copy())
+            posture=int(pm.state), in_service=self._plan_in_service)
 
     def _step_height(self, body_speed: float) -> float:
         """Return the step height [m]: step_height, toward fast_step_height near the envelope.
@@ -1304,13 +1311,22 @@ class GaitPlanner:
         pose = self.poser.pose
         height, roll, pitch = p.body_height + pose.height, pose.roll, pose.pitch
         if p.ground_following:
-            level, slope_x, slope_y = self.support_plane.update(
-                t, meas.p_xy, meas.height, meas.R_WB, feet_B,
-                stance & np.asarray(meas.contact, dtype=bool))
+            level, slope_x, slope_y = self._support_plane(t, meas, feet_B, stance)
             height += level
             pitch -= p.slope_following * dead_band(math.atan(slope_x), p.slope_deadband)
             roll += p.slope_following * dead_band(math.atan(slope_y), p.slope_deadband)
         return height, roll, pitch
+
+    def _support_plane(self, t: float, meas: Measurement, feet_B: np.ndarray,
+                       stance: np.ndarray) -> tuple[float, float, float]:
+        """Return (level [m], slope x, slope y) of the stance feet in contact's support plane.
+
+        With ground_following; (0, 0, 0) without it (z = 0, level: the thesis' ground).
+        """
+        if not self.params.ground_following:
+            return 0.0, 0.0, 0.0
+        return self.support_plane.update(t, meas.p_xy, meas.height, meas.R_WB, feet_B,
+                                         stance & np.asarray(meas.contact, dtype=bool))
 
     def _engine_plan(self, meas, t, feet_B, feet_vel_W_B, foot_vel, dirs, moving, reflexes,
                      lag_ab, pods, thresholds, fallen) -> GaitPlan:
@@ -1339,4 +1355,4 @@ class GaitPlanner:
             step_height=step_height, fallen=fallen, share=share,
             swing_phase=e.progress.copy(), gait=e.gait.name,
             posture=Posture.STANDING if self._still else Posture.WALKING,
-            in_service=self.in_service.copy())
+            in_service=self._plan_in_service)

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
-import math
 
 import numpy as np
 
@@ -197,9 +196,3 @@ def feet_below_body(R_WB: np.ndarray, feet_B: np.ndarray) -> np.ndarray:
     """Return each foot's depth below the body along the vertical [m] (m,)."""
     return -(np.asarray(feet_B, dtype=float) @ np.asarray(R_WB, dtype=float)[2])
 
-
-def height_above_feet(R_WB: np.ndarray, feet_B: np.ndarray, contact) -> float:
-    """Return the body's mean height above its feet in contact [m] (NaN with none)."""
-    depth = feet_below_body(R_WB, feet_B)
-    c = np.asarray(contact, dtype=bool)
-    return float(depth[c].mean()) if c.any() else math.nan
