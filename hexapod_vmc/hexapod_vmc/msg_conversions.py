@@ -30,6 +30,13 @@ def measurement_from_msgs(joint_state, odom, in_contact,
         (ang.x, ang.y, ang.z), in_contact, (p.x, p.y), pendulum, target_xy)
 
 
+def in_service_list(plan: GaitPlan) -> list[bool]:
+    """Return the plan's legs in service as the messages carry them: [] for all."""
+    if plan.in_service is None or bool(np.all(plan.in_service)):
+        return []
+    return [bool(v) for v in plan.in_service]
+
+
 def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
                 msg: GaitCommand | None = None) -> GaitCommand:
     """Fill a GaitCommand from a plan.
@@ -70,8 +77,7 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     msg.timeouts = int(plan.timeouts)
     msg.fallen = bool(plan.fallen)
     msg.posture = int(plan.posture)
-    msg.in_service = ([] if plan.in_service is None or bool(np.all(plan.in_service))
-                      else [bool(v) for v in plan.in_service])
+    msg.in_service = in_service_list(plan)
     c = msg.command
     c.speed, c.heading, c.turn_rate = float(command[0]), float(command[1]), float(command[2])
     c.header.stamp = stamp
@@ -164,6 +170,5 @@ def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) ->
     msg.walk_state = int(plan.walk_state)
     msg.fallen = bool(plan.fallen)
     msg.posture = int(plan.posture)
-    msg.in_service = ([] if plan.in_service is None or bool(np.all(plan.in_service))
-                      else [bool(v) for v in plan.in_service])
+    msg.in_service = in_service_list(plan)
     return msg

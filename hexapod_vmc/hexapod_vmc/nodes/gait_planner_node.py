@@ -314,10 +314,11 @@ class GaitPlannerNode(Node):
 
     def apply_commands(self, now_ns: int) -> None:
         while self.queue and self.queue[0][0] <= now_ns:
-            stamp, _, cmd, gait = self.queue.pop(0)
+            stamp, _, cmd, payload = self.queue.pop(0)
             if cmd is None:
-                self.apply_pose(gait)
+                self.apply_pose(payload)        # a body pose
                 continue
+            gait = payload
             when = (stamp if stamp > 0 else now_ns) * 1e-9
             if gait:
                 self.planner.set_gait(gait)
@@ -331,28 +332,27 @@ class GaitPlannerNode(Node):
         t = max(self.last_ns, 0) * 1e-9
         before = self.posture_name()
         why = self.planner.stand(t) if what == "stand" else self.planner.sit()
+        return self._answer(response, f"{what} refused", what, why,
+                            f"{what}: from {before} at t = {t:.3f} s"
+                            + (" (once standing still)" if what == "sit" else ""))
+
+    def _answer(self, response, key: str, what: str, why: str, done: str):
+        """Fill a service response: refused with ``why`` (warned under ``key``), or ``done``."""
         response.success = not why
         if why:
             response.message = f"{what} refused: {why}"
-            self.throttled.warning(f"{what} refused", response.message, 1.0)
+            self.throttled.warning(key, response.message, 1.0)
         else:
-            response.message = (f"{what}: from {before} at t = {t:.3f} s"
-                                + (" (once standing still)" if what == "sit" else ""))
-            self.get_logger().info(response.message)
+            response.message = done
+            self.get_logger().info(done)
         return response
 
     def leg_service_callback(self, request, response):
         t = max(self.last_ns, 0) * 1e-9
         why = self.planner.set_leg_service(request.leg, request.in_service, t)
         what = f"leg {request.leg!r} {'in' if request.in_service else 'out of'} service"
-        response.success = not why
-        if why:
-            response.message = f"{what} refused: {why}"
-            self.throttled.warning("leg request refused", response.message, 1.0)
-        else:
-            response.message = f"{what} from t = {t:.3f} s"
-            self.get_logger().info(response.message)
-        return response
+        return self._answer(response, "leg request refused", what, why,
+                            f"{what} from t = {t:.3f} s")
 
     def stand_callback(self, request, response):
         return self._posture_request("stand", response)
