@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -113,6 +114,13 @@ def test_silence_stops_the_robot():
         plan = planner.update(standing_measurement(k * 0.002))
         if k == 240:                                      # t = 0.48 s, still commanded
             assert plan.v_xy[0] == pytest.approx(0.3, abs=1e-9)
+    assert plan.v_xy == (0.0, 0.0) and plan.yaw_rate == 0.0
+    # The stale command is dropped: a command_timeout raised afterwards (ros2 param set)
+    # does not bring it back, and the robot stands until a new command comes.
+    assert planner.command == (0.0, 0.0, 0.0)
+    planner.set_params(dataclasses.replace(params, command_timeout=60.0))
+    for k in range(500, 1000):
+        plan = planner.update(standing_measurement(k * 0.002))
     assert plan.v_xy == (0.0, 0.0) and plan.yaw_rate == 0.0
 
 

@@ -74,6 +74,11 @@ class Watcher:
         return (self.odom.header.stamp.sec + self.odom.header.stamp.nanosec * 1e-9
                 if self.odom else -1.0)
 
+    def gait_t(self) -> float:
+        """Return the stamp of the newest gait command [s] (-1 before the first)."""
+        s = self.gait.header.stamp if self.gait else None
+        return -1.0 if s is None else s.sec + s.nanosec * 1e-9
+
     def position(self):
         p = self.odom.pose.pose.position
         return p.x, p.y, p.z
@@ -220,6 +225,10 @@ def test_walks_from_a_walk_command_and_handles_bad_input(graph, ros_node):
         origin = w.position()
         assert abs(origin[0]) <= 0.05
         t_reset = w.t()
+        # A plan of the new run 0.3 s on (each topic is read on its own: the newest
+        # odometry says nothing of how far the plans have come in).
+        assert spin_until(ros_node, lambda: t_reset + 0.3 <= w.gait_t() < t_before, 30), \
+            (w.gait_t(), t_reset, t_before)
         assert spin_until(ros_node, lambda: w.t() >= t_reset + 0.3, 30)
         assert w.gait.body_velocity.x == 0.0 and abs(w.position()[0] - origin[0]) <= 0.01
         assert w.walk(0.3, 0.0, 0.0, duration=2.0, timeout=50)

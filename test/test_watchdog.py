@@ -247,7 +247,11 @@ def test_a_reset_under_a_walk_command_through_the_nodes_walks_on(tmp_path):
         assert min(z) >= 0.13, min(z)
         at_1 = next(m for m in after if m.header.stamp.sec >= 1)
         walked = x() - at_1.pose.pose.position.x
-        assert walked >= 0.9 * 0.3 * (t() - 1.0), walked
+        # On failure: the walk after the reset every 0.5 s, and what the nodes said.
+        trace = [(round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 3),
+                  round(m.pose.pose.position.x, 3)) for m in after[::250]]
+        logs = {n: (tmp_path / f"{n}.log").read_text()[-1500:] for n in commands}
+        assert walked >= 0.9 * 0.3 * (t() - 1.0), (walked, trace, logs)
         for name, proc in procs.items():
             assert proc.poll() is None, name
     finally:

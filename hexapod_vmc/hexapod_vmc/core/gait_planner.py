@@ -937,7 +937,11 @@ class GaitPlanner:
             self.yaw_rate = 0.0
             return
         if time - self.command_time > p.command_timeout:
-            speed, turn = 0.0, 0.0      # stale command: stop and stand
+            # Stale: stop and stand. Dropped, so a command_timeout raised later does not
+            # bring an old command back to life.
+            speed, turn = 0.0, 0.0
+            if self.command != (0.0, 0.0, 0.0):
+                self.command = (0.0, 0.0, 0.0)
         vx, vy = float(self.v_xy[0]), float(self.v_xy[1])
         dvx, dvy = speed * math.cos(heading) - vx, speed * math.sin(heading) - vy
         n = math.hypot(dvx, dvy)
