@@ -1,6 +1,7 @@
 """Body posing (core/body_pose.py): the pose's geometry, limits and rates, and the robot posed.
 
-Standing, each pose within the legs' reach is reached within 0.02 rad or 5 mm in 1 s
+Standing, roll +-0.2, pitch +-0.2, yaw +-0.3 rad and height 0.10-0.18 m are each reached
+within 0.02 rad or 5 mm in 1 s, stepping to a footprint of their own where needed
 (issue: posing); walking at 0.2 m/s a pitch of -0.15 rad and a body height of 0.12 m are
 held within 0.03 rad and 8 mm RMS, and a yaw offset keeps the walking direction. The
 expected values are worked out here from the geometry, not taken from the code under test.
@@ -22,8 +23,11 @@ from hexapod_vmc.core.body_pose import (
     BodyPose,
     PoseParams,
     PoseRamp,
+    footprint_for,
     limit_pose,
     posed_feet,
+    reachable,
+    stance_footprint,
 )
 from hexapod_vmc.core.gait_planner import GaitPlanner, gait_profile
 from hexapod_vmc.core.measurement import measurement_from_state
@@ -78,22 +82,69 @@ def test_a_pose_beyond_its_ranges_is_clipped_and_says_why():
     assert ok == BodyPose(height=-0.04, roll=-0.2) and why == ""
 
 
-@pytest.mark.parametrize("pose", [BodyPose(pitch=0.2), BodyPose(yaw=-0.3),
-                                  BodyPose(height=0.05), BodyPose(0.03, 0.2, 0.2, 0.3)])
-def test_a_pose_beyond_the_legs_reach_is_scaled_down_to_it(pose):
-    """Scaled along the pose until the most extended leg is at max_leg_extension of its length.
+@pytest.mark.parametrize("pose", [BodyPose(pitch=0.2), BodyPose(pitch=-0.2),
+                                  BodyPose(roll=0.2), BodyPose(yaw=0.3), BodyPose(yaw=-0.3),
+                                  BodyPose(height=0.03), BodyPose(height=-0.05)])
+def test_the_issues_poses_are_within_reach_on_their_own_footprints(pose):
+    """Pitch +-0.2, roll 0.2, yaw +-0.3, height 0.10-0.18 m: none is limited.
 
-    (Pitch 0.2 rad lifts the rear hips 0.16 sin 0.2 = 32 mm: 0.182 m above the ground, out
-    of the legs' 0.2 m from feet 0.09 m out from the hips; the nominal stance is 0.175 m.)
+    The nominal footprint does not reach pitch 0.2 (the rear hips 0.16 sin 0.2 = 32 mm up:
+    0.182 m over the ground, out of the legs' 0.95 x 0.2 m from feet 0.09 m out), yaw 0.3
+    or height 0.18 m; each stands on its own footprint, checked here with the test's own
+    rotations: every foot on the ground, within 0.95 of the leg's length from its hip.
+    """
+    limited, why = limits(pose)
+    assert limited == pose and why == ""
+    feet = footprint_for(pose, PoseParams(), LegKinematics.from_config(ROBOT),
+                         ROBOT.joint_limits(), P_NOM)
+    assert np.array_equal(feet[:, 2], P_NOM[:, 2])                  # on the ground
+    r = rot_z(pose.yaw) @ rot_y(pose.pitch) @ rot_x(pose.roll)
+    seen = np.array([r.T @ (f - np.array([0.0, 0.0, pose.height])) for f in feet])
+    assert np.linalg.norm(seen - HIPS, axis=1).max() <= 0.95 * LEG + 1e-9
+
+
+def test_a_pose_footprint_turns_with_the_yaw_and_draws_feet_in_toward_the_hips():
+    """stance_footprint: the nominal feet turned by the yaw; too far ones drawn toward the hip."""
+    turned = stance_footprint(P_NOM, BodyPose(yaw=0.3), HIPS, 1.0)    # nothing too far
+    assert np.allclose(turned, P_NOM @ rot_z(0.3).T, atol=1e-12)
+    up = BodyPose(height=0.03)
+    feet = stance_footprint(P_NOM, up, HIPS, 0.1825)
+    out0 = P_NOM[:, :2] - HIPS[:, :2]                                   # 0.090 m out
+    out = feet[:, :2] - HIPS[:, :2]
+    along = np.sum(out * out0, axis=1) / np.sum(out0 * out0, axis=1)
+    assert np.allclose(out, along[:, None] * out0, atol=1e-12)          # straight in
+    # 0.18 m below the hips: sqrt(0.1825^2 - 0.18^2) = 0.030 m out, less than half of
+    # 0.090: held at half.
+    assert np.allclose(along, 0.5, atol=1e-12)
+    tall = stance_footprint(P_NOM, BodyPose(height=0.01), HIPS, 0.1825)
+    far = np.hypot(*(tall[:, :2] - HIPS[:, :2]).T)
+    # 0.16 m below: at most sqrt(0.1825^2 - 0.16^2) = 0.0878 m out (the middle legs, 0.085
+    # m out, stay).
+    expected = np.minimum(np.hypot(*out0.T), math.sqrt(0.1825 ** 2 - 0.16 ** 2))
+    assert np.allclose(far, expected, atol=1e-12) and expected.min() < expected.max()
+
+
+@pytest.mark.parametrize("pose", [BodyPose(height=0.05), BodyPose(0.03, 0.2, 0.2, 0.3)])
+def test_a_pose_beyond_the_legs_reach_is_scaled_down_to_it(pose):
+    """Scaled along the pose until a leg of its footprint is at max_leg_extension.
+
+    Height 0.05 (0.20 m): with the feet drawn in halfway (0.045 m out from the hips) the
+    legs reach sqrt(0.19^2 - 0.045^2) = 0.1846 m down: height offset 0.0346 m.
     """
     limited, why = limits(pose)
     assert "within reach" in why
     scale = [lv / v for lv, v in zip(limited, pose) if v != 0.0]
     assert max(scale) - min(scale) < 1e-12 and 0.0 < scale[0] < 1.0
-    reach = np.linalg.norm(feet_seen_from(limited) - HIPS, axis=1).max()
-    assert reach == pytest.approx(0.95 * LEG, abs=2e-6)
+    if pose == BodyPose(height=0.05):
+        half = 0.5 * math.hypot(0.03, 0.085)
+        assert limited.height == pytest.approx(math.sqrt((0.95 * LEG) ** 2 - half ** 2)
+                                               - 0.15, abs=1e-5)
+    kin, lim = LegKinematics.from_config(ROBOT), ROBOT.joint_limits()
     beyond = BodyPose(*(1.01 * v for v in limited))
-    assert np.linalg.norm(feet_seen_from(beyond) - HIPS, axis=1).max() > 0.95 * LEG
+    feet = footprint_for(beyond, PoseParams(), kin, lim, P_NOM)
+    r = rot_z(beyond.yaw) @ rot_y(beyond.pitch) @ rot_x(beyond.roll)
+    seen = np.array([r.T @ (f - np.array([0.0, 0.0, beyond.height])) for f in feet])
+    assert not reachable(kin, lim, seen, 0.95)
 
 
 @pytest.mark.parametrize("field", ["height", "roll", "pitch", "yaw"])
@@ -150,31 +201,36 @@ def test_the_plan_carries_the_pose_and_a_yaw_offset_keeps_the_walking_direction(
 # The robot posed -------------------------------------------------------------------------
 STANDING = textwrap.dedent("""
     name: pose_standing
-    description: standing, one pose after another, each held 1.5 s
-    duration: 16.0
+    description: standing, one pose after another, each held 1.3 s
+    duration: 20.5
     settle_time: 0.5
     timeline:
       - {t: 0.0, speed: 0.0}
       - {t: 1.0, pose: {roll: 0.2}}
-      - {t: 2.5, pose: {roll: -0.2}}
-      - {t: 4.0, pose: {pitch: 0.1}}
-      - {t: 5.5, pose: {pitch: -0.1}}
-      - {t: 7.0, pose: {yaw: 0.15}}
-      - {t: 8.5, pose: {yaw: -0.15}}
-      - {t: 10.0, pose: {height: -0.05}}
-      - {t: 11.5, pose: {height: 0.015}}
-      - {t: 13.0, pose: {pitch: 0.3}}
-      - {t: 14.5, pose: {}}
+      - {t: 2.3, pose: {roll: -0.2}}
+      - {t: 3.6, pose: {pitch: 0.2}}
+      - {t: 4.9, pose: {}}
+      - {t: 6.2, pose: {pitch: -0.2}}
+      - {t: 7.5, pose: {}}
+      - {t: 8.8, pose: {yaw: 0.3}}
+      - {t: 10.1, pose: {}}
+      - {t: 11.4, pose: {yaw: -0.3}}
+      - {t: 12.7, pose: {}}
+      - {t: 14.0, pose: {height: -0.05}}
+      - {t: 15.3, pose: {}}
+      - {t: 16.6, pose: {height: 0.03}}
+      - {t: 17.9, pose: {pitch: 0.3}}
+      - {t: 19.2, pose: {}}
 """)
 WALKING = textwrap.dedent("""
     name: pose_walking
-    description: walking 0.2 m/s, posed nose up and low, then yawed
+    description: walking 0.2 m/s, posed nose up and low, then yawed beyond the nominal reach
     duration: 12.0
     settle_time: 0.5
     timeline:
       - {t: 0.0, speed: 0.2, heading: 0.0, turn_rate: 0.0}
       - {t: 2.0, pose: {height: -0.03, pitch: -0.15}}
-      - {t: 8.0, pose: {yaw: 0.15}}
+      - {t: 8.0, pose: {yaw: 0.3}}
 """)
 
 
@@ -196,11 +252,13 @@ def posed_run(text: str) -> dict:
             "roll": np.arctan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy)),
             "pitch": np.arcsin(np.clip(2 * (qw * qy - qz * qx), -1.0, 1.0)),
             "yaw": np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz)),
-            "limited": out[1].poses_limited, "segments": sc.segments}
+            "limited": out[1].poses_limited, "segments": sc.segments,
+            "restances": out[1].restances, "gait": out[1].gait_name,
+            "nominal": bool(np.array_equal(out[1].footprint, out[1].p_nom0))}
 
 
 prefetch("body_pose", posed_run, {"standing": STANDING, "walking": WALKING},
-         seconds=lambda text: 16.0 if "standing" in text else 12.0)
+         seconds=lambda text: 20.5 if "standing" in text else 12.0)
 
 
 @pytest.mark.walk
@@ -214,7 +272,7 @@ def test_standing_each_pose_is_reached_within_a_second():
         goal = seg.pose
         if seg.pose.pitch == 0.3:           # beyond reach: the limited pose is the goal
             goal, why = limits(seg.pose)
-            assert "within reach" in why and 0.1 < goal.pitch < 0.2
+            assert "within reach" in why and 0.2 < goal.pitch < 0.25
         end = nxt.t if nxt is not None else t[-1]
         held = (t >= seg.t + 1.0) & (t < end)
         errors = {"z": r["z"][held] - base["z"] - goal.height,
@@ -224,6 +282,9 @@ def test_standing_each_pose_is_reached_within_a_second():
             bound = 0.005 if k == "z" else 0.02
             assert np.abs(e).max() < bound, (seg.t, goal, k, np.abs(e).max())
     assert r["limited"] == 1
+    # The feet stepped to the poses' footprints (pitch, yaw, height: each there and back,
+    # pitch 0.3 there) and stand on the nominal one again, in the thesis' tripod.
+    assert r["restances"] >= 9 and r["nominal"] and r["gait"] == "tripod"
 
 
 @pytest.mark.walk
@@ -235,8 +296,10 @@ def test_walking_a_pose_is_held_and_a_yaw_offset_keeps_the_walking_direction():
     held = (t >= 3.0) & (t < 8.0)
     assert np.sqrt(np.mean((r["pitch"][held] + 0.15) ** 2)) < 0.03
     assert np.sqrt(np.mean((r["z"][held] - (base_z - 0.03)) ** 2)) < 0.008
+    # Yaw 0.3 rad is beyond the nominal footprint's reach: the feet step to its own
+    # footprint as they walk (re-stance).
     yawed = t >= 9.0
-    assert np.abs(r["yaw"][yawed] - 0.15).max() < 0.02
+    assert np.abs(r["yaw"][yawed] - 0.3).max() < 0.02 and r["restances"] == 1
     # Still along world x at the commanded speed (within 10 %), with the body turned.
     k = t >= 9.0
     dt = t[k][-1] - t[k][0]

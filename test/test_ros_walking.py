@@ -273,14 +273,15 @@ SHORT = textwrap.dedent("""
 """)
 # The gaits over the wire: WalkCommand.gait switches the planner to ripple and back, and
 # the controller runs from GaitCommand's per-foot load shares meanwhile; a body pose goes
-# over /hexapod/body_pose (BodyPose) too.
+# over /hexapod/body_pose (BodyPose) too, tall enough that the feet step to its own
+# footprint (a re-stance, as the ripple is asked for).
 GAITS = textwrap.dedent("""
     name: backend_gait_check
     duration: 3.0
     settle_time: 1.0
     timeline:
       - {t: 0.0, speed: 0.15, heading: 0.2, turn_rate: 0.0}
-      - {t: 0.3, pose: {height: -0.02, pitch: -0.1, yaw: 0.05}}
+      - {t: 0.3, pose: {height: 0.025, yaw: 0.05}}
       - {t: 0.5, gait: ripple}
       - {t: 2.2, gait: tripod}
 """)
@@ -340,7 +341,7 @@ def backend_pair(case: str) -> dict:
     return {"ros": ros_m, "inprocess": inp_m, "logs": logs,
             "lost_commands": sims[0].lost_commands,
             "touchdowns": sims[-1].engine.touchdowns, "gait_name": sims[-1].gait_name,
-            "pose": tuple(sims[-1].pose)}
+            "pose": tuple(sims[-1].pose), "restances": sims[-1].restances}
 
 
 prefetch("backend", backend_pair, {c: c for c, v in BACKEND_CASES.items()
@@ -394,10 +395,9 @@ def test_ros_backend_matches_inprocess(case):
         assert lost == r["lost_commands"] >= 20, (lost, r["lost_commands"])
     if text is GAITS:       # it walked ripple, and was back on the tripod at the end
         assert r["touchdowns"] >= 6 and r["gait_name"] == "tripod"
-        # Posed, pitched nose up (metrics from 1 s: the pose was in force, at 0.6 rad/s);
-        # the run through the nodes computes the same numbers (compare, below).
-        assert r["pose"] == (-0.02, 0.0, -0.1, 0.05)
-        assert inp_m["pitch_rms"] == pytest.approx(0.1, abs=0.01)
+        # Posed 2.5 cm up on a footprint of its own (one re-stance); the run through the
+        # nodes computes the same numbers (compare, below).
+        assert r["pose"] == (0.025, 0.0, 0.0, 0.05) and r["restances"] == 1
 
     def compare(a, b, where="metrics"):
         if isinstance(a, dict):

@@ -11,13 +11,22 @@ fed forward instead of fighting the turn).
 
 The feet stay where they are: the nominal foot positions the planner measures lags and aims
 swing feet at are the nominal ones seen from the posed body (``posed_feet``: the body
-raised by the height offset and turned by the attitude offset over the unchanged
+raised by the height offset and turned by the attitude offset over the
 footprint), so a posed robot neither steps to undo its pose standing nor walks it away.
 Walking with a yaw offset keeps the walking direction of the command: the desired velocity
 in the body's heading frame is the command turned by minus the offset.
 
+A pose the nominal footprint does not reach (a tall body, a large pitch or yaw) is stood on
+a footprint of its own (``stance_footprint``), and the feet step there (the gait planner's
+re-stance, a few steps in place): the footprint turned with the body's yaw, each foot then
+drawn along the ground toward the point below its hip (at most halfway) until its leg is
+no more extended than halfway between the nominal stance's extension and
+``max_leg_extension``.
+``footprint_for`` is the footprint a pose stands on: the nominal one whenever it reaches the
+pose (small poses need no step), else the pose's own.
+
 Limits (``PoseParams``): each offset within its range, then the whole pose scaled down
-until every foot of the nominal footprint is within reach from the posed body
+until every foot of its footprint (``footprint_for``) is within reach from the posed body
 (``reachable``: the inverse kinematics' knee-down solution inside the joint limits, the
 hip-foot distance at most ``max_leg_extension`` of the leg's length). A pose beyond them is
 limited (``limit_pose`` says so). The pose in force moves toward the commanded one at
@@ -66,7 +75,8 @@ class PoseParams:
                            doc="largest yaw offset, either way (acts through the "
                                "controller's heading hold, hold.k_heading > 0)")
     max_leg_extension: float = param(0.95, "-", 0.5, 1.0,
-                                     doc="a pose is scaled down until every nominal foot "
+                                     doc="a pose is scaled down until every foot of its "
+                                         "footprint (the nominal one, or the pose's own) "
                                          "is at most this fraction of the leg's length "
                                          "(thigh + shank) from its hip, and its joints "
                                          "inside their limits")
@@ -118,6 +128,56 @@ def reachable(kin: LegKinematics, joint_limits: np.ndarray, feet_B: np.ndarray,
     return bool(np.all(q >= joint_limits[:, 0]) and np.all(q <= joint_limits[:, 1]))
 
 
+def restance_extension(kin: LegKinematics, p_nom_B: np.ndarray, max_extension: float
+                       ) -> float:
+    """Return the hip-foot distance [m] a re-stanced leg keeps to at most.
+
+    Halfway between the nominal stance's most extended leg and ``max_extension`` of the
+    leg's length (thigh + shank): room left for the pose's own motion.
+    """
+    length = kin.L1 + kin.L2
+    nominal = float(np.linalg.norm(np.asarray(p_nom_B, dtype=float) - kin.p_BH, axis=1).max())
+    return 0.5 * (nominal + max_extension * length)
+
+
+def stance_footprint(p_nom_B: np.ndarray, pose: BodyPose, hips_B: np.ndarray,
+                     extension: float) -> np.ndarray:
+    """Return the footprint (m, 3) a pose stands on, in the unposed body frame [m].
+
+    The nominal feet ``p_nom_B`` turned about the body's vertical by the pose's yaw; then
+    each foot whose hip (``hips_B`` (m, 3) in {B}, carried by the pose) is further than
+    ``extension`` [m] from it is drawn along the ground (its height unchanged) straight
+    toward the point below the hip until it is at ``extension``, but at most halfway there
+    (the footprint keeps half its reach out from the hips; a pose that needs more is
+    beyond reach, limit_pose).
+    """
+    f = np.asarray(p_nom_B, dtype=float).copy()
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    f[:, :2] = f[:, :2] @ np.array([[c, s], [-s, c]])      # rows: Rz(yaw) f
+    hips = np.asarray(hips_B, dtype=float) @ pose_rotation(pose).T
+    hips[:, 2] += pose.height
+    down = hips[:, 2] - f[:, 2]                             # hip over the ground [m]
+    out = f[:, :2] - hips[:, :2]
+    far = np.hypot(out[:, 0], out[:, 1])
+    room = np.sqrt(np.maximum(0.0, extension ** 2 - down ** 2))
+    scale = np.maximum(0.5, np.where(far > room, room / np.maximum(far, 1e-12), 1.0))
+    f[:, :2] = hips[:, :2] + out * scale[:, None]
+    return f
+
+
+def footprint_for(pose: BodyPose, params: PoseParams, kin: LegKinematics,
+                  joint_limits: np.ndarray, p_nom_B: np.ndarray) -> np.ndarray:
+    """Return the footprint (m, 3) ``pose`` stands on: the nominal one if it reaches, else its own.
+
+    Its own: stance_footprint at restance_extension. In the unposed body frame [m].
+    """
+    p_nom_B = np.asarray(p_nom_B, dtype=float)
+    if reachable(kin, joint_limits, posed_feet(p_nom_B, pose), params.max_leg_extension):
+        return p_nom_B.copy()
+    return stance_footprint(p_nom_B, pose, kin.p_BH,
+                            restance_extension(kin, p_nom_B, params.max_leg_extension))
+
+
 def limit_pose(pose: BodyPose, params: PoseParams, kin: LegKinematics,
                joint_limits: np.ndarray, p_nom_B: np.ndarray) -> tuple[BodyPose, str]:
     """Return the pose within the limits (module docstring) and why it was limited ("": not).
@@ -134,9 +194,9 @@ def limit_pose(pose: BodyPose, params: PoseParams, kin: LegKinematics,
                     in zip(POSE_FIELDS, pose, bounds, clipped) if c != v)
 
     def fits(scale: float) -> bool:
-        return reachable(kin, joint_limits,
-                         posed_feet(p_nom_B, BodyPose(*(scale * v for v in clipped))),
-                         params.max_leg_extension)
+        scaled = BodyPose(*(scale * v for v in clipped))
+        feet = footprint_for(scaled, params, kin, joint_limits, p_nom_B)
+        return reachable(kin, joint_limits, posed_feet(feet, scaled), params.max_leg_extension)
 
     if fits(1.0):
         return clipped, why
@@ -145,8 +205,8 @@ def limit_pose(pose: BodyPose, params: PoseParams, kin: LegKinematics,
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if fits(mid) else (lo, mid)
     limited = BodyPose(*(lo * v for v in clipped))
-    reach = (f"scaled by {lo:.3f} to keep every foot within reach (max_leg_extension "
-             f"{params.max_leg_extension}, joint limits)")
+    reach = (f"scaled by {lo:.3f} to keep every foot of its footprint within reach "
+             f"(max_leg_extension {params.max_leg_extension}, joint limits)")
     return limited, f"{why}; {reach}" if why else reach
 
 

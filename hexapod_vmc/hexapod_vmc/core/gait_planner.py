@@ -66,9 +66,17 @@ from hexapod_common.kinematics import LegKinematics
 from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
 
-from .body_pose import BodyPose, PoseParams, PoseRamp, limit_pose, posed_feet
+from .body_pose import (
+    BodyPose,
+    PoseParams,
+    PoseRamp,
+    footprint_for,
+    limit_pose,
+    posed_feet,
+    reachable,
+)
 from .fall_detector import FallDetector, FallParams, tilt_and_height_kernel
-from .gait_engine import GaitEngine, command_limits, half_stride, top_speed
+from .gait_engine import STANCE, GaitEngine, command_limits, half_stride, top_speed
 from .gait_schedule import Gait, load_gait, shipped_gait, switch_phase_from
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
@@ -655,6 +663,9 @@ class GaitPlanner:
         if self._gait_before_out is not None:
             self._gait_before_out = name    # walked once every leg is back in service
             return
+        if self._restance is not None:
+            self._restance_gait = name      # walked once the feet are on the new footprint
+            return
         self.requested = name
 
     def set_leg_service(self, name: str, in_service: bool, time: float) -> str:
@@ -677,6 +688,9 @@ class GaitPlanner:
         if not in_service and int((~self.in_service).sum()) >= 1:
             self.leg_requests_refused += 1
             return "one leg is out of service already: the others carry the body"
+        if self._restance is not None:
+            self.leg_requests_refused += 1
+            return "the feet are stepping to a pose's footprint (body_pose); ask again after"
         self.in_service[i] = bool(in_service)
         self._plan_in_service = None if self.in_service.all() else self.in_service.copy()
         if not in_service and self._gait_before_out is None:
@@ -754,6 +768,15 @@ class GaitPlanner:
         self._still = False         # the last plan stood still on every foot
         self.poser.reset()
         self.p_nom[:] = self.p_nom0
+        #: The footprint the feet stand on (or, in the air, will land on) in the unposed
+        #: body frame [m]: the nominal one until a pose needs its own (body_pose); during a
+        #: re-stance (set_pose) the footprint they step to (``_restance``, else None) and
+        #: the gait walked before it.
+        self.footprint = self.p_nom0.copy()
+        self._restance: np.ndarray | None = None
+        self._restance_gait = ""
+        self._restance_check = False
+        self.restances = 0          # re-stances begun (set_pose)
         self.command = (0.0, 0.0, 0.0)
         self.command_time = -math.inf
         self.v_xy = np.zeros(2)
@@ -889,7 +912,80 @@ class GaitPlanner:
         if why:
             self.poses_limited += 1
         self.poser.target = limited
+        self._restance_check = True         # the next tick: does it need other footholds?
         return limited, why
+
+    def _reaches(self, footprint: np.ndarray, pose: BodyPose) -> bool:
+        """Whether every foot of ``footprint`` (unposed body frame) is in reach at ``pose``."""
+        return reachable(self.kin, self._joint_limits, posed_feet(footprint, pose),
+                         self.poser.params.max_leg_extension)
+
+    def _footprint_for(self, pose: BodyPose) -> np.ndarray:
+        return footprint_for(pose, self.poser.params, self.kin, self._joint_limits,
+                             self.p_nom0)
+
+    def _restance_goal(self) -> np.ndarray | None:
+        """Return the footprint to step to next toward the pose target, or None: no step.
+
+        The footprint of the pose furthest along the way from the pose in force to the
+        target whose footprint is in reach from the pose in force (bisection): the feet step
+        to the target's own footprint when they can reach it now; when they cannot but the
+        feet where they are reach the target, the pose moves first (the footprint returned
+        is the present one) and they step once it is there; else part of the way (a yaw
+        beyond the footprint's reach: two rounds of steps). None once the feet are on the
+        target's footprint, or when no step brings it nearer (the pose then stays).
+        """
+        now, target = self.poser.pose, self.poser.target
+        goal = self._footprint_for(target)
+        if np.abs(goal - self.footprint).max() <= 1e-3:
+            return None
+        if self._reaches(goal, now):
+            return goal
+        if self._reaches(self.footprint, target):
+            return self.footprint.copy()    # the pose first, on the feet where they are
+
+        def along(s: float) -> BodyPose:
+            return BodyPose(*(a + s * (b - a) for a, b in zip(now, target)))
+        lo, hi = 0.0, 1.0
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            lo, hi = ((mid, hi) if self._reaches(self._footprint_for(along(mid)), now)
+                      else (lo, mid))
+        goal = self._footprint_for(along(lo))
+        return goal if np.abs(goal - self.footprint).max() > 1e-3 else None
+
+    def _restance_tick(self, before: BodyPose) -> bool:
+        """Keep a re-stance going (``_ramp``); returns whether the landing footprint moved.
+
+        The pose in force moves only as far as the feet reach (it is put back to ``before``
+        when they do not); a foot that leaves the ground (the gait engine) lands on the
+        re-stance's footprint. Once every foot is down on it, the next one is chosen, or
+        the re-stance ends and the gait walked before it is asked for again.
+        """
+        if self.engine_on:
+            e = self.engine
+            lifted = e.mode != STANCE
+            self.footprint[lifted] = self._restance[lifted]
+        if not self._reaches(self.footprint, self.poser.pose):
+            self.poser.pose, self.poser.yaw_rate = before, 0.0
+        landed = (np.abs(self._restance - self.footprint).max() <= 1e-9
+                  and (not self.engine_on or self.engine.all_down()))
+        if not landed or (self.poser.pose != self.poser.target
+                          and self.poser.pose != before):
+            return False
+        goal = self._restance_goal()
+        if goal is not None and np.abs(goal - self._restance).max() > 1e-9:
+            self._restance = goal
+            return True
+        if goal is None or self.poser.pose == self.poser.target:
+            # On the target's footprint, or no step brings the pose nearer: done, the pose
+            # held where the feet reach (counted as limited).
+            if self.poser.pose != self.poser.target:
+                self.poser.target = self.poser.pose
+                self.poses_limited += 1
+            self._restance = None
+            self.requested = self._restance_gait
+        return False
 
     def _step_shift(self, dt: float) -> bool:
         """Move the body's shift toward its target (set_leg_service); True if it moved."""
@@ -920,15 +1016,44 @@ class GaitPlanner:
         """Return the body pose in force (moving toward the commanded one)."""
         return self.poser.pose
 
+    def _start_restance(self) -> bool:
+        """Begin a re-stance if the pose target needs the feet elsewhere; True if begun.
+
+        Not with a leg out of service (the pose is then held within the footprint's
+        reach) nor while not upright. The feet step in the tetrapod gait (four feet down
+        at every phase), standing or walking.
+        """
+        if (self._restance is not None or not self.posture.upright
+                or not self.in_service.all()):
+            return False
+        goal = self._restance_goal()
+        if goal is None:
+            return False
+        self._restance = goal
+        self._restance_gait = self.requested
+        # The tripod's schedule walked by the gait engine (which steps in place, standing).
+        from hexapod_common import config_file
+        self.requested = str(config_file("hexapod_vmc", "gaits/tripod.yaml"))
+        self.restances += 1
+        return True
+
     def _ramp(self, time: float) -> None:
         p = self.params
         dt = 0.0 if self.last_time is None else max(0.0, time - self.last_time)
         self.last_time = time
         before = self.poser.pose
-        pose = self.poser.step(dt)
+        self.poser.step(dt)
+        moved = False
+        if self._restance_check:
+            self._restance_check = False
+            moved = self._start_restance()
+        if self._restance is not None:
+            moved = self._restance_tick(before) or moved
+        pose = self.poser.pose
         shifted = self._step_shift(dt)
-        if pose != before or shifted:
-            posed_feet(self.p_nom0, pose, out=self.p_nom)
+        if pose != before or shifted or moved:
+            posed_feet(self.footprint if self._restance is None else self._restance, pose,
+                       out=self.p_nom)
             self.p_nom[:, :2] -= self._shift
         speed, heading, turn = self.command
         heading -= pose.yaw             # the command's heading in the posed body
@@ -1088,6 +1213,9 @@ class GaitPlanner:
                                 lag_ab, pods)
         lags = {"A": float(lag_ab[0]), "B": float(lag_ab[1])}
         moving = mean_speed > p.min_motion
+        if self._restance is not None and self.engine_on:
+            # Re-stance: the feet step (in place, standing) until all are on its footprint.
+            moving = moving or bool(np.abs(self._restance - self.footprint).max() > 1e-9)
         stride = half_stride(p, mean_speed)
         lead = min(0.5 * stride, mean_speed * p.touchdown_lead)
         down = stride - lead
@@ -1272,6 +1400,9 @@ class GaitPlanner:
             h = pm.ramp(t, pm.h_start, p.body_height)
             if h >= p.body_height:
                 pm.enter(Posture.STANDING, t)
+                # Up on the nominal footprint: a pose that needs its own steps there now.
+                self.footprint[:] = self.p_nom0
+                self._restance_check = True
                 self.machine.state = WalkState.DOUBLE_SUPPORT   # walks on from there
                 self.machine.entered, self.machine.share_start = t, 0.5
         elif pm.state == Posture.SITTING_DOWN:
