@@ -184,6 +184,7 @@ class GaitPlannerNode(Node):
             "states without a body state skipped": self.no_body_state,
             "falls": self.planner.falls.falls,
             "poses limited": self.planner.poses_limited,
+            "re-stances": self.planner.restances,
             "posture": self.posture_name(),
             "posture requests refused": self.planner.posture.refused,
             "legs out of service": ", ".join(
