@@ -355,7 +355,9 @@ def test_realtime_never_applies_a_command_of_another_run(tmp_path, probe, ros_no
     Stamped after the latest state (the run before a reset) or older than the watchdog
     timeout: they neither count as commands nor release the watchdog.
     """
-    proc, log = start_sim(tmp_path, pacing="realtime", watchdog_timeout=0.5)
+    # A 3 s watchdog: this test process, answering 500 states a second on a loaded machine,
+    # may answer late; a late answer of this run still counts as a command.
+    proc, log = start_sim(tmp_path, pacing="realtime", watchdog_timeout=3.0)
     try:
         probe.answer = 10 ** 6
         assert spin_until(ros_node, lambda: int(probe.diag.get("commands", 0)) > 300, 60), \
@@ -368,7 +370,7 @@ def test_realtime_never_applies_a_command_of_another_run(tmp_path, probe, ros_no
         stale = int(probe.diag["stale"])
         latest = max(probe.joint_stamps)
         for k in range(20):              # ... and only commands of other runs arrive
-            for when in (latest + 5_000_000_000 + k, max(0, latest - 2_000_000_000 - k)):
+            for when in (latest + 20_000_000_000 + k, max(0, latest - 5_000_000_000 - k)):
                 stamp = JointTorques().header.stamp
                 stamp.sec, stamp.nanosec = divmod(when, 1_000_000_000)
                 probe.send(stamp, [6.0] * 18)

@@ -229,7 +229,9 @@ def test_a_reset_under_a_walk_command_through_the_nodes_walks_on(tmp_path):
     t, x = probe.t, probe.x
     try:
         assert probe.wait(lambda: t() >= 0.0, 120), (tmp_path / "simulator.log").read_text()
-        assert probe.walk_until(lambda: t() >= 2.0, 300), \
+        # Reset under walking: once the robot walks (on a loaded machine the planner may
+        # come up seconds after the simulator, whose watchdog holds the robot meanwhile).
+        assert probe.walk_until(lambda: t() >= 2.0 and x() >= 0.3, 300), \
             (tmp_path / "simulator.log").read_text()
         client = probe.node.create_client(Trigger, "/hexapod/reset")
         assert client.wait_for_service(timeout_sec=30)
