@@ -1020,8 +1020,9 @@ class GaitPlanner:
         """Begin a re-stance if the pose target needs the feet elsewhere; True if begun.
 
         Not with a leg out of service (the pose is then held within the footprint's
-        reach) nor while not upright. The feet step in the tetrapod gait (four feet down
-        at every phase), standing or walking.
+        reach) nor while not upright. The feet step in the tripod's schedule walked by the
+        gait engine (config/gaits/tripod.yaml: in place when standing, in stride when
+        walking); the gait asked for before is walked again once the feet are there.
         """
         if (self._restance is not None or not self.posture.upright
                 or not self.in_service.all()):
