@@ -19,6 +19,9 @@ cores) it counts, per control tick:
 - the higher steps near the envelope: ticks whose step height is above step_height;
 - the fast swing (swing_controller, gait_planner): ticks with a swing foot while the fast
   share is above 0 (desired speed above careful_landing_start), and of them in full;
+- the swing damper's limit (swing_controller.swing_force_kernel, damper_min_time): ticks
+  with a free swing foot (not landing) whose damper is limited along some principal
+  direction of the foot's inertia;
 - ground following (support_plane): ticks whose desired pitch or roll is not level (the
   support plane's slope beyond slope_deadband), and the largest shift of the desired
   height from body_height (the support plane's level) [mm];
@@ -40,6 +43,28 @@ SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "config" / "scenari
                    .glob("*.yaml"))
 
 
+def damper_limited(ctl, meas, plan, landing) -> bool:
+    """Whether the tick limits a free swing foot's damper (swing_force_kernel's rule)."""
+    from hexapod_vmc.core.swing_controller import foot_inertia_kernel
+
+    s, inv_m, min_time = ctl.swing.shaping
+    if min_time <= 0.0:
+        return False
+    b = ctl.swing.linear_terms[1]
+    q = np.asarray(meas.q, dtype=float).reshape(-1, 3)
+    _, j_v = ctl.kin.foot_positions_and_swing_jacobians(q)
+    r = ctl.robot
+    for leg in np.flatnonzero(~np.asarray(plan.stance, dtype=bool) & ~landing):
+        lam = np.empty((3, 3))
+        foot_inertia_kernel(q[leg, 1], q[leg, 2], j_v, leg, r.thigh_length, r.shank_length,
+                            r.thigh_mass, r.shank_mass, r.joint_armature, lam)
+        masses, axes = np.linalg.eigh(0.5 * (lam + lam.T))
+        gains = (axes ** 2).T @ b * ((1.0 - s) + s * masses * inv_m)
+        if np.any(masses < min_time * gains):
+            return True
+    return False
+
+
 def measure(args: tuple[Path, str]) -> tuple[str, dict]:
     path, method = args
     from hexapod_bringup.scenario.inprocess import run_inprocess
@@ -52,7 +77,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
     walking_controller.warm_up_kernels(RobotConfig())     # its ticks are not counted
     keys = ("scale", "double", "saturated", "fallback", "qp", "exact", "use", "landing",
             "down", "handed", "hold_f", "hold_n", "high_step", "tilted", "level", "fast",
-            "fast_full")
+            "fast_full", "damper")
     ticks = {k: [] for k in keys}
     guards = []
     tick = walking_controller.WalkingController.update
@@ -86,6 +111,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         swinging = not bool(np.all(plan.stance))
         ticks["fast"].append(swinging and self.swing.shaping[0] > 0.0)
         ticks["fast_full"].append(swinging and self.swing.shaping[0] >= 1.0)
+        ticks["damper"].append(damper_limited(self, meas, plan, landing))
         return out
 
     def counted_step(self, x):
@@ -118,6 +144,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         "high_step": t["high_step"].mean(),
         "tilted": t["tilted"].mean(), "level": t["level"].max(),
         "fast": t["fast"].mean(), "fast_full": t["fast_full"].mean(),
+        "damper": t["damper"].mean(),
         "fell": metrics["fell"],
     }
 
@@ -137,7 +164,7 @@ def main() -> int:
     print(f"{'scenario':28s} {'QP':>6s} {'in dbl':>7s} {'not made':>8s} {'max use':>7s} "
           f"{'landing':>7s} {'handed':>7s} {'guard/steps':>11s} {'sat.':>5s} {'fallb.':>6s} "
           f"{'hold':>6s} {'max N':>6s} {'max Nm':>6s} {'high step':>9s} {'tilted':>6s} "
-          f"{'level mm':>8s} {'fast swing':>10s} {'in full':>7s}")
+          f"{'level mm':>8s} {'fast swing':>10s} {'in full':>7s} {'damper':>6s}")
     for name, r in rows:
         print(f"{name:28s} {100 * r['qp']:5.1f}% {100 * r['qp_double']:6.1f}% "
               f"{100 * r['not_produced']:7.2f}% {r['max_use']:7.2f} "
@@ -145,8 +172,8 @@ def main() -> int:
               f"{r['guards']:4d} / {r['steps']:<4d} {100 * r['saturated']:4.1f}% "
               f"{100 * r['fallback']:5.2f}% {100 * r['hold']:5.1f}% {r['hold_f']:6.1f} "
               f"{r['hold_n']:6.2f} {100 * r['high_step']:8.1f}% {100 * r['tilted']:5.1f}% "
-              f"{1000 * r['level']:8.2f} {100 * r['fast']:9.1f}% {100 * r['fast_full']:6.1f}%"
-              + ("  FELL" if r["fell"] else ""))
+              f"{1000 * r['level']:8.2f} {100 * r['fast']:9.1f}% {100 * r['fast_full']:6.1f}% "
+              f"{100 * r['damper']:5.1f}%" + ("  FELL" if r["fell"] else ""))
     return 0
 
 

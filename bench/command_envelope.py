@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""Command envelope sweep: ./dev bench command_envelope [--seconds 6] [--workers N] [--gait G].
+"""Command envelope sweep: ./dev bench command_envelope [--seconds 6] [--gait G] [...].
+
+Options: --seconds, --workers N, --gait G, --actuator-delay S.
 
 Which walk commands the robot walks without falling, measured: for every heading (body
 frame, 0 = forward) and turn rate of a grid, the largest speed (searched on SPEEDS) that
@@ -13,7 +15,9 @@ commands are limited): every grid command limited by it must have walked. Prints
 table of largest speeds and each envelope command that fell (none expected).
 Independent runs go to ``--workers`` processes (default: all cores). ``--gait G`` walks
 gait G (config/gaits; default the tripod): the planner limits its commands to its top speed
-too, so only the envelope check runs (the grid's commands, limited).
+too, so only the envelope check runs (the grid's commands, limited). ``--actuator-delay S``
+gives the simulator that transport delay of the torques (SimConfig.actuator_delay, whole
+control ticks).
 """
 
 from __future__ import annotations
@@ -33,7 +37,8 @@ FALL_ANGLE = 0.6
 
 
 def walks(speed: float, heading: float, turn: float, seconds: float,
-          limit: bool = False, gait: str = "tripod") -> tuple[bool, float]:
+          limit: bool = False, gait: str = "tripod",
+          actuator_delay: float = 0.0) -> tuple[bool, float]:
     """Whether the command walks ``seconds`` after its ramp without a fall; (ok, fall time).
 
     With ``limit``, the planner's envelope limits the command first (as the node does).
@@ -46,7 +51,7 @@ def walks(speed: float, heading: float, turn: float, seconds: float,
     from hexapod_vmc.core.walking_controller import WalkingController
 
     robot = RobotConfig()
-    sim = HexapodSim(robot, SimConfig())
+    sim = HexapodSim(robot, SimConfig(actuator_delay=actuator_delay))
     params = GaitParams(gait=gait)
     if not limit:
         # The raw command: the sweep measures beyond today's limits (not a gait's top speed,
@@ -88,10 +93,11 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=6.0)
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--gait", default="tripod")
+    parser.add_argument("--actuator-delay", type=float, default=0.0)
     args = parser.parse_args()
     t0 = time.monotonic()
-    jobs = [(v, h, w, args.seconds, False, args.gait) for h in HEADINGS for w in TURN_RATES
-            for v in SPEEDS if v > 0 or w > 0]
+    jobs = [(v, h, w, args.seconds, False, args.gait, args.actuator_delay) for h in HEADINGS
+            for w in TURN_RATES for v in SPEEDS if v > 0 or w > 0]
     ok: dict[tuple, bool] = {}
     if args.gait != "tripod":
         # A gait of the gait engine: its top speed limits every command (its clock), so the
@@ -130,9 +136,9 @@ def main() -> None:
     for (v, h, w) in ok:
         for sign in (1.0, -1.0):
             lv, lh, lw = planner.limit_command(v, h, sign * w)
-            checks.append((lv, lh, lw, args.seconds, True, args.gait))
-    checks = sorted(set((round(a, 6), round(b, 6), round(c, 6), d, e, g)
-                        for a, b, c, d, e, g in checks))
+            checks.append((lv, lh, lw, args.seconds, True, args.gait, args.actuator_delay))
+    checks = sorted(set((round(a, 6), round(b, 6), round(c, 6), *rest)
+                        for a, b, c, *rest in checks))
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(_limited_job, checks))
     fell = [c for c, (walked, _) in zip(checks, results) if not walked]

@@ -32,6 +32,7 @@
     swing.fast_b_leg: 7.5   # swing foot damper from careful_landing_end [N*s/m, range [0.0, 10000.0]]
     swing.fast_b_land: 10.0   # landing damper along z from careful_landing_end [N*s/m, range [0.0, 10000.0]]
     swing.fast_b_land_xy: 25.0   # landing damper along x and y from careful_landing_end [N*s/m, range [0.0, 10000.0]]
+    swing.damper_min_time: 0.0064   # least time constant lambda / b of a swing foot's damper along each principal direction of the foot's inertia lambda, stronger dampers limited to it (0.0064: the damper stable at 500 Hz with 4 ms of actuator delay, at 0.7 of the bound); 0: no limit [s, range [0.0, 0.1]]
     swing.reference_mass: 0.08   # the fast swing's force is the leg's foot inertia times the eq. 5.2 force over this mass; 0: no inertia shaping [kg, range [0.0, 10.0]]
     hold.k_heading: 20.0   # yaw spring toward the integrated heading set point (0: none, the thesis) [N*m/rad, range [0.0, 10000.0]]
     hold.max_heading_error: 0.25   # the heading set point stays this close to the body's yaw [rad, range [0.0, 3.0]]

@@ -34,7 +34,8 @@ whose runs have no estimator beside them). ``run(name, "robot_sensors")`` is the
 with config/simulator_sensors.yaml's sensors (encoders, foot switches and the IMU's timing
 and resolution: its ``sensors`` section), from the truth; ``"robot_sensors_estimator"`` the
 same from the estimator fed by them (options.estimator). ``run(name, "actuators")`` is the
-scenario from the truth with ACTUATORS' actuator models.
+scenario from the truth with ACTUATORS' actuator models, ``"delay_4ms"`` with DELAY_4MS'
+4 ms transport delay alone.
 """
 
 from __future__ import annotations
@@ -52,11 +53,15 @@ SCENARIOS = Path(__file__).resolve().parent.parent / "config" / "scenarios"
 # Where the loop's body state comes from (and, robot_sensors*, which sensors it has;
 # actuators: from the truth, with ACTUATORS' models).
 SOURCES = ("truth", "estimator", "robot_sensors", "robot_sensors_estimator", "actuators")
+#: Sources a test asks for by name only (test_walking and test_pendulum walk SOURCES).
+EXTRA_SOURCES = ("delay_4ms",)
 SENSOR_FILE = SCENARIOS.parent / "simulator_sensors.yaml"
 #: Actuator models (SimConfig): a 2 ms transport delay, a 1 ms torque lag, a 30 rad/s
 #: torque-speed line.
 ACTUATORS = {"actuator_delay": 0.002, "actuator_time_constant": 0.001,
              "actuator_no_load_speed": 30.0}
+#: A 4 ms transport delay alone (issue 37's actuator).
+DELAY_4MS = {"actuator_delay": 0.004}
 
 
 def with_robot_sensors(sc, estimator: bool):
@@ -99,8 +104,9 @@ def need(*names: str, sources: tuple[str, ...] = ("truth",)) -> None:
         if not (SCENARIOS / f"{name}.yaml").is_file():
             raise FileNotFoundError(f"no scenario {name!r} in {SCENARIOS}")
     for source in sources:
-        if source not in SOURCES:
-            raise ValueError(f"state source {source!r} is not one of {SOURCES}")
+        if source not in SOURCES + EXTRA_SOURCES:
+            raise ValueError(f"state source {source!r} is not one of "
+                             f"{SOURCES + EXTRA_SOURCES}")
     for name in names:
         for source in sources:
             _declare((name, source))
@@ -175,11 +181,11 @@ def observe(key: tuple[str, str]) -> dict:
         sc = load_scenario(SCENARIOS / f"{name}.yaml")
         if source.startswith("robot_sensors"):
             sc = with_robot_sensors(sc, source.endswith("estimator"))
-        if source == "actuators":
+        if source in ("actuators", "delay_4ms"):
             import dataclasses
 
-            sc = dataclasses.replace(sc, simulator=dataclasses.replace(sc.simulator,
-                                                                       **ACTUATORS))
+            models = ACTUATORS if source == "actuators" else DELAY_4MS
+            sc = dataclasses.replace(sc, simulator=dataclasses.replace(sc.simulator, **models))
         if source != "estimator":
             # run_inprocess scores the noisy one beside the loop (metrics["estimation"]), or
             # drives the loop from it (robot_sensors_estimator).
@@ -331,8 +337,8 @@ def stop() -> None:
 def run(name: str, source: str = "truth") -> dict:
     """Return the run of scenario ``name`` (observe's dict), waiting for it if under way.
 
-    ``source``: one of SOURCES (module docstring). A run not declared with ``need`` is started
-    here with every other pending one.
+    ``source``: one of SOURCES or EXTRA_SOURCES (module docstring). A run not declared
+    with ``need`` is started here with every other pending one.
     """
     key = (name, source)
     if key not in _futures:

@@ -220,6 +220,9 @@ WALKING = ["fig6_1_sideways", "fig6_1_backward", "fig6_1_diagonal", "fig6_1_arc"
            "fig6_7_pendulum_complex", "tracking_circle_pendulum"]
 scenario_runs.need(*WALKING, sources=("truth", "robot_sensors", "robot_sensors_estimator",
                                       "actuators"))
+#: Issue 37's walks with a 4 ms actuator delay.
+DELAYED = ["top_speed", "fig6_1_sideways"]
+scenario_runs.need(*DELAYED, sources=("delay_4ms",))
 
 
 def assert_walks_as_the_exact_walk(name: str, source: str) -> dict:
@@ -281,9 +284,22 @@ def test_thesis_walks_with_actuator_models(name):
 
     (scenario_runs.ACTUATORS, SimConfig's actuator options.) Against the walk without
     them: no fall, speed within 10 % (0.01 m/s near zero), turn rate within 5 % (0.01
-    rad/s), pendulum peak <= 0.055 rad. Measured by hand on 2026-12-20: a 4 ms delay makes
-    Fig. 6-1 sideways and Fig. 6-3 fall, a 5 ms lag none, 2 ms, 2 ms and 30 rad/s none, and
-    4 ms, 5 ms and 30 rad/s together all twelve (test_simulator walks 0.2 m/s with 4 ms,
-    2 ms and 30 rad/s).
+    rad/s), pendulum peak <= 0.055 rad. Measured by hand on 2026-12-25 with the swing
+    damper's limit: a 4 ms delay with the same lag and speed line fells Fig. 6-1 sideways
+    at 4.6 s (test_a_4_ms_actuator_delay_fells_no_thesis_walk has the delay alone).
     """
     assert_walks_as_the_exact_walk(name, "actuators")
+
+
+@pytest.mark.parametrize("name", DELAYED)
+def test_a_4_ms_actuator_delay_fells_neither_the_top_speed_walk_nor_fig6_1_sideways(name):
+    """The top-speed walk and Fig. 6-1 sideways with a 4 ms transport delay (issue 37).
+
+    (scenario_runs.DELAY_4MS.) As the walk without it: no fall, speed within 10 %, turn
+    rate within 0.01 rad/s. The swing damper's limit (SwingGains.damper_min_time) holds
+    them: without it (2026-12-25, by hand) the top-speed walk fell at 1.4 s, and Fig. 6-1
+    sideways at the defaults (without the thesis profile) at 1.9 s. Measured by hand the
+    same day with the limit: of the 12 thesis walks and mu06_top_speed, Fig. 6-3 falls at
+    8.7 s, the others walk.
+    """
+    assert_walks_as_the_exact_walk(name, "delay_4ms")

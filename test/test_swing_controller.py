@@ -21,6 +21,7 @@ from hexapod_vmc.core.swing_controller import (
     SwingGains,
     foot_inertia_kernel,
     shape_by_inertia_kernel,
+    swing_force_kernel,
 )
 
 CFG = RobotConfig()
@@ -129,7 +130,7 @@ def test_the_gains_move_to_the_fast_ones_with_the_desired_speed():
     ctl.set_speed(0.8)
     assert stiffness.tolist() == [g.fast_k_leg] * 3 and damping.tolist() == [g.fast_b_leg] * 3
     assert ctl.landing_damping.tolist() == [g.fast_b_land_xy, g.fast_b_land_xy, g.fast_b_land]
-    assert ctl.shaping.tolist() == [1.0, 1.0 / g.reference_mass]
+    assert ctl.shaping.tolist() == [1.0, 1.0 / g.reference_mass, g.damper_min_time]
     mid = 0.5 * (g.careful_landing_start + g.careful_landing_end)
     ctl.set_speed(mid)
     assert stiffness[0] == pytest.approx(0.5 * (g.k_leg + g.fast_k_leg))
@@ -143,4 +144,48 @@ def test_the_gains_move_to_the_fast_ones_with_the_desired_speed():
     assert ctl.shaping[0] == pytest.approx(0.5)
     off = SwingController(SwingGains(reference_mass=0.0))
     off.set_speed(0.8)
-    assert off.shaping.tolist() == [0.0, 0.0]
+    assert off.shaping[:2].tolist() == [0.0, 0.0]
+
+
+def delayed_damper_growth(mobility: np.ndarray, gain: np.ndarray, delay: int,
+                          period: float = 0.002, ticks: int = 400) -> float:
+    """Foot speed after ``ticks`` over the first, a damper acting ``delay`` periods late.
+
+    The foot's velocity v (3,) under the damper's force f = gain @ v of ``delay`` periods
+    before: v <- v + period * mobility @ f (mobility = J M^-1 J^T, MuJoCo's; the spring and
+    gravity left out).
+    """
+    history = [np.array([1.0, 1.0, 1.0])] * (delay + 1)
+    for _ in range(ticks):
+        history.append(history[-1] + period * mobility @ (gain @ history[-delay - 1]))
+    return float(np.linalg.norm(history[-1]) / np.linalg.norm(history[0]))
+
+
+def test_the_limited_swing_damper_is_stable_with_4_ms_of_actuator_delay(sim):
+    """On MuJoCo's leg, the limited damper decays with 3 periods of delay where b alone grows.
+
+    A damper of 8 N*s/m (beyond fast_b_leg) on the foot, its force 3 control periods late
+    (the tick and a 4 ms actuator delay at 500 Hz): alone it grows at some of 20 random
+    postures; limited by damper_min_time (swing_force_kernel, its force for unit
+    velocities) it decays at all of them, also with the fast swing's shaping in full.
+    """
+    rng = np.random.default_rng(2)
+    g = SwingGains()
+    inertia = np.array([CFG.thigh_mass, CFG.shank_mass, CFG.joint_armature])
+    grew = 0
+    for q in random_angles(rng, 20):
+        qs = np.tile(q, (6, 1))
+        _, jac = LegKinematics.from_config(CFG).foot_positions_and_swing_jacobians(qs)
+        jac_mj, m_mj = mujoco_leg(sim, 0, q)
+        mobility = jac_mj @ np.linalg.solve(m_mj, jac_mj.T)
+        grew += delayed_damper_growth(mobility, -8.0 * np.eye(3), 3) > 1.0
+        for s in (0.0, 1.0):
+            gain = np.empty((3, 3))
+            for axis in range(3):
+                f, damp = np.zeros(3), -8.0 * np.eye(3)[axis]
+                swing_force_kernel(qs, jac, 0, CFG.thigh_length, CFG.shank_length, inertia,
+                                   np.array([s, 1.0 / g.reference_mass, g.damper_min_time]),
+                                   f, damp, np.full(3, 8.0))
+                gain[:, axis] = f
+            assert delayed_damper_growth(mobility, gain, 3) < 0.5, (q, s)
+    assert grew > 0

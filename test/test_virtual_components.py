@@ -16,7 +16,7 @@ from hexapod_vmc.core.measurement import Measurement
 from hexapod_vmc.core.pendulum_balance import BalanceParams, lqr_gains
 from hexapod_vmc.core.stance_controller import BodyState, BodyTarget, StanceController, StanceGains
 from hexapod_vmc.core.stance_distribution import tripod_model, tripod_order
-from hexapod_vmc.core.swing_controller import SwingController, SwingGains
+from hexapod_vmc.core.swing_controller import SwingController, SwingGains, foot_inertia_kernel
 from hexapod_vmc.core.virtual_components import (
     Composite,
     Damper,
@@ -134,9 +134,36 @@ def test_stance_wrench_is_expressed_in_the_body_frame():
     np.testing.assert_allclose(out[3:], R_WB.T @ n_h, atol=1e-12)
 
 
-def test_swing_legs_get_the_foot_spring_damper_through_the_jacobian():
-    """Every leg in swing: tau = J_v^T (k_leg (p_d - p) - b_leg J_v qd) (eq. 5.2, 4.1)."""
-    ctl = WalkingController(CFG, swing_gains=SwingGains(k_leg=300.0, b_leg=6.0))
+def damper_limited(q, jv, damp, b, min_time):
+    """Return the free swing feet's damper forces damp (6, 3), limited as swing_force_kernel says.
+
+    In numpy, without the fast swing's shaping: along each principal direction e_i of the
+    foot's inertia Lambda (mass lambda_i; the controller's foot_inertia_kernel, compared
+    with MuJoCo's in test_swing_controller), the damper's gain sum_j b_j e_ij^2 is held to
+    lambda_i / min_time.
+    """
+    out = np.array(damp, dtype=float)
+    for leg in range(6):
+        lam = np.empty((3, 3))
+        foot_inertia_kernel(q[leg, 1], q[leg, 2], jv, leg, CFG.thigh_length, CFG.shank_length,
+                            CFG.thigh_mass, CFG.shank_mass, CFG.joint_armature, lam)
+        masses, axes = np.linalg.eigh(lam)
+        gains = (axes ** 2).T @ np.asarray(b, dtype=float)
+        scale = np.minimum(1.0, masses / (min_time * gains))
+        out[leg] = axes @ (scale * (axes.T @ out[leg]))
+    return out
+
+
+@pytest.mark.parametrize("min_time", [0.0, SwingGains().damper_min_time])
+def test_swing_legs_get_the_foot_spring_damper_through_the_jacobian(min_time):
+    """Every leg in swing: tau = J_v^T (k_leg (p_d - p) - b_leg J_v qd) (eq. 5.2, 4.1).
+
+    With damper_min_time 0 the thesis' law exactly; at the default, the damper's force
+    limited along the foot's principal inertia directions (damper_limited), which at the
+    nominal stance it is along the lightest one (b_leg 6 over the foot's 0.027 kg).
+    """
+    ctl = WalkingController(CFG, swing_gains=SwingGains(k_leg=300.0, b_leg=6.0,
+                                                        damper_min_time=min_time))
     swing = np.zeros(6, bool)
     p = KIN.foot_positions(Q0)
     assert np.allclose(ctl.update(at_rest(Q0), plan_for(swing, 1.0, p)).torques, 0.0)
@@ -144,7 +171,12 @@ def test_swing_legs_get_the_foot_spring_damper_through_the_jacobian():
     qdot = np.random.default_rng(1).normal(size=(6, 3))
     out = ctl.update(at_rest(Q0, qd=qdot), plan_for(swing, 1.0, target))
     jv = KIN.swing_jacobians(Q0)
-    f = 300.0 * (target - p) - 6.0 * np.einsum("mij,mj->mi", jv, qdot)
+    damp = -6.0 * np.einsum("mij,mj->mi", jv, qdot)
+    if min_time:
+        limited = damper_limited(Q0, jv, damp, [6.0] * 3, min_time)
+        assert np.abs(limited - damp).max() > 0.01
+        damp = limited
+    f = 300.0 * (target - p) + damp
     np.testing.assert_allclose(out.leg_forces_B, f, atol=1e-12)
     np.testing.assert_allclose(out.torques, np.einsum("mij,mi->mj", jv, f).reshape(-1),
                                atol=1e-12)
@@ -232,7 +264,9 @@ def test_walking_controller_torques_are_stance_and_swing_jacobian_maps_with_limi
     F = np.zeros((6, 6))
     F[order] = ref.forces
     jv = KIN.swing_jacobians(q)
-    f_swing = 300.0 * (p_des - p) - 6.0 * np.einsum("mij,mj->mi", jv, qd)
+    f_swing = 300.0 * (p_des - p) + damper_limited(
+        q, jv, -6.0 * np.einsum("mij,mj->mi", jv, qd), [6.0] * 3,
+        ctl.swing.gains.damper_min_time)
     expected = np.where(stance[:, None], KIN.stance_torques(q, F),
                         np.einsum("mij,mi->mj", jv, f_swing))
     limit = CFG.torque_limit
@@ -259,7 +293,13 @@ def reference_tick(ctl, meas, plan, wrench_B):
             F[order] = solve_partitioned(tripod_model(p[order]), share * wrench_B).forces
     jv = KIN.swing_jacobians(meas.q)
     pdot = np.einsum("mij,mj->mi", jv, meas.qd)
-    f_swing = ctl.swing.component.force(p, pdot, plan.p_des_B, np.zeros_like(pdot))
+    # The free swing: the spring, and the damper limited (damper_limited; no fast swing at
+    # these speeds).
+    assert ctl.swing.shaping[0] == 0.0
+    b = ctl.swing.linear_terms[1]
+    f_swing = (ctl.swing.component.force(p, np.zeros_like(pdot), plan.p_des_B,
+                                         np.zeros_like(pdot))
+               + damper_limited(meas.q, jv, -b * pdot, b, ctl.swing.gains.damper_min_time))
     if plan.landing is not None:
         # Landing feet: the damper on the foot's velocity over the ground, b_land along z and
         # along x, y b_land_xy up to careful_landing_start of desired body speed, b_land

@@ -15,6 +15,11 @@ inertia, foot_inertia_kernel). So the spring-damper acts as it would on a point 
 ``reference_mass`` in every direction: a vertical force does not push the foot sideways.
 At top speed a swing lasts about 0.1 s, and the thesis' 300 N/m spring on a leg of 0.03-0.17
 kg of effective mass (by direction) lags it by 20-30 ms.
+
+Damper limit (not in the thesis; ``damper_min_time``): along each principal direction of
+a free swing foot's inertia the damper is held to that direction's mass over
+damper_min_time, so it stays stable with the loop's delay (swing_force_kernel). The
+landing damper is not limited.
 """
 
 from __future__ import annotations
@@ -95,6 +100,13 @@ class SwingGains:
     fast_b_land_xy: float = param(25.0, "N*s/m", 0.0, 1e4,
                                   doc="landing damper along x and y from "
                                       "careful_landing_end")
+    damper_min_time: float = param(0.0064, "s", 0.0, 0.1,
+                                   doc="least time constant lambda / b of a swing foot's "
+                                       "damper along each principal direction of the "
+                                       "foot's inertia lambda, stronger dampers limited "
+                                       "to it (0.0064: the damper stable at 500 Hz with "
+                                       "4 ms of actuator delay, at 0.7 of the bound); 0: "
+                                       "no limit")
     reference_mass: float = param(0.08, "kg", 0.0, 10.0,
                                   doc="the fast swing's force is the leg's foot inertia times "
                                       "the eq. 5.2 force over this mass; 0: no inertia "
@@ -103,14 +115,17 @@ class SwingGains:
 
 @kernel
 def swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, stiffness, damping, bias, leg, ground,
-                            landing_damping, v_B, w_B, f_out):  # pragma: no cover - compiled
+                            landing_damping, v_B, w_B, f_out, damp_out,
+                            b_out):  # pragma: no cover - compiled
     """Evaluate eq. 5.2 at one swing foot.
 
     Eq. 5.2 at foot ``leg``: the foot component (stiffness, damping, bias per axis, desired rate 0)
     at the foot velocity pdot = J_v qd, into f_out (3,) [N] in {B}. With ``ground`` (a landing
     foot) the damper is ``landing_damping`` (3,) and acts on the foot's velocity relative to the
     ground instead, pdot + v_B + w_B x p (body twist v_B, w_B in {B}), so the foot comes to rest
-    over it.
+    over it. The spring and bias go to f_out, the damper's force to damp_out (3,) [N] and its
+    gains per axis to b_out (3,) [N*s/m], zero for a landing foot (swing_force_kernel shapes
+    the force and limits the free swing's damper).
 
     j_v (m, 3, 3), qd (m, 3), p_BF and p_des_B (m, 3): all legs' Jacobians, joint rates,
     foot positions and targets.
@@ -125,7 +140,9 @@ def swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, stiffness, damping, bias, le
         if ground:
             pdot += v_B[i] + carried[i]
             b = landing_damping[i]
-        f_out[i] = stiffness[i] * (p_des_B[leg, i] - p_BF[leg, i]) - b * pdot + bias[i]
+        f_out[i] = stiffness[i] * (p_des_B[leg, i] - p_BF[leg, i]) + bias[i]
+        damp_out[i] = -b * pdot
+        b_out[i] = 0.0 if ground else b
 
 
 @kernel
@@ -176,24 +193,80 @@ def foot_inertia_kernel(b, k, j_v, leg, L1, L2, m1, m2, armature, lam):  # pragm
 
 
 @kernel
-def shape_by_inertia_kernel(q, j_v, leg, L1, L2, inertia, shaping, f):  # pragma: no cover
-    """Shape a swing foot force by the leg inertia in place: (1 - s) f + s Lambda f / m_ref.
-
-    inertia (3,): thigh and shank masses [kg], joint armature [kg*m^2]; shaping (2,): the
-    share s and 1 / m_ref [1/kg]. A singular leg (|det| of J M^-1 J^T below 1e-12) keeps f.
-    """
+def _shape_kernel(lam, shaping, f):  # pragma: no cover - compiled
+    """(1 - s) f + s Lambda f / m_ref in place (lam: Lambda (3, 3); shaping: s, 1 / m_ref)."""
     s = shaping[0]
-    if s <= 0.0:
-        return
-    lam = np.empty((3, 3))
-    det = foot_inertia_kernel(q[leg, 1], q[leg, 2], j_v, leg, L1, L2, inertia[0], inertia[1],
-                              inertia[2], lam)
-    if not (abs(det) > 1e-12 and math.isfinite(det)):
-        return
     g0, g1, g2 = f[0], f[1], f[2]
     for i in range(3):
         shaped = (lam[i, 0] * g0 + lam[i, 1] * g1 + lam[i, 2] * g2) * shaping[1]
         f[i] = (1.0 - s) * f[i] + s * shaped
+
+
+@kernel
+def _leg_inertia_kernel(q, j_v, leg, L1, L2, inertia, lam):  # pragma: no cover - compiled
+    """Lambda of foot ``leg`` into lam; False for a singular leg (|det| below 1e-12)."""
+    det = foot_inertia_kernel(q[leg, 1], q[leg, 2], j_v, leg, L1, L2, inertia[0], inertia[1],
+                              inertia[2], lam)
+    return abs(det) > 1e-12 and math.isfinite(det)
+
+
+@kernel
+def shape_by_inertia_kernel(q, j_v, leg, L1, L2, inertia, shaping, f):  # pragma: no cover
+    """Shape a swing foot force by the leg inertia in place: (1 - s) f + s Lambda f / m_ref.
+
+    inertia (3,): thigh and shank masses [kg], joint armature [kg*m^2]; shaping: the share
+    s and 1 / m_ref [1/kg] (and swing_force_kernel's min_time, unused here). A singular leg
+    (|det| of J M^-1 J^T below 1e-12) keeps f.
+    """
+    if shaping[0] <= 0.0:
+        return
+    lam = np.empty((3, 3))
+    if _leg_inertia_kernel(q, j_v, leg, L1, L2, inertia, lam):
+        _shape_kernel(lam, shaping, f)
+
+
+@kernel
+def swing_force_kernel(q, j_v, leg, L1, L2, inertia, shaping, f, damp,
+                       b):  # pragma: no cover - compiled
+    """Write the swing foot force f + damp (3,) [N] in {B} to f: shaped, its damper limited.
+
+    f: the eq. 5.2 spring and bias; damp: its damper's force, of gains b (3,) per axis
+    (swing_foot_force_kernel; b is zero for a landing foot, whose damper is not limited).
+    Both are shaped by the leg's inertia by the fast swing's share (shape_by_inertia_kernel;
+    shaping (3,): the share s, 1 / m_ref [1/kg] and min_time, SwingGains.damper_min_time
+    [s]). With min_time > 0, along each principal direction e_i of the foot's inertia Lambda
+    (mass lambda_i [kg]) the damper's gain d_i = (sum_j b_j e_ij^2) ((1 - s) + s lambda_i /
+    m_ref) is held to lambda_i / min_time: the damper's force along e_i is scaled by
+    min(1, lambda_i / (min_time d_i)). A discrete damper on a mass m with d periods T of
+    delay from the state to the force is stable only while b T / m < 2 sin(pi / (2 (2 d +
+    1))) (1, 0.62, 0.45 for d = 1, 2, 3), so a min_time of T over a margin times that bound
+    keeps that damper stable along every direction of the foot's inertia, whatever the
+    speed and the gait (test_swing_controller, on MuJoCo's leg). A singular leg keeps
+    f + damp unshaped and unlimited.
+    """
+    s, min_time = shaping[0], shaping[2]
+    lam = np.empty((3, 3))
+    if (s > 0.0 or min_time > 0.0) and _leg_inertia_kernel(q, j_v, leg, L1, L2, inertia, lam):
+        if s > 0.0:
+            _shape_kernel(lam, shaping, f)
+            _shape_kernel(lam, shaping, damp)
+        if min_time > 0.0:
+            masses, axes = np.linalg.eigh(0.5 * (lam + lam.T))
+            limited = np.zeros(3)
+            for k in range(3):
+                gain, along = 0.0, 0.0
+                for j in range(3):
+                    gain += b[j] * axes[j, k] * axes[j, k]
+                    along += axes[j, k] * damp[j]
+                gain *= (1.0 - s) + s * masses[k] * shaping[1]
+                scale = 1.0
+                if masses[k] < min_time * gain:
+                    scale = masses[k] / (min_time * gain)
+                for j in range(3):
+                    limited[j] += scale * along * axes[j, k]
+            damp[:] = limited
+    for i in range(3):
+        f[i] += damp[i]
 
 
 class SwingController:
@@ -214,8 +287,10 @@ class SwingController:
         self.linear_terms = self.component.linear_terms()
         #: (3,) damping of a landing foot (on its velocity over the ground).
         self.landing_damping = np.full(3, float(gains.b_land))
-        #: (2,) the fast share s and 1 / reference_mass of the inertia shaping.
-        self.shaping = np.zeros(2)
+        #: (3,) the fast share s and 1 / reference_mass of the inertia shaping, and the
+        #: damper's least time constant (damper_min_time; swing_force_kernel).
+        self.shaping = np.zeros(3)
+        self.shaping[2] = float(gains.damper_min_time)
         self.set_speed(0.0, 0.0)
 
     def set_speed(self, v_x: float, v_y: float = 0.0) -> None:
@@ -241,4 +316,4 @@ class SwingController:
         if g.reference_mass > 0.0:
             self.shaping[0], self.shaping[1] = s, 1.0 / g.reference_mass
         else:
-            self.shaping[:] = 0.0
+            self.shaping[:2] = 0.0

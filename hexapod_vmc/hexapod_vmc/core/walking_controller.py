@@ -56,8 +56,8 @@ from .stance_distribution import HexapodForceDistribution, stance_kernel
 from .swing_controller import (
     SwingController,
     SwingGains,
-    shape_by_inertia_kernel,
     swing_foot_force_kernel,
+    swing_force_kernel,
 )
 
 
@@ -72,7 +72,7 @@ class TickConstants(NamedTuple):
         body_stiffness, body_damping, body_bias: (6,) eq. 5.1 components in {H}.
         foot_stiffness, foot_damping, foot_bias: (3,) eq. 5.2 component; landing_damping
             (3,) its damper for a landing foot; leg_inertia (3,) thigh and shank masses
-            [kg] and joint armature [kg*m^2]; inertia_shaping (2,) the fast swing's share
+            [kg] and joint armature [kg*m^2]; inertia_shaping (3,) the fast swing's share
             and 1 / reference mass (swing_controller; set per tick, in place).
         tripod_rows: (2, 3) legs of tripods A and B in (lone leg, leg 2, leg 3) order.
         max_condition: condition number beyond which a tripod takes the least-squares
@@ -181,10 +181,12 @@ def joint_torques_kernel(j_v, stance, stance_forces, p_BF, q, qd, p_des_B, groun
                 f[i] = stance_forces[leg, i]
             sign = -1.0
         else:
+            damp, gains = np.empty(3), np.empty(3)
             swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, foot_stiffness, foot_damping,
                                     foot_bias, leg, ground_rate_B[leg], landing_damping, v_B,
-                                    w_B, f)
-            shape_by_inertia_kernel(q, j_v, leg, L1, L2, leg_inertia, inertia_shaping, f)
+                                    w_B, f, damp, gains)
+            swing_force_kernel(q, j_v, leg, L1, L2, leg_inertia, inertia_shaping, f, damp,
+                               gains)
             sign = 1.0
         for j in range(3):
             t = sign * (j_v[leg, 0, j] * f[0] + j_v[leg, 1, j] * f[1] + j_v[leg, 2, j] * f[2])
