@@ -128,6 +128,15 @@ def reachable(kin: LegKinematics, joint_limits: np.ndarray, feet_B: np.ndarray,
     return bool(np.all(q >= joint_limits[:, 0]) and np.all(q <= joint_limits[:, 1]))
 
 
+def stands_on(kin: LegKinematics, joint_limits: np.ndarray, footprint_B: np.ndarray,
+              pose: BodyPose, max_extension: float) -> bool:
+    """Tell whether the posed body reaches every foot of a footprint (unposed {B}, [m]).
+
+    ``reachable`` of the footprint seen from the posed body (``posed_feet``).
+    """
+    return reachable(kin, joint_limits, posed_feet(footprint_B, pose), max_extension)
+
+
 def restance_extension(kin: LegKinematics, p_nom_B: np.ndarray, max_extension: float
                        ) -> float:
     """Return the hip-foot distance [m] a re-stanced leg keeps to at most.
@@ -172,7 +181,7 @@ def footprint_for(pose: BodyPose, params: PoseParams, kin: LegKinematics,
     Its own: stance_footprint at restance_extension. In the unposed body frame [m].
     """
     p_nom_B = np.asarray(p_nom_B, dtype=float)
-    if reachable(kin, joint_limits, posed_feet(p_nom_B, pose), params.max_leg_extension):
+    if stands_on(kin, joint_limits, p_nom_B, pose, params.max_leg_extension):
         return p_nom_B.copy()
     return stance_footprint(p_nom_B, pose, kin.p_BH,
                             restance_extension(kin, p_nom_B, params.max_leg_extension))
@@ -196,7 +205,7 @@ def limit_pose(pose: BodyPose, params: PoseParams, kin: LegKinematics,
     def fits(scale: float) -> bool:
         scaled = BodyPose(*(scale * v for v in clipped))
         feet = footprint_for(scaled, params, kin, joint_limits, p_nom_B)
-        return reachable(kin, joint_limits, posed_feet(feet, scaled), params.max_leg_extension)
+        return stands_on(kin, joint_limits, feet, scaled, params.max_leg_extension)
 
     if fits(1.0):
         return clipped, why

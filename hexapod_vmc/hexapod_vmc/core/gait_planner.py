@@ -73,7 +73,7 @@ from .body_pose import (
     footprint_for,
     limit_pose,
     posed_feet,
-    reachable,
+    stands_on,
 )
 from .fall_detector import FallDetector, FallParams, tilt_and_height_kernel
 from .gait_engine import STANCE, GaitEngine, command_limits, half_stride, top_speed
@@ -917,7 +917,7 @@ class GaitPlanner:
 
     def _reaches(self, footprint: np.ndarray, pose: BodyPose) -> bool:
         """Whether every foot of ``footprint`` (unposed body frame) is in reach at ``pose``."""
-        return reachable(self.kin, self._joint_limits, posed_feet(footprint, pose),
+        return stands_on(self.kin, self._joint_limits, footprint, pose,
                          self.poser.params.max_leg_extension)
 
     def _footprint_for(self, pose: BodyPose) -> np.ndarray:
@@ -1066,8 +1066,7 @@ class GaitPlanner:
             # Stale: stop and stand. Dropped, so a command_timeout raised later does not
             # bring an old command back to life.
             speed, turn = 0.0, 0.0
-            if self.command != (0.0, 0.0, 0.0):
-                self.command = (0.0, 0.0, 0.0)
+            self.command = (0.0, 0.0, 0.0)
         vx, vy = float(self.v_xy[0]), float(self.v_xy[1])
         dvx, dvy = speed * math.cos(heading) - vx, speed * math.sin(heading) - vy
         n = math.hypot(dvx, dvy)

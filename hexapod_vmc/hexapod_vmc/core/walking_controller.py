@@ -174,6 +174,7 @@ def joint_torques_kernel(j_v, stance, stance_forces, p_BF, q, qd, p_des_B, groun
     (swing_controller.shape_by_inertia_kernel). leg_forces_out (m, 3) receives the force used
     for each leg.
     """
+    damp, gains = np.empty(3), np.empty(3)      # a swing foot's damper force and gains
     for leg in range(j_v.shape[0]):
         f = leg_forces_out[leg]
         if stance[leg]:
@@ -181,7 +182,6 @@ def joint_torques_kernel(j_v, stance, stance_forces, p_BF, q, qd, p_des_B, groun
                 f[i] = stance_forces[leg, i]
             sign = -1.0
         else:
-            damp, gains = np.empty(3), np.empty(3)
             swing_foot_force_kernel(j_v, qd, p_BF, p_des_B, foot_stiffness, foot_damping,
                                     foot_bias, leg, ground_rate_B[leg], landing_damping, v_B,
                                     w_B, f, damp, gains)
