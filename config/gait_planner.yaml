@@ -54,7 +54,6 @@
     slope_deadband: 0.02   # support plane slopes below this angle count as level and larger ones are followed less by it (on flat ground the fit's slope is the feet's sinking, 1-2 mrad) [rad, range [0.0, 0.5]]
     ground_filter_time: 0.2   # time constant of the support plane's correction toward each new fit of the feet [s, range [0.0, 10.0]]
     max_ground_slope: 0.5   # the support plane's slope is limited to this angle along each axis [rad, range [0.0, 1.2]]
-    foot_radius: 0.005   # the feet's centres are this far above the ground [m, range [0.0, 0.05]]
     terrain_reflexes: true   # swing reflexes for terrain (core/swing_reflexes.py, not in the thesis): lift first, toe stub, early and late touchdown; false: the thesis' swing (its profile) [-]
     lift_clearance: 0.3   # terrain_reflexes: a lifting foot is held over the point it left until it has risen this fraction of the step height [-, range [0.0, 2.0]]
     lift_hold_time: 0.12   # terrain_reflexes: a lifting foot is held for at most this long into Swing [s, range [0.0, 1.0]]

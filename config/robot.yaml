@@ -1,4 +1,5 @@
-# Robot description (thesis §5.1, Fig. 4-1). Mirrors hexapod_vmc.core.robot_config.RobotConfig;
+# Robot description (thesis §5.1, Fig. 4-1). The simulator's MuJoCo model is generated from it
+# (hexapod_sim.robot_model). Mirrors hexapod_common.robot_config.RobotConfig;
 # test/test_config_files.py checks that the two agree. Values not in the thesis (hip positions,
 # joint and torque limits, body height) are this project's choices.
 robot:
@@ -42,6 +43,12 @@ robot:
   knee_limits: [-2.7, 0.0]
   # actuator torque limit per joint [N*m, range [0.0, 100.0]]
   torque_limit: 6.0
+  # viscous damping of each joint (the gear train's) [N*m*s/rad, range [0.0, 10.0]]
+  joint_damping: 0.005
+  # radius of the capsule of each link (thigh, shank) [m, range [0.001, 0.2]]
+  link_radius: 0.006
+  # radius of each (point) foot's sphere: the feet's centres stand this far above the ground [m, range [0.001, 0.1]]
+  foot_radius: 0.005
   # tripod A: front-left, middle-right, rear-left [-]
   tripod_a: [LF, RM, LR]
   # tripod B: the other three legs [-]

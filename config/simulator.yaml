@@ -7,7 +7,6 @@
     timestep: 0.001            # physics timestep [s, range [1e-05, 0.01]]
     control_period: 0.002      # control tick [s, range [0.0001, 0.1]]; a whole multiple of timestep
     friction: 1.0              # sliding friction coefficient of the feet and the ground [-, range [0, 5]]
-    foot_radius: 0.005         # radius of the foot spheres, as in the model [m]
     contact_threshold: 0.2     # normal force above which a foot switch reads contact [N]
     initial_drop: 0.0          # lift of the initial pose [m]
     start_posture: "standing"  # the initial pose: standing (on the nominal stance) or lying (on the belly, legs folded: stand it up with the planner's stand service) [-]
@@ -63,7 +62,7 @@
     max_push_ahead: 3600.0     # a push stamped further ahead of the simulation time is refused [s]
     max_pending_pushes: 1000   # most pushes waiting for their time; more are refused
     robot_config: ""           # robot description YAML; empty = built-in (= config/robot.yaml)
-    model_path: ""             # MJCF file; empty = hexapod_common's packaged models/hexapod.xml
+    model_path: ""             # MJCF file of one's own; empty = generated from the robot description (robot_config)
     # --- the sensors: a small robot's (hexapod_sim.sensors.SMALL_ROBOT_*; README, "Sensors");
     #     simulator_exact_sensors.yaml, loaded after this file, gives the exact joint state and contact ---
     # --- /imu (hexapod_sim.sensors.ImuParams; per axis, standard deviations) ---

@@ -7,5 +7,4 @@
     sched_priority: 50  # SCHED_FIFO priority of the node's threads [-, range [0, 99]]; 0 = normal scheduling; where not permitted (needs CAP_SYS_NICE) the node warns and runs normally
     estimator.attitude_gain: 2.0   # pull of roll and pitch toward the accelerometer's gravity direction (0: gyro only) [1/s, range [0, 100]]
     estimator.velocity_gain: 20.0   # pull of the IMU-predicted velocity toward the stance feet's kinematic velocity (0: IMU only) [1/s, range [0, 1000]]
-    estimator.foot_radius: 0.005   # radius of the feet (the height is of the body above the ground they stand on) [m, range [0, 0.05]]
     tf_rate_hz: 50.0   # odom -> base_link on /tf at most this often, from the estimate (0: none) [Hz, range [0, 10000]]

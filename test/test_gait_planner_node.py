@@ -179,8 +179,8 @@ def test_a_state_is_planned_once_its_odometry_is_in(ros_node, request, name, val
         # The nominal stance 0.15 m below a body at z = 0.15: the feet's centres at z = 0,
         # the ground a foot radius below; the plan holds body_height above that ground.
         p = node.planner.params
-        assert node.last_msg.body_height == pytest.approx(p.body_height - p.foot_radius,
-                                                          abs=1e-9)
+        foot = node.planner.robot.foot_radius
+        assert node.last_msg.body_height == pytest.approx(p.body_height - foot, abs=1e-9)
 
 
 def test_with_the_defaults_the_planner_waits_for_odometry(ros_node, request):
@@ -217,7 +217,8 @@ def test_a_state_whose_odometry_never_comes_is_left_out_not_planned_from_no_pose
     node.take("odometry", 4_000_000, odom(4e-3))           # 2 ms's never comes
     assert planned == [4_000_000] and node.no_body_state == 1
     p = node.planner.params
-    assert node.last_msg.body_height == pytest.approx(p.body_height - p.foot_radius, abs=1e-9)
+    foot = node.planner.robot.foot_radius
+    assert node.last_msg.body_height == pytest.approx(p.body_height - foot, abs=1e-9)
 
 
 def test_without_ground_following_the_planner_needs_no_odometry(planner_node):

@@ -434,6 +434,10 @@ def test_ros_backend_matches_inprocess(case):
     ("simulator", {"encoders.rate_hz": 300.0},
      "parameter 'encoders.rate_hz' = 300.0 Hz must divide the control rate 500 Hz"),
     ("gait_planner", {"sched_priority": -1}, "parameter 'sched_priority'"),
+    # A parameter that moved (hexapod_common.params.RETIRED) names where it went.
+    ("gait_planner", {"foot_radius": 0.005},
+     "parameter 'foot_radius' was moved to the robot description on 2026-12-25: "
+     "robot.foot_radius in config/robot.yaml"),
 ])
 def test_bad_parameter_stops_start_up_with_its_name(tmp_path, node, params, message):
     """Exit 2 with the parameter's name, no traceback, and never "ready" first."""

@@ -11,6 +11,7 @@ import pytest
 from hexapod_common.kinematics import LegKinematics
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.model import ModelMismatchError
+from hexapod_sim.robot_model import robot_spec
 from hexapod_sim.simulator import HexapodSim, SimConfig
 
 CFG = RobotConfig()
@@ -125,24 +126,35 @@ def test_contact_flags_agree_with_foot_heights():
             assert foot_z[leg] < 0.0065 and s.contact[leg]   # sphere centre at ~5 mm
 
 
-def test_model_config_mismatch_names_the_mismatch():
+def test_model_config_mismatch_names_the_mismatch(tmp_path):
+    # A model file of one's own (model_path; here the default robot's, written out) is
+    # checked against the description the nodes are given.
+    own = tmp_path / "own.xml"
+    own.write_text(robot_spec(CFG).to_xml())
+    HexapodSim(CFG, SimConfig(), str(own))                    # agrees: starts
+
+    def sim(**changed):
+        return HexapodSim(dataclasses.replace(CFG, **changed), SimConfig(), str(own))
+
     with pytest.raises(ModelMismatchError, match=r"thigh length of LF: model 0.100000 m, "
                                                  r"config 0.12 m"):
-        HexapodSim(dataclasses.replace(CFG, thigh_length=0.12), SimConfig())
+        sim(thigh_length=0.12)
     hips = list(CFG.hip_positions)
     hips[5] = (-0.2, -0.04, 0.0)
     with pytest.raises(ModelMismatchError, match="hip position of RR"):
-        HexapodSim(dataclasses.replace(CFG, hip_positions=tuple(hips)), SimConfig())
-    reordered = dataclasses.replace(CFG, leg_names=("LM", "LF", "LR", "RF", "RM", "RR"))
+        sim(hip_positions=tuple(hips))
     with pytest.raises(ModelMismatchError, match="actuator joint order"):
-        HexapodSim(reordered, SimConfig())
+        sim(leg_names=("LM", "LF", "LR", "RF", "RM", "RR"))
     # The swing controller's leg inertia (thigh, shank, armature) is the model's too.
     with pytest.raises(ModelMismatchError, match=r"thigh mass of LF: model 0.0344 kg, "
                                                  r"config 0.03 kg"):
-        HexapodSim(dataclasses.replace(CFG, thigh_mass=0.03), SimConfig())
+        sim(thigh_mass=0.03)
     with pytest.raises(ModelMismatchError, match=r"armature of LF_hip_z: model 0.0003, "
                                                  r"config 0.0005"):
-        HexapodSim(dataclasses.replace(CFG, joint_armature=0.0005), SimConfig())
+        sim(joint_armature=0.0005)
+    # Without a model_path the model is the description's: any of these starts.
+    for changed in ({"thigh_length": 0.12}, {"thigh_mass": 0.03}, {"hip_positions": tuple(hips)}):
+        HexapodSim(dataclasses.replace(CFG, **changed), SimConfig())
     with pytest.raises(ValueError, match="'thigh_mass' \\+ 'shank_mass'"):
         dataclasses.replace(CFG, thigh_mass=0.05)
 

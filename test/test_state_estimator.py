@@ -58,6 +58,7 @@ class ReferenceEstimator:
 
     def __init__(self, robot: RobotConfig, params: EstimatorParams | None = None) -> None:
         self.kinematics = LegKinematics.from_config(robot)
+        self.foot_radius = robot.foot_radius
         self.params = params or EstimatorParams()
         self.reset()
 
@@ -116,7 +117,7 @@ class ReferenceEstimator:
         # Height above the stance feet's ground, else the vertical velocity integrated.
         if stance.any():
             depth = -(p_BF[stance] @ self.R_WB.T)[:, 2]
-            self.height = float(depth.mean()) + p.foot_radius
+            self.height = float(depth.mean()) + self.foot_radius
         elif self.height is not None:
             self.height += dt * float(v_W[2])
         self.p_xy = self.p_xy + dt * v_W[:2]

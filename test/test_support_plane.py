@@ -134,7 +134,8 @@ def test_the_planner_follows_the_support_plane():
     assert plan.roll == pytest.approx(-(math.atan(0.05) - band), abs=1e-9)
     # The feet's plane passes 0.15 below a body at z = 0.35: the ground is at 0.2 less the
     # foot radius.
-    assert plan.height == pytest.approx(0.35 - 0.15 - p.foot_radius + p.body_height, abs=1e-9)
+    foot = RobotConfig().foot_radius
+    assert plan.height == pytest.approx(0.35 - 0.15 - foot + p.body_height, abs=1e-9)
     half = plan_on(0.1, -0.05, dataclasses.replace(p, slope_following=0.5))
     assert half.pitch == pytest.approx(-0.5 * (math.atan(0.1) - band), abs=1e-9)
     level = plan_on(0.8 * band, -0.8 * band, p)             # within the dead band: level

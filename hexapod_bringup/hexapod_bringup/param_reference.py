@@ -145,7 +145,43 @@ def render(params: list[Declared]) -> str:
             lines.append(f"| `{p.name}` | {p.type} | {_cell(_value(p.default))} | "
                          f"{_cell(p.description)} | {'yes' if p.read_only else ''} |")
         lines.append("")
+    lines += _robot_description() + _retired()
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _robot_description() -> list[str]:
+    """Return the robot description's fields (RobotConfig, config/robot.yaml) as a table."""
+    import dataclasses
+
+    from hexapod_common.robot_config import RobotConfig
+
+    fields = dataclasses.fields(RobotConfig)
+    lines = ["## robot description", "",
+             "`config/robot.yaml`, key `robot` (the nodes' `robot_config` parameter names a "
+             "file of one's own): "
+             f"{len(fields)} fields. The simulator's MuJoCo model is generated from it "
+             "(`python -m hexapod_sim.robot_model` writes it out), the URDF on "
+             "/robot_description from that model.", "",
+             "| field | default | unit | range | description |", "|---|---|---|---|---|"]
+    for f in fields:
+        m = f.metadata
+        span = "" if m["lo"] is None and m["hi"] is None else f"[{m['lo']}, {m['hi']}]"
+        lines.append(f"| `{f.name}` | {_cell(_value(f.default))} | {m['unit']} | {span} | "
+                     f"{_cell(m['doc'])} |")
+    return lines + [""]
+
+
+def _retired() -> list[str]:
+    """Return the parameters that are gone (params.RETIRED) and where they went."""
+    from hexapod_common.params import RETIRED
+
+    lines = ["## Moved and removed parameters", "",
+             "A node given one of these, or a scenario or profile file that sets one, stops "
+             "with this text (the name is matched on its last part, so "
+             "`estimator.foot_radius` too). To move an old file, do what it says.", "",
+             "| parameter | what became of it |", "|---|---|"]
+    lines += [f"| `{name}` | {_cell(text)} |" for name, text in sorted(RETIRED.items())]
+    return lines + [""]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,7 +4,8 @@ ROS-free modules (numpy only): ``params`` (parameters declared once with unit, r
 description), ``robot_config`` (the robot description and its YAML), ``kinematics`` (leg
 forward / inverse kinematics and Jacobians), ``conversions`` (quaternions, rotations and
 stamps: the one place where MuJoCo's and ROS' conventions meet), ``jit`` (the compiled
-kernel decorator) and ``models/hexapod.xml`` (the MJCF). ``hexapod_common.ros`` holds the
+kernel decorator). The robot's MuJoCo model is generated from the description
+(hexapod_sim.robot_model). ``hexapod_common.ros`` holds the
 helpers every node uses (``main()``, parameter declaration, QoS depth, rosbags types).
 
 Installed files (package.xml, launch files, ``config/*.yaml``) are found with

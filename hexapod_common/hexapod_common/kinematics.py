@@ -31,7 +31,6 @@ import math
 import numpy as np
 
 from .jit import kernel
-from .robot_config import RobotConfig
 
 
 class UnreachableError(ValueError):
@@ -118,8 +117,12 @@ class LegKinematics:
         self.m = self.p_BH.shape[0]
 
     @classmethod
-    def from_config(cls, config: RobotConfig, legs: tuple[int, ...] | None = None
-                    ) -> LegKinematics:
+    def from_config(cls, config, legs: tuple[int, ...] | None = None) -> LegKinematics:
+        """Return the kinematics of a robot description's legs (all, or those of ``legs``).
+
+        ``config``: a hexapod_common.robot_config.RobotConfig (not imported here: the
+        description checks itself with this module).
+        """
         idx = list(range(config.num_legs)) if legs is None else list(legs)
         return cls(np.asarray(config.hip_positions)[idx], np.asarray(config.sides)[idx],
                    config.thigh_length, config.shank_length)

@@ -15,6 +15,22 @@ from typing import Any, TypeVar
 
 T = TypeVar("T")
 
+#: Parameters that are gone, by name (a node's or a file's; the last part after a dot):
+#: what became of each and how to move an old file (docs/parameters.md, "Moved and
+#: removed parameters"). A file or node that still sets one is refused with this text.
+RETIRED = {
+    "foot_radius": "moved to the robot description on 2026-12-25: robot.foot_radius in "
+                   "config/robot.yaml (the model, the simulator, the gait planner and the "
+                   "state estimator read it there); delete it from this file, and set "
+                   "robot.foot_radius in a robot description of your own if it was not "
+                   "0.005",
+}
+
+
+def retired(name: str) -> str | None:
+    """Return what became of parameter ``name`` when it is gone (RETIRED), else None."""
+    return RETIRED.get(name.rsplit(".", 1)[-1])
+
 
 def param(default: Any, unit: str, lo: float | None = None, hi: float | None = None,
           doc: str = "", inner: int = 0) -> Any:
@@ -77,6 +93,10 @@ def from_mapping(cls: type[T], data: Mapping[str, Any] | None, where: str = "") 
     data = dict(data or {})
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - set(fields))
+    for name in unknown:
+        if retired(name):
+            raise ValueError(f"{where or cls.__name__}: parameter '{name}' was "
+                             f"{retired(name)}")
     if unknown:
         raise ValueError(f"{where or cls.__name__}: unknown key(s) {unknown}; "
                          f"known: {sorted(fields)}")

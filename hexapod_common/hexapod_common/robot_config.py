@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from .params import check_value, from_mapping, param
+from .params import check_value, from_mapping, param, validate
 
 JOINT_TYPES = ("hip_z", "hip_x", "knee")
 
@@ -50,7 +50,9 @@ class RobotConfig:
         doc="nominal stance foot positions p_BF in the body frame")
     body_mass: float = param(3.38, "kg", 0.01, 100.0,
                              doc="body mass (total 3.8 kg minus six 0.07 kg legs)")
-    leg_mass: float = param(0.07, "kg", 0.0, 10.0, doc="mass of one leg (two links)")
+    leg_mass: float = param(0.07, "kg", 0.0, 10.0,
+                            doc="mass of one leg: its two links and, the rest, its hip (a "
+                                "point mass at the hip joint)")
     thigh_mass: float = param(0.0344, "kg", 0.0, 10.0,
                               doc="mass of a thigh link (a uniform rod, hip to knee; the "
                                   "swing controller's leg inertia)")
@@ -67,11 +69,19 @@ class RobotConfig:
     hip_x_limits: tuple = param((-1.5, 1.2), "rad", -3.2, 3.2, doc="hip_x joint range")
     knee_limits: tuple = param((-2.7, 0.0), "rad", -3.2, 3.2, doc="knee joint range")
     torque_limit: float = param(6.0, "N*m", 0.0, 100.0, doc="actuator torque limit per joint")
+    joint_damping: float = param(0.005, "N*m*s/rad", 0.0, 10.0,
+                                 doc="viscous damping of each joint (the gear train's)")
+    link_radius: float = param(0.006, "m", 0.001, 0.2,
+                               doc="radius of the capsule of each link (thigh, shank)")
+    foot_radius: float = param(0.005, "m", 0.001, 0.1,
+                               doc="radius of each (point) foot's sphere: the feet's centres "
+                                   "stand this far above the ground")
     tripod_a: tuple = param(("LF", "RM", "LR"), "-",
                             doc="tripod A: front-left, middle-right, rear-left")
     tripod_b: tuple = param(("RF", "LM", "RR"), "-", doc="tripod B: the other three legs")
 
     def __post_init__(self) -> None:
+        validate(self)
         m = len(self.leg_names)
         for name in ("hip_positions", "sides", "nominal_foot_positions"):
             value = getattr(self, name)
@@ -96,10 +106,52 @@ class RobotConfig:
         if m == 6 and sorted(self.tripod_a + self.tripod_b) != sorted(self.leg_names):
             raise ValueError("parameters 'tripod_a' and 'tripod_b' must split the six legs")
         check_value("torque_limit", self.torque_limit, 0.0, None)
-        if self.thigh_mass + self.shank_mass > self.leg_mass + 1e-9:
+        for name in ("thigh_mass", "shank_mass", "torque_limit"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"parameter '{name}' = {getattr(self, name)!r} must be > 0")
+        if not self.thigh_mass + self.shank_mass < self.leg_mass:
             raise ValueError(f"parameters 'thigh_mass' + 'shank_mass' = "
-                             f"{self.thigh_mass + self.shank_mass!r} kg exceed 'leg_mass' = "
-                             f"{self.leg_mass!r} kg")
+                             f"{self.thigh_mass + self.shank_mass!r} kg must be below "
+                             f"'leg_mass' = {self.leg_mass!r} kg (the rest is the hip's)")
+        self._check_geometry()
+
+    def _check_geometry(self) -> None:
+        """Raise ValueError naming the field when the legs cannot stand as described.
+
+        Each hip lies on the body (inside its bounding box, a millimetre's slack); each
+        nominal foot is within the leg's reach and its joint angles (the knee-down branch)
+        inside the joint ranges.
+        """
+        from .kinematics import LegKinematics
+
+        half = (0.5 * self.body_length, 0.5 * self.body_width, 0.5 * self.body_height)
+        for i, hip in enumerate(self.hip_positions):
+            if any(abs(c) > h + 1e-3 for c, h in zip(hip, half)):
+                raise ValueError(
+                    f"parameter 'hip_positions[{i}]' = {list(hip)!r} (leg "
+                    f"{self.leg_names[i]}) lies outside the body: its half extents "
+                    f"(body_length, body_width, body_height over 2) are {list(half)!r} m")
+        feet = np.array(self.nominal_foot_positions, dtype=float)
+        reach = (abs(self.thigh_length - self.shank_length),
+                 self.thigh_length + self.shank_length)
+        for i, hip in enumerate(self.hip_positions):
+            d = feet[i] - np.asarray(hip, dtype=float)
+            if not (reach[0] <= np.linalg.norm(d) <= reach[1]) or np.hypot(d[0], d[1]) < 1e-9:
+                raise ValueError(
+                    f"parameter 'nominal_foot_positions[{i}]' = {feet[i].tolist()!r} (leg "
+                    f"{self.leg_names[i]}) is out of the leg's reach: "
+                    f"{np.linalg.norm(d):.4f} m from its hip, the links (thigh_length, "
+                    f"shank_length) reach {reach[0]:.4f} to {reach[1]:.4f} m, off the "
+                    "hip_z axis")
+        angles = LegKinematics.from_config(self).inverse(feet)
+        for i, q in enumerate(angles):
+            for angle, joint in zip(q, JOINT_TYPES):
+                lo, hi = getattr(self, f"{joint}_limits")
+                if not lo - 1e-9 <= angle <= hi + 1e-9:
+                    raise ValueError(
+                        f"parameter '{joint}_limits' = {(lo, hi)!r} cannot reach "
+                        f"'nominal_foot_positions[{i}]' = {feet[i].tolist()!r} (leg "
+                        f"{self.leg_names[i]}): it needs {joint} = {angle:.4f} rad")
 
     # Derived quantities -------------------------------------------------------------
     @property

@@ -1,6 +1,7 @@
-"""Loading the MJCF hexapod, adding the optional parts, and checking it against the config.
+"""Building the MuJoCo model, adding the optional parts, and checking it against the config.
 
-The base model is hexapod_common's ``models/hexapod.xml``. Optional parts are added here
+The robot's model is generated from the robot description (hexapod_sim.robot_model), or
+read from the simulator's ``model_path`` (a model of one's own). Optional parts are added here
 with MuJoCo's model-editing API (``mujoco.MjSpec``) from the simulator configuration,
 never by editing the XML: the pendulum of thesis §6.1, a target object moved along a
 path (mocap body), terrain boxes and a terrain course (hexapod_sim.terrain).
@@ -11,7 +12,6 @@ naming every mismatch.
 
 from __future__ import annotations
 
-from importlib.resources import files
 from pathlib import Path
 
 import mujoco
@@ -19,10 +19,9 @@ import numpy as np
 
 from hexapod_common.robot_config import JOINT_TYPES, RobotConfig
 
+from .robot_model import robot_spec
 from .terrain import add_terrain
 
-#: The robot description (MJCF), package data of hexapod_common.
-DEFAULT_MODEL = Path(str(files("hexapod_common") / "models" / "hexapod.xml"))
 BASE_BODY = "base_link"
 
 
@@ -30,12 +29,21 @@ class ModelMismatchError(ValueError):
     """The MuJoCo model does not match the kinematics configuration."""
 
 
-def build_model(config, model_path: str | Path | None = None) -> mujoco.MjModel:
-    """Compile the hexapod with the optional parts selected in ``config`` (a SimConfig)."""
-    path = Path(model_path) if model_path else DEFAULT_MODEL
-    if not path.is_file():
-        raise FileNotFoundError(f"model_path '{path}' does not exist")
-    spec = mujoco.MjSpec.from_file(str(path))
+def build_model(config, model_path: str | Path | None = None,
+                robot: RobotConfig | None = None) -> mujoco.MjModel:
+    """Compile the robot with the optional parts selected in ``config`` (a SimConfig).
+
+    The robot is ``model_path``'s MJCF when given, else generated from ``robot`` (the
+    built-in description when None).
+    """
+    if model_path:
+        path = Path(model_path)
+        if not path.is_file():
+            raise FileNotFoundError(f"model_path '{path}' does not exist")
+        spec = mujoco.MjSpec.from_file(str(path))
+    else:
+        path = "the robot description"
+        spec = robot_spec(robot or RobotConfig())
     spec.option.timestep = config.timestep
     friction = [config.friction, 0.005, 0.0001]
     for geom in spec.geoms:

@@ -160,8 +160,6 @@ class SimConfig:
                                   doc="control tick (500 Hz); a whole multiple of timestep")
     friction: float = param(1.0, "-", 0.0, 5.0,
                             doc="sliding friction coefficient of the feet and the ground")
-    foot_radius: float = param(0.005, "m", 0.0, 0.05,
-                               doc="radius of the foot spheres (as in the model)")
     contact_threshold: float = param(0.2, "N", 0.0, 100.0,
                                      doc="normal force above which a foot switch reads contact")
     initial_drop: float = param(0.0, "m", 0.0, 1.0, doc="lift of the initial pose")
@@ -344,7 +342,8 @@ class HexapodSim:
     Args:
         robot: robot description; the model is checked against it at construction.
         config: simulator parameters.
-        model_path: MJCF file; the packaged ``models/hexapod.xml`` by default.
+        model_path: MJCF file of one's own; by default the model is generated from
+            ``robot`` (hexapod_sim.robot_model).
     """
 
     def __init__(self, robot: RobotConfig | None = None, config: SimConfig | None = None,
@@ -354,7 +353,7 @@ class HexapodSim:
         validate(self.config)
         #: The control period in integer nanoseconds: SimState.stamp_ns is tick x this.
         self.period_ns = int(round(self.config.control_period * 1e9))
-        self.model = build_model(self.config, model_path)
+        self.model = build_model(self.config, model_path, self.robot)
         check_model(self.model, self.robot)
         # A diverging step must not silently restart the simulation at t = 0 (MuJoCo's
         # auto-reset): step() detects it and restores the tick's start instead.
@@ -433,7 +432,7 @@ class HexapodSim:
         feet = self.kinematics.foot_positions(q0.reshape(-1, 3))
         quat = start_attitude(self.config)
         tilt = 1.0 - 2.0 * (quat[1] ** 2 + quat[2] ** 2)        # cos of the tilt from level
-        lowest = -feet[:, 2].min() + self.config.foot_radius
+        lowest = -feet[:, 2].min() + self.robot.foot_radius
         if self.config.start_posture == "lying":    # on the belly (feet clear of the ground)
             lowest = max(lowest, 0.5 * self.robot.body_height + 1e-4)
         height = ((lowest + self.config.initial_drop) / tilt + start_height(self.config))

@@ -224,7 +224,9 @@ class SimulatorNode(Node):
         if self.cfg.pacing not in ("lockstep", "realtime"):
             raise ValueError(f"parameter 'pacing' = {self.cfg.pacing!r} must be lockstep "
                              f"or realtime")
-        self.declare_parameter("model_path", "", _desc("MJCF file (empty: packaged model)"))
+        self.declare_parameter("model_path", "", _desc(
+            "MJCF file of one's own, checked against the robot description (empty: the "
+            "model generated from it)"))
         self.sim = HexapodSim(robot, sim_cfg, self.get_parameter("model_path").value or None)
         self.max_sim_ns = int(round(self.cfg.max_sim_time * 1e9))   # 0: no end
         c = self.cfg

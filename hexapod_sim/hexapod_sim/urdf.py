@@ -1,8 +1,8 @@
 """The robot as URDF and TF, generated from the compiled MuJoCo model (one description).
 
-The MJCF (hexapod_common/models/hexapod.xml, plus the optional parts the simulator adds) is
-the one robot description; ``check_model`` holds it to config/robot.yaml. From the
-compiled model this module writes
+The MJCF is generated from the one robot description, config/robot.yaml
+(hexapod_sim.robot_model), plus the optional parts the simulator adds. From the compiled
+model this module writes
 
 - ``robot_urdf(model)``: a URDF of the ``base_link`` subtree (the robot, with the
   pendulum when it has one; not the world, the floor or a target). A link per MuJoCo

@@ -46,6 +46,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from ..params import retired
 from .params import READ_ONLY
 from .transport import default_dds_transport  # noqa: F401 (part of this module's API)
 
@@ -215,6 +216,9 @@ def start_sched_priority(node: Node) -> int:
 def warn_unknown_parameters(node: Node, declared: set[str] | None = None) -> list[str]:
     """Warn about parameters given to the node that it does not declare (a misspelt name).
 
+    A parameter that is gone (hexapod_common.params.RETIRED) raises ValueError instead,
+    saying what became of it: start-up stops with that message.
+
     rclpy ignores them silently. Each is named with the closest declared names; returns
     the unknown names. (use_sim_time is rclpy's own and always declared.) ``declared``: the
     names known in the process (a composed process: every node's), default the node's.
@@ -225,6 +229,9 @@ def warn_unknown_parameters(node: Node, declared: set[str] | None = None) -> lis
         declared = set(node._parameters)            # rclpy: the declared parameters
     given = set(getattr(node, "_parameter_overrides", {}))   # from -p and --params-file
     unknown = sorted(given - declared)
+    for name in unknown:
+        if retired(name):
+            raise ValueError(f"parameter '{name}' was {retired(name)}")
     for name in unknown:
         close = difflib.get_close_matches(name, sorted(declared), n=3, cutoff=0.6)
         hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""

@@ -248,8 +248,6 @@ class GaitParams:
     max_ground_slope: float = param(0.5, "rad", 0.0, 1.2,
                                     doc="the support plane's slope is limited to this "
                                         "angle along each axis")
-    foot_radius: float = param(0.005, "m", 0.0, 0.05,
-                               doc="the feet's centres are this far above the ground")
     terrain_reflexes: bool = param(True, "-",
                                    doc="swing reflexes for terrain (core/swing_reflexes.py, "
                                        "not in the thesis): lift first, toe stub, early and "
@@ -791,7 +789,7 @@ class GaitPlanner:
         self._remaining = 0.0                   # predicted rest of the swing [s]
         self.plan_time: float | None = None
         p = self.params
-        self.support_plane = SupportPlane(p.ground_filter_time, p.foot_radius,
+        self.support_plane = SupportPlane(p.ground_filter_time, self.robot.foot_radius,
                                           p.max_ground_slope, p.slope_deadband)
         self._target_prev: tuple | None = None  # (time, x, y) of the last target seen
         self.reflexes = SwingReflexes(p, self.p_nom)
@@ -808,7 +806,7 @@ class GaitPlanner:
         m.transfer_time, m.lift_timeout = params.transfer_time, params.lift_timeout
         m.swing_timeout, m.down_timeout = params.swing_timeout, params.down_timeout
         sp = self.support_plane
-        sp.filter_time, sp.foot_radius = params.ground_filter_time, params.foot_radius
+        sp.filter_time = params.ground_filter_time
         sp.max_gradient = math.tan(params.max_ground_slope)
         sp.deadband = params.slope_deadband
         self.reflexes.params = params

@@ -52,9 +52,6 @@ class EstimatorParams:
     velocity_gain: float = param(20.0, "1/s", 0.0, 1000.0,
                                  doc="pull of the IMU-predicted velocity toward the stance "
                                      "feet's kinematic velocity (0: IMU only)")
-    foot_radius: float = param(0.005, "m", 0.0, 0.05,
-                               doc="radius of the feet (the height is of the body above "
-                                   "the ground they stand on)")
 
     def __post_init__(self) -> None:
         validate(self)
@@ -209,6 +206,7 @@ class StateEstimator:
     """The module docstring's filter for one robot; ``update`` once per control tick."""
 
     def __init__(self, robot: RobotConfig, params: EstimatorParams | None = None) -> None:
+        self.robot = robot
         self.kinematics = LegKinematics.from_config(robot)
         self.params = params or EstimatorParams()
         self.reset()
@@ -248,7 +246,7 @@ class StateEstimator:
                          self.body_accel_B, self.flags,
                          self.height, self.p_xy, p_BF, j_v, qd, stance, w_B,
                          np.ascontiguousarray(accel_B, dtype=float), dt, p.attitude_gain,
-                         p.velocity_gain, p.foot_radius, GRAVITY)
+                         p.velocity_gain, self.robot.foot_radius, GRAVITY)
         return Estimate(time=self.time, R_WB=self.R_WB.copy(), v_B=self.v_B.copy(),
                         w_B=w_B.copy(),
                         height=float(self.height[0]) if self.flags[2] else float("nan"),
