@@ -49,7 +49,7 @@ robot:
   link_radius: 0.006
   # radius of each (point) foot's sphere: the feet's centres stand this far above the ground [m, range [0.001, 0.1]]
   foot_radius: 0.005
-  # tripod A: front-left, middle-right, rear-left [-]
+  # the first of the two leg groups that alternate (the thesis' tripod A: front-left, middle-right, rear-left) [-]
   tripod_a: [LF, RM, LR]
-  # tripod B: the other three legs [-]
+  # the other leg group (the thesis' tripod B: the other three legs) [-]
   tripod_b: [RF, LM, RR]

@@ -1,5 +1,7 @@
 """ament_python package hexapod_common: robot description, conversions, ROS helpers."""
 
+from glob import glob
+
 from setuptools import find_packages, setup
 
 PACKAGE = "hexapod_common"
@@ -15,6 +17,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", [f"../config/{name}" for name in CONFIG]),
+        (f"share/{PACKAGE}/config/robots", sorted(glob("../config/robots/*.yaml"))),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

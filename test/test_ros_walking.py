@@ -286,13 +286,26 @@ GAITS = textwrap.dedent("""
       - {t: 2.2, gait: tripod}
 """)
 
+# Another robot over the wire: the eight-legged one (config/robots/octopod.yaml), named in
+# the scenario, which gives every node its robot_config.
+OCTOPOD = textwrap.dedent("""
+    name: backend_octopod_check
+    robot: octopod
+    duration: 3.0
+    settle_time: 1.0
+    timeline:
+      - {t: 0.0, speed: 0.2, heading: 0.3, turn_rate: 0.0}
+      - {t: 1.5, turn_rate: {sine: {amplitude: 0.3, frequency: 0.5}}}
+""")
+
 
 #: The cases of test_ros_backend_matches_inprocess: (sched_priority, executor, scenario,
 #: resend, score).
 BACKEND_CASES = {"events": (0, "events", SHORT, False, True),
                  "sched_fifo": (20, "events", SHORT, False, False),
                  "single_resend_faults": (0, "single", SHORT, True, False),
-                 "gaits": (0, "events", GAITS, False, False)}
+                 "gaits": (0, "events", GAITS, False, False),
+                 "octopod": (0, "events", OCTOPOD, False, False)}
 
 
 def backend_pair(case: str) -> dict:

@@ -77,8 +77,11 @@ class RobotConfig:
                                doc="radius of each (point) foot's sphere: the feet's centres "
                                    "stand this far above the ground")
     tripod_a: tuple = param(("LF", "RM", "LR"), "-",
-                            doc="tripod A: front-left, middle-right, rear-left")
-    tripod_b: tuple = param(("RF", "LM", "RR"), "-", doc="tripod B: the other three legs")
+                            doc="the first of the two leg groups that alternate (the thesis' "
+                                "tripod A: front-left, middle-right, rear-left)")
+    tripod_b: tuple = param(("RF", "LM", "RR"), "-",
+                            doc="the other leg group (the thesis' tripod B: the other three "
+                                "legs)")
 
     def __post_init__(self) -> None:
         validate(self)
@@ -103,8 +106,9 @@ class RobotConfig:
             unknown = [leg for leg in getattr(self, name) if leg not in self.leg_names]
             if unknown:
                 raise ValueError(f"parameter '{name}' names unknown legs {unknown}")
-        if m == 6 and sorted(self.tripod_a + self.tripod_b) != sorted(self.leg_names):
-            raise ValueError("parameters 'tripod_a' and 'tripod_b' must split the six legs")
+        if sorted(self.tripod_a + self.tripod_b) != sorted(self.leg_names):
+            raise ValueError(f"parameters 'tripod_a' and 'tripod_b' must split the {m} legs "
+                             f"{list(self.leg_names)} between them, each leg once")
         check_value("torque_limit", self.torque_limit, 0.0, None)
         for name in ("thigh_mass", "shank_mass", "torque_limit"):
             if not getattr(self, name) > 0.0:
@@ -173,6 +177,22 @@ class RobotConfig:
         except ValueError:
             raise ValueError(f"unknown leg {name!r}; legs are {self.leg_names}") from None
 
+    @property
+    def thesis_tripods(self) -> bool:
+        """Whether tripod_a and tripod_b are the thesis' tripods (eq. 4.13's distribution).
+
+        Six legs in two groups of three, each with one leg alone on its side. Other robots
+        alternate their two leg groups too, but spread the wrench by the general
+        distribution (core/admissible_distribution.py).
+        """
+        if self.num_legs != 6 or len(self.tripod_a) != 3 or len(self.tripod_b) != 3:
+            return False
+        for legs in (self.tripod_a, self.tripod_b):
+            sides = [self.sides[self.leg_index(leg)] for leg in legs]
+            if sorted(sides.count(s) for s in (1, -1)) != [1, 2]:
+                return False
+        return True
+
     def tripod_indices(self, which: str) -> tuple[int, ...]:
         legs = {"A": self.tripod_a, "B": self.tripod_b}[which]
         return tuple(self.leg_index(leg) for leg in legs)
@@ -202,10 +222,36 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     return data
 
 
+#: The robots shipped, by name: the description file each is (config/robots/, installed
+#: with hexapod_common; "hexapod", the thesis robot, is the built-in one, config/robot.yaml).
+ROBOTS = ("hexapod", "octopod")
+
+
+def robot_file(name: str) -> Path | None:
+    """Return the description file of shipped robot ``name`` (None: the built-in one).
+
+    Raises:
+        ValueError: naming the robots shipped, when ``name`` is none of them.
+    """
+    if name not in ROBOTS:
+        raise ValueError(f"{name!r} is no robot shipped; known: {', '.join(ROBOTS)} (or a "
+                         "robot description file's path)")
+    if name == "hexapod":
+        return None
+    from . import config_file
+
+    return config_file("hexapod_common", f"robots/{name}.yaml")
+
+
 def load_robot_config(path: str | Path | None = None) -> RobotConfig:
-    """Return the RobotConfig of ``path`` (key ``robot``), or the defaults when None."""
-    if path is None:
+    """Return the RobotConfig of ``path`` (key ``robot``), or the defaults when None.
+
+    ``path`` may also name a robot shipped (ROBOTS: "hexapod", "octopod").
+    """
+    if path is None or str(path) == "hexapod":
         return RobotConfig()
+    if str(path) in ROBOTS:
+        path = robot_file(str(path))
     data = load_yaml(path)
     if set(data) != {"robot"}:
         raise ValueError(f"{path}: the top level must hold the one key 'robot', got "

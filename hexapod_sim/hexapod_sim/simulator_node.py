@@ -205,8 +205,9 @@ class SimulatorNode(Node):
         self.throttled = ThrottledLogger(self.get_logger())   # reports, once per key and period
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["simulator"])
-        self.declare_parameter("robot_config", "", _desc("robot description YAML "
-                                                         "(empty: built-in defaults)"))
+        self.declare_parameter("robot_config", "", _desc(
+            "robot description YAML, or a robot shipped: hexapod, octopod (empty: the "
+            "built-in hexapod, config/robot.yaml)"))
         robot = load_robot_config(self.get_parameter("robot_config").value or None)
         # The simulator reads every parameter at start-up only.
         sim_cfg = declare_config(self, SimConfig, read_only=True)

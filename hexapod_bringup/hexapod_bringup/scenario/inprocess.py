@@ -73,7 +73,7 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     the same estimator run beside the loop (read-only) into ``estimation`` too, unless
     ``score_estimator`` is False.
     """
-    robot = robot or RobotConfig()
+    robot = robot or scenario.robot_config()
     in_loop = beside = None
     # The sensors as the simulator node publishes them (the scenario's sensors section).
     sensors = RobotSensors(scenario.simulator.control_period, scenario.imu,

@@ -228,6 +228,9 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         if name == "gait_planner" and scenario.estimator:
             continue        # in the onboard process, which takes the controller's
         extra_args.setdefault(name, []).extend(["-p", f"sched_priority:={prio}"])
+    if scenario.robot:          # every node walks the scenario's robot
+        for name in ("simulator", "controller", "state_estimator", "gait_planner"):
+            extra_args.setdefault(name, []).extend(["-p", f"robot_config:={scenario.robot}"])
     # The controller keeps the feet inside the friction cone of the simulated ground.
     extra_args.setdefault("controller", []).extend(
         ["-p", f"distribution.friction_coefficient:={float(scenario.simulator.friction)!r}"])
@@ -531,7 +534,8 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     metrics = compute_metrics(arrays, scenario, wall)
     if scenario.estimator or beside:
         if beside:
-            estimates = _estimate_beside(sensors, ticks, period_ns, decode)
+            estimates = _estimate_beside(sensors, ticks, period_ns, decode,
+                                         scenario.robot_config())
         metrics["estimation"] = _score_estimates(arrays, estimates, ticks, period_ns,
                                                  scenario.settle_time, decode)
     # Commands sent after their tick had started: the run may then differ from the
@@ -540,21 +544,21 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     return metrics, arrays
 
 
-def _estimate_beside(sensors: dict, ticks: int, period_ns: int, decode) -> dict:
+def _estimate_beside(sensors: dict, ticks: int, period_ns: int, decode, robot=None) -> dict:
     """Run the state estimator over a run's recorded sensors, as the node would.
 
     ``sensors``: serialized /imu, /joint_states, /hexapod/foot_contacts by stamp [ns];
     ``decode(raw, type name)``: a rosbags typestore's deserialize_cdr.
     Returns the estimates by stamp, as (R_WB, v_B, height, p_xy) (what _score_estimates
     reads of an /odom); started as the node starts (level, at rest, at (0, 0), the
-    nominal height), with its default parameters and the built-in robot.
+    nominal height), with its default parameters and ``robot`` (the built-in one: None).
     """
     import numpy as np
 
     from hexapod_common.robot_config import RobotConfig
     from hexapod_vmc.core.state_estimator import StateEstimator
 
-    robot = RobotConfig()
+    robot = robot or RobotConfig()
     estimator = StateEstimator(robot)
     estimator.reset(None, robot.nominal_height, (0.0, 0.0))
     out = {}

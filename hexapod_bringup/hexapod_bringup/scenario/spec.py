@@ -9,6 +9,9 @@ Format (every key documented; unknown keys are errors)::
     settle_time: 1.5                   # [s] >= 0, < duration: errors are measured from
                                        #   this long after the start of each segment
     expect: {...}                      # optional: the thesis' reported values (report)
+    robot: octopod                     # optional: a robot shipped (hexapod, octopod) or
+                                       #   a robot description file (relative to this
+                                       #   file's folder); default: the thesis hexapod
     profile: thesis                    # optional: the gait planner starts from this
                                        #   profile (config/profiles/<name>.yaml), which
                                        #   its planner: section then overrides; without
@@ -79,7 +82,7 @@ import yaml
 
 from hexapod_common import read_text
 from hexapod_common.params import from_mapping
-from hexapod_common.robot_config import RobotConfig
+from hexapod_common.robot_config import ROBOTS, RobotConfig, load_robot_config
 from hexapod_sim.sensors import EncoderParams, FootSwitchParams, ImuParams, RobotSensors
 from hexapod_sim.simulator import SimConfig
 from hexapod_vmc.core.body_pose import POSE_FIELDS, BodyPose
@@ -99,7 +102,7 @@ POSTURE_REQUESTS = ("stand", "sit")
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 _YAML12_FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
 TOP_KEYS = {"name", "description", "duration", "settle_time", "timeline", "options",
-            "expect", "simulator", "planner", "sensors", "profile"}
+            "expect", "simulator", "planner", "sensors", "profile", "robot"}
 #: The command envelope's parameters, which the thesis profile sets larger than the defaults.
 ENVELOPE_KEYS = ("max_speed", "max_speed_sideways", "turn_speed_reduction", "max_turn_rate")
 #: Said with an envelope error that the thesis profile's envelope would have passed.
@@ -201,6 +204,11 @@ class Scenario:
     expect: dict = field(default_factory=dict)
     path: str = ""
     profile: str = ""           # the planner's profile ("": the defaults)
+    robot: str = ""             # a robot shipped or a description file ("": the hexapod)
+
+    def robot_config(self) -> RobotConfig:
+        """Return the robot the scenario walks (``robot``; the built-in hexapod)."""
+        return load_robot_config(self.robot or None)
 
     def timeline(self) -> Timeline:
         return Timeline(self.segments)
@@ -385,6 +393,20 @@ def load_scenario(path: str | Path) -> Scenario:
     for k, (knode, _) in top.items():
         if k not in TOP_KEYS:
             raise _err(path, knode, k, f"unknown key; known: {sorted(TOP_KEYS)}")
+    robot_name, robot = "", RobotConfig()
+    if "robot" in top:
+        robot_name = str(_scalar(path, top["robot"][1], "robot"))
+        if robot_name not in ROBOTS:        # a file, relative to the scenario's folder
+            file = (Path(path).resolve().parent / robot_name).resolve()
+            if not file.is_file():
+                raise _err(path, top["robot"][1], "robot",
+                           f"{robot_name!r} is no robot shipped (known: {', '.join(ROBOTS)}) "
+                           f"and no file ({file})")
+            robot_name = str(file)
+        try:
+            robot = load_robot_config(robot_name)
+        except (OSError, ValueError) as err:
+            raise _err(path, top["robot"][1], "robot", str(err)) from None
     for req in ("duration", "timeline"):
         if req not in top:
             raise _err(path, root, req, "is required")
@@ -458,9 +480,9 @@ def load_scenario(path: str | Path) -> Scenario:
         legs = tuple((str(_scalar(path, m[k][1], f"{key}.{k}")), k == "leg_in")
                      for k in ("leg_out", "leg_in") if k in m)
         for (name, back), k in zip(legs, [k for k in ("leg_out", "leg_in") if k in m]):
-            if name not in RobotConfig().leg_names:
+            if name not in robot.leg_names:
                 raise _err(path, m[k][1], f"{key}.{k}", f"no leg {name!r}; the legs are "
-                           + ", ".join(RobotConfig().leg_names))
+                           + ", ".join(robot.leg_names))
         segments.append(Segment(t, values, seg_node.start_mark.line + 1, gait, pose, posture,
                                 legs))
     opts: dict[str, Any] = {}
@@ -528,7 +550,7 @@ def load_scenario(path: str | Path) -> Scenario:
             raise _err(path, node, f"{key}.{k}", f"{targets[0]} is beyond the planner's limit "
                        f"{limits[k]} (planner.max_{'speed' if k == 'speed' else 'turn_rate'}); "
                        "the metrics would compare against the limited value" + hint)
-    planner = GaitPlanner(RobotConfig(), sections["planner"])
+    planner = GaitPlanner(robot, sections["planner"])
     for key, node, gait in gaits:
         try:
             planner.gait(gait)
@@ -547,7 +569,7 @@ def load_scenario(path: str | Path) -> Scenario:
         expect = {k: _scalar(path, v, f"expect.{k}") for k, (_, v) in em.items()}
     scenario = Scenario(name=name, description=desc, duration=duration, settle_time=settle,
                         segments=tuple(segments), expect=expect, path=path, profile=profile,
-                        **sections, **opts)
+                        robot=robot_name, **sections, **opts)
     _check_envelope(path, scenario, tl_node)
     return scenario
 
@@ -558,7 +580,7 @@ def _check_envelope(path: str, scenario: Scenario, tl_node) -> None:
     The planner would limit them, and the metrics would compare against the limited value.
     """
     timeline = scenario.timeline()
-    planner = GaitPlanner(RobotConfig(), scenario.planner)
+    planner = GaitPlanner(scenario.robot_config(), scenario.planner)
     for k in range(int(scenario.duration / 0.01) + 1):
         t = min(k * 0.01, scenario.duration)
         speed, heading, turn = timeline.command(t)

@@ -230,7 +230,7 @@ def warn_unknown_parameters(node: Node, declared: set[str] | None = None) -> lis
     given = set(getattr(node, "_parameter_overrides", {}))   # from -p and --params-file
     unknown = sorted(given - declared)
     for name in unknown:
-        if retired(name):
+        if retired(name):       # (declare_config refused it at start-up already)
             raise ValueError(f"parameter '{name}' was {retired(name)}")
     for name in unknown:
         close = difflib.get_close_matches(name, sorted(declared), n=3, cutoff=0.6)

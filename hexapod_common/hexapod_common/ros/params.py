@@ -16,7 +16,7 @@ from typing import Any, TypeVar
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-from ..params import validate
+from ..params import retired, validate
 
 T = TypeVar("T")
 
@@ -44,6 +44,17 @@ def describe_field(f: dataclasses.Field) -> str:
 READ_ONLY = " (read-only: read at start-up; restart the node to change it)"
 
 
+def refuse_retired(node) -> None:
+    """Raise ValueError when the node is given a parameter that is gone (params.RETIRED).
+
+    Called before a node declares its parameters, so start-up stops with what became of
+    it (and where to set it now) before the node is ready.
+    """
+    for name in sorted(getattr(node, "_parameter_overrides", {})):
+        if retired(name):
+            raise ValueError(f"parameter '{name}' was {retired(name)}")
+
+
 def declare_config(node, cls: type[T], prefix: str = "", defaults: T | None = None,
                    read_only: bool = False) -> T:
     """Declare ``cls``'s fields as parameters ``prefix + name`` and return the instance.
@@ -52,6 +63,7 @@ def declare_config(node, cls: type[T], prefix: str = "", defaults: T | None = No
     with rclpy's "read-only" reason instead of reporting a change that has no effect
     (launch files, parameter files and ``-p`` still set them at start).
     """
+    refuse_retired(node)
     base = defaults if defaults is not None else cls()
     kwargs = {}
     for f in dataclasses.fields(cls):

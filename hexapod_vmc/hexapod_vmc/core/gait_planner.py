@@ -77,7 +77,7 @@ from .body_pose import (
 )
 from .fall_detector import FallDetector, FallParams, tilt_and_height_kernel
 from .gait_engine import STANCE, GaitEngine, command_limits, half_stride, top_speed
-from .gait_schedule import Gait, load_gait, shipped_gait, switch_phase_from
+from .gait_schedule import Gait, groups_gait, load_gait, shipped_gait, switch_phase_from
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
 from .posture import (
@@ -375,23 +375,23 @@ class GaitPlan:
     """The planner's output for one tick (published as GaitCommand).
 
     Attributes:
-        time: [s]. walk_state: Fig. 5-3 state. stance: (6,) leg is under the stance
+        time: [s]. walk_state: Fig. 5-3 state. stance: (m,) leg is under the stance
         controller. share_a: tripod A's share of the body wrench.
         v_xy: (2,) desired body velocity in the heading frame [m/s]. yaw_rate: [rad/s].
         height, roll, pitch: desired body height [m] (odometry z: body_height above the
             support plane with ground_following) and attitude [rad].
-        p_des_B: (6, 3) desired foot positions in {B} [m] (used for swing legs).
+        p_des_B: (m, 3) desired foot positions in {B} [m] (used for swing legs).
         pods_B: (2, 3) current virtual pod positions of tripods A and B in {B} [m].
         lag: (2,) lags of tripods A and B [m]. thresholds: (lift, down) [m].
         cycles: completed steps. timeouts: state timeouts so far.
-        landing: (6,) swing feet coming to rest over the ground (the swing controller's
+        landing: (m,) swing feet coming to rest over the ground (the swing controller's
             damper acts on their velocity over it); None: no foot.
         step_height: the step height of this tick [m] (fast_step_height near the
             envelope); not in GaitCommand (0 when a plan comes from one).
         fallen: the robot is down (fall_detector); walking commands are held meanwhile.
-        share: (6,) each foot's load share (0 for a foot in the air; the tripod's: its
+        share: (m,) each foot's load share (0 for a foot in the air; the tripod's: its
             tripod's share); None: from share_a.
-        swing_phase: (6,) each foot in the air's progress through its swing [0, 1] (NaN
+        swing_phase: (m,) each foot in the air's progress through its swing [0, 1] (NaN
             in stance); None: not known (a plan from an old GaitCommand).
         gait: the gait walked ("tripod": the state machine; walk_state 0 in other gaits,
             whose share_a is NaN).
@@ -442,12 +442,15 @@ def ground_velocity_kernel(jac, qd, v_B, w_B, feet_B, out):  # pragma: no cover 
 
 @kernel
 def support_margin_kernel(feet, legs):  # pragma: no cover - compiled
-    """Return how far the body centre lies inside the support triangle [m].
+    """Return how far the body centre lies inside the support polygon [m].
 
-    Signed distance [m] of the origin (the body centre) inside the triangle of the feet feet[legs]
-    (rows of an (m, >=2) array), in the horizontal plane: positive inside, negative outside, -inf
-    for a degenerate triangle.
+    Signed distance [m] of the origin (the body centre) inside the triangle of the feet
+    feet[legs] (rows of an (m, >=2) array), in the horizontal plane: positive inside,
+    negative outside, -inf for a degenerate triangle. More than three legs (a robot's leg
+    group of four, say): the same of their convex hull (support_hull_margin_kernel).
     """
+    if legs.shape[0] != 3:
+        return support_hull_margin_kernel(feet, legs)
     x1, y1 = feet[legs[0], 0], feet[legs[0], 1]
     x2, y2 = feet[legs[1], 0], feet[legs[1], 1]
     x3, y3 = feet[legs[2], 0], feet[legs[2], 1]
@@ -461,6 +464,50 @@ def support_margin_kernel(feet, legs):  # pragma: no cover - compiled
         # Distance of the origin from edge a-b, positive on the triangle's side.
         d = sign * (ex * (0.0 - ay) - ey * (0.0 - ax)) / math.hypot(ex, ey)
         margin = min(margin, d)
+    return margin
+
+
+@kernel
+def support_hull_margin_kernel(feet, legs):  # pragma: no cover - compiled
+    """Return the signed distance [m] of the origin inside the convex hull of feet[legs].
+
+    In the horizontal plane (x, y of each row): positive inside, negative outside, -inf
+    when the hull has no area (fewer than three feet not on one line). The hull by the
+    monotone chain over the feet sorted by x, then y.
+    """
+    n = legs.shape[0]
+    if n < 3:
+        return -math.inf
+    xs, ys = np.empty(n), np.empty(n)
+    for k in range(n):
+        xs[k], ys[k] = feet[legs[k], 0], feet[legs[k], 1]
+    order = np.argsort(xs * 1e6 + ys, kind="mergesort")
+    hull = np.empty(2 * n, dtype=np.int64)
+    h = 0
+    for sweep in range(2):                  # lower hull, then upper
+        start = h
+        for j in range(n):
+            k = order[j] if sweep == 0 else order[n - 1 - j]
+            while h >= start + 2:
+                a, b = hull[h - 2], hull[h - 1]
+                cross = ((xs[b] - xs[a]) * (ys[k] - ys[a])
+                         - (ys[b] - ys[a]) * (xs[k] - xs[a]))
+                if cross > 1e-15:
+                    break
+                h -= 1
+            hull[h] = k
+            h += 1
+        h -= 1                              # the last point starts the other chain
+    if h < 3:
+        return -math.inf
+    margin = math.inf
+    for e in range(h):                      # counter-clockwise: inside is to the left
+        a, b = hull[e], hull[(e + 1) % h]
+        ex, ey = xs[b] - xs[a], ys[b] - ys[a]
+        length = math.hypot(ex, ey)
+        if length < 1e-12:
+            continue
+        margin = min(margin, (ex * (0.0 - ys[a]) - ey * (0.0 - xs[a])) / length)
     return margin
 
 
@@ -689,6 +736,13 @@ class GaitPlanner:
         if self._restance is not None:
             self.leg_requests_refused += 1
             return "the feet are stepping to a pose's footprint (body_pose); ask again after"
+        if not in_service:
+            try:
+                self.gait("wave")
+            except ValueError:
+                self.leg_requests_refused += 1
+                return ("the wave gait (config/gaits/wave.yaml), walked on the other legs, "
+                        f"does not name this robot's legs {', '.join(legs)}")
         self.in_service[i] = bool(in_service)
         self._plan_in_service = None if self.in_service.all() else self.in_service.copy()
         if not in_service and self._gait_before_out is None:
@@ -749,7 +803,7 @@ class GaitPlanner:
         self.machine.reset(time)
         first = self.gait(self.params.gait)
         #: The per-leg walk of the gaits other than the tripod (on while engine_on).
-        self.engine = GaitEngine(first or shipped_gait("tripod", self.robot.leg_names),
+        self.engine = GaitEngine(first or groups_gait(self.robot),
                                  self.p_nom)
         self.engine_on = first is not None
         self.requested = self.params.gait
@@ -783,8 +837,8 @@ class GaitPlanner:
         self.liftoff_B = self.p_nom.copy()
         self.down_B = self.p_nom.copy()
         self.path_B = self.p_nom.copy()         # swing path points [m] in {B} (swing_path)
-        self.path_rate = np.zeros((6, 2))       # their velocities [m/s]
-        self.path_accel = np.zeros((6, 2))      # and accelerations [m/s^2]
+        self.path_rate = np.zeros((len(self.p_nom), 2))     # their velocities [m/s]
+        self.path_accel = np.zeros((len(self.p_nom), 2))    # and accelerations [m/s^2]
         self._goal = self.p_nom.copy()          # scratch: the swing path's goals
         self._remaining = 0.0                   # predicted rest of the swing [s]
         self.plan_time: float | None = None
@@ -1204,7 +1258,7 @@ class GaitPlanner:
         if not pm.upright:
             return self._posture_plan(meas, t, feet_B)
         # Expected backward motion of each stance foot relative to the body, and the lags.
-        foot_vel, dirs = np.zeros((6, 2)), np.zeros((6, 2))
+        foot_vel, dirs = np.zeros((len(feet_B), 2)), np.zeros((len(feet_B), 2))
         lag_ab, pods = np.empty(2), np.empty((2, 3))
         mean_speed = lag_kernel(feet_B, self.p_nom, float(self.v_xy[0]), float(self.v_xy[1]),
                                 float(self.yaw_rate), self._tripod_rows, foot_vel, dirs,
@@ -1274,8 +1328,8 @@ class GaitPlanner:
         step_height = self._step_height(body_speed)
         # Desired foot positions: nominal for stance legs, pod-driven for swing legs.
         p_des = self.p_nom.copy()
-        stance = np.ones(6, dtype=bool)
-        landing = np.zeros(6, dtype=bool)
+        stance = np.ones(len(feet_B), dtype=bool)
+        landing = np.zeros(len(feet_B), dtype=bool)
         swing = state.swing_tripod
         if swing is not None:
             idx = self.tripods[swing]

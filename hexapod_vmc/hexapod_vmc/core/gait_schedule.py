@@ -150,6 +150,17 @@ def load_gait(path: str | Path, legs, min_stance: int = 3) -> Gait:
     return gait_from_mapping(load_yaml(path), legs, where=str(path), min_stance=min_stance)
 
 
+def groups_gait(robot) -> Gait:
+    """Return the robot's two alternating leg groups (tripod_a, tripod_b) as a gait.
+
+    The tripod gait for any robot (for the thesis hexapod, config/gaits/tripod.yaml's);
+    ``robot``: a hexapod_common.robot_config.RobotConfig.
+    """
+    return gait_from_mapping({"name": "tripod",
+                              "groups": [list(robot.tripod_a), list(robot.tripod_b)]},
+                             robot.leg_names, where="robot description (tripod_a, tripod_b)")
+
+
 def shipped_gait(name: str, legs) -> Gait:
     """Load one of the gaits installed with hexapod_vmc (config/gaits/<name>.yaml)."""
     from hexapod_common import config_file

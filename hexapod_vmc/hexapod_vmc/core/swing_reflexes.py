@@ -153,13 +153,14 @@ class SwingReflexes:
         self.reset()
 
     def reset(self) -> None:
-        self.mode = np.zeros(6, dtype=int)
-        self.anchor_xy = np.zeros((6, 2))     # where the foot is held over the ground [m]
-        self.lift_z = np.zeros(6)             # the foot's z at lift-off [m]
-        self.raise_z = np.full(6, -np.inf)    # the least swing target z after a stub [m]
-        self.until = np.zeros(6)              # end of a stub's retraction [s]
-        self.stuck_since = np.full(6, np.inf)  # since when the foot has looked stuck [s]
-        self.search_since = np.full(6, np.inf)  # since when it has searched downward [s]
+        m = len(self.p_nom)
+        self.mode = np.zeros(m, dtype=int)
+        self.anchor_xy = np.zeros((m, 2))     # where the foot is held over the ground [m]
+        self.lift_z = np.zeros(m)             # the foot's z at lift-off [m]
+        self.raise_z = np.full(m, -np.inf)    # the least swing target z after a stub [m]
+        self.until = np.zeros(m)              # end of a stub's retraction [s]
+        self.stuck_since = np.full(m, np.inf)  # since when the foot has looked stuck [s]
+        self.search_since = np.full(m, np.inf)  # since when it has searched downward [s]
         # Counters since the start, for diagnostics, tests and bench/terrain_reflexes.py
         # (COUNTERS, read and written as attributes): toe stubs detected (all feet) and
         # swings ended by an early touchdown; foot-ticks in Swing and in Down, and of them:
@@ -209,7 +210,7 @@ class SwingReflexes:
               path_accel: np.ndarray, stub_error: float | None = None) -> None:
         """Change the Swing targets ``p_des`` (and the Down start ``down_B``) in place.
 
-        feet_vel_W_B (6, 3): the feet's velocities over the ground, in {B} [m/s];
+        feet_vel_W_B (m, 3): the feet's velocities over the ground, in {B} [m/s];
         ground_vel_B (6, 2): the ground's velocity under each nominal foot relative to the
         body [m/s]; path_*: the planner's swing path state, restarted at a held foot;
         stub_error: the stub's distance [m] (None: the parameter's).

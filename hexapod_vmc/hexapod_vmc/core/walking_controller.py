@@ -41,6 +41,7 @@ from .admissible_distribution import (
     solve_qp,
 )
 from .body_hold import BodyHold, HoldGains, hold_kernel
+from .force_distribution import DEFAULT_ADMISSIBLE_TOL, DEFAULT_MAX_CONDITION
 from .gait_planner import GaitPlan
 from .measurement import Measurement
 from .pendulum_balance import BalanceParams, PendulumBalancer, balance_force_kernel
@@ -389,8 +390,11 @@ class WalkingController:
                  hold: HoldGains | None = None) -> None:
         self.robot = robot
         self.kin = LegKinematics.from_config(robot)
-        self.distribution = HexapodForceDistribution(robot.sides, robot.tripod_indices("A"),
-                                                     robot.tripod_indices("B"))
+        #: The thesis' tripod distribution (eq. 4.13) where the robot has its tripods;
+        #: otherwise (None) the two leg groups' shares go to the general distribution.
+        self.distribution = (HexapodForceDistribution(robot.sides, robot.tripod_indices("A"),
+                                                      robot.tripod_indices("B"))
+                             if robot.thesis_tripods else None)
         self.stance = StanceController(stance_gains)
         self.swing = SwingController(swing_gains)
         self.hold = BodyHold(hold)
@@ -428,8 +432,7 @@ class WalkingController:
             *self.stance.linear_terms, *self.swing.linear_terms, self.swing.landing_damping,
             np.array([self.robot.thigh_mass, self.robot.shank_mass, self.robot.joint_armature],
                      dtype=float), self.swing.shaping,
-            self.distribution.tripod_rows, float(self.distribution.max_condition),
-            float(self.distribution.tol), float(self.stance.gains.min_foot_force),
+            *self._tripod_terms(), float(self.stance.gains.min_foot_force),
             float(self.robot.torque_limit), dp.method == "qp", float(dp.mu),
             float(dp.max_foot_force), b is not None,
             b.K if b is not None else np.zeros(4), float(bp.pendulum_length),
@@ -438,10 +441,26 @@ class WalkingController:
         self._thesis_constants = self.constants._replace(qp=False)
         self._memory = b.memory if b is not None else np.zeros(4)
 
+    def _tripod_terms(self) -> tuple:
+        """(tripod_rows, max_condition, tol) of the tripod distribution (inert without)."""
+        d = self.distribution
+        if d is None:
+            return (np.zeros((2, 3), dtype=np.int64), DEFAULT_MAX_CONDITION,
+                    DEFAULT_ADMISSIBLE_TOL)
+        return d.tripod_rows, float(d.max_condition), float(d.tol)
+
     def _share_in(self, plan: GaitPlan) -> np.ndarray:
-        """Return the plan's per-foot load shares (zeros without: the tripod's share_a)."""
+        """Return the plan's per-foot load shares.
+
+        A plan without them (an old GaitCommand) has the tripods' share_a: zeros for the
+        thesis' tripods (the kernel uses share_a), else share_a and 1 - share_a per group.
+        """
         if plan.share is None:
-            return np.zeros(self.kin.m)
+            share = np.zeros(self.kin.m)
+            if self.distribution is None and math.isfinite(plan.share_a):
+                share[list(self.robot.tripod_indices("A"))] = plan.share_a
+                share[list(self.robot.tripod_indices("B"))] = 1.0 - plan.share_a
+            return share
         return np.asarray(plan.share, dtype=float)
 
     def update(self, meas: Measurement, plan: GaitPlan) -> ControlOutput:
@@ -476,7 +495,8 @@ class WalkingController:
                 float(meas.p_xy[1]), float(meas.time), float(theta), float(theta_rate),
                 float(plan.v_xy[0]), float(plan.v_xy[1]), float(plan.yaw_rate),
                 float(plan.height), float(plan.roll), float(plan.pitch), stance,
-                float(plan.share_a), self._share_in(plan),
+                float(plan.share_a) if self.distribution is not None else math.nan,
+                self._share_in(plan),
                 np.asarray(plan.p_des_B, dtype=float), ground,
                 self._memory, self.hold.memory, p_BF, j_v, wrench, forces, residual, tau,
                 leg_forces, saturated, balance_state, self._share, self._frame, self._legs,
@@ -530,6 +550,10 @@ def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.
         return
     from .gait_planner import GaitParams, GaitPlanner
 
+    if tuple(robot.leg_names) != RobotConfig().leg_names:
+        # The kernels are compiled per argument type, not per robot: a robot whose legs
+        # the shipped gaits do not name warms them up on the thesis robot.
+        robot = RobotConfig()
     ctl = WalkingController(robot) if controller else None
     kin = LegKinematics.from_config(robot)
     p_nom = np.array(robot.nominal_foot_positions, dtype=float)
