@@ -10,6 +10,8 @@ robot:
     -0.04, 0.0], [-0.16, -0.04, 0.0]]
   # +1 for a left leg, -1 for a right (mirrored) leg [-, range [-1, 1]]
   sides: [1, 1, 1, -1, -1, -1]
+  # each leg's mount yaw about the vertical through its hip: at zero joint angles a leg points along +y (left) or -y (right) turned by this (hips on a circle, legs radiating); empty: 0 for every leg (the thesis robot) [rad, range [-3.2, 3.2]]
+  hip_yaws: []
   # hip-to-knee link length L [m, range [0.01, 1.0]]
   thigh_length: 0.1
   # knee-to-foot link length L [m, range [0.01, 1.0]]

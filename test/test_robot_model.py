@@ -3,8 +3,10 @@
 The expected values are the description's own fields (config/robot.yaml's), read off the
 compiled MuJoCo model and off the URDF's XML (parsed here with ElementTree, not with the
 code that wrote it), for the thesis hexapod, for a description with every number changed,
-and for an eight-legged one. An inconsistent description file is refused with a message
-naming the field; a parameter that moved into the description is refused naming the move.
+and for the robots of config/robots (eight legs; a round body with radial legs). An
+inconsistent description file is refused with a message naming the field; a parameter that
+moved into the description is refused naming the move. The controller's kinematics are the
+generated model's (against MuJoCo at random angles).
 """
 
 from __future__ import annotations
@@ -39,15 +41,10 @@ CHANGED = dataclasses.replace(
     nominal_height=0.16, hip_z_limits=(-0.9, 0.8), hip_x_limits=(-1.4, 1.1),
     knee_limits=(-2.6, 0.0), torque_limit=8.0, joint_armature=0.0004, joint_damping=0.01,
     link_radius=0.008, foot_radius=0.007)
-#: Eight legs, four a side.
-EIGHT = dataclasses.replace(
-    THESIS, leg_names=("L1", "L2", "L3", "L4", "R1", "R2", "R3", "R4"),
-    sides=(1, 1, 1, 1, -1, -1, -1, -1), body_length=0.56,
-    hip_positions=tuple((x, s * 0.04, 0.0) for s in (1, -1) for x in (0.24, 0.08, -0.08, -0.24)),
-    nominal_foot_positions=tuple((x, s * 0.125, -0.15) for s in (1, -1)
-                                 for x in (0.27, 0.09, -0.09, -0.27)),
-    tripod_a=("L1", "R2", "L3", "R4"), tripod_b=("R1", "L2", "R3", "L4"))
-ROBOTS = {"thesis": THESIS, "changed": CHANGED, "eight_legs": EIGHT}
+#: The robots shipped besides: eight legs, four a side; a round body, legs radiating.
+EIGHT = load_robot_config("octopod")
+ROUND = load_robot_config("round_hexapod")
+ROBOTS = {"thesis": THESIS, "changed": CHANGED, "eight_legs": EIGHT, "round": ROUND}
 
 
 @pytest.fixture(scope="module", params=sorted(ROBOTS))
@@ -89,11 +86,14 @@ def test_the_generated_model_has_the_description_s_geometry_and_joints(robot_and
         hip, knee = m.body(f"{leg}_hip"), m.body(f"{leg}_shank")
         assert hip.parentid[0] == base
         assert np.allclose(hip.pos, robot.hip_positions[i], atol=1e-12)
-        # At zero angles the leg points straight out sideways: hip -> knee -> foot along y.
+        # At zero angles the leg points straight out sideways (hip -> knee -> foot along
+        # +-y), turned by its mount yaw.
+        yaw = robot.leg_yaws[i]
+        out = np.array([-side * math.sin(yaw), side * math.cos(yaw), 0.0])
         p_knee = d.xpos[knee.id] - d.xpos[hip.id]
         p_foot = d.site_xpos[m.site(f"{leg}_foot").id] - d.xpos[knee.id]
-        assert np.allclose(p_knee, [0, side * robot.thigh_length, 0], atol=1e-12)
-        assert np.allclose(p_foot, [0, side * robot.shank_length, 0], atol=1e-12)
+        assert np.allclose(p_knee, robot.thigh_length * out, atol=1e-12)
+        assert np.allclose(p_foot, robot.shank_length * out, atol=1e-12)
         assert m.geom(f"{leg}_foot").size[0] == robot.foot_radius
         assert m.geom(f"{leg}_thigh").size[0] == robot.link_radius
         axes = {"hip_z": (0, 0, side), "hip_x": (side, 0, 0), "knee": (side, 0, 0)}
@@ -202,3 +202,44 @@ def test_foot_radius_moved_into_the_description_and_an_old_file_is_told_so():
     s = HexapodSim(big, SimConfig()).state()
     assert np.allclose(s.p_WF[:, 2], 0.01, atol=1.5e-3)
     assert math.isclose(build_model(SimConfig(), None, big).geom("LF_foot").size[0], 0.01)
+
+
+@pytest.mark.parametrize("name", ["thesis", "round"])
+def test_the_controller_s_kinematics_are_the_generated_model_s(name):
+    """Feet, swing Jacobians, joint axes, shank frames and the inverse, against MuJoCo.
+
+    At random joint angles, for the thesis robot and for the round one, whose legs are
+    mounted at a yaw (hexapod_common.kinematics: the leg turned about its hip's vertical).
+    """
+    from hexapod_common.kinematics import LegKinematics
+
+    robot = ROBOTS[name]
+    m = build_model(SimConfig(), None, robot)
+    d = mujoco.MjData(m)
+    kin = LegKinematics.from_config(robot)
+    rng = np.random.default_rng(3)
+    joints = [[m.joint(f"{leg}_{j}").id for j in ("hip_z", "hip_x", "knee")]
+              for leg in robot.leg_names]
+    for _ in range(5):
+        q = rng.uniform(-0.8, 0.8, size=(robot.num_legs, 3))
+        q[:, 2] = -np.abs(q[:, 2]) - 0.3                 # knee down, as inverse() gives
+        for i, ids in enumerate(joints):
+            d.qpos[[m.jnt_qposadr[j] for j in ids]] = q[i]
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        p, jac = kin.foot_positions_and_swing_jacobians(q)
+        axes, frames = kin.joint_axes(q), kin.foot_rotations(q)
+        base = m.body("base_link").id
+        R_WB, p_WB = d.xmat[base].reshape(3, 3), d.xpos[base]
+        for i, leg in enumerate(robot.leg_names):
+            site = m.site(f"{leg}_foot").id
+            assert np.allclose(R_WB.T @ (d.site_xpos[site] - p_WB), p[i], atol=1e-12), leg
+            jp = np.zeros((3, m.nv))
+            mujoco.mj_jacSite(m, d, jp, None, site)
+            cols = [m.jnt_dofadr[j] for j in joints[i]]
+            assert np.allclose(R_WB.T @ jp[:, cols], jac[i], atol=1e-12), leg
+            for k, j in enumerate(joints[i]):
+                assert np.allclose(R_WB.T @ d.xaxis[j], axes[i, :, k], atol=1e-12), leg
+            shank = R_WB.T @ d.xmat[m.body(f"{leg}_shank").id].reshape(3, 3)
+            assert np.allclose(shank, frames[i], atol=1e-12), leg
+        assert np.allclose(kin.inverse(p), q, atol=1e-9)

@@ -38,9 +38,7 @@ def scenario(tmp_path, robot: str, command: tuple, ground: str, seconds: float =
 def test_each_robot_walks_forward_sideways_and_turning(tmp_path, robot, command, ground):
     """No fall, and within 10 % of the commanded speed or turn rate (after 2 s)."""
     speed, _, turn = COMMANDS[command]
-    seconds = 20.0 if ground == "rough" else 10.0
-    metrics, _ = run_inprocess(scenario(tmp_path, robot, COMMANDS[command], GROUNDS[ground],
-                                        seconds))
+    metrics, _ = run_inprocess(scenario(tmp_path, robot, COMMANDS[command], GROUNDS[ground]))
     assert not metrics["fell"], metrics["fell_at"]
     if speed > 0:
         assert metrics["speed_mean"] == pytest.approx(speed, rel=0.10)
@@ -79,7 +77,7 @@ def test_the_octopod_alternates_its_two_groups_of_four(tmp_path):
 def test_a_scenario_names_its_robot_and_a_bad_one_is_refused(tmp_path):
     assert scenario(tmp_path, "octopod", COMMANDS["forward"], "").robot_config().num_legs == 8
     with pytest.raises(ScenarioError, match=r"'robot': 'spider' is no robot shipped \(known: "
-                                            r"hexapod, octopod\) and no file"):
+                                            r"hexapod, octopod, round_hexapod\) and no file"):
         scenario(tmp_path, "spider", COMMANDS["forward"], "")
     # A leg out of service needs the wave gait, whose file names the hexapod's legs.
     planner = GaitPlanner(load_robot_config("octopod"))

@@ -9,6 +9,11 @@ angles ``q = (a, b, k)`` = (hip_z, hip_x, knee), link lengths L1 (thigh) and L2 
 
 Joint axes in {B}: hip_z ``(0, 0, s)``; hip_x and knee ``(s cos a, sin a, 0)``.
 
+A leg mounted at a yaw ``psi`` (hips on a circle, legs radiating: the description's
+``hip_yaws``, 0 for the thesis robot) is that leg turned about the vertical through its
+hip: p_BF = p_BH + Rz(psi) (p_BF - p_BH), and its Jacobians and joint axes turned alike.
+With psi = 0 every number is the one above, bit for bit.
+
 Jacobians (all in the body frame {B}):
 - swing Jacobian ``J_v = d p_BF / d q`` (3x3): the foot relative to the body; a foot force
   ``f_B`` (force the leg applies at the foot) needs joint torques ``tau = J_v^T f_B``
@@ -48,11 +53,13 @@ def skew(v: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def foot_kinematics_kernel(p_BH, sides, L1, L2, q, p_out, jac_out):  # pragma: no cover
+def foot_kinematics_kernel(p_BH, sides, yaw_cs, L1, L2, q, p_out,
+                           jac_out):  # pragma: no cover - compiled
     """Compute p_BF (m, 3) and J_v (m, 3, 3) of the module docstring, compiled.
 
-    Compiled p_BF (m, 3) and J_v (m, 3, 3) of the module docstring, into p_out and jac_out; returns
-    False (outputs untouched past the first bad leg) when q holds a non-finite angle.
+    Compiled p_BF (m, 3) and J_v (m, 3, 3) of the module docstring, into p_out and jac_out;
+    yaw_cs (m, 2): cos and sin of each leg's mount yaw. Returns False (outputs untouched
+    past the first bad leg) when q holds a non-finite angle.
     """
     for i in range(q.shape[0]):
         a, b, k = q[i, 0], q[i, 1], q[i, 2]
@@ -64,16 +71,18 @@ def foot_kinematics_kernel(p_BH, sides, L1, L2, q, p_out, jac_out):  # pragma: n
         rho = L1 * cb + L2 * cbk
         h = L1 * sb + L2 * sbk
         s = sides[i]
+        c, r = yaw_cs[i, 0], yaw_cs[i, 1]
         drho_db, drho_dk = -h, -L2 * sbk
-        p_out[i, 0] = p_BH[i, 0] - rho * sa
-        p_out[i, 1] = p_BH[i, 1] + s * rho * ca
+        # The leg in its own frame (hip at the origin), then turned by its mount yaw.
+        lx, ly = -rho * sa, s * rho * ca
+        p_out[i, 0] = p_BH[i, 0] + (c * lx - r * ly)
+        p_out[i, 1] = p_BH[i, 1] + (r * lx + c * ly)
         p_out[i, 2] = p_BH[i, 2] + h
-        jac_out[i, 0, 0] = -rho * ca
-        jac_out[i, 0, 1] = -sa * drho_db
-        jac_out[i, 0, 2] = -sa * drho_dk
-        jac_out[i, 1, 0] = -s * rho * sa
-        jac_out[i, 1, 1] = s * ca * drho_db
-        jac_out[i, 1, 2] = s * ca * drho_dk
+        jx = (-rho * ca, -sa * drho_db, -sa * drho_dk)
+        jy = (-s * rho * sa, s * ca * drho_db, s * ca * drho_dk)
+        for j in range(3):
+            jac_out[i, 0, j] = c * jx[j] - r * jy[j]
+            jac_out[i, 1, j] = r * jx[j] + c * jy[j]
         jac_out[i, 2, 0] = 0.0
         jac_out[i, 2, 1] = rho
         jac_out[i, 2, 2] = L2 * cbk
@@ -98,12 +107,21 @@ class LegKinematics:
         sides: (m,) +1 for a left leg, -1 for a right leg.
         thigh_length: L1 [m].
         shank_length: L2 [m].
+        hip_yaws: (m,) each leg's mount yaw [rad] (module docstring); None: all 0.
     """
 
     def __init__(self, hip_positions: np.ndarray, sides: np.ndarray, thigh_length: float,
-                 shank_length: float) -> None:
+                 shank_length: float, hip_yaws: np.ndarray | None = None) -> None:
         self.p_BH = np.asarray(hip_positions, dtype=float).reshape(-1, 3)
         self.sides = np.asarray(sides, dtype=float).reshape(-1)
+        yaws = (np.zeros(self.p_BH.shape[0]) if hip_yaws is None
+                else np.asarray(hip_yaws, dtype=float).reshape(-1))
+        if yaws.shape[0] != self.p_BH.shape[0]:
+            raise ValueError(f"hip_yaws has {yaws.shape[0]} entries, hip_positions "
+                             f"{self.p_BH.shape[0]}")
+        self.hip_yaws = yaws
+        #: (m, 2) cos and sin of the mount yaws (exactly 1 and 0 for a yaw of 0).
+        self.yaw_cs = np.stack([np.cos(yaws), np.sin(yaws)], axis=1)
         if self.sides.shape[0] != self.p_BH.shape[0]:
             raise ValueError(f"sides has {self.sides.shape[0]} entries, hip_positions "
                              f"{self.p_BH.shape[0]}")
@@ -125,11 +143,25 @@ class LegKinematics:
         """
         idx = list(range(config.num_legs)) if legs is None else list(legs)
         return cls(np.asarray(config.hip_positions)[idx], np.asarray(config.sides)[idx],
-                   config.thigh_length, config.shank_length)
+                   config.thigh_length, config.shank_length,
+                   np.asarray(config.leg_yaws, dtype=float)[idx])
 
     def subset(self, legs: tuple[int, ...] | list[int]) -> LegKinematics:
         idx = list(legs)
-        return LegKinematics(self.p_BH[idx], self.sides[idx], self.L1, self.L2)
+        return LegKinematics(self.p_BH[idx], self.sides[idx], self.L1, self.L2,
+                             self.hip_yaws[idx])
+
+    def _turned(self, v: np.ndarray) -> np.ndarray:
+        """Turn (m, 3, ...) vectors (axis 1: x, y, z) by each leg's mount yaw."""
+        if not self.hip_yaws.any():
+            return v
+        c, s = self.yaw_cs[:, 0], self.yaw_cs[:, 1]
+        c = c.reshape((-1,) + (1,) * (v.ndim - 2))
+        s = s.reshape((-1,) + (1,) * (v.ndim - 2))
+        out = v.copy()
+        out[:, 0] = c * v[:, 0] - s * v[:, 1]
+        out[:, 1] = s * v[:, 0] + c * v[:, 1]
+        return out
 
     # Forward kinematics --------------------------------------------------------------
     def foot_positions(self, q: np.ndarray) -> np.ndarray:
@@ -145,7 +177,7 @@ class LegKinematics:
         axes[:, 0, 1] = self.sides * np.cos(a)
         axes[:, 1, 1] = np.sin(a)
         axes[:, :, 2] = axes[:, :, 1]
-        return axes
+        return self._turned(axes)
 
     def foot_rotations(self, q: np.ndarray) -> np.ndarray:
         """R_BA: orientation of the shank (foot frame {A}) in {B}, (m, 3, 3)."""
@@ -157,7 +189,7 @@ class LegKinematics:
         rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1], rz[:, 2, 2] = cy, -sy, sy, cy, 1.0
         rx = np.zeros((self.m, 3, 3))
         rx[:, 0, 0], rx[:, 1, 1], rx[:, 1, 2], rx[:, 2, 1], rx[:, 2, 2] = 1.0, cr, -sr, sr, cr
-        return rz @ rx
+        return self._turned(rz @ rx)
 
     # Jacobians -----------------------------------------------------------------------
     def swing_jacobians(self, q: np.ndarray) -> np.ndarray:
@@ -172,7 +204,8 @@ class LegKinematics:
             _as_joint_array(q, self.m)          # raises, naming the shape
         p = np.empty((self.m, 3))
         jac = np.empty((self.m, 3, 3))
-        if not foot_kinematics_kernel(self.p_BH, self.sides, self.L1, self.L2, q, p, jac):
+        if not foot_kinematics_kernel(self.p_BH, self.sides, self.yaw_cs, self.L1, self.L2, q,
+                                      p, jac):
             _as_joint_array(q, self.m)          # raises, naming the values
         return p, jac
 
@@ -219,6 +252,10 @@ class LegKinematics:
         if not np.all(np.isfinite(p)):
             raise ValueError(f"p_BF holds non-finite values: {p.tolist()}")
         d = p - self.p_BH
+        if self.hip_yaws.any():         # into each leg's own frame: turned back
+            c, s = self.yaw_cs[:, 0], self.yaw_cs[:, 1]
+            d = np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]],
+                         axis=1)
         rho = np.hypot(d[:, 0], d[:, 1])
         h = d[:, 2]
         dist2 = rho**2 + h**2

@@ -40,6 +40,11 @@ class RobotConfig:
         doc="hip positions p_BH (Px, Py, 0) in the body frame, one per leg")
     sides: tuple = param((1, 1, 1, -1, -1, -1), "-", -1, 1,
                          doc="+1 for a left leg, -1 for a right (mirrored) leg")
+    hip_yaws: tuple = param((), "rad", -3.2, 3.2,
+                            doc="each leg's mount yaw about the vertical through its hip: "
+                                "at zero joint angles a leg points along +y (left) or -y "
+                                "(right) turned by this (hips on a circle, legs radiating); "
+                                "empty: 0 for every leg (the thesis robot)")
     thigh_length: float = param(0.10, "m", 0.01, 1.0, doc="hip-to-knee link length L")
     shank_length: float = param(0.10, "m", 0.01, 1.0, doc="knee-to-foot link length L")
     nominal_height: float = param(0.15, "m", 0.02, 1.0,
@@ -86,8 +91,10 @@ class RobotConfig:
     def __post_init__(self) -> None:
         validate(self)
         m = len(self.leg_names)
-        for name in ("hip_positions", "sides", "nominal_foot_positions"):
+        for name in ("hip_positions", "sides", "nominal_foot_positions", "hip_yaws"):
             value = getattr(self, name)
+            if name == "hip_yaws" and not value:
+                continue
             if len(value) != m:
                 raise ValueError(f"parameter '{name}' has {len(value)} entries, "
                                  f"expected one per leg ({m})")
@@ -178,6 +185,11 @@ class RobotConfig:
             raise ValueError(f"unknown leg {name!r}; legs are {self.leg_names}") from None
 
     @property
+    def leg_yaws(self) -> tuple[float, ...]:
+        """Each leg's mount yaw [rad] (hip_yaws; 0 for every leg when it is empty)."""
+        return tuple(float(v) for v in self.hip_yaws) or (0.0,) * self.num_legs
+
+    @property
     def thesis_tripods(self) -> bool:
         """Whether tripod_a and tripod_b are the thesis' tripods (eq. 4.13's distribution).
 
@@ -224,7 +236,7 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
 
 #: The robots shipped, by name: the description file each is (config/robots/, installed
 #: with hexapod_common; "hexapod", the thesis robot, is the built-in one, config/robot.yaml).
-ROBOTS = ("hexapod", "octopod")
+ROBOTS = ("hexapod", "octopod", "round_hexapod")
 
 
 def robot_file(name: str) -> Path | None:
@@ -246,7 +258,7 @@ def robot_file(name: str) -> Path | None:
 def load_robot_config(path: str | Path | None = None) -> RobotConfig:
     """Return the RobotConfig of ``path`` (key ``robot``), or the defaults when None.
 
-    ``path`` may also name a robot shipped (ROBOTS: "hexapod", "octopod").
+    ``path`` may also name a robot shipped (ROBOTS: "hexapod", "octopod", "round_hexapod").
     """
     if path is None or str(path) == "hexapod":
         return RobotConfig()

@@ -12,6 +12,7 @@ naming every mismatch.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import mujoco
@@ -121,6 +122,12 @@ def check_model(model: mujoco.MjModel, robot: RobotConfig, tol: float = 1e-6) ->
         if not np.allclose(hip.pos, robot.hip_positions[i], atol=tol):
             problems.append(f"hip position of {leg}: model {hip.pos.tolist()}, config "
                             f"{list(robot.hip_positions[i])}")
+        w, x, y, z = (float(v) for v in hip.quat)
+        yaw = robot.leg_yaws[i]
+        if (abs(x) > tol or abs(y) > tol
+                or abs(math.remainder(2.0 * math.atan2(z, w) - yaw, 2.0 * math.pi)) > 1e-6):
+            problems.append(f"mount yaw of {leg}: model quaternion {[w, x, y, z]}, config "
+                            f"hip_yaws {yaw} rad")
         thigh_len = float(np.linalg.norm(shank.pos))
         if abs(thigh_len - robot.thigh_length) > tol:
             problems.append(f"thigh length of {leg}: model {thigh_len:.6f} m, config "

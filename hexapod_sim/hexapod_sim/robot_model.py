@@ -14,7 +14,8 @@ robot:
 - the leg's chain: a hip body of the mass the links leave of ``leg_mass`` (a point mass)
   turning about the body's z axis (``hip_z``), the thigh about the hip's x axis
   (``hip_x``), the shank about the same axis at the knee (``knee``); at zero angles the leg
-  points straight out sideways, horizontal. Right legs (side -1) are mirrored: their axes
+  points straight out sideways, horizontal, turned by the leg's mount yaw (``hip_yaws``:
+  the hip body's frame turned about the vertical). Right legs (side -1) are mirrored: their axes
   are -z, -x, -x, so a positive angle means the same motion on both sides (+hip_z swings
   the foot backward, +hip_x lifts the thigh);
 - the links as capsules of ``link_radius`` from joint to joint, each a uniform rod of its
@@ -37,6 +38,7 @@ description at start-up (hexapod_sim.model.check_model).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 import mujoco
@@ -131,6 +133,9 @@ def _add_leg(base, robot: RobotConfig, i: int, leg: str, friction: list) -> None
             "material": "leg", "contype": 0, "conaffinity": 0, "condim": 3,
             "friction": friction}
     hip = base.add_body(name=f"{leg}_hip", pos=list(robot.hip_positions[i]))
+    yaw = robot.leg_yaws[i]
+    if yaw != 0.0:              # the leg's mount yaw: its frame turned about the vertical
+        hip.quat = [math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)]
     hip.mass = hip_mass(robot)
     hip.ipos = [0.0, 0.0, 0.0]
     hip.inertia = [HIP_INERTIA] * 3

@@ -206,8 +206,8 @@ class SimulatorNode(Node):
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["simulator"])
         self.declare_parameter("robot_config", "", _desc(
-            "robot description YAML, or a robot shipped: hexapod, octopod (empty: the "
-            "built-in hexapod, config/robot.yaml)"))
+            "robot description YAML, or a robot shipped: hexapod, octopod, round_hexapod "
+            "(empty: the built-in hexapod, config/robot.yaml)"))
         robot = load_robot_config(self.get_parameter("robot_config").value or None)
         # The simulator reads every parameter at start-up only.
         sim_cfg = declare_config(self, SimConfig, read_only=True)

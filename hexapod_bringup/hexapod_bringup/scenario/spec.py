@@ -9,9 +9,10 @@ Format (every key documented; unknown keys are errors)::
     settle_time: 1.5                   # [s] >= 0, < duration: errors are measured from
                                        #   this long after the start of each segment
     expect: {...}                      # optional: the thesis' reported values (report)
-    robot: octopod                     # optional: a robot shipped (hexapod, octopod) or
-                                       #   a robot description file (relative to this
-                                       #   file's folder); default: the thesis hexapod
+    robot: octopod                     # optional: a robot shipped (hexapod, octopod,
+                                       #   round_hexapod) or a robot description file
+                                       #   (relative to this file's folder); default:
+                                       #   the thesis hexapod
     profile: thesis                    # optional: the gait planner starts from this
                                        #   profile (config/profiles/<name>.yaml), which
                                        #   its planner: section then overrides; without

@@ -68,7 +68,8 @@ class TickConstants(NamedTuple):
     Packed at start-up and on a gain change.
 
     Attributes:
-        p_BH: (m, 3) hip positions in {B} [m]. sides: (m,) +1 left, -1 right.
+        p_BH: (m, 3) hip positions in {B} [m]. sides: (m,) +1 left, -1 right. yaw_cs:
+            (m, 2) cos and sin of each leg's mount yaw (hexapod_common.kinematics).
         thigh_length, shank_length: link lengths [m].
         body_stiffness, body_damping, body_bias: (6,) eq. 5.1 components in {H}.
         foot_stiffness, foot_damping, foot_bias: (3,) eq. 5.2 component; landing_damping
@@ -91,6 +92,7 @@ class TickConstants(NamedTuple):
 
     p_BH: np.ndarray
     sides: np.ndarray
+    yaw_cs: np.ndarray
     thigh_length: float
     shank_length: float
     body_stiffness: np.ndarray
@@ -238,8 +240,8 @@ def control_tick_kernel(c, q, qd, R_WB, v_B, w_B, height, p_x, p_y, time, theta,
     """
     balance_state[:] = math.nan
     friction_use[:] = 0.0
-    if not foot_kinematics_kernel(c.p_BH, c.sides, c.thigh_length, c.shank_length, q, p_BF,
-                                  j_v):
+    if not foot_kinematics_kernel(c.p_BH, c.sides, c.yaw_cs, c.thigh_length, c.shank_length,
+                                  q, p_BF, j_v):
         return 0, False, False, 1.0, 0
     R_HB = np.empty((3, 3))
     twist_H = np.empty((2, 3))
@@ -428,7 +430,8 @@ class WalkingController:
         bp = b.params if b is not None else BalanceParams()
         dp = self.admissible.params
         self.constants = TickConstants(
-            self.kin.p_BH, self.kin.sides, float(self.kin.L1), float(self.kin.L2),
+            self.kin.p_BH, self.kin.sides, self.kin.yaw_cs, float(self.kin.L1),
+            float(self.kin.L2),
             *self.stance.linear_terms, *self.swing.linear_terms, self.swing.landing_damping,
             np.array([self.robot.thigh_mass, self.robot.shank_mass, self.robot.joint_armature],
                      dtype=float), self.swing.shaping,

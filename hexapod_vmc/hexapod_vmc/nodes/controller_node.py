@@ -106,7 +106,8 @@ class ControllerNode(Node):
         # First: a bad value stops the node at once.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["controller"])
         self.declare_parameter("robot_config", "", ParameterDescriptor(
-            description="robot description YAML, or a robot shipped: hexapod, octopod "
+            description="robot description YAML, or a robot shipped: hexapod, octopod, "
+                        "round_hexapod "
                         "(empty: the built-in hexapod, config/robot.yaml)" + READ_ONLY,
             read_only=True))
         robot = load_robot_config(self.get_parameter("robot_config").value or None)

@@ -88,7 +88,8 @@ class StateEstimatorNode(Node):
         # On the loop's critical path (simulator -> it -> controller), as the controller.
         declare_sched_priority(self, DEFAULT_SCHED_PRIORITY["state_estimator"])
         self.declare_parameter("robot_config", "", ParameterDescriptor(
-            description="robot description YAML, or a robot shipped: hexapod, octopod "
+            description="robot description YAML, or a robot shipped: hexapod, octopod, "
+                        "round_hexapod "
                         "(empty: the built-in hexapod, config/robot.yaml)" + READ_ONLY,
             read_only=True))
         self.robot = load_robot_config(self.get_parameter("robot_config").value or None)
