@@ -3,7 +3,8 @@
 
 Options: --params-file F (a gait planner parameter file), --planner K=V, --only D,
 --gait G (walk gait G, config/gaits, at 0.8 of its top speed when that is below 0.3 m/s;
-its pushes start at six times a sixth of its cycle apart instead of in walk states 1-6).
+its pushes start at six times a sixth of its cycle apart instead of in walk states 1-6),
+--robot R (a robot shipped, config/robots, or a description file; default the hexapod).
 
 For each disturbance, a bisection between a value that is survived and one that is not
 (in-process, deterministic; independent bisections run in parallel on all cores):
@@ -71,7 +72,7 @@ def _course(name: str, value: float) -> tuple[dict, float, float]:
     return ({"terrain": "slope", "terrain_angle": a, "terrain_length": 1.0}, 17.0, end + 0.3)
 
 
-def gait_speed(planner: tuple) -> tuple[float, float | None]:
+def gait_speed(planner: tuple, robot: str = "") -> tuple[float, float | None]:
     """Return the walking speed [m/s] of the trials and the gait's cycle [s] (None: tripod).
 
     The tripod walks SPEED; another gait 0.8 of its top speed where that is lower, its
@@ -79,12 +80,12 @@ def gait_speed(planner: tuple) -> tuple[float, float | None]:
     """
     import dataclasses
 
-    from hexapod_common.robot_config import RobotConfig
+    from hexapod_common.robot_config import load_robot_config
     from hexapod_vmc.core.gait_engine import GaitEngine, half_stride, top_speed
     from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner
 
     p = dataclasses.replace(GaitParams(), **dict(planner))
-    gait = GaitPlanner(RobotConfig(), p).gait(p.gait)
+    gait = GaitPlanner(load_robot_config(robot or None), p).gait(p.gait)
     if gait is None:
         return SPEED, None
     speed = min(SPEED, 0.8 * top_speed(gait, p.max_step, p.swing_time))
@@ -93,10 +94,11 @@ def gait_speed(planner: tuple) -> tuple[float, float | None]:
 
 
 def trial(kind: str, name: str, value: float, phase: int | None = None,
-          planner: tuple = ()) -> bool:
+          planner: tuple = (), robot: str = "") -> bool:
     """Whether the robot survives ``value`` of disturbance ``name`` (module docstring).
 
-    ``planner``: (name, value) pairs of gait planner parameters to set (``--planner``).
+    ``planner``: (name, value) pairs of gait planner parameters to set (``--planner``);
+    ``robot``: a robot shipped or a description file ("": the hexapod).
     """
     import dataclasses
 
@@ -105,7 +107,7 @@ def trial(kind: str, name: str, value: float, phase: int | None = None,
     from hexapod_sim.simulator import SimConfig
     from hexapod_vmc.core.gait_planner import GaitParams
 
-    speed, cycle = gait_speed(planner)
+    speed, cycle = gait_speed(planner, robot)
     command = {"speed": Step(speed), "heading": Step(0.0), "turn_rate": Step(0.0)}
     pushes, sim, far = (), {}, None
     duration = 7.0
@@ -124,7 +126,8 @@ def trial(kind: str, name: str, value: float, phase: int | None = None,
         sim, duration = {"friction": value}, 10.0
     sc = Scenario(name="limits", description="", duration=duration, settle_time=2.0,
                   segments=(Segment(0.0, command),), simulator=SimConfig(**sim),
-                  planner=dataclasses.replace(GaitParams(), **dict(planner)), pushes=pushes)
+                  planner=dataclasses.replace(GaitParams(), **dict(planner)), pushes=pushes,
+                  robot=robot)
     m, a = run_inprocess(sc, score_estimator=False)
     if m["fell"]:
         return False
@@ -144,16 +147,16 @@ def yaml_value(text: str):
 
 def bisect(job: tuple) -> tuple:
     """Bisect one disturbance; returns (job, largest survived, smallest failed, trials)."""
-    kind, name, lo, hi, phase, iterations, planner = job
+    kind, name, lo, hi, phase, iterations, planner, robot = job
     if kind == "friction":          # the lowest friction: survived at hi, search downward
         good, bad = hi, lo
     else:
         good, bad = lo, hi
     runs = []
-    if not trial(kind, name, bad, phase, planner):
+    if not trial(kind, name, bad, phase, planner, robot):
         for _ in range(iterations):
             mid = 0.5 * (good + bad)
-            ok = trial(kind, name, mid, phase, planner)
+            ok = trial(kind, name, mid, phase, planner, robot)
             runs.append((mid, ok))
             if ok:
                 good = mid
@@ -178,6 +181,9 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--gait", default=None, metavar="GAIT",
                     help="the gait of every trial (tripod, ripple, wave, tetrapod or a gait "
                          "file; same as --planner gait=GAIT)")
+    ap.add_argument("--robot", default="", metavar="ROBOT",
+                    help="a robot shipped (hexapod, octopod, round_hexapod) or a robot "
+                         "description file (default: the hexapod)")
     ap.add_argument("--only", action="append", default=[], metavar="DISTURBANCE",
                     help="bisect only this row (e.g. 'cross slope'); repeatable")
     args = ap.parse_args(argv)
@@ -203,14 +209,15 @@ def main(argv: list[str]) -> int:
     from_mapping(GaitParams, overrides, "--planner")       # a bad name or value stops here
     planner = tuple(sorted(overrides.items()))
     try:
-        speed, cycle = gait_speed(planner)
-    except ValueError as e:
+        speed, cycle = gait_speed(planner, args.robot)
+    except (OSError, ValueError) as e:
         ap.error(str(e))
-    jobs = [("push", f"push {d}", 0.0, 16.0, s, args.iterations, planner)
+    jobs = [("push", f"push {d}", 0.0, 16.0, s, args.iterations, planner, args.robot)
             for d in ("sideways", "forward") for s in range(1, 7)]
-    jobs += [("terrain", name, lo, hi, None, args.iterations, planner)
+    jobs += [("terrain", name, lo, hi, None, args.iterations, planner, args.robot)
              for name, (_, lo, hi) in TERRAIN.items()]
-    jobs.append(("friction", "friction", 0.01, 1.0, None, args.iterations, planner))
+    jobs.append(("friction", "friction", 0.01, 1.0, None, args.iterations, planner,
+                 args.robot))
     if args.only:
         jobs = [j for j in jobs if j[1] in args.only or (j[0] == "friction"
                                                         and "lowest friction" in args.only)]
@@ -220,7 +227,7 @@ def main(argv: list[str]) -> int:
     with ProcessPoolExecutor(os.cpu_count()) as pool:
         results = list(pool.map(bisect, jobs))
     rows = {}
-    for (kind, name, lo, hi, phase, _, _), good, bad, runs in results:
+    for (kind, name, lo, hi, phase, _, _, _), good, bad, runs in results:
         unit = "-" if kind == "friction" else TERRAIN.get(name, ("N*s",))[0]
         row = rows.setdefault(name, {"unit": unit, "phases": {}})
         if kind == "push":
@@ -233,8 +240,8 @@ def main(argv: list[str]) -> int:
         print(f"gait {dict(planner)['gait']}: pushes at 3 s + k/6 of its {cycle:.3f} s cycle, "
               "k = 0-5 (columns 1-6)")
     print(f"largest disturbance survived at {speed:.3f} m/s ({args.iterations} bisection steps, "
-          f"{time.perf_counter() - wall:.0f} s on {os.cpu_count()} cores; planner "
-          f"{dict(planner) or 'defaults'})")
+          f"{time.perf_counter() - wall:.0f} s on {os.cpu_count()} cores; robot "
+          f"{args.robot or 'hexapod'}; planner {dict(planner) or 'defaults'})")
     print(f"{'disturbance':22s} {'limit':>8s}  unit   resolution  per walk state 1-6")
     for name, row in rows.items():
         per = ("  ".join(f"{row['phases'][s]:.2f}" for s in sorted(row["phases"]))
@@ -245,6 +252,7 @@ def main(argv: list[str]) -> int:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"speed": speed, "iterations": args.iterations,
+                               "robot": args.robot or "hexapod",
                                "planner": dict(planner), "limits": rows}, indent=2))
     print(f"written: {out}")
     return 0
