@@ -67,10 +67,14 @@ def bare(seconds: float) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def controller_tick_times(seconds: float = 4.0, params=None) -> tuple[np.ndarray, np.ndarray]:
+def controller_tick_times(seconds: float = 4.0, params=None,
+                          resend: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Per-tick compute times [s]: (planner + controller, the state estimator), same ticks.
 
-    ``params``: the planner's GaitParams (the defaults when None).
+    ``params``: the planner's GaitParams (the defaults when None). The 0.3 m/s command is
+    sent again every tick, as a command stream does (the planner stands the robot up once
+    no command came for command_timeout, 0.5 s); ``resend`` False: sent once at the start
+    (the robot walks 0.5 s, then stands: how this was measured before 2026-12-25).
     """
     robot = RobotConfig()
     sim = HexapodSim(robot, SimConfig())
@@ -81,8 +85,10 @@ def controller_tick_times(seconds: float = 4.0, params=None) -> tuple[np.ndarray
     for _ in range(int(seconds / 0.002)):
         s = sim.state()
         t = s.stamp_ns * 1e-9
+        if resend:
+            planner.set_command(0.3, 0.0, 0.0, t)
         meas = measurement_from_state(t, s.q, s.qd, s.p_WB[2], quat_wxyz_to_xyzw(s.quat_WB),
-                                      s.v_B, s.w_B, s.contact)
+                                      s.v_B, s.w_B, s.contact, s.p_WB[:2])
         t0 = time.perf_counter()
         plan = planner.update(meas)
         out = ctl.update(meas, plan)

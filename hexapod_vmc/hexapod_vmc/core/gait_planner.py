@@ -77,7 +77,15 @@ from .body_pose import (
 )
 from .fall_detector import FallDetector, FallParams, tilt_and_height_kernel
 from .gait_engine import STANCE, GaitEngine, command_limits, half_stride, top_speed
-from .gait_schedule import Gait, groups_gait, load_gait, shipped_gait, switch_phase_from
+from .gait_schedule import (
+    LAYOUT_GAITS,
+    Gait,
+    groups_gait,
+    layout_gait,
+    load_gait,
+    shipped_gait,
+    switch_phase_from,
+)
 from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
 from .measurement import Measurement
 from .posture import (
@@ -644,6 +652,17 @@ def swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height,
         p_des[leg, 2] = p_nom[leg, 2] + height
 
 
+def _names_all(name: str, legs) -> bool:
+    """Whether the shipped gait file ``name`` (config/gaits) names exactly the legs ``legs``."""
+    from hexapod_common import config_file
+    from hexapod_common.robot_config import load_yaml
+
+    data = load_yaml(config_file("hexapod_vmc", f"gaits/{name}.yaml"))
+    named = ([leg for g in data.get("groups", []) for leg in g]
+             + list(data.get("offsets", {}) or {}))
+    return sorted(named) == sorted(legs)
+
+
 class GaitPlanner:
     """Turns (speed, heading, turn rate) into GaitPlans, tick by tick."""
 
@@ -692,6 +711,9 @@ class GaitPlanner:
                 try:
                     if name.endswith((".yaml", ".yml")) or "/" in name:
                         self._gaits[name] = load_gait(name, legs)
+                    elif name in LAYOUT_GAITS and not _names_all(name, legs):
+                        # The file names other legs: the gait's law over this robot's.
+                        self._gaits[name] = layout_gait(name, self.robot)
                     else:
                         self._gaits[name] = shipped_gait(name, legs)
                 except (OSError, ValueError) as e:
@@ -739,10 +761,9 @@ class GaitPlanner:
         if not in_service:
             try:
                 self.gait("wave")
-            except ValueError:
+            except ValueError as err:
                 self.leg_requests_refused += 1
-                return ("the wave gait (config/gaits/wave.yaml), walked on the other legs, "
-                        f"does not name this robot's legs {', '.join(legs)}")
+                return f"the wave gait, walked on the other legs, has none for this robot: {err}"
         self.in_service[i] = bool(in_service)
         self._plan_in_service = None if self.in_service.all() else self.in_service.copy()
         if not in_service and self._gait_before_out is None:

@@ -161,6 +161,48 @@ def groups_gait(robot) -> Gait:
                              robot.leg_names, where="robot description (tripod_a, tripod_b)")
 
 
+#: Gaits that are also a law over the legs' layout (layout_gait): for a robot whose legs the
+#: shipped file does not name (the thesis hexapod walks the files of config/gaits).
+LAYOUT_GAITS = ("wave", "ripple")
+#: The ripple's swing as a share of its slot (1/n of the cycle for n legs a side): each foot
+#: lands before the next on its side lifts (0.84: the shipped ripple's duty 0.72 at n = 3).
+RIPPLE_SWING_SHARE = 0.84
+
+
+def layout_gait(name: str, robot) -> Gait:
+    """Return gait ``name`` (LAYOUT_GAITS) as the law over ``robot``'s legs.
+
+    Each side's legs in order from the back (hip x ascending), left (side +1) first:
+    - wave: one leg at a time, the left side back to front, then the right (duty 1 - 1/m
+      for m legs: all but one foot down), as config/gaits/wave.yaml for the hexapod;
+    - ripple: each side a wave back to front, its n legs 1/n of a cycle apart, the sides
+      half a cycle apart; each swing RIPPLE_SWING_SHARE of its 1/n slot (duty 1 - 0.84 / n),
+      as config/gaits/ripple.yaml for the hexapod (it needs n legs on each side).
+
+    ``robot``: a hexapod_common.robot_config.RobotConfig. ValueError for another name or a
+    robot the law does not fit.
+    """
+    if name not in LAYOUT_GAITS:
+        raise ValueError(f"no layout law for gait {name!r}; there is one for "
+                         f"{', '.join(LAYOUT_GAITS)}")
+    legs = robot.leg_names
+    sides = {s: sorted((i for i in range(len(legs)) if robot.sides[i] == s),
+                       key=lambda i: robot.hip_positions[i][0]) for s in (1, -1)}
+    if name == "wave":
+        order = sides[1] + sides[-1]
+        return gait_from_mapping({"name": "wave", "groups": [[legs[i]] for i in order]}, legs,
+                                 where="wave (the layout law)")
+    n = len(sides[1])
+    if n == 0 or len(sides[-1]) != n:
+        raise ValueError(f"ripple (the layout law) needs as many legs on each side, got "
+                         f"{len(sides[1])} left and {len(sides[-1])} right")
+    offsets = {legs[i]: k / n for k, i in enumerate(sides[1])}
+    offsets.update({legs[i]: (k / n + 0.5) % 1.0 for k, i in enumerate(sides[-1])})
+    return gait_from_mapping({"name": "ripple", "offsets": offsets,
+                              "duty_factor": 1.0 - RIPPLE_SWING_SHARE / n}, legs,
+                             where="ripple (the layout law)")
+
+
 def shipped_gait(name: str, legs) -> Gait:
     """Load one of the gaits installed with hexapod_vmc (config/gaits/<name>.yaml)."""
     from hexapod_common import config_file
