@@ -24,6 +24,10 @@ from hexapod_common.robot_config import load_robot_config
 from hexapod_vmc.core.gait_engine import top_speed
 from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner
 
+#: Closed-loop walks, every test: ordered after the others (conftest), so that the pool has
+#: made the prefetched ones by then; not in the quick tier.
+pytestmark = pytest.mark.walk
+
 COMMANDS = {"forward": (0.2, 0.0, 0.0), "sideways": (0.2, math.pi / 2, 0.0),
             "turning": (0.0, 0.0, 0.5)}
 GROUNDS = {"flat": "", "rough": "simulator: {terrain: rough, terrain_height: 0.02}"}

@@ -3,6 +3,7 @@
     ros2 launch hexapod_bringup hexapod.launch.py [pacing:=realtime] [use_sim_time:=false]
                                                   [namespace:=r1] [state_source:=estimator]
                                                   [profile:=default] [sensors:=small_robot]
+                                                  [robot:=hexapod]
 
 Starts hexapod_sim/simulator (share/hexapod_sim/config/simulator.yaml), the
 state_estimator node (share/hexapod_vmc/config/state_estimator.yaml),
@@ -32,6 +33,10 @@ timing and resolution in /joint_states, /hexapod/foot_contacts and /imu (README,
 "Sensors"). With ``sensors:=exact`` it also loads share/hexapod_sim/config/
 simulator_exact_sensors.yaml after its defaults: the exact joint state and contact, and the
 IMU at once and unquantised.
+
+``robot`` chooses the robot, on every node (their ``robot_config``): a robot shipped
+(hexapod, the default: the thesis robot of config/robot.yaml; octopod, round_hexapod:
+share/hexapod_common/config/robots/) or a robot description file's path.
 
 With ``namespace``, every topic of the robot is under it (hexapod_common.ros.topics), so
 several robots run side by side in one ROS domain; each simulator's clock is then
@@ -67,6 +72,7 @@ def generate_launch_description() -> LaunchDescription:
     estimator = IfCondition(PythonExpression(["'", state_source, "' == 'estimator'"]))
     truth = IfCondition(PythonExpression(["'", state_source, "' != 'estimator'"]))
     namespace = LaunchConfiguration("namespace")
+    robot = {"robot_config": LaunchConfiguration("robot")}
     planner_defaults = os.path.join(vmc_config, "gait_planner.yaml")
     # With terrain:=true the terrain file follows the defaults and overrides them, and with
     # profile:=thesis the thesis profile follows them (and the terrain file).
@@ -110,13 +116,17 @@ def generate_launch_description() -> LaunchDescription:
                                           "robot's encoders, foot switches and IMU timing) "
                                           "or exact (it loads simulator_exact_sensors.yaml "
                                           "after its defaults)"),
+        DeclareLaunchArgument("robot", default_value="hexapod",
+                              description="the robot, on every node (robot_config): hexapod, "
+                                          "octopod, round_hexapod or a robot description "
+                                          "file's path"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="the robot's namespace (empty: topics as in "
                                           "the contract, /joint_states ...)"),
         Node(package="hexapod_sim", executable="simulator", name="simulator", output="screen",
              namespace=namespace, remappings=clock,
              parameters=[sim_defaults, sim_sensors, {"pacing": pacing},
-                         {"state_source": state_source}, sim_time]),
+                         {"state_source": state_source}, robot, sim_time]),
         # From the estimator: it, the planner and the controller in one process, as on a
         # robot's computer (each node keeps its name; the files are keyed
         # /**/state_estimator, /**/gait_planner and /**/controller).
@@ -124,11 +134,12 @@ def generate_launch_description() -> LaunchDescription:
              namespace=namespace, remappings=clock, condition=estimator,
              parameters=[os.path.join(vmc_config, "state_estimator.yaml"),
                          planner_defaults, planner_terrain, planner_profile,
-                         os.path.join(vmc_config, "controller.yaml"), sim_time]),
+                         os.path.join(vmc_config, "controller.yaml"), robot, sim_time]),
         Node(package="hexapod_vmc", executable="gait_planner", name="gait_planner",
              output="screen", namespace=namespace, remappings=clock, condition=truth,
-             parameters=[planner_defaults, planner_terrain, planner_profile, sim_time]),
+             parameters=[planner_defaults, planner_terrain, planner_profile, robot,
+                         sim_time]),
         Node(package="hexapod_vmc", executable="controller", name="controller",
              output="screen", namespace=namespace, remappings=clock, condition=truth,
-             parameters=[os.path.join(vmc_config, "controller.yaml"), sim_time]),
+             parameters=[os.path.join(vmc_config, "controller.yaml"), robot, sim_time]),
     ])
