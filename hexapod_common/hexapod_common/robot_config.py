@@ -152,8 +152,8 @@ class RobotConfig:
                     f"parameter 'nominal_foot_positions[{i}]' = {feet[i].tolist()!r} (leg "
                     f"{self.leg_names[i]}) is out of the leg's reach: "
                     f"{np.linalg.norm(d):.4f} m from its hip, the links (thigh_length, "
-                    f"shank_length) reach {reach[0]:.4f} to {reach[1]:.4f} m, off the "
-                    "hip_z axis")
+                    f"shank_length) reach {reach[0]:.4f} to {reach[1]:.4f} m (and not on "
+                    "the hip_z axis)")
         angles = LegKinematics.from_config(self).inverse(feet)
         for i, q in enumerate(angles):
             for angle, joint in zip(q, JOINT_TYPES):

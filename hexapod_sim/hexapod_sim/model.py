@@ -117,6 +117,13 @@ def check_model(model: mujoco.MjModel, robot: RobotConfig, tol: float = 1e-6) ->
         except KeyError as err:
             problems.append(f"leg {leg}: {err}")
             continue
+        try:
+            radius = float(model.geom(f"{leg}_foot").size[0])
+            if abs(radius - robot.foot_radius) > tol:
+                problems.append(f"foot radius of {leg}: model {radius} m, config "
+                                f"{robot.foot_radius} m")
+        except KeyError:
+            problems.append(f"geom '{leg}_foot' is missing from the model")
         if hip.parentid[0] != base:
             problems.append(f"body '{leg}_hip' is not a child of '{BASE_BODY}'")
         if not np.allclose(hip.pos, robot.hip_positions[i], atol=tol):
@@ -153,6 +160,10 @@ def check_model(model: mujoco.MjModel, robot: RobotConfig, tol: float = 1e-6) ->
             if not np.allclose(model.jnt_axis[jid], axis, atol=tol):
                 problems.append(f"axis of {leg}_{jt}: model {model.jnt_axis[jid].tolist()}, "
                                 f"config {axis}")
+            damping = float(model.dof_damping[model.jnt_dofadr[jid]])
+            if abs(damping - robot.joint_damping) > 1e-9:
+                problems.append(f"damping of {leg}_{jt}: model {damping}, config "
+                                f"{robot.joint_damping} N*m*s/rad")
             if abs(float(model.dof_armature[model.jnt_dofadr[jid]]) - robot.joint_armature) > 1e-9:
                 problems.append(f"armature of {leg}_{jt}: model "
                                 f"{float(model.dof_armature[model.jnt_dofadr[jid]])}, config "
