@@ -141,3 +141,7 @@ def test_a_scenario_names_its_robot_and_a_bad_one_is_refused(tmp_path):
     with pytest.raises(ScenarioError, match=r"'robot': 'spider' is no robot shipped \(known: "
                                             r"hexapod, octopod, round_hexapod\) and no file"):
         scenario(tmp_path, "spider", COMMANDS["forward"], "")
+    # A node's robot_config (load_robot_config) the same: a name, not a file.
+    with pytest.raises(ValueError, match=r"'spider' is no robot shipped; known: hexapod, "
+                                         r"octopod, round_hexapod"):
+        load_robot_config("spider")

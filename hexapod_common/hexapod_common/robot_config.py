@@ -264,6 +264,8 @@ def load_robot_config(path: str | Path | None = None) -> RobotConfig:
         return RobotConfig()
     if str(path) in ROBOTS:
         path = robot_file(str(path))
+    elif not Path(path).exists() and "/" not in str(path) and Path(path).suffix == "":
+        robot_file(str(path))           # a name, and none shipped: raises, naming them
     data = load_yaml(path)
     if set(data) != {"robot"}:
         raise ValueError(f"{path}: the top level must hold the one key 'robot', got "
