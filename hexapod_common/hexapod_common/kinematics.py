@@ -39,7 +39,15 @@ from .jit import kernel
 
 
 class UnreachableError(ValueError):
-    """A requested foot position lies outside a leg's workspace."""
+    """A requested foot position lies outside a leg's workspace.
+
+    Attributes:
+        leg: the index of the (first) leg whose target is out of reach.
+    """
+
+    def __init__(self, message: str, leg: int) -> None:
+        super().__init__(message)
+        self.leg = leg
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -151,11 +159,14 @@ class LegKinematics:
         return LegKinematics(self.p_BH[idx], self.sides[idx], self.L1, self.L2,
                              self.hip_yaws[idx])
 
-    def _turned(self, v: np.ndarray) -> np.ndarray:
-        """Turn (m, 3, ...) vectors (axis 1: x, y, z) by each leg's mount yaw."""
+    def _turned(self, v: np.ndarray, sense: float = 1.0) -> np.ndarray:
+        """Turn (m, 3, ...) vectors (axis 1: x, y, z) by each leg's mount yaw.
+
+        ``sense`` -1: turned back, from {B} into each leg's own frame.
+        """
         if not self.hip_yaws.any():
             return v
-        c, s = self.yaw_cs[:, 0], self.yaw_cs[:, 1]
+        c, s = self.yaw_cs[:, 0], sense * self.yaw_cs[:, 1]
         c = c.reshape((-1,) + (1,) * (v.ndim - 2))
         s = s.reshape((-1,) + (1,) * (v.ndim - 2))
         out = v.copy()
@@ -251,11 +262,7 @@ class LegKinematics:
             raise ValueError(f"p_BF must have shape ({self.m}, 3), got {p.shape}")
         if not np.all(np.isfinite(p)):
             raise ValueError(f"p_BF holds non-finite values: {p.tolist()}")
-        d = p - self.p_BH
-        if self.hip_yaws.any():         # into each leg's own frame: turned back
-            c, s = self.yaw_cs[:, 0], self.yaw_cs[:, 1]
-            d = np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]],
-                         axis=1)
+        d = self._turned(p - self.p_BH, -1.0)       # in each leg's own frame
         rho = np.hypot(d[:, 0], d[:, 1])
         h = d[:, 2]
         dist2 = rho**2 + h**2
@@ -266,7 +273,7 @@ class LegKinematics:
             raise UnreachableError(
                 f"foot target {p[i].tolist()} of leg {i} is outside the workspace "
                 f"(distance {np.sqrt(dist2[i]):.4f} m from the hip, reach "
-                f"[{abs(self.L1 - self.L2):.4f}, {self.L1 + self.L2:.4f}] m)")
+                f"[{abs(self.L1 - self.L2):.4f}, {self.L1 + self.L2:.4f}] m)", leg=i)
         k = -np.arccos(np.clip(cos_k, -1.0, 1.0))
         b = np.arctan2(h, rho) - np.arctan2(self.L2 * np.sin(k), self.L1 + self.L2 * np.cos(k))
         a = np.arctan2(-d[:, 0], self.sides * d[:, 1])

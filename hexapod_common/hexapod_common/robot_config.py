@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from .params import check_value, from_mapping, param, validate
+from .params import from_mapping, param, validate
 
 JOINT_TYPES = ("hip_z", "hip_x", "knee")
 
@@ -116,7 +116,6 @@ class RobotConfig:
         if sorted(self.tripod_a + self.tripod_b) != sorted(self.leg_names):
             raise ValueError(f"parameters 'tripod_a' and 'tripod_b' must split the {m} legs "
                              f"{list(self.leg_names)} between them, each leg once")
-        check_value("torque_limit", self.torque_limit, 0.0, None)
         for name in ("thigh_mass", "shank_mass", "torque_limit"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"parameter '{name}' = {getattr(self, name)!r} must be > 0")
@@ -133,7 +132,7 @@ class RobotConfig:
         nominal foot is within the leg's reach and its joint angles (the knee-down branch)
         inside the joint ranges.
         """
-        from .kinematics import LegKinematics
+        from .kinematics import LegKinematics, UnreachableError
 
         half = (0.5 * self.body_length, 0.5 * self.body_width, 0.5 * self.body_height)
         for i, hip in enumerate(self.hip_positions):
@@ -143,18 +142,14 @@ class RobotConfig:
                     f"{self.leg_names[i]}) lies outside the body: its half extents "
                     f"(body_length, body_width, body_height over 2) are {list(half)!r} m")
         feet = np.array(self.nominal_foot_positions, dtype=float)
-        reach = (abs(self.thigh_length - self.shank_length),
-                 self.thigh_length + self.shank_length)
-        for i, hip in enumerate(self.hip_positions):
-            d = feet[i] - np.asarray(hip, dtype=float)
-            if not (reach[0] <= np.linalg.norm(d) <= reach[1]) or np.hypot(d[0], d[1]) < 1e-9:
-                raise ValueError(
-                    f"parameter 'nominal_foot_positions[{i}]' = {feet[i].tolist()!r} (leg "
-                    f"{self.leg_names[i]}) is out of the leg's reach: "
-                    f"{np.linalg.norm(d):.4f} m from its hip, the links (thigh_length, "
-                    f"shank_length) reach {reach[0]:.4f} to {reach[1]:.4f} m (and not on "
-                    "the hip_z axis)")
-        angles = LegKinematics.from_config(self).inverse(feet)
+        try:
+            angles = LegKinematics.from_config(self).inverse(feet)
+        except UnreachableError as err:
+            i = err.leg
+            raise ValueError(
+                f"parameter 'nominal_foot_positions[{i}]' = {feet[i].tolist()!r} (leg "
+                f"{self.leg_names[i]}) is out of the leg's reach (thigh_length, "
+                f"shank_length): {err}") from None
         for i, q in enumerate(angles):
             for angle, joint in zip(q, JOINT_TYPES):
                 lo, hi = getattr(self, f"{joint}_limits")

@@ -46,8 +46,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from ..params import retired
-from .params import READ_ONLY
+from .params import READ_ONLY, refuse_retired
 from .transport import default_dds_transport  # noqa: F401 (part of this module's API)
 
 #: Default ``sched_priority`` of the control loop's nodes (SCHED_FIFO where permitted):
@@ -229,9 +228,7 @@ def warn_unknown_parameters(node: Node, declared: set[str] | None = None) -> lis
         declared = set(node._parameters)            # rclpy: the declared parameters
     given = set(getattr(node, "_parameter_overrides", {}))   # from -p and --params-file
     unknown = sorted(given - declared)
-    for name in unknown:
-        if retired(name):       # (declare_config refused it at start-up already)
-            raise ValueError(f"parameter '{name}' was {retired(name)}")
+    refuse_retired(node)        # (declare_config did already, for a node that calls it)
     for name in unknown:
         close = difflib.get_close_matches(name, sorted(declared), n=3, cutoff=0.6)
         hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""

@@ -652,17 +652,6 @@ def swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height,
         p_des[leg, 2] = p_nom[leg, 2] + height
 
 
-def _names_all(name: str, legs) -> bool:
-    """Whether the shipped gait file ``name`` (config/gaits) names exactly the legs ``legs``."""
-    from hexapod_common import config_file
-    from hexapod_common.robot_config import load_yaml
-
-    data = load_yaml(config_file("hexapod_vmc", f"gaits/{name}.yaml"))
-    named = ([leg for g in data.get("groups", []) for leg in g]
-             + list(data.get("offsets", {}) or {}))
-    return sorted(named) == sorted(legs)
-
-
 class GaitPlanner:
     """Turns (speed, heading, turn rate) into GaitPlans, tick by tick."""
 
@@ -711,15 +700,25 @@ class GaitPlanner:
                 try:
                     if name.endswith((".yaml", ".yml")) or "/" in name:
                         self._gaits[name] = load_gait(name, legs)
-                    elif name in LAYOUT_GAITS and not _names_all(name, legs):
-                        # The file names other legs: the gait's law over this robot's.
-                        self._gaits[name] = layout_gait(name, self.robot)
                     else:
-                        self._gaits[name] = shipped_gait(name, legs)
+                        self._gaits[name] = self._shipped_gait(name)
                 except (OSError, ValueError) as e:
                     raise ValueError(f"parameter 'gait' = {name!r}: no such gait ({e}); "
                                      "known: tripod and the files of config/gaits") from e
         return self._gaits[name]
+
+    def _shipped_gait(self, name: str) -> Gait:
+        """Return gait ``name`` of config/gaits, or its layout law (layout_gait).
+
+        The law where the file does not fit this robot (it names other legs: the thesis
+        hexapod's); ValueError as shipped_gait's when there is no law either.
+        """
+        try:
+            return shipped_gait(name, self.robot.leg_names)
+        except ValueError:
+            if name not in LAYOUT_GAITS:
+                raise
+            return layout_gait(name, self.robot)
 
     def set_gait(self, name: str) -> None:
         """Switch to gait ``name`` while walking, at the next point the feet allow.
