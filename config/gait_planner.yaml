@@ -77,7 +77,7 @@
     tracking.feed_forward: true   # add the target's estimated motion: its speed along the line of sight to the speed, and the line of sight's turn rate to the turn rate (not in the thesis; false: the linear law alone) [-]
     tracking.target_filter_time: 0.3   # time constant of the target velocity estimate (first-order filter of its position differences) [s, range [0.0, 10.0]]
     schedule.max_ahead: 60.0   # a command stamped further ahead of the newest state is refused (a wall-clock stamp, say) [s, range [0.01, 3600.0]]
-    schedule.max_queued: 10000   # most commands waiting for their time; more are refused [-, range [1, 1000000]]
+    schedule.max_queued: 10000   # most commands waiting for their time; more are refused (also the depth of the walk command and body pose subscriptions) [-, range [1, 1000000]]
     fall.max_tilt: 0.6   # a body tilted further from upright (its z axis from the vertical) has fallen [rad, range [0.05, 1.5]]
     fall.min_height: 0.08   # a body lower than this above its feet in contact has fallen [m, range [0.0, 1.0]]
     fall.stand_height: 0.12   # a fallen body stands again once upright and at least this high above its feet in contact for recover_time [m, range [0.0, 1.0]]

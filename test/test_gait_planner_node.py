@@ -81,6 +81,26 @@ def test_wall_clock_stamps_are_refused_and_late_ones_apply_at_the_next_state(pla
     node.plan(state(2.002), [True] * 6)
     assert node.planner.command[0] == pytest.approx(0.2)
     assert [c[0] for c in node.queue] == [61_000_000_000]
+    # The plan says when its command was given: here after its state (off the tick grid).
+    stamp = node.last_msg.command.header.stamp
+    assert (stamp.sec, stamp.nanosec) == (2, 1)
+
+
+def test_each_plan_carries_the_stamp_of_the_command_it_was_planned_with(planner_node):
+    """GaitCommand.command.header.stamp: the stamp of the walk command in force (0 before)."""
+    node = planner_node
+    node.walk_callback(command(0.2, 0.5))
+    got = []
+    for k in range(248, 253):
+        node.plan(state(k * 0.002), [True] * 6)
+        stamp = node.last_msg.command.header.stamp
+        got.append((stamp.sec * 1_000_000_000 + stamp.nanosec, node.last_msg.command.speed))
+    assert got == [(0, 0.0), (0, 0.0), (500_000_000, pytest.approx(0.2)),
+                   (500_000_000, pytest.approx(0.2)), (500_000_000, pytest.approx(0.2))]
+    node.walk_callback(command(0.1, 0.0))               # stamp 0: given at the next state
+    node.plan(state(0.506), [True] * 6)
+    stamp = node.last_msg.command.header.stamp
+    assert stamp.sec * 1_000_000_000 + stamp.nanosec == 506_000_000
 
 
 def test_the_schedule_is_bounded_and_a_reset_drops_the_old_run(planner_node):

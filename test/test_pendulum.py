@@ -134,6 +134,7 @@ def test_fig6_7_complex_path_with_pendulum(source):
 @pytest.mark.prefetched
 def test_balancing_through_the_ros_nodes_matches_inprocess():
     (ros_m, ros_a), (inp_m, inp_a) = fetch("through_the_nodes")["balancing"]
+    assert ros_m["late_commands"] == 0          # every tick planned with its command
     assert not ros_m["fell"] and np.abs(ros_a["pendulum"]).max() <= 0.055
     np.testing.assert_allclose(ros_a["pendulum"], inp_a["pendulum"], atol=1e-9)
     np.testing.assert_allclose(ros_a["x"], inp_a["x"], atol=1e-9)

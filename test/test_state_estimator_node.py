@@ -81,6 +81,7 @@ def test_four_nodes_walk_from_the_estimate_as_the_inprocess_loop(case):
     (scenario_runs.prefetch).
     """
     (ros_m, ros_a), (inp_m, inp_a) = fetch("four_nodes")[case]
+    assert ros_m["late_commands"] == 0          # every tick planned with its command
     assert not ros_m["fell"]
     assert ros_m["speed_mean"] == pytest.approx(0.3, rel=0.10)
     for key in ("x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz"):

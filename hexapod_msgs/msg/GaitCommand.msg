@@ -65,6 +65,8 @@ uint32 cycles
 uint32 timeouts
 
 # The user command in force, after limiting (speed [m/s], heading [rad], turn rate [rad/s]).
+# Its header.stamp: when it was given (the walk command's stamp, or the state it was
+# applied at: one stamped 0, or one that came after its state was planned); 0 before any.
 hexapod_msgs/WalkCommand command
 
 # The posture mode (not in the thesis; hexapod_vmc/core/posture.py): standing or walking

@@ -7,7 +7,7 @@ import math
 from geometry_msgs.msg import Point, Vector3
 import numpy as np
 
-from hexapod_common.conversions import stamp_to_ns
+from hexapod_common.conversions import ns_to_stamp, stamp_to_ns
 from hexapod_msgs.msg import GaitCommand, VmcState
 
 from .core.gait_planner import GaitPlan
@@ -38,11 +38,12 @@ def in_service_list(plan: GaitPlan) -> list[bool]:
 
 
 def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
-                msg: GaitCommand | None = None) -> GaitCommand:
+                msg: GaitCommand | None = None, command_ns: int | None = None) -> GaitCommand:
     """Fill a GaitCommand from a plan.
 
     The GaitCommand of a plan; ``msg``, a GaitCommand made here before, is refilled instead of
-    building a new one (its nested messages are reused).
+    building a new one (its nested messages are reused). ``command`` (speed, heading, turn
+    rate) was given at ``command_ns`` [ns] (its ``header.stamp``; None: ``stamp``).
     """
     if msg is None or len(msg.foot_targets) != len(plan.p_des_B) or len(msg.pods) != len(
             plan.pods_B):
@@ -80,7 +81,10 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     msg.in_service = in_service_list(plan)
     c = msg.command
     c.speed, c.heading, c.turn_rate = float(command[0]), float(command[1]), float(command[2])
-    c.header.stamp = stamp
+    if command_ns is None:
+        c.header.stamp = stamp
+    else:
+        ns_to_stamp(command_ns, c.header.stamp)
     return msg
 
 

@@ -12,24 +12,33 @@ node starts it) and scores that: metrics["estimation"] of a run from the truth, 
 estimator beside the loop, as the in-process backend's.
 
 This process is the scenario driver: it publishes the timeline as WalkCommands stamped
-with the simulation time they apply at, ``LEAD_TICKS`` ticks ahead (so they are in the
-planner before it needs them: the run is deterministic; ``late_commands`` in the metrics
-counts any that were not), schedules pushes the same way, sends the timeline's body poses
-(BodyPose) stamped with the tick they change at, and records /ground_truth/odom,
-/hexapod/gait_command and /hexapod/pendulum by stamp. Node logs go to ``<out>/logs/``.
+with the simulation time they apply at and the timeline's body poses (BodyPose) stamped
+with the tick they change at, schedules pushes the same way, and records
+/ground_truth/odom, /hexapod/gait_command and /hexapod/pendulum by stamp. Node logs go to
+``<out>/logs/``.
 
 A command goes out when it changes and otherwise every ``keepalive_ticks`` (well inside
 the planner's command_timeout): the planner holds a command until the next one, so it
 plans as if it had one every tick (the in-process loop sets it every tick). The
-recorded topics are taken as serialized messages (only the stamp is read on arrival)
-and deserialized after the run, so recording costs the loop little.
+timeline's first ``AHEAD_MESSAGES`` messages, within ``AHEAD_SECONDS`` (every shipped
+scenario's whole timeline), are in the planner, acknowledged, before the simulator
+starts; the rest follow as the run's states come in, that many ahead. Lockstep does not
+wait for this driver, and on a loaded machine it fell seconds behind the run (the
+simulator and the onboard process under SCHED_FIFO above it): with a one-second lead the
+planner then timed out and stood (seen in CI, 2026-12-25). ``late_commands`` in the
+metrics counts the ticks the planner planned with another command than the timeline's,
+read off each plan's ``command.header.stamp`` (0 in a deterministic run). The recorded
+topics are taken as serialized messages (only the stamp is read on arrival) and
+deserialized after the run, so recording costs the loop little.
 
 Start order: planner and controller (or onboard) first; once the planner's subscription
-to /hexapod/walk_command is matched, the first commands are sent and the simulator starts.
+to /hexapod/walk_command is matched, the first commands are sent and acknowledged, and the
+simulator starts.
 """
 
 from __future__ import annotations
 
+import bisect
 import os
 from pathlib import Path
 import signal
@@ -49,7 +58,12 @@ from hexapod_vmc.core.gait_planner import plans_from_body_state
 from .metrics import Recorder, compute_metrics
 from .spec import Scenario
 
-LEAD_TICKS = 500            # commands go out 1 s of simulated time ahead
+AHEAD_MESSAGES = 8000       # commands and poses ahead of the newest state (the planner's
+                            # schedule.max_queued is 10000)
+AHEAD_SECONDS = 50.0        # and at most this far (its schedule.max_ahead is 60 s)
+BATCH = 250                 # sent before the start, then acknowledged (by DDS on arrival,
+                            # before the planner takes them: its subscription keeps
+                            # schedule.max_queued)
 KEEPALIVE_MAX_TICKS = 50    # an unchanged command is re-sent at least every 0.1 s
 START_TIMEOUT = 120.0       # bound on start-up (discovery), not a timing assertion
 STALL_TIMEOUT = 60.0        # no progress for this long means a node died
@@ -272,6 +286,12 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                     for name, back in seg.legs]
     if leg_requests:
         service_clients["leg"] = node.create_client(SetLegService, topics.SET_LEG_SERVICE)
+    # newest: the stamp of the newest state (odometry) received [ns].
+    state = {"newest": -1, "first_wall": None, "last_wall": None}
+
+    def stamp(ns: int) -> Time:
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
     # Serialized messages by stamp [ns], deserialized after the run.
     odoms: dict[int, bytes] = {}        # the truth (/ground_truth/odom)
     estimates: dict[int, bytes] = {}    # the estimator's /odom (options.estimator)
@@ -281,36 +301,44 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     # The sensors by stamp, recorded when the estimator beside a run from the truth is scored.
     beside = not scenario.estimator and score_estimator
     sensors: dict[str, dict[int, bytes]] = {"imu": {}, "joints": {}, "contacts": {}}
-    sent = [-1]
+    # The timeline's messages in order: (tick, publisher, message), a body pose when it
+    # changes (before that tick's command), a command when it changes or is due again.
     keepalive = keepalive_ticks(scenario, period_ns * 1e-9)
-    last_cmd = {"command": None, "tick": -keepalive, "pose": body_pose.BodyPose()}
-    # newest: the stamp of the newest state (odometry) received [ns].
-    state = {"newest": -1, "first_wall": None, "last_wall": None, "late": 0}
-
-    def stamp(ns: int) -> Time:
-        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-    def send_until(tick: int) -> None:
-        while sent[0] < min(tick, ticks - 1):
-            sent[0] += 1
-            ns = sent[0] * period_ns
-            pose = timeline.pose(ns * 1e-9)
-            if pose != last_cmd["pose"]:     # a body pose when it changes, at its tick
-                msg = BodyPose(height=pose.height, roll=pose.roll, pitch=pose.pitch,
-                               yaw=pose.yaw)
-                msg.header.stamp = stamp(ns)
-                pub_pose.publish(msg)
-                last_cmd["pose"] = pose
-            command = timeline.command(ns * 1e-9) + (timeline.gait(ns * 1e-9),)
-            if command == last_cmd["command"] and sent[0] - last_cmd["tick"] < keepalive:
-                continue                # the planner still holds it
-            if ns <= state["newest"]:
-                state["late"] += 1      # the planner may already have planned that tick
-            speed, heading, turn, gait = command
-            msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn, gait=gait)
+    events: list[tuple[int, object, object]] = []
+    last_command, last_tick, last_pose = None, -keepalive, body_pose.BodyPose()
+    for k in range(ticks):
+        ns = k * period_ns
+        pose = timeline.pose(ns * 1e-9)
+        if pose != last_pose:
+            msg = BodyPose(height=pose.height, roll=pose.roll, pitch=pose.pitch,
+                           yaw=pose.yaw)
             msg.header.stamp = stamp(ns)
-            pub_cmd.publish(msg)
-            last_cmd["command"], last_cmd["tick"] = command, sent[0]
+            events.append((k, pub_pose, msg))
+            last_pose = pose
+        command = timeline.command(ns * 1e-9) + (timeline.gait(ns * 1e-9),)
+        if command == last_command and k - last_tick < keepalive:
+            continue                    # the planner still holds it
+        speed, heading, turn, gait = command
+        msg = WalkCommand(speed=speed, heading=heading, turn_rate=turn, gait=gait)
+        msg.header.stamp = stamp(ns)
+        events.append((k, pub_cmd, msg))
+        last_command, last_tick = command, k
+    event_ticks = [k for k, _, _ in events]
+    command_ticks = [k for k, pub, _ in events if pub is pub_cmd]
+    ahead_ticks = int(AHEAD_SECONDS * 1e9) // period_ns
+    sent = [0]                          # events published
+
+    def send_ahead(tick: int, limit: int | None = None) -> None:
+        """Publish the events ahead of the state at ``tick`` (AHEAD_MESSAGES, AHEAD_SECONDS)."""
+        due = bisect.bisect_right(event_ticks, tick)        # events the planner applied
+        end = min(len(events), due + AHEAD_MESSAGES,
+                  bisect.bisect_right(event_ticks, tick + ahead_ticks))
+        if limit is not None:
+            end = min(end, sent[0] + limit)
+        while sent[0] < end:
+            _, pub, msg = events[sent[0]]
+            pub.publish(msg)
+            sent[0] += 1
 
     def on_odom(msg: bytes) -> None:
         # Odometry comes every tick in lockstep; it also drives the commands and progress
@@ -322,7 +350,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         if state["first_wall"] is None:
             state["first_wall"] = now
         state["last_wall"] = now
-        send_until(ns // period_ns + LEAD_TICKS)
+        send_ahead(ns // period_ns)
         while postures and ns * 1e-9 >= postures[0][0] - 1e-12:
             at, what = postures.pop(0)
             service_calls.append((at, what, service_clients[what].call_async(
@@ -414,11 +442,17 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                 if time.monotonic() > deadline:
                     raise RuntimeError("the state estimator's /odom did not reach its "
                                        f"subscribers; see {logs}")
-        send_until(LEAD_TICKS)
-        # The planner must hold the first commands before it plans tick 0: wait until it
-        # has acknowledged them (reliable QoS), only then start the simulator.
-        if not pub_cmd.wait_for_all_acked(Duration(seconds=START_TIMEOUT)):
-            raise RuntimeError("gait_planner did not acknowledge the first walk commands")
+        # The planner must hold the first messages before it plans tick 0: sent in batches,
+        # each acknowledged (reliable QoS) before the next, then the simulator starts.
+        while True:
+            before = sent[0]
+            send_ahead(-1, BATCH)
+            for pub in (pub_cmd, pub_pose):
+                if not pub.wait_for_all_acked(Duration(seconds=START_TIMEOUT)):
+                    raise RuntimeError("gait_planner did not acknowledge the first walk "
+                                       f"commands and body poses; see {logs}")
+            if sent[0] == before:
+                break
         params = simulator_params(scenario, logs / "simulator_params.yaml", bag is not None,
                                   score_estimator)
         procs.append((_start([_exe("simulator"), "--ros-args", "--params-file", str(params),
@@ -501,10 +535,15 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
     # Odometry 16 against 106 us, GaitCommand 62 against 110, Imu 10 against 28; JointState
     # 39 against 36).
     decode = make_typestore().deserialize_cdr
+    late = 0
     for k in range(ticks):
         ns = k * period_ns
         od = decode(odoms[ns], "nav_msgs/msg/Odometry")
         gc = decode(gaits[ns], "hexapod_msgs/msg/GaitCommand")
+        # The walk command the planner planned this tick with: the timeline's newest one.
+        given = command_ticks[bisect.bisect_right(command_ticks, k) - 1] * period_ns
+        late += (gc.command.header.stamp.sec * 1_000_000_000
+                 + gc.command.header.stamp.nanosec) != given
         pendulum = (float(decode(pends[ns], "sensor_msgs/msg/JointState").position[0])
                     if ns in pends else nan)
         if ns in targets:
@@ -538,9 +577,9 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
                                          scenario.robot_config())
         metrics["estimation"] = _score_estimates(arrays, estimates, ticks, period_ns,
                                                  scenario.settle_time, decode)
-    # Commands sent after their tick had started: the run may then differ from the
-    # in-process one (it stays a valid run). 0 in a deterministic run.
-    metrics["late_commands"] = state["late"]
+    # The ticks planned with another command than the timeline's (one that came after its
+    # tick: the run may then differ from the in-process one; it stays a valid run).
+    metrics["late_commands"] = late
     return metrics, arrays
 
 

@@ -102,7 +102,9 @@ class ScheduleParams:
                              doc="a command stamped further ahead of the newest state is "
                                  "refused (a wall-clock stamp, say)")
     max_queued: int = param(10000, "-", 1, 1000000,
-                            doc="most commands waiting for their time; more are refused")
+                            doc="most commands waiting for their time; more are refused "
+                                "(also the depth of the walk command and body pose "
+                                "subscriptions)")
 
 
 #: Realtime: with this many newer complete states waiting, the oldest is not planned (the
@@ -155,12 +157,15 @@ class GaitPlannerNode(Node):
             # classes.
             CdrDecoder().subscribe(self, FootContacts, topics.FOOT_CONTACTS,
                                    self.contacts_callback, 10)
-        # Deep queue: scheduled commands may be sent up to a second ahead (scenario playback).
+        # As deep as the schedule: scheduled commands come in bursts faster than they are
+        # taken (a scenario's timeline, acknowledged by DDS as they arrive; with a depth of
+        # 1000, 250 of the 6100 of fig6_7's were lost, 2026-12-25).
+        depth = self.schedule.max_queued
         self.walk_sub = self.create_subscription(WalkCommand, topics.WALK_COMMAND,
-                                                 self.walk_callback, 1000)
+                                                 self.walk_callback, depth)
         self.twist_sub = self.create_subscription(Twist, topics.CMD_VEL, self.twist_callback, 10)
         self.pose_sub = self.create_subscription(BodyPoseMsg, topics.BODY_POSE,
-                                                 self.pose_callback, 1000)
+                                                 self.pose_callback, depth)
         self.create_service(Trigger, topics.STAND, self.stand_callback)
         self.create_service(Trigger, topics.SIT, self.sit_callback)
         self.create_service(SetLegService, topics.SET_LEG_SERVICE, self.leg_service_callback)
@@ -200,6 +205,9 @@ class GaitPlannerNode(Node):
         self.queue: list[tuple] = []
         self.seq = 0
         self.last_ns = -1
+        # When the walk command in force was given [ns]: its stamp, or the state it was
+        # applied at (stamp 0, or late); 0 before any (the plan's command.header.stamp).
+        self.command_ns = 0
         self.last_msg: GaitCommand | None = None
         self.last_plan: tuple | None = None     # (GaitPlan, command) of the last state planned
         self.get_logger().info("gait planner ready")
@@ -322,10 +330,10 @@ class GaitPlannerNode(Node):
                 self.apply_pose(payload)        # a body pose
                 continue
             gait = payload
-            when = (stamp if stamp > 0 else now_ns) * 1e-9
+            self.command_ns = stamp if stamp > 0 else now_ns
             if gait:
                 self.planner.set_gait(gait)
-            self.planner.set_command(*cmd, when)
+            self.planner.set_command(*cmd, self.command_ns * 1e-9)
 
     def posture_name(self) -> str:
         state = self.planner.posture.state
@@ -458,6 +466,7 @@ class GaitPlannerNode(Node):
         # Commands scheduled for the old run's future; the ones to apply now stay.
         self.queue = [c for c in self.queue if c[0] == 0]
         self.last_ns = -1
+        self.command_ns = 0
 
     def admit(self, key: str, ns: int, value) -> bool:
         """Whether a message of ``key`` stamped ``ns`` belongs to this run (StampGate)."""
@@ -570,8 +579,8 @@ class GaitPlannerNode(Node):
         plan = self.planner.update(meas)
         if plan.fallen != (self.skipped.error is not None):
             self.report_fall(plan)
-        self.last_plan = (plan, self.planner.command)
-        self.send(ns, js.header.stamp, plan, self.planner.command)
+        self.last_plan = (plan, self.planner.command, self.command_ns)
+        self.send(ns, js.header.stamp, *self.last_plan)
 
     def report_fall(self, plan) -> None:
         """Say at ERROR that the robot is down (fall_detector), or that it stands again."""
@@ -586,7 +595,7 @@ class GaitPlannerNode(Node):
                                    "commands are executed")
         self.skipped.set_error(text)
 
-    def send(self, ns: int, stamp, plan, command) -> None:
+    def send(self, ns: int, stamp, plan, command, command_ns: int) -> None:
         """Hand a plan to the listeners in this process, and publish it.
 
         With listeners (nodes/onboard.py) the GaitCommand is built and published only while
@@ -598,7 +607,7 @@ class GaitPlannerNode(Node):
         if self.plan_listeners and not self.pub.get_subscription_count():
             return
         self.last_msg = plan_to_msg(plan, stamp, self.leg_names, command,
-                                    self.last_msg)      # refilled, not rebuilt
+                                    self.last_msg, command_ns)     # refilled, not rebuilt
         self.pub.publish(self.last_msg)
 
     def on_parameters(self, params) -> SetParametersResult:
