@@ -38,6 +38,7 @@
     hold.max_heading_error: 0.25   # the heading set point stays this close to the body's yaw [rad, range [0.0, 3.0]]
     hold.k_path: 300.0   # horizontal spring toward the set point moving with the desired velocity (0: none, the thesis) [N/m, range [0.0, 100000.0]]
     hold.max_path_error: 0.04   # the path set point stays this close to the body [m, range [0.0, 1.0]]
+    scaling.enabled: true   # the stance and body hold gains are the thesis hexapod's and scale with this robot's total mass (core/gain_scaling.py); false: as given, for this robot [-]
     distribution.method: "qp"   # qp: the thesis' tripod solution where it is admissible, else the closest admissible forces over all feet in contact; thesis: the tripod solution with the unilateral scale [-]
     distribution.friction_coefficient: 1.0   # friction coefficient mu of the feet on the ground (default: the simulator's; the scenarios pass theirs) [-, range [0.01, 5.0]]
     distribution.friction_margin: 0.2   # feet are asked for at most (1 - margin) mu [-, range [0.0, 0.95]]

@@ -35,10 +35,11 @@ def test_controller_yaml_mirrors_declared_gains():
     params = ros_params("controller.yaml", "controller")
     from hexapod_vmc.core.admissible_distribution import DistributionParams
     from hexapod_vmc.core.body_hold import HoldGains
+    from hexapod_vmc.core.gain_scaling import GainScaling
     from hexapod_vmc.core.pendulum_balance import BalanceParams
 
     expected = {**declared(StanceGains, "stance."), **declared(SwingGains, "swing."),
-                **declared(HoldGains, "hold."),
+                **declared(HoldGains, "hold."), **declared(GainScaling, "scaling."),
                 **declared(BalanceParams, "balance."),
                 **declared(DistributionParams, "distribution."), "robot_config": "",
                 "sync_tolerance": 0.0,

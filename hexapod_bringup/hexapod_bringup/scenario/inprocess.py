@@ -18,6 +18,7 @@ from hexapod_sim.sensors import RobotSensors
 from hexapod_sim.simulator import HexapodSim, SimState
 from hexapod_vmc.core.admissible_distribution import DistributionParams
 from hexapod_vmc.core.body_hold import HoldGains
+from hexapod_vmc.core.gain_scaling import GainScaling
 from hexapod_vmc.core.gait_planner import GaitPlanner, TrackingParams
 from hexapod_vmc.core.measurement import measurement_from_state
 from hexapod_vmc.core.pendulum_balance import BalanceParams
@@ -39,13 +40,16 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
                   hold: HoldGains | None = None,
                   on_state: Callable[[SimState], None] | None = None,
                   estimate: Callable[[SimState], Estimate] | None = None,
-                  score_estimator: bool = True) -> tuple[dict, dict]:
+                  score_estimator: bool = True,
+                  scaling: GainScaling | None = None) -> tuple[dict, dict]:
     """Run a scenario; returns (metrics, recorded arrays).
 
     The simulator and the planner take the scenario's ``simulator`` and ``planner``
     sections; ``stance`` and ``swing`` gains default to the declared ones. The controller is
     told the simulator's friction coefficient (``distribution`` overrides its parameters);
-    ``hold``: the heading hold and path spring gains (declared defaults when None).
+    ``hold``: the heading hold and path spring gains (declared defaults when None);
+    ``scaling``: whether the stance and hold gains scale with the robot (core/gain_scaling;
+    the declared default, on, when None).
 
     With ``touchdowns``, the feet's speeds over the ground at touchdown are logged
     (HexapodSim.log_touchdowns; a cost per physics step) into arrays["touchdowns"], and the
@@ -90,7 +94,8 @@ def run_inprocess(scenario: Scenario, robot: RobotConfig | None = None,
     balance = BalanceParams(enabled=scenario.balance) if scenario.balance else None
     distribution = distribution or DistributionParams(
         friction_coefficient=scenario.simulator.friction)
-    controller = WalkingController(robot, stance, swing, balance, distribution, hold)
+    controller = WalkingController(robot, stance, swing, balance, distribution, hold,
+                                   scaling)
     timeline = scenario.timeline()
     pushes = sorted((p for p in scenario.pushes if p.walk_state is None), key=lambda p: p.t)
     # Pushes at a gait phase: applied from the first tick from their t whose plan is in

@@ -42,6 +42,7 @@ from .admissible_distribution import (
 )
 from .body_hold import BodyHold, HoldGains, hold_kernel
 from .force_distribution import DEFAULT_ADMISSIBLE_TOL, DEFAULT_MAX_CONDITION
+from .gain_scaling import GainScaling, mass_ratio, scaled_hold, scaled_stance
 from .gait_planner import GaitPlan
 from .measurement import Measurement
 from .pendulum_balance import BalanceParams, PendulumBalancer, balance_force_kernel
@@ -389,17 +390,22 @@ class WalkingController:
                  swing_gains: SwingGains | None = None,
                  balance: BalanceParams | None = None,
                  distribution: DistributionParams | None = None,
-                 hold: HoldGains | None = None) -> None:
+                 hold: HoldGains | None = None,
+                 scaling: GainScaling | None = None) -> None:
         self.robot = robot
+        #: The robot's total mass over the thesis hexapod's, by which the stance and hold
+        #: gains scale (core/gain_scaling.py); 1 when scaling is off.
+        self.mass_ratio = mass_ratio(robot) if (scaling or GainScaling()).enabled else 1.0
         self.kin = LegKinematics.from_config(robot)
         #: The thesis' tripod distribution (eq. 4.13) where the robot has its tripods;
         #: otherwise (None) the two leg groups' shares go to the general distribution.
         self.distribution = (HexapodForceDistribution(robot.sides, robot.tripod_indices("A"),
                                                       robot.tripod_indices("B"))
                              if robot.thesis_tripods else None)
-        self.stance = StanceController(stance_gains)
+        self.stance = StanceController(scaled_stance(stance_gains or StanceGains(),
+                                                     self.mass_ratio))
         self.swing = SwingController(swing_gains)
-        self.hold = BodyHold(hold)
+        self.hold = BodyHold(scaled_hold(hold or HoldGains(), self.mass_ratio))
         self.balancer = (PendulumBalancer(balance) if balance is not None and balance.enabled
                          else None)
         self.admissible = AdmissibleDistribution(distribution,
@@ -412,10 +418,11 @@ class WalkingController:
 
     def set_gains(self, stance_gains: StanceGains, swing_gains: SwingGains,
                   hold: HoldGains | None = None) -> None:
-        self.stance.set_gains(stance_gains)
+        """Take new gains, given as at construction (the stance and hold ones scaled here)."""
+        self.stance.set_gains(scaled_stance(stance_gains, self.mass_ratio))
         self.swing.set_gains(swing_gains)
         if hold is not None:
-            self.hold.set_gains(hold)
+            self.hold.set_gains(scaled_hold(hold, self.mass_ratio))
         self.admissible.f_min = max(0.0, float(stance_gains.min_foot_force))
         self._pack()
 

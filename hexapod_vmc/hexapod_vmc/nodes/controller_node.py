@@ -67,6 +67,7 @@ from hexapod_msgs.msg import GaitCommand, JointTorques, VmcState
 
 from ..core.admissible_distribution import DistributionParams
 from ..core.body_hold import HoldGains
+from ..core.gain_scaling import GainScaling
 from ..core.gait_planner import GaitPlan
 from ..core.pendulum_balance import BalanceParams
 from ..core.stance_controller import StanceGains
@@ -114,6 +115,7 @@ class ControllerNode(Node):
         self.stance_gains = declare_config(self, StanceGains, prefix="stance.")
         self.swing_gains = declare_config(self, SwingGains, prefix="swing.")
         self.hold_gains = declare_config(self, HoldGains, prefix="hold.")
+        scaling = declare_config(self, GainScaling, prefix="scaling.", read_only=True)
         self.balance = declare_config(self, BalanceParams, prefix="balance.", read_only=True)
         self.distribution = declare_config(self, DistributionParams, prefix="distribution.",
                                            read_only=True)
@@ -134,7 +136,8 @@ class ControllerNode(Node):
         # own estimate; an older one would put the body feedback a tick behind.
         self.odom_tolerance_ns = 0 if state_in_process else self.tolerance_ns
         self.controller = WalkingController(robot, self.stance_gains, self.swing_gains,
-                                            self.balance, self.distribution, self.hold_gains)
+                                            self.balance, self.distribution, self.hold_gains,
+                                            scaling)
         warm_up_kernels(robot)
         self.robot = robot
         self.leg_names = list(robot.leg_names)
