@@ -12,6 +12,7 @@ import pytest
 from hexapod_common.robot_config import RobotConfig
 from hexapod_vmc.core.gait_schedule import (
     gait_from_mapping,
+    layout_gait,
     load_gait,
     shipped_gait,
     switch_phase,
@@ -113,3 +114,26 @@ def test_a_switch_lands_and_lifts_feet_only_at_the_ends_of_their_swings():
             assert found > 0, (a.name, b.name)
     # The same gait continues at the same phase.
     assert switch_phase(gaits["ripple"], 0.3, gaits["ripple"]) == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("name", ["wave", "ripple", "tetrapod"])
+def test_each_layout_law_is_its_shipped_file_on_the_thesis_hexapod(name):
+    """The law over the legs' layout (layout_gait) stands the file's feet at every phase."""
+    law, shipped = layout_gait(name, RobotConfig()), shipped_gait(name, LEGS)
+    for p in PHASES:
+        assert (law.in_stance(p) == shipped.in_stance(p)).all(), (name, p)
+
+
+def test_the_tetrapod_law_on_eight_legs_swings_one_leg_a_side_at_a_time():
+    """The octopod: four pairs in turn, each a leg of each side, six feet always down."""
+    from hexapod_common.robot_config import load_robot_config
+
+    octopod = load_robot_config("octopod")
+    gait = layout_gait("tetrapod", octopod)
+    names = np.asarray(octopod.leg_names)
+    side = dict(zip(octopod.leg_names, octopod.sides))
+    sets = {frozenset(names[~gait.in_stance(p)]) for p in PHASES}
+    assert len(sets) == 4 and gait.min_stance() == 6
+    for legs in sets:
+        assert sorted(side[leg] for leg in legs) == [-1, 1]
+    assert set().union(*sets) == set(octopod.leg_names)

@@ -106,22 +106,23 @@ def test_the_octopod_alternates_its_two_groups_of_four(tmp_path):
     assert not ((~stance[:, a]).any(axis=1) & (~stance[:, b]).any(axis=1)).any()
 
 
-def test_the_octopod_walks_the_wave_and_the_ripple_by_their_laws(tmp_path):
+def test_the_octopod_walks_the_wave_the_ripple_and_the_tetrapod_by_their_laws(tmp_path):
     """The shipped files name the hexapod's legs: for eight, the gaits' laws (layout_gait).
 
     The wave lifts one leg at a time, each side back to front; the ripple each side's
-    four a quarter cycle apart, the sides half a cycle apart. Each at 0.8 of its top speed,
-    8 s: no fall, within 10 %. And a leg out of service (the wave on the other seven).
+    four a quarter cycle apart, the sides half a cycle apart; the tetrapod a leg of each
+    side at a time. Each at 0.8 of its top speed, 8 s: no fall, within 10 %. And a leg out
+    of service (the wave on the other seven).
     """
     robot = load_robot_config("octopod")
     planner = GaitPlanner(robot)
     p = GaitParams()
-    wave, ripple = planner.gait("wave"), planner.gait("ripple")
-    assert wave.min_stance() == 7 and ripple.min_stance() >= 6
+    wave, ripple, tetrapod = (planner.gait(g) for g in ("wave", "ripple", "tetrapod"))
+    assert wave.min_stance() == 7 and ripple.min_stance() >= 6 and tetrapod.min_stance() == 6
     offsets = dict(zip(ripple.legs, ripple.offsets))
     assert [offsets[leg] for leg in ("L4", "L3", "L2", "L1")] == [0.0, 0.25, 0.5, 0.75]
     assert [offsets[leg] for leg in ("R4", "R3", "R2", "R1")] == [0.5, 0.75, 0.0, 0.25]
-    for gait in (wave, ripple):
+    for gait in (wave, ripple, tetrapod):
         speed = round(0.8 * top_speed(gait, p.max_step, p.swing_time), 3)
         m, _ = run_inprocess(scenario(tmp_path, "octopod", (speed, 0.0, 0.0), "", 8.0,
                                       gait=gait.name), score_estimator=False)

@@ -163,7 +163,7 @@ def groups_gait(robot) -> Gait:
 
 #: Gaits that are also a law over the legs' layout (layout_gait): for a robot whose legs the
 #: shipped file does not name (the thesis hexapod walks the files of config/gaits).
-LAYOUT_GAITS = ("wave", "ripple")
+LAYOUT_GAITS = ("wave", "ripple", "tetrapod")
 #: The ripple's swing as a share of its slot (1/n of the cycle for n legs a side): each foot
 #: lands before the next on its side lifts (0.84: the shipped ripple's duty 0.72 at n = 3).
 RIPPLE_SWING_SHARE = 0.84
@@ -177,7 +177,11 @@ def layout_gait(name: str, robot) -> Gait:
       for m legs: all but one foot down), as config/gaits/wave.yaml for the hexapod;
     - ripple: each side a wave back to front, its n legs 1/n of a cycle apart, the sides
       half a cycle apart; each swing RIPPLE_SWING_SHARE of its 1/n slot (duty 1 - 0.84 / n),
-      as config/gaits/ripple.yaml for the hexapod (it needs n legs on each side).
+      as config/gaits/ripple.yaml for the hexapod (it needs n legs on each side);
+    - tetrapod: n groups of two, one leg a side, in turn: each side a wave front to back,
+      the right side's one slot ahead of the left's (group g: the left's leg n - 1 - g and
+      the right's n - g, mod n, counted from the back; duty 1 - 1/n: all but two feet
+      down), as config/gaits/tetrapod.yaml for the hexapod.
 
     ``robot``: a hexapod_common.robot_config.RobotConfig. ValueError for another name or a
     robot the law does not fit.
@@ -193,9 +197,14 @@ def layout_gait(name: str, robot) -> Gait:
         return gait_from_mapping({"name": "wave", "groups": [[legs[i]] for i in order]}, legs,
                                  where="wave (the layout law)")
     n = len(sides[1])
-    if n == 0 or len(sides[-1]) != n:
-        raise ValueError(f"ripple (the layout law) needs as many legs on each side, got "
-                         f"{len(sides[1])} left and {len(sides[-1])} right")
+    if n < 2 or len(sides[-1]) != n:
+        raise ValueError(f"{name} (the layout law) needs as many legs on each side, two or "
+                         f"more, got {len(sides[1])} left and {len(sides[-1])} right")
+    if name == "tetrapod":
+        groups = [[legs[sides[1][n - 1 - g]], legs[sides[-1][(n - g) % n]]]
+                  for g in range(n)]
+        return gait_from_mapping({"name": "tetrapod", "groups": groups}, legs,
+                                 where="tetrapod (the layout law)")
     offsets = {legs[i]: k / n for k, i in enumerate(sides[1])}
     offsets.update({legs[i]: (k / n + 0.5) % 1.0 for k, i in enumerate(sides[-1])})
     return gait_from_mapping({"name": "ripple", "offsets": offsets,
