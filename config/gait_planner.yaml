@@ -31,7 +31,7 @@
     path_lead: 0.02   # the swing target leads the path by this times the path's velocity (feed-forward for the foot spring's lag; swing.b_leg / swing.k_leg) [s, range [0.0, 1.0]]
     landing_height: 0.5   # the swing path comes down to this fraction of step_height over the last 40 % of the swing [-, range [0.0, 1.0]]
     landing_speed: 0.3   # Down: the foot target descends at most this fast (0: it jumps to down_depth, the thesis) [m/s, range [0.0, 10.0]]
-    careful_landing_start: 0.5   # desired body speed above which the careful landing fades out and, walking not sideways (sideways_landing_*), the fast swing's fast_* values fade in (also the controller's swing.careful_landing_start) [m/s, range [0.0, 3.0]]
+    careful_landing_start: 0.5   # desired body speed above which the careful landing fades out and, walking not sideways (sideways_landing_*), the fast swing's fast_* values fade in (each plan carries both shares to the controller: GaitCommand fast_swing_share, careful_landing_share) [m/s, range [0.0, 3.0]]
     careful_landing_end: 0.6   # desired body speed from which the careful landing is out and the fast swing in full [m/s, range [0.0, 3.0]]
     fast_landing_height: 0.2   # landing_height from careful_landing_end [-, range [0.0, 1.0]]
     fast_landing_speed: 2.0   # landing_speed from careful_landing_end [m/s, range [0.0, 10.0]]

@@ -451,6 +451,10 @@ def test_ros_backend_matches_inprocess(case):
     ("gait_planner", {"foot_radius": 0.005},
      "parameter 'foot_radius' was moved to the robot description on 2026-12-25: "
      "robot.foot_radius in config/robot.yaml"),
+    ("controller", {"swing.careful_landing_start": 0.5},
+     "parameter 'swing.careful_landing_start' was removed from the controller on "
+     "2026-12-25: it takes the fast swing's and the careful landing's shares from each "
+     "plan"),
 ])
 def test_bad_parameter_stops_start_up_with_its_name(tmp_path, node, params, message):
     """Exit 2 with the parameter's name, no traceback, and never "ready" first."""

@@ -16,6 +16,7 @@ import pytest
 from hexapod_common.kinematics import LegKinematics
 from hexapod_common.robot_config import RobotConfig
 from hexapod_sim.simulator import HexapodSim, SimConfig
+from hexapod_vmc.core.gait_planner import GaitParams, GaitPlanner, swing_shares
 from hexapod_vmc.core.swing_controller import (
     SwingController,
     SwingGains,
@@ -113,38 +114,72 @@ def test_a_shaped_force_accelerates_the_foot_along_it(sim):
     assert coupled > 0.3        # sin of the angle between the plain acceleration and f
 
 
-def test_the_gains_move_to_the_fast_ones_with_the_desired_speed():
-    """The gains blend from the thesis' ones to the fast_* ones with the desired speed.
+def test_the_gains_move_to_the_fast_ones_with_the_plans_shares():
+    """The gains blend from the thesis' ones to the fast_* ones by the plan's fast share.
 
-    Up to careful_landing_start the thesis' k_leg, b_leg and the walking landing dampers;
-    from careful_landing_end the fast_* ones and the inertia shaping; linear between;
-    faded out across the heading between sideways_landing_start and _end.
+    Fast share 0: the thesis' k_leg, b_leg; the landing damper along x, y b_land_xy at a
+    careful share of 1, b_land at 0. Fast share 1: the fast_* ones and the inertia shaping;
+    linear between.
     """
     g = SwingGains()
     ctl = SwingController(g)
     stiffness, damping, _ = ctl.linear_terms
-    ctl.set_speed(0.2)
+    ctl.set_shares(0.0, 1.0)
     assert stiffness.tolist() == [g.k_leg] * 3 and damping.tolist() == [g.b_leg] * 3
     assert ctl.landing_damping.tolist() == [g.b_land_xy, g.b_land_xy, g.b_land]
     assert ctl.shaping[0] == 0.0
-    ctl.set_speed(0.8)
+    ctl.set_shares(1.0, 0.0)
     assert stiffness.tolist() == [g.fast_k_leg] * 3 and damping.tolist() == [g.fast_b_leg] * 3
     assert ctl.landing_damping.tolist() == [g.fast_b_land_xy, g.fast_b_land_xy, g.fast_b_land]
     assert ctl.shaping.tolist() == [1.0, 1.0 / g.reference_mass, g.damper_min_time]
-    mid = 0.5 * (g.careful_landing_start + g.careful_landing_end)
-    ctl.set_speed(mid)
+    ctl.set_shares(0.5, 0.5)
     assert stiffness[0] == pytest.approx(0.5 * (g.k_leg + g.fast_k_leg))
+    assert ctl.landing_damping[0] == pytest.approx(
+        0.5 * (g.b_land + 0.5 * (g.b_land_xy - g.b_land)) + 0.5 * g.fast_b_land_xy)
     assert ctl.shaping[0] == pytest.approx(0.5)
-    # Sideways there is no fast swing: the thesis' gains, and b_land_xy faded to b_land by
-    # careful_landing_end.
-    ctl.set_speed(0.0, 0.6)
+    ctl.set_shares(0.0, 0.0)        # sideways: no fast swing, b_land along x and y too
     assert stiffness.tolist() == [g.k_leg] * 3 and ctl.shaping[0] == 0.0
     assert ctl.landing_damping.tolist() == [g.b_land] * 3
-    ctl.set_speed(0.6, 0.225)
-    assert ctl.shaping[0] == pytest.approx(0.5)
     off = SwingController(SwingGains(reference_mass=0.0))
-    off.set_speed(0.8)
+    off.set_shares(1.0, 0.0)
     assert off.shaping[:2].tolist() == [0.0, 0.0]
+
+
+@pytest.mark.parametrize("v_xy, fast, careful", [
+    ((0.2, 0.0), 0.0, 1.0),         # up to careful_landing_start (0.5 m/s): careful
+    ((0.8, 0.0), 1.0, 0.0),         # from careful_landing_end (0.6 m/s): fast
+    ((0.55, 0.0), 0.5, 0.5),        # linear between
+    ((0.0, 0.6), 0.0, 0.0),         # sideways from sideways_landing_end (0.25): no fast swing
+    ((0.6, 0.225), 0.5, 0.0),       # across: half-way from sideways_landing_start
+])
+def test_the_planner_gives_each_plan_the_shares_of_its_own_fades(v_xy, fast, careful):
+    """swing_shares at the planner's defaults, by the fades' definitions (docs/design.md)."""
+    got = swing_shares(v_xy, GaitParams())
+    assert got == (pytest.approx(fast), pytest.approx(careful))
+    moved = GaitParams(careful_landing_start=0.1, careful_landing_end=0.3)
+    assert swing_shares((0.2, 0.0), moved) == (pytest.approx(0.5), pytest.approx(0.5))
+
+
+def test_a_plan_carries_its_shares_through_the_gait_command():
+    """The planner's plan at 0.55 m/s: fast 0.5, careful 0.5, through GaitCommand."""
+    pytest.importorskip("rclpy")
+    from builtin_interfaces.msg import Time
+
+    from hexapod_vmc.core.measurement import measurement_from_state
+    from hexapod_vmc.msg_conversions import msg_to_plan, plan_to_msg
+
+    robot = RobotConfig()
+    planner = GaitPlanner(robot, GaitParams(accel_limit=50.0))
+    q = LegKinematics.from_config(robot).inverse(np.array(robot.nominal_foot_positions))
+    planner.set_command(0.55, 0.0, 0.0, 0.0)
+    for k in range(50):
+        plan = planner.update(measurement_from_state(
+            k * 0.002, q.reshape(-1), np.zeros(q.size), robot.nominal_height,
+            (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), [True] * 6, (0.0, 0.0)))
+    assert plan.v_xy[0] == pytest.approx(0.55)
+    assert (plan.fast_share, plan.careful_share) == (pytest.approx(0.5), pytest.approx(0.5))
+    back = msg_to_plan(plan_to_msg(plan, Time(), robot.leg_names, planner.command))
+    assert (back.fast_share, back.careful_share) == (plan.fast_share, plan.careful_share)
 
 
 def delayed_damper_growth(mobility: np.ndarray, gain: np.ndarray, delay: int,
@@ -189,3 +224,19 @@ def test_the_limited_swing_damper_is_stable_with_4_ms_of_actuator_delay(sim):
                 gain[:, axis] = f
             assert delayed_damper_growth(mobility, gain, 3) < 0.5, (q, s)
     assert grew > 0
+
+
+def test_the_controllers_copies_of_the_fades_are_gone_and_an_old_file_is_told_so():
+    """swing.careful_landing_* and sideways_landing_* went; the planner's stay its own."""
+    import dataclasses
+
+    from hexapod_common.params import from_mapping, retired
+
+    names = ("careful_landing_start", "careful_landing_end", "sideways_landing_start",
+             "sideways_landing_end")
+    fields = {f.name for f in dataclasses.fields(SwingGains)}
+    for name in names:
+        assert name not in fields
+        assert "careful_landing_share" in retired(f"swing.{name}")
+        assert retired(name) is None                # the gait planner's own
+    assert from_mapping(GaitParams, {"careful_landing_start": 0.4}).careful_landing_start == 0.4

@@ -10,7 +10,7 @@ from hexapod_common.params import from_mapping, validate
 from hexapod_common.robot_config import RobotConfig
 from hexapod_vmc.core.admissible_distribution import DistributionParams
 from hexapod_vmc.core.force_distribution import solve_partitioned
-from hexapod_vmc.core.gait_planner import GaitPlan
+from hexapod_vmc.core.gait_planner import GaitParams, GaitPlan
 from hexapod_vmc.core.gait_state_machine import WalkState
 from hexapod_vmc.core.measurement import Measurement
 from hexapod_vmc.core.pendulum_balance import BalanceParams, lqr_gains
@@ -302,12 +302,13 @@ def reference_tick(ctl, meas, plan, wrench_B):
                + damper_limited(meas.q, jv, -b * pdot, b, ctl.swing.gains.damper_min_time))
     if plan.landing is not None:
         # Landing feet: the damper on the foot's velocity over the ground, b_land along z and
-        # along x, y b_land_xy up to careful_landing_start of desired body speed, b_land
-        # from careful_landing_end, linear between.
-        g = ctl.swing.gains
+        # along x, y b_land_xy up to the planner's careful_landing_start of desired body
+        # speed, b_land from careful_landing_end, linear between (the plan's careful share).
+        g, pp = ctl.swing.gains, GaitParams()
         over_ground = pdot + meas.v_B + np.cross(meas.w_B, p)
         speed = np.hypot(*plan.v_xy)
-        share = np.interp(speed, [g.careful_landing_start, g.careful_landing_end], [1.0, 0.0])
+        share = np.interp(speed, [pp.careful_landing_start, pp.careful_landing_end], [1.0, 0.0])
+        assert plan.careful_share == pytest.approx(share, abs=1e-12)
         b = np.array([g.b_land + share * (g.b_land_xy - g.b_land)] * 2 + [g.b_land])
         landing_f = g.k_leg * (plan.p_des_B - p) - b * over_ground
         f_swing = np.where(np.asarray(plan.landing)[:, None], landing_f, f_swing)

@@ -177,8 +177,9 @@ def _retired() -> list[str]:
 
     lines = ["## Moved and removed parameters", "",
              "A node given one of these, or a scenario or profile file that sets one, stops "
-             "with this text (the name is matched on its last part, so "
-             "`estimator.foot_radius` too). To move an old file, do what it says.", "",
+             "with this text (a name without a prefix is matched on its last part, so "
+             "`estimator.foot_radius` too; one with a prefix is that parameter only). To "
+             "move an old file, do what it says.", "",
              "| parameter | what became of it |", "|---|---|"]
     lines += [f"| `{name}` | {_cell(text)} |" for name, text in sorted(RETIRED.items())]
     return lines + [""]

@@ -25,11 +25,25 @@ RETIRED = {
                    "robot.foot_radius in a robot description of your own if it was not "
                    "0.005",
 }
+# The controller's copies of the gait planner's fades: the plan carries their shares.
+RETIRED.update({f"swing.{name}": (
+    f"removed from the controller on 2026-12-25: it takes the fast swing's and the careful "
+    f"landing's shares from each plan (GaitCommand fast_swing_share, "
+    f"careful_landing_share), which the gait planner computes from its own {name}; delete "
+    f"it from the controller's file, and set the gait planner's {name} if it was not "
+    f"{default}") for name, default in (("careful_landing_start", 0.5),
+                                        ("careful_landing_end", 0.6),
+                                        ("sideways_landing_start", 0.2),
+                                        ("sideways_landing_end", 0.25))})
 
 
 def retired(name: str) -> str | None:
-    """Return what became of parameter ``name`` when it is gone (RETIRED), else None."""
-    return RETIRED.get(name.rsplit(".", 1)[-1])
+    """Return what became of parameter ``name`` when it is gone (RETIRED), else None.
+
+    An entry with a prefix ("swing.x") is that parameter only; one without ("x"), x under
+    any prefix.
+    """
+    return RETIRED.get(name) or RETIRED.get(name.rsplit(".", 1)[-1])
 
 
 def param(default: Any, unit: str, lo: float | None = None, hi: float | None = None,

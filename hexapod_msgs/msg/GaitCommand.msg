@@ -87,3 +87,10 @@ bool[] in_service
 # lower than fall.min_height above its feet in contact): walking commands are held, the
 # desired body motion is zero, until it has stood upright for fall.recover_time.
 bool fallen
+
+# The swing controller's fades at the desired velocity (not in the thesis; since 2026-12-25
+# the planner's, its careful_landing_* and sideways_landing_*, so the two nodes cannot
+# disagree): the fast swing's share [0, 1] (its gains and the inertia shaping) and the
+# careful landing's [0, 1] (the landing damper along x and y, b_land_xy at 1, b_land at 0).
+float64 fast_swing_share 0.0
+float64 careful_landing_share 1.0

@@ -79,6 +79,8 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     msg.fallen = bool(plan.fallen)
     msg.posture = int(plan.posture)
     msg.in_service = in_service_list(plan)
+    msg.fast_swing_share = float(plan.fast_share)
+    msg.careful_landing_share = float(plan.careful_share)
     c = msg.command
     c.speed, c.heading, c.turn_rate = float(command[0]), float(command[1]), float(command[2])
     if command_ns is None:
@@ -113,6 +115,9 @@ def gait_command_problem(msg, num_legs: int) -> str | None:
     for i, s in enumerate(msg.load_share):
         if not 0.0 <= s <= 1.0:
             return f"load_share[{i}] = {s} is outside [0, 1]"
+    for name in ("fast_swing_share", "careful_landing_share"):
+        if not 0.0 <= getattr(msg, name) <= 1.0:         # NaN too
+            return f"{name} = {getattr(msg, name)} is outside [0, 1]"
     if msg.load_share_a == -1.0:
         if not len(msg.load_share):
             return "load_share_a = -1 (a gait other than the tripod) needs a load_share per leg"
@@ -147,7 +152,8 @@ def msg_to_plan(msg: GaitCommand) -> GaitPlan:
         swing_phase=(np.where(np.array(msg.swing_phase) < 0, np.nan, msg.swing_phase)
                      if len(msg.swing_phase) else None),
         gait=msg.gait or "tripod", posture=int(msg.posture),
-        in_service=np.array(msg.in_service, dtype=bool) if len(msg.in_service) else None)
+        in_service=np.array(msg.in_service, dtype=bool) if len(msg.in_service) else None,
+        fast_share=msg.fast_swing_share, careful_share=msg.careful_landing_share)
 
 
 def output_to_vmc_state(out: ControlOutput, plan: GaitPlan, stamp, leg_names) -> VmcState:

@@ -192,8 +192,9 @@ class GaitParams:
                                          doc="desired body speed above which the careful "
                                              "landing fades out and, walking not sideways "
                                              "(sideways_landing_*), the fast swing's "
-                                             "fast_* values fade in (also the controller's "
-                                             "swing.careful_landing_start)")
+                                             "fast_* values fade in (each plan carries "
+                                             "both shares to the controller: GaitCommand "
+                                             "fast_swing_share, careful_landing_share)")
     careful_landing_end: float = param(0.6, "m/s", 0.0, 3.0,
                                        doc="desired body speed from which the careful "
                                            "landing is out and the fast swing in full")
@@ -405,6 +406,13 @@ class GaitPlan:
             whose share_a is NaN).
         posture: the posture mode (core/posture.py Posture; 0: standing).
         in_service: (m,) the legs in service (set_leg_service); None: all.
+        fast_share: the fast swing's share s [0, 1] at the desired velocity v_xy
+            (swing_controller.fast_swing_share of the planner's careful_landing_* and
+            sideways_landing_*): the swing controller's gains and inertia shaping move to
+            the fast ones by it.
+        careful_share: the careful landing's share [0, 1] at the desired speed
+            (swing_controller.careful_landing of careful_landing_*): the landing damper
+            along x and y moves from b_land_xy to b_land as it falls.
     """
 
     time: float
@@ -430,6 +438,23 @@ class GaitPlan:
     gait: str = "tripod"
     posture: int = 0
     in_service: np.ndarray | None = None
+    fast_share: float = 0.0
+    careful_share: float = 1.0
+
+
+def swing_shares(v_xy, p: GaitParams) -> tuple[float, float]:
+    """Return (fast share, careful landing share) at a desired velocity v_xy [m/s] in {H}.
+
+    GaitPlan's fast_share (swing_controller.fast_swing_share of ``p``'s careful_landing_*
+    and sideways_landing_*) and careful_share (careful_landing of the speed by
+    careful_landing_*): the one place the swing controller's fades are taken; each plan
+    carries them to the controller (GaitCommand fast_swing_share, careful_landing_share).
+    """
+    v_x, v_y = float(v_xy[0]), float(v_xy[1])
+    speed = math.hypot(v_x, v_y)
+    return (fast_swing_share(speed, v_y, p.careful_landing_start, p.careful_landing_end,
+                             p.sideways_landing_start, p.sideways_landing_end),
+            careful_landing(speed, p.careful_landing_start, p.careful_landing_end))
 
 
 @kernel
@@ -1442,7 +1467,8 @@ class GaitPlanner:
             step_height=step_height, fallen=fallen, share=np.where(stance, share, 0.0),
             swing_phase=swing_phase,
             posture=Posture.STANDING if self._still else Posture.WALKING,
-            in_service=self._plan_in_service)
+            in_service=self._plan_in_service,
+            **self._swing_shares())
 
     @staticmethod
     def _height_above_feet(meas: Measurement, feet_B: np.ndarray) -> float:
@@ -1493,6 +1519,12 @@ class GaitPlanner:
             landing=np.zeros(m, dtype=bool), step_height=0.0, fallen=False, share=share,
             swing_phase=np.where(stance, np.nan, 0.0), gait=self.gait_name,
             posture=int(pm.state), in_service=self._plan_in_service)
+
+    def _swing_shares(self) -> dict:
+        """Return the plan's fast_share and careful_share (swing_shares) as its fields."""
+        fast, careful = swing_shares((float(self.v_xy[0] + self._shift_rate[0]),
+                                      float(self.v_xy[1] + self._shift_rate[1])), self.params)
+        return {"fast_share": fast, "careful_share": careful}
 
     def _step_height(self, body_speed: float) -> float:
         """Return the step height [m]: step_height, toward fast_step_height near the envelope.
@@ -1562,4 +1594,5 @@ class GaitPlanner:
             step_height=step_height, fallen=fallen, share=share,
             swing_phase=e.progress.copy(), gait=e.gait.name,
             posture=Posture.STANDING if self._still else Posture.WALKING,
-            in_service=self._plan_in_service)
+            in_service=self._plan_in_service,
+            **self._swing_shares())

@@ -4,17 +4,17 @@ Swing controller (thesis §3.1, eq. 5.2, eq. 4.1): a virtual spring-damper from 
 its desired position, mapped to joint torques by the swing Jacobian transpose, tau = J_v^T f.
 Positions and velocities are of the foot relative to the body, in the body frame {B}.
 
-Fast swing (not in the thesis): between ``careful_landing_start`` and ``careful_landing_end``
-of desired body speed, walking not sideways (below ``sideways_landing_start`` across the
-heading, faded out by ``sideways_landing_end``), the foot component's gains move from the
-thesis' k_leg, b_leg (and the landing dampers) to ``fast_*`` ones, and the foot force is
-shaped by the
-leg's inertia: f' = (1 - s) f + s Lambda f / reference_mass, s the fast share and Lambda =
-(J_v M^-1 J_v^T)^-1 the foot's operational-space inertia in {B} (M the leg's joint-space
-inertia, foot_inertia_kernel). So the spring-damper acts as it would on a point foot of
-``reference_mass`` in every direction: a vertical force does not push the foot sideways.
-At top speed a swing lasts about 0.1 s, and the thesis' 300 N/m spring on a leg of 0.03-0.17
-kg of effective mass (by direction) lags it by 20-30 ms.
+Fast swing (not in the thesis): by the plan's fast share s (GaitPlan.fast_share: the gait
+planner's fade between its ``careful_landing_start`` and ``careful_landing_end`` of desired
+body speed, walking not sideways, below ``sideways_landing_start`` across the heading and
+faded out by ``sideways_landing_end``; fast_swing_share), the foot component's gains move
+from the thesis' k_leg, b_leg (and the landing dampers) to ``fast_*`` ones, and the foot
+force is shaped by the leg's inertia: f' = (1 - s) f + s Lambda f / reference_mass, s the
+fast share and Lambda = (J_v M^-1 J_v^T)^-1 the foot's operational-space inertia in {B}
+(M the leg's joint-space inertia, foot_inertia_kernel). So the spring-damper acts as it
+would on a point foot of ``reference_mass`` in every direction: a vertical force does not
+push the foot sideways. At top speed a swing lasts about 0.1 s, and the thesis' 300 N/m
+spring on a leg of 0.03-0.17 kg of effective mass (by direction) lags it by 20-30 ms.
 
 Damper limit (not in the thesis; ``damper_min_time``): along each principal direction of
 a free swing foot's inertia the damper is held to that direction's mass over
@@ -73,33 +73,17 @@ class SwingGains:
     b_land: float = param(2.0, "N*s/m", 0.0, 1e4,
                           doc="damper of a landing swing foot, on its velocity over the ground")
     b_land_xy: float = param(10.0, "N*s/m", 0.0, 1e4,
-                             doc="the same damper along x and y when walking at most "
-                                 "careful_landing_start; it fades to b_land at "
-                                 "careful_landing_end")
-    careful_landing_start: float = param(0.5, "m/s", 0.0, 3.0,
-                                         doc="desired body speed above which b_land_xy fades "
-                                             "to b_land and, walking not sideways, the "
-                                             "fast_* gains fade in (as the gait planner's "
-                                             "parameter)")
-    careful_landing_end: float = param(0.6, "m/s", 0.0, 3.0,
-                                       doc="desired body speed from which b_land holds "
-                                           "along x and y too, or the fast swing in full")
-    sideways_landing_start: float = param(0.2, "m/s", 0.0, 3.0,
-                                          doc="desired speed across the heading above which "
-                                              "the fast swing fades out (as the gait "
-                                              "planner's parameter)")
-    sideways_landing_end: float = param(0.25, "m/s", 0.0, 3.0,
-                                        doc="desired speed across the heading from which the "
-                                            "fast swing is out")
+                             doc="the same damper along x and y in the careful landing; it "
+                                 "fades to b_land with the plan's careful share (the gait "
+                                 "planner's careful_landing_*)")
     fast_k_leg: float = param(700.0, "N/m", 0.0, 1e5,
-                              doc="swing foot spring from careful_landing_end")
+                              doc="swing foot spring in the fast swing (the plan's fast share 1)")
     fast_b_leg: float = param(7.5, "N*s/m", 0.0, 1e4,
-                              doc="swing foot damper from careful_landing_end")
+                              doc="swing foot damper in the fast swing")
     fast_b_land: float = param(10.0, "N*s/m", 0.0, 1e4,
-                               doc="landing damper along z from careful_landing_end")
+                               doc="landing damper along z in the fast swing")
     fast_b_land_xy: float = param(25.0, "N*s/m", 0.0, 1e4,
-                                  doc="landing damper along x and y from "
-                                      "careful_landing_end")
+                                  doc="landing damper along x and y in the fast swing")
     damper_min_time: float = param(0.0064, "s", 0.0, 0.1,
                                    doc="least time constant lambda / b of a swing foot's "
                                        "damper along each principal direction of the "
@@ -283,7 +267,7 @@ class SwingController:
         self.gains = gains
         self.component = foot_components(gains.k_leg, gains.b_leg)
         #: (stiffness, damping, bias), each (3,), of the eq. 5.2 component; set for the
-        #: tick's desired body speed by set_speed (in place: the control tick reads them).
+        #: tick's plan by set_shares (in place: the control tick reads them).
         self.linear_terms = self.component.linear_terms()
         #: (3,) damping of a landing foot (on its velocity over the ground).
         self.landing_damping = np.full(3, float(gains.b_land))
@@ -291,23 +275,19 @@ class SwingController:
         #: damper's least time constant (damper_min_time; swing_force_kernel).
         self.shaping = np.zeros(3)
         self.shaping[2] = float(gains.damper_min_time)
-        self.set_speed(0.0, 0.0)
+        self.set_shares(0.0, 1.0)
 
-    def set_speed(self, v_x: float, v_y: float = 0.0) -> None:
-        """Set the gains for a desired body velocity [m/s] in {H}, in place (module doc).
+    def set_shares(self, fast: float, careful: float) -> None:
+        """Set the gains for a plan's fast swing and careful landing shares, in place.
 
-        The fast share s: fast_swing_share (the gait planner's rule). With s = 0: the
-        thesis' k_leg, b_leg, and the landing damper b_land_xy along x, y up to
-        careful_landing_start,
-        faded to b_land by careful_landing_end; b_land along z. The fast_* gains and the
-        inertia shaping by s.
+        ``fast``: the fast share s (GaitPlan.fast_share); ``careful``: the careful landing's
+        (GaitPlan.careful_share). With s = 0: the thesis' k_leg, b_leg, and the landing
+        damper b_land along z and, along x and y, b_land_xy faded to b_land as the careful
+        share falls to 0. The fast_* gains and the inertia shaping by s.
         """
         g = self.gains
-        speed = math.hypot(v_x, v_y)
-        s = fast_swing_share(speed, v_y, g.careful_landing_start, g.careful_landing_end,
-                             g.sideways_landing_start, g.sideways_landing_end)
-        walking_xy = g.b_land + careful_landing(
-            speed, g.careful_landing_start, g.careful_landing_end) * (g.b_land_xy - g.b_land)
+        s = float(fast)
+        walking_xy = g.b_land + float(careful) * (g.b_land_xy - g.b_land)
         stiffness, damping, _ = self.linear_terms
         stiffness[:] = (1.0 - s) * g.k_leg + s * g.fast_k_leg
         damping[:] = (1.0 - s) * g.b_leg + s * g.fast_b_leg

@@ -496,7 +496,7 @@ class WalkingController:
         ground = (np.zeros(m, bool) if plan.landing is None
                   else np.asarray(plan.landing, dtype=bool) & ~stance)
         # The swing gains for the desired speed (in the constants, in place).
-        self.swing.set_speed(float(plan.v_xy[0]), float(plan.v_xy[1]))
+        self.swing.set_shares(plan.fast_share, plan.careful_share)
         theta, theta_rate = meas.pendulum
         args = (np.asarray(meas.q, dtype=float).reshape(-1, 3),
                 np.asarray(meas.qd, dtype=float).reshape(-1, 3),
