@@ -74,6 +74,21 @@ def test_a_heavier_body_gets_gains_per_kilogram_as_the_thesis_robots(tmp_path):
     assert off.stance.gains == given and off.hold.gains == hold
 
 
+def test_a_scaled_gain_beyond_its_range_is_refused_naming_the_ratio(tmp_path):
+    """A 100 kg body (26.4 times the mass): k_z 5000 N/m becomes 132000, beyond its 1e5."""
+    text = yaml.safe_load((REPO / "config" / "robot.yaml").read_text())
+    text["robot"]["body_mass"] = 100.0
+    path = tmp_path / "heavy.yaml"
+    path.write_text(yaml.safe_dump(text))
+    robot = load_robot_config(path)
+    ratio = (100.0 + 6 * text["robot"]["leg_mass"]) / 3.8
+    with pytest.raises(ValueError, match=r"parameter 'k_z' = 13\d{4}.*outside its range.*"
+                                         r"times this robot's mass over the thesis "
+                                         rf"hexapod's, {ratio:.4g} \(scaling.enabled false"):
+        WalkingController(robot, StanceGains(k_z=5000.0))
+    WalkingController(robot)                            # the declared gains fit
+
+
 @pytest.mark.walk
 def test_a_hexapod_of_twice_the_body_mass_stands_and_walks_at_the_thesis_robots_height(
         tmp_path):

@@ -402,10 +402,17 @@ class WalkingController:
         self.distribution = (HexapodForceDistribution(robot.sides, robot.tripod_indices("A"),
                                                       robot.tripod_indices("B"))
                              if robot.thesis_tripods else None)
-        self.stance = StanceController(scaled_stance(stance_gains or StanceGains(),
-                                                     self.mass_ratio))
+        try:
+            self.stance = StanceController(scaled_stance(stance_gains or StanceGains(),
+                                                         self.mass_ratio))
+            self.hold = BodyHold(scaled_hold(hold or HoldGains(), self.mass_ratio))
+        except ValueError as err:
+            if self.mass_ratio == 1.0:
+                raise
+            raise ValueError(f"{err}: the gain as given times this robot's mass over the "
+                             f"thesis hexapod's, {self.mass_ratio:.4g} (scaling.enabled "
+                             "false takes the gains as given)") from None
         self.swing = SwingController(swing_gains)
-        self.hold = BodyHold(scaled_hold(hold or HoldGains(), self.mass_ratio))
         self.balancer = (PendulumBalancer(balance) if balance is not None and balance.enabled
                          else None)
         self.admissible = AdmissibleDistribution(distribution,
