@@ -14,6 +14,7 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 from sensor_msgs.msg import JointState  # noqa: E402
 
+from hexapod_common.conversions import stamp_to_ns  # noqa: E402
 from hexapod_common.robot_config import RobotConfig  # noqa: E402
 from hexapod_msgs.msg import WalkCommand  # noqa: E402
 from hexapod_vmc.nodes.gait_planner_node import GaitPlannerNode  # noqa: E402
@@ -82,8 +83,7 @@ def test_wall_clock_stamps_are_refused_and_late_ones_apply_at_the_next_state(pla
     assert node.planner.command[0] == pytest.approx(0.2)
     assert [c[0] for c in node.queue] == [61_000_000_000]
     # The plan says when its command was given: here after its state (off the tick grid).
-    stamp = node.last_msg.command.header.stamp
-    assert (stamp.sec, stamp.nanosec) == (2, 1)
+    assert stamp_to_ns(node.last_msg.command.header.stamp) == 2_000_000_001
 
 
 def test_each_plan_carries_the_stamp_of_the_command_it_was_planned_with(planner_node):
@@ -93,14 +93,13 @@ def test_each_plan_carries_the_stamp_of_the_command_it_was_planned_with(planner_
     got = []
     for k in range(248, 253):
         node.plan(state(k * 0.002), [True] * 6)
-        stamp = node.last_msg.command.header.stamp
-        got.append((stamp.sec * 1_000_000_000 + stamp.nanosec, node.last_msg.command.speed))
+        got.append((stamp_to_ns(node.last_msg.command.header.stamp),
+                    node.last_msg.command.speed))
     assert got == [(0, 0.0), (0, 0.0), (500_000_000, pytest.approx(0.2)),
                    (500_000_000, pytest.approx(0.2)), (500_000_000, pytest.approx(0.2))]
     node.walk_callback(command(0.1, 0.0))               # stamp 0: given at the next state
     node.plan(state(0.506), [True] * 6)
-    stamp = node.last_msg.command.header.stamp
-    assert stamp.sec * 1_000_000_000 + stamp.nanosec == 506_000_000
+    assert stamp_to_ns(node.last_msg.command.header.stamp) == 506_000_000
 
 
 def test_the_schedule_is_bounded_and_a_reset_drops_the_old_run(planner_node):

@@ -145,23 +145,18 @@ def test_model_config_mismatch_names_the_mismatch(tmp_path):
         sim(hip_positions=tuple(hips))
     with pytest.raises(ModelMismatchError, match="actuator joint order"):
         sim(leg_names=("LM", "LF", "LR", "RF", "RM", "RR"))
-    # The swing controller's leg inertia (thigh, shank, armature) is the model's too.
-    with pytest.raises(ModelMismatchError, match=r"thigh mass of LF: model 0.0344 kg, "
-                                                 r"config 0.03 kg"):
-        sim(thigh_mass=0.03)
-    with pytest.raises(ModelMismatchError, match=r"armature of LF_hip_z: model 0.0003, "
-                                                 r"config 0.0005"):
-        sim(joint_armature=0.0005)
-    # What the generated model takes from the description besides: the feet, the damping
+    # The swing controller's leg inertia (thigh, shank, armature) is the model's too, and
+    # what the generated model takes from the description besides: the feet, the damping
     # and the legs' mount yaws.
-    with pytest.raises(ModelMismatchError, match=r"foot radius of LF: model 0.005 m, "
-                                                 r"config 0.007 m"):
-        sim(foot_radius=0.007)
-    with pytest.raises(ModelMismatchError, match=r"damping of LF_hip_z: model 0.005, "
-                                                 r"config 0.01"):
-        sim(joint_damping=0.01)
-    with pytest.raises(ModelMismatchError, match=r"mount yaw of LM: .* hip_yaws 0.1 rad"):
-        sim(hip_yaws=(0.0, 0.1, 0.0, 0.0, 0.0, 0.0))
+    for changed, message in (
+            ({"thigh_mass": 0.03}, r"thigh mass of LF: model 0.0344 kg, config 0.03 kg"),
+            ({"joint_armature": 0.0005}, r"armature of LF_hip_z: model 0.0003, config 0.0005"),
+            ({"foot_radius": 0.007}, r"foot radius of LF: model 0.005 m, config 0.007 m"),
+            ({"joint_damping": 0.01}, r"damping of LF_hip_z: model 0.005, config 0.01"),
+            ({"hip_yaws": (0.0, 0.1, 0.0, 0.0, 0.0, 0.0)},
+             r"mount yaw of LM: .* hip_yaws 0.1 rad")):
+        with pytest.raises(ModelMismatchError, match=message):
+            sim(**changed)
     # Without a model_path the model is the description's: any of these starts.
     for changed in ({"thigh_length": 0.12}, {"thigh_mass": 0.03}, {"hip_positions": tuple(hips)}):
         HexapodSim(dataclasses.replace(CFG, **changed), SimConfig())

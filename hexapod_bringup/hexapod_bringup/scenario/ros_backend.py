@@ -50,6 +50,7 @@ import time
 import numpy as np
 import yaml
 
+from hexapod_common.conversions import stamp_to_ns
 from hexapod_common.ros import topics
 from hexapod_common.ros.params import to_parameters
 from hexapod_vmc.core import body_pose
@@ -542,8 +543,7 @@ def run_ros(scenario: Scenario, out: Path, progress=None,
         gc = decode(gaits[ns], "hexapod_msgs/msg/GaitCommand")
         # The walk command the planner planned this tick with: the timeline's newest one.
         given = command_ticks[bisect.bisect_right(command_ticks, k) - 1] * period_ns
-        late += (gc.command.header.stamp.sec * 1_000_000_000
-                 + gc.command.header.stamp.nanosec) != given
+        late += stamp_to_ns(gc.command.header.stamp) != given
         pendulum = (float(decode(pends[ns], "sensor_msgs/msg/JointState").position[0])
                     if ns in pends else nan)
         if ns in targets:
