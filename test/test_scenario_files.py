@@ -244,3 +244,13 @@ def test_a_scenario_with_no_measured_window_reports_null_figures_and_says_why(tm
     metrics = json.loads((tmp_path / "out" / "nowindow" / "metrics.json").read_text())
     assert metrics["speed_mean"] is None and metrics["turn_rate_mean"] is None
     assert not metrics["fell"] and metrics["displacement"] > 0.3      # it walked
+
+
+def test_a_scenario_that_takes_a_leg_out_keeps_its_name(tmp_path):
+    """The leg names of leg_out / leg_in are checked without renaming the scenario."""
+    path = tmp_path / "legs.yaml"
+    path.write_text("name: legs_walk\nduration: 2.0\ntimeline:\n"
+                    "  - {t: 0.0, speed: 0.1, leg_out: RM}\n  - {t: 1.0, leg_in: RM}\n")
+    sc = load_scenario(path)
+    assert sc.name == "legs_walk"
+    assert [seg.legs for seg in sc.segments] == [(("RM", False),), (("RM", True),)]

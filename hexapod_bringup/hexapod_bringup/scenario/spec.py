@@ -480,9 +480,9 @@ def load_scenario(path: str | Path) -> Scenario:
                            f"{posture!r} is not one of {', '.join(POSTURE_REQUESTS)}")
         legs = tuple((str(_scalar(path, m[k][1], f"{key}.{k}")), k == "leg_in")
                      for k in ("leg_out", "leg_in") if k in m)
-        for (name, back), k in zip(legs, [k for k in ("leg_out", "leg_in") if k in m]):
-            if name not in robot.leg_names:
-                raise _err(path, m[k][1], f"{key}.{k}", f"no leg {name!r}; the legs are "
+        for (leg, _), k in zip(legs, [k for k in ("leg_out", "leg_in") if k in m]):
+            if leg not in robot.leg_names:
+                raise _err(path, m[k][1], f"{key}.{k}", f"no leg {leg!r}; the legs are "
                            + ", ".join(robot.leg_names))
         segments.append(Segment(t, values, seg_node.start_mark.line + 1, gait, pose, posture,
                                 legs))
