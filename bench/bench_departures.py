@@ -71,7 +71,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
     from hexapod_bringup.scenario.spec import load_scenario
     from hexapod_common.conversions import roll_pitch_yaw
     from hexapod_common.robot_config import RobotConfig
-    from hexapod_vmc.core import gait_state_machine, walking_controller
+    from hexapod_vmc.core import gait_planner, walking_controller
     from hexapod_vmc.core.admissible_distribution import DistributionParams
 
     walking_controller.warm_up_kernels(RobotConfig())     # its ticks are not counted
@@ -79,9 +79,9 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
             "down", "handed", "hold_f", "hold_n", "high_step", "tilted", "level", "fast",
             "fast_full", "damper")
     ticks = {k: [] for k in keys}
-    guards = []
+    planners = []       # the run's planner: its state machine counts the guard's steps
     tick = walking_controller.WalkingController.update
-    step = gait_state_machine.GaitStateMachine.update
+    plan = gait_planner.GaitPlanner.update
 
     def counted_tick(self, meas, plan):
         out = tick(self, meas, plan)
@@ -114,13 +114,13 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         ticks["damper"].append(damper_limited(self, meas, plan, landing))
         return out
 
-    def counted_step(self, x):
-        if self.state.phase in ("lift", "swing") and x.support_margin < x.min_support_margin:
-            guards.append(x.time)
-        return step(self, x)
+    def kept_plan(self, meas):
+        if not planners:
+            planners.append(self)
+        return plan(self, meas)
 
     walking_controller.WalkingController.update = counted_tick
-    gait_state_machine.GaitStateMachine.update = counted_step
+    gait_planner.GaitPlanner.update = kept_plan
     sc = load_scenario(path)
     planner_step = sc.planner.step_height
     metrics, _ = run_inprocess(sc, distribution=DistributionParams(
@@ -137,7 +137,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         "not_produced": 1.0 - t["exact"].mean(), "max_use": t["use"].max(),
         "landing": t["landing"].mean(),
         "handed": t["handed"][t["down"]].mean() if t["down"].any() else 0.0,
-        "guards": len(guards), "steps": metrics["gait_cycles"],
+        "guards": planners[0].machine.guards, "steps": metrics["gait_cycles"],
         "saturated": t["saturated"].mean(), "fallback": t["fallback"].mean(),
         "hold": ((t["hold_f"] > 1.0) | (t["hold_n"] > 0.1)).mean(),
         "hold_f": t["hold_f"].max(), "hold_n": t["hold_n"].max(),

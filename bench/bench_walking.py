@@ -138,7 +138,8 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--ros-repeats", type=int, default=3,
-                        help="runs of each ros case, interleaved; the best is reported")
+                        help="runs of each ros case, interleaved; the best is reported (0: "
+                             "no ros runs and no realtime runs: the in-process figures only)")
     parser.add_argument("--sched-priority", type=int, default=20,
                         help="SCHED_FIFO priority of the second ros runs (0: skip them)")
     args = parser.parse_args()
@@ -169,8 +170,8 @@ def main() -> None:
         for r in range(args.ros_repeats):
             for key, scen, p in kinds:
                 runs[key].append(run_ros(scen, Path(tmp) / f"{key}_{r}", sched_priority=p)[0])
-        best = {k: max(v, key=lambda m: m["real_time_factor"]) for k, v in runs.items()}
-        m_ros, m_est = best["ros"], best["est"]
+        best = {k: max(v, key=lambda m: m["real_time_factor"]) for k, v in runs.items() if v}
+        m_ros, m_est = best.get("ros"), best.get("est")
         m_fifo, m_est_fifo = best.get("fifo"), best.get("est_fifo")
     ticks, est_ticks = controller_tick_times()
     thesis_ticks, _ = controller_tick_times(params=gait_profile("thesis"))
@@ -184,6 +185,45 @@ def main() -> None:
     print(f"  bare MuJoCo, zero torque      {rtf_bare:8.1f}")
     print(f"  in-process backend            {m_in['real_time_factor']:8.1f}   "
           f"({m_in['real_time_factor'] / rtf_bare:.3f} x bare)")
+    physics_tick = 0.002 / rtf_bare     # [s] of bare MuJoCo per control tick (two mj_steps)
+    if m_ros is None:
+        print("  ros backend                   (skipped: --ros-repeats 0)")
+    else:
+        print_ros_rows(m_in, m_ros, m_est, m_fifo, m_est_fifo, runs, prio)
+    print_tick_rows(ticks, thesis_ticks, gait_ticks, est_ticks, physics_tick)
+    late_pct = {}
+    for label, p in (("normal scheduling", 0), (f"SCHED_FIFO {prio}", prio)):
+        if m_ros is None or (label != "normal scheduling" and not prio):
+            continue
+        n, late, missing = realtime_lateness(min(args.seconds, 10.0), p)
+        if n:
+            print(f"realtime mode, {label}, {n} ticks: late {late} ({100 * late / n:.1f} %), "
+                  f"missing {missing} ({100 * missing / n:.1f} %)")
+            late_pct[label] = 100 * (late + missing) / n
+    # The issues' targets on this machine, each as measured above (late ticks: torques
+    # for an older state, or none, when the tick came).
+    verdict = lambda ok: "met" if ok else "NOT met"  # noqa: E731
+    print("targets:")
+    print(f"  in-process >= 15x real time{'':20s}{m_in['real_time_factor']:6.1f}      "
+          f"{verdict(m_in['real_time_factor'] >= 15)}")
+    ratio = m_in["real_time_factor"] / rtf_bare
+    print(f"  in-process >= 0.45 x bare MuJoCo{'':15s}{ratio:6.3f}      {verdict(ratio >= 0.45)}")
+    onboard = (np.median(ticks) + np.median(est_ticks)) / physics_tick
+    print(f"  planner + controller + estimator <= 1.0 x a tick's physics {onboard:5.2f}      "
+          f"{verdict(onboard <= 1.0)}")
+    rows = [] if m_ros is None else [("normal scheduling", m_ros["real_time_factor"]),
+                                     ("from the estimator", m_est["real_time_factor"])]
+    if m_fifo is not None:
+        rows.append((f"SCHED_FIFO {prio}", m_fifo["real_time_factor"]))
+        rows.append((f"estimator, SCHED_FIFO {prio}", m_est_fifo["real_time_factor"]))
+    for label, rtf in rows:
+        print(f"  ros lockstep >= 1.5x, {label:25s} {rtf:6.2f}      {verdict(rtf >= 1.5)}")
+    for label, pct in late_pct.items():
+        print(f"  realtime late < 1 %, {label:26s} {pct:6.2f} %    {verdict(pct < 1.0)}")
+
+
+def print_ros_rows(m_in, m_ros, m_est, m_fifo, m_est_fifo, runs, prio) -> None:
+    """Print the ros backend's real-time factors beside the in-process one's."""
     print(f"  ros backend, lockstep         {m_ros['real_time_factor']:8.2f}   "
           f"({m_ros['real_time_factor'] / m_in['real_time_factor']:.3f} x in-process)")
     print(f"  ros lockstep, from estimator  {m_est['real_time_factor']:8.2f}   "
@@ -204,6 +244,10 @@ def main() -> None:
     same = m_in["displacement"] == m_ros["displacement"] and (
         m_fifo is None or m_fifo["displacement"] == m_in["displacement"])
     print(f"  same metrics all backends:    {same}")
+
+
+def print_tick_rows(ticks, thesis_ticks, gait_ticks, est_ticks, physics_tick) -> None:
+    """Print the per-tick compute times (medians, p99) and their ratio to the physics."""
     print(f"planner + controller per tick: median {np.median(ticks) * 1e6:.0f} us, "
           f"p99 {np.percentile(ticks, 99) * 1e6:.0f} us; the thesis profile's planner "
           f"(no ground following, swing reflexes or capture step): median "
@@ -217,30 +261,9 @@ def main() -> None:
     print(f"state estimator per tick: median "
           f"{np.median(est_ticks) * 1e6:.0f} us, p99 {np.percentile(est_ticks, 99) * 1e6:.0f} us "
           f"({np.median(est_ticks) / np.median(ticks):.2f} x planner + controller)")
-    late_pct = {}
-    for label, p in (("normal scheduling", 0), (f"SCHED_FIFO {prio}", prio)):
-        if label != "normal scheduling" and not prio:
-            continue
-        n, late, missing = realtime_lateness(min(args.seconds, 10.0), p)
-        if n:
-            print(f"realtime mode, {label}, {n} ticks: late {late} ({100 * late / n:.1f} %), "
-                  f"missing {missing} ({100 * missing / n:.1f} %)")
-            late_pct[label] = 100 * (late + missing) / n
-    # The issue's targets on this machine, each as measured above (late ticks: torques
-    # for an older state, or none, when the tick came).
-    verdict = lambda ok: "met" if ok else "NOT met"  # noqa: E731
-    print("targets:")
-    print(f"  in-process >= 15x real time{'':20s}{m_in['real_time_factor']:6.1f}      "
-          f"{verdict(m_in['real_time_factor'] >= 15)}")
-    rows = [("normal scheduling", m_ros["real_time_factor"]),
-            ("from the estimator", m_est["real_time_factor"])]
-    if m_fifo is not None:
-        rows.append((f"SCHED_FIFO {prio}", m_fifo["real_time_factor"]))
-        rows.append((f"estimator, SCHED_FIFO {prio}", m_est_fifo["real_time_factor"]))
-    for label, rtf in rows:
-        print(f"  ros lockstep >= 1.5x, {label:25s} {rtf:6.2f}      {verdict(rtf >= 1.5)}")
-    for label, pct in late_pct.items():
-        print(f"  realtime late < 1 %, {label:26s} {pct:6.2f} %    {verdict(pct < 1.0)}")
+    print(f"bare MuJoCo per control tick (two mj_steps, from its row above): "
+          f"{physics_tick * 1e6:.0f} us; planner + controller + estimator "
+          f"{(np.median(ticks) + np.median(est_ticks)) / physics_tick:.2f} x it")
 
 
 if __name__ == "__main__":

@@ -76,9 +76,10 @@ def test_keepalive_stays_well_inside_the_command_timeout(tmp_path):
 PER_TICK_KERNELS = {
     "hexapod_common.kinematics": ["foot_kinematics_kernel"],
     "hexapod_vmc.core.gait_planner": [
-        "support_margin_kernel", "lag_kernel", "swing_targets_kernel", "ground_velocity_kernel",
-        "capture_offset_kernel", "swing_path_step_kernel", "add_scaled_xy_kernel",
-        "shift_xy_kernel"],
+        "lag_kernel", "swing_targets_kernel", "swing_path_kernel", "ground_velocity_kernel",
+        "capture_offset_kernel"],
+    "hexapod_vmc.core.tripod_tick": ["tripod_tick_kernel"],
+    "hexapod_vmc.core.gait_state_machine": ["machine_share_a_kernel"],
     "hexapod_vmc.core.fall_detector": ["tilt_and_height_kernel"],
     "hexapod_vmc.core.support_plane": ["support_plane_kernel", "dead_band"],
     "hexapod_vmc.core.swing_reflexes": ["carry_kernel", "reflex_swing_kernel",
@@ -112,7 +113,7 @@ def test_warm_up_loads_every_per_tick_kernel():
     planner's and leaves the controller's tick unloaded (it never runs there).
     """
     counts = loaded_kernels("warm_up_kernels(RobotConfig())")
-    assert len(counts) == 17 and all(n >= 1 for n in counts.values()), counts
+    assert len(counts) == 16 and all(n >= 1 for n in counts.values()), counts
     planner_only = loaded_kernels("warm_up_kernels(RobotConfig(), controller=False)")
     assert planner_only.pop("control_tick_kernel") == 0
     assert all(n >= 1 for n in planner_only.values()), planner_only

@@ -238,6 +238,12 @@ class PoseRamp:
     def step(self, dt: float) -> BodyPose:
         """Move the pose toward the target by dt [s]; returns it (also ``yaw_rate``)."""
         p = self.params
+        if self.pose == self.target:
+            # There (each component's step below ends on the target's value): the same
+            # pose and rate without the loop.
+            self.yaw_rate = (self.target.yaw - self.pose.yaw) / dt if dt > 0 else 0.0
+            self.pose = self.target
+            return self.pose
         moved = []
         for v, goal, rate in zip(self.pose, self.target,
                                  (p.height_rate, p.angular_rate, p.angular_rate,

@@ -61,7 +61,6 @@ import math
 import numpy as np
 
 from hexapod_common.conversions import roll_pitch_yaw
-from hexapod_common.jit import kernel
 from hexapod_common.kinematics import LegKinematics
 from hexapod_common.params import param, validate
 from hexapod_common.robot_config import RobotConfig
@@ -86,8 +85,20 @@ from .gait_schedule import (
     shipped_gait,
     switch_phase_from,
 )
-from .gait_state_machine import GaitStateMachine, TransitionInputs, WalkState
+from .gait_state_machine import M_STATE, GaitStateMachine, WalkState
 from .measurement import Measurement
+from .plan_kernels import (  # noqa: F401 - re-exported: the planner's kernels
+    add_scaled_xy_kernel,
+    capture_offset_kernel,
+    ground_velocity_kernel,
+    lag_kernel,
+    shift_xy_kernel,
+    support_hull_margin_kernel,
+    support_margin_kernel,
+    swing_path_kernel,
+    swing_path_step_kernel,
+    swing_targets_kernel,
+)
 from .posture import (
     UPRIGHT,
     Posture,
@@ -99,6 +110,7 @@ from .state_estimator import GRAVITY
 from .support_plane import SupportPlane, dead_band
 from .swing_controller import careful_landing, fast_swing_share
 from .swing_reflexes import SwingReflexes
+from .tripod_tick import tick_vector, tripod_tick_kernel
 
 
 def envelope_speed_limit(p: GaitParams, heading: float, turn_rate: float) -> float:
@@ -457,224 +469,7 @@ def swing_shares(v_xy, p: GaitParams) -> tuple[float, float]:
             careful_landing(speed, p.careful_landing_start, p.careful_landing_end))
 
 
-@kernel
-def ground_velocity_kernel(jac, qd, v_B, w_B, feet_B, out):  # pragma: no cover - compiled
-    """Write the feet's velocities over the ground in {B} [m/s] into ``out`` (m, 3).
-
-    Each foot's velocity relative to the body (its leg's swing Jacobian ``jac`` (m, 3, 3)
-    times its joint rates ``qd`` (m, 3)) plus the body's twist carrying it: v_B + w_B x p.
-    """
-    for m in range(feet_B.shape[0]):
-        px, py, pz = feet_B[m, 0], feet_B[m, 1], feet_B[m, 2]
-        carried = (w_B[1] * pz - w_B[2] * py, w_B[2] * px - w_B[0] * pz,
-                   w_B[0] * py - w_B[1] * px)
-        for i in range(3):
-            rel = jac[m, i, 0] * qd[m, 0] + jac[m, i, 1] * qd[m, 1] + jac[m, i, 2] * qd[m, 2]
-            out[m, i] = rel + (v_B[i] + carried[i])
-
-
-@kernel
-def support_margin_kernel(feet, legs):  # pragma: no cover - compiled
-    """Return how far the body centre lies inside the support polygon [m].
-
-    Signed distance [m] of the origin (the body centre) inside the triangle of the feet
-    feet[legs] (rows of an (m, >=2) array), in the horizontal plane: positive inside,
-    negative outside, -inf for a degenerate triangle. More than three legs (a robot's leg
-    group of four, say): the same of their convex hull (support_hull_margin_kernel).
-    """
-    if legs.shape[0] != 3:
-        return support_hull_margin_kernel(feet, legs)
-    x1, y1 = feet[legs[0], 0], feet[legs[0], 1]
-    x2, y2 = feet[legs[1], 0], feet[legs[1], 1]
-    x3, y3 = feet[legs[2], 0], feet[legs[2], 1]
-    area2 = (x2 - x1) * (y3 - y1) - (x3 - x1) * (y2 - y1)
-    if abs(area2) < 1e-12:
-        return -math.inf
-    sign = 1.0 if area2 > 0 else -1.0
-    margin = math.inf
-    for ax, ay, bx, by in ((x1, y1, x2, y2), (x2, y2, x3, y3), (x3, y3, x1, y1)):
-        ex, ey = bx - ax, by - ay
-        # Distance of the origin from edge a-b, positive on the triangle's side.
-        d = sign * (ex * (0.0 - ay) - ey * (0.0 - ax)) / math.hypot(ex, ey)
-        margin = min(margin, d)
-    return margin
-
-
-@kernel
-def support_hull_margin_kernel(feet, legs):  # pragma: no cover - compiled
-    """Return the signed distance [m] of the origin inside the convex hull of feet[legs].
-
-    In the horizontal plane (x, y of each row): positive inside, negative outside, -inf
-    when the hull has no area (fewer than three feet not on one line). The hull by the
-    monotone chain over the feet sorted by x, then y.
-    """
-    n = legs.shape[0]
-    if n < 3:
-        return -math.inf
-    xs, ys = np.empty(n), np.empty(n)
-    for k in range(n):
-        xs[k], ys[k] = feet[legs[k], 0], feet[legs[k], 1]
-    order = np.argsort(xs * 1e6 + ys, kind="mergesort")
-    hull = np.empty(2 * n, dtype=np.int64)
-    h = 0
-    for sweep in range(2):                  # lower hull, then upper
-        start = h
-        for j in range(n):
-            k = order[j] if sweep == 0 else order[n - 1 - j]
-            while h >= start + 2:
-                a, b = hull[h - 2], hull[h - 1]
-                cross = ((xs[b] - xs[a]) * (ys[k] - ys[a])
-                         - (ys[b] - ys[a]) * (xs[k] - xs[a]))
-                if cross > 1e-15:
-                    break
-                h -= 1
-            hull[h] = k
-            h += 1
-        h -= 1                              # the last point starts the other chain
-    if h < 3:
-        return -math.inf
-    margin = math.inf
-    for e in range(h):                      # counter-clockwise: inside is to the left
-        a, b = hull[e], hull[(e + 1) % h]
-        ex, ey = xs[b] - xs[a], ys[b] - ys[a]
-        length = math.hypot(ex, ey)
-        if length < 1e-12:
-            continue
-        margin = min(margin, (ex * (0.0 - ys[a]) - ey * (0.0 - xs[a])) / length)
-    return margin
-
-
-@kernel
-def lag_kernel(feet_B, p_nom, vx, vy, w, tripods, foot_vel, dirs, lags,
-               pods):  # pragma: no cover - compiled
-    """Apply the module docstring's lag rule to the tripods (rows of tripods (2, 3)).
-
-    Fills foot_vel (m, 2), the expected velocity of each stance foot relative to the
-    body, -(v + w x p_nom); dirs (m, 2), its direction (zero for a tripod at rest); lags
-    (2,); and pods (2, 3), the tripods' virtual pod legs (centroids of their feet).
-    Returns the largest of the tripods' mean foot speeds.
-    """
-    mean_speed = 0.0
-    for t in range(tripods.shape[0]):
-        s = 0.0
-        for leg in tripods[t]:
-            fx = -(vx - w * p_nom[leg, 1])
-            fy = -(vy + w * p_nom[leg, 0])
-            foot_vel[leg, 0], foot_vel[leg, 1] = fx, fy
-            s += math.hypot(fx, fy)
-        s /= tripods.shape[1]
-        mean_speed = max(mean_speed, s)
-        lag = 0.0
-        for c in range(3):
-            pods[t, c] = 0.0
-        for leg in tripods[t]:
-            if s > 1e-9:
-                dirs[leg, 0], dirs[leg, 1] = foot_vel[leg, 0] / s, foot_vel[leg, 1] / s
-            else:
-                dirs[leg, 0], dirs[leg, 1] = 0.0, 0.0
-            lag += ((feet_B[leg, 0] - p_nom[leg, 0]) * dirs[leg, 0]
-                    + (feet_B[leg, 1] - p_nom[leg, 1]) * dirs[leg, 1])
-            for c in range(3):
-                pods[t, c] += feet_B[leg, c] / tripods.shape[1]
-        lags[t] = lag / tripods.shape[1]
-    return mean_speed
-
-
-@kernel
-def swing_path_kernel(legs, target, rate, accel, goal, goal_rate, dt, remaining
-                      ):  # pragma: no cover - compiled
-    """Advance the swing feet's path points by ``dt`` toward ``goal`` (x and y, in {B}).
-
-    For each leg, the minimum-jerk (quintic) segment from its path point ``target`` (m, 3)
-    [m], moving at ``rate`` (m, 2) [m/s] with ``accel`` (m, 2) [m/s^2], to ``goal`` (m, 3)
-    moving at ``goal_rate`` (m, 2) with no acceleration, ``remaining`` [s] from now, is
-    evaluated at ``dt`` [s]; target, rate and accel are updated in place. Re-planned every
-    tick, the path reaches the goal at its rate when the time runs out; with
-    ``remaining <= dt`` it is there at once.
-    """
-    T = remaining
-    for leg in legs:
-        for c in range(2):
-            p0, v0, a0 = target[leg, c], rate[leg, c], accel[leg, c]
-            p1, v1 = goal[leg, c], goal_rate[leg, c]
-            if T <= dt:
-                target[leg, c], rate[leg, c], accel[leg, c] = p1, v1, 0.0
-                continue
-            d = p1 - p0
-            c3 = (20.0 * d - (8.0 * v1 + 12.0 * v0) * T - 3.0 * a0 * T * T) / (2.0 * T ** 3)
-            c4 = (-30.0 * d + (14.0 * v1 + 16.0 * v0) * T + 3.0 * a0 * T * T) / (2.0 * T ** 4)
-            c5 = (12.0 * d - 6.0 * (v1 + v0) * T - a0 * T * T) / (2.0 * T ** 5)
-            t = dt
-            target[leg, c] = (p0 + v0 * t + 0.5 * a0 * t * t + c3 * t ** 3 + c4 * t ** 4
-                              + c5 * t ** 5)
-            rate[leg, c] = v0 + a0 * t + 3.0 * c3 * t * t + 4.0 * c4 * t ** 3 + 5.0 * c5 * t ** 4
-            accel[leg, c] = a0 + 6.0 * c3 * t + 12.0 * c4 * t * t + 20.0 * c5 * t ** 3
-
-
-@kernel
-def capture_offset_kernel(R_WB, v_B, vx_d, vy_d, gain):  # pragma: no cover - compiled
-    """Return ``gain`` times the body's velocity error over the ground in the heading frame.
-
-    The body's velocity v_B (3,) [m/s] turned into the odometry frame by R_WB (3, 3), then
-    into the heading frame, less the desired (vx_d, vy_d) [m/s]; times gain [s]: the
-    capture step's offset before its limit (GaitPlanner._capture_offset).
-    """
-    vx = R_WB[0, 0] * v_B[0] + R_WB[0, 1] * v_B[1] + R_WB[0, 2] * v_B[2]
-    vy = R_WB[1, 0] * v_B[0] + R_WB[1, 1] * v_B[1] + R_WB[1, 2] * v_B[2]
-    yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
-    c, s = math.cos(yaw), math.sin(yaw)
-    ex = c * vx + s * vy - vx_d
-    ey = -s * vx + c * vy - vy_d
-    return gain * ex, gain * ey
-
-
-@kernel
-def swing_path_step_kernel(legs, p_nom, dirs, distance, max_offset, height, target, rate,
-                           accel, goal, goal_rate, dt, remaining, share,
-                           p_des):  # pragma: no cover - compiled
-    """One tick of the swing path (GaitPlanner._swing_path) for the swing ``legs``.
-
-    The path's goal is the mirror place at ``distance`` (swing_targets_kernel, into the
-    scratch ``goal`` (m, 3)); the path points advance toward it (swing_path_kernel); the
-    targets' x, y in ``p_des`` become ``share`` of the path point and the rest their own.
-    """
-    swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height, goal)
-    swing_path_kernel(legs, target, rate, accel, goal, goal_rate, dt, remaining)
-    for leg in legs:
-        for c in range(2):
-            p_des[leg, c] = share * target[leg, c] + (1.0 - share) * p_des[leg, c]
-
-
-@kernel
-def add_scaled_xy_kernel(legs, points, k, rates):  # pragma: no cover - compiled
-    """Add ``k`` times ``rates`` (m, 2) to the x, y of the rows ``legs`` of ``points`` (m, 3)."""
-    for leg in legs:
-        points[leg, 0] += k * rates[leg, 0]
-        points[leg, 1] += k * rates[leg, 1]
-
-
-@kernel
-def shift_xy_kernel(legs, points, dx, dy):  # pragma: no cover - compiled
-    """Add (dx, dy) [m] to the x, y of the rows ``legs`` of ``points`` (m, 3), in place."""
-    for leg in legs:
-        points[leg, 0] += dx
-        points[leg, 1] += dy
-
-
-@kernel
-def swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height,
-                         p_des):  # pragma: no cover - compiled
-    """Compute the swing-phase foot targets.
-
-    Swing-phase foot targets: p_nom moved by ``-dirs * distance`` (at most max_offset) in x-y, at
-    p_nom's z + height.
-    """
-    for leg in legs:
-        ox, oy = -dirs[leg, 0] * distance, -dirs[leg, 1] * distance
-        scale = min(1.0, max_offset / max(math.hypot(ox, oy), 1e-12))
-        p_des[leg, 0] = p_nom[leg, 0] + ox * scale
-        p_des[leg, 1] = p_nom[leg, 1] + oy * scale
-        p_des[leg, 2] = p_nom[leg, 2] + height
+_WALK_STATES = tuple(WalkState)     # by number
 
 
 class GaitPlanner:
@@ -797,6 +592,7 @@ class GaitPlanner:
             self.engine.set_out(i, False, time)
         nominal = self.p_nom0[:, :2]
         self._shift_target = nominal[self.in_service].mean(axis=0) - nominal.mean(axis=0)
+        self._shift_still = False
         return ""
 
     @property
@@ -861,6 +657,7 @@ class GaitPlanner:
         self._shift = np.zeros(2)
         self._shift_target = np.zeros(2)
         self._shift_rate = np.zeros(2)
+        self._shift_still = False   # the shift on its target with no rate (_step_shift)
         self._gait_before_out: str | None = None
         self._still = False         # the last plan stood still on every foot
         self.poser.reset()
@@ -885,14 +682,19 @@ class GaitPlanner:
         self.path_rate = np.zeros((len(self.p_nom), 2))     # their velocities [m/s]
         self.path_accel = np.zeros((len(self.p_nom), 2))    # and accelerations [m/s^2]
         self._goal = self.p_nom.copy()          # scratch: the swing path's goals
-        self._remaining = 0.0                   # predicted rest of the swing [s]
         self.plan_time: float | None = None
         p = self.params
         self.support_plane = SupportPlane(p.ground_filter_time, self.robot.foot_radius,
                                           p.max_ground_slope, p.slope_deadband)
         self._target_prev: tuple | None = None  # (time, x, y) of the last target seen
         self.reflexes = SwingReflexes(p, self.p_nom)
-        self._swing_phase = 0.0                 # elapsed fraction of the predicted swing
+        #: The compiled tripod tick's scalars (tripod_tick: the swing's elapsed fraction,
+        #: its predicted rest [s]) and caches (its parameter vector, the fades).
+        self._tick_state = np.zeros(2)
+        self._tick_vector_of = None
+        self._fades_of: tuple | None = None
+        self._shares_of: tuple | None = None
+        self._zeros: np.ndarray | None = None
         self._target_vel = np.zeros(2)          # its estimated velocity in {W} [m/s]
 
     def set_params(self, params: GaitParams) -> None:
@@ -1086,10 +888,13 @@ class GaitPlanner:
 
     def _step_shift(self, dt: float) -> bool:
         """Move the body's shift toward its target (set_leg_service); True if it moved."""
+        if self._shift_still:
+            return False                # on its target, the rate zero (below)
         d = self._shift_target - self._shift
         n = float(np.hypot(*d))
         if n == 0.0:
             self._shift_rate[:] = 0.0
+            self._shift_still = True
             return False
         step = self.poser.params.height_rate * dt
         move = d if n <= step else d * (step / n)
@@ -1212,49 +1017,6 @@ class GaitPlanner:
         speed = max(0.0, min(tr.max_speed, speed))
         self.set_command(speed, 0.0, turn, t)
 
-    def _swing_path(self, idx, p_des, dirs, foot_vel, support_lag, down, lead, mean_speed,
-                    care, fast, step_height, t, dt, entered) -> None:
-        """Swing targets on the path (swing_path): x, y along it, z coming down near its end.
-
-        The path starts where Lift held the feet, at rest (in the fast swing, by its share
-        ``fast``, moving with the ground), and ends at the place the thesis'
-        mirror rule gives at touchdown (``p_nom - dirs * (down + lead)``: the support's lag
-        then equals the down threshold) moving with the ground (foot_vel). The swing is
-        predicted to end when the support's lag, growing at about the feet's mean speed,
-        reaches ``down`` (or at the swing timeout).
-        """
-        p = self.params
-        if entered:
-            self.path_B[idx, :2] = self.liftoff_B[idx, :2]
-            # From rest relative to the body, or (the fast swing) moving with the ground as
-            # the foot did when it left it.
-            self.path_rate[idx] = fast * foot_vel[idx]
-            self.path_accel[idx] = 0.0
-        elapsed = t - self.machine.entered
-        remaining = self.machine.swing_timeout - elapsed
-        if mean_speed > 1e-9:
-            remaining = min(remaining, (down - support_lag) / mean_speed)
-        self._remaining = remaining
-        # Faded out with the feet's speed: at 0.62 m/s and 1.5 rad/s, or 0.8 m/s on friction
-        # 0.6 with the thesis' distribution, the robot fell on the path alone.
-        share = careful_landing(mean_speed, p.swing_path_start, p.swing_path_end)
-        share += fast * (1.0 - share)           # the fast swing keeps the path
-        swing_path_step_kernel(idx, self.p_nom, dirs, down + lead, p.max_foot_offset,
-                               step_height, self.path_B, self.path_rate, self.path_accel,
-                               self._goal, foot_vel, float(dt), remaining, share, p_des)
-        # Over the last 40 % of the predicted swing the path comes down to landing_height.
-        phase = elapsed / max(elapsed + max(remaining, 0.0), 1e-9)
-        self._swing_phase = phase
-        height = (1.0 - fast) * p.landing_height + fast * p.fast_landing_height
-        low = 1.0 - care * (1.0 - height)
-        frac = 1.0 if phase < 0.6 else 1.0 - (1.0 - low) * min(1.0, (phase - 0.6) / 0.4)
-        p_des[idx, 2] = self.p_nom[idx, 2] + step_height * frac
-
-    def _capture_step(self, idx, p_des, meas: Measurement) -> None:
-        """Move the swing feet's touchdown places by the capture offset (_capture_offset)."""
-        ox, oy = self._capture_offset(meas)
-        shift_xy_kernel(idx, p_des, ox, oy)
-
     def _capture_offset(self, meas: Measurement) -> tuple[float, float]:
         """Return the touchdown places' offset [m] toward the capture point (capture_gain).
 
@@ -1308,7 +1070,6 @@ class GaitPlanner:
         mean_speed = lag_kernel(feet_B, self.p_nom, float(self.v_xy[0]), float(self.v_xy[1]),
                                 float(self.yaw_rate), self._tripod_rows, foot_vel, dirs,
                                 lag_ab, pods)
-        lags = {"A": float(lag_ab[0]), "B": float(lag_ab[1])}
         moving = mean_speed > p.min_motion
         if self._restance is not None and self.engine_on:
             # Re-stance: the feet step (in place, standing) until all are on its footprint.
@@ -1324,151 +1085,81 @@ class GaitPlanner:
             ground = feet_vel_W_B if reflexes is not None else None
             return self._engine_plan(meas, t, feet_B, ground, foot_vel, dirs, moving,
                                      reflexes, lag_ab, pods, (lift, down), fallen)
-        state = self.machine.state
-        swing = state.swing_tripod
-        margin = math.inf
-        if swing is not None:
-            contact = np.asarray(meas.contact, dtype=bool)[self.tripods[swing]].tolist()
-            feet_down, feet_up = all(contact), not any(contact)
-            margin = support_margin_kernel(feet_B, self.tripods["A" if swing == "B" else "B"])
-        else:
-            feet_down, feet_up = True, False
-        down_threshold = down if moving else -math.inf
-        if (reflexes is not None and state.phase == "swing"
-                and reflexes.early_touchdown(self.tripods[swing], meas.contact,
-                                             self._swing_phase)):
-            down_threshold = -math.inf          # early touchdown ends the swing
-        elif (reflexes is not None and state.phase == "swing"
-                and reflexes.holding(self.tripods[swing])):
-            down_threshold = math.inf           # a lifting or stubbed foot is not down yet
-        inputs = TransitionInputs(t, lags["A"], lags["B"], lift, down_threshold, feet_down,
-                                  feet_up, moving, margin, p.min_support_margin)
-        previous = state
-        state = self.machine.update(inputs)
-        if state != previous and state.phase == "lift":
-            self.liftoff_B = feet_B.copy()
-            if reflexes is not None:
-                reflexes.lift(self.tripods[state.swing_tripod], feet_B)
-        if state != previous:
-            self._swing_phase = 0.0
         dt = 0.0 if self.plan_time is None else t - self.plan_time
         self.plan_time = t
-        body_speed = float(np.hypot(*self.v_xy))
-        # The careful landing costs stride time, which sideways, near the legs' lateral
-        # reach, the walk does not have (0.4 m/s sideways walked 0.245 with it in full),
-        # and at 0.8 m/s its descent with a 2 ms actuator delay fell.
-        side = careful_landing(abs(float(self.v_xy[1])), p.sideways_landing_start,
-                               p.sideways_landing_end)
-        # The fast swing's share (not in the thesis): from careful_landing_start to
-        # careful_landing_end of desired speed, walking not sideways, its values replace
-        # the careful landing's as that fades out (with share 0 all is as without it).
-        fast = fast_swing_share(body_speed, float(self.v_xy[1]), p.careful_landing_start,
-                                p.careful_landing_end, p.sideways_landing_start,
-                                p.sideways_landing_end)
-        care = (1.0 - fast) * min(careful_landing(body_speed, p.careful_landing_start,
-                                                  p.careful_landing_end), side) + fast
-        # Higher steps near the envelope (not in the thesis): the same fade, from
-        # step_height to fast_step_height, over the fraction of the envelope's ellipse
-        # (with the turn rate's reduction too, the highest steps at 1.5 rad/s fell).
-        step_height = self._step_height(body_speed)
-        # Desired foot positions: nominal for stance legs, pod-driven for swing legs.
-        p_des = self.p_nom.copy()
-        stance = np.ones(len(feet_B), dtype=bool)
-        landing = np.zeros(len(feet_B), dtype=bool)
-        swing = state.swing_tripod
-        if swing is not None:
-            idx = self.tripods[swing]
-            support = "A" if swing == "B" else "B"
-            stance[idx] = False
-            if reflexes is not None and state.phase != "down":
-                reflexes.carry(idx, foot_vel, dt)
-            if state.phase == "lift":
-                p_des[idx, :2] = self.liftoff_B[idx, :2]
-                p_des[idx, 2] = self.p_nom[idx, 2] + step_height
-                if reflexes is not None:
-                    p_des[idx, :2] = reflexes.anchor_xy[idx]
-            elif state.phase == "swing":
-                # Mirror the supporting tripod: as far ahead as it will be behind at
-                # touchdown (its lag now plus the lead).
-                swing_targets_kernel(idx, self.p_nom, dirs, lags[support] + lead,
-                                     p.max_foot_offset, step_height, p_des)
-                if p.swing_path:
-                    self._swing_path(idx, p_des, dirs, foot_vel, lags[support], down, lead,
-                                     mean_speed, care, fast, step_height, t, dt,
-                                     state != previous)
-                if p.capture_gain > 0:
-                    self._capture_step(idx, p_des, meas)
-                self.down_B = p_des.copy()
-                if p.swing_path:
-                    # Feed-forward for the foot spring's lag: its damper (b_leg / k_leg), and
-                    # in the fast swing its inertia (path_accel_lead; not in the last 10 ms,
-                    # where the re-planned segment's acceleration is a step).
-                    lead_time = (1.0 - fast) * p.path_lead + fast * p.fast_path_lead
-                    add_scaled_xy_kernel(idx, p_des, care * lead_time, self.path_rate)
-                    if self._remaining > 0.01:
-                        add_scaled_xy_kernel(idx, p_des, fast * p.path_accel_lead,
-                                             self.path_accel)
-                if reflexes is not None:
-                    reflexes.swing(idx, t, t - self.machine.entered, p_des, self.down_B, feet_B,
-                                   feet_vel_W_B, foot_vel, step_height, self.path_B,
-                                   self.path_rate, self.path_accel)
-            else:
-                # Down: the target moves with the ground (backward relative to the body)
-                # and the feet's dampers act on their velocity over it (landing), so the
-                # feet slow down over the ground before they touch it.
-                if state != previous:
-                    self.down_B = self.down_B.copy()
-                else:
-                    self.down_B[idx, :2] += foot_vel[idx] * dt
-                p_des[idx, :2] = self.down_B[idx, :2]
-                depth = (1.0 - fast) * p.down_depth + fast * p.fast_down_depth
-                p_des[idx, 2] = self.p_nom[idx, 2] - depth
-                descent_speed = (1.0 - fast) * p.landing_speed + fast * p.fast_landing_speed
-                if p.swing_path and care > 0 and descent_speed > 0:
-                    # Careful landing: from the swing's end height (down_B), at most
-                    # descent_speed / care.
-                    descent = descent_speed / care * (t - self.machine.entered)
-                    p_des[idx, 2] = np.maximum(p_des[idx, 2], self.down_B[idx, 2] - descent)
-                if reflexes is not None:
-                    reflexes.down(idx, t, p_des, feet_B, meas.contact)
-                landing[idx] = True
-                # A foot that is down is handed to the stance distribution at once: its
-                # tripod has no load share until double support, so it carries nothing
-                # instead of being pressed down by its swing spring.
-                stance[idx] = np.asarray(meas.contact, dtype=bool)[idx]
-        share_a = self.machine.share_a(t)
-        if state == WalkState.DOUBLE_SUPPORT:
-            # Stability guard: a tripod whose triangle barely holds the body centre cannot
-            # carry its share without pulling; give the load to the one that can.
-            m_a = support_margin_kernel(feet_B, self.tripods["A"])
-            m_b = support_margin_kernel(feet_B, self.tripods["B"])
-            if min(m_a, m_b) < p.min_support_margin and max(m_a, m_b) > 0:
-                share_a = max(m_a, 0.0) / (max(m_a, 0.0) + max(m_b, 0.0))
+        fast, care, step_height = self._fades()
+        # The capture offset, for a tick that may end in Swing (from Lift or Swing: the
+        # states 1, 2, 4, 5).
+        capture = (self._capture_offset(meas) if p.capture_gain > 0
+                   and int(self.machine.vector[M_STATE]) % 3 != 0 else (0.0, 0.0))
+        r = self.reflexes
+        m = len(feet_B)
+        p_des, stance = np.empty((m, 3)), np.empty(m, dtype=np.bool_)
+        landing, share, swing_phase = np.empty(m, dtype=np.bool_), np.empty(m), np.empty(m)
+        state, share_a, still = tripod_tick_kernel(
+            t, float(dt), feet_B, np.asarray(meas.contact, dtype=np.bool_),
+            feet_vel_W_B if reflexes is not None else self._no_ground_velocity(m),
+            reflexes is not None, self.p_nom, self._tripod_rows, foot_vel, dirs, lag_ab,
+            mean_speed, bool(moving), lift, down, lead, fast, care, step_height,
+            p.capture_gain > 0, capture[0], capture[1], self.machine.vector, self._tick_state,
+            self._tick_vector(), self.liftoff_B, self.down_B, self.path_B, self.path_rate,
+            self.path_accel, self._goal, r.mode, r.anchor_xy, r.lift_z, r.raise_z, r.until,
+            r.stuck_since, r.search_since, r._vector(), r._counts, float(p.stub_error),
+            p_des, stance, landing, share, swing_phase)
+        state = _WALK_STATES[state]
         height, roll, pitch = self._body_pose(t, meas, feet_B, stance)
-        share = np.zeros(len(stance))
-        share[self.tripods["A"]] = share_a
-        share[self.tripods["B"]] = 1.0 - share_a
-        self._still = bool(state == WalkState.DOUBLE_SUPPORT and not moving
-                           and t - self.machine.entered >= self.machine.transfer_time)
-        swing_phase = np.full(len(stance), np.nan)
-        if state.swing_tripod is not None:
-            swing_phase[self.tripods[state.swing_tripod]] = (
-                0.0 if state.phase == "lift" else 1.0 if state.phase == "down"
-                else self._swing_phase)
+        self._still = bool(still)
         return GaitPlan(
             time=t, walk_state=state, stance=stance, share_a=share_a,
             v_xy=(float(self.v_xy[0] + self._shift_rate[0]),
                   float(self.v_xy[1] + self._shift_rate[1])),
             yaw_rate=float(self.yaw_rate + self.poser.yaw_rate),
             height=height, roll=roll, pitch=pitch, p_des_B=p_des, pods_B=pods,
-            lag=(lags["A"], lags["B"]), thresholds=(lift, down),
+            lag=(float(lag_ab[0]), float(lag_ab[1])), thresholds=(lift, down),
             cycles=self.machine.cycles + self.engine.touchdowns // 3,
             timeouts=self.machine.timeouts + self.engine.timeouts, landing=landing,
-            step_height=step_height, fallen=fallen, share=np.where(stance, share, 0.0),
+            step_height=step_height, fallen=fallen, share=share,
             swing_phase=swing_phase,
             posture=Posture.STANDING if self._still else Posture.WALKING,
             in_service=self._plan_in_service,
             **self._swing_shares())
+
+    def _fades(self) -> tuple[float, float, float]:
+        """Return (fast share, careful landing share, step height [m]) at the desired v_xy.
+
+        The fast swing's share (not in the thesis): from careful_landing_start to
+        careful_landing_end of desired speed, walking not sideways, its values replace the
+        careful landing's as that fades out (with share 0 all is as without it). The
+        careful landing costs stride time, which sideways, near the legs' lateral reach,
+        the walk does not have (0.4 m/s sideways walked 0.245 with it in full), and at
+        0.8 m/s its descent with a 2 ms actuator delay fell. The step height: _step_height.
+        Kept for the last v_xy (they change only while the desired velocity does).
+        """
+        key = (float(self.v_xy[0]), float(self.v_xy[1]), self.params)
+        if self._fades_of != key:
+            p = self.params
+            body_speed = float(np.hypot(*self.v_xy))
+            side = careful_landing(abs(float(self.v_xy[1])), p.sideways_landing_start,
+                                   p.sideways_landing_end)
+            fast = fast_swing_share(body_speed, float(self.v_xy[1]), p.careful_landing_start,
+                                    p.careful_landing_end, p.sideways_landing_start,
+                                    p.sideways_landing_end)
+            care = (1.0 - fast) * min(careful_landing(body_speed, p.careful_landing_start,
+                                                      p.careful_landing_end), side) + fast
+            self._fades_of, self._fades_are = key, (fast, care, self._step_height(body_speed))
+        return self._fades_are
+
+    def _tick_vector(self) -> np.ndarray:
+        """Return the compiled tripod tick's parameter vector, rebuilt when the params change."""
+        if self._tick_vector_of is not self.params:
+            self._tick_prm, self._tick_vector_of = tick_vector(self.params), self.params
+        return self._tick_prm
+
+    def _no_ground_velocity(self, m: int) -> np.ndarray:
+        """Return a zero (m, 3) array for the tick's ground velocities without reflexes."""
+        if self._zeros is None or len(self._zeros) != m:
+            self._zeros = np.zeros((m, 3))
+        return self._zeros
 
     @staticmethod
     def _height_above_feet(meas: Measurement, feet_B: np.ndarray) -> float:
@@ -1521,10 +1212,18 @@ class GaitPlanner:
             posture=int(pm.state), in_service=self._plan_in_service)
 
     def _swing_shares(self) -> dict:
-        """Return the plan's fast_share and careful_share (swing_shares) as its fields."""
-        fast, careful = swing_shares((float(self.v_xy[0] + self._shift_rate[0]),
-                                      float(self.v_xy[1] + self._shift_rate[1])), self.params)
-        return {"fast_share": fast, "careful_share": careful}
+        """Return the plan's fast_share and careful_share (swing_shares) as its fields.
+
+        Kept for the last desired velocity (it changes only while that does).
+        """
+        v_xy = (float(self.v_xy[0] + self._shift_rate[0]),
+                float(self.v_xy[1] + self._shift_rate[1]))
+        key = (v_xy, self.params)
+        if self._shares_of != key:
+            fast, careful = swing_shares(v_xy, self.params)
+            self._shares_of = key
+            self._shares_are = {"fast_share": fast, "careful_share": careful}
+        return self._shares_are
 
     def _step_height(self, body_speed: float) -> float:
         """Return the step height [m]: step_height, toward fast_step_height near the envelope.
@@ -1573,7 +1272,7 @@ class GaitPlanner:
         p = self.params
         dt = 0.0 if self.plan_time is None else t - self.plan_time
         self.plan_time = t
-        step_height = self._step_height(float(np.hypot(*self.v_xy)))
+        step_height = self._fades()[2]
         capture = self._capture_offset(meas) if p.capture_gain > 0 else (0.0, 0.0)
         e = self.engine
         stance, share, landing, p_des = e.step(

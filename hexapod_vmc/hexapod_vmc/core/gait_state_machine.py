@@ -30,6 +30,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 import enum
 
+import numpy as np
+
+from hexapod_common.jit import kernel
+
 
 class WalkState(enum.IntEnum):
     DOUBLE_SUPPORT = 0
@@ -85,8 +89,91 @@ class TransitionInputs:
     min_support_margin: float = -float("inf")
 
 
+# The machine's state vector (GaitStateMachine.vector; machine_step_kernel): the state
+# number, when it was entered [s], tripod A's share when double support began, the
+# timeouts, the completed steps and the stability guard's firings so far, and the
+# machine's four times [s] (transfer_time, lift_timeout, swing_timeout, down_timeout).
+(M_STATE, M_ENTERED, M_SHARE_START, M_TIMEOUTS, M_CYCLES, M_GUARDS, M_TRANSFER,
+ M_LIFT_TIMEOUT, M_SWING_TIMEOUT, M_DOWN_TIMEOUT) = range(10)
+
+
+@kernel
+def machine_share_a_kernel(mv, time):  # pragma: no cover - compiled
+    """Tripod A's share of the body wrench at ``time`` [s] (GaitStateMachine.share_a)."""
+    s = int(mv[M_STATE])
+    if s == 0:
+        if mv[M_TRANSFER] <= 0:
+            return 0.5
+        frac = (time - mv[M_ENTERED]) / mv[M_TRANSFER]
+        frac = frac if frac < 1.0 else 1.0          # Python's min(1.0, frac)
+        return mv[M_SHARE_START] + (0.5 - mv[M_SHARE_START]) * frac
+    return 1.0 if s <= 3 else 0.0                   # B swings in 1-3: A alone supports
+
+
+@kernel
+def _machine_enter(mv, state, time):  # pragma: no cover - compiled
+    if state == 0:
+        mv[M_SHARE_START] = machine_share_a_kernel(mv, time)
+        mv[M_CYCLES] += 1.0
+    mv[M_STATE] = float(state)
+    mv[M_ENTERED] = time
+
+
+@kernel
+def machine_step_kernel(mv, t, lag_a, lag_b, lift_threshold, down_threshold,
+                        swing_feet_down, swing_feet_up, moving, support_margin,
+                        min_support_margin):  # pragma: no cover - compiled
+    """Advance the machine's state vector ``mv`` by one tick; returns the state number.
+
+    The transitions of the module docstring (TransitionInputs names the inputs).
+    """
+    s = int(mv[M_STATE])
+    dwell = t - mv[M_ENTERED]
+    lift = s == 1 or s == 4
+    swing = s == 2 or s == 5
+    if s == 0:
+        transferred = mv[M_TRANSFER] <= 0 or dwell >= mv[M_TRANSFER]
+        if moving and transferred:
+            most = lag_b if lag_b > lag_a else lag_a        # Python's max(lag_a, lag_b)
+            if most >= lift_threshold:
+                _machine_enter(mv, 4 if lag_a >= lag_b else 1, t)
+    elif (lift or swing) and support_margin < min_support_margin:
+        mv[M_GUARDS] += 1.0
+        _machine_enter(mv, s + (2 if lift else 1), t)
+    elif lift:
+        if swing_feet_up or dwell >= mv[M_LIFT_TIMEOUT]:
+            if not swing_feet_up:
+                mv[M_TIMEOUTS] += 1.0
+            _machine_enter(mv, s + 1, t)
+    elif swing:
+        support_lag = lag_a if s <= 3 else lag_b
+        if support_lag >= down_threshold or dwell >= mv[M_SWING_TIMEOUT]:
+            if support_lag < down_threshold:
+                mv[M_TIMEOUTS] += 1.0
+            _machine_enter(mv, s + 1, t)
+    else:
+        if swing_feet_down or dwell >= mv[M_DOWN_TIMEOUT]:
+            if not swing_feet_down:
+                mv[M_TIMEOUTS] += 1.0
+            _machine_enter(mv, 0, t)
+    return int(mv[M_STATE])
+
+
+def _vector_field(index: int, kind=float, doc: str = "") -> property:
+    def get(self):
+        return kind(self.vector[index])
+
+    def put(self, value) -> None:
+        self.vector[index] = float(value)
+    return property(get, put, doc=doc)
+
+
 class GaitStateMachine:
     """Fig. 5-3 with the load transfer of double support.
+
+    The state lives in one vector (``vector``, the M_* indices) that the compiled tick
+    (machine_step_kernel) advances: the gait planner's compiled tripod tick advances the
+    same vector. The attributes below read and write it.
 
     Args:
         transfer_time: time to move the load share from the supporting tripod to an equal
@@ -94,8 +181,22 @@ class GaitStateMachine:
         lift_timeout, swing_timeout, down_timeout: bounds on the stepping states [s].
     """
 
+    state = _vector_field(M_STATE, WalkState, "the state (WalkState)")
+    entered = _vector_field(M_ENTERED, float, "when the state was entered [s]")
+    share_start = _vector_field(M_SHARE_START, float,
+                                "tripod A's share when double support began")
+    timeouts = _vector_field(M_TIMEOUTS, int, "state timeouts so far")
+    cycles = _vector_field(M_CYCLES, int, "completed steps (touchdowns)")
+    guards = _vector_field(M_GUARDS, int,
+                           "steps put down early by the stability guard (min_support_margin)")
+    transfer_time = _vector_field(M_TRANSFER, float, "[s]")
+    lift_timeout = _vector_field(M_LIFT_TIMEOUT, float, "[s]")
+    swing_timeout = _vector_field(M_SWING_TIMEOUT, float, "[s]")
+    down_timeout = _vector_field(M_DOWN_TIMEOUT, float, "[s]")
+
     def __init__(self, transfer_time: float, lift_timeout: float, swing_timeout: float,
                  down_timeout: float) -> None:
+        self.vector = np.zeros(10)
         self.transfer_time = transfer_time
         self.lift_timeout = lift_timeout
         self.swing_timeout = swing_timeout
@@ -105,50 +206,19 @@ class GaitStateMachine:
     def reset(self, time: float) -> None:
         self.state = WalkState.DOUBLE_SUPPORT
         self.entered = time
-        self.share_start = 0.5     # tripod A's share when double support began
+        self.share_start = 0.5
         self.timeouts = 0
-        self.cycles = 0            # completed steps (touchdowns)
+        self.cycles = 0
+        self.guards = 0
 
     def share_a(self, time: float) -> float:
         """Tripod A's share of the body wrench (1: A alone supports, 0: B alone)."""
-        s = self.state
-        if s == WalkState.DOUBLE_SUPPORT:
-            if self.transfer_time <= 0:
-                return 0.5
-            frac = min(1.0, (time - self.entered) / self.transfer_time)
-            return self.share_start + (0.5 - self.share_start) * frac
-        return 1.0 if s.swing_tripod == "B" else 0.0
-
-    def _enter(self, state: WalkState, time: float) -> None:
-        if state == WalkState.DOUBLE_SUPPORT:
-            self.share_start = self.share_a(time)
-            self.cycles += 1
-        self.state = state
-        self.entered = time
+        return machine_share_a_kernel(self.vector, float(time))
 
     def update(self, x: TransitionInputs) -> WalkState:
         """Advance the machine by one tick; returns the (possibly new) state."""
-        s, t = self.state, x.time
-        dwell = t - self.entered
-        if s == WalkState.DOUBLE_SUPPORT:
-            transferred = self.transfer_time <= 0 or dwell >= self.transfer_time
-            if x.moving and transferred:
-                behind = "A" if x.lag_a >= x.lag_b else "B"
-                if max(x.lag_a, x.lag_b) >= x.lift_threshold:
-                    self._enter(WalkState.A_LIFT if behind == "A" else WalkState.B_LIFT, t)
-        elif s.phase in ("lift", "swing") and x.support_margin < x.min_support_margin:
-            self._enter(WalkState(int(s) + (2 if s.phase == "lift" else 1)), t)
-        elif s.phase == "lift":
-            if x.swing_feet_up or dwell >= self.lift_timeout:
-                self.timeouts += not x.swing_feet_up
-                self._enter(WalkState(int(s) + 1), t)
-        elif s.phase == "swing":
-            support_lag = x.lag_a if s.swing_tripod == "B" else x.lag_b
-            if support_lag >= x.down_threshold or dwell >= self.swing_timeout:
-                self.timeouts += support_lag < x.down_threshold
-                self._enter(WalkState(int(s) + 1), t)
-        elif s.phase == "down":
-            if x.swing_feet_down or dwell >= self.down_timeout:
-                self.timeouts += not x.swing_feet_down
-                self._enter(WalkState.DOUBLE_SUPPORT, t)
-        return self.state
+        return WalkState(machine_step_kernel(
+            self.vector, float(x.time), float(x.lag_a), float(x.lag_b),
+            float(x.lift_threshold), float(x.down_threshold), bool(x.swing_feet_down),
+            bool(x.swing_feet_up), bool(x.moving), float(x.support_margin),
+            float(x.min_support_margin)))
