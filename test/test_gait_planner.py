@@ -54,6 +54,22 @@ def test_state_machine_timeouts_keep_it_cycling():
     assert m.timeouts == 3
 
 
+def test_the_stability_guard_puts_a_lifting_or_swinging_tripod_down_and_is_counted():
+    """Below min_support_margin a Lift or Swing goes straight to Down (Fig. 5-3's guard)."""
+    m = GaitStateMachine(0.0, lift_timeout=0.1, swing_timeout=0.2, down_timeout=0.1)
+    assert m.update(inputs(0.0, lag_a=0.05)) == WalkState.A_LIFT
+    low = TransitionInputs(0.01, 0.0, 0.0, 0.02, 0.04, False, False, True, 0.01, 0.015)
+    assert m.update(low) == WalkState.A_DOWN and m.guards == 1 and m.timeouts == 0
+    assert m.update(inputs(0.02, down=True)) == WalkState.DOUBLE_SUPPORT
+    assert m.update(inputs(0.03, lag_b=0.05)) == WalkState.B_LIFT
+    assert m.update(inputs(0.04, up=True, down=False)) == WalkState.B_SWING
+    # A margin at the threshold is no reason; below it is.
+    edge = TransitionInputs(0.05, 0.0, 0.0, 0.02, 0.04, False, True, True, 0.015, 0.015)
+    assert m.update(edge) == WalkState.B_SWING
+    low = TransitionInputs(0.06, 0.0, 0.0, 0.02, 0.04, False, True, True, -0.01, 0.015)
+    assert m.update(low) == WalkState.B_DOWN and m.guards == 2 and m.cycles == 1
+
+
 def test_standing_still_never_steps():
     m = GaitStateMachine(0.0, 0.1, 0.2, 0.1)
     for i in range(100):
