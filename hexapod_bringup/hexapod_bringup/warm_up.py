@@ -6,7 +6,8 @@ first node to start compiles for about half a minute before it is ready (and sev
 starting together each compile the same kernels). ``./dev setup`` runs this once after the
 sources change, so a node started afterwards loads compiled code (about a second). After a
 ``colcon build``, run it once in the installed environment (``ros2 run`` works without it;
-the first start is then the slow one).
+the first start is then the slow one). The cache folders of earlier sources are removed
+(hexapod_common.jit.prune_stale_caches).
 
 It runs a short walk in-process: the simulator, the gait planner, the controller with the
 pendulum balance, and the state estimator in the loop, so every kernel a node calls per
@@ -51,8 +52,12 @@ def warm_up() -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from hexapod_common.jit import prune_stale_caches
+
     seconds = warm_up()
-    print(f"kernels compiled and cached in {seconds:.1f} s")
+    stale = prune_stale_caches()
+    print(f"kernels compiled and cached in {seconds:.1f} s; {len(stale)} cache folders of "
+          "earlier sources removed")
     return 0
 
 

@@ -15,12 +15,15 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
+import shutil
 
 from numba import config, njit
 
-__all__ = ["kernel"]
+__all__ = ["kernel", "prune_stale_caches"]
 
 _DIGESTS: dict[Path, str] = {}
+#: The cache folder each package's kernels use in this process (kernel), by package.
+_CACHES: dict[Path, Path] = {}
 
 
 def _package_root(source: Path) -> Path:
@@ -58,7 +61,27 @@ def kernel(fn):
     base = Path(config.CACHE_DIR) if config.CACHE_DIR else package / "__pycache__"
     previous = config.CACHE_DIR
     config.CACHE_DIR = str(base / f"kernels-{digest}")
+    if not previous:
+        _CACHES[package] = Path(config.CACHE_DIR)
     try:
         return njit(cache=True, nogil=True, error_model="numpy")(fn)
     finally:
         config.CACHE_DIR = previous
+
+
+def prune_stale_caches() -> list[Path]:
+    """Remove the kernel cache folders left by earlier sources; return those removed.
+
+    Every edit of a package names a new cache folder (kernel), and the old ones stay: a
+    working tree collects hundreds of megabytes of them. For each package whose kernels
+    this process defined, the ``kernels-*`` folders beside the one its present sources use
+    are removed. Folders under a ``NUMBA_CACHE_DIR`` of the user's are left alone.
+    ``./dev setup`` calls it after compiling (hexapod_bringup.warm_up).
+    """
+    removed = []
+    for current in _CACHES.values():
+        for folder in sorted(current.parent.glob("kernels-*")):
+            if folder != current and folder.is_dir():
+                shutil.rmtree(folder, ignore_errors=True)
+                removed.append(folder)
+    return removed
