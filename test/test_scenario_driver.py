@@ -75,16 +75,14 @@ def test_keepalive_stays_well_inside_the_command_timeout(tmp_path):
 
 PER_TICK_KERNELS = {
     "hexapod_common.kinematics": ["foot_kinematics_kernel"],
-    "hexapod_vmc.core.gait_planner": [
-        "lag_kernel", "swing_targets_kernel", "swing_path_kernel", "ground_velocity_kernel",
-        "capture_offset_kernel"],
+    "hexapod_vmc.core.gait_planner": ["lag_kernel", "ground_velocity_kernel",
+                                      "capture_offset_kernel"],
     "hexapod_vmc.core.tripod_tick": ["tripod_tick_kernel"],
     "hexapod_vmc.core.gait_state_machine": ["machine_share_a_kernel"],
     "hexapod_vmc.core.fall_detector": ["tilt_and_height_kernel"],
     "hexapod_vmc.core.support_plane": ["support_plane_kernel", "dead_band"],
-    "hexapod_vmc.core.swing_reflexes": ["carry_kernel", "reflex_swing_kernel",
-                                        "reflex_down_kernel"],
-    "hexapod_vmc.core.gait_engine": ["stance_legs_kernel"],
+    "hexapod_vmc.core.gait_engine": ["engine_clock_kernel", "stance_legs_kernel",
+                                     "engine_feet_kernel"],
     "hexapod_vmc.core.walking_controller": ["control_tick_kernel"]}
 
 
@@ -113,7 +111,7 @@ def test_warm_up_loads_every_per_tick_kernel():
     planner's and leaves the controller's tick unloaded (it never runs there).
     """
     counts = loaded_kernels("warm_up_kernels(RobotConfig())")
-    assert len(counts) == 16 and all(n >= 1 for n in counts.values()), counts
+    assert len(counts) == 13 and all(n >= 1 for n in counts.values()), counts
     planner_only = loaded_kernels("warm_up_kernels(RobotConfig(), controller=False)")
     assert planner_only.pop("control_tick_kernel") == 0
     assert all(n >= 1 for n in planner_only.values()), planner_only

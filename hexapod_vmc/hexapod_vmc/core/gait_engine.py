@@ -46,6 +46,11 @@ phase runs, and each leg lifts off once the phase has passed its offset and swin
 - **Standing.** With no motion commanded no foot lifts (a leg whose turn comes stays down
   and lifts at its next turn); feet in the air finish their swings.
 
+The tick is compiled: the clock (engine_clock_kernel), the stance feet's shares and
+lift-offs (stance_legs_kernel) and the feet in the air with their reflexes
+(engine_feet_kernel); only a leg leaving service is handled in Python. Its plans are the
+former Python tick's (main 169d6ee) to the bit on the runs docs/performance.md lists.
+
 Frames: {B} (the body frame) for the feet, as the planner's targets; [m], [s].
 """
 
@@ -58,6 +63,15 @@ import numpy as np
 from hexapod_common.jit import kernel
 
 from .gait_schedule import Gait
+from .plan_kernels import swing_path_kernel, swing_targets_kernel
+from .swing_reflexes import (
+    EARLY,
+    LIFTING,
+    SwingReflexes,
+    carry_kernel,
+    reflex_down_kernel,
+    reflex_swing_kernel,
+)
 
 STANCE, SWING, DOWN, OUT = 0, 1, 2, 3
 #: A leg out of service is held this high above its nominal place [m].
@@ -190,6 +204,209 @@ def stance_legs_kernel(mode, share, unloading, due_since, since, liftoff_B, path
     return hold, timeouts
 
 
+# The engine's state vector (GaitEngine.vector): the clock's phase, the feet put down, the
+# Down and lift-off timeouts and the ticks the clock waited, since the start.
+E_PHASE, E_TOUCHDOWNS, E_TIMEOUTS, E_HOLDS = range(4)
+# The parameter vector of its feet's tick (engine_vector): GaitParams' values it reads.
+(P_MAX_FOOT_OFFSET, P_PATH_LEAD, P_STUB_ERROR, P_DOWN_TIMEOUT, P_DOWN_DEPTH,
+ P_LANDING_SPEED, P_SWING_TIME, P_MIN_STEP, P_MAX_STEP, P_STANCE_TIME) = range(10)
+
+
+def engine_vector(p) -> np.ndarray:
+    """Return the engine kernels' parameter vector of GaitParams ``p`` (the P_* indices)."""
+    return np.array([p.max_foot_offset, p.path_lead, p.stub_error, p.down_timeout,
+                     p.down_depth, p.landing_speed, p.swing_time, p.min_step, p.max_step,
+                     p.stance_time], dtype=float)
+
+
+@kernel
+def engine_clock_kernel(foot_vel, offsets, phase, moving, duty, prm, speeds,
+                        leg_phase):  # pragma: no cover - compiled
+    """Return the clock's rate r [1/s] of a tick (module docstring).
+
+    Writes each nominal foot's ground speed relative to the body ``speeds`` (m,) [m/s] and
+    each leg's phase since its lift-off offset ``leg_phase`` (m,). The half stride of the
+    fastest foot (half_stride), and GaitEngine.rate of it (0 speed when not moving).
+    """
+    fastest = 0.0
+    for i in range(foot_vel.shape[0]):
+        speeds[i] = math.hypot(foot_vel[i, 0], foot_vel[i, 1])
+        if i == 0 or speeds[i] > fastest:
+            fastest = speeds[i]
+        leg_phase[i] = np.mod(phase - offsets[i], 1.0)
+    half = 0.5 * prm[P_STANCE_TIME] * fastest
+    low = half if half > prm[P_MIN_STEP] else prm[P_MIN_STEP]         # max(min_step, .)
+    stride = low if low < prm[P_MAX_STEP] else prm[P_MAX_STEP]         # min(max_step, .)
+    limit = (1.0 - duty) / prm[P_SWING_TIME]
+    speed = fastest if moving else 0.0
+    if speed <= 1e-9:
+        return limit
+    r = speed * duty / (2.0 * stride)
+    return r if r < limit else limit                                   # min(limit, r)
+
+
+@kernel
+def _stub_distance(goals, liftoff_B, i, stub_error):  # pragma: no cover - compiled
+    """Leg i's stub distance [m]: stub_error, or half its swing's length, at least 1 cm.
+
+    Slow gaits' swings are short: a stub then is half of one.
+    """
+    length = math.hypot(goals[i, 0] - liftoff_B[i, 0], goals[i, 1] - liftoff_B[i, 1])
+    half = 0.5 * length
+    least = 0.01 if 0.01 > half else half                               # max(half, 0.01)
+    return least if least < stub_error else stub_error                 # min(stub_error, .)
+
+
+@kernel
+def _touch(i, t, mode, since, share, unloading, progress, ev):  # pragma: no cover - compiled
+    mode[i], since[i] = STANCE, t
+    share[i] = 0.0
+    unloading[i] = False
+    ev[E_TOUCHDOWNS] += 1.0
+    progress[i] = np.nan
+
+
+@kernel
+def engine_feet_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom, mode, share,
+                       unloading, since, liftoff_B, down_B, progress, targets, goals, path_B,
+                       path_rate, path_accel, foot_vel, dirs, speeds, leg_phase, lifted,
+                       moving, r, duty, step_height, capture_x, capture_y, hold, ev, prm,
+                       r_mode, anchor_xy, lift_z, raise_z, until, stuck_since, search_since,
+                       rprm, counts, goal, p_des, landing):  # pragma: no cover - compiled
+    """Run the swing and Down feet's part of a tick, and the clock (module docstring).
+
+    After stance_legs_kernel (``hold``: its clock waits; ``lifted``: the legs it lifted
+    off): the reflexes' lift of the lifted legs, then each foot in the air: its touchdown,
+    its swing on the path (swing_path_kernel) toward its place ahead (swing_targets_kernel,
+    moved by the capture offset), its landing and Down, with the swing reflexes
+    (swing_reflexes' kernels, with ``reflexes_on``). Writes ``p_des`` (m, 3), ``landing``
+    (m,); ``goal`` (m, 3) is scratch. Advances the clock ``ev[E_PHASE]`` by r dt unless it
+    waits. The state arrays are GaitEngine's, the planner's swing path and the reflexes'.
+    """
+    m = p_nom.shape[0]
+    swing_len = 1.0 - duty
+    if reflexes_on:
+        for i in range(m):
+            if lifted[i]:
+                r_mode[i] = LIFTING
+                anchor_xy[i, 0], anchor_xy[i, 1] = feet_B[i, 0], feet_B[i, 1]
+                lift_z[i] = feet_B[i, 2]
+                raise_z[i] = -math.inf
+                until[i] = -math.inf
+                stuck_since[i] = math.inf
+                search_since[i] = math.inf
+    for i in range(m):
+        for c in range(3):
+            p_des[i, c] = p_nom[i, c]
+            goal[i, c] = p_nom[i, c]
+        landing[i] = False
+    per = 1e-9 if 1e-9 > r else r                                       # max(r, 1e-9)
+    idx = np.empty(1, dtype=np.int64)
+    for i in range(m):
+        if mode[i] == STANCE:
+            progress[i] = np.nan
+            continue
+        if mode[i] == OUT:
+            progress[i] = np.nan
+            p_des[i, 2] = p_nom[i, 2] + OUT_LIFT
+            for c in range(3):
+                targets[i, c] = p_des[i, c]
+            continue
+        idx[0] = i
+        if mode[i] == SWING:
+            lp = leg_phase[i]
+            prog = lp / swing_len if lp < swing_len else 1.0
+            progress[i] = prog
+            # A foot that reads contact in the second half of its swing is down, unless
+            # it is held back from its path (a toe against a face: a stub).
+            stub = _stub_distance(goals, liftoff_B, i, prm[P_STUB_ERROR])
+            blocked = math.hypot(path_B[i, 0] - feet_B[i, 0],
+                                 path_B[i, 1] - feet_B[i, 1]) > stub
+            held = reflexes_on and r_mode[i] != 0
+            if contact[i] and prog >= 0.5 and not blocked and not held:
+                if reflexes_on:
+                    counts[EARLY] += 1
+                _touch(i, t, mode, since, share, unloading, progress, ev)
+                continue
+            if prog >= 1.0:
+                mode[i], since[i] = DOWN, t
+                for c in range(3):
+                    down_B[i, c] = targets[i, c]
+            else:
+                if reflexes_on:
+                    carry_kernel(idx, anchor_xy, foot_vel, dt)
+                # Forward on the path until LAND of the swing, then over the ground with it
+                # (the landing: the damper on the velocity over the ground), so the foot
+                # comes down at rest over the place it lands on.
+                rest = (1.0 - LAND) * swing_len / per
+                if prog < LAND:
+                    remaining = (LAND - prog) * swing_len / per
+                    ahead = 0.5 * speeds[i] * duty / per if moving else 0.0
+                    swing_targets_kernel(idx, p_nom, dirs, ahead + speeds[i] * rest,
+                                         prm[P_MAX_FOOT_OFFSET], step_height, goal)
+                    goal[i, 0] += capture_x
+                    goal[i, 1] += capture_y
+                    for c in range(3):
+                        goals[i, c] = goal[i, c]
+                    swing_path_kernel(idx, path_B, path_rate, path_accel, goal, foot_vel, dt,
+                                      remaining)
+                else:
+                    for c in range(2):
+                        path_B[i, c] += foot_vel[i, c] * dt
+                        path_rate[i, c] = foot_vel[i, c]
+                        path_accel[i, c] = 0.0
+                    landing[i] = True
+                for c in range(2):
+                    p_des[i, c] = path_B[i, c] + prm[P_PATH_LEAD] * path_rate[i, c]
+                # Up at once, level for the first half, then down to the ground at the
+                # swing's end (a half cosine: coming to rest over it).
+                if prog < 0.5:
+                    frac = 1.0
+                else:
+                    part = (prog - 0.5) / 0.5
+                    frac = 0.5 * (1.0 + math.cos(math.pi * (part if part < 1.0 else 1.0)))
+                p_des[i, 2] = p_nom[i, 2] + step_height * frac
+                if reflexes_on:
+                    reflex_swing_kernel(idx, t, t - since[i], p_des, down_B, feet_B,
+                                        feet_vel_W_B, foot_vel, step_height, path_B,
+                                        path_rate, path_accel,
+                                        _stub_distance(goals, liftoff_B, i, prm[P_STUB_ERROR]),
+                                        r_mode, anchor_xy, lift_z, raise_z, until,
+                                        stuck_since, p_nom, rprm, counts)
+                for c in range(3):
+                    targets[i, c] = p_des[i, c]
+                # A foot rising first or retracting from a stub is not through its swing
+                # yet: the clock waits for it (as the tripod's swing does).
+                hold = hold or (reflexes_on and r_mode[i] != 0)
+                continue
+        # Down: lowered with the ground until it touches.
+        if contact[i]:
+            _touch(i, t, mode, since, share, unloading, progress, ev)
+            continue
+        if t - since[i] >= prm[P_DOWN_TIMEOUT]:
+            ev[E_TIMEOUTS] += 1.0
+            _touch(i, t, mode, since, share, unloading, progress, ev)
+            continue
+        progress[i] = 1.0
+        for c in range(2):
+            down_B[i, c] += foot_vel[i, c] * dt
+            p_des[i, c] = down_B[i, c]
+        low = p_nom[i, 2] - prm[P_DOWN_DEPTH]
+        if prm[P_LANDING_SPEED] > 0:
+            high = down_B[i, 2] - prm[P_LANDING_SPEED] * (t - since[i])
+            p_des[i, 2] = high if high > low else low                   # max(low, high)
+        else:
+            p_des[i, 2] = low
+        if reflexes_on:
+            reflex_down_kernel(idx, t, p_des, feet_B, contact, search_since, rprm, counts)
+        landing[i] = True
+        hold = True             # the clock waits for the foot to find the ground
+    if not hold:
+        ev[E_PHASE] = (ev[E_PHASE] + r * dt) % 1.0
+    else:
+        ev[E_HOLDS] += 1.0
+
+
 def support_polygon_margin(points_xy: np.ndarray) -> float:
     """Signed distance [m] of the origin inside the convex hull of points (k, 2).
 
@@ -262,13 +479,30 @@ def command_limits(top: float, p_nom_B: np.ndarray, heading: float,
     return float(speed), float(turn_limit)
 
 
+def _engine_field(index: int, kind, doc: str) -> property:
+    def get(self):
+        return kind(self.vector[index])
+
+    def put(self, value) -> None:
+        self.vector[index] = float(value)
+    return property(get, put, doc=doc)
+
+
 class GaitEngine:
     """Per-leg stepping of one gait (module docstring); one per gait planner.
+
+    The tick is compiled (engine_clock_kernel, stance_legs_kernel, engine_feet_kernel) on
+    the arrays below and the state vector ``vector``.
 
     Args:
         gait: the gait walked (switched with :meth:`switch`).
         p_nom_B: (m, 3) nominal foot positions in {B} [m].
     """
+
+    phase = _engine_field(E_PHASE, float, "the clock's phase in the cycle [0, 1)")
+    touchdowns = _engine_field(E_TOUCHDOWNS, int, "feet put down since the start")
+    timeouts = _engine_field(E_TIMEOUTS, int, "Down and lift-off timeouts since the start")
+    holds = _engine_field(E_HOLDS, int, "ticks the clock waited")
 
     def __init__(self, gait: Gait, p_nom_B: np.ndarray) -> None:
         self.gait = gait
@@ -281,10 +515,13 @@ class GaitEngine:
         self.since = np.zeros(m)          # when each leg entered its mode [s]
         self.liftoff_B = self.p_nom.copy()
         self.down_B = self.p_nom.copy()
-        self.phase = 0.0
-        self.touchdowns = 0               # feet put down since the start
-        self.timeouts = 0                 # Down and lift-off timeouts since the start
-        self.holds = 0                    # ticks the clock waited
+        #: The clock's phase, the feet put down, the Down and lift-off timeouts and the
+        #: ticks the clock waited since the start (the E_* indices; the attributes below).
+        self.vector = np.zeros(4)
+        self._vector_of = None            # the GaitParams _prm was built from
+        self._idle_reflexes = None
+        self._zeros = np.zeros((m, 3))
+        self._goal = self.p_nom.copy()    # scratch: the swing feet's goals
         self.progress = np.full(m, np.nan)
         self.targets = self.p_nom.copy()  # each swing foot's last Swing target [m]
         self.goals = self.p_nom.copy()    # and its touchdown place [m]
@@ -345,14 +582,13 @@ class GaitEngine:
         g = self.gait
         duty, swing_len = g.duty, 1.0 - g.duty
         m = len(self.p_nom)
-        contact = np.asarray(contact, dtype=bool)
+        contact = np.asarray(contact, dtype=np.bool_)
+        prm = self._vector(p)
         # The clock from the fastest foot (turning, the outer feet): no stride is longer
         # than the rule's.
-        speeds = np.hypot(foot_vel[:, 0], foot_vel[:, 1])
-        fastest = float(speeds.max())
-        stride = half_stride(p, fastest)
-        r = self.rate(duty, fastest if moving else 0.0, stride, p.swing_time)
-        leg_phase = np.mod(self.phase - self.offsets, 1.0)
+        speeds, leg_phase = np.empty(m), np.empty(m)
+        r = engine_clock_kernel(foot_vel, self.offsets, self.phase, bool(moving), duty, prm,
+                                speeds, leg_phase)
         lifts = moving and self.lifting
         lifted = np.zeros(m, dtype=np.bool_)
         leaving = bool(self.out.any())     # a leg asked out (the bookkeeping below)
@@ -373,118 +609,30 @@ class GaitEngine:
                     continue
             self.mode[i], self.since[i] = OUT, t
             self.unloading[i] = False
-        if reflexes is not None:
-            for i in np.flatnonzero(lifted):
-                reflexes.lift([i], feet_B)
-        # Swing and Down feet.
-        p_des = self.p_nom.copy()
-        landing = np.zeros(m, dtype=bool)
-        goal = self.p_nom.copy()
-        # Half the ground the stance will cover (the feet land as far ahead as they will
-        # be behind at lift-off).
-        ahead = 0.5 * speeds * duty / max(r, 1e-9) if moving else np.zeros(m)
-        for i in range(m):
-            if self.mode[i] == STANCE:
-                self.progress[i] = np.nan
-                continue
-            if self.mode[i] == OUT:
-                self.progress[i] = np.nan
-                p_des[i, 2] = self.p_nom[i, 2] + OUT_LIFT
-                self.targets[i] = p_des[i]
-                continue
-            idx = np.array([i])
-            if self.mode[i] == SWING:
-                lp = leg_phase[i]
-                prog = lp / swing_len if lp < swing_len else 1.0
-                self.progress[i] = prog
-                # A foot that reads contact in the second half of its swing is down, unless
-                # it is held back from its path (a toe against a face: a stub).
-                blocked = math.hypot(path_B[i, 0] - feet_B[i, 0],
-                                     path_B[i, 1] - feet_B[i, 1]) > self._stub_error(p, i)
-                held = reflexes is not None and reflexes.holding(idx)
-                if contact[i] and prog >= 0.5 and not blocked and not held:
-                    if reflexes is not None:
-                        reflexes.early += 1
-                    self._touch(i, t)
-                    continue
-                if prog >= 1.0:
-                    self.mode[i], self.since[i] = DOWN, t
-                    self.down_B[i] = self.targets[i]
-                else:
-                    if reflexes is not None:
-                        reflexes.carry(idx, foot_vel, dt)
-                    # Forward on the path until LAND of the swing, then over the ground with
-                    # it (the landing: the damper on the velocity over the ground), so the
-                    # foot comes down at rest over the place it lands on.
-                    rest = (1.0 - LAND) * swing_len / max(r, 1e-9)
-                    if prog < LAND:
-                        remaining = (LAND - prog) * swing_len / max(r, 1e-9)
-                        targets_kernel(idx, self.p_nom, dirs,
-                                       float(ahead[i] + speeds[i] * rest),
-                                       p.max_foot_offset, step_height, goal)
-                        goal[i, 0] += capture_xy[0]
-                        goal[i, 1] += capture_xy[1]
-                        self.goals[i] = goal[i]
-                        path_kernel(idx, path_B, path_rate, path_accel, goal, foot_vel, dt,
-                                    remaining)
-                    else:
-                        path_B[i, :2] += foot_vel[i] * dt
-                        path_rate[i] = foot_vel[i]
-                        path_accel[i] = 0.0
-                        landing[i] = True
-                    p_des[i, :2] = path_B[i, :2] + p.path_lead * path_rate[i]
-                    # Up at once, level for the first half, then down to the ground at the
-                    # swing's end (a half cosine: coming to rest over it).
-                    frac = 1.0 if prog < 0.5 else 0.5 * (1.0 + math.cos(
-                        math.pi * min(1.0, (prog - 0.5) / 0.5)))
-                    p_des[i, 2] = self.p_nom[i, 2] + step_height * frac
-                    if reflexes is not None:
-                        down = self.down_B
-                        reflexes.swing(idx, t, t - self.since[i], p_des, down, feet_B,
-                                       feet_vel_W_B, foot_vel, step_height, path_B,
-                                       path_rate, path_accel, self._stub_error(p, i))
-                    self.targets[i] = p_des[i]
-                    # A foot rising first or retracting from a stub is not through its
-                    # swing yet: the clock waits for it (as the tripod's swing does).
-                    hold = hold or (reflexes is not None and reflexes.holding(idx))
-                    continue
-            # Down: lowered with the ground until it touches.
-            if contact[i]:
-                self._touch(i, t)
-                continue
-            if t - self.since[i] >= p.down_timeout:
-                self.timeouts += 1
-                self._touch(i, t)
-                continue
-            self.progress[i] = 1.0
-            self.down_B[i, :2] += foot_vel[i] * dt
-            p_des[i, :2] = self.down_B[i, :2]
-            low = self.p_nom[i, 2] - p.down_depth
-            p_des[i, 2] = max(low, self.down_B[i, 2] - p.landing_speed * (t - self.since[i])
-                              ) if p.landing_speed > 0 else low
-            if reflexes is not None:
-                reflexes.down(idx, t, p_des, feet_B, contact)
-            landing[i] = True
-            hold = True             # the clock waits for the foot to find the ground
-        if not hold:
-            self.phase = (self.phase + r * dt) % 1.0
-        else:
-            self.holds += 1
+        # Swing and Down feet, the reflexes and the clock (engine_feet_kernel).
+        rf = reflexes if reflexes is not None else self._no_reflexes(p)
+        p_des, landing = np.empty((m, 3)), np.empty(m, dtype=np.bool_)
+        engine_feet_kernel(
+            float(t), float(dt), feet_B, contact,
+            feet_vel_W_B if feet_vel_W_B is not None else self._zeros, reflexes is not None,
+            self.p_nom, self.mode, self.share, self.unloading, self.since, self.liftoff_B,
+            self.down_B, self.progress, self.targets, self.goals, path_B, path_rate,
+            path_accel, foot_vel, dirs, speeds, leg_phase, lifted, bool(moving), r, duty,
+            float(step_height), float(capture_xy[0]), float(capture_xy[1]), bool(hold),
+            self.vector, prm, rf.mode, rf.anchor_xy, rf.lift_z, rf.raise_z, rf.until,
+            rf.stuck_since, rf.search_since, rf._vector(), rf._counts, self._goal, p_des,
+            landing)
         stance = self.mode == STANCE
         return stance, np.where(stance, self.share, 0.0), landing, p_des
 
-    def _stub_error(self, p, i: int) -> float:
-        """Return the stub distance [m] of leg i's swing.
+    def _vector(self, p) -> np.ndarray:
+        """Return the kernels' parameter vector of GaitParams ``p``, rebuilt when they change."""
+        if self._vector_of is not p:
+            self._prm, self._vector_of = engine_vector(p), p
+        return self._prm
 
-        stub_error, or half the swing's length for a shorter one (slow gaits), at least 1 cm.
-        """
-        length = math.hypot(self.goals[i, 0] - self.liftoff_B[i, 0],
-                            self.goals[i, 1] - self.liftoff_B[i, 1])
-        return min(p.stub_error, max(0.5 * length, 0.01))
-
-    def _touch(self, i: int, t: float) -> None:
-        self.mode[i], self.since[i] = STANCE, t
-        self.share[i] = 0.0
-        self.unloading[i] = False
-        self.touchdowns += 1
-        self.progress[i] = np.nan
+    def _no_reflexes(self, p):
+        """Return a SwingReflexes whose arrays stand in for none (terrain_reflexes off)."""
+        if self._idle_reflexes is None:
+            self._idle_reflexes = SwingReflexes(p, self.p_nom)
+        return self._idle_reflexes

@@ -592,9 +592,6 @@ def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.
                 ctl.update(meas, plan)
             contact = np.asarray(plan.stance, dtype=bool)
     planner.machine.share_a(0.0)        # a switch from the tripod calls it (gait_planner)
-    # The gait engine's Down (a foot at its swing's end in the air), which the short walk
-    # may not reach: its late-touchdown reflex.
-    planner.reflexes.down(np.array([0]), 0.0, p_nom.copy(), p_nom, np.zeros(len(p_nom), bool))
     if ctl is not None:
         ctl.constants = ctl._thesis_constants       # the thesis method's path of the tick
         ctl.update(meas, plan)
