@@ -265,6 +265,7 @@ class SwingController:
     def set_gains(self, gains: SwingGains) -> None:
         validate(gains)
         self.gains = gains
+        self._shares_of: tuple | None = None     # the shares the gains were last set for
         self.component = foot_components(gains.k_leg, gains.b_leg)
         #: (stiffness, damping, bias), each (3,), of the eq. 5.2 component; set for the
         #: tick's plan by set_shares (in place: the control tick reads them).
@@ -285,6 +286,10 @@ class SwingController:
         damper b_land along z and, along x and y, b_land_xy faded to b_land as the careful
         share falls to 0. The fast_* gains and the inertia shaping by s.
         """
+        key = (float(fast), float(careful))
+        if key == self._shares_of:
+            return                      # set for these shares already (walking steadily)
+        self._shares_of = key
         g = self.gains
         s = float(fast)
         walking_xy = g.b_land + float(careful) * (g.b_land_xy - g.b_land)
