@@ -121,3 +121,47 @@ def test_a_hexapod_of_twice_the_body_mass_stands_and_walks_at_the_thesis_robots_
         assert abs(scaled[k] - thesis[k]) < 0.0015, (scaled, thesis)
         assert thesis[k] - given[k] > 0.015, (given, thesis)
 
+
+
+def test_the_thesis_hexapod_balances_with_the_thesis_pendulum_model_exactly():
+    from hexapod_vmc.core.pendulum_balance import BalanceParams, lqr_gains
+
+    ctl = WalkingController(RobotConfig(), balance=BalanceParams(enabled=True))
+    assert ctl.balancer.params == BalanceParams(enabled=True)
+    assert np.array_equal(ctl.balancer.K, lqr_gains(BalanceParams(enabled=True)))
+
+
+@pytest.mark.walk
+def test_a_body_three_times_as_heavy_balances_the_pendulum_as_the_thesis_robot_does(
+        tmp_path, monkeypatch):
+    """Fig. 6-5 (0.2 m/s with the pendulum on the back) on a body of 3 times the mass.
+
+    With eq. 6.1's model mass, force limit and force weight scaled (scaled_balance) the
+    pendulum's peak angle is within 5 % of the thesis hexapod's (2026-12-25: 0.0403 rad
+    against 0.0400). With the body's gains scaled but the pendulum model as given (its
+    3.8 kg pushes the real body too softly) the peak grows by more than a quarter (0.063).
+    Neither falls.
+    """
+    from hexapod_bringup.scenario.inprocess import run_inprocess
+    from hexapod_bringup.scenario.spec import load_scenario
+    from hexapod_vmc.core import walking_controller
+
+    text = yaml.safe_load((REPO / "config" / "robot.yaml").read_text())
+    text["robot"]["body_mass"] *= 3.0
+    (tmp_path / "heavy.yaml").write_text(yaml.safe_dump(text))
+    base = (REPO / "config" / "scenarios" / "fig6_5_pendulum_straight.yaml").read_text()
+
+    def peak(robot: str) -> float:
+        path = tmp_path / "pendulum.yaml"
+        path.write_text(base.replace("name: fig6_5_pendulum_straight",
+                                     f"name: pendulum\nrobot: {robot}"))
+        metrics, a = run_inprocess(load_scenario(path), score_estimator=False)
+        assert not metrics["fell"]
+        return float(np.abs(np.asarray(a["pendulum"])).max())
+
+    thesis = peak("hexapod")
+    scaled = peak(str(tmp_path / "heavy.yaml"))
+    monkeypatch.setattr(walking_controller, "scaled_balance", lambda params, ratio: params)
+    given = peak(str(tmp_path / "heavy.yaml"))
+    assert scaled == pytest.approx(thesis, rel=0.05), (scaled, thesis)
+    assert given > 1.25 * thesis, (given, thesis)

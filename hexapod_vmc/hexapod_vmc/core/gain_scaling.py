@@ -18,6 +18,11 @@ octopod's moved both ways (``./dev bench limits --robot ...``, 2026-12-25). On t
 hexapod the ratio is exactly 1: its gains are the thesis'. The swing gains are not scaled:
 the fast swing already follows each leg's own inertia (swing.reference_mass), and every
 robot shipped has the thesis' legs.
+
+The pendulum balance (eq. 6.1, core/pendulum_balance.py) models the robot as the mass M
+that its force F_x pushes: M (balance.robot_mass, the thesis hexapod's 3.8 kg) and the force
+limit scale with the mass, and the LQR weight on the force with its inverse square
+(scaled_balance).
 """
 
 from __future__ import annotations
@@ -56,3 +61,15 @@ def scaled_stance(gains, ratio: float):
 def scaled_hold(gains, ratio: float):
     """Return HoldGains ``gains`` with both springs times ``ratio`` (the bounds as given)."""
     return replace(gains, k_path=gains.k_path * ratio, k_heading=gains.k_heading * ratio)
+
+
+def scaled_balance(params, ratio: float):
+    """Return BalanceParams ``params`` for a robot of ``ratio`` times the reference's mass.
+
+    Eq. 6.1's model mass M (robot_mass) and its force limit (max_force) times ``ratio``,
+    the LQR weight on the force (r_force) over ``ratio`` squared: the same weight on the
+    acceleration F / M, so the balancing force per unit of state grows with the mass. The
+    pendulum (its mass and length) and the state weights as given.
+    """
+    return replace(params, robot_mass=params.robot_mass * ratio,
+                   max_force=params.max_force * ratio, r_force=params.r_force / ratio ** 2)

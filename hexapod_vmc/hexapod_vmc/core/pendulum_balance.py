@@ -46,15 +46,19 @@ class BalanceParams:
     enabled: bool = param(False, "-", doc="balance a pendulum on the back (eq. 6.1)")
     pendulum_length: float = param(0.30, "m", 0.01, 2.0, doc="pendulum length L (thesis 30 cm)")
     pendulum_mass: float = param(0.18, "kg", 0.001, 5.0, doc="pendulum mass m (thesis 0.18 kg)")
-    robot_mass: float = param(3.8, "kg", 0.1, 100.0, doc="mass M pushed by F_x")
+    robot_mass: float = param(3.8, "kg", 0.1, 1000.0,
+                              doc="mass M pushed by F_x: the thesis hexapod's, scaled with the "
+                                  "robot's total mass (core/gain_scaling.py)")
     q_position: float = param(20.0, "1/m^2", 0.0, 1e6, doc="LQR weight on e_x")
     q_velocity: float = param(5.0, "s^2/m^2", 0.0, 1e6, doc="LQR weight on e_v")
     q_offset: float = param(2000.0, "1/m^2", 0.0, 1e8, doc="LQR weight on x_pend")
     q_offset_rate: float = param(20.0, "s^2/m^2", 0.0, 1e6, doc="LQR weight on xdot_pend")
-    r_force: float = param(0.02, "1/N^2", 1e-6, 1e3, doc="LQR weight on F_x")
+    r_force: float = param(0.02, "1/N^2", 1e-8, 1e3,
+                           doc="LQR weight on F_x (over the square of the robot's mass ratio)")
     max_position_error: float = param(0.15, "m", 0.0, 10.0,
                                       doc="x_d is pulled along so |x - x_d| stays below this")
-    max_force: float = param(30.0, "N", 0.0, 500.0, doc="limit of the balancing F_x")
+    max_force: float = param(30.0, "N", 0.0, 1e4,
+                             doc="limit of the balancing F_x (scaled with the robot's mass)")
 
 
 def linear_model(p: BalanceParams) -> tuple[np.ndarray, np.ndarray]:

@@ -27,6 +27,7 @@ import numpy as np
 
 from hexapod_common.jit import kernel
 from hexapod_common.kinematics import LegKinematics, foot_kinematics_kernel
+from hexapod_common.params import validate
 from hexapod_common.robot_config import RobotConfig
 
 from .admissible_distribution import (
@@ -42,7 +43,7 @@ from .admissible_distribution import (
 )
 from .body_hold import BodyHold, HoldGains, hold_kernel
 from .force_distribution import DEFAULT_ADMISSIBLE_TOL, DEFAULT_MAX_CONDITION
-from .gain_scaling import GainScaling, mass_ratio, scaled_hold, scaled_stance
+from .gain_scaling import GainScaling, mass_ratio, scaled_balance, scaled_hold, scaled_stance
 from .gait_planner import GaitPlan
 from .measurement import Measurement
 from .pendulum_balance import BalanceParams, PendulumBalancer, balance_force_kernel
@@ -402,10 +403,14 @@ class WalkingController:
         self.distribution = (HexapodForceDistribution(robot.sides, robot.tripod_indices("A"),
                                                       robot.tripod_indices("B"))
                              if robot.thesis_tripods else None)
+        balancing = balance is not None and balance.enabled
         try:
             self.stance = StanceController(scaled_stance(stance_gains or StanceGains(),
                                                          self.mass_ratio))
             self.hold = BodyHold(scaled_hold(hold or HoldGains(), self.mass_ratio))
+            if balancing:
+                balance = scaled_balance(balance, self.mass_ratio)
+                validate(balance)
         except ValueError as err:
             if self.mass_ratio == 1.0:
                 raise
@@ -413,8 +418,7 @@ class WalkingController:
                              f"thesis hexapod's, {self.mass_ratio:.4g} (scaling.enabled "
                              "false takes the gains as given)") from None
         self.swing = SwingController(swing_gains)
-        self.balancer = (PendulumBalancer(balance) if balance is not None and balance.enabled
-                         else None)
+        self.balancer = PendulumBalancer(balance) if balancing else None
         self.admissible = AdmissibleDistribution(distribution,
                                                  self.stance.gains.min_foot_force,
                                                  self.kin.m)
