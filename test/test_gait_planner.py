@@ -152,7 +152,7 @@ def test_the_swing_path_is_the_minimum_jerk_segment_to_its_goal():
     0 and T: position, velocity, acceleration); then, re-planned tick after tick as the
     planner does, the path arrives at the goal moving at the goal's rate.
     """
-    from hexapod_vmc.core.gait_planner import swing_path_kernel
+    from hexapod_vmc.core.plan_kernels import swing_path_kernel
 
     rng = np.random.default_rng(7)
     legs = np.array([0, 3, 5])
@@ -259,7 +259,7 @@ def test_the_careful_descent_fades_with_the_sideways_speed_and_speeds_up_when_fa
 
 def test_the_feet_ground_velocity_kernel_is_the_body_twist_plus_the_leg_rates():
     """Each foot: J_leg qd + v_B + w_B x p_B, against numpy's einsum and cross."""
-    from hexapod_vmc.core.gait_planner import ground_velocity_kernel
+    from hexapod_vmc.core.plan_kernels import ground_velocity_kernel
 
     rng = np.random.default_rng(7)
     jac, qd = rng.normal(size=(6, 3, 3)), rng.normal(size=(6, 3))

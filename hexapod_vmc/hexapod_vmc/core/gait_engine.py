@@ -569,7 +569,7 @@ class GaitEngine:
              feet_vel_W_B: np.ndarray | None, foot_vel: np.ndarray, dirs: np.ndarray,
              moving: bool, step_height: float,
              capture_xy: tuple, reflexes, path_B: np.ndarray, path_rate: np.ndarray,
-             path_accel: np.ndarray, path_kernel, targets_kernel):
+             path_accel: np.ndarray):
         """One tick; returns (stance (m,), share (m,), landing (m,), p_des (m, 3)).
 
         p: GaitParams. feet_B (m, 3) measured feet in {B}; contact (m,) foot switches;

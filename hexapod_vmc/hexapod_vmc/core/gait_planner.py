@@ -87,18 +87,7 @@ from .gait_schedule import (
 )
 from .gait_state_machine import M_STATE, GaitStateMachine, WalkState
 from .measurement import Measurement
-from .plan_kernels import (  # noqa: F401 - re-exported: the planner's kernels
-    add_scaled_xy_kernel,
-    capture_offset_kernel,
-    ground_velocity_kernel,
-    lag_kernel,
-    shift_xy_kernel,
-    support_hull_margin_kernel,
-    support_margin_kernel,
-    swing_path_kernel,
-    swing_path_step_kernel,
-    swing_targets_kernel,
-)
+from .plan_kernels import capture_offset_kernel, ground_velocity_kernel, lag_kernel
 from .posture import (
     UPRIGHT,
     Posture,
@@ -1277,8 +1266,7 @@ class GaitPlanner:
         e = self.engine
         stance, share, landing, p_des = e.step(
             p, t, dt, feet_B, meas.contact, feet_vel_W_B, foot_vel, dirs, moving, step_height,
-            capture, reflexes, self.path_B, self.path_rate, self.path_accel,
-            swing_path_kernel, swing_targets_kernel)
+            capture, reflexes, self.path_B, self.path_rate, self.path_accel)
         height, roll, pitch = self._body_pose(t, meas, feet_B, stance)
         self._still = bool(stance.all() and not moving and e.all_down())
         return GaitPlan(
