@@ -26,6 +26,7 @@ from hexapod_common.jit import kernel
 
 from .gait_state_machine import (
     M_ENTERED,
+    M_STATE,
     M_SWING_TIMEOUT,
     M_TRANSFER,
     machine_share_a_kernel,
@@ -98,7 +99,7 @@ def tripod_tick_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
     Outputs, written: ``p_des`` (m, 3) targets, ``stance``, ``landing`` (m,), ``share``
     (m,) each foot's load share (0 in the air), ``swing_phase`` (m,) (NaN in stance).
     """
-    state = int(mv[0])
+    state = int(mv[M_STATE])
     swing_row = -1 if state == 0 else (1 if state <= 3 else 0)     # B in 1-3, A in 4-6
     margin = math.inf
     feet_down, feet_up = True, False
@@ -114,7 +115,7 @@ def tripod_tick_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
     down_threshold = down if moving else -math.inf
     if reflexes_on and (state == 2 or state == 5):
         legs = tripods[swing_row]
-        early = not ts[SWING_PHASE] < 0.5      # as early_touchdown (NaN: not early)
+        early = not ts[SWING_PHASE] < 0.5      # as SwingReflexes.early_touchdown
         for leg in legs:
             if not contact[leg]:
                 early = False
