@@ -82,7 +82,8 @@ PER_TICK_KERNELS = {
     "hexapod_vmc.core.fall_detector": ["tilt_and_height_kernel"],
     "hexapod_vmc.core.support_plane": ["support_plane_kernel", "dead_band"],
     "hexapod_vmc.core.gait_engine": ["engine_clock_kernel", "stance_legs_kernel",
-                                     "engine_feet_kernel"],
+                                     "engine_feet_kernel", "half_stride_kernel"],
+    "hexapod_vmc.core.swing_controller": ["careful_landing"],
     "hexapod_vmc.core.walking_controller": ["control_tick_kernel"]}
 
 
@@ -111,7 +112,7 @@ def test_warm_up_loads_every_per_tick_kernel():
     planner's and leaves the controller's tick unloaded (it never runs there).
     """
     counts = loaded_kernels("warm_up_kernels(RobotConfig())")
-    assert len(counts) == 13 and all(n >= 1 for n in counts.values()), counts
+    assert len(counts) == 15 and all(n >= 1 for n in counts.values()), counts
     planner_only = loaded_kernels("warm_up_kernels(RobotConfig(), controller=False)")
     assert planner_only.pop("control_tick_kernel") == 0
     assert all(n >= 1 for n in planner_only.values()), planner_only

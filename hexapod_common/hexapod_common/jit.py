@@ -19,7 +19,7 @@ import shutil
 
 from numba import config, njit
 
-__all__ = ["kernel", "prune_stale_caches"]
+__all__ = ["kernel", "prune_stale_caches", "state_field"]
 
 _DIGESTS: dict[Path, str] = {}
 #: The cache folder each package's kernels use in this process (kernel), by package.
@@ -85,3 +85,17 @@ def prune_stale_caches() -> list[Path]:
                 shutil.rmtree(folder, ignore_errors=True)
                 removed.append(folder)
     return removed
+
+
+def state_field(index: int, kind=float, doc: str = "", array: str = "vector") -> property:
+    """Return a property over entry ``index`` of the instance's ``array`` (a kernel's state).
+
+    A class whose state a compiled kernel advances in one array keeps its named attributes
+    as these: read as ``kind`` (float, int, an IntEnum), written into the array.
+    """
+    def get(self):
+        return kind(getattr(self, array)[index])
+
+    def put(self, value) -> None:
+        getattr(self, array)[index] = value
+    return property(get, put, doc=doc)

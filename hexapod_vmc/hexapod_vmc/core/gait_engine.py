@@ -60,16 +60,16 @@ import math
 
 import numpy as np
 
-from hexapod_common.jit import kernel
+from hexapod_common.jit import kernel, state_field
 
 from .gait_schedule import Gait
 from .plan_kernels import swing_path_kernel, swing_targets_kernel
 from .swing_reflexes import (
     EARLY,
-    LIFTING,
     SwingReflexes,
     carry_kernel,
     reflex_down_kernel,
+    reflex_lift_kernel,
     reflex_swing_kernel,
 )
 
@@ -234,15 +234,33 @@ def engine_clock_kernel(foot_vel, offsets, phase, moving, duty, prm, speeds,
         if i == 0 or speeds[i] > fastest:
             fastest = speeds[i]
         leg_phase[i] = np.mod(phase - offsets[i], 1.0)
-    half = 0.5 * prm[P_STANCE_TIME] * fastest
-    low = half if half > prm[P_MIN_STEP] else prm[P_MIN_STEP]         # max(min_step, .)
-    stride = low if low < prm[P_MAX_STEP] else prm[P_MAX_STEP]         # min(max_step, .)
-    limit = (1.0 - duty) / prm[P_SWING_TIME]
-    speed = fastest if moving else 0.0
+    stride = half_stride_kernel(prm[P_MIN_STEP], prm[P_MAX_STEP], prm[P_STANCE_TIME],
+                                fastest)
+    return clock_rate_kernel(duty, fastest if moving else 0.0, stride, prm[P_SWING_TIME])
+
+
+@kernel
+def half_stride_kernel(min_step, max_step, stance_time, speed):  # pragma: no cover - compiled
+    """Return half_stride's D [m]: clip(stance_time speed / 2, min_step, max_step).
+
+    Python's min(max_step, max(min_step, .)) written out in its order.
+    """
+    half = 0.5 * stance_time * speed
+    low = half if half > min_step else min_step
+    return low if low < max_step else max_step
+
+
+@kernel
+def clock_rate_kernel(duty, speed, stride, swing_time):  # pragma: no cover - compiled
+    """Return GaitEngine.rate [1/s]: min((1 - duty) / swing_time, speed duty / (2 stride)).
+
+    The swing-time limit alone at a speed of at most 1e-9 m/s.
+    """
+    limit = (1.0 - duty) / swing_time
     if speed <= 1e-9:
         return limit
     r = speed * duty / (2.0 * stride)
-    return r if r < limit else limit                                   # min(limit, r)
+    return r if r < limit else limit
 
 
 @kernel
@@ -288,13 +306,8 @@ def engine_feet_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
     if reflexes_on:
         for i in range(m):
             if lifted[i]:
-                r_mode[i] = LIFTING
-                anchor_xy[i, 0], anchor_xy[i, 1] = feet_B[i, 0], feet_B[i, 1]
-                lift_z[i] = feet_B[i, 2]
-                raise_z[i] = -math.inf
-                until[i] = -math.inf
-                stuck_since[i] = math.inf
-                search_since[i] = math.inf
+                reflex_lift_kernel(i, feet_B, r_mode, anchor_xy, lift_z, raise_z, until,
+                                   stuck_since, search_since)
     for i in range(m):
         for c in range(3):
             p_des[i, c] = p_nom[i, c]
@@ -448,7 +461,7 @@ def half_stride(p, speed: float) -> float:
 
     ``D = clip(stance_time |speed| / 2, min_step, max_step)``.
     """
-    return min(p.max_step, max(p.min_step, 0.5 * p.stance_time * speed))
+    return half_stride_kernel(p.min_step, p.max_step, p.stance_time, float(speed))
 
 
 def top_speed(gait: Gait, max_step: float, swing_time: float) -> float:
@@ -479,15 +492,6 @@ def command_limits(top: float, p_nom_B: np.ndarray, heading: float,
     return float(speed), float(turn_limit)
 
 
-def _engine_field(index: int, kind, doc: str) -> property:
-    def get(self):
-        return kind(self.vector[index])
-
-    def put(self, value) -> None:
-        self.vector[index] = float(value)
-    return property(get, put, doc=doc)
-
-
 class GaitEngine:
     """Per-leg stepping of one gait (module docstring); one per gait planner.
 
@@ -499,10 +503,10 @@ class GaitEngine:
         p_nom_B: (m, 3) nominal foot positions in {B} [m].
     """
 
-    phase = _engine_field(E_PHASE, float, "the clock's phase in the cycle [0, 1)")
-    touchdowns = _engine_field(E_TOUCHDOWNS, int, "feet put down since the start")
-    timeouts = _engine_field(E_TIMEOUTS, int, "Down and lift-off timeouts since the start")
-    holds = _engine_field(E_HOLDS, int, "ticks the clock waited")
+    phase = state_field(E_PHASE, float, "the clock's phase in the cycle [0, 1)")
+    touchdowns = state_field(E_TOUCHDOWNS, int, "feet put down since the start")
+    timeouts = state_field(E_TIMEOUTS, int, "Down and lift-off timeouts since the start")
+    holds = state_field(E_HOLDS, int, "ticks the clock waited")
 
     def __init__(self, gait: Gait, p_nom_B: np.ndarray) -> None:
         self.gait = gait
@@ -560,10 +564,7 @@ class GaitEngine:
         A foot at ``speed`` [m/s] covers ``2 stride`` [m] while the clock runs ``duty``, but
         no swing is shorter than ``swing_time``.
         """
-        limit = (1.0 - duty) / swing_time
-        if speed <= 1e-9:
-            return limit
-        return min(limit, speed * duty / (2.0 * stride))
+        return clock_rate_kernel(float(duty), float(speed), float(stride), float(swing_time))
 
     def step(self, p, t: float, dt: float, feet_B: np.ndarray, contact: np.ndarray,
              feet_vel_W_B: np.ndarray | None, foot_vel: np.ndarray, dirs: np.ndarray,

@@ -32,7 +32,7 @@ import enum
 
 import numpy as np
 
-from hexapod_common.jit import kernel
+from hexapod_common.jit import kernel, state_field
 
 
 class WalkState(enum.IntEnum):
@@ -159,15 +159,6 @@ def machine_step_kernel(mv, t, lag_a, lag_b, lift_threshold, down_threshold,
     return int(mv[M_STATE])
 
 
-def _vector_field(index: int, kind=float, doc: str = "") -> property:
-    def get(self):
-        return kind(self.vector[index])
-
-    def put(self, value) -> None:
-        self.vector[index] = float(value)
-    return property(get, put, doc=doc)
-
-
 class GaitStateMachine:
     """Fig. 5-3 with the load transfer of double support.
 
@@ -181,18 +172,18 @@ class GaitStateMachine:
         lift_timeout, swing_timeout, down_timeout: bounds on the stepping states [s].
     """
 
-    state = _vector_field(M_STATE, WalkState, "the state (WalkState)")
-    entered = _vector_field(M_ENTERED, float, "when the state was entered [s]")
-    share_start = _vector_field(M_SHARE_START, float,
+    state = state_field(M_STATE, WalkState, "the state (WalkState)")
+    entered = state_field(M_ENTERED, float, "when the state was entered [s]")
+    share_start = state_field(M_SHARE_START, float,
                                 "tripod A's share when double support began")
-    timeouts = _vector_field(M_TIMEOUTS, int, "state timeouts so far")
-    cycles = _vector_field(M_CYCLES, int, "completed steps (touchdowns)")
-    guards = _vector_field(M_GUARDS, int,
+    timeouts = state_field(M_TIMEOUTS, int, "state timeouts so far")
+    cycles = state_field(M_CYCLES, int, "completed steps (touchdowns)")
+    guards = state_field(M_GUARDS, int,
                            "steps put down early by the stability guard (min_support_margin)")
-    transfer_time = _vector_field(M_TRANSFER, float, "[s]")
-    lift_timeout = _vector_field(M_LIFT_TIMEOUT, float, "[s]")
-    swing_timeout = _vector_field(M_SWING_TIMEOUT, float, "[s]")
-    down_timeout = _vector_field(M_DOWN_TIMEOUT, float, "[s]")
+    transfer_time = state_field(M_TRANSFER, float, "[s]")
+    lift_timeout = state_field(M_LIFT_TIMEOUT, float, "[s]")
+    swing_timeout = state_field(M_SWING_TIMEOUT, float, "[s]")
+    down_timeout = state_field(M_DOWN_TIMEOUT, float, "[s]")
 
     def __init__(self, transfer_time: float, lift_timeout: float, swing_timeout: float,
                  down_timeout: float) -> None:

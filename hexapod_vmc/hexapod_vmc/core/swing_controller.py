@@ -35,11 +35,12 @@ from hexapod_common.params import param, validate
 from .virtual_components import foot_components
 
 
-def careful_landing(speed: float, start: float, end: float) -> float:
+@kernel
+def careful_landing(speed: float, start: float, end: float) -> float:  # pragma: no cover
     """Share of the careful landing at a speed [m/s]: 1 up to start, 0 from end, linear between.
 
     The gait planner's swing path and careful landing and this module's landing damper
-    fade with it.
+    fade with it (compiled: the tripod's tick calls it too).
     """
     if speed <= start:
         return 1.0

@@ -39,7 +39,7 @@ import math
 
 import numpy as np
 
-from hexapod_common.jit import kernel
+from hexapod_common.jit import kernel, state_field
 
 NORMAL, LIFTING, STUBBED = 0, 1, 2
 
@@ -135,6 +135,19 @@ def reflex_down_kernel(legs, t, p_des, feet_B, contact, search_since, prm,
 
 
 @kernel
+def reflex_lift_kernel(leg, feet_B, mode, anchor_xy, lift_z, raise_z, until, stuck_since,
+                       search_since):  # pragma: no cover - compiled
+    """SwingReflexes.lift of one leg on its state arrays: held over the point it leaves."""
+    mode[leg] = LIFTING
+    anchor_xy[leg, 0], anchor_xy[leg, 1] = feet_B[leg, 0], feet_B[leg, 1]
+    lift_z[leg] = feet_B[leg, 2]
+    raise_z[leg] = -math.inf
+    until[leg] = -math.inf
+    stuck_since[leg] = math.inf
+    search_since[leg] = math.inf
+
+
+@kernel
 def _restart_path(leg, feet_B, ground_vel_B, path_B, path_rate,
                   path_accel):  # pragma: no cover - compiled
     """Restart the swing path of ``leg`` at its foot, moving with the ground."""
@@ -181,13 +194,9 @@ class SwingReflexes:
     def lift(self, legs, feet_B: np.ndarray) -> None:
         """Hold a tripod entering Lift over the points its feet leave."""
         for leg in legs:
-            self.mode[leg] = LIFTING
-            self.anchor_xy[leg] = feet_B[leg, :2]
-            self.lift_z[leg] = feet_B[leg, 2]
-            self.raise_z[leg] = -np.inf
-            self.until[leg] = -np.inf
-            self.stuck_since[leg] = np.inf
-            self.search_since[leg] = np.inf
+            reflex_lift_kernel(int(leg), np.asarray(feet_B, dtype=float), self.mode,
+                               self.anchor_xy, self.lift_z, self.raise_z, self.until,
+                               self.stuck_since, self.search_since)
 
     def carry(self, legs, ground_vel_B: np.ndarray, dt: float) -> None:
         """Move the held points backward with the ground by ``dt`` [s] (ground_vel_B (6, 2))."""
@@ -234,14 +243,6 @@ class SwingReflexes:
                            self._vector(), self._counts)
 
 
-def _counter(index: int) -> property:
-    def get(self) -> int:
-        return int(self._counts[index])
-
-    def put(self, value: int) -> None:
-        self._counts[index] = value
-    return property(get, put, doc=f"the {COUNTERS[index]} counter (reset: 0)")
-
-
 for _i, _name in enumerate(COUNTERS):
-    setattr(SwingReflexes, _name, _counter(_i))
+    setattr(SwingReflexes, _name, state_field(_i, int, f"the {_name} counter (reset: 0)",
+                                              "_counts"))

@@ -39,11 +39,12 @@ from .plan_kernels import (
     swing_path_step_kernel,
     swing_targets_kernel,
 )
+from .swing_controller import careful_landing
 from .swing_reflexes import (
     EARLY,
-    LIFTING,
     carry_kernel,
     reflex_down_kernel,
+    reflex_lift_kernel,
     reflex_swing_kernel,
 )
 
@@ -63,16 +64,6 @@ def tick_vector(p) -> np.ndarray:
         p.swing_path_end, p.landing_height, p.fast_landing_height, p.path_lead,
         p.fast_path_lead, p.path_accel_lead, p.down_depth, p.fast_down_depth,
         p.landing_speed, p.fast_landing_speed], dtype=float)
-
-
-@kernel
-def _careful(speed, start, end):  # pragma: no cover - compiled
-    """swing_controller.careful_landing: 1 up to start, 0 from end, linear between."""
-    if speed <= start:
-        return 1.0
-    if speed >= end:
-        return 0.0
-    return (end - speed) / (end - start)
 
 
 @kernel
@@ -139,13 +130,8 @@ def tripod_tick_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
                 liftoff_B[i, c] = feet_B[i, c]
         if reflexes_on:
             for leg in tripods[swing_row]:
-                mode[leg] = LIFTING
-                anchor_xy[leg, 0], anchor_xy[leg, 1] = feet_B[leg, 0], feet_B[leg, 1]
-                lift_z[leg] = feet_B[leg, 2]
-                raise_z[leg] = -math.inf
-                until[leg] = -math.inf
-                stuck_since[leg] = math.inf
-                search_since[leg] = math.inf
+                reflex_lift_kernel(leg, feet_B, mode, anchor_xy, lift_z, raise_z, until,
+                                   stuck_since, search_since)
     if entered:
         ts[SWING_PHASE] = 0.0
     m = feet_B.shape[0]
@@ -266,7 +252,7 @@ def _swing_path(idx, p_nom, p_des, dirs, foot_vel, support_lag, down, lead, mean
     ts[REMAINING] = remaining
     # Faded out with the feet's speed (the thesis' target beyond swing_path_end), except
     # in the fast swing, which keeps the path.
-    share = _careful(mean_speed, prm[SWING_PATH_START], prm[SWING_PATH_END])
+    share = careful_landing(mean_speed, prm[SWING_PATH_START], prm[SWING_PATH_END])
     share += fast * (1.0 - share)
     swing_path_step_kernel(idx, p_nom, dirs, down + lead, prm[MAX_FOOT_OFFSET], step_height,
                            path_B, path_rate, path_accel, goal, foot_vel, dt, remaining, share,
