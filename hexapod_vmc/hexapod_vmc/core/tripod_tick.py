@@ -9,8 +9,8 @@ share of every foot. It is the planner's former Python tick (main 169d6ee) writt
 kernel, operation for operation: Python's min and max are written out in their order, and
 the values the planner takes with Python's own ``math.hypot`` (which can differ from the
 C library's that numba calls in the last bit), the step height, the fades and the
-capture offset, come in as arguments. Nine scenarios' time series (docs/performance.md)
-are byte-identical beside that tick.
+capture offset, come in as arguments. The time series of the runs docs/performance.md
+lists are byte-identical beside that tick.
 
 Frames: the body frame {B} for the feet [m], velocities relative to the body [m/s]
 unless named over the ground; times [s].
