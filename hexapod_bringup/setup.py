@@ -5,7 +5,8 @@ from glob import glob
 from setuptools import find_packages, setup
 
 PACKAGE = "hexapod_bringup"
-# The repository's config/scenarios/ is installed into share/hexapod_bringup/config/scenarios
+# The repository's config/scenarios/ and config/sweeps/ are installed into
+# share/hexapod_bringup/config/
 # (config/README.md: which package installs which file).
 
 setup(
@@ -16,6 +17,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config/scenarios", sorted(glob("../config/scenarios/*.yaml"))),
+        (f"share/{PACKAGE}/config/sweeps", sorted(glob("../config/sweeps/*.yaml"))),
         (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
     ],
     install_requires=["setuptools"],

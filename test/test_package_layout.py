@@ -141,9 +141,10 @@ ROSDEP_KEYS = {
 ROS_PACKAGES = {"rclpy", "rcl_interfaces", "ament_index_python", "launch", "launch_ros",
                 "builtin_interfaces", "std_msgs", "std_srvs", "geometry_msgs", "sensor_msgs",
                 "nav_msgs", "rosgraph_msgs", "diagnostic_msgs", "tf2_msgs"}
-#: Imported modules without a rosdep key: the README's full-install step installs them
-#: with pip (requirements.txt pins them).
-NO_ROSDEP_KEY = {"daqp"}
+#: Imported modules installed with pip on a full ROS install (the README's full-install
+#: step names them; requirements.txt pins them): daqp has no rosdep key, and distributed
+#: (hexapod_scenario sweep --dask only) is taken at the version pinned.
+NO_ROSDEP_KEY = {"daqp", "distributed"}
 
 
 @pytest.mark.parametrize("pkg", PYTHON_PACKAGES)

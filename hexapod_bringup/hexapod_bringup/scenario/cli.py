@@ -3,6 +3,7 @@
     hexapod_scenario run (FILE ... | --all) --out DIR [--backend inprocess|ros] [--bag] [--video]
     hexapod_scenario plot BAG [--out PNG]
     hexapod_scenario report --out DIR [FILE ...]
+    hexapod_scenario sweep FILE --out DIR [--workers N | --dask ADDRESS]
 
 For each scenario, DIR/<name>/ gets ``metrics.json`` (see scenario/metrics.py for the
 definitions), ``timeseries.csv`` (one row per control tick) and ``plot.png`` (thesis
@@ -10,6 +11,8 @@ layout); with ``--bag`` (ros backend) also ``bag/`` (rosbag2, MCAP, all of our t
 the plot then being drawn from the bag; with ``--video`` also ``video.mp4`` (MuJoCo's
 off-screen renderer; from the bag for the ros backend). ``report`` runs the scenarios
 (in-process) and writes DIR/report.md: every scenario's figures beside the thesis'.
+``sweep`` runs a sweep file's cases (in-process, on a local process pool or a Dask
+cluster) into DIR/<sweep>/table.csv and summary.png (scenario/sweep.py).
 """
 
 from __future__ import annotations
@@ -122,6 +125,16 @@ def main(argv: list[str] | None = None) -> int:
     rp = sub.add_parser("report", help="run the scenarios and write report.md")
     rp.add_argument("files", nargs="*", help="scenario files (default: all)")
     rp.add_argument("--out", required=True, help="report folder")
+    sw = sub.add_parser("sweep", help="run a sweep file's cases into one table")
+    sw.add_argument("file", help="sweep YAML file (config/sweeps/)")
+    sw.add_argument("--out", required=True, help="results folder (DIR/<sweep name>/)")
+    ex = sw.add_mutually_exclusive_group()
+    ex.add_argument("--workers", type=int, default=None, metavar="N",
+                    help="local process pool size (default: every core)")
+    ex.add_argument("--dask", default=None, metavar="ADDRESS",
+                    help="run the cases on the Dask distributed scheduler at ADDRESS "
+                         "(tcp://host:port), whose workers run in this environment")
+    sw.add_argument("--quiet", action="store_true", help="no line per case")
     pl = sub.add_parser("plot", help="draw the thesis-style figure of a bag")
     pl.add_argument("bag", help="rosbag2 folder with /odom and /hexapod/gait_command")
     pl.add_argument("--out", help="PNG file (default: plot.png beside the bag folder)")
@@ -137,6 +150,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "report":
         from .report import write_report
         return write_report(scenario_files(args), Path(args.out))
+    if args.command == "sweep":
+        from .sweep import main as sweep_main
+        if args.workers is not None and args.workers < 1:
+            parser.error(f"--workers {args.workers}: must be >= 1")
+        return sweep_main(args.file, args.out, args.dask, args.workers, args.quiet)
     if args.command == "plot":
         from .plots import plot_bag
         bag = Path(args.bag)

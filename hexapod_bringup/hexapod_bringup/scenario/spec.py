@@ -379,11 +379,16 @@ def _input_value(path: str, node, key: str):
                f"got keys {sorted(m)}" if m else "is empty")
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Parse and validate a scenario file; raises ScenarioError naming file, line and key."""
+def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
+    """Parse and validate a scenario file; raises ScenarioError naming file, line and key.
+
+    ``text``: the file's content, when it is not read from ``path`` (a sweep's case, made
+    in memory: ``path`` then only names it, and a relative ``robot`` file is found from its
+    folder).
+    """
     path = str(path)
     try:
-        root = yaml.compose(read_text(path))
+        root = yaml.compose(read_text(path) if text is None else text)
     except ValueError as err:           # read_text: unreadable, not UTF-8
         raise ScenarioError(str(err)) from None
     except yaml.YAMLError as err:
