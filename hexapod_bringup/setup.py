@@ -5,7 +5,7 @@ from glob import glob
 from setuptools import find_packages, setup
 
 PACKAGE = "hexapod_bringup"
-# The repository's config/scenarios/ and config/sweeps/ are installed into
+# The repository's config/scenarios/, sweeps/ and tuning/ are installed into
 # share/hexapod_bringup/config/
 # (config/README.md: which package installs which file).
 
@@ -18,6 +18,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config/scenarios", sorted(glob("../config/scenarios/*.yaml"))),
         (f"share/{PACKAGE}/config/sweeps", sorted(glob("../config/sweeps/*.yaml"))),
+        (f"share/{PACKAGE}/config/tuning", sorted(glob("../config/tuning/*.yaml"))),
         (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
     ],
     install_requires=["setuptools"],

@@ -142,9 +142,10 @@ ROS_PACKAGES = {"rclpy", "rcl_interfaces", "ament_index_python", "launch", "laun
                 "builtin_interfaces", "std_msgs", "std_srvs", "geometry_msgs", "sensor_msgs",
                 "nav_msgs", "rosgraph_msgs", "diagnostic_msgs", "tf2_msgs"}
 #: Imported modules installed with pip on a full ROS install (the README's full-install
-#: step names them; requirements.txt pins them): daqp has no rosdep key, and distributed
-#: (hexapod_scenario sweep --dask only) is taken at the version pinned.
-NO_ROSDEP_KEY = {"daqp", "distributed"}
+#: step names them; requirements.txt pins them): daqp has no rosdep key; distributed
+#: (hexapod_scenario sweep --dask) and optuna (hexapod_scenario tune) are taken at the
+#: versions pinned.
+NO_ROSDEP_KEY = {"daqp", "distributed", "optuna"}
 
 
 @pytest.mark.parametrize("pkg", PYTHON_PACKAGES)

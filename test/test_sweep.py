@@ -212,42 +212,48 @@ def test_a_killed_worker_loses_no_case_and_an_interrupted_sweep_resumes(sweep_fi
                                                                          tmp_path):
     marks = tmp_path / "pushes" / "cases"
 
-    def running_pid():
+    def running_pid(parent: int):
+        """Return the pid in a case's .running mark that is a worker of ``parent``."""
         for mark in marks.glob("*.running"):
             try:
-                return int(mark.read_text())
-            except (OSError, ValueError):
-                pass                        # being written, or gone
+                pid = int(mark.read_text())
+                ppid = int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                continue                    # being written, gone, or an earlier run's
+            if ppid == parent:
+                return pid
         return None
 
-    proc = subprocess.Popen(sweep_cmd(sweep_file, tmp_path, "--workers", "2"),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    cmd = sweep_cmd(sweep_file, tmp_path, "--workers", "2")
+    # Ctrl-C (the whole process group) once a case has walked.
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
-        # A worker of the local pool killed while it runs a case, after another case ended.
-        first = wait_for(lambda: walked(tmp_path), proc, "a case walked")
-        os.kill(wait_for(running_pid, proc, "a case running"), signal.SIGKILL)
-        # The pool is made again; once one more case has walked, Ctrl-C (the whole group).
-        wait_for(lambda: len(walked(tmp_path)) > len(first), proc, "a case walked after it")
+        wait_for(lambda: walked(tmp_path), proc, "a case walked")
         os.killpg(proc.pid, signal.SIGINT)
         _, stderr = proc.communicate(timeout=120)
     finally:
         proc.kill()
-    assert "its worker died (attempt 1 of 3)" in stderr
-    assert "unfinished cases run again on a new pool" in stderr
     assert proc.returncode == 130, stderr
     assert "interrupted; the cases that ended are kept" in stderr
     assert "Traceback" not in stderr
     assert not (tmp_path / "pushes" / "table.csv").exists()
     kept = len(list(marks.glob("*.json")))
-    assert 2 <= kept < 12
-    # The same command resumes: only the cases without a result run, and the table is the
-    # uninterrupted run's, byte for byte.
-    again = subprocess.run(sweep_cmd(sweep_file, tmp_path, "--workers", "2"),
-                           capture_output=True, text=True, timeout=300)
-    assert f"12 cases ({12 - kept} run, {kept} kept from an earlier run)" in again.stdout
-    assert f"{VALID} ok, 0 fell, {12 - VALID} invalid, 0 error, 0 crashed" in again.stdout
+    assert 1 <= kept < 12
+    # The same command resumes; a worker of its pool is killed while it runs a case.
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        os.kill(wait_for(lambda: running_pid(proc.pid), proc, "a case running"),
+                signal.SIGKILL)
+        stdout, stderr = proc.communicate(timeout=300)
+    finally:
+        proc.kill()
+    assert proc.returncode == 1, stderr
+    assert "unfinished cases run again on a new pool" in stderr
+    assert f"12 cases ({12 - kept} run, {kept} kept from an earlier run)" in stdout
+    assert f"{VALID} ok, 0 fell, {12 - VALID} invalid, 0 error, 0 crashed" in stdout
     assert not list(marks.glob("*.running"))
+    # No case lost or changed: the table is the uninterrupted run's, byte for byte.
     assert (tmp_path / "pushes" / "table.csv").read_text() == \
         (reference / "pushes" / "table.csv").read_text()
 

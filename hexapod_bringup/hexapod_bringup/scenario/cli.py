@@ -4,6 +4,7 @@
     hexapod_scenario plot BAG [--out PNG]
     hexapod_scenario report --out DIR [FILE ...]
     hexapod_scenario sweep FILE --out DIR [--workers N | --dask ADDRESS]
+    hexapod_scenario tune FILE --out DIR [--trials N] [--workers N | --dask ADDRESS]
 
 For each scenario, DIR/<name>/ gets ``metrics.json`` (see scenario/metrics.py for the
 definitions), ``timeseries.csv`` (one row per control tick) and ``plot.png`` (thesis
@@ -12,7 +13,8 @@ the plot then being drawn from the bag; with ``--video`` also ``video.mp4`` (MuJ
 off-screen renderer; from the bag for the ros backend). ``report`` runs the scenarios
 (in-process) and writes DIR/report.md: every scenario's figures beside the thesis'.
 ``sweep`` runs a sweep file's cases (in-process, on a local process pool or a Dask
-cluster) into DIR/<sweep>/table.csv and summary.png (scenario/sweep.py).
+cluster) into DIR/<sweep>/table.csv and summary.png (scenario/sweep.py); ``tune`` runs an
+optuna study over named parameters, each trial a sweep of a scenario set (scenario/tune.py).
 """
 
 from __future__ import annotations
@@ -135,6 +137,17 @@ def main(argv: list[str] | None = None) -> int:
                     help="run the cases on the Dask distributed scheduler at ADDRESS "
                          "(tcp://host:port), whose workers run in this environment")
     sw.add_argument("--quiet", action="store_true", help="no line per case")
+    tu = sub.add_parser("tune", help="tune parameters on a sweep's cases (optuna)")
+    tu.add_argument("file", help="tuning YAML file (config/tuning/)")
+    tu.add_argument("--out", required=True, help="results folder (DIR/<tuning name>/)")
+    tu.add_argument("--trials", type=int, default=None, metavar="N",
+                    help="complete N trials (default: the file's trials)")
+    ex = tu.add_mutually_exclusive_group()
+    ex.add_argument("--workers", type=int, default=None, metavar="N",
+                    help="local process pool size (default: every core)")
+    ex.add_argument("--dask", default=None, metavar="ADDRESS",
+                    help="run the cases on the Dask distributed scheduler at ADDRESS")
+    tu.add_argument("--quiet", action="store_true", help="no line per trial")
     pl = sub.add_parser("plot", help="draw the thesis-style figure of a bag")
     pl.add_argument("bag", help="rosbag2 folder with /odom and /hexapod/gait_command")
     pl.add_argument("--out", help="PNG file (default: plot.png beside the bag folder)")
@@ -155,6 +168,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.workers is not None and args.workers < 1:
             parser.error(f"--workers {args.workers}: must be >= 1")
         return sweep_main(args.file, args.out, args.dask, args.workers, args.quiet)
+    if args.command == "tune":
+        from .tune import main as tune_main
+        for opt in ("workers", "trials"):
+            if getattr(args, opt) is not None and getattr(args, opt) < 1:
+                parser.error(f"--{opt} {getattr(args, opt)}: must be >= 1")
+        return tune_main(args.file, args.out, args.dask, args.workers, args.trials,
+                         args.quiet)
     if args.command == "plot":
         from .plots import plot_bag
         bag = Path(args.bag)

@@ -456,10 +456,19 @@ def _run_marked(case: Case) -> dict:
         mark.unlink(missing_ok=True)
 
 
+def _ignore_interrupts() -> None:
+    """Make a local pool's worker leave Ctrl-C to the driver, which stops the pool."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class LocalPool:
     """Cases on a process pool of this machine (``workers`` processes; default every core).
 
-    A worker that dies (killed, out of memory) breaks the pool. The cases it was running
+    The pool lives from the first ``run`` to ``close`` (a tuning's trials share it). On
+    Ctrl-C the driver stops it, dropping the cases running (they run again on resume). A
+    worker that dies (killed, out of memory) breaks the pool. The cases it was running
     (their ``.running`` marks are left) count an attempt each, and every unfinished case
     runs again on a new pool; a case at ``MAX_ATTEMPTS`` is recorded ``crashed``.
     """
@@ -468,16 +477,25 @@ class LocalPool:
         self.workers = workers or len(os.sched_getaffinity(0))
         if self.workers < 1:
             raise ValueError(f"workers: {self.workers} must be >= 1")
+        self._pool: ProcessPoolExecutor | None = None
 
     def __str__(self) -> str:
         return f"a local pool of {self.workers} processes"
+
+    def close(self) -> None:
+        """Stop the pool's processes (after their cases)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
 
     def run(self, cases: list[Case], done: Callable[[dict], None],
             say: Callable[[str], None] = lambda text: None) -> None:
         attempts = {c.index: 0 for c in cases}
         todo = list(cases)
         while todo:
-            pool = ProcessPoolExecutor(self.workers)
+            if self._pool is None:
+                self._pool = ProcessPoolExecutor(self.workers, initializer=_ignore_interrupts)
+            pool = self._pool
             running = {pool.submit(_run_marked, c): c for c in todo}
             todo = []
             try:
@@ -504,11 +522,17 @@ class LocalPool:
                             result = crashed(case, f"{type(err).__name__}: {err}", "error")
                         done(result)
             except KeyboardInterrupt:
+                # Ctrl-C: the cases running are dropped (their workers ignore it), the rest
+                # cancelled; the finished ones' results are kept.
+                processes = list(getattr(pool, "_processes", {}).values())
                 pool.shutdown(wait=False, cancel_futures=True)
+                for proc in processes:
+                    proc.terminate()
+                self._pool = None
                 raise
-            finally:
+            if todo:                            # the pool broke: a new one for the rest
                 pool.shutdown(wait=True, cancel_futures=True)
-            if todo:
+                self._pool = None
                 todo.sort(key=lambda c: c.index)
                 say(f"a worker died: {len(todo)} unfinished cases run again on a new pool")
 
@@ -523,31 +547,40 @@ class DaskCluster:
 
     def __init__(self, address: str) -> None:
         self.address = address
+        self._client = None
 
     def __str__(self) -> str:
         return f"the Dask cluster at {self.address}"
+
+    def close(self) -> None:
+        """Close the connection to the scheduler (the cluster runs on)."""
+        if self._client is not None:
+            self._client.close()
+            self._client = None
 
     def run(self, cases: list[Case], done: Callable[[dict], None],
             say: Callable[[str], None] = lambda text: None) -> None:
         from distributed import Client, as_completed
         from distributed.scheduler import KilledWorker
 
-        with Client(self.address, timeout="20s") as client:
-            futures = {client.submit(run_case, c, pure=False,
-                                     key=f"hexapod-sweep-{c.digest}-{c.index}"): c
-                       for c in cases}
-            try:
-                for f in as_completed(futures):
-                    case = futures[f]
-                    try:
-                        result = f.result()
-                    except KilledWorker as err:
-                        result = crashed(case, f"its workers died running it: {err}")
-                    except Exception as err:    # noqa: BLE001 - e.g. no such module there
-                        result = crashed(case, f"{type(err).__name__}: {err}", "error")
-                    done(result)
-            finally:
-                client.cancel(list(futures))
+        if self._client is None:
+            self._client = Client(self.address, timeout="20s")
+        client = self._client
+        futures = {client.submit(run_case, c, pure=False,
+                                 key=f"hexapod-sweep-{c.digest}-{c.index}"): c
+                   for c in cases}
+        try:
+            for f in as_completed(futures):
+                case = futures[f]
+                try:
+                    result = f.result()
+                except KilledWorker as err:
+                    result = crashed(case, f"its workers died running it: {err}")
+                except Exception as err:    # noqa: BLE001 - e.g. no such module there
+                    result = crashed(case, f"{type(err).__name__}: {err}", "error")
+                done(result)
+        finally:
+            client.cancel(list(futures))
 
 
 def executor_for(dask: str | None, workers: int | None):
@@ -693,7 +726,10 @@ def main(file: str, out: str, dask: str | None, workers: int | None, quiet: bool
         say = None if quiet else (lambda text: print(text, file=sys.stderr, flush=True))
         if say:
             say(f"sweep {sweep.name}: on {executor}")
-        summary = run_sweep(sweep, Path(out), executor, say)
+        try:
+            summary = run_sweep(sweep, Path(out), executor, say)
+        finally:
+            executor.close()
     except (SweepError, ValueError) as err:
         print(f"hexapod_scenario sweep: {err}", file=sys.stderr)
         return 2
