@@ -2,12 +2,17 @@
 """The largest disturbance survived at 0.3 m/s: ./dev bench limits [--params-file F] [...].
 
 Options: --params-file F (a gait planner parameter file), --planner K=V, --only D,
+--workers N or --dask ADDRESS, --cases DIR,
 --gait G (walk gait G, config/gaits, at 0.8 of its top speed when that is below 0.3 m/s;
 its pushes start at six times a sixth of its cycle apart instead of in walk states 1-6),
 --robot R (a robot shipped, config/robots, or a description file; default the hexapod).
 
 For each disturbance, a bisection between a value that is survived and one that is not
-(in-process, deterministic; independent bisections run in parallel on all cores):
+(in-process, deterministic). The bisections run side by side: each step's trials, one
+per disturbance, are the cases of one sweep (hexapod_bringup/scenario/sweep.py,
+``--cases DIR``/stepN) on a local pool of every core (``--workers N``) or on the Dask
+cluster at ``--dask ADDRESS``; a stopped run resumes (the same code and trials keep their
+results):
 
 - push sideways / forward: the impulse [N*s] of a 0.2 s push on the body (world y / x),
   started at t = 3 s in each walk state 1-6 (the six stepping phases of Fig. 5-3); the
@@ -28,10 +33,8 @@ writes it as JSON (``--out``, default results/limits.json).
 from __future__ import annotations
 
 import argparse
-from concurrent.futures import ProcessPoolExecutor
 import json
 import math
-import os
 from pathlib import Path
 import sys
 import time
@@ -93,49 +96,73 @@ def gait_speed(planner: tuple, robot: str = "") -> tuple[float, float | None]:
                                         p.swing_time)
 
 
-def trial(kind: str, name: str, value: float, phase: int | None = None,
-          planner: tuple = (), robot: str = "") -> bool:
-    """Whether the robot survives ``value`` of disturbance ``name`` (module docstring).
+def trial_case(kind: str, name: str, value: float, phase: int | None = None,
+               planner: tuple = (), robot: str = "") -> tuple[dict, dict, float | None]:
+    """Return a trial of ``value`` of disturbance ``name``: (settings, scenario, far side).
 
-    ``planner``: (name, value) pairs of gait planner parameters to set (``--planner``);
-    ``robot``: a robot shipped or a description file ("": the hexapod).
+    The scenario document is a sweep case's (scenario/sweep.py); ``far``: the x [m] a
+    terrain trial must reach (None otherwise). ``planner``: (name, value) pairs of gait
+    planner parameters (``--planner``); ``robot``: a robot shipped or a description file
+    ("": the hexapod).
     """
-    import dataclasses
-
-    from hexapod_bringup.scenario.inprocess import run_inprocess
-    from hexapod_bringup.scenario.spec import Push, Scenario, Segment, Step
-    from hexapod_sim.simulator import SimConfig
-    from hexapod_vmc.core.gait_planner import GaitParams
-
     speed, cycle = gait_speed(planner, robot)
-    command = {"speed": Step(speed), "heading": Step(0.0), "turn_rate": Step(0.0)}
-    pushes, sim, far = (), {}, None
+    push, sim, far = None, {}, None
     duration = 7.0
     if kind == "push":
         force = value / PUSH_DURATION
-        f = (0.0, force, 0.0) if name == "push sideways" else (force, 0.0, 0.0)
+        f = [0.0, force, 0.0] if name == "push sideways" else [force, 0.0, 0.0]
+        push = {"t": PUSH_T, "force": f, "torque": [0.0, 0.0, 0.0], "duration": PUSH_DURATION}
         if cycle is None:
-            pushes = (Push(PUSH_T, f, (0.0, 0.0, 0.0), PUSH_DURATION, walk_state=phase),)
+            push["walk_state"] = phase
         else:
-            pushes = (Push(PUSH_T + (phase - 1) * cycle / 6, f, (0.0, 0.0, 0.0),
-                           PUSH_DURATION),)
+            push["t"] = PUSH_T + (phase - 1) * cycle / 6
     elif kind == "terrain":
         sim, duration, far = _course(name, value)
         duration *= max(1.0, SPEED / speed)         # a slower gait gets the time it needs
     else:
         sim, duration = {"friction": value}, 10.0
-    sc = Scenario(name="limits", description="", duration=duration, settle_time=2.0,
-                  segments=(Segment(0.0, command),), simulator=SimConfig(**sim),
-                  planner=dataclasses.replace(GaitParams(), **dict(planner)), pushes=pushes,
-                  robot=robot)
-    m, a = run_inprocess(sc, score_estimator=False)
-    if m["fell"]:
+    doc = {"duration": duration, "settle_time": 2.0,
+           "timeline": [{"t": 0.0, "speed": speed, "heading": 0.0, "turn_rate": 0.0}],
+           "simulator": sim, "planner": dict(planner)}
+    if push is not None:
+        doc["options"] = {"pushes": [push]}
+    if robot:
+        doc["robot"] = robot if "/" not in robot and not robot.endswith(".yaml") else str(
+            Path(robot).resolve())
+    return {"disturbance": name, "phase": phase or 0, "value": value}, doc, far
+
+
+def survived(kind: str, metrics: dict, far: float | None, speed: float) -> bool:
+    """Whether a trial's run (its sweep case's metrics) survived (module docstring)."""
+    if metrics["fell"]:
         return False
     if kind == "push":
-        return bool(len(a["pushes"]))       # (a push that never came would not count)
+        return metrics["pushes_applied"] >= 1    # (a push that never came would not count)
     if kind == "terrain":
-        return bool(a["x"].max() >= far)
-    return abs(m["speed_mean"] - speed) <= 0.1 * speed
+        return metrics["x_max"] >= far
+    return abs(metrics["speed_mean"] - speed) <= 0.1 * speed
+
+
+def trials(jobs: list[tuple], states: list[dict], values: list[float], round_name: str,
+           args) -> list[bool]:
+    """Run one trial per job (``values[i]`` of job i) as the cases of one sweep round."""
+    from hexapod_bringup.scenario.sweep import documents_sweep, run_sweep
+
+    items, fars = [], []
+    for (kind, name, _, _, phase, _, planner, robot), value in zip(jobs, values):
+        settings, doc, far = trial_case(kind, name, value, phase, planner, robot)
+        items.append((settings, doc))
+        fars.append(far)
+    summary = run_sweep(documents_sweep(round_name, items, score_estimator=False),
+                        Path(args.cases), args.executor)
+    out = []
+    for i, (job, far) in enumerate(zip(jobs, fars)):
+        result = json.loads((Path(summary["folder"]) / "cases" / f"{i:04d}.json").read_text())
+        if result["status"] != "ok":
+            raise SystemExit(f"{round_name} case {i} ({job[1]} {values[i]}) did not run: "
+                             f"{result['status']}: {result['message']}")
+        out.append(survived(job[0], result["metrics"], far, states[i]["speed"]))
+    return out
 
 
 def yaml_value(text: str):
@@ -145,26 +172,32 @@ def yaml_value(text: str):
     return yaml.safe_load(text)
 
 
-def bisect(job: tuple) -> tuple:
-    """Bisect one disturbance; returns (job, largest survived, smallest failed, trials)."""
-    kind, name, lo, hi, phase, iterations, planner, robot = job
-    if kind == "friction":          # the lowest friction: survived at hi, search downward
-        good, bad = hi, lo
-    else:
-        good, bad = lo, hi
-    runs = []
-    if not trial(kind, name, bad, phase, planner, robot):
-        for _ in range(iterations):
-            mid = 0.5 * (good + bad)
-            ok = trial(kind, name, mid, phase, planner, robot)
-            runs.append((mid, ok))
-            if ok:
-                good = mid
-            else:
-                bad = mid
-    else:
-        good = bad                  # even the bound is survived
-    return job, good, bad, runs
+def bisect_all(jobs: list[tuple], args) -> list[tuple]:
+    """Bisect every job side by side: one sweep of a trial per job and step.
+
+    Returns, per job, (job, largest survived, smallest failed, trials).
+    """
+    states = []
+    for kind, name, lo, hi, phase, iterations, planner, robot in jobs:
+        good, bad = (hi, lo) if kind == "friction" else (lo, hi)    # friction: downward
+        states.append({"good": good, "bad": bad, "runs": [], "done": False,
+                       "steps": iterations, "speed": gait_speed(planner, robot)[0]})
+    # Step 0: the far bound; a bound that is survived ends its bisection there.
+    first = trials(jobs, states, [st["bad"] for st in states], "step0", args)
+    for st, ok in zip(states, first):
+        if ok:
+            st["good"], st["done"] = st["bad"], True
+    for step in range(1, max((j[5] for j in jobs), default=0) + 1):
+        live = [i for i, st in enumerate(states) if not st["done"] and step <= st["steps"]]
+        if not live:
+            break
+        mids = [0.5 * (states[i]["good"] + states[i]["bad"]) for i in live]
+        results = trials([jobs[i] for i in live], [states[i] for i in live], mids,
+                         f"step{step}", args)
+        for i, mid, ok in zip(live, mids, results):
+            states[i]["runs"].append((mid, ok))
+            states[i]["good" if ok else "bad"] = mid
+    return [(job, st["good"], st["bad"], st["runs"]) for job, st in zip(jobs, states)]
 
 
 def main(argv: list[str]) -> int:
@@ -184,6 +217,13 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--robot", default="", metavar="ROBOT",
                     help="a robot shipped (hexapod, octopod, round_hexapod) or a robot "
                          "description file (default: the hexapod)")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="local pool size (default: every core)")
+    ap.add_argument("--dask", default=None, metavar="ADDRESS",
+                    help="run the trials on the Dask scheduler at ADDRESS instead")
+    ap.add_argument("--cases", default="results/limits_cases", metavar="DIR",
+                    help="the trials' sweep folders (step0, step1, ...; a stopped run "
+                         "resumes from them; remove the folder to run afresh)")
     ap.add_argument("--only", action="append", default=[], metavar="DISTURBANCE",
                     help="bisect only this row (e.g. 'cross slope'); repeatable")
     args = ap.parse_args(argv)
@@ -224,8 +264,13 @@ def main(argv: list[str]) -> int:
         if not jobs:
             ap.error(f"--only {args.only}: no such disturbance")
     wall = time.perf_counter()
-    with ProcessPoolExecutor(os.cpu_count()) as pool:
-        results = list(pool.map(bisect, jobs))
+    from hexapod_bringup.scenario.sweep import executor_for
+
+    args.executor = executor_for(args.dask, args.workers)
+    try:
+        results = bisect_all(jobs, args)
+    finally:
+        args.executor.close()
     rows = {}
     for (kind, name, lo, hi, phase, _, _, _), good, bad, runs in results:
         unit = "-" if kind == "friction" else TERRAIN.get(name, ("N*s",))[0]
@@ -240,7 +285,7 @@ def main(argv: list[str]) -> int:
         print(f"gait {dict(planner)['gait']}: pushes at 3 s + k/6 of its {cycle:.3f} s cycle, "
               "k = 0-5 (columns 1-6)")
     print(f"largest disturbance survived at {speed:.3f} m/s ({args.iterations} bisection steps, "
-          f"{time.perf_counter() - wall:.0f} s on {os.cpu_count()} cores; robot "
+          f"{time.perf_counter() - wall:.0f} s on {args.executor}; robot "
           f"{args.robot or 'hexapod'}; planner {dict(planner) or 'defaults'})")
     print(f"{'disturbance':22s} {'limit':>8s}  unit   resolution  per walk state 1-6")
     for name, row in rows.items():

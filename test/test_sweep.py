@@ -19,6 +19,7 @@ import sys
 import time
 
 import pytest
+import yaml
 
 from hexapod_bringup.scenario.sweep import SweepError, load_sweep, make_cases, settings_list
 
@@ -288,3 +289,55 @@ def test_a_case_with_nothing_to_measure_reports_empty_metrics_with_a_message(tmp
     assert result["metrics"]["speed_mean"] is None and result["metrics"]["fell"] is False
     assert result["message"].startswith("nothing measured: no segment is longer than "
                                         "settle_time (0.6 s)")
+
+
+def test_a_bench_gives_its_cases_whole_with_the_same_settings_each(tmp_path):
+    from hexapod_bringup.scenario.sweep import documents_sweep
+
+    walk = yaml.safe_load(SWEEP)["base"]
+    fast = {**walk, "timeline": [{"t": 0.0, "speed": 0.6, "heading": 0.0, "turn_rate": 0.0}]}
+    sweep = documents_sweep("given", [({"speed": 0.3}, walk), ({"speed": 0.6}, fast)],
+                            score_estimator=False)
+    cases = make_cases(sweep, tmp_path)
+    assert [c.settings for c in cases] == [{"speed": 0.3}, {"speed": 0.6}]
+    assert [a.path for a in sweep.axes] == ["speed"]
+    loaded = [yaml.safe_load(c.text) for c in cases]
+    assert loaded[1]["timeline"] == fast["timeline"] and loaded[0]["name"] == "given-0000"
+    assert not cases[0].score_estimator and cases[0].digest != make_cases(
+        documents_sweep("given", [({"speed": 0.3}, walk)]), tmp_path)[0].digest
+    with pytest.raises(ValueError, match="each with the same settings"):
+        documents_sweep("given", [({"speed": 0.3}, walk), ({"turn": 0.1}, walk)])
+
+
+def test_a_result_is_kept_only_for_the_same_scenario_and_the_same_code(tmp_path, monkeypatch):
+    """Run with an executor that records what it is given and returns fixed metrics."""
+    from hexapod_bringup.scenario import sweep as sweeps
+
+    ran = []
+
+    class Recorder:
+        def run(self, cases, done, say):
+            for c in cases:
+                ran.append(c.index)
+                done({"case": c.index, "digest": c.digest, "settings": c.settings,
+                      "status": "ok", "message": "", "metrics": {"fell": False,
+                                                                 "speed_mean": 0.3}})
+
+    path = tmp_path / "pushes.yaml"
+    path.write_text(SWEEP)
+    sweep = load_sweep(path)
+    assert sweeps.run_sweep(sweep, tmp_path, Recorder())["ran"] == 12
+    ran.clear()
+    assert sweeps.run_sweep(sweep, tmp_path, Recorder())["kept"] == 12 and ran == []
+    # Another draw of the forces: only the cases whose scenario changed run.
+    path.write_text(SWEEP.replace("[5.0, 10.0]", "[5.0, 10.5]"))
+    assert sweeps.run_sweep(load_sweep(path), tmp_path, Recorder())["ran"] == 12
+    ran.clear()
+    path.write_text(SWEEP.replace("[5.0, 10.0]", "[5.0, 10.5]")
+                    .replace("walk_state: [1, 4]", "walk_state: [1, 5]"))
+    summary = sweeps.run_sweep(load_sweep(path), tmp_path, Recorder())
+    assert summary["ran"] == 6 and ran == list(range(6, 12))
+    # The same file on other code (an edit of a package or a config file): every case.
+    monkeypatch.setattr(sweeps, "_CODE", ["edited"])
+    ran.clear()
+    assert sweeps.run_sweep(load_sweep(path), tmp_path, Recorder())["ran"] == 12

@@ -36,13 +36,14 @@ Results, under ``OUT/<name>/``:
   fallen or not; ``invalid``, ``error``: an exception in the run, ``crashed``: its worker
   died ``MAX_ATTEMPTS`` times while running it), ``message``, the axes, then the metrics
   (metrics.py's scalars, lists as ``name_0``, ``name_1``, ...; ``pushes_applied``: the
-  pushes that started) without the wall-clock ones, so that the table of a run does not
-  depend on where or how fast it ran;
+  pushes that started; ``x_max``: the body's largest x [m]) without the wall-clock ones,
+  so that the table of a run does not depend on where or how fast it ran;
 - ``summary.png``: per axis, the mean speed of each case against the axis' value, falls
   marked.
 
 A sweep that is stopped (Ctrl-C, a killed driver) resumes: run the same command again and
-only the cases without a result of the same scenario run. Cases run on an executor:
+only the cases without a result of the same scenario and the same code (code_version: the
+project's modules and config files) run. Cases run on an executor:
 :class:`LocalPool` (default: a process pool on every core) or :class:`DaskCluster` (a
 Dask distributed scheduler's address; the workers run in this project's environment).
 """
@@ -53,6 +54,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 import copy
 import csv
+import dataclasses
 from dataclasses import dataclass
 import hashlib
 import itertools
@@ -122,10 +124,32 @@ class Sweep:
     random: tuple                       # Axis, with a distribution
     samples: int
     seed: int
+    #: Cases given whole instead of base + axes: ((settings, scenario document), ...), as
+    #: a bench makes them (documents_sweep).
+    documents: tuple = ()
+    #: Whether each case scores the state estimator beside a run from the truth, as
+    #: ``hexapod_scenario run`` does (a bench that needs only falls and speeds: False).
+    score_estimator: bool = True
 
     @property
     def axes(self) -> tuple:
+        if self.documents:
+            return tuple(Axis(p) for p in self.documents[0][0])
         return self.grid + self.random
+
+
+def documents_sweep(name: str, items: list[tuple[dict, dict]], description: str = "",
+                    score_estimator: bool = True) -> Sweep:
+    """Return a sweep of the given cases: ``items`` are (settings, scenario document) pairs.
+
+    A bench whose cases are not a product of axes (bench/command_envelope.py: each
+    command's duration follows its ramp) runs them so, on the same executors and with the
+    same results folder; every ``settings`` has the same keys (the table's axis columns).
+    """
+    if not items or any(list(s) != list(items[0][0]) for s, _ in items):
+        raise ValueError(f"sweep {name}: cases must be given, each with the same settings")
+    return Sweep(name, description, f"<{name}>", {}, ".", (), (), 0, 0,
+                 tuple((dict(s), copy.deepcopy(d)) for s, d in items), score_estimator)
 
 
 @dataclass(frozen=True)
@@ -138,10 +162,46 @@ class Case:
     path: str                           # where its YAML is written
     label: str                          # names it in messages: <sweep>/cases/NNNN.yaml, the
                                         #   same wherever the results are
+    score_estimator: bool = True        # run_inprocess's: the estimator scored beside a run
+                                        #   from the truth (metrics' estimation.*)
+    code: str = ""                      # code_version() of the run (run_sweep sets it)
 
     @property
     def digest(self) -> str:
-        return hashlib.sha256(self.text.encode()).hexdigest()[:16]
+        """Return what a kept result must match: the scenario, the options and the code."""
+        extra = "" if self.score_estimator else "\n# without the estimator's score"
+        return hashlib.sha256((self.text + extra + self.code).encode()).hexdigest()[:16]
+
+
+#: The packages a case's result depends on, with their installed config/ files.
+CODE_PACKAGES = ("hexapod_common", "hexapod_sim", "hexapod_vmc", "hexapod_bringup")
+_CODE: list[str] = []
+
+
+def code_version() -> str:
+    """Return a digest of the project's code and configuration as installed here.
+
+    Every module of CODE_PACKAGES and every file of their share/<package>/config/: a kept
+    result counts only for the same code, so a sweep resumed after an edit (or a bench run
+    again on other code) runs its cases afresh instead of mixing in old results.
+    """
+    if not _CODE:
+        import importlib
+
+        from hexapod_common import share_directory
+
+        digest = hashlib.sha256()
+        for name in CODE_PACKAGES:
+            root = Path(importlib.import_module(name).__file__).resolve().parent
+            config = share_directory(name) / "config"
+            files = sorted(root.rglob("*.py")) + (sorted(p for p in config.rglob("*")
+                                                         if p.is_file())
+                                                  if config.is_dir() else [])
+            for f in files:
+                digest.update(f"{name}:{f.name}".encode())
+                digest.update(f.read_bytes())
+        _CODE.append(digest.hexdigest()[:16])
+    return _CODE[0]
 
 
 # The file --------------------------------------------------------------------------------
@@ -364,11 +424,12 @@ def make_cases(sweep: Sweep, folder: Path) -> list[Case]:
     Raises:
         SweepError: an axis names no place in the base scenario.
     """
-    width = max(4, len(str(len(settings_list(sweep)) - 1)))
+    given = sweep.documents or [(s, None) for s in settings_list(sweep)]
+    width = max(4, len(str(len(given) - 1)))
     cases = []
-    for i, settings in enumerate(settings_list(sweep)):
-        doc = copy.deepcopy(sweep.base)
-        for p, v in settings.items():
+    for i, (settings, whole) in enumerate(given):
+        doc = copy.deepcopy(sweep.base if whole is None else whole)
+        for p, v in settings.items() if whole is None else ():
             try:
                 set_path(doc, p, v)
             except ValueError as err:
@@ -379,7 +440,7 @@ def make_cases(sweep: Sweep, folder: Path) -> list[Case]:
                 + json.dumps(settings) + "\n" + yaml.safe_dump(doc, sort_keys=False))
         file = f"{i:0{width}d}.yaml"
         cases.append(Case(i, settings, text, str(folder / file),
-                          f"{sweep.name}/{folder.name}/{file}"))
+                          f"{sweep.name}/{folder.name}/{file}", sweep.score_estimator))
     return cases
 
 
@@ -406,7 +467,8 @@ def run_case(case: Case) -> dict:
     """Run one case in-process; return its result (never raises for the case's faults).
 
     The result: ``case``, ``digest`` (of its scenario), ``settings``, ``status`` (ok,
-    invalid, error), ``message`` and ``metrics`` (metrics.json's, plus pushes_applied).
+    invalid, error), ``message`` and ``metrics`` (metrics.json's, plus pushes_applied and
+    x_max).
     """
     from .inprocess import run_inprocess
     from .spec import load_scenario
@@ -419,12 +481,13 @@ def run_case(case: Case) -> dict:
         out.update(status="invalid", message=str(err))
         return out
     try:
-        metrics, arrays = run_inprocess(sc)
+        metrics, arrays = run_inprocess(sc, score_estimator=case.score_estimator)
     except Exception as err:            # noqa: BLE001 - the case is recorded, not lost
         out.update(status="error", message=f"{type(err).__name__}: {err}",
                    traceback=traceback.format_exc())
         return out
     metrics["pushes_applied"] = int(len(arrays["pushes"]))
+    metrics["x_max"] = float(arrays["x"].max()) if len(arrays["x"]) else None
     if metrics.get("speed_mean") is None:
         out["message"] = (f"nothing measured: no segment is longer than settle_time "
                           f"({sc.settle_time:g} s), so the speed and turn-rate figures "
@@ -681,7 +744,8 @@ def run_sweep(sweep: Sweep, out: Path, executor, progress: Callable[[str], None]
     """
     folder = out / sweep.name
     (folder / "cases").mkdir(parents=True, exist_ok=True)
-    cases = make_cases(sweep, folder / "cases")
+    code = code_version()
+    cases = [dataclasses.replace(c, code=code) for c in make_cases(sweep, folder / "cases")]
     results = {}
     for c in cases:
         _write_atomic(Path(c.path), c.text)

@@ -216,11 +216,13 @@ def evaluate(sweep: Sweep, values: dict, name: str, out: Path, executor,
 def fingerprint(tuning: Tuning) -> str:
     """Return a digest of what a study's trials depend on.
 
-    Its sets' cases, its parameters and their ranges, and the sampler's seed.
+    Its sets' cases, its parameters and their ranges, the sampler's seed and the code.
     """
     import hashlib
 
-    parts = [repr(tuning.parameters), str(tuning.seed)]
+    from .sweep import code_version
+
+    parts = [repr(tuning.parameters), str(tuning.seed), code_version()]
     for sweep in (tuning.set, tuning.held_out):
         if sweep is not None:
             parts += [c.text for c in make_cases(sweep, Path("cases"))]
@@ -254,8 +256,9 @@ def run_tuning(tuning: Tuning, out: Path, executor, trials: int | None = None,
         study.set_user_attr("fingerprint", fingerprint(tuning))
     elif made != fingerprint(tuning):
         raise SweepError(f"{folder / 'study.log'}: this study was made by another version of "
-                         f"{tuning.path} (its set, held-out set, parameters or seed differ): "
-                         "choose another --out, or remove that folder to start afresh")
+                         f"{tuning.path} (its set, held-out set, parameters or seed differ, or "
+                         "the project's code changed): choose another --out, or remove that "
+                         "folder to start afresh")
     base_values = defaults(tuning)
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         study.tell(t.number, state=TrialState.FAIL)     # stopped: run it again, same values
