@@ -287,21 +287,23 @@ class Timeline:
 
 
 # Parsing with line numbers ---------------------------------------------------------------
-def _err(path: str, node, key: str, msg: str) -> ScenarioError:
+def _err(path: str, node, key: str, msg: str, cls: type = ScenarioError) -> ValueError:
+    """Return ``cls`` (a ScenarioError, or scenario/sweep.py's SweepError) naming the line."""
     line = node.start_mark.line + 1 if node is not None else 0
-    return ScenarioError(f"{path}:{line}: '{key}': {msg}")
+    return cls(f"{path}:{line}: '{key}': {msg}")
 
 
-def _mapping(path: str, node, key: str) -> dict:
+def _mapping(path: str, node, key: str, cls: type = ScenarioError) -> dict:
     if not isinstance(node, yaml.MappingNode):
-        raise _err(path, node, key, "must be a mapping")
+        raise _err(path, node, key, "must be a mapping", cls)
     out = {}
     for k, v in node.value:
         if not isinstance(k, yaml.ScalarNode):
-            raise _err(path, k, key, "keys must be plain names")
+            raise _err(path, k, key, "keys must be plain names", cls)
         if k.value in out:
             raise _err(path, k, f"{key}.{k.value}" if key != "<top>" else k.value,
-                       f"appears twice (first on line {out[k.value][0].start_mark.line + 1})")
+                       f"appears twice (first on line {out[k.value][0].start_mark.line + 1})",
+                       cls)
         out[k.value] = (k, v)
     return out
 

@@ -71,6 +71,7 @@ import yaml
 
 from hexapod_common import read_text
 
+from . import spec
 from .spec import ScenarioError
 
 TOP_KEYS = {"name", "description", "base", "grid", "random"}
@@ -205,20 +206,46 @@ def code_version() -> str:
 
 
 # The file --------------------------------------------------------------------------------
-def _err(path: str, node, key: str, msg: str) -> SweepError:
-    line = node.start_mark.line + 1 if node is not None else 0
-    return SweepError(f"{path}:{line}: '{key}': {msg}")
+def error_at(path: str, node, key: str, msg: str) -> SweepError:
+    """Return a SweepError naming the file, ``node``'s line and ``key`` (as spec.py's)."""
+    return spec._err(path, node, key, msg, SweepError)
 
 
-def _mapping(path: str, node, key: str) -> dict:
-    if not isinstance(node, yaml.MappingNode):
-        raise _err(path, node, key, "must be a mapping")
-    out = {}
-    for k, v in node.value:
-        if not isinstance(k, yaml.ScalarNode) or k.value in out:
-            raise _err(path, k, key, f"{k.value!r}: keys must be plain names, each once")
-        out[k.value] = (k, v)
-    return out
+def mapping_at(path: str, node, key: str) -> dict:
+    """Return a mapping node's {key: (key node, value node)} (as spec.py's).
+
+    Raises SweepError for another kind of node or a key given twice.
+    """
+    return spec._mapping(path, node, key, SweepError)
+
+
+def read_top(path: str, known: set, required: tuple) -> tuple:
+    """Return a file's (root node, top-level mapping).
+
+    Raises SweepError naming a key that is unknown or missing.
+    """
+    root = compose(path)
+    top = mapping_at(path, root, "<top>")
+    for k, (knode, _) in top.items():
+        if k not in known:
+            raise error_at(path, knode, k, f"unknown key; known: {sorted(known)}")
+    for req in required:
+        if req not in top:
+            raise error_at(path, root, req, "is required")
+    return root, top
+
+
+def compose(path: str):
+    """Return a YAML file's node tree (line numbers for errors); SweepError if unreadable."""
+    try:
+        root = yaml.compose(read_text(path))
+    except ValueError as err:
+        raise SweepError(str(err)) from None
+    except yaml.YAMLError as err:
+        raise SweepError(f"{path}: not valid YAML: {err}") from None
+    if root is None:
+        raise SweepError(f"{path}:1: the file is empty")
+    return root
 
 
 def _data(node):
@@ -227,7 +254,7 @@ def _data(node):
 
 def _axis_path(path: str, node, key: str) -> str:
     if not key or any(not part for part in key.split(".")):
-        raise _err(path, node, key or "<axis>", "an axis is a dotted path such as "
+        raise error_at(path, node, key or "<axis>", "an axis is a dotted path such as "
                    "planner.capture_gain or options.pushes.0.walk_state")
     return key
 
@@ -240,21 +267,21 @@ def _base(path: str, node) -> tuple[dict, str, str]:
         return _data(node), str(Path(path).resolve().parent), "inline"
     ref = _data(node)
     if not isinstance(ref, str) or not ref:
-        raise _err(path, node, "base", "must be a scenario file, a scenario's name or a "
+        raise error_at(path, node, "base", "must be a scenario file, a scenario's name or a "
                    "scenario mapping")
     file = (Path(path).resolve().parent / ref).resolve()
     if not file.is_file():
         shipped = config_file("hexapod_bringup", "scenarios") / f"{ref}.yaml"
         if not shipped.is_file():
-            raise _err(path, node, "base", f"{ref!r} is no file ({file}) and no scenario "
+            raise error_at(path, node, "base", f"{ref!r} is no file ({file}) and no scenario "
                        f"shipped (config/scenarios/{ref}.yaml)")
         file = shipped
     try:
         doc = yaml.safe_load(read_text(file))
     except (ValueError, yaml.YAMLError) as err:
-        raise _err(path, node, "base", str(err)) from None
+        raise error_at(path, node, "base", str(err)) from None
     if not isinstance(doc, dict):
-        raise _err(path, node, "base", f"{file}: not a scenario mapping")
+        raise error_at(path, node, "base", f"{file}: not a scenario mapping")
     return doc, str(file.parent), str(file)
 
 
@@ -282,67 +309,54 @@ def load_sweep(path: str | Path) -> Sweep:
     The cases' scenarios are checked when they are made (:func:`make_cases`).
     """
     path = str(path)
-    try:
-        root = yaml.compose(read_text(path))
-    except ValueError as err:
-        raise SweepError(str(err)) from None
-    except yaml.YAMLError as err:
-        raise SweepError(f"{path}: not valid YAML: {err}") from None
-    if root is None:
-        raise SweepError(f"{path}:1: the file is empty")
-    top = _mapping(path, root, "<top>")
-    for k, (knode, _) in top.items():
-        if k not in TOP_KEYS:
-            raise _err(path, knode, k, f"unknown key; known: {sorted(TOP_KEYS)}")
-    if "base" not in top:
-        raise _err(path, root, "base", "is required")
+    root, top = read_top(path, TOP_KEYS, ("base",))
     name = str(_data(top["name"][1])) if "name" in top else Path(path).stem
     if not _NAME.fullmatch(name):
-        raise _err(path, top["name"][1] if "name" in top else root, "name",
+        raise error_at(path, top["name"][1] if "name" in top else root, "name",
                    f"{name!r} must be letters, digits, '_', '-' or '.'")
     description = str(_data(top["description"][1])) if "description" in top else ""
     base, base_dir, _ = _base(path, top["base"][1])
     grid = []
     if "grid" in top:
-        for key, (knode, vnode) in _mapping(path, top["grid"][1], "grid").items():
+        for key, (knode, vnode) in mapping_at(path, top["grid"][1], "grid").items():
             values = _data(vnode)
             if not isinstance(values, list) or not values:
-                raise _err(path, vnode, f"grid.{key}", "must be a non-empty list of values")
+                raise error_at(path, vnode, f"grid.{key}", "must be a non-empty list of values")
             grid.append(Axis(_axis_path(path, knode, key), values=tuple(values)))
     rand, samples, seed = [], 0, 0
     if "random" in top:
-        r = _mapping(path, top["random"][1], "random")
+        r = mapping_at(path, top["random"][1], "random")
         for k, (knode, _) in r.items():
             if k not in RANDOM_KEYS:
-                raise _err(path, knode, f"random.{k}", f"unknown key; known: "
+                raise error_at(path, knode, f"random.{k}", f"unknown key; known: "
                            f"{sorted(RANDOM_KEYS)}")
         for req in ("samples", "axes"):
             if req not in r:
-                raise _err(path, top["random"][1], f"random.{req}", "is required")
+                raise error_at(path, top["random"][1], f"random.{req}", "is required")
         samples = _data(r["samples"][1])
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-            raise _err(path, r["samples"][1], "random.samples", f"must be a whole number "
+            raise error_at(path, r["samples"][1], "random.samples", f"must be a whole number "
                        f">= 1, got {samples!r}")
         seed = _data(r["seed"][1]) if "seed" in r else 0
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise _err(path, r["seed"][1], "random.seed", f"must be a whole number >= 0, "
+            raise error_at(path, r["seed"][1], "random.seed", f"must be a whole number >= 0, "
                        f"got {seed!r}")
-        for key, (knode, vnode) in _mapping(path, r["axes"][1], "random.axes").items():
+        for key, (knode, vnode) in mapping_at(path, r["axes"][1], "random.axes").items():
             where = f"random.axes.{key}"
             spec = _data(vnode)
             if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in \
                     DISTRIBUTIONS:
-                raise _err(path, vnode, where, f"must be one of {{uniform: [lo, hi]}}, "
+                raise error_at(path, vnode, where, f"must be one of {{uniform: [lo, hi]}}, "
                            f"{{integers: [lo, hi]}}, {{choice: [values]}}; got {spec!r}")
             dist, args = next(iter(spec.items()))
             if not isinstance(args, list) or not args:
-                raise _err(path, vnode, where, f"{dist}: must be a non-empty list")
+                raise error_at(path, vnode, where, f"{dist}: must be a non-empty list")
             if dist in ("uniform", "integers"):
                 kind = int if dist == "integers" else (int, float)
                 if (len(args) != 2 or any(isinstance(a, bool) or not isinstance(a, kind)
                                           for a in args)
                         or not all(math.isfinite(a) for a in args) or args[0] > args[1]):
-                    raise _err(path, vnode, where, f"{dist}: must be [lo, hi] with "
+                    raise error_at(path, vnode, where, f"{dist}: must be [lo, hi] with "
                                f"{'whole ' if dist == 'integers' else ''}numbers lo <= hi, "
                                f"got {args!r}")
             rand.append(Axis(_axis_path(path, knode, key), distribution=dist,
@@ -352,7 +366,7 @@ def load_sweep(path: str | Path) -> Sweep:
         if paths.count(p) > 1:
             raise SweepError(f"{path}: axis {p!r} is both in grid and in random.axes")
     if not paths:
-        raise _err(path, root, "grid", "a sweep needs at least one axis (grid or random)")
+        raise error_at(path, root, "grid", "a sweep needs at least one axis (grid or random)")
     return Sweep(name, description, path, base, base_dir, tuple(grid), tuple(rand), samples,
                  seed)
 

@@ -45,9 +45,17 @@ from typing import Callable
 
 import yaml
 
-from hexapod_common import read_text
-
-from .sweep import Axis, Sweep, SweepError, load_sweep, make_cases, run_sweep, sweep_file
+from .sweep import (
+    Axis,
+    Sweep,
+    SweepError,
+    error_at,
+    load_sweep,
+    make_cases,
+    read_top,
+    run_sweep,
+    sweep_file,
+)
 
 TOP_KEYS = {"name", "description", "set", "held_out", "parameters", "trials", "seed"}
 SPEED_WEIGHT = 0.1
@@ -78,20 +86,15 @@ class Tuning:
     seed: int
 
 
-def _err(path: str, node, key: str, msg: str) -> SweepError:
-    line = node.start_mark.line + 1 if node is not None else 0
-    return SweepError(f"{path}:{line}: '{key}': {msg}")
-
-
 def _sweep_ref(path: str, node, key: str) -> Sweep:
     ref = yaml.safe_load(yaml.serialize(node))
     if not isinstance(ref, str) or not ref:
-        raise _err(path, node, key, "must name a sweep file or a sweep shipped")
+        raise error_at(path, node, key, "must name a sweep file or a sweep shipped")
     file = beside = Path(path).resolve().parent / ref
     if not file.is_file():
         file = sweep_file(ref)
         if not file.is_file():
-            raise _err(path, node, key, f"{ref!r} is no file ({beside}) and no sweep "
+            raise error_at(path, node, key, f"{ref!r} is no file ({beside}) and no sweep "
                        f"shipped (config/sweeps/{ref}.yaml)")
     return load_sweep(file)
 
@@ -99,33 +102,19 @@ def _sweep_ref(path: str, node, key: str) -> Sweep:
 def load_tuning(path: str | Path) -> Tuning:
     """Parse a tuning file and the sweeps it names; raises SweepError naming the key."""
     path = str(path)
-    try:
-        root = yaml.compose(read_text(path))
-    except ValueError as err:
-        raise SweepError(str(err)) from None
-    except yaml.YAMLError as err:
-        raise SweepError(f"{path}: not valid YAML: {err}") from None
-    if not isinstance(root, yaml.MappingNode):
-        raise SweepError(f"{path}:1: must be a mapping of {sorted(TOP_KEYS)}")
-    top = {k.value: (k, v) for k, v in root.value}
-    for k, (knode, _) in top.items():
-        if k not in TOP_KEYS:
-            raise _err(path, knode, k, f"unknown key; known: {sorted(TOP_KEYS)}")
-    for req in ("set", "parameters"):
-        if req not in top:
-            raise _err(path, root, req, "is required")
+    root, top = read_top(path, TOP_KEYS, ("set", "parameters"))
 
     def value(key, default=None):
         return yaml.safe_load(yaml.serialize(top[key][1])) if key in top else default
 
     name = str(value("name", Path(path).name.split(".")[0]))
     if not _NAME.fullmatch(name):
-        raise _err(path, top.get("name", (None, root))[1], "name",
+        raise error_at(path, top.get("name", (None, root))[1], "name",
                    f"{name!r} must be letters, digits, '_', '-' or '.'")
     params = []
     spec = value("parameters")
     if not isinstance(spec, dict) or not spec:
-        raise _err(path, top["parameters"][1], "parameters", "must map axis paths to "
+        raise error_at(path, top["parameters"][1], "parameters", "must map axis paths to "
                    "{uniform: [lo, hi]}")
     for p, s in spec.items():
         where = f"parameters.{p}"
@@ -134,20 +123,20 @@ def load_tuning(path: str | Path) -> Tuning:
                 or len(rng) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float))
                                         for x in rng)
                 or not all(math.isfinite(x) for x in rng) or rng[0] >= rng[1]):
-            raise _err(path, top["parameters"][1], where, f"must be {{uniform: [lo, hi]}} "
+            raise error_at(path, top["parameters"][1], where, f"must be {{uniform: [lo, hi]}} "
                        f"with lo < hi (and optionally log: true), got {s!r}")
         log = bool(s.get("log", False))
         if log and rng[0] <= 0:
-            raise _err(path, top["parameters"][1], where, f"log: true needs lo > 0, got "
+            raise error_at(path, top["parameters"][1], where, f"log: true needs lo > 0, got "
                        f"{rng[0]}")
         if not (p.startswith("planner.") or p.startswith("simulator.")) or p.count(".") != 1:
-            raise _err(path, top["parameters"][1], where, "a tuned parameter is planner.NAME "
+            raise error_at(path, top["parameters"][1], where, "a tuned parameter is planner.NAME "
                        "or simulator.NAME (the sections with declared defaults)")
         params.append(Parameter(p, float(rng[0]), float(rng[1]), log))
     trials, seed = value("trials", 50), value("seed", 0)
     for key, v in (("trials", trials), ("seed", seed)):
         if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "trials" else 0):
-            raise _err(path, top[key][1], key, f"must be a whole number >= "
+            raise error_at(path, top[key][1], key, f"must be a whole number >= "
                        f"{1 if key == 'trials' else 0}, got {v!r}")
     the_set = _sweep_ref(path, top["set"][1], "set")
     held = _sweep_ref(path, top["held_out"][1], "held_out") if "held_out" in top else None
