@@ -16,7 +16,8 @@ table of largest speeds and each envelope command that fell (none expected).
 Each command is a scenario case of a sweep (hexapod_bringup/scenario/sweep.py), run on
 its executors: a local pool of ``--workers`` processes (default: all cores) or the Dask
 cluster at ``--dask``; the cases and their results are under ``--out`` (default
-results/command_envelope/: raw/ and limited/, each with table.csv), and a stopped run
+results/command_envelope/<gait>-<seconds>s-delay<S>/: raw/ and limited/, each with
+table.csv), and a stopped run
 resumes. ``--gait G`` walks gait G (config/gaits; default the tripod): the planner limits
 its commands to its top speed too, so only the envelope check runs (the grid's commands,
 limited). ``--actuator-delay S`` gives the simulator that transport delay of the torques
@@ -26,7 +27,6 @@ limited). ``--actuator-delay S`` gives the simulator that transport delay of the
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 from pathlib import Path
@@ -74,8 +74,7 @@ def run_commands(name: str, commands: list[tuple], args) -> dict[tuple, bool]:
     finally:
         executor.close()
     out = {}
-    for i, (v, h, w, _) in enumerate(commands):
-        result = json.loads((Path(summary["folder"]) / "cases" / f"{i:04d}.json").read_text())
+    for i, ((v, h, w, _), result) in enumerate(zip(commands, summary["results"])):
         if result["status"] != "ok":
             raise SystemExit(f"{name} case {i} ({v}, {h}, {w}) did not run: "
                              f"{result['status']}: {result['message']}")
@@ -90,10 +89,17 @@ def main() -> None:
                         help="local pool size (default: every core)")
     parser.add_argument("--dask", default=None, metavar="ADDRESS",
                         help="run the cases on the Dask scheduler at ADDRESS instead")
-    parser.add_argument("--out", default="results/command_envelope")
+    parser.add_argument("--out", default=None, metavar="DIR",
+                        help="the cases' folder (raw/, limited/; a stopped run resumes "
+                             "from it); default results/command_envelope/<gait>-<seconds>s-"
+                             "delay<actuator delay>, so that runs of other settings side "
+                             "by side keep apart")
     parser.add_argument("--gait", default="tripod")
     parser.add_argument("--actuator-delay", type=float, default=0.0)
     args = parser.parse_args()
+    if args.out is None:
+        args.out = (f"results/command_envelope/{Path(args.gait).stem}-{args.seconds:g}s-"
+                    f"delay{args.actuator_delay:g}")
     t0 = time.monotonic()
     jobs = [(v, h, w, False) for h in HEADINGS for w in TURN_RATES for v in SPEEDS
             if v > 0 or w > 0]

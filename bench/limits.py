@@ -156,8 +156,7 @@ def trials(jobs: list[tuple], states: list[dict], values: list[float], round_nam
     summary = run_sweep(documents_sweep(round_name, items, score_estimator=False),
                         Path(args.cases), args.executor)
     out = []
-    for i, (job, far) in enumerate(zip(jobs, fars)):
-        result = json.loads((Path(summary["folder"]) / "cases" / f"{i:04d}.json").read_text())
+    for i, (job, far, result) in enumerate(zip(jobs, fars, summary["results"])):
         if result["status"] != "ok":
             raise SystemExit(f"{round_name} case {i} ({job[1]} {values[i]}) did not run: "
                              f"{result['status']}: {result['message']}")
@@ -221,9 +220,11 @@ def main(argv: list[str]) -> int:
                     help="local pool size (default: every core)")
     ap.add_argument("--dask", default=None, metavar="ADDRESS",
                     help="run the trials on the Dask scheduler at ADDRESS instead")
-    ap.add_argument("--cases", default="results/limits_cases", metavar="DIR",
+    ap.add_argument("--cases", default=None, metavar="DIR",
                     help="the trials' sweep folders (step0, step1, ...; a stopped run "
-                         "resumes from them; remove the folder to run afresh)")
+                         "resumes from them); default results/limits_cases/<a digest of "
+                         "the planner, robot and steps>, so that runs of other settings "
+                         "side by side keep apart")
     ap.add_argument("--only", action="append", default=[], metavar="DISTURBANCE",
                     help="bisect only this row (e.g. 'cross slope'); repeatable")
     args = ap.parse_args(argv)
@@ -265,6 +266,11 @@ def main(argv: list[str]) -> int:
             ap.error(f"--only {args.only}: no such disturbance")
     wall = time.perf_counter()
     from hexapod_bringup.scenario.sweep import executor_for
+
+    if args.cases is None:
+        import hashlib
+        key = json.dumps([planner, args.robot, args.iterations, args.only], default=str)
+        args.cases = f"results/limits_cases/{hashlib.sha256(key.encode()).hexdigest()[:12]}"
 
     args.executor = executor_for(args.dask, args.workers)
     try:

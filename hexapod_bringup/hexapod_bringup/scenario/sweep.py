@@ -753,7 +753,8 @@ def run_sweep(sweep: Sweep, out: Path, executor, progress: Callable[[str], None]
               = None) -> dict:
     """Run every case of ``sweep`` without a result yet; write table.csv and summary.png.
 
-    Returns ``{"cases", "ran", "kept", status: count, "fell", "folder"}``. A KeyboardInterrupt
+    Returns ``{"cases", "ran", "kept", status: count, "fell", "folder", "results"}``
+    (``results``: every case's result, in case order). A KeyboardInterrupt
     leaves every finished case's result in place (the next run resumes) and is re-raised.
     """
     folder = out / sweep.name
@@ -788,6 +789,7 @@ def run_sweep(sweep: Sweep, out: Path, executor, progress: Callable[[str], None]
     summary = {"cases": len(cases), "ran": len(todo), "kept": kept, "folder": str(folder),
                "fell": sum(bool((r.get("metrics") or {}).get("fell")) for r in ordered)}
     summary.update({s: sum(r["status"] == s for r in ordered) for s in STATUSES})
+    summary["results"] = ordered
     return summary
 
 
