@@ -122,16 +122,17 @@ def test_a_sweep_file_with_a_mistake_is_refused_naming_the_line_and_key(tmp_path
     assert expected in str(err.value)
 
 
-def test_an_axis_that_names_no_place_in_the_scenario_is_refused(tmp_path):
+def test_an_axis_that_names_no_place_in_the_scenario_is_refused(tmp_path, capsys):
     path = tmp_path / "pushes.yaml"
     path.write_text(SWEEP.replace("options.pushes.0.walk_state", "options.pushes.2.walk_state"))
     with pytest.raises(SweepError) as err:
         make_cases(load_sweep(path), tmp_path)
     assert "axis 'options.pushes.2.walk_state'" in str(err.value)
     assert "list has 1 items, no index '2'" in str(err.value)
-    run = subprocess.run(sweep_cmd(path, tmp_path / "out"), capture_output=True, text=True)
-    assert run.returncode == 2 and "no index '2'" in run.stderr
-    assert "Traceback" not in run.stderr
+    from hexapod_bringup.scenario.cli import main
+
+    assert main(sweep_cmd(path, tmp_path / "out")[1:]) == 2       # the command, in-process
+    assert "no index '2'" in capsys.readouterr().err
 
 
 def test_the_cases_are_the_grid_in_order_each_with_seeded_draws(sweep_file, tmp_path):
@@ -173,9 +174,9 @@ def test_a_sweep_runs_every_case_and_records_the_ones_it_cannot_run(reference, t
     assert (reference / "pushes" / "summary.png").stat().st_size > 10_000
     # A case's scenario file runs alone to the same figures as its row.
     case = reference / "pushes" / "cases" / "0000.yaml"
-    run = subprocess.run([CLI, "run", str(case), "--out", str(tmp_path), "--quiet"],
-                         capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0, run.stderr
+    from hexapod_bringup.scenario.cli import main
+
+    assert main(["run", str(case), "--out", str(tmp_path), "--quiet"]) == 0   # in-process
     alone = json.loads((tmp_path / "pushes-0000" / "metrics.json").read_text())
     for key in ("speed_mean", "displacement", "z_rmse", "turn_rate_mean"):
         assert repr(alone[key]) == table[0][key], key

@@ -641,7 +641,13 @@ class DaskCluster:
         from distributed.scheduler import KilledWorker
 
         if self._client is None:
-            self._client = Client(self.address, timeout="20s")
+            try:
+                self._client = Client(self.address, timeout="20s")
+            except (OSError, TimeoutError, ValueError) as err:
+                raise SweepError(f"--dask {self.address}: no Dask scheduler answered there "
+                                 f"({type(err).__name__}: {err}); start one with `./dev run "
+                                 "dask scheduler` and workers with `./dev run dask worker "
+                                 "ADDRESS`") from None
         client = self._client
         futures = {client.submit(run_case, c, pure=False,
                                  key=f"hexapod-sweep-{c.digest}-{c.index}"): c
