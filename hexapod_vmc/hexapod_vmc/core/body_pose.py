@@ -91,8 +91,9 @@ def pose_rotation(pose: BodyPose) -> np.ndarray:
     """Return R = Rz(yaw) Ry(pitch) Rx(roll) (3, 3): the posed body's axes in the nominal one.
 
     The nominal pose is the identity, exactly what scipy gives for it; scipy is imported at
-    the first other pose, so a process that never turns the body starts without it (its
-    import took 0.6 s of CPU of a node's 1.2 s start, 2026-12-25).
+    the first other pose (about 0.4 s of CPU, 2026-12-25), so a process that never turns
+    the body does without it. The nodes import it at start-up, in warm_up_kernels, so that
+    a realtime tick never waits for it.
     """
     if pose.yaw == 0.0 and pose.pitch == 0.0 and pose.roll == 0.0:
         return np.eye(3)
