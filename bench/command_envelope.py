@@ -68,11 +68,8 @@ def run_commands(name: str, commands: list[tuple], args) -> dict[tuple, bool]:
     items = [command_case(v, h, w, args.seconds, limit, args.gait, args.actuator_delay)
              for v, h, w, limit in commands]
     sweep = documents_sweep(name, items, score_estimator=False)
-    executor = executor_for(args.dask, args.workers)
-    try:
+    with executor_for(args.dask, args.workers) as executor:
         summary = run_sweep(sweep, Path(args.out), executor)
-    finally:
-        executor.close()
     out = {}
     for i, ((v, h, w, _), result) in enumerate(zip(commands, summary["results"])):
         if result["status"] != "ok":
@@ -85,10 +82,9 @@ def run_commands(name: str, commands: list[tuple], args) -> dict[tuple, bool]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=6.0)
-    parser.add_argument("--workers", type=int, default=None,
-                        help="local pool size (default: every core)")
-    parser.add_argument("--dask", default=None, metavar="ADDRESS",
-                        help="run the cases on the Dask scheduler at ADDRESS instead")
+    from hexapod_bringup.scenario.sweep import add_executor_arguments
+
+    add_executor_arguments(parser)
     parser.add_argument("--out", default=None, metavar="DIR",
                         help="the cases' folder (raw/, limited/; a stopped run resumes "
                              "from it); default results/command_envelope/<gait>-<seconds>s-"

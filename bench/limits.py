@@ -144,8 +144,11 @@ def survived(kind: str, metrics: dict, far: float | None, speed: float) -> bool:
 
 
 def trials(jobs: list[tuple], states: list[dict], values: list[float], round_name: str,
-           args) -> list[bool]:
-    """Run one trial per job (``values[i]`` of job i) as the cases of one sweep round."""
+           cases: Path, executor) -> list[bool]:
+    """Run one trial per job (``values[i]`` of job i) as the cases of one sweep round.
+
+    The round's sweep goes under ``cases``, on ``executor`` (scenario/sweep.py's).
+    """
     from hexapod_bringup.scenario.sweep import documents_sweep, run_sweep
 
     items, fars = [], []
@@ -153,8 +156,8 @@ def trials(jobs: list[tuple], states: list[dict], values: list[float], round_nam
         settings, doc, far = trial_case(kind, name, value, phase, planner, robot)
         items.append((settings, doc))
         fars.append(far)
-    summary = run_sweep(documents_sweep(round_name, items, score_estimator=False),
-                        Path(args.cases), args.executor)
+    summary = run_sweep(documents_sweep(round_name, items, score_estimator=False), cases,
+                        executor)
     out = []
     for i, (job, far, result) in enumerate(zip(jobs, fars, summary["results"])):
         if result["status"] != "ok":
@@ -171,7 +174,7 @@ def yaml_value(text: str):
     return yaml.safe_load(text)
 
 
-def bisect_all(jobs: list[tuple], args) -> list[tuple]:
+def bisect_all(jobs: list[tuple], cases: Path, executor) -> list[tuple]:
     """Bisect every job side by side: one sweep of a trial per job and step.
 
     Returns, per job, (job, largest survived, smallest failed, trials).
@@ -182,7 +185,7 @@ def bisect_all(jobs: list[tuple], args) -> list[tuple]:
         states.append({"good": good, "bad": bad, "runs": [], "done": False,
                        "steps": iterations, "speed": gait_speed(planner, robot)[0]})
     # Step 0: the far bound; a bound that is survived ends its bisection there.
-    first = trials(jobs, states, [st["bad"] for st in states], "step0", args)
+    first = trials(jobs, states, [st["bad"] for st in states], "step0", cases, executor)
     for st, ok in zip(states, first):
         if ok:
             st["good"], st["done"] = st["bad"], True
@@ -192,7 +195,7 @@ def bisect_all(jobs: list[tuple], args) -> list[tuple]:
             break
         mids = [0.5 * (states[i]["good"] + states[i]["bad"]) for i in live]
         results = trials([jobs[i] for i in live], [states[i] for i in live], mids,
-                         f"step{step}", args)
+                         f"step{step}", cases, executor)
         for i, mid, ok in zip(live, mids, results):
             states[i]["runs"].append((mid, ok))
             states[i]["good" if ok else "bad"] = mid
@@ -216,10 +219,9 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--robot", default="", metavar="ROBOT",
                     help="a robot shipped (hexapod, octopod, round_hexapod) or a robot "
                          "description file (default: the hexapod)")
-    ap.add_argument("--workers", type=int, default=None,
-                    help="local pool size (default: every core)")
-    ap.add_argument("--dask", default=None, metavar="ADDRESS",
-                    help="run the trials on the Dask scheduler at ADDRESS instead")
+    from hexapod_bringup.scenario.sweep import add_executor_arguments
+
+    add_executor_arguments(ap, "trials")
     ap.add_argument("--cases", default=None, metavar="DIR",
                     help="the trials' sweep folders (step0, step1, ...; a stopped run "
                          "resumes from them); default results/limits_cases/<a digest of "
@@ -272,11 +274,8 @@ def main(argv: list[str]) -> int:
         key = json.dumps([planner, args.robot, args.iterations, args.only], default=str)
         args.cases = f"results/limits_cases/{hashlib.sha256(key.encode()).hexdigest()[:12]}"
 
-    args.executor = executor_for(args.dask, args.workers)
-    try:
-        results = bisect_all(jobs, args)
-    finally:
-        args.executor.close()
+    with executor_for(args.dask, args.workers) as executor:
+        results = bisect_all(jobs, Path(args.cases), executor)
     rows = {}
     for (kind, name, lo, hi, phase, _, _, _), good, bad, runs in results:
         unit = "-" if kind == "friction" else TERRAIN.get(name, ("N*s",))[0]
@@ -291,7 +290,7 @@ def main(argv: list[str]) -> int:
         print(f"gait {dict(planner)['gait']}: pushes at 3 s + k/6 of its {cycle:.3f} s cycle, "
               "k = 0-5 (columns 1-6)")
     print(f"largest disturbance survived at {speed:.3f} m/s ({args.iterations} bisection steps, "
-          f"{time.perf_counter() - wall:.0f} s on {args.executor}; robot "
+          f"{time.perf_counter() - wall:.0f} s on {executor}; robot "
           f"{args.robot or 'hexapod'}; planner {dict(planner) or 'defaults'})")
     print(f"{'disturbance':22s} {'limit':>8s}  unit   resolution  per walk state 1-6")
     for name, row in rows.items():

@@ -25,6 +25,7 @@ import sys
 
 from .runner import run_one
 from .spec import ScenarioError, load_scenario
+from .sweep import add_executor_arguments, positive_int
 
 
 def progress_bar(name: str):
@@ -130,23 +131,14 @@ def main(argv: list[str] | None = None) -> int:
     sw = sub.add_parser("sweep", help="run a sweep file's cases into one table")
     sw.add_argument("file", help="sweep YAML file (config/sweeps/)")
     sw.add_argument("--out", required=True, help="results folder (DIR/<sweep name>/)")
-    ex = sw.add_mutually_exclusive_group()
-    ex.add_argument("--workers", type=int, default=None, metavar="N",
-                    help="local process pool size (default: every core)")
-    ex.add_argument("--dask", default=None, metavar="ADDRESS",
-                    help="run the cases on the Dask distributed scheduler at ADDRESS "
-                         "(tcp://host:port), whose workers run in this environment")
+    add_executor_arguments(sw)
     sw.add_argument("--quiet", action="store_true", help="no line per case")
     tu = sub.add_parser("tune", help="tune parameters on a sweep's cases (optuna)")
     tu.add_argument("file", help="tuning YAML file (config/tuning/)")
     tu.add_argument("--out", required=True, help="results folder (DIR/<tuning name>/)")
-    tu.add_argument("--trials", type=int, default=None, metavar="N",
+    tu.add_argument("--trials", type=positive_int, default=None, metavar="N",
                     help="complete N trials (default: the file's trials)")
-    ex = tu.add_mutually_exclusive_group()
-    ex.add_argument("--workers", type=int, default=None, metavar="N",
-                    help="local process pool size (default: every core)")
-    ex.add_argument("--dask", default=None, metavar="ADDRESS",
-                    help="run the cases on the Dask distributed scheduler at ADDRESS")
+    add_executor_arguments(tu)
     tu.add_argument("--quiet", action="store_true", help="no line per trial")
     pl = sub.add_parser("plot", help="draw the thesis-style figure of a bag")
     pl.add_argument("bag", help="rosbag2 folder with /odom and /hexapod/gait_command")
@@ -165,14 +157,9 @@ def main(argv: list[str] | None = None) -> int:
         return write_report(scenario_files(args), Path(args.out))
     if args.command == "sweep":
         from .sweep import main as sweep_main
-        if args.workers is not None and args.workers < 1:
-            parser.error(f"--workers {args.workers}: must be >= 1")
         return sweep_main(args.file, args.out, args.dask, args.workers, args.quiet)
     if args.command == "tune":
         from .tune import main as tune_main
-        for opt in ("workers", "trials"):
-            if getattr(args, opt) is not None and getattr(args, opt) < 1:
-                parser.error(f"--{opt} {getattr(args, opt)}: must be >= 1")
         return tune_main(args.file, args.out, args.dask, args.workers, args.trials,
                          args.quiet)
     if args.command == "plot":

@@ -510,7 +510,7 @@ def run_case(case: Case) -> dict:
     return out
 
 
-def crashed(case: Case, message: str, status: str = "crashed") -> dict:
+def unfinished(case: Case, message: str, status: str = "crashed") -> dict:
     """Return the result of a case that did not run to its end.
 
     Its worker died (``status`` "crashed"), or the executor could not run it ("error").
@@ -540,7 +540,20 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-class LocalPool:
+class _Executor:
+    """What both executors share: ``with executor:`` closes it at the end."""
+
+    def close(self) -> None:
+        """Release what the executor holds (its processes or its connection)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class LocalPool(_Executor):
     """Cases on a process pool of this machine (``workers`` processes; default every core).
 
     The pool lives from the first ``run`` to ``close`` (a tuning's trials share it). On
@@ -590,13 +603,13 @@ class LocalPool:
                                 say(f"case {case.index}: its worker died (attempt "
                                     f"{attempts[case.index]} of {MAX_ATTEMPTS})")
                             if attempts[case.index] >= MAX_ATTEMPTS:
-                                done(crashed(case, f"its worker process died "
+                                done(unfinished(case, f"its worker process died "
                                                    f"{MAX_ATTEMPTS} times running it"))
                             else:
                                 todo.append(case)
                             continue
                         except Exception as err:    # noqa: BLE001 - e.g. not picklable
-                            result = crashed(case, f"{type(err).__name__}: {err}", "error")
+                            result = unfinished(case, f"{type(err).__name__}: {err}", "error")
                         done(result)
             except KeyboardInterrupt:
                 # Ctrl-C: the cases running are dropped (their workers ignore it), the rest
@@ -614,7 +627,7 @@ class LocalPool:
                 say(f"a worker died: {len(todo)} unfinished cases run again on a new pool")
 
 
-class DaskCluster:
+class DaskCluster(_Executor):
     """Cases on a Dask distributed cluster: its scheduler's ``address`` (tcp://host:port).
 
     The workers need this project's environment (``./dev run dask worker ADDRESS``). The
@@ -658,9 +671,9 @@ class DaskCluster:
                 try:
                     result = f.result()
                 except KilledWorker as err:
-                    result = crashed(case, f"its workers died running it: {err}")
+                    result = unfinished(case, f"its workers died running it: {err}")
                 except Exception as err:    # noqa: BLE001 - e.g. no such module there
-                    result = crashed(case, f"{type(err).__name__}: {err}", "error")
+                    result = unfinished(case, f"{type(err).__name__}: {err}", "error")
                 done(result)
         finally:
             client.cancel(list(futures))
@@ -669,6 +682,29 @@ class DaskCluster:
 def executor_for(dask: str | None, workers: int | None):
     """Return the executor a command line names: the Dask cluster at ``dask``, or a pool."""
     return DaskCluster(dask) if dask else LocalPool(workers)
+
+
+def positive_int(text: str) -> int:
+    """Read a command-line count that must be a whole number >= 1 (argparse's type)."""
+    import argparse
+
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a whole number >= 1")
+    return value
+
+
+def add_executor_arguments(parser, what: str = "cases") -> None:
+    """Add ``--workers N`` or ``--dask ADDRESS`` (executor_for's arguments) to ``parser``."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--workers", type=positive_int, default=None, metavar="N",
+                       help="local process pool size (default: every core)")
+    group.add_argument("--dask", default=None, metavar="ADDRESS",
+                       help=f"run the {what} on the Dask distributed scheduler at ADDRESS "
+                            "(tcp://host:port), whose workers run in this environment")
 
 
 # The driver ------------------------------------------------------------------------------
@@ -808,14 +844,11 @@ def main(file: str, out: str, dask: str | None, workers: int | None, quiet: bool
     try:
         sweep = load_sweep(sweep_file(file))
         name = sweep.name
-        executor = executor_for(dask, workers)
         say = None if quiet else (lambda text: print(text, file=sys.stderr, flush=True))
-        if say:
-            say(f"sweep {sweep.name}: on {executor}")
-        try:
+        with executor_for(dask, workers) as executor:
+            if say:
+                say(f"sweep {sweep.name}: on {executor}")
             summary = run_sweep(sweep, Path(out), executor, say)
-        finally:
-            executor.close()
     except (SweepError, ValueError) as err:
         print(f"hexapod_scenario sweep: {err}", file=sys.stderr)
         return 2

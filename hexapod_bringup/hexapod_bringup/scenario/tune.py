@@ -195,11 +195,7 @@ def objective(results: list[dict]) -> dict:
 def evaluate(sweep: Sweep, values: dict, name: str, out: Path, executor,
              say: Callable[[str], None] | None = None) -> dict:
     """Walk ``sweep``'s cases with ``values`` set (a sweep under ``out``); its objective."""
-    trial = with_values(sweep, values, name)
-    run_sweep(trial, out, executor, say)
-    results = [json.loads(Path(c.path).with_suffix(".json").read_text())
-               for c in make_cases(trial, out / name / "cases")]
-    return objective(results)
+    return objective(run_sweep(with_values(sweep, values, name), out, executor, say)["results"])
 
 
 def fingerprint(tuning: Tuning) -> str:
@@ -327,12 +323,9 @@ def main(file: str, out: str, dask: str | None, workers: int | None, trials: int
 
     try:
         tuning = load_tuning(file)
-        executor = executor_for(dask, workers)
         say = None if quiet else (lambda text: print(text, file=sys.stderr, flush=True))
-        try:
+        with executor_for(dask, workers) as executor:
             summary = run_tuning(tuning, Path(out), executor, trials, say)
-        finally:
-            executor.close()
     except (SweepError, ValueError) as err:
         print(f"hexapod_scenario tune: {err}", file=sys.stderr)
         return 2
