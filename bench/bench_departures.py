@@ -16,7 +16,6 @@ cores) it counts, per control tick:
 - the heading hold and path spring (body_hold): ticks where the path spring pushes with
   more than 1 N or the yaw spring with more than 0.1 N*m, and their largest force and
   moment;
-- the higher steps near the envelope: ticks whose step height is above step_height;
 - the fast swing (swing_controller, gait_planner): ticks with a swing foot while the fast
   share is above 0 (desired speed above careful_landing_start), and of them in full;
 - the swing damper's limit (swing_controller.swing_force_kernel, damper_min_time): ticks
@@ -76,7 +75,7 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
 
     walking_controller.warm_up_kernels(RobotConfig())     # its ticks are not counted
     keys = ("scale", "double", "saturated", "fallback", "qp", "exact", "use", "landing",
-            "down", "handed", "hold_f", "hold_n", "high_step", "tilted", "level", "fast",
+            "down", "handed", "hold_f", "hold_n", "tilted", "level", "fast",
             "fast_full", "damper")
     ticks = {k: [] for k in keys}
     planners = []       # the run's planner: its state machine counts the guard's steps
@@ -105,7 +104,6 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         ticks["hold_f"].append(g.k_path * math.hypot(mem[0] - meas.p_xy[0],
                                                      mem[1] - meas.p_xy[1]))
         ticks["hold_n"].append(g.k_heading * abs(math.remainder(mem[2] - yaw, 2 * math.pi)))
-        ticks["high_step"].append(plan.step_height > planner_step + 1e-12)
         ticks["tilted"].append(plan.pitch != 0.0 or plan.roll != 0.0)
         ticks["level"].append(abs(plan.height - sc.planner.body_height))
         swinging = not bool(np.all(plan.stance))
@@ -122,7 +120,6 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
     walking_controller.WalkingController.update = counted_tick
     gait_planner.GaitPlanner.update = kept_plan
     sc = load_scenario(path)
-    planner_step = sc.planner.step_height
     metrics, _ = run_inprocess(sc, distribution=DistributionParams(
         method=method, friction_coefficient=sc.simulator.friction))
     t = {k: np.array(v) for k, v in ticks.items()}
@@ -141,7 +138,6 @@ def measure(args: tuple[Path, str]) -> tuple[str, dict]:
         "saturated": t["saturated"].mean(), "fallback": t["fallback"].mean(),
         "hold": ((t["hold_f"] > 1.0) | (t["hold_n"] > 0.1)).mean(),
         "hold_f": t["hold_f"].max(), "hold_n": t["hold_n"].max(),
-        "high_step": t["high_step"].mean(),
         "tilted": t["tilted"].mean(), "level": t["level"].max(),
         "fast": t["fast"].mean(), "fast_full": t["fast_full"].mean(),
         "damper": t["damper"].mean(),
@@ -163,7 +159,7 @@ def main() -> int:
         return 0
     print(f"{'scenario':28s} {'QP':>6s} {'in dbl':>7s} {'not made':>8s} {'max use':>7s} "
           f"{'landing':>7s} {'handed':>7s} {'guard/steps':>11s} {'sat.':>5s} {'fallb.':>6s} "
-          f"{'hold':>6s} {'max N':>6s} {'max Nm':>6s} {'high step':>9s} {'tilted':>6s} "
+          f"{'hold':>6s} {'max N':>6s} {'max Nm':>6s} {'tilted':>6s} "
           f"{'level mm':>8s} {'fast swing':>10s} {'in full':>7s} {'damper':>6s}")
     for name, r in rows:
         print(f"{name:28s} {100 * r['qp']:5.1f}% {100 * r['qp_double']:6.1f}% "
@@ -171,7 +167,7 @@ def main() -> int:
               f"{100 * r['landing']:6.1f}% {100 * r['handed']:6.1f}% "
               f"{r['guards']:4d} / {r['steps']:<4d} {100 * r['saturated']:4.1f}% "
               f"{100 * r['fallback']:5.2f}% {100 * r['hold']:5.1f}% {r['hold_f']:6.1f} "
-              f"{r['hold_n']:6.2f} {100 * r['high_step']:8.1f}% {100 * r['tilted']:5.1f}% "
+              f"{r['hold_n']:6.2f} {100 * r['tilted']:5.1f}% "
               f"{1000 * r['level']:8.2f} {100 * r['fast']:9.1f}% {100 * r['fast_full']:6.1f}% "
               f"{100 * r['damper']:5.1f}%" + ("  FELL" if r["fell"] else ""))
     return 0

@@ -306,3 +306,17 @@ def test_walking_a_pose_is_held_and_a_yaw_offset_keeps_the_walking_direction():
     vx = (r["x"][k][-1] - r["x"][k][0]) / dt
     vy = (r["y"][k][-1] - r["y"][k][0]) / dt
     assert vx == pytest.approx(0.2, rel=0.1) and abs(vy) < 0.02
+
+
+def test_the_pose_rotation_is_scipys_euler_zyx():
+    """pose_rotation (written out, no scipy in the nodes) against scipy's Rotation, to 1e-15."""
+    from scipy.spatial.transform import Rotation
+
+    from hexapod_vmc.core.body_pose import BodyPose, pose_rotation
+
+    rng = np.random.default_rng(11)
+    for roll, pitch, yaw in rng.uniform(-1.5, 1.5, (200, 3)):
+        expect = Rotation.from_euler("ZYX", (yaw, pitch, roll)).as_matrix()
+        got = pose_rotation(BodyPose(roll=roll, pitch=pitch, yaw=yaw))
+        assert np.abs(got - expect).max() < 1e-15
+    assert np.array_equal(pose_rotation(BodyPose()), np.eye(3))

@@ -257,6 +257,76 @@ def test_the_careful_descent_fades_with_the_sideways_speed_and_speeds_up_when_fa
     assert care == 0.0 or limited > (20 if fast == 0.0 else 5), limited
 
 
+def _swing_plans(params: GaitParams, speed: float, heading: float, turn: float,
+                 seconds: float = 3.0) -> list:
+    """Walk the robot in MuJoCo at a steady command; each tick's plan past the ramp."""
+    from hexapod_common.conversions import quat_wxyz_to_xyzw
+    from hexapod_sim.simulator import HexapodSim
+    from hexapod_vmc.core.measurement import measurement_from_state
+    from hexapod_vmc.core.walking_controller import WalkingController
+
+    sim, planner, ctl = HexapodSim(CFG), GaitPlanner(CFG, params), WalkingController(CFG)
+    plans = []
+    for _ in range(int((speed / params.accel_limit + 1.0 + seconds) / 0.002)):
+        s = sim.state()
+        planner.set_command(speed, heading, turn, s.time)
+        meas = measurement_from_state(s.time, s.q, s.qd, s.p_WB[2],
+                                      quat_wxyz_to_xyzw(s.quat_WB), s.v_B, s.w_B, s.contact,
+                                      s.p_WB[:2])
+        plan = planner.update(meas)
+        if s.time > speed / params.accel_limit + 1.0:
+            plans.append(plan)
+        sim.step(ctl.update(meas, plan).torques)
+    return plans
+
+
+def test_one_step_height_and_the_swing_path_at_every_speed():
+    """The steps rise step_height and the swing targets follow the path at every speed.
+
+    Until 2026-12-25 the steps rose toward fast_step_height near the envelope, and the path
+    faded into the thesis' target (which jumps to the mirror place as Swing begins) between
+    0.5 and 0.7 m/s of the feet's speed where the fast swing did not keep it. Now: the
+    thesis profile at top speed lifts its 0.03 m on every tick, and at 0.6 m/s backward
+    and to the side (no fast swing: 0.3 m/s across the heading) a swing foot's target moves
+    at most 6 mm a tick (4.7 mm measured; the mirror place is a stride, about 13 cm, from
+    where the foot lifted). Without the swing reflexes, whose lift hold and stub move a
+    target by up to 14 mm a tick. An old file
+    that sets a removed parameter is told what became of it.
+    """
+    from hexapod_common.params import from_mapping
+    from hexapod_vmc.core.gait_planner import envelope_speed_limit, gait_profile
+
+    top = _swing_plans(gait_profile("thesis"), 0.8, 0.0, 0.0, seconds=1.0)
+    assert {plan.step_height for plan in top} == {0.03}
+    assert all(plan.fast_share == 1.0 for plan in top)
+    # 0.6 m/s backward and to the side, 0.3 m/s of it across the heading: no fast swing,
+    # the feet at 0.6 m/s, where the old fade gave the path half the target.
+    heading = 5 * math.pi / 6
+    p = GaitParams(terrain_reflexes=False)        # the path alone (docstring)
+    assert p.max_speed_sideways < 0.6 <= envelope_speed_limit(p, heading, 0.0)
+    plans = _swing_plans(p, 0.6, heading, 0.0)
+    assert all(np.hypot(*plan.v_xy) == pytest.approx(0.6) for plan in plans)
+    assert all(plan.fast_share == 0.0 for plan in plans)
+    moves, swings = [], 0
+    for a, b in zip(plans, plans[1:]):
+        air = ~np.asarray(a.stance) & ~np.asarray(b.stance)
+        if b.walk_state.phase == "swing":
+            swings += 1
+        if air.any():
+            moves.append(np.abs(b.p_des_B[air, :2] - a.p_des_B[air, :2]).max())
+    assert swings > 100 and max(moves) < 0.006, (swings, max(moves))
+    for name in ("fast_step_height", "fast_step_start", "fast_step_end"):
+        with pytest.raises(ValueError, match=rf"parameter '{name}' was removed from the gait "
+                                             r"planner on 2026-12-25: the swing feet rise "
+                                             r"step_height at every speed"):
+            from_mapping(GaitParams, {name: 0.045})
+    for name in ("swing_path_start", "swing_path_end"):
+        with pytest.raises(ValueError, match=rf"parameter '{name}' was removed from the gait "
+                                             r"planner on 2026-12-25: the swing feet follow "
+                                             r"the swing path at every speed"):
+            from_mapping(GaitParams, {name: 0.5})
+
+
 def test_the_feet_ground_velocity_kernel_is_the_body_twist_plus_the_leg_rates():
     """Each foot: J_leg qd + v_B + w_B x p_B, against numpy's einsum and cross."""
     from hexapod_vmc.core.plan_kernels import ground_velocity_kernel

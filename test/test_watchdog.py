@@ -235,11 +235,14 @@ def test_a_reset_under_a_walk_command_through_the_nodes_walks_on(tmp_path):
             (tmp_path / "simulator.log").read_text()
         client = probe.node.create_client(Trigger, "/hexapod/reset")
         assert client.wait_for_service(timeout_sec=30)
+        # Counted before the request: the new run's first odometry may arrive while the
+        # probe waits for the reply, and in lockstep its clock may pass 1 s meanwhile.
+        n = len(probe.odom)
         future = client.call_async(Trigger.Request())
         assert probe.walk_until(future.done, 30) and future.result().success
-        n = len(probe.odom)
         # The new run: stamps from 0 again.
-        assert probe.walk_until(lambda: len(probe.odom) > n and t() < 1.0, 60)
+        assert probe.walk_until(
+            lambda: any(m.header.stamp.sec == 0 for m in probe.odom[n:]), 60)
         first = next(i for i in range(n, len(probe.odom))
                      if probe.odom[i].header.stamp.sec == 0)
         assert probe.walk_until(lambda: t() >= 6.0 and t() < 100.0, 300), \

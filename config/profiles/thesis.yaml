@@ -11,8 +11,10 @@
     terrain_reflexes: false   # the thesis' swing: no lift first, toe stub, early or late touchdown
     step_height: 0.03         # [m] the thesis' step height
     capture_gain: 0.0         # no capture step: touchdown places from the thesis' law only
-    # The command envelope measured with this walk (bench/command_envelope.py, 2026-12-22:
-    # 3 of its 241 limited commands fell); the defaults' is smaller (docs/design.md).
+    # The command envelope measured with this walk (bench/command_envelope.py, 2026-12-22,
+    # on the bench's old loop and with the higher steps near the envelope removed on
+    # 2026-12-25: 3 of its 241 limited commands fell; not measured since, as the bench
+    # walks the defaults); the defaults' is smaller (docs/design.md).
     max_speed_sideways: 0.45     # [m/s]
     turn_speed_reduction: 0.15   # [s/rad]
     max_turn_rate: 1.5           # [rad/s]

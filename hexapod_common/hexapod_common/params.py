@@ -35,6 +35,20 @@ RETIRED.update({f"swing.{name}": (
                                         ("careful_landing_end", 0.6),
                                         ("sideways_landing_start", 0.2),
                                         ("sideways_landing_end", 0.25))})
+# The gait planner's higher steps near the envelope: one step height at every speed.
+RETIRED.update({name: (
+    "removed from the gait planner on 2026-12-25: the swing feet rise step_height at every "
+    "speed (near the envelope the defaults' higher steps were already step_height, "
+    "0.045 m); delete it from this file, and set step_height to the height wanted")
+    for name in ("fast_step_height", "fast_step_start", "fast_step_end")})
+# The gait planner's fade of the swing path into the thesis' jumping target: the path at
+# every speed.
+RETIRED.update({name: (
+    "removed from the gait planner on 2026-12-25: the swing feet follow the swing path at "
+    "every speed (it faded into the thesis' jumping target between swing_path_start and "
+    "swing_path_end of the feet's speed, 0.5-0.7 m/s, where the fast swing did not keep "
+    "it); delete it from this file (swing_path false is the thesis' target at every "
+    "speed)") for name in ("swing_path_start", "swing_path_end")})
 
 
 def retired(name: str) -> str | None:

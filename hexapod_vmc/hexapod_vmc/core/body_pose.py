@@ -90,16 +90,18 @@ class PoseParams:
 def pose_rotation(pose: BodyPose) -> np.ndarray:
     """Return R = Rz(yaw) Ry(pitch) Rx(roll) (3, 3): the posed body's axes in the nominal one.
 
-    The nominal pose is the identity, exactly what scipy gives for it; scipy is imported at
-    the first other pose (about 0.4 s of CPU, 2026-12-25), so a process that never turns
-    the body does without it. The nodes import it at start-up, in warm_up_kernels, so that
-    a realtime tick never waits for it.
+    The product written out (scipy's ``Rotation.from_euler("ZYX", (yaw, pitch, roll))``
+    to 1e-15, test_body_pose), so that no node imports scipy.spatial for it (0.3 s of CPU
+    at every start, 2026-12-25). The nominal pose is the identity exactly.
     """
     if pose.yaw == 0.0 and pose.pitch == 0.0 and pose.roll == 0.0:
         return np.eye(3)
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_euler("ZYX", (pose.yaw, pose.pitch, pose.roll)).as_matrix()
+    cy, sy = math.cos(pose.yaw), math.sin(pose.yaw)
+    cp, sp = math.cos(pose.pitch), math.sin(pose.pitch)
+    cr, sr = math.cos(pose.roll), math.sin(pose.roll)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
 
 
 def posed_feet(p_nom_B: np.ndarray, pose: BodyPose, out: np.ndarray | None = None

@@ -31,8 +31,7 @@ load share yet). The lift threshold is ``lift_fraction * D``.
 
 Swing path (``swing_path``, not in the thesis): instead of jumping to the mirror place,
 the swing targets follow a minimum-jerk path there (swing_path_kernel), from rest to
-moving with the ground at the predicted end of the swing, faded into the thesis' target
-between ``swing_path_start`` and ``swing_path_end`` of the feet's mean speed. Careful
+moving with the ground at the predicted end of the swing, at every speed. Careful
 landing, in full up to ``careful_landing_start`` of desired body speed and
 ``sideways_landing_start`` of desired sideways speed, faded out by ``careful_landing_end``
 and ``sideways_landing_end`` (whichever is less): the path comes down to
@@ -146,17 +145,6 @@ class GaitParams:
     step_height: float = param(0.045, "m", 0.0, 0.1,
                                doc="swing pod height above the stance (the thesis profile: "
                                    "0.03; it clears a 3 cm strip by nothing)")
-    fast_step_height: float = param(0.045, "m", 0.0, 0.1,
-                                    doc="step height from fast_step_end of the envelope "
-                                        "(near it, feet scuff the ground at 0.03 m)")
-    fast_step_start: float = param(0.6, "-", 0.0, 10.0,
-                                   doc="fraction of the command envelope's speed at the "
-                                       "desired heading (its ellipse, without the turn "
-                                       "rate's reduction) above which the step height "
-                                       "grows toward fast_step_height")
-    fast_step_end: float = param(1.0, "-", 0.0, 10.0,
-                                 doc="fraction of the envelope's speed from which "
-                                     "fast_step_height holds")
     down_depth: float = param(0.02, "m", 0.0, 0.1,
                               doc="Down state: pod target below the stance height")
     stance_time: float = param(0.3, "s", 0.05, 5.0,
@@ -168,17 +156,11 @@ class GaitParams:
                                       "Down state and the load transfer fit in the stride")
     swing_path: bool = param(True, "-",
                              doc="swing feet follow a minimum-jerk path to their touchdown "
-                                 "place, from rest to moving with the ground (up to "
-                                 "swing_path_end), with a careful landing (path_lead, "
+                                 "place at every speed, from rest to moving with the "
+                                 "ground, with a careful landing (path_lead, "
                                  "landing_height, landing_speed) below "
                                  "careful_landing_end; false: the target jumps there "
                                  "(thesis eq. 5.2)")
-    swing_path_start: float = param(0.5, "m/s", 0.0, 3.0,
-                                    doc="feet's mean speed (relative to the body) above "
-                                        "which the swing path fades into the thesis' target "
-                                        "(not in the fast swing)")
-    swing_path_end: float = param(0.7, "m/s", 0.0, 3.0,
-                                  doc="feet's mean speed from which the thesis' target holds")
     path_lead: float = param(0.02, "s", 0.0, 1.0,
                              doc="the swing target leads the path by this times the path's "
                                  "velocity (feed-forward for the foot spring's lag; "
@@ -396,8 +378,8 @@ class GaitPlan:
         cycles: completed steps. timeouts: state timeouts so far.
         landing: (m,) swing feet coming to rest over the ground (the swing controller's
             damper acts on their velocity over it); None: no foot.
-        step_height: the step height of this tick [m] (fast_step_height near the
-            envelope); not in GaitCommand (0 when a plan comes from one).
+        step_height: the step height of this tick [m] (GaitParams.step_height); not in
+            GaitCommand (0 when a plan comes from one).
         fallen: the robot is down (fall_detector); walking commands are held meanwhile.
         share: (m,) each foot's load share (0 for a foot in the air; the tripod's: its
             tripod's share); None: from share_a.
@@ -1121,7 +1103,7 @@ class GaitPlanner:
         careful landing's as that fades out (with share 0 all is as without it). The
         careful landing costs stride time, which sideways, near the legs' lateral reach,
         the walk does not have (0.4 m/s sideways walked 0.245 with it in full), and at
-        0.8 m/s its descent with a 2 ms actuator delay fell. The step height: _step_height.
+        0.8 m/s its descent with a 2 ms actuator delay fell. The step height: step_height.
         Kept for the last v_xy (they change only while the desired velocity does).
         """
         key = (float(self.v_xy[0]), float(self.v_xy[1]), self.params)
@@ -1135,7 +1117,7 @@ class GaitPlanner:
                                     p.sideways_landing_end)
             care = (1.0 - fast) * min(careful_landing(body_speed, p.careful_landing_start,
                                                       p.careful_landing_end), side) + fast
-            self._fades_of, self._fades_are = key, (fast, care, self._step_height(body_speed))
+            self._fades_of, self._fades_are = key, (fast, care, p.step_height)
         return self._fades_are
 
     def _tick_vector(self) -> np.ndarray:
@@ -1213,19 +1195,6 @@ class GaitPlanner:
             self._shares_of = key
             self._shares_are = {"fast_share": fast, "careful_share": careful}
         return self._shares_are
-
-    def _step_height(self, body_speed: float) -> float:
-        """Return the step height [m]: step_height, toward fast_step_height near the envelope.
-
-        Higher steps near the envelope (not in the thesis): from ``fast_step_start`` to
-        ``fast_step_end`` of the envelope's ellipse at the desired heading (with the turn
-        rate's reduction too, the highest steps at 1.5 rad/s fell).
-        """
-        p = self.params
-        limit = envelope_speed_limit(p, math.atan2(self.v_xy[1], self.v_xy[0]), 0.0)
-        slow = careful_landing(body_speed / limit if limit > 0 else 0.0, p.fast_step_start,
-                               p.fast_step_end)
-        return slow * p.step_height + (1.0 - slow) * p.fast_step_height
 
     def _body_pose(self, t: float, meas: Measurement, feet_B: np.ndarray,
                    stance: np.ndarray) -> tuple[float, float, float]:

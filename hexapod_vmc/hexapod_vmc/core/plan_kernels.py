@@ -188,19 +188,19 @@ def capture_offset_kernel(R_WB, v_B, vx_d, vy_d, gain):  # pragma: no cover - co
 
 @kernel
 def swing_path_step_kernel(legs, p_nom, dirs, distance, max_offset, height, target, rate,
-                           accel, goal, goal_rate, dt, remaining, share,
+                           accel, goal, goal_rate, dt, remaining,
                            p_des):  # pragma: no cover - compiled
     """One tick of the swing path (GaitPlanner._swing_path) for the swing ``legs``.
 
     The path's goal is the mirror place at ``distance`` (swing_targets_kernel, into the
-    scratch ``goal`` (m, 3)); the path points advance toward it (swing_path_kernel); the
-    targets' x, y in ``p_des`` become ``share`` of the path point and the rest their own.
+    scratch ``goal`` (m, 3)); the path points advance toward it (swing_path_kernel), and
+    the targets' x, y in ``p_des`` become the path points' (at every speed).
     """
     swing_targets_kernel(legs, p_nom, dirs, distance, max_offset, height, goal)
     swing_path_kernel(legs, target, rate, accel, goal, goal_rate, dt, remaining)
     for leg in legs:
         for c in range(2):
-            p_des[leg, c] = share * target[leg, c] + (1.0 - share) * p_des[leg, c]
+            p_des[leg, c] = target[leg, c]
 
 
 @kernel

@@ -39,7 +39,6 @@ from .plan_kernels import (
     swing_path_step_kernel,
     swing_targets_kernel,
 )
-from .swing_controller import careful_landing
 from .swing_reflexes import (
     EARLY,
     carry_kernel,
@@ -49,9 +48,9 @@ from .swing_reflexes import (
 )
 
 # The parameter vector of the tick (tick_vector): GaitParams' values it reads.
-(MIN_SUPPORT_MARGIN, SWING_PATH, MAX_FOOT_OFFSET, SWING_PATH_START, SWING_PATH_END,
- LANDING_HEIGHT, FAST_LANDING_HEIGHT, PATH_LEAD, FAST_PATH_LEAD, PATH_ACCEL_LEAD,
- DOWN_DEPTH, FAST_DOWN_DEPTH, LANDING_SPEED, FAST_LANDING_SPEED) = range(14)
+(MIN_SUPPORT_MARGIN, SWING_PATH, MAX_FOOT_OFFSET, LANDING_HEIGHT, FAST_LANDING_HEIGHT,
+ PATH_LEAD, FAST_PATH_LEAD, PATH_ACCEL_LEAD, DOWN_DEPTH, FAST_DOWN_DEPTH, LANDING_SPEED,
+ FAST_LANDING_SPEED) = range(12)
 # The planner's own scalars the tick keeps (GaitPlanner._tick_state): the swing's elapsed
 # fraction and its predicted rest [s].
 SWING_PHASE, REMAINING = range(2)
@@ -60,8 +59,8 @@ SWING_PHASE, REMAINING = range(2)
 def tick_vector(p) -> np.ndarray:
     """Return the tick's parameter vector of GaitParams ``p`` (the indices above)."""
     return np.array([
-        p.min_support_margin, float(p.swing_path), p.max_foot_offset, p.swing_path_start,
-        p.swing_path_end, p.landing_height, p.fast_landing_height, p.path_lead,
+        p.min_support_margin, float(p.swing_path), p.max_foot_offset, p.landing_height,
+        p.fast_landing_height, p.path_lead,
         p.fast_path_lead, p.path_accel_lead, p.down_depth, p.fast_down_depth,
         p.landing_speed, p.fast_landing_speed], dtype=float)
 
@@ -250,13 +249,8 @@ def _swing_path(idx, p_nom, p_des, dirs, foot_vel, support_lag, down, lead, mean
         ahead = (down - support_lag) / mean_speed
         remaining = ahead if ahead < remaining else remaining     # Python's min
     ts[REMAINING] = remaining
-    # Faded out with the feet's speed (the thesis' target beyond swing_path_end), except
-    # in the fast swing, which keeps the path.
-    share = careful_landing(mean_speed, prm[SWING_PATH_START], prm[SWING_PATH_END])
-    share += fast * (1.0 - share)
     swing_path_step_kernel(idx, p_nom, dirs, down + lead, prm[MAX_FOOT_OFFSET], step_height,
-                           path_B, path_rate, path_accel, goal, foot_vel, dt, remaining, share,
-                           p_des)
+                           path_B, path_rate, path_accel, goal, foot_vel, dt, remaining, p_des)
     rest = 0.0 if 0.0 > remaining else remaining                    # max(remaining, 0.0)
     span = elapsed + rest
     phase = elapsed / (1e-9 if 1e-9 > span else span)               # max(span, 1e-9)

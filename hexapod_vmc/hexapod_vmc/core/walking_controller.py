@@ -579,11 +579,6 @@ def warm_up_kernels(robot: RobotConfig, seconds: float = 0.4, period: float = 0.
     kin = LegKinematics.from_config(robot)
     p_nom = np.array(robot.nominal_foot_positions, dtype=float)
     eye, zero = np.eye(3), np.zeros(3)
-    # A turned body pose imports scipy (body_pose.pose_rotation): here, at start-up, not in
-    # a tick of a realtime node at the first pose command (a stall of 0.3 s or more).
-    from .body_pose import BodyPose, pose_rotation
-
-    pose_rotation(BodyPose(roll=0.1))
     # The tripod (the state machine), then a gait of the gait engine (its kernels and the
     # controller's per-foot shares).
     for planner in (GaitPlanner(robot), GaitPlanner(robot, GaitParams(gait="ripple"))):
