@@ -81,6 +81,13 @@ def scenario(job):
 
 
 def main(argv: list[str]) -> int:
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="terrain_reflexes",
+                                     description=__doc__.split("\n")[0])
+    parser.add_argument("--scenarios", action="store_true",
+                        help="also every file in config/scenarios, beside its own settings")
+    args = parser.parse_args(argv)
     print(f"settings: {TERRAIN_FILE.relative_to(ROOT)} {terrain_settings()}")
     with ProcessPoolExecutor(os.cpu_count()) as pool:
         rows = list(pool.map(course, COURSES))
@@ -90,7 +97,7 @@ def main(argv: list[str]) -> int:
             far_s = f"{far:5.2f}" if far is not None else "    -"
             print(f"{label:20s} {str(bool(fell)):>5s} {xmax:6.2f} {far_s} {v:6.3f} "
                   f"{stubs:5d} {early:5d} {held:7.1f} {stubbed:7.1f} {search:8.1f}")
-        if "--scenarios" in argv:
+        if args.scenarios:
             names = sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
             runs = list(pool.map(scenario, [(n, t) for n in names for t in (False, True)]))
             print(f"\n{'scenario':32s} {'own settings: fell, speed, turn':>34s}   "

@@ -64,7 +64,13 @@ def measure(name: str) -> tuple[str, dict]:
 
 
 def main(argv: list[str]) -> int:
-    names = argv or sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="touchdown_slip", description=__doc__.split("\n")[0])
+    parser.add_argument("scenarios", nargs="*", metavar="SCENARIO",
+                        help="a name in config/scenarios or a scenario file (default: every "
+                             "file in config/scenarios)")
+    names = parser.parse_args(argv).scenarios or sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
     with ProcessPoolExecutor() as pool:
         results = list(pool.map(measure, names))
     print(f"{'scenario':32s} {'all: n':>6s} {'median':>7s} {'p90':>6s}  "
