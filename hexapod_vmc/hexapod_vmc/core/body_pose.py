@@ -91,8 +91,9 @@ def pose_rotation(pose: BodyPose) -> np.ndarray:
     """Return R = Rz(yaw) Ry(pitch) Rx(roll) (3, 3): the posed body's axes in the nominal one.
 
     The product written out (scipy's ``Rotation.from_euler("ZYX", (yaw, pitch, roll))``
-    to 1e-15, test_body_pose), so that no node imports scipy.spatial for it (0.3 s of CPU
-    at every start, 2026-12-25). The nominal pose is the identity exactly.
+    to 1e-15, test_body_pose), so that no node imports scipy.spatial for it (0.27-0.32 s
+    of CPU after a node's own imports; import and warm-up about 0.1 s less without it,
+    2026-12-25). The nominal pose is the identity exactly.
     """
     if pose.yaw == 0.0 and pose.pitch == 0.0 and pose.roll == 0.0:
         return np.eye(3)
