@@ -325,6 +325,11 @@ def test_one_step_height_and_the_swing_path_at_every_speed():
                                              r"planner on 2026-12-25: the swing feet follow "
                                              r"the swing path at every speed"):
             from_mapping(GaitParams, {name: 0.5})
+    for name in ("path_lead", "fast_path_lead"):
+        with pytest.raises(ValueError, match=rf"parameter '{name}' was removed from the gait "
+                                             r"planner on 2026-12-25: each plan carries the "
+                                             r"swing targets' velocities"):
+            from_mapping(GaitParams, {name: 0.02})
 
 
 def test_the_feet_ground_velocity_kernel_is_the_body_twist_plus_the_leg_rates():

@@ -47,8 +47,33 @@ def test_a_refilled_gait_command_equals_a_fresh_one_and_round_trips():
         np.testing.assert_array_equal(back.stance, plan.stance)
         np.testing.assert_array_equal(back.p_des_B, plan.p_des_B)
         np.testing.assert_array_equal(back.landing, plan.landing)
+        np.testing.assert_array_equal(back.target_rate_B, plan.target_rate_B)
         assert back.v_xy == plan.v_xy and back.yaw_rate == plan.yaw_rate
     assert any(p.landing.any() for p in all_plans)       # the Down states' landing feet
+    # The swing feet's path velocities (the controller leads their targets by them), zero
+    # for the feet in stance.
+    assert any(np.abs(p.target_rate_B).max() > 0.05 for p in all_plans)
+    for p in all_plans:
+        assert not np.any(p.target_rate_B[np.asarray(p.stance)])
+
+
+def test_a_gait_command_s_target_rates_are_checked_and_may_be_left_out():
+    """foot_target_rates: none (all 0: a sender of before 2026-12-25) or one finite per leg."""
+    from geometry_msgs.msg import Vector3
+
+    from hexapod_vmc.msg_conversions import gait_command_problem
+
+    robot, planner, all_plans = plans()
+    msg = plan_to_msg(all_plans[-1], Time(), robot.leg_names, planner.command)
+    assert gait_command_problem(msg, 6) is None
+    msg.foot_target_rates = []
+    assert gait_command_problem(msg, 6) is None and msg_to_plan(msg).target_rate_B is None
+    msg.foot_target_rates = [Vector3() for _ in range(5)]
+    assert gait_command_problem(msg, 6) == ("foot_target_rates has 5 entries, the robot has 6 "
+                                            "legs")
+    msg.foot_target_rates = [Vector3() for _ in range(6)]
+    msg.foot_target_rates[2].y = float("inf")
+    assert gait_command_problem(msg, 6) == "foot_target_rates[2] = (0.0, inf, 0.0) is not finite"
 
 
 def test_decoded_subscriptions_give_the_published_fields_and_survive_garbage(ros_node):

@@ -240,3 +240,28 @@ def test_the_controllers_copies_of_the_fades_are_gone_and_an_old_file_is_told_so
         assert "careful_landing_share" in retired(f"swing.{name}")
         assert retired(name) is None                # the gait planner's own
     assert from_mapping(GaitParams, {"careful_landing_start": 0.4}).careful_landing_start == 0.4
+
+
+@pytest.mark.parametrize("k_leg, b_leg", [(300.0, 6.0), (600.0, 6.0), (150.0, 9.0)])
+def test_a_moving_target_is_led_by_the_controller_s_own_damper_over_spring(k_leg, b_leg):
+    """led_targets: p_des + (b / k) v_des, so eq. 5.2 is k (p_des - p) + b (v_des - v).
+
+    With any swing gains (the planner, which cannot see them, sends the velocity; until
+    2026-12-25 it led the target by its own copy of 6 / 300 s), at the thesis' swing and at
+    the fast swing's gains (fast share 1), whose ratio is fast_b_leg / fast_k_leg.
+    """
+    from hexapod_vmc.core.swing_controller import SwingController, SwingGains
+
+    rng = np.random.default_rng(5)
+    p_des, v_des, p, v = (rng.uniform(-0.2, 0.2, (6, 3)) for _ in range(4))
+    ctl = SwingController(SwingGains(k_leg=k_leg, b_leg=b_leg))
+    for fast, (k, b) in ((0.0, (k_leg, b_leg)),
+                         (1.0, (ctl.gains.fast_k_leg, ctl.gains.fast_b_leg))):
+        ctl.set_shares(fast, 1.0)
+        led = ctl.led_targets(p_des, v_des)
+        np.testing.assert_allclose(led, p_des + (b / k) * v_des, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(k * (led - p) - b * v, k * (p_des - p) + b * (v_des - v),
+                                   rtol=0, atol=1e-12)
+    assert ctl.led_targets(p_des, None) is p_des
+    still = SwingController(SwingGains(k_leg=0.0))
+    np.testing.assert_array_equal(still.led_targets(p_des, v_des), p_des)

@@ -297,8 +297,13 @@ def reference_tick(ctl, meas, plan, wrench_B):
     # these speeds).
     assert ctl.swing.shaping[0] == 0.0
     b = ctl.swing.linear_terms[1]
+    # The target's velocity fed forward through the damper (a moving set point: k (p_des -
+    # p) + b (v_des - v)), not limited: the limit holds the damper on the foot's own motion.
+    v_des = (np.zeros_like(pdot) if plan.target_rate_B is None
+             else np.asarray(plan.target_rate_B))
+    feed_forward = b * v_des
     f_swing = (ctl.swing.component.force(p, np.zeros_like(pdot), plan.p_des_B,
-                                         np.zeros_like(pdot))
+                                         np.zeros_like(pdot)) + feed_forward
                + damper_limited(meas.q, jv, -b * pdot, b, ctl.swing.gains.damper_min_time))
     if plan.landing is not None:
         # Landing feet: the damper on the foot's velocity over the ground, b_land along z and
@@ -310,7 +315,7 @@ def reference_tick(ctl, meas, plan, wrench_B):
         share = np.interp(speed, [pp.careful_landing_start, pp.careful_landing_end], [1.0, 0.0])
         assert plan.careful_share == pytest.approx(share, abs=1e-12)
         b = np.array([g.b_land + share * (g.b_land_xy - g.b_land)] * 2 + [g.b_land])
-        landing_f = g.k_leg * (plan.p_des_B - p) - b * over_ground
+        landing_f = g.k_leg * (plan.p_des_B - p) + feed_forward - b * over_ground
         f_swing = np.where(np.asarray(plan.landing)[:, None], landing_f, f_swing)
     tau = np.where(np.asarray(plan.stance)[:, None], KIN.stance_torques(meas.q, F),
                    np.einsum("mij,mi->mj", jv, f_swing))

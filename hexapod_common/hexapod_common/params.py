@@ -49,6 +49,15 @@ RETIRED.update({name: (
     "swing_path_end of the feet's speed, 0.5-0.7 m/s, where the fast swing did not keep "
     "it); delete it from this file (swing_path false is the thesis' target at every "
     "speed)") for name in ("swing_path_start", "swing_path_end")})
+# The gait planner's copies of the swing controller's damper over spring: the plan carries
+# the targets' velocities and the controller leads them by its own gains.
+RETIRED.update({name: (
+    f"removed from the gait planner on 2026-12-25: each plan carries the swing targets' "
+    f"velocities (GaitCommand foot_target_rates) and the controller leads them by its "
+    f"own {ratio} (SwingController.led_targets), so the lead follows the controller's "
+    f"gains; delete it from this file, and set the controller's swing gains instead")
+    for name, ratio in (("path_lead", "swing.b_leg / swing.k_leg"),
+                        ("fast_path_lead", "swing.fast_b_leg / swing.fast_k_leg"))})
 
 
 def retired(name: str) -> str | None:

@@ -94,3 +94,11 @@ bool fallen
 # careful landing's [0, 1] (the landing damper along x and y, b_land_xy at 1, b_land at 0).
 float64 fast_swing_share 0.0
 float64 careful_landing_share 1.0
+
+# The foot targets' velocities relative to the body in base_link [m/s], one per leg, or
+# none (all 0): a swing foot's along its swing path (0 in stance, held by a swing reflex,
+# or in the tripod's Down). The swing controller leads each target by its damper over
+# its spring times this velocity (swing_controller.SwingController.led_targets), the
+# spring-damper of a moving set point: k (p_des - p) + b (v_des - v). Since 2026-12-25;
+# before, the planner led foot_targets by its own copy of that ratio (path_lead).
+geometry_msgs/Vector3[] foot_target_rates

@@ -72,6 +72,13 @@ def plan_to_msg(plan: GaitPlan, stamp, leg_names, command,
     for points, values in ((msg.foot_targets, plan.p_des_B), (msg.pods, plan.pods_B)):
         for point, (x, y, z) in zip(points, values.tolist()):
             point.x, point.y, point.z = x, y, z
+    if plan.target_rate_B is None:
+        msg.foot_target_rates = []
+    else:
+        if len(msg.foot_target_rates) != len(plan.target_rate_B):
+            msg.foot_target_rates = [Vector3() for _ in range(len(plan.target_rate_B))]
+        for rate, (x, y, z) in zip(msg.foot_target_rates, plan.target_rate_B.tolist()):
+            rate.x, rate.y, rate.z = x, y, z
     msg.lag = [float(v) for v in plan.lag]
     msg.lift_threshold, msg.down_threshold = (float(v) for v in plan.thresholds)
     msg.cycles = int(plan.cycles)
@@ -132,6 +139,12 @@ def gait_command_problem(msg, num_legs: int) -> str | None:
     for i, p in enumerate(msg.foot_targets):
         if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(p.z)):
             return f"foot_targets[{i}] = ({p.x}, {p.y}, {p.z}) is not finite"
+    if len(msg.foot_target_rates) not in (0, num_legs):
+        return (f"foot_target_rates has {len(msg.foot_target_rates)} entries, the robot has "
+                f"{num_legs} legs")
+    for i, r in enumerate(msg.foot_target_rates):
+        if not (math.isfinite(r.x) and math.isfinite(r.y) and math.isfinite(r.z)):
+            return f"foot_target_rates[{i}] = ({r.x}, {r.y}, {r.z}) is not finite"
     return None
 
 
@@ -143,6 +156,8 @@ def msg_to_plan(msg: GaitCommand) -> GaitPlan:
         v_xy=(msg.body_velocity.x, msg.body_velocity.y), yaw_rate=msg.yaw_rate,
         height=msg.body_height, roll=msg.body_roll, pitch=msg.body_pitch,
         p_des_B=np.array([[p.x, p.y, p.z] for p in msg.foot_targets]),
+        target_rate_B=(np.array([[r.x, r.y, r.z] for r in msg.foot_target_rates])
+                       if len(msg.foot_target_rates) else None),
         pods_B=np.array([[p.x, p.y, p.z] for p in msg.pods]),
         lag=tuple(msg.lag), thresholds=(msg.lift_threshold, msg.down_threshold),
         cycles=msg.cycles, timeouts=msg.timeouts,

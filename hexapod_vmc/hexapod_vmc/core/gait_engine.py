@@ -208,15 +208,15 @@ def stance_legs_kernel(mode, share, unloading, due_since, since, liftoff_B, path
 # Down and lift-off timeouts and the ticks the clock waited, since the start.
 E_PHASE, E_TOUCHDOWNS, E_TIMEOUTS, E_HOLDS = range(4)
 # The parameter vector of its feet's tick (engine_vector): GaitParams' values it reads.
-(P_MAX_FOOT_OFFSET, P_PATH_LEAD, P_STUB_ERROR, P_DOWN_TIMEOUT, P_DOWN_DEPTH,
- P_LANDING_SPEED, P_SWING_TIME, P_MIN_STEP, P_MAX_STEP, P_STANCE_TIME) = range(10)
+(P_MAX_FOOT_OFFSET, P_STUB_ERROR, P_DOWN_TIMEOUT, P_DOWN_DEPTH, P_LANDING_SPEED,
+ P_SWING_TIME, P_MIN_STEP, P_MAX_STEP, P_STANCE_TIME) = range(9)
 
 
 def engine_vector(p) -> np.ndarray:
     """Return the engine kernels' parameter vector of GaitParams ``p`` (the P_* indices)."""
-    return np.array([p.max_foot_offset, p.path_lead, p.stub_error, p.down_timeout,
-                     p.down_depth, p.landing_speed, p.swing_time, p.min_step, p.max_step,
-                     p.stance_time], dtype=float)
+    return np.array([p.max_foot_offset, p.stub_error, p.down_timeout, p.down_depth,
+                     p.landing_speed, p.swing_time, p.min_step, p.max_step, p.stance_time],
+                    dtype=float)
 
 
 @kernel
@@ -290,7 +290,8 @@ def engine_feet_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
                        path_rate, path_accel, foot_vel, dirs, speeds, leg_phase, lifted,
                        moving, r, duty, step_height, capture_x, capture_y, hold, ev, prm,
                        r_mode, anchor_xy, lift_z, raise_z, until, stuck_since, search_since,
-                       rprm, counts, goal, p_des, landing):  # pragma: no cover - compiled
+                       rprm, counts, goal, p_des, landing,
+                       rate):  # pragma: no cover - compiled
     """Run the swing and Down feet's part of a tick, and the clock (module docstring).
 
     After stance_legs_kernel (``hold``: its clock waits; ``lifted``: the legs it lifted
@@ -298,8 +299,11 @@ def engine_feet_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
     its swing on the path (swing_path_kernel) toward its place ahead (swing_targets_kernel,
     moved by the capture offset), its landing and Down, with the swing reflexes
     (swing_reflexes' kernels, with ``reflexes_on``). Writes ``p_des`` (m, 3), ``landing``
-    (m,); ``goal`` (m, 3) is scratch. Advances the clock ``ev[E_PHASE]`` by r dt unless it
-    waits. The state arrays are GaitEngine's, the planner's swing path and the reflexes'.
+    (m,) and ``rate`` (m, 3), the targets' velocities relative to the body [m/s] (a swing
+    foot's on its path, a Down foot's with the ground; 0 in stance, out or held by a
+    reflex: GaitPlan.target_rate_B); ``goal`` (m, 3) is scratch. Advances the clock
+    ``ev[E_PHASE]`` by r dt unless it waits. The state arrays are GaitEngine's, the
+    planner's swing path and the reflexes'.
     """
     m = p_nom.shape[0]
     swing_len = 1.0 - duty
@@ -312,6 +316,7 @@ def engine_feet_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
         for c in range(3):
             p_des[i, c] = p_nom[i, c]
             goal[i, c] = p_nom[i, c]
+            rate[i, c] = 0.0
         landing[i] = False
     per = 1e-9 if 1e-9 > r else r                                       # max(r, 1e-9)
     idx = np.empty(1, dtype=np.int64)
@@ -370,7 +375,8 @@ def engine_feet_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
                         path_accel[i, c] = 0.0
                     landing[i] = True
                 for c in range(2):
-                    p_des[i, c] = path_B[i, c] + prm[P_PATH_LEAD] * path_rate[i, c]
+                    p_des[i, c] = path_B[i, c]
+                    rate[i, c] = path_rate[i, c]
                 # Up at once, level for the first half, then down to the ground at the
                 # swing's end (a half cosine: coming to rest over it).
                 if prog < 0.5:
@@ -386,6 +392,8 @@ def engine_feet_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
                                         _stub_distance(goals, liftoff_B, i, prm[P_STUB_ERROR]),
                                         r_mode, anchor_xy, lift_z, raise_z, until,
                                         stuck_since, p_nom, rprm, counts)
+                    if r_mode[i] != 0:          # held over the anchor: a target at rest
+                        rate[i, 0], rate[i, 1] = 0.0, 0.0
                 for c in range(3):
                     targets[i, c] = p_des[i, c]
                 # A foot rising first or retracting from a stub is not through its swing
@@ -404,6 +412,7 @@ def engine_feet_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
         for c in range(2):
             down_B[i, c] += foot_vel[i, c] * dt
             p_des[i, c] = down_B[i, c]
+            rate[i, c] = foot_vel[i, c]
         low = p_nom[i, 2] - prm[P_DOWN_DEPTH]
         if prm[P_LANDING_SPEED] > 0:
             high = down_B[i, 2] - prm[P_LANDING_SPEED] * (t - since[i])
@@ -571,7 +580,7 @@ class GaitEngine:
              moving: bool, step_height: float,
              capture_xy: tuple, reflexes, path_B: np.ndarray, path_rate: np.ndarray,
              path_accel: np.ndarray):
-        """One tick; returns (stance (m,), share (m,), landing (m,), p_des (m, 3)).
+        """One tick; returns (stance, share, landing (m,), p_des, target rates (m, 3)).
 
         p: GaitParams. feet_B (m, 3) measured feet in {B}; contact (m,) foot switches;
         feet_vel_W_B (m, 3) the feet's velocities over the ground in {B} (reflexes only);
@@ -612,7 +621,7 @@ class GaitEngine:
             self.unloading[i] = False
         # Swing and Down feet, the reflexes and the clock (engine_feet_kernel).
         rf = reflexes if reflexes is not None else self._no_reflexes(p)
-        p_des, landing = np.empty((m, 3)), np.empty(m, dtype=np.bool_)
+        p_des, landing, rate = np.empty((m, 3)), np.empty(m, dtype=np.bool_), np.empty((m, 3))
         engine_feet_kernel(
             float(t), float(dt), feet_B, contact,
             feet_vel_W_B if feet_vel_W_B is not None else self._zeros, reflexes is not None,
@@ -622,9 +631,9 @@ class GaitEngine:
             float(step_height), float(capture_xy[0]), float(capture_xy[1]), bool(hold),
             self.vector, prm, rf.mode, rf.anchor_xy, rf.lift_z, rf.raise_z, rf.until,
             rf.stuck_since, rf.search_since, rf._vector(), rf._counts, self._goal, p_des,
-            landing)
+            landing, rate)
         stance = self.mode == STANCE
-        return stance, np.where(stance, self.share, 0.0), landing, p_des
+        return stance, np.where(stance, self.share, 0.0), landing, p_des, rate
 
     def _vector(self, p) -> np.ndarray:
         """Return the kernels' parameter vector of GaitParams ``p``, rebuilt when they change."""

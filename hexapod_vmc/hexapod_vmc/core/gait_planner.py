@@ -31,7 +31,9 @@ load share yet). The lift threshold is ``lift_fraction * D``.
 
 Swing path (``swing_path``, not in the thesis): instead of jumping to the mirror place,
 the swing targets follow a minimum-jerk path there (swing_path_kernel), from rest to
-moving with the ground at the predicted end of the swing, at every speed. Careful
+moving with the ground at the predicted end of the swing, at every speed; each plan
+carries the path's velocity (GaitPlan.target_rate_B, times the careful share), which the
+swing controller feeds forward through its own damper (SwingController.led_targets). Careful
 landing, in full up to ``careful_landing_start`` of desired body speed and
 ``sideways_landing_start`` of desired sideways speed, faded out by ``careful_landing_end``
 and ``sideways_landing_end`` (whichever is less): the path comes down to
@@ -40,9 +42,9 @@ and ``sideways_landing_end`` (whichever is less): the path comes down to
 
 Fast swing (not in the thesis): from ``careful_landing_start`` to ``careful_landing_end``
 of desired speed, walking not sideways (faded out by the same sideways share), the careful
-landing's values move to ``fast_landing_height``, ``fast_landing_speed``,
-``fast_down_depth`` and ``fast_path_lead``, the path starts moving with the ground, keeps
-going at any feet's speed, and leads by ``path_accel_lead`` times its acceleration; the
+landing's values move to ``fast_landing_height``, ``fast_landing_speed`` and
+``fast_down_depth``, the path starts moving with the ground, keeps going at any feet's
+speed, and leads by ``path_accel_lead`` times its acceleration; the
 controller's swing gains move with it (swing_controller's module docstring). With its share
 0 the plan is as without it.
 
@@ -157,14 +159,10 @@ class GaitParams:
     swing_path: bool = param(True, "-",
                              doc="swing feet follow a minimum-jerk path to their touchdown "
                                  "place at every speed, from rest to moving with the "
-                                 "ground, with a careful landing (path_lead, "
-                                 "landing_height, landing_speed) below "
+                                 "ground, with a careful landing (landing_height, "
+                                 "landing_speed) below "
                                  "careful_landing_end; false: the target jumps there "
                                  "(thesis eq. 5.2)")
-    path_lead: float = param(0.02, "s", 0.0, 1.0,
-                             doc="the swing target leads the path by this times the path's "
-                                 "velocity (feed-forward for the foot spring's lag; "
-                                 "swing.b_leg / swing.k_leg)")
     landing_height: float = param(0.5, "-", 0.0, 1.0,
                                   doc="the swing path comes down to this fraction of "
                                       "step_height over the last 40 % of the swing")
@@ -187,9 +185,6 @@ class GaitParams:
                                       doc="landing_speed from careful_landing_end")
     fast_down_depth: float = param(0.01, "m", 0.0, 0.1,
                                    doc="down_depth from careful_landing_end")
-    fast_path_lead: float = param(0.0107, "s", 0.0, 1.0,
-                                  doc="path_lead from careful_landing_end (swing.fast_b_leg / "
-                                      "swing.fast_k_leg)")
     path_accel_lead: float = param(8.57e-5, "s^2", 0.0, 0.1,
                                    doc="the fast swing's target leads its path by this times "
                                        "the path's acceleration (feed-forward for the foot's "
@@ -396,6 +391,11 @@ class GaitPlan:
         careful_share: the careful landing's share [0, 1] at the desired speed
             (swing_controller.careful_landing of careful_landing_*): the landing damper
             along x and y moves from b_land_xy to b_land as it falls.
+        target_rate_B: (m, 3) the foot targets' velocities relative to the body in {B}
+            [m/s] (a swing foot's on its swing path, by the careful share in the tripod;
+            0 in stance, held by a reflex or in the tripod's Down); the swing controller
+            leads each target by its damper over its spring times it
+            (SwingController.led_targets). None: all 0.
     """
 
     time: float
@@ -423,6 +423,7 @@ class GaitPlan:
     in_service: np.ndarray | None = None
     fast_share: float = 0.0
     careful_share: float = 1.0
+    target_rate_B: np.ndarray | None = None
 
 
 def swing_shares(v_xy, p: GaitParams) -> tuple[float, float]:
@@ -1065,7 +1066,7 @@ class GaitPlanner:
                    and int(self.machine.vector[M_STATE]) % 3 != 0 else (0.0, 0.0))
         r = self.reflexes
         m = len(feet_B)
-        p_des, stance = np.empty((m, 3)), np.empty(m, dtype=np.bool_)
+        p_des, stance, rate = np.empty((m, 3)), np.empty(m, dtype=np.bool_), np.empty((m, 3))
         landing, share, swing_phase = np.empty(m, dtype=np.bool_), np.empty(m), np.empty(m)
         state, share_a, still = tripod_tick_kernel(
             t, float(dt), feet_B, np.asarray(meas.contact, dtype=np.bool_),
@@ -1076,7 +1077,7 @@ class GaitPlanner:
             self._tick_vector(), self.liftoff_B, self.down_B, self.path_B, self.path_rate,
             self.path_accel, self._goal, r.mode, r.anchor_xy, r.lift_z, r.raise_z, r.until,
             r.stuck_since, r.search_since, r._vector(), r._counts, float(p.stub_error),
-            p_des, stance, landing, share, swing_phase)
+            p_des, stance, landing, share, swing_phase, rate)
         state = _WALK_STATES[state]
         height, roll, pitch = self._body_pose(t, meas, feet_B, stance)
         self._still = bool(still)
@@ -1092,7 +1093,7 @@ class GaitPlanner:
             step_height=step_height, fallen=fallen, share=share,
             swing_phase=swing_phase,
             posture=Posture.STANDING if self._still else Posture.WALKING,
-            in_service=self._plan_in_service,
+            in_service=self._plan_in_service, target_rate_B=rate,
             **self._swing_shares())
 
     def _fades(self) -> tuple[float, float, float]:
@@ -1233,7 +1234,7 @@ class GaitPlanner:
         step_height = self._fades()[2]
         capture = self._capture_offset(meas) if p.capture_gain > 0 else (0.0, 0.0)
         e = self.engine
-        stance, share, landing, p_des = e.step(
+        stance, share, landing, p_des, rate = e.step(
             p, t, dt, feet_B, meas.contact, feet_vel_W_B, foot_vel, dirs, moving, step_height,
             capture, reflexes, self.path_B, self.path_rate, self.path_accel)
         height, roll, pitch = self._body_pose(t, meas, feet_B, stance)
@@ -1250,5 +1251,5 @@ class GaitPlanner:
             step_height=step_height, fallen=fallen, share=share,
             swing_phase=e.progress.copy(), gait=e.gait.name,
             posture=Posture.STANDING if self._still else Posture.WALKING,
-            in_service=self._plan_in_service,
+            in_service=self._plan_in_service, target_rate_B=rate,
             **self._swing_shares())

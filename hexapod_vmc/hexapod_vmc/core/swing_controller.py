@@ -303,3 +303,19 @@ class SwingController:
             self.shaping[0], self.shaping[1] = s, 1.0 / g.reference_mass
         else:
             self.shaping[:2] = 0.0
+
+    def led_targets(self, p_des_B: np.ndarray, rate_B: np.ndarray | None) -> np.ndarray:
+        """Return the swing targets (m, 3) [m] in {B} led by their velocities rate_B [m/s].
+
+        p_des + (b / k) v_des per axis, with the foot component's spring k and damper b of
+        the shares last set (set_shares): then eq. 5.2's k (p_des' - p) - b v is
+        k (p_des - p) + b (v_des - v), the spring-damper of a moving set point, and the foot
+        does not lag a moving target by the damper's b v / k. It holds for any gains (the
+        planner, which cannot see them, sends the velocity: GaitPlan.target_rate_B). With
+        rate_B None, or a spring of 0, the targets as they are.
+        """
+        if rate_B is None:
+            return p_des_B
+        stiffness, damping, _ = self.linear_terms
+        lead = np.divide(damping, stiffness, out=np.zeros(3), where=stiffness > 0.0)
+        return p_des_B + lead * np.asarray(rate_B, dtype=float)

@@ -49,8 +49,7 @@ from .swing_reflexes import (
 
 # The parameter vector of the tick (tick_vector): GaitParams' values it reads.
 (MIN_SUPPORT_MARGIN, SWING_PATH, MAX_FOOT_OFFSET, LANDING_HEIGHT, FAST_LANDING_HEIGHT,
- PATH_LEAD, FAST_PATH_LEAD, PATH_ACCEL_LEAD, DOWN_DEPTH, FAST_DOWN_DEPTH, LANDING_SPEED,
- FAST_LANDING_SPEED) = range(12)
+ PATH_ACCEL_LEAD, DOWN_DEPTH, FAST_DOWN_DEPTH, LANDING_SPEED, FAST_LANDING_SPEED) = range(10)
 # The planner's own scalars the tick keeps (GaitPlanner._tick_state): the swing's elapsed
 # fraction and its predicted rest [s].
 SWING_PHASE, REMAINING = range(2)
@@ -60,8 +59,7 @@ def tick_vector(p) -> np.ndarray:
     """Return the tick's parameter vector of GaitParams ``p`` (the indices above)."""
     return np.array([
         p.min_support_margin, float(p.swing_path), p.max_foot_offset, p.landing_height,
-        p.fast_landing_height, p.path_lead,
-        p.fast_path_lead, p.path_accel_lead, p.down_depth, p.fast_down_depth,
+        p.fast_landing_height, p.path_accel_lead, p.down_depth, p.fast_down_depth,
         p.landing_speed, p.fast_landing_speed], dtype=float)
 
 
@@ -72,7 +70,7 @@ def tripod_tick_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
                        liftoff_B, down_B, path_B, path_rate, path_accel, goal, mode,
                        anchor_xy, lift_z, raise_z, until, stuck_since, search_since, rprm,
                        counts, stub_error, p_des, stance, landing, share,
-                       swing_phase):  # pragma: no cover - compiled
+                       swing_phase, rate):  # pragma: no cover - compiled
     """One tripod planning tick (module docstring); returns (state, share_a, still).
 
     Inputs: the tick's time ``t`` and the time since the last plan ``dt`` [s]; the feet
@@ -87,7 +85,10 @@ def tripod_tick_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
     planner's lift-off, Down and swing path arrays, the reflexes' arrays and counters.
     Parameters: ``prm`` (tick_vector), ``rprm`` (the reflexes' vector), ``stub_error``.
     Outputs, written: ``p_des`` (m, 3) targets, ``stance``, ``landing`` (m,), ``share``
-    (m,) each foot's load share (0 in the air), ``swing_phase`` (m,) (NaN in stance).
+    (m,) each foot's load share (0 in the air), ``swing_phase`` (m,) (NaN in stance),
+    ``rate`` (m, 3) the targets' velocities relative to the body [m/s]: a swing foot's on
+    its path, times the careful share, in Swing and not held by a reflex; else 0
+    (GaitPlan.target_rate_B).
     """
     state = int(mv[M_STATE])
     swing_row = -1 if state == 0 else (1 if state <= 3 else 0)     # B in 1-3, A in 4-6
@@ -137,6 +138,7 @@ def tripod_tick_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
     for i in range(m):
         for c in range(3):
             p_des[i, c] = p_nom[i, c]
+            rate[i, c] = 0.0
         stance[i] = True
         landing[i] = False
     swing_path = prm[SWING_PATH] != 0.0
@@ -167,8 +169,9 @@ def tripod_tick_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
                 for c in range(3):
                     down_B[i, c] = p_des[i, c]
             if swing_path:
-                lead_time = (1.0 - fast) * prm[PATH_LEAD] + fast * prm[FAST_PATH_LEAD]
-                add_scaled_xy_kernel(idx, p_des, care * lead_time, path_rate)
+                for leg in idx:
+                    rate[leg, 0] = care * path_rate[leg, 0]
+                    rate[leg, 1] = care * path_rate[leg, 1]
                 if ts[REMAINING] > 0.01:
                     add_scaled_xy_kernel(idx, p_des, fast * prm[PATH_ACCEL_LEAD], path_accel)
             if reflexes_on:
@@ -176,6 +179,9 @@ def tripod_tick_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
                                     feet_vel_W_B, foot_vel, step_height, path_B, path_rate,
                                     path_accel, stub_error, mode, anchor_xy, lift_z, raise_z,
                                     until, stuck_since, p_nom, rprm, counts)
+                for leg in idx:
+                    if mode[leg] != 0:          # held over the anchor: a target at rest
+                        rate[leg, 0], rate[leg, 1] = 0.0, 0.0
         else:
             # Down: the target moves with the ground; the feet's dampers act on their
             # velocity over it (landing). A foot that is down is handed over at once.

@@ -518,7 +518,8 @@ class WalkingController:
                 float(plan.height), float(plan.roll), float(plan.pitch), stance,
                 float(plan.share_a) if self.distribution is not None else math.nan,
                 self._share_in(plan),
-                np.asarray(plan.p_des_B, dtype=float), ground,
+                self.swing.led_targets(np.asarray(plan.p_des_B, dtype=float),
+                                       plan.target_rate_B), ground,
                 self._memory, self.hold.memory, p_BF, j_v, wrench, forces, residual, tau,
                 leg_forces, saturated, balance_state, self._share, self._frame, self._legs,
                 self._use)
