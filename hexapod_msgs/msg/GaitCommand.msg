@@ -97,8 +97,8 @@ float64 careful_landing_share 1.0
 
 # The foot targets' velocities relative to the body in base_link [m/s], one per leg, or
 # none (all 0): a swing foot's along its swing path (0 in stance, held by a swing reflex,
-# or in the tripod's Down). The swing controller leads each target by its damper over
-# its spring times this velocity (swing_controller.SwingController.led_targets), the
+# or in the tripod's Lift and Down). The swing controller leads each target by its damper
+# over its spring times this velocity (swing_controller.SwingController.led_targets), the
 # spring-damper of a moving set point: k (p_des - p) + b (v_des - v). Since 2026-12-25;
 # before, the planner led foot_targets by its own copy of that ratio (path_lead).
 geometry_msgs/Vector3[] foot_target_rates

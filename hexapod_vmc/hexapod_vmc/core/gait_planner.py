@@ -393,8 +393,8 @@ class GaitPlan:
             along x and y moves from b_land_xy to b_land as it falls.
         target_rate_B: (m, 3) the foot targets' velocities relative to the body in {B}
             [m/s] (a swing foot's on its swing path, by the careful share in the tripod;
-            0 in stance, held by a reflex or in the tripod's Down); the swing controller
-            leads each target by its damper over its spring times it
+            0 in stance, held by a reflex or in the tripod's Lift and Down); the swing
+            controller leads each target by its damper over its spring times it
             (SwingController.led_targets). None: all 0.
     """
 
@@ -1059,7 +1059,8 @@ class GaitPlanner:
                                      reflexes, lag_ab, pods, (lift, down), fallen)
         dt = 0.0 if self.plan_time is None else t - self.plan_time
         self.plan_time = t
-        fast, care, step_height = self._fades()
+        fast, care = self._fades()
+        step_height = p.step_height
         # The capture offset, for a tick that may end in Swing (from Lift or Swing: the
         # states 1, 2, 4, 5).
         capture = (self._capture_offset(meas) if p.capture_gain > 0
@@ -1096,15 +1097,15 @@ class GaitPlanner:
             in_service=self._plan_in_service, target_rate_B=rate,
             **self._swing_shares())
 
-    def _fades(self) -> tuple[float, float, float]:
-        """Return (fast share, careful landing share, step height [m]) at the desired v_xy.
+    def _fades(self) -> tuple[float, float]:
+        """Return (fast share, careful landing share) at the desired v_xy.
 
         The fast swing's share (not in the thesis): from careful_landing_start to
         careful_landing_end of desired speed, walking not sideways, its values replace the
         careful landing's as that fades out (with share 0 all is as without it). The
         careful landing costs stride time, which sideways, near the legs' lateral reach,
         the walk does not have (0.4 m/s sideways walked 0.245 with it in full), and at
-        0.8 m/s its descent with a 2 ms actuator delay fell. The step height: step_height.
+        0.8 m/s its descent with a 2 ms actuator delay fell.
         Kept for the last v_xy (they change only while the desired velocity does).
         """
         key = (float(self.v_xy[0]), float(self.v_xy[1]), self.params)
@@ -1118,7 +1119,7 @@ class GaitPlanner:
                                     p.sideways_landing_end)
             care = (1.0 - fast) * min(careful_landing(body_speed, p.careful_landing_start,
                                                       p.careful_landing_end), side) + fast
-            self._fades_of, self._fades_are = key, (fast, care, p.step_height)
+            self._fades_of, self._fades_are = key, (fast, care)
         return self._fades_are
 
     def _tick_vector(self) -> np.ndarray:
@@ -1231,7 +1232,7 @@ class GaitPlanner:
         p = self.params
         dt = 0.0 if self.plan_time is None else t - self.plan_time
         self.plan_time = t
-        step_height = self._fades()[2]
+        step_height = p.step_height
         capture = self._capture_offset(meas) if p.capture_gain > 0 else (0.0, 0.0)
         e = self.engine
         stance, share, landing, p_des, rate = e.step(

@@ -277,6 +277,8 @@ class SwingController:
         #: damper's least time constant (damper_min_time; swing_force_kernel).
         self.shaping = np.zeros(3)
         self.shaping[2] = float(gains.damper_min_time)
+        #: (3,) b / k per axis of the shares' gains [s] (0 for a spring of 0): led_targets.
+        self.lead = np.zeros(3)
         self.set_shares(0.0, 1.0)
 
     def set_shares(self, fast: float, careful: float) -> None:
@@ -297,6 +299,8 @@ class SwingController:
         stiffness, damping, _ = self.linear_terms
         stiffness[:] = (1.0 - s) * g.k_leg + s * g.fast_k_leg
         damping[:] = (1.0 - s) * g.b_leg + s * g.fast_b_leg
+        self.lead[:] = 0.0
+        np.divide(damping, stiffness, out=self.lead, where=stiffness > 0.0)
         self.landing_damping[:2] = (1.0 - s) * walking_xy + s * g.fast_b_land_xy
         self.landing_damping[2] = (1.0 - s) * g.b_land + s * g.fast_b_land
         if g.reference_mass > 0.0:
@@ -307,15 +311,14 @@ class SwingController:
     def led_targets(self, p_des_B: np.ndarray, rate_B: np.ndarray | None) -> np.ndarray:
         """Return the swing targets (m, 3) [m] in {B} led by their velocities rate_B [m/s].
 
-        p_des + (b / k) v_des per axis, with the foot component's spring k and damper b of
-        the shares last set (set_shares): then eq. 5.2's k (p_des' - p) - b v is
-        k (p_des - p) + b (v_des - v), the spring-damper of a moving set point, and the foot
-        does not lag a moving target by the damper's b v / k. It holds for any gains (the
-        planner, which cannot see them, sends the velocity: GaitPlan.target_rate_B). With
-        rate_B None, or a spring of 0, the targets as they are.
+        p_des + (b / k) v_des per axis (``lead``), with the foot component's spring k and
+        damper b of the shares last set (set_shares, which computes it): then eq. 5.2's
+        k (p_des' - p) - b v is k (p_des - p) + b (v_des - v), the spring-damper of a moving
+        set point, and the foot does not lag a moving target by the damper's b v / k. It
+        holds for any gains (the planner, which cannot see them, sends the velocity:
+        GaitPlan.target_rate_B). With rate_B None, or a spring of 0, the targets as they
+        are.
         """
         if rate_B is None:
             return p_des_B
-        stiffness, damping, _ = self.linear_terms
-        lead = np.divide(damping, stiffness, out=np.zeros(3), where=stiffness > 0.0)
-        return p_des_B + lead * np.asarray(rate_B, dtype=float)
+        return p_des_B + self.lead * np.asarray(rate_B, dtype=float)

@@ -87,7 +87,8 @@ def tripod_tick_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
     Outputs, written: ``p_des`` (m, 3) targets, ``stance``, ``landing`` (m,), ``share``
     (m,) each foot's load share (0 in the air), ``swing_phase`` (m,) (NaN in stance),
     ``rate`` (m, 3) the targets' velocities relative to the body [m/s]: a swing foot's on
-    its path, times the careful share, in Swing and not held by a reflex; else 0
+    its path, times the careful share, in Swing and not held by a reflex; else 0 (in
+    stance, Lift and Down)
     (GaitPlan.target_rate_B).
     """
     state = int(mv[M_STATE])
@@ -169,9 +170,7 @@ def tripod_tick_kernel(t, dt, feet_B, contact, feet_vel_W_B, reflexes_on, p_nom,
                 for c in range(3):
                     down_B[i, c] = p_des[i, c]
             if swing_path:
-                for leg in idx:
-                    rate[leg, 0] = care * path_rate[leg, 0]
-                    rate[leg, 1] = care * path_rate[leg, 1]
+                add_scaled_xy_kernel(idx, rate, care, path_rate)     # rate is 0 here
                 if ts[REMAINING] > 0.01:
                     add_scaled_xy_kernel(idx, p_des, fast * prm[PATH_ACCEL_LEAD], path_accel)
             if reflexes_on:
